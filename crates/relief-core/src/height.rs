@@ -1,0 +1,174 @@
+//! Height fields and the height → normal conversion.
+
+use crate::error::{CoreError, Result};
+use crate::normal_map::NormalMap;
+use glam::Vec3;
+use image::DynamicImage;
+use std::path::Path;
+
+/// How samples outside the map are found.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Border {
+    /// The map tiles (the right neighbour of the last column is the first column).
+    #[default]
+    Wrap,
+    /// Edge texels repeat.
+    Clamp,
+}
+
+/// A linear height field in `[0, 1]` (1 = outermost surface), row-major, top row first.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HeightMap {
+    pub width: u32,
+    pub height: u32,
+    pub data: Vec<f32>,
+}
+
+impl HeightMap {
+    pub fn new(width: u32, height: u32, f: impl Fn(u32, u32) -> f32) -> HeightMap {
+        let mut data = Vec::with_capacity((width * height) as usize);
+        for y in 0..height {
+            for x in 0..width {
+                data.push(f(x, y));
+            }
+        }
+        HeightMap {
+            width,
+            height,
+            data,
+        }
+    }
+
+    pub fn constant(width: u32, height: u32, h: f32) -> HeightMap {
+        HeightMap::new(width, height, |_, _| h)
+    }
+
+    /// The texel at integer coordinates, with the border rule applied.
+    pub fn at(&self, x: i64, y: i64, border: Border) -> f32 {
+        let (w, h) = (self.width as i64, self.height as i64);
+        let (x, y) = match border {
+            Border::Wrap => (x.rem_euclid(w), y.rem_euclid(h)),
+            Border::Clamp => (x.clamp(0, w - 1), y.clamp(0, h - 1)),
+        };
+        self.data[(y * w + x) as usize]
+    }
+
+    /// Reads a grayscale image (8 or 16 bit). RGB images whose channels agree are accepted as
+    /// gray; a coloured image is refused, since it is usually a normal or albedo map given by
+    /// mistake.
+    pub fn from_image(img: &DynamicImage, what: &Path) -> Result<HeightMap> {
+        let (width, height) = (img.width(), img.height());
+        let channels = img.color().channel_count();
+        let data: Vec<f32> = if channels <= 2 {
+            img.to_luma16()
+                .pixels()
+                .map(|p| p[0] as f32 / 65535.0)
+                .collect()
+        } else {
+            let rgb = img.to_rgb16();
+            let coloured = rgb
+                .pixels()
+                .any(|p| p[0].abs_diff(p[1]) > 514 || p[0].abs_diff(p[2]) > 514);
+            if coloured {
+                return Err(CoreError::invalid(
+                    what.display().to_string(),
+                    "height map is a colour image (its R, G and B differ); expected grayscale — \
+                     is this a normal map? pass it with --normal",
+                ));
+            }
+            rgb.pixels().map(|p| p[0] as f32 / 65535.0).collect()
+        };
+        Ok(HeightMap {
+            width,
+            height,
+            data,
+        })
+    }
+
+    /// Tangent-space normals of the height field by the Sobel operator.
+    ///
+    /// The Sobel kernels, divided by 8, estimate `∂h/∂x` and `∂h/∂y` in height units per texel
+    /// (exact for linear ramps). With `strength` = how many height units one texel spans
+    /// horizontally, the surface `z = strength·h(x, y)` has normal
+    /// `normalize(-strength·∂h/∂x, -strength·∂h/∂y_up, 1)`, where `y_up = -y` because image rows
+    /// run downward while the tangent-space bitangent points up (OpenGL convention).
+    pub fn to_normal_map(&self, strength: f32, border: Border) -> NormalMap {
+        let mut texels = Vec::with_capacity(self.data.len());
+        for y in 0..self.height as i64 {
+            for x in 0..self.width as i64 {
+                let h = |dx: i64, dy: i64| self.at(x + dx, y + dy, border);
+                let gx = (h(1, -1) + 2.0 * h(1, 0) + h(1, 1) - h(-1, -1) - 2.0 * h(-1, 0) - h(-1, 1))
+                    / 8.0;
+                let gy_down = (h(-1, 1) + 2.0 * h(0, 1) + h(1, 1)
+                    - h(-1, -1)
+                    - 2.0 * h(0, -1)
+                    - h(1, -1))
+                    / 8.0;
+                let n = Vec3::new(-strength * gx, strength * gy_down, 1.0);
+                texels.push(n.try_normalize().unwrap_or(Vec3::Z));
+            }
+        }
+        NormalMap {
+            width: self.width,
+            height: self.height,
+            texels,
+        }
+    }
+
+    /// 16-bit grayscale bytes (native endianness) for upload or saving.
+    pub fn to_luma16(&self) -> Vec<u16> {
+        self.data
+            .iter()
+            .map(|h| (h.clamp(0.0, 1.0) * 65535.0).round() as u16)
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn sobel_of_a_plane_is_straight_up() {
+        let m = HeightMap::constant(8, 8, 0.37).to_normal_map(10.0, Border::Wrap);
+        assert!(m.texels.iter().all(|n| (*n - Vec3::Z).length() < 1e-6));
+    }
+
+    proptest! {
+        #[test]
+        fn sobel_of_a_ramp_is_the_analytic_normal(a in -0.05f32..0.05, b in -0.05f32..0.05, s in 0.1f32..20.0) {
+            // h = a x + b y (y downward): the surface z = s h has normal (-s a, +s b, 1) normalised
+            // in tangent space with y up.
+            let m = HeightMap::new(16, 16, |x, y| 0.5 + a * x as f32 + b * y as f32)
+                .to_normal_map(s, Border::Clamp);
+            let expect = Vec3::new(-s * a, s * b, 1.0).normalize();
+            for y in 1..15 {
+                for x in 1..15 {
+                    let n = m.texels[y * 16 + x];
+                    prop_assert!((n - expect).length() < 1e-4, "{} vs {}", n, expect);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn wrap_and_clamp_borders_differ_on_a_ramp() {
+        let h = HeightMap::new(8, 1, |x, _| x as f32 / 8.0);
+        let wrap = h.to_normal_map(1.0, Border::Wrap);
+        let clamp = h.to_normal_map(1.0, Border::Clamp);
+        // At the last column, wrapping sees the drop back to 0; clamping sees a half slope.
+        assert!(wrap.texels[7].x > 0.0);
+        assert!(clamp.texels[7].x < 0.0);
+    }
+
+    #[test]
+    fn coloured_height_maps_are_refused() {
+        let img = DynamicImage::ImageRgb8(image::RgbImage::from_pixel(2, 2, image::Rgb([128, 128, 255])));
+        let e = HeightMap::from_image(&img, Path::new("h.png")).unwrap_err().to_string();
+        assert!(e.contains("h.png") && e.contains("colour"), "{e}");
+        let gray = DynamicImage::ImageRgb8(image::RgbImage::from_pixel(2, 2, image::Rgb([51, 51, 51])));
+        let h = HeightMap::from_image(&gray, Path::new("h.png")).unwrap();
+        assert!((h.data[0] - 0.2).abs() < 1e-3);
+    }
+}

@@ -1,0 +1,236 @@
+//! Materials: albedo (sRGB), normal map and height map, from files or generated.
+
+use crate::error::{CoreError, Result};
+use crate::height::{Border, HeightMap};
+use crate::image_io::load_image;
+use crate::normal_map::{NormalMap, NormalY};
+use glam::Vec3;
+use image::RgbaImage;
+use std::path::Path;
+
+/// The default parallax depth, in UV units (the largest texture-coordinate shift at 45°).
+pub const DEFAULT_HEIGHT_SCALE: f32 = 0.05;
+
+/// A surface material. `albedo` holds sRGB-encoded bytes (uploaded to an sRGB texture so the
+/// sampler linearises them); `normal` and `height` are linear data.
+#[derive(Clone, Debug)]
+pub struct Material {
+    pub name: String,
+    pub albedo: RgbaImage,
+    pub normal: NormalMap,
+    pub height: HeightMap,
+}
+
+/// Which files make up a material; every field is optional.
+#[derive(Clone, Debug, Default)]
+pub struct MaterialFiles<'a> {
+    pub albedo: Option<&'a Path>,
+    pub normal: Option<&'a Path>,
+    pub height: Option<&'a Path>,
+    pub normal_y: NormalY,
+}
+
+impl Material {
+    /// Loads a material from files. A missing albedo is neutral grey; a missing normal map is
+    /// derived from the height map by Sobel (strength matched to `height_scale`, so lighting and
+    /// parallax agree) or is flat; a missing height map is flat (parallax does nothing).
+    pub fn from_files(files: &MaterialFiles, height_scale: f32) -> Result<Material> {
+        let albedo = match files.albedo {
+            Some(p) => load_image(p)?.to_rgba8(),
+            None => RgbaImage::from_pixel(1, 1, image::Rgba([188, 188, 188, 255])),
+        };
+        let height = match files.height {
+            Some(p) => Some(HeightMap::from_image(&load_image(p)?, p)?),
+            None => None,
+        };
+        let normal = match (files.normal, &height) {
+            (Some(p), _) => NormalMap::from_image(&load_image(p)?, files.normal_y, p)?,
+            (None, Some(h)) => h.to_normal_map(height_scale * h.width as f32, Border::Wrap),
+            (None, None) => NormalMap::constant(1, 1, Vec3::Z),
+        };
+        let height = height.unwrap_or_else(|| HeightMap::constant(1, 1, 1.0));
+        let name = [files.albedo, files.normal, files.height]
+            .into_iter()
+            .flatten()
+            .next()
+            .and_then(|p| p.file_stem())
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "custom".into());
+        Ok(Material {
+            name,
+            albedo,
+            normal,
+            height,
+        })
+    }
+
+    /// A material of flat colour with a constant normal and flat height: the analytic test case.
+    pub fn constant(albedo: [u8; 4], normal: Vec3) -> Material {
+        Material {
+            name: "constant".into(),
+            albedo: RgbaImage::from_pixel(1, 1, image::Rgba(albedo)),
+            normal: NormalMap::constant(1, 1, normal),
+            height: HeightMap::constant(1, 1, 1.0),
+        }
+    }
+
+    /// The built-in default: red bricks in running bond with recessed mortar, bevelled edges and
+    /// surface noise. Deterministic (integer hashing, no RNG state) and tileable.
+    pub fn bricks(size: u32) -> Material {
+        bricks(size)
+    }
+
+    /// Checks that every map has a non-zero size.
+    pub fn validate(&self) -> Result<()> {
+        for (what, w, h) in [
+            ("albedo", self.albedo.width(), self.albedo.height()),
+            ("normal map", self.normal.width, self.normal.height),
+            ("height map", self.height.width, self.height.height),
+        ] {
+            if w == 0 || h == 0 {
+                return Err(CoreError::invalid(what, "image has zero size"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A 32-bit integer hash (Wang/Jenkins style avalanche) mapped to `[0, 1)`.
+fn hash(mut x: u32) -> f32 {
+    x = (x ^ 61) ^ (x >> 16);
+    x = x.wrapping_mul(9);
+    x ^= x >> 4;
+    x = x.wrapping_mul(0x27d4_eb2d);
+    x ^= x >> 15;
+    (x >> 8) as f32 / (1u32 << 24) as f32
+}
+
+fn hash2(x: u32, y: u32, seed: u32) -> f32 {
+    hash(x.wrapping_mul(73_856_093) ^ y.wrapping_mul(19_349_663) ^ seed.wrapping_mul(83_492_791))
+}
+
+/// Tileable value noise with `cells` cells across the `size`-texel tile.
+fn value_noise(x: u32, y: u32, size: u32, cells: u32, seed: u32) -> f32 {
+    let cell = size as f32 / cells as f32;
+    let (fx, fy) = (x as f32 / cell, y as f32 / cell);
+    let (ix, iy) = (fx.floor() as u32, fy.floor() as u32);
+    let (tx, ty) = (fx - ix as f32, fy - iy as f32);
+    let s = |t: f32| t * t * (3.0 - 2.0 * t);
+    let c = |i: u32, j: u32| hash2(i % cells, j % cells, seed);
+    let top = c(ix, iy) + (c(ix + 1, iy) - c(ix, iy)) * s(tx);
+    let bot = c(ix, iy + 1) + (c(ix + 1, iy + 1) - c(ix, iy + 1)) * s(tx);
+    top + (bot - top) * s(ty)
+}
+
+fn bricks(size: u32) -> Material {
+    let size = size.max(16);
+    let (cols, rows) = (4u32, 8u32);
+    let bw = size as f32 / cols as f32;
+    let bh = size as f32 / rows as f32;
+    let mortar = size as f32 / 128.0; // half-width of a joint, texels
+    let bevel = size as f32 / 80.0;
+    let mortar_h = 0.3;
+    let mut height = Vec::with_capacity((size * size) as usize);
+    let mut albedo = RgbaImage::new(size, size);
+    for y in 0..size {
+        let row = (y as f32 / bh) as u32;
+        let offset = if row % 2 == 1 { bw * 0.5 } else { 0.0 };
+        let fy = y as f32 + 0.5 - row as f32 * bh;
+        for x in 0..size {
+            let xs = (x as f32 + 0.5 + offset) % size as f32;
+            let col = (xs / bw) as u32;
+            let fx = xs - col as f32 * bw;
+            // Distance to the nearest joint centre line, minus the joint's half-width.
+            let d = fx.min(bw - fx).min(fy).min(bh - fy) - mortar;
+            let id = row * cols + col % cols;
+            let fine = value_noise(x, y, size, size / 8, 7);
+            let coarse = value_noise(x, y, size, 16, 3);
+            let (h, rgb) = if d <= 0.0 {
+                let m = 0.55 + 0.15 * fine;
+                (mortar_h + 0.06 * fine, Vec3::new(m, m * 0.97, m * 0.92))
+            } else {
+                let t = (d / bevel).min(1.0);
+                let bevel_h = t * t * (3.0 - 2.0 * t);
+                let tint = hash(id * 7 + 1);
+                let base = Vec3::new(0.50 + 0.16 * tint, 0.17 + 0.06 * tint, 0.10 + 0.04 * hash(id));
+                let grime = 0.75 + 0.25 * coarse + 0.12 * (fine - 0.5);
+                let top = 0.92 + 0.05 * coarse + 0.03 * fine - 0.02 * hash(id + 99);
+                (
+                    mortar_h + (top - mortar_h) * bevel_h,
+                    base * grime,
+                )
+            };
+            height.push(h.clamp(0.0, 1.0));
+            let srgb = rgb.clamp(Vec3::ZERO, Vec3::ONE).map(linear_to_srgb);
+            albedo.put_pixel(
+                x,
+                y,
+                image::Rgba([
+                    (srgb.x * 255.0).round() as u8,
+                    (srgb.y * 255.0).round() as u8,
+                    (srgb.z * 255.0).round() as u8,
+                    255,
+                ]),
+            );
+        }
+    }
+    let height = HeightMap {
+        width: size,
+        height: size,
+        data: height,
+    };
+    let normal = height.to_normal_map(DEFAULT_HEIGHT_SCALE * size as f32, Border::Wrap);
+    Material {
+        name: "bricks".into(),
+        albedo,
+        normal,
+        height,
+    }
+}
+
+/// The sRGB transfer function (IEC 61966-2-1).
+pub fn linear_to_srgb(c: f32) -> f32 {
+    if c <= 0.003_130_8 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// Inverse of [`linear_to_srgb`].
+pub fn srgb_to_linear(c: f32) -> f32 {
+    if c <= 0.040_45 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bricks_are_deterministic_and_have_recessed_mortar() {
+        let a = Material::bricks(256);
+        let b = Material::bricks(256);
+        assert_eq!(a.albedo, b.albedo);
+        assert_eq!(a.height, b.height);
+        // A brick centre stands higher than a joint (row 0 joint runs along y = 0).
+        let centre = a.height.data[(16 * 256 + 32) as usize];
+        let joint = a.height.data[32];
+        assert!(centre > 0.85 && joint < 0.4, "{centre} {joint}");
+        // The normals tilt away from the joint at the brick's top edge: toward image-up (+y).
+        let edge = a.normal.texels[(4 * 256 + 32) as usize];
+        assert!(edge.y > 0.2, "{edge}");
+        a.validate().unwrap();
+    }
+
+    #[test]
+    fn srgb_round_trip() {
+        for i in 0..=255 {
+            let c = i as f32 / 255.0;
+            assert!((linear_to_srgb(srgb_to_linear(c)) - c).abs() < 1e-5);
+        }
+    }
+}

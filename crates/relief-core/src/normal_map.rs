@@ -1,0 +1,204 @@
+//! The normal-map codec: `n = rgb * 2 - 1` (the seed tutorial's line), both ways.
+//!
+//! A texel `c ∈ [0, 1]³` encodes the tangent-space unit normal `n = 2c - 1`. The Y (green)
+//! convention differs between tools: OpenGL / Blender / glTF store `+B` (image up) in green
+//! ([`NormalY::Up`], our default), DirectX / Unreal / 3ds Max store `-B` ([`NormalY::Down`]).
+//! Two-channel (RG, e.g. BC5) maps drop `z` because it follows from unit length:
+//! `z = sqrt(max(0, 1 - x² - y²))` (the normal always faces out of the surface, so `z ≥ 0`).
+
+use crate::error::{CoreError, Result};
+use glam::Vec3;
+use image::DynamicImage;
+use std::path::Path;
+use std::str::FromStr;
+
+/// Green-channel convention of a normal map.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum NormalY {
+    /// OpenGL convention: green = +bitangent (toward the image's top).
+    #[default]
+    Up,
+    /// DirectX convention: green = -bitangent.
+    Down,
+}
+
+impl FromStr for NormalY {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "up" | "opengl" | "gl" => Ok(NormalY::Up),
+            "down" | "directx" | "dx" => Ok(NormalY::Down),
+            _ => Err(format!("unknown normal-map Y convention '{s}' (up, down)")),
+        }
+    }
+}
+
+/// A decoded normal map: unit tangent-space normals in the OpenGL (`Y up`) convention, row-major
+/// with the top row first.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NormalMap {
+    pub width: u32,
+    pub height: u32,
+    pub texels: Vec<Vec3>,
+}
+
+/// Decodes one encoded texel: `2c - 1`, Y flipped for DirectX maps, `z` rebuilt for RG maps, then
+/// normalised (quantisation leaves encoded vectors slightly off unit length). A texel that
+/// decodes to zero (e.g. pure (0.5, 0.5, 0.5)) becomes the flat normal, never NaN.
+pub fn decode_texel(c: [f32; 3], channels: usize, y: NormalY) -> Vec3 {
+    let mut n = Vec3::new(c[0], c[1], c[2]) * 2.0 - 1.0;
+    if y == NormalY::Down {
+        n.y = -n.y;
+    }
+    if channels == 2 {
+        n.z = (1.0 - n.x * n.x - n.y * n.y).max(0.0).sqrt();
+    }
+    n.try_normalize().unwrap_or(Vec3::Z)
+}
+
+/// Encodes a unit normal as `n * 0.5 + 0.5` in the given convention, as floats in `[0, 1]`.
+pub fn encode_texel(n: Vec3, y: NormalY) -> [f32; 3] {
+    let mut n = n;
+    if y == NormalY::Down {
+        n.y = -n.y;
+    }
+    ((n * 0.5 + 0.5).clamp(Vec3::ZERO, Vec3::ONE)).to_array()
+}
+
+impl NormalMap {
+    /// A map of size `w × h` filled with one normal.
+    pub fn constant(width: u32, height: u32, n: Vec3) -> NormalMap {
+        NormalMap {
+            width,
+            height,
+            texels: vec![n.normalize(); (width * height) as usize],
+        }
+    }
+
+    /// Decodes an 8- or 16-bit image. Channels: 2 (RG, `z` reconstructed), 3 or 4 (alpha
+    /// ignored). A single-channel image is refused: it is almost always a height map given where a
+    /// normal map was expected.
+    pub fn from_image(img: &DynamicImage, y: NormalY, what: &Path) -> Result<NormalMap> {
+        let channels = img.color().channel_count() as usize;
+        let (width, height) = (img.width(), img.height());
+        let texels = match channels {
+            // 16-bit sources keep their precision: decode from u16 directly.
+            2 | 3 | 4 if img.color().bytes_per_pixel() as usize / channels == 2 => {
+                let buf = img.to_rgba16();
+                buf.pixels()
+                    .map(|p| {
+                        let c = [p[0], p[1], p[2]].map(|v| v as f32 / 65535.0);
+                        decode_texel(c, channels, y)
+                    })
+                    .collect()
+            }
+            2 | 3 | 4 => {
+                // `to_rgba8` would spread luma into RGB for a LumaA image; take the raw channels.
+                let buf = img.to_rgba8();
+                let raw = if channels == 2 {
+                    img.to_luma_alpha8()
+                        .pixels()
+                        .map(|p| [p[0], p[1], 0])
+                        .collect::<Vec<_>>()
+                } else {
+                    buf.pixels().map(|p| [p[0], p[1], p[2]]).collect()
+                };
+                raw.into_iter()
+                    .map(|p| decode_texel(p.map(|v| v as f32 / 255.0), channels, y))
+                    .collect()
+            }
+            n => {
+                return Err(CoreError::invalid(
+                    what.display().to_string(),
+                    format!(
+                        "normal map has {n} channel(s); expected 2 (RG), 3 (RGB) or 4 (RGBA) — \
+                         is this a height map? pass it with --height"
+                    ),
+                ))
+            }
+        };
+        Ok(NormalMap {
+            width,
+            height,
+            texels,
+        })
+    }
+
+    /// Encodes to RGBA8 (alpha 255) in the OpenGL convention: the bytes the GPU samples.
+    pub fn to_rgba8(&self) -> Vec<u8> {
+        self.encode_rgba8(NormalY::Up)
+    }
+
+    /// Encodes to RGBA8 in convention `y`, rounding to the nearest step.
+    pub fn encode_rgba8(&self, y: NormalY) -> Vec<u8> {
+        let mut out = Vec::with_capacity(self.texels.len() * 4);
+        for n in &self.texels {
+            let c = encode_texel(*n, y);
+            out.extend(c.map(|v| (v * 255.0).round() as u8));
+            out.push(255);
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn unit(x: f32, y: f32) -> Option<Vec3> {
+        let z2 = 1.0 - x * x - y * y;
+        (z2 > 0.0).then(|| Vec3::new(x, y, z2.sqrt()))
+    }
+
+    proptest! {
+        #[test]
+        fn round_trip_within_one_8bit_step(x in -0.99f32..0.99, y in -0.99f32..0.99) {
+            let Some(n) = unit(x, y) else { return Ok(()) };
+            for conv in [NormalY::Up, NormalY::Down] {
+                let c = encode_texel(n, conv).map(|v| (v * 255.0).round() / 255.0);
+                let back = decode_texel(c, 3, conv);
+                let again = encode_texel(back, conv);
+                for (a, b) in again.iter().zip(c) {
+                    prop_assert!((a - b).abs() <= 1.0 / 255.0 + 1e-6, "{:?} vs {:?}", again, c);
+                }
+            }
+        }
+
+        #[test]
+        fn directx_flip_is_an_involution(x in -0.99f32..0.99, y in -0.99f32..0.99) {
+            let Some(n) = unit(x, y) else { return Ok(()) };
+            // Encoding DirectX and reading it back as OpenGL mirrors Y; doing it twice restores it.
+            let once = decode_texel(encode_texel(n, NormalY::Down), 3, NormalY::Up);
+            prop_assert!((once - Vec3::new(n.x, -n.y, n.z)).length() < 1e-5);
+            let twice = decode_texel(encode_texel(once, NormalY::Down), 3, NormalY::Up);
+            prop_assert!((twice - n).length() < 1e-5);
+        }
+
+        #[test]
+        fn two_channel_maps_rebuild_z(x in -0.7f32..0.7, y in -0.7f32..0.7) {
+            let Some(n) = unit(x, y) else { return Ok(()) };
+            let c = encode_texel(n, NormalY::Up);
+            let back = decode_texel([c[0], c[1], 0.0], 2, NormalY::Up);
+            prop_assert!((back - n).length() < 1e-4);
+        }
+    }
+
+    #[test]
+    fn decodes_8_and_16_bit_and_refuses_one_channel() {
+        let p = Path::new("n.png");
+        let flat8 = DynamicImage::ImageRgb8(image::RgbImage::from_pixel(2, 2, image::Rgb([128, 128, 255])));
+        let m = NormalMap::from_image(&flat8, NormalY::Up, p).unwrap();
+        assert!((m.texels[0] - Vec3::Z).length() < 0.01);
+        let tilt = encode_texel(Vec3::new(0.6, 0.0, 0.8), NormalY::Up).map(|v| (v * 65535.0).round() as u16);
+        let img16 = DynamicImage::ImageRgb16(image::ImageBuffer::from_pixel(1, 1, image::Rgb(tilt)));
+        let m = NormalMap::from_image(&img16, NormalY::Up, p).unwrap();
+        assert!((m.texels[0] - Vec3::new(0.6, 0.0, 0.8)).length() < 1e-4);
+        let rg = DynamicImage::ImageLumaA8(image::ImageBuffer::from_pixel(1, 1, image::LumaA([128, 255])));
+        let m = NormalMap::from_image(&rg, NormalY::Up, p).unwrap();
+        assert!(m.texels[0].y > 0.99, "{}", m.texels[0]);
+        let gray = DynamicImage::ImageLuma8(image::GrayImage::new(1, 1));
+        let e = NormalMap::from_image(&gray, NormalY::Up, p).unwrap_err().to_string();
+        assert!(e.contains("n.png") && e.contains("1 channel"), "{e}");
+    }
+}

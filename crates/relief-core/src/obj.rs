@@ -1,0 +1,109 @@
+//! Wavefront OBJ meshes through `tobj`.
+
+use crate::error::{CoreError, Result};
+use crate::mesh::Mesh;
+use glam::{Vec2, Vec3};
+use std::path::Path;
+
+/// Loads every object of an OBJ file into one mesh. Faces are triangulated; OBJ's bottom-left UV
+/// origin is flipped to our top-left one. Normals are computed (area-weighted, smooth) when the
+/// file has none; a file without UVs is refused, because normal mapping needs them.
+pub fn load_obj(path: &Path) -> Result<Mesh> {
+    if !path.exists() {
+        return Err(CoreError::NotFound {
+            path: path.to_owned(),
+        });
+    }
+    let bad = |reason: String| CoreError::BadMesh {
+        path: path.to_owned(),
+        reason,
+    };
+    let opts = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ignore_points: true,
+        ignore_lines: true,
+    };
+    let (models, _materials) =
+        tobj::load_obj(path, &opts).map_err(|e| bad(format!("not a valid OBJ file ({e})")))?;
+    let mut mesh = Mesh::default();
+    let mut missing_normals = false;
+    for model in &models {
+        let m = &model.mesh;
+        let n = m.positions.len() / 3;
+        if n == 0 {
+            continue;
+        }
+        if m.texcoords.len() / 2 != n {
+            return Err(bad(format!(
+                "object '{}' has no texture coordinates (vt); normal mapping needs UVs",
+                model.name
+            )));
+        }
+        let base = mesh.positions.len() as u32;
+        mesh.positions
+            .extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
+        mesh.uvs
+            .extend(m.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], 1.0 - t[1])));
+        if m.normals.len() / 3 == n {
+            mesh.normals.extend(
+                m.normals
+                    .chunks_exact(3)
+                    .map(|v| Vec3::new(v[0], v[1], v[2]).try_normalize().unwrap_or(Vec3::Z)),
+            );
+        } else {
+            missing_normals = true;
+            mesh.normals.extend(std::iter::repeat_n(Vec3::Z, n));
+        }
+        mesh.indices.extend(m.indices.iter().map(|i| i + base));
+    }
+    if mesh.indices.is_empty() {
+        return Err(bad("contains no faces".into()));
+    }
+    if missing_normals {
+        mesh.compute_smooth_normals();
+    }
+    mesh.validate(&path.display().to_string())?;
+    Ok(mesh)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn write(name: &str, text: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("relief-obj-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        p
+    }
+
+    #[test]
+    fn loads_a_quad_flips_v_and_computes_normals() {
+        let p = write(
+            "q.obj",
+            "v -1 0 1\nv 1 0 1\nv 1 0 -1\nv -1 0 -1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nf 1/1 2/2 3/3 4/4\n",
+        );
+        let m = load_obj(&p).unwrap();
+        assert_eq!(m.triangle_count(), 2);
+        assert!(m.normals.iter().all(|n| (*n - Vec3::Y).length() < 1e-6));
+        // vt (0,0) is the bottom-left in OBJ, i.e. v = 1 for us; it sits at z = +1 (near side).
+        let i = m.positions.iter().position(|p| *p == Vec3::new(-1.0, 0.0, 1.0)).unwrap();
+        assert_eq!(m.uvs[i], Vec2::new(0.0, 1.0));
+    }
+
+    #[test]
+    fn refuses_missing_uvs_and_garbage() {
+        let p = write("nouv.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+        let e = load_obj(&p).unwrap_err().to_string();
+        assert!(e.contains("nouv.obj") && e.contains("texture coordinates"), "{e}");
+        let p = write("nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n");
+        let e = load_obj(&p).unwrap_err().to_string();
+        assert!(e.contains("nan.obj"), "{e}");
+        let p = write("empty.obj", "# nothing\n");
+        assert!(load_obj(&p).unwrap_err().to_string().contains("no faces"));
+        let e = load_obj(Path::new("/nonexistent/x.obj")).unwrap_err().to_string();
+        assert!(e.contains("not found"), "{e}");
+    }
+}
