@@ -97,13 +97,12 @@ impl HeightMap {
         for y in 0..self.height as i64 {
             for x in 0..self.width as i64 {
                 let h = |dx: i64, dy: i64| self.at(x + dx, y + dy, border);
-                let gx = (h(1, -1) + 2.0 * h(1, 0) + h(1, 1) - h(-1, -1) - 2.0 * h(-1, 0) - h(-1, 1))
-                    / 8.0;
-                let gy_down = (h(-1, 1) + 2.0 * h(0, 1) + h(1, 1)
-                    - h(-1, -1)
-                    - 2.0 * h(0, -1)
-                    - h(1, -1))
-                    / 8.0;
+                let gx =
+                    (h(1, -1) + 2.0 * h(1, 0) + h(1, 1) - h(-1, -1) - 2.0 * h(-1, 0) - h(-1, 1))
+                        / 8.0;
+                let gy_down =
+                    (h(-1, 1) + 2.0 * h(0, 1) + h(1, 1) - h(-1, -1) - 2.0 * h(0, -1) - h(1, -1))
+                        / 8.0;
                 let n = Vec3::new(-strength * gx, strength * gy_down, 1.0);
                 texels.push(n.try_normalize().unwrap_or(Vec3::Z));
             }
@@ -164,10 +163,17 @@ mod tests {
 
     #[test]
     fn coloured_height_maps_are_refused() {
-        let img = DynamicImage::ImageRgb8(image::RgbImage::from_pixel(2, 2, image::Rgb([128, 128, 255])));
-        let e = HeightMap::from_image(&img, Path::new("h.png")).unwrap_err().to_string();
+        let img = DynamicImage::ImageRgb8(image::RgbImage::from_pixel(
+            2,
+            2,
+            image::Rgb([128, 128, 255]),
+        ));
+        let e = HeightMap::from_image(&img, Path::new("h.png"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("h.png") && e.contains("colour"), "{e}");
-        let gray = DynamicImage::ImageRgb8(image::RgbImage::from_pixel(2, 2, image::Rgb([51, 51, 51])));
+        let gray =
+            DynamicImage::ImageRgb8(image::RgbImage::from_pixel(2, 2, image::Rgb([51, 51, 51])));
         let h = HeightMap::from_image(&gray, Path::new("h.png")).unwrap();
         assert!((h.data[0] - 0.2).abs() < 1e-3);
     }

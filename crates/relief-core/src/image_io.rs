@@ -89,7 +89,10 @@ mod tests {
         let corrupt = dir.join("bad.png");
         std::fs::write(&corrupt, b"\x89PNG\r\n\x1a\nthis is not a png").unwrap();
         let e = load_image(&corrupt).unwrap_err().to_string();
-        assert!(e.contains("bad.png") && e.contains("not a readable image"), "{e}");
+        assert!(
+            e.contains("bad.png") && e.contains("not a readable image"),
+            "{e}"
+        );
         let text = dir.join("text.dat");
         std::fs::write(&text, b"hello").unwrap();
         let e = load_image(&text).unwrap_err().to_string();

@@ -19,6 +19,7 @@ pub mod height;
 pub mod image_io;
 pub mod material;
 pub mod mesh;
+pub mod mip;
 pub mod normal_map;
 pub mod obj;
 pub mod tangent;

@@ -152,13 +152,14 @@ fn bricks(size: u32) -> Material {
                 let t = (d / bevel).min(1.0);
                 let bevel_h = t * t * (3.0 - 2.0 * t);
                 let tint = hash(id * 7 + 1);
-                let base = Vec3::new(0.50 + 0.16 * tint, 0.17 + 0.06 * tint, 0.10 + 0.04 * hash(id));
+                let base = Vec3::new(
+                    0.50 + 0.16 * tint,
+                    0.17 + 0.06 * tint,
+                    0.10 + 0.04 * hash(id),
+                );
                 let grime = 0.75 + 0.25 * coarse + 0.12 * (fine - 0.5);
                 let top = 0.92 + 0.05 * coarse + 0.03 * fine - 0.02 * hash(id + 99);
-                (
-                    mortar_h + (top - mortar_h) * bevel_h,
-                    base * grime,
-                )
+                (mortar_h + (top - mortar_h) * bevel_h, base * grime)
             };
             height.push(h.clamp(0.0, 1.0));
             let srgb = rgb.clamp(Vec3::ZERO, Vec3::ONE).map(linear_to_srgb);

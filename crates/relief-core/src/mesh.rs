@@ -159,7 +159,8 @@ impl Mesh {
             for i in 0..=nx {
                 let s = i as f32 / nx as f32;
                 let t = j as f32 / nz as f32;
-                m.positions.push(Vec3::new(2.0 * s - 1.0, 0.0, 2.0 * t - 1.0));
+                m.positions
+                    .push(Vec3::new(2.0 * s - 1.0, 0.0, 2.0 * t - 1.0));
                 m.normals.push(Vec3::Y);
                 m.uvs.push(Vec2::new(s, t) * repeat);
             }
@@ -215,7 +216,11 @@ impl Mesh {
                 let phi = u * TAU;
                 // phi increases clockwise seen from +Y so that u increases left-to-right seen
                 // from outside.
-                let n = Vec3::new(theta.sin() * phi.sin(), theta.cos(), theta.sin() * phi.cos());
+                let n = Vec3::new(
+                    theta.sin() * phi.sin(),
+                    theta.cos(),
+                    theta.sin() * phi.cos(),
+                );
                 m.positions.push(n);
                 m.normals.push(n);
                 m.uvs.push(Vec2::new(u, v));
@@ -341,12 +346,20 @@ mod tests {
         assert!(e.contains("nan.obj") && e.contains("NaN"), "{e}");
         let mut m = Mesh::quad();
         m.indices[0] = 99;
-        assert!(m.validate("x").unwrap_err().to_string().contains("out of range"));
+        assert!(m
+            .validate("x")
+            .unwrap_err()
+            .to_string()
+            .contains("out of range"));
         let mut m = Mesh::quad();
         for p in &mut m.positions {
             *p = Vec3::ZERO;
         }
-        assert!(m.validate("x").unwrap_err().to_string().contains("degenerate"));
+        assert!(m
+            .validate("x")
+            .unwrap_err()
+            .to_string()
+            .contains("degenerate"));
     }
 
     #[test]

@@ -187,18 +187,30 @@ mod tests {
     #[test]
     fn decodes_8_and_16_bit_and_refuses_one_channel() {
         let p = Path::new("n.png");
-        let flat8 = DynamicImage::ImageRgb8(image::RgbImage::from_pixel(2, 2, image::Rgb([128, 128, 255])));
+        let flat8 = DynamicImage::ImageRgb8(image::RgbImage::from_pixel(
+            2,
+            2,
+            image::Rgb([128, 128, 255]),
+        ));
         let m = NormalMap::from_image(&flat8, NormalY::Up, p).unwrap();
         assert!((m.texels[0] - Vec3::Z).length() < 0.01);
-        let tilt = encode_texel(Vec3::new(0.6, 0.0, 0.8), NormalY::Up).map(|v| (v * 65535.0).round() as u16);
-        let img16 = DynamicImage::ImageRgb16(image::ImageBuffer::from_pixel(1, 1, image::Rgb(tilt)));
+        let tilt = encode_texel(Vec3::new(0.6, 0.0, 0.8), NormalY::Up)
+            .map(|v| (v * 65535.0).round() as u16);
+        let img16 =
+            DynamicImage::ImageRgb16(image::ImageBuffer::from_pixel(1, 1, image::Rgb(tilt)));
         let m = NormalMap::from_image(&img16, NormalY::Up, p).unwrap();
         assert!((m.texels[0] - Vec3::new(0.6, 0.0, 0.8)).length() < 1e-4);
-        let rg = DynamicImage::ImageLumaA8(image::ImageBuffer::from_pixel(1, 1, image::LumaA([128, 255])));
+        let rg = DynamicImage::ImageLumaA8(image::ImageBuffer::from_pixel(
+            1,
+            1,
+            image::LumaA([128, 255]),
+        ));
         let m = NormalMap::from_image(&rg, NormalY::Up, p).unwrap();
         assert!(m.texels[0].y > 0.99, "{}", m.texels[0]);
         let gray = DynamicImage::ImageLuma8(image::GrayImage::new(1, 1));
-        let e = NormalMap::from_image(&gray, NormalY::Up, p).unwrap_err().to_string();
+        let e = NormalMap::from_image(&gray, NormalY::Up, p)
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("n.png") && e.contains("1 channel"), "{e}");
     }
 }

@@ -41,16 +41,22 @@ pub fn load_obj(path: &Path) -> Result<Mesh> {
             )));
         }
         let base = mesh.positions.len() as u32;
-        mesh.positions
-            .extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0], p[1], p[2])));
-        mesh.uvs
-            .extend(m.texcoords.chunks_exact(2).map(|t| Vec2::new(t[0], 1.0 - t[1])));
+        mesh.positions.extend(
+            m.positions
+                .chunks_exact(3)
+                .map(|p| Vec3::new(p[0], p[1], p[2])),
+        );
+        mesh.uvs.extend(
+            m.texcoords
+                .chunks_exact(2)
+                .map(|t| Vec2::new(t[0], 1.0 - t[1])),
+        );
         if m.normals.len() / 3 == n {
-            mesh.normals.extend(
-                m.normals
-                    .chunks_exact(3)
-                    .map(|v| Vec3::new(v[0], v[1], v[2]).try_normalize().unwrap_or(Vec3::Z)),
-            );
+            mesh.normals.extend(m.normals.chunks_exact(3).map(|v| {
+                Vec3::new(v[0], v[1], v[2])
+                    .try_normalize()
+                    .unwrap_or(Vec3::Z)
+            }));
         } else {
             missing_normals = true;
             mesh.normals.extend(std::iter::repeat_n(Vec3::Z, n));
@@ -89,7 +95,11 @@ mod tests {
         assert_eq!(m.triangle_count(), 2);
         assert!(m.normals.iter().all(|n| (*n - Vec3::Y).length() < 1e-6));
         // vt (0,0) is the bottom-left in OBJ, i.e. v = 1 for us; it sits at z = +1 (near side).
-        let i = m.positions.iter().position(|p| *p == Vec3::new(-1.0, 0.0, 1.0)).unwrap();
+        let i = m
+            .positions
+            .iter()
+            .position(|p| *p == Vec3::new(-1.0, 0.0, 1.0))
+            .unwrap();
         assert_eq!(m.uvs[i], Vec2::new(0.0, 1.0));
     }
 
@@ -97,13 +107,21 @@ mod tests {
     fn refuses_missing_uvs_and_garbage() {
         let p = write("nouv.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
         let e = load_obj(&p).unwrap_err().to_string();
-        assert!(e.contains("nouv.obj") && e.contains("texture coordinates"), "{e}");
-        let p = write("nan.obj", "v 0 0 0\nv nan 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n");
+        assert!(
+            e.contains("nouv.obj") && e.contains("texture coordinates"),
+            "{e}"
+        );
+        let p = write(
+            "nan.obj",
+            "v 0 0 0\nv nan 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n",
+        );
         let e = load_obj(&p).unwrap_err().to_string();
         assert!(e.contains("nan.obj"), "{e}");
         let p = write("empty.obj", "# nothing\n");
         assert!(load_obj(&p).unwrap_err().to_string().contains("no faces"));
-        let e = load_obj(Path::new("/nonexistent/x.obj")).unwrap_err().to_string();
+        let e = load_obj(Path::new("/nonexistent/x.obj"))
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("not found"), "{e}");
     }
 }

@@ -182,12 +182,7 @@ impl bevy_mikktspace::Geometry for MikkMesh<'_> {
             uv.to_array()
         }
     }
-    fn set_tangent(
-        &mut self,
-        ts: Option<bevy_mikktspace::TangentSpace>,
-        face: usize,
-        vert: usize,
-    ) {
+    fn set_tangent(&mut self, ts: Option<bevy_mikktspace::TangentSpace>, face: usize, vert: usize) {
         self.corners[face * 3 + vert] = ts.map(|t| t.tangent_encoded());
     }
 }
@@ -305,7 +300,11 @@ mod tests {
         // The quad's first triangle edges run along +Z and the diagonal, not along +u: the
         // tutorial's construction gives a tangent that is not the UV direction.
         let m = with(Mesh::quad(), TangentMethod::Edge);
-        assert!(m.tangents.unwrap().iter().any(|t| (t.truncate() - Vec3::X).length() > 0.1));
+        assert!(m
+            .tangents
+            .unwrap()
+            .iter()
+            .any(|t| (t.truncate() - Vec3::X).length() > 0.1));
     }
 
     #[test]
@@ -374,9 +373,17 @@ mod tests {
 
     fn well_formed(p: &[Vec3; 3], uv: &[Vec2; 3]) -> bool {
         let area = (p[1] - p[0]).cross(p[2] - p[0]).length();
-        let e = [(p[1] - p[0]).length(), (p[2] - p[0]).length(), (p[2] - p[1]).length()];
+        let e = [
+            (p[1] - p[0]).length(),
+            (p[2] - p[0]).length(),
+            (p[2] - p[1]).length(),
+        ];
         let uva = uv_area_sign(uv[0], uv[1], uv[2]).abs();
-        let uvl = [(uv[1] - uv[0]).length(), (uv[2] - uv[0]).length(), (uv[2] - uv[1]).length()];
+        let uvl = [
+            (uv[1] - uv[0]).length(),
+            (uv[2] - uv[0]).length(),
+            (uv[2] - uv[1]).length(),
+        ];
         // Not nearly degenerate in space or UV (sin of the smallest angle bounded away from 0).
         area > 0.05 * e.iter().cloned().fold(0.0, f32::max).powi(2)
             && uva > 0.05 * uvl.iter().cloned().fold(0.0, f32::max).powi(2)

@@ -1,1 +1,18 @@
+//! `relief-render`: the wgpu renderer of relief.
+//!
+//! One render path, [`Renderer::render`]`(encoder, target view, scene)`, is used by the CLI, the
+//! viewer and the tests alike. The surface shader is `mesh.wgsl`, next to this crate's Rust.
 
+pub mod error;
+pub mod gpu;
+pub mod offscreen;
+pub mod renderer;
+pub mod resources;
+pub mod scene;
+
+pub use error::{RenderError, Result};
+pub use gpu::{Backend, Gpu};
+pub use offscreen::{read_texture, Offscreen, OFFSCREEN_FORMAT};
+pub use renderer::{Globals, Renderer, MAX_LIGHTS, MESH_WGSL};
+pub use resources::{GpuMaterial, GpuMesh, Vertex};
+pub use scene::{Camera, DebugView, Light, ParseError, Scene, Shading, Technique};

@@ -1,1 +1,127 @@
-fn main(){}
+//! `relief`: render normal- and parallax-mapped surfaces headless to PNG.
+
+mod args;
+
+use anyhow::{Context, Result};
+use args::{check_output_is_not_input, SceneArgs, Size};
+use clap::{Parser, Subcommand};
+use relief_render::{Gpu, GpuMaterial, GpuMesh, Offscreen, Scene};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+#[derive(Parser, Debug)]
+#[command(
+    name = "relief",
+    version,
+    about = "Normal mapping and parallax mapping renderer",
+    long_about = "Normal mapping and parallax mapping renderer.\n\nWith no textures given, the \
+                  built-in bricks material is used. Bad input exits with code 2."
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Render a scene headless to a PNG (default: the built-in bricks on a quad -> relief.png)
+    Render(RenderArgs),
+}
+
+#[derive(clap::Args, Debug)]
+struct RenderArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    /// Output image size
+    #[arg(long, default_value = "1280x720", value_name = "WxH")]
+    size: Size,
+    /// Multisample anti-aliasing: 1 or 4
+    #[arg(long, default_value = "4", value_parser = parse_msaa, value_name = "1|4")]
+    msaa: u32,
+    /// Output PNG (written to a temp file, then renamed)
+    #[arg(short, long, default_value = "relief.png", value_name = "PATH")]
+    output: PathBuf,
+    /// Print the adapter, backend and timings
+    #[arg(short, long)]
+    verbose: bool,
+}
+
+fn parse_msaa(s: &str) -> Result<u32, String> {
+    match s {
+        "1" => Ok(1),
+        "4" => Ok(4),
+        _ => Err(format!("msaa `{s}` is not 1 or 4")),
+    }
+}
+
+fn render(a: &RenderArgs) -> Result<()> {
+    check_output_is_not_input(&a.output, &a.scene.input_paths())?;
+    if a.output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        != Some("png".into())
+    {
+        anyhow::bail!("output {} must end in .png", a.output.display());
+    }
+    let t0 = Instant::now();
+    let cpu = a.scene.build()?;
+    let t_load = t0.elapsed();
+    let gpu = Gpu::new(a.scene.backend)?;
+    if a.verbose {
+        eprintln!("{}", gpu.describe());
+    }
+    let mesh = GpuMesh::new(&gpu, &cpu.mesh, &cpu.mesh_name)?;
+    let material = GpuMaterial::new(&gpu, &cpu.material)?;
+    let mut target = Offscreen::new(&gpu, a.size.0, a.size.1, a.msaa)?;
+    let scene = Scene {
+        mesh: &mesh,
+        material: &material,
+        model: cpu.model,
+        camera: cpu.camera,
+        lights: &cpu.lights,
+        shading: cpu.shading,
+        clear: [0.02, 0.02, 0.025, 1.0],
+    };
+    let t1 = Instant::now();
+    let pixels = target.render(&gpu, &scene)?;
+    let t_render = t1.elapsed();
+    relief_core::image_io::save_png_rgba8(&a.output, a.size.0, a.size.1, &pixels)
+        .with_context(|| format!("writing {}", a.output.display()))?;
+    if a.verbose {
+        eprintln!(
+            "scene built in {:.1} ms, rendered and read back in {:.1} ms ({} {}, {} triangles)",
+            t_load.as_secs_f64() * 1e3,
+            t_render.as_secs_f64() * 1e3,
+            cpu.mesh_name,
+            cpu.shading.technique,
+            cpu.mesh.triangle_count()
+        );
+    }
+    println!(
+        "wrote {} ({}x{}, {} on {}, {})",
+        a.output.display(),
+        a.size.0,
+        a.size.1,
+        cpu.shading.technique,
+        cpu.mesh_name,
+        cpu.material.name
+    );
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Render(a) => render(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            // One line: the chain of causes joined by ": ".
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,29 @@
+//! Errors of the render crate; each names the thing that is wrong.
+
+#[derive(Debug, thiserror::Error)]
+pub enum RenderError {
+    #[error(
+        "no usable GPU adapter for backend {backend}{detail}; install a GPU driver, or Mesa's \
+         software Vulkan driver (lavapipe) with `apt-get install mesa-vulkan-drivers`"
+    )]
+    NoAdapter { backend: String, detail: String },
+    #[error("cannot open the GPU device ({0})")]
+    Device(String),
+    #[error("{what}: {width}×{height} exceeds this device's texture limit of {max}×{max}")]
+    TextureTooLarge {
+        what: String,
+        width: u32,
+        height: u32,
+        max: u32,
+    },
+    #[error("render size {width}×{height} is invalid (each side must be 1..={max})")]
+    BadSize { width: u32, height: u32, max: u32 },
+    #[error("mesh `{what}` has no tangents; generate them first (relief_core::tangent::generate)")]
+    NoTangents { what: String },
+    #[error(transparent)]
+    Core(#[from] relief_core::CoreError),
+    #[error("GPU readback failed: {0}")]
+    Readback(String),
+}
+
+pub type Result<T, E = RenderError> = std::result::Result<T, E>;

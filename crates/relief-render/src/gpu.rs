@@ -1,0 +1,156 @@
+//! Adapter and device selection.
+
+use crate::error::{RenderError, Result};
+use crate::scene::ParseError;
+use std::fmt;
+use std::str::FromStr;
+
+/// Which wgpu backend to use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Backend {
+    /// Whatever wgpu prefers on this machine (Vulkan, Metal or DX12 first, GL last).
+    #[default]
+    Auto,
+    Vulkan,
+    /// OpenGL core profile (or GLES) through wgpu's GL backend: the API of the tutorial.
+    Gl,
+    Metal,
+    Dx12,
+}
+
+impl Backend {
+    pub const ALL: &'static [Backend] = &[
+        Backend::Auto,
+        Backend::Vulkan,
+        Backend::Gl,
+        Backend::Metal,
+        Backend::Dx12,
+    ];
+    pub fn name(self) -> &'static str {
+        match self {
+            Backend::Auto => "auto",
+            Backend::Vulkan => "vulkan",
+            Backend::Gl => "gl",
+            Backend::Metal => "metal",
+            Backend::Dx12 => "dx12",
+        }
+    }
+    pub fn backends(self) -> wgpu::Backends {
+        match self {
+            Backend::Auto => wgpu::Backends::all(),
+            Backend::Vulkan => wgpu::Backends::VULKAN,
+            Backend::Gl => wgpu::Backends::GL,
+            Backend::Metal => wgpu::Backends::METAL,
+            Backend::Dx12 => wgpu::Backends::DX12,
+        }
+    }
+}
+
+impl fmt::Display for Backend {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl FromStr for Backend {
+    type Err = ParseError;
+    fn from_str(s: &str) -> Result<Self, ParseError> {
+        let lower = s.to_ascii_lowercase();
+        let lower = if lower == "opengl" {
+            "gl".into()
+        } else {
+            lower
+        };
+        Backend::ALL
+            .iter()
+            .copied()
+            .find(|b| b.name() == lower)
+            .ok_or_else(|| ParseError {
+                what: "backend",
+                got: s.into(),
+                expected: "auto, vulkan, gl, metal, dx12".into(),
+            })
+    }
+}
+
+/// An opened device: everything the renderer needs from wgpu.
+pub struct Gpu {
+    pub instance: wgpu::Instance,
+    pub adapter: wgpu::Adapter,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+}
+
+impl Gpu {
+    /// Opens a headless device on `backend`.
+    ///
+    /// `auto` tries the native APIs (Vulkan, Metal, DX12) first and GL only when none has an
+    /// adapter: probing GL opens EGL/Wayland connections that print noise on headless machines.
+    pub fn new(backend: Backend) -> Result<Gpu> {
+        let instance = |backends| {
+            let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+            desc.backends = backends;
+            wgpu::Instance::new(desc)
+        };
+        if backend == Backend::Auto {
+            if let Ok(gpu) = Self::with_instance(instance(wgpu::Backends::PRIMARY), backend, None) {
+                return Ok(gpu);
+            }
+            return Self::with_instance(instance(wgpu::Backends::GL), backend, None);
+        }
+        Self::with_instance(instance(backend.backends()), backend, None)
+    }
+
+    /// Opens a device that can present to `surface` (the viewer).
+    pub fn with_instance(
+        instance: wgpu::Instance,
+        backend: Backend,
+        surface: Option<&wgpu::Surface<'_>>,
+    ) -> Result<Gpu> {
+        let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+            power_preference: wgpu::PowerPreference::HighPerformance,
+            force_fallback_adapter: false,
+            compatible_surface: surface,
+            apply_limit_buckets: false,
+        }))
+        .map_err(|e| RenderError::NoAdapter {
+            backend: backend.name().into(),
+            detail: format!(" ({e})"),
+        })?;
+        // Timestamp queries are optional: `relief bench` uses them where the adapter has them.
+        let wanted = wgpu::Features::TIMESTAMP_QUERY;
+        let required_features = adapter.features() & wanted;
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("relief"),
+            required_features,
+            required_limits: adapter.limits(),
+            experimental_features: wgpu::ExperimentalFeatures::disabled(),
+            memory_hints: wgpu::MemoryHints::Performance,
+            trace: wgpu::Trace::Off,
+        }))
+        .map_err(|e| RenderError::Device(e.to_string()))?;
+        Ok(Gpu {
+            instance,
+            adapter,
+            device,
+            queue,
+        })
+    }
+
+    /// One line describing the adapter, for `-v`.
+    pub fn describe(&self) -> String {
+        let i = self.adapter.get_info();
+        format!(
+            "adapter: {} ({:?}, backend {:?}, driver {} {})",
+            i.name, i.device_type, i.backend, i.driver, i.driver_info
+        )
+    }
+
+    pub fn backend(&self) -> wgpu::Backend {
+        self.adapter.get_info().backend
+    }
+
+    pub fn max_texture_size(&self) -> u32 {
+        self.device.limits().max_texture_dimension_2d
+    }
+}

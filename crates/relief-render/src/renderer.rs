@@ -1,0 +1,345 @@
+//! The one render path: `Renderer::render(encoder, target view, scene)`, shared by the CLI, the
+//! viewer and the tests.
+
+use crate::resources::Vertex;
+use crate::scene::Scene;
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat3, Mat4, Vec4};
+use wgpu::util::DeviceExt;
+
+/// The most point lights a frame uses (the shader's `MAX_LIGHTS`).
+pub const MAX_LIGHTS: usize = 8;
+
+/// The WGSL source of the surface shader.
+pub const MESH_WGSL: &str = include_str!("mesh.wgsl");
+
+/// Depth buffer format.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct GpuLight {
+    pub position: [f32; 4],
+    pub color: [f32; 4],
+}
+
+/// Mirrors `Globals` in mesh.wgsl (a test checks size and offsets against naga's reflection).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct Globals {
+    pub model_view: [[f32; 4]; 4],
+    pub clip_from_model: [[f32; 4]; 4],
+    pub normal_matrix: [[f32; 4]; 4],
+    pub lights: [GpuLight; MAX_LIGHTS],
+    pub ambient: [f32; 4],
+    pub params: [f32; 4],
+    pub technique: u32,
+    pub debug_view: u32,
+    pub light_count: u32,
+    pub flags: u32,
+    pub layers_min: u32,
+    pub layers_max: u32,
+    pub refine_steps: u32,
+    pub _pad: u32,
+}
+const _: () = assert!(std::mem::size_of::<Globals>() == 512);
+
+pub const FLAG_OFFSET_LIMIT: u32 = 1;
+
+impl Globals {
+    /// Computes the uniforms of `scene` drawn at `aspect` (width / height).
+    pub fn new(scene: &Scene, aspect: f32) -> Globals {
+        let view = scene.camera.view();
+        let mv = view * scene.model;
+        let proj = scene.camera.projection(aspect);
+        let mv3 = Mat3::from_mat4(mv);
+        // The inverse transpose keeps normals perpendicular to surfaces under non-uniform scale;
+        // the tutorial's plain MV3x3 is only right for rotations and uniform scale.
+        let normal = Mat4::from_mat3(mv3.inverse().transpose());
+        let det_sign = if mv3.determinant() < 0.0 { -1.0 } else { 1.0 };
+        let mut lights = [GpuLight::zeroed(); MAX_LIGHTS];
+        for (g, l) in lights.iter_mut().zip(scene.lights.iter()) {
+            g.position = (view * l.position.extend(1.0)).to_array();
+            g.color = l.color.extend(l.intensity).to_array();
+        }
+        let s = &scene.shading;
+        Globals {
+            model_view: mv.to_cols_array_2d(),
+            clip_from_model: (proj * mv).to_cols_array_2d(),
+            normal_matrix: normal.to_cols_array_2d(),
+            lights,
+            ambient: Vec4::from((s.ambient, 0.0)).to_array(),
+            params: [s.height_scale.max(0.0), s.shininess, s.specular, det_sign],
+            technique: s.technique.shader_id(),
+            debug_view: s.debug.shader_id(),
+            light_count: scene.lights.len().min(MAX_LIGHTS) as u32,
+            flags: if s.offset_limit { FLAG_OFFSET_LIMIT } else { 0 },
+            layers_min: s.layers.0.clamp(1, 256),
+            layers_max: s.layers.1.clamp(s.layers.0.clamp(1, 256), 256),
+            refine_steps: s.refine.min(32),
+            _pad: 0,
+        }
+    }
+}
+
+struct Attachments {
+    size: (u32, u32),
+    msaa: Option<wgpu::TextureView>,
+    depth: wgpu::TextureView,
+}
+
+/// A pipeline for one target format and sample count, plus the attachments it draws into.
+pub struct Renderer {
+    device: wgpu::Device,
+    pipeline: wgpu::RenderPipeline,
+    globals_layout: wgpu::BindGroupLayout,
+    material_layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
+    format: wgpu::TextureFormat,
+    samples: u32,
+    attachments: Option<Attachments>,
+}
+
+impl Renderer {
+    /// `format` is the final target's format (sRGB for correct output); `samples` is 1 or 4.
+    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat, samples: u32) -> Renderer {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("mesh.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(MESH_WGSL.into()),
+        });
+        let globals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("relief globals"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<Globals>() as u64),
+                },
+                count: None,
+            }],
+        });
+        let tex = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        };
+        let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("relief material"),
+            entries: &[
+                tex(0),
+                tex(1),
+                tex(2),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("relief"),
+            bind_group_layouts: &[Some(&globals_layout), Some(&material_layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("relief surface"),
+            layout: Some(&layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(Vertex::layout())],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                front_face: wgpu::FrontFace::Ccw,
+                // Not culled: a single quad must be visible from both sides (the shader flips the
+                // normal of back faces).
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: wgpu::MultisampleState {
+                count: samples,
+                mask: !0,
+                alpha_to_coverage_enabled: false,
+            },
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("relief material"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            address_mode_w: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            anisotropy_clamp: 8,
+            ..Default::default()
+        });
+        Renderer {
+            device: device.clone(),
+            pipeline,
+            globals_layout,
+            material_layout,
+            sampler,
+            format,
+            samples,
+            attachments: None,
+        }
+    }
+
+    pub fn format(&self) -> wgpu::TextureFormat {
+        self.format
+    }
+
+    pub fn samples(&self) -> u32 {
+        self.samples
+    }
+
+    fn attachments(&mut self, size: (u32, u32)) -> &Attachments {
+        if self.attachments.as_ref().map(|a| a.size) != Some(size) {
+            let make = |label, format, samples| {
+                self.device
+                    .create_texture(&wgpu::TextureDescriptor {
+                        label: Some(label),
+                        size: wgpu::Extent3d {
+                            width: size.0,
+                            height: size.1,
+                            depth_or_array_layers: 1,
+                        },
+                        mip_level_count: 1,
+                        sample_count: samples,
+                        dimension: wgpu::TextureDimension::D2,
+                        format,
+                        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+                        view_formats: &[],
+                    })
+                    .create_view(&Default::default())
+            };
+            let msaa =
+                (self.samples > 1).then(|| make("relief msaa colour", self.format, self.samples));
+            let depth = make("relief depth", DEPTH_FORMAT, self.samples);
+            self.attachments = Some(Attachments { size, msaa, depth });
+        }
+        self.attachments.as_ref().unwrap()
+    }
+
+    /// Records the drawing of `scene` into `target` (a view of a texture of this renderer's
+    /// format), clearing it first. Uniforms live in a buffer created for this call, so several
+    /// calls may be recorded before one submit.
+    pub fn render(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        scene: &Scene,
+    ) {
+        let tex = target.texture();
+        let size = (tex.width(), tex.height());
+        let globals = Globals::new(scene, size.0 as f32 / size.1.max(1) as f32);
+        let buffer = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("relief globals"),
+                contents: bytemuck::bytes_of(&globals),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+        let globals_bg = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("relief globals"),
+            layout: &self.globals_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: buffer.as_entire_binding(),
+            }],
+        });
+        let m = scene.material;
+        let material_bg = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("relief material"),
+            layout: &self.material_layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&m.albedo),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&m.normal),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::TextureView(&m.height),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::Sampler(&self.sampler),
+                },
+            ],
+        });
+        let pipeline = self.pipeline.clone();
+        let att = self.attachments(size);
+        let (view, resolve_target) = match &att.msaa {
+            Some(msaa) => (msaa, Some(target)),
+            None => (target, None),
+        };
+        let c = scene.clear;
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("relief surface"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: c[0],
+                        g: c[1],
+                        b: c[2],
+                        a: c[3],
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &att.depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &globals_bg, &[]);
+        pass.set_bind_group(1, &material_bg, &[]);
+        pass.set_vertex_buffer(0, scene.mesh.vertices.slice(..));
+        pass.set_index_buffer(scene.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+        pass.draw_indexed(0..scene.mesh.index_count, 0, 0..1);
+    }
+}

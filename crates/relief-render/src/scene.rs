@@ -1,0 +1,200 @@
+//! What a frame shows: the technique, debug view, camera, lights and shading parameters.
+
+use glam::{Mat4, Vec3};
+use std::fmt;
+use std::str::FromStr;
+
+use crate::resources::{GpuMaterial, GpuMesh};
+
+/// Error for a command-line spelling that names nothing; lists what is accepted.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown {what} `{got}` (expected one of: {expected})")]
+pub struct ParseError {
+    pub what: &'static str,
+    pub got: String,
+    pub expected: String,
+}
+
+macro_rules! named_enum {
+    ($(#[$m:meta])* $name:ident, $what:literal, { $($(#[$vm:meta])* $v:ident = $s:literal),+ $(,)? }) => {
+        $(#[$m])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        pub enum $name { $($(#[$vm])* $v),+ }
+
+        impl $name {
+            pub const ALL: &'static [$name] = &[$($name::$v),+];
+            /// The spelling used on the command line and in the viewer.
+            pub fn name(self) -> &'static str {
+                match self { $($name::$v => $s),+ }
+            }
+        }
+        impl fmt::Display for $name {
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result { f.write_str(self.name()) }
+        }
+        impl FromStr for $name {
+            type Err = ParseError;
+            fn from_str(s: &str) -> Result<Self, ParseError> {
+                let lower = s.to_ascii_lowercase();
+                $name::ALL.iter().copied().find(|v| v.name() == lower).ok_or_else(|| ParseError {
+                    what: $what,
+                    got: s.to_string(),
+                    expected: $name::ALL.iter().map(|v| v.name()).collect::<Vec<_>>().join(", "),
+                })
+            }
+        }
+    };
+}
+
+named_enum!(
+    /// How the surface is shaded. The numeric order is the shader's (`TECH_*` in mesh.wgsl).
+    Technique, "technique", {
+        /// The vertex normal only: the "before" picture.
+        Flat = "flat",
+        /// Tangent-space normal mapping.
+        Normal = "normal",
+        /// The tutorial's parallax: one offset along the eye vector by the height at the pixel.
+        Parallax = "parallax",
+        /// Steep parallax: a linear march through depth layers (stair-steps by design).
+        Steep = "steep",
+        /// Parallax occlusion mapping: the march plus linear interpolation of the last step.
+        Pom = "pom",
+        /// Relief mapping: the march plus binary-search refinement.
+        Relief = "relief",
+    }
+);
+
+named_enum!(
+    /// A debug visualisation replacing the lit colour.
+    DebugView, "debug view", {
+        None = "none",
+        /// The shading normal in view space, encoded `n * 0.5 + 0.5`.
+        Normals = "normals",
+        /// The tangent `T` in view space.
+        Tangents = "tangents",
+        /// The bitangent `B = w · cross(N, T)` in view space.
+        Bitangents = "bitangents",
+        /// `fract(uv)` as red/green, after parallax.
+        Uv = "uv",
+        /// The height map at the (traced) texture coordinate.
+        Height = "height",
+        /// Height samples per pixel: blue 0, green 32, red 64 or more.
+        Steps = "steps",
+    }
+);
+
+impl Technique {
+    pub fn shader_id(self) -> u32 {
+        self as u32
+    }
+    /// Whether this technique reads the height map.
+    pub fn uses_height(self) -> bool {
+        self as u32 >= Technique::Parallax as u32
+    }
+}
+
+impl DebugView {
+    pub fn shader_id(self) -> u32 {
+        self as u32
+    }
+}
+
+/// A point light in world space.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Light {
+    pub position: Vec3,
+    /// Linear RGB.
+    pub color: Vec3,
+    /// Scales the colour; the light falls off as `intensity / (1 + d²)`.
+    pub intensity: f32,
+}
+
+impl Light {
+    pub const DEFAULT_INTENSITY: f32 = 2.0;
+}
+
+/// A perspective camera (right-handed, Y up, depth 0..1 as wgpu wants).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    pub eye: Vec3,
+    pub target: Vec3,
+    /// Vertical field of view in degrees.
+    pub fov_y_deg: f32,
+    pub near: f32,
+    pub far: f32,
+}
+
+impl Camera {
+    pub fn new(eye: Vec3, target: Vec3, fov_y_deg: f32) -> Camera {
+        let d = (eye - target).length().max(1e-3);
+        Camera {
+            eye,
+            target,
+            fov_y_deg,
+            near: d * 0.01,
+            far: d * 100.0,
+        }
+    }
+
+    /// The world → view matrix. The up vector is +Y unless the view looks straight along Y.
+    pub fn view(&self) -> Mat4 {
+        let fwd = (self.target - self.eye).normalize_or_zero();
+        let up = if fwd.cross(Vec3::Y).length_squared() < 1e-6 {
+            Vec3::NEG_Z
+        } else {
+            Vec3::Y
+        };
+        Mat4::look_at_rh(self.eye, self.target, up)
+    }
+
+    pub fn projection(&self, aspect: f32) -> Mat4 {
+        Mat4::perspective_rh(self.fov_y_deg.to_radians(), aspect, self.near, self.far)
+    }
+}
+
+/// Shading parameters shared by every technique.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shading {
+    pub technique: Technique,
+    pub debug: DebugView,
+    /// Depth of the height field in texture-coordinate units.
+    pub height_scale: f32,
+    /// Parallax offset limiting (Welsh 2004) for the single-step `parallax` technique.
+    pub offset_limit: bool,
+    /// Layer counts for the marching techniques: `min` facing the viewer, `max` at grazing angles.
+    pub layers: (u32, u32),
+    /// Binary-search steps of `relief`.
+    pub refine: u32,
+    pub ambient: Vec3,
+    pub shininess: f32,
+    pub specular: f32,
+}
+
+impl Default for Shading {
+    fn default() -> Self {
+        Shading {
+            technique: Technique::Normal,
+            debug: DebugView::None,
+            height_scale: relief_core::material::DEFAULT_HEIGHT_SCALE,
+            offset_limit: false,
+            layers: (8, 32),
+            refine: 5,
+            ambient: Vec3::splat(0.06),
+            shininess: 48.0,
+            specular: 0.5,
+        }
+    }
+}
+
+/// Everything one `render` call draws.
+pub struct Scene<'a> {
+    pub mesh: &'a GpuMesh,
+    pub material: &'a GpuMaterial,
+    /// Model → world.
+    pub model: Mat4,
+    pub camera: Camera,
+    /// At most [`crate::MAX_LIGHTS`] are used.
+    pub lights: &'a [Light],
+    pub shading: Shading,
+    /// Linear RGBA background.
+    pub clear: [f64; 4],
+}

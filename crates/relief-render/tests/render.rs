@@ -1,0 +1,305 @@
+//! Rendering tests against analytic expectations and invariances (Vulkan; lavapipe in CI).
+
+mod common;
+
+use common::{Image, TestScene};
+use glam::{Mat4, Quat, Vec3};
+use relief_core::material::{linear_to_srgb, srgb_to_linear};
+use relief_core::{tangent, Material, Mesh, TangentMethod};
+use relief_render::{Backend, Camera, Gpu, Light, Technique};
+
+#[test]
+fn renders_something_lit_on_a_dark_background() {
+    let img = TestScene::new(Mesh::quad(), Material::bricks(256)).render();
+    // Corner: background (cleared to black). Centre: the lit surface.
+    assert_eq!(&img.px(0, 0)[..3], &[0, 0, 0]);
+    let c = img.mean_in(70, 50, 90, 70);
+    assert!(c > 30.0, "centre is too dark: {c}");
+}
+
+#[test]
+fn flat_normal_map_renders_like_flat() {
+    // A flat map (0, 0, 1) must reproduce vertex-normal lighting exactly, on a curved mesh whose
+    // interpolated frames are not orthonormal, with specular.
+    for mesh in [Mesh::sphere(32, 16), Mesh::torus(1.0, 0.4, 48, 24)] {
+        let mut s = TestScene::new(mesh, Material::constant([200, 160, 120, 255], Vec3::Z));
+        s.camera = Camera::new(Vec3::new(0.5, 1.6, 3.0), Vec3::ZERO, 45.0);
+        s.lights[0].position = Vec3::new(1.5, 2.0, 2.0);
+        s.lights[0].intensity = 8.0;
+        s.shading.technique = Technique::Flat;
+        let flat = s.render();
+        s.shading.technique = Technique::Normal;
+        let normal = s.render();
+        let (max, mean) = flat.diff(&normal);
+        assert!(max <= 1 && mean < 0.01, "max {max}, mean {mean}");
+        assert!(flat.mean_in(60, 30, 100, 66) > 20.0, "the mesh is not lit");
+    }
+}
+
+/// Blinn-Phong exactly as the shader evaluates it, for one light, on the CPU.
+fn blinn_phong(
+    albedo_srgb: [u8; 3],
+    n: Vec3,
+    p: Vec3,
+    eye: Vec3,
+    light: &Light,
+    ambient: Vec3,
+    shininess: f32,
+    ks: f32,
+) -> [f32; 3] {
+    let albedo = Vec3::from_array(albedo_srgb.map(|c| srgb_to_linear(c as f32 / 255.0)));
+    let to_l = light.position - p;
+    let l = to_l.normalize();
+    let v = (eye - p).normalize();
+    let h = (l + v).normalize();
+    let diffuse = n.dot(l).max(0.0);
+    let spec = if diffuse > 0.0 {
+        n.dot(h).max(0.0).powf(shininess)
+    } else {
+        0.0
+    };
+    let att = light.intensity / (1.0 + to_l.length_squared());
+    let c = ambient * albedo + light.color * att * (albedo * diffuse + ks * spec);
+    c.to_array()
+        .map(|x| linear_to_srgb(x.clamp(0.0, 1.0)) * 255.0)
+}
+
+#[test]
+fn tilted_normal_map_gives_the_blinn_phong_value_at_the_centre() {
+    let albedo = [180u8, 140, 90];
+    for (tilt, light_pos) in [
+        (Vec3::new(0.35, 0.2, 0.9), Vec3::new(0.8, 1.2, -0.3)),
+        (Vec3::new(-0.5, -0.3, 0.8), Vec3::new(-0.4, 0.9, 0.9)),
+        (Vec3::new(0.0, 0.6, 0.8), Vec3::new(0.1, 1.5, 1.0)),
+    ] {
+        let tilt = tilt.normalize();
+        let mut s = TestScene::new(
+            Mesh::quad(),
+            Material::constant([albedo[0], albedo[1], albedo[2], 255], tilt),
+        );
+        let eye = Vec3::new(0.3, 1.4, 1.1);
+        // Odd size: the centre pixel's centre is exactly on the view axis, which hits the origin.
+        s.size = (101, 101);
+        s.camera = Camera::new(eye, Vec3::ZERO, 40.0);
+        s.lights[0].position = light_pos;
+        s.shading.technique = Technique::Normal;
+        let img = s.render();
+        // The texture stores the tilt as 8-bit signed normalised values: use them, as the GPU does.
+        let m = (tilt * 127.0).round() / 127.0;
+        // Quad frame: T = +X (u), B = -Z (image up), N = +Y.
+        let n = (Vec3::X * m.x + Vec3::NEG_Z * m.y + Vec3::Y * m.z).normalize();
+        let sh = s.shading;
+        let want = blinn_phong(
+            albedo,
+            n,
+            Vec3::ZERO,
+            eye,
+            &s.lights[0],
+            sh.ambient,
+            sh.shininess,
+            sh.specular,
+        );
+        let got = img.px(50, 50);
+        for c in 0..3 {
+            assert!(
+                (got[c] as f32 - want[c]).abs() <= 2.0,
+                "tilt {tilt}: channel {c}: got {got:?}, want {want:?}"
+            );
+        }
+        // And the tilt matters: the flat-normal value is different.
+        let flat = blinn_phong(
+            albedo,
+            Vec3::Y,
+            Vec3::ZERO,
+            eye,
+            &s.lights[0],
+            sh.ambient,
+            sh.shininess,
+            sh.specular,
+        );
+        assert!((0..3).any(|c| (flat[c] - want[c]).abs() > 6.0));
+    }
+}
+
+#[test]
+fn rotating_mesh_camera_and_light_together_changes_nothing() {
+    let mut s = TestScene::new(Mesh::sphere(32, 16), Material::bricks(256));
+    s.camera = Camera::new(Vec3::new(0.4, 1.5, 2.8), Vec3::ZERO, 45.0);
+    s.lights[0].position = Vec3::new(1.2, 1.0, 1.6);
+    s.lights[0].intensity = 6.0;
+    s.shading.technique = Technique::Pom;
+    let before = s.render();
+    // About the world up axis, so the camera's up vector (+Y) is unchanged.
+    let r = Quat::from_rotation_y(0.83);
+    s.model = Mat4::from_quat(r);
+    s.camera = Camera::new(r * s.camera.eye, r * s.camera.target, 45.0);
+    s.lights[0].position = r * s.lights[0].position;
+    let after = s.render();
+    let (max, mean) = before.diff(&after);
+    assert!(max <= 3 && mean < 0.05, "max {max}, mean {mean}");
+    // Rotating only the mesh does change the picture (so the test can fail).
+    s.camera = Camera::new(Vec3::new(0.4, 1.5, 2.8), Vec3::ZERO, 45.0);
+    s.lights[0].position = Vec3::new(1.2, 1.0, 1.6);
+    let (_, mean) = before.diff(&s.render());
+    assert!(mean > 1.0, "mean {mean}");
+}
+
+#[test]
+fn non_uniform_scale_keeps_normals_perpendicular() {
+    // A sphere squashed to an ellipsoid, flat map: `normal` must still equal `flat`, and both must
+    // match the analytic ellipsoid normal at the silhouette-free centre (checked by symmetry of
+    // the lighting: a light straight above the top lights it like a plane facing up).
+    let mut s = TestScene::new(
+        Mesh::sphere(48, 24),
+        Material::constant([200, 200, 200, 255], Vec3::Z),
+    );
+    s.model = Mat4::from_scale(Vec3::new(1.0, 0.3, 1.0));
+    s.size = (101, 101);
+    s.camera = Camera::new(Vec3::new(0.0, 3.0, 0.001), Vec3::ZERO, 30.0);
+    s.lights[0].position = Vec3::new(0.0, 1.3, 0.0);
+    s.shading.technique = Technique::Flat;
+    let img = s.render();
+    // At the top of the ellipsoid the normal is +Y; with the light 1 unit above, the value is the
+    // Blinn-Phong of a plane facing it.
+    let want = blinn_phong(
+        [200, 200, 200],
+        Vec3::Y,
+        Vec3::new(0.0, 0.3, 0.0),
+        s.camera.eye,
+        &s.lights[0],
+        s.shading.ambient,
+        s.shading.shininess,
+        s.shading.specular,
+    );
+    let got = img.px(50, 50);
+    assert!(
+        (got[0] as f32 - want[0]).abs() <= 3.0,
+        "got {got:?} want {want:?}"
+    );
+    // Off-centre the ellipsoid's normal tilts much less than the sphere's would with the tutorial's
+    // MV3x3: the lit disc is wider than for the unsquashed sphere seen the same way.
+    let ring = img.px(50, 70)[0];
+    let mut unsquashed = s.clone();
+    unsquashed.model = Mat4::IDENTITY;
+    unsquashed.camera = Camera::new(Vec3::new(0.0, 3.7, 0.001), Vec3::ZERO, 30.0);
+    unsquashed.lights[0].position = Vec3::new(0.0, 2.0, 0.0);
+    let ring_sphere = unsquashed.render().px(50, 70)[0];
+    assert!(ring > ring_sphere, "{ring} vs {ring_sphere}");
+}
+
+fn mirror_scene(method: TangentMethod) -> Image {
+    let mut mesh = Mesh::grid(2, 1, 1.0);
+    mesh.mirror_uvs_right_half();
+    tangent::generate(&mut mesh, method);
+    // A map tilted along both texture axes: on the mirrored half, +u runs to -x, so the tilt must
+    // mirror with it; only a frame that follows the UVs (w = -1 there) gets this right.
+    let mut s = TestScene::new(
+        mesh,
+        Material::constant([190, 190, 190, 255], Vec3::new(0.45, 0.35, 0.82)),
+    );
+    s.size = (128, 96);
+    // Camera and light on the mirror plane x = 0: the correct picture is left-right symmetric.
+    s.camera = Camera::new(Vec3::new(0.0, 1.6, 1.6), Vec3::ZERO, 50.0);
+    s.lights[0].position = Vec3::new(0.0, 0.7, 0.3);
+    s.shading.technique = Technique::Normal;
+    s.render()
+}
+
+#[test]
+fn mirror_seam_is_symmetric_with_mikktspace_and_broken_with_edge() {
+    // (uv-gradient is not tested here: it does not split the seam's shared vertices, so their
+    // tangents average to nothing; MikkTSpace splits them, which is why it is the default.)
+    {
+        let method = TangentMethod::MikkTSpace;
+        let img = mirror_scene(method);
+        let (max, mean) = img.diff(&img.flipped_x());
+        assert!(mean < 0.2 && max <= 4, "{method:?}: max {max}, mean {mean}");
+        // Continuity across the seam: the two columns touching it agree.
+        for y in [40, 55, 70] {
+            let (l, r) = (img.px(63, y), img.px(64, y));
+            assert!(
+                l[0].abs_diff(r[0]) <= 3,
+                "{method:?} row {y}: {l:?} | {r:?}"
+            );
+        }
+        assert!(img.mean_in(20, 40, 108, 80) > 20.0);
+    }
+    let img = mirror_scene(TangentMethod::Edge);
+    let (_, mean) = img.diff(&img.flipped_x());
+    assert!(
+        mean > 5.0,
+        "edge tangents should visibly break the mirror: mean {mean}"
+    );
+}
+
+#[test]
+fn gl_and_vulkan_agree() {
+    let gl =
+        Gpu::new(Backend::Gl).expect("the GL backend (llvmpipe through EGL) must be available");
+    let mut s = TestScene::new(Mesh::quad(), Material::bricks(256));
+    s.size = (192, 108);
+    for t in [Technique::Normal, Technique::Relief] {
+        s.shading.technique = t;
+        let vk = s.render();
+        let g = s.render_on(&gl);
+        let flip = g.flip_mean(&vk);
+        let (_, mean) = g.diff(&vk);
+        assert!(
+            flip < 0.02 && mean < 1.0,
+            "{t}: flip {flip}, mean abs {mean}"
+        );
+    }
+}
+
+#[test]
+fn grazing_angles_and_zero_height_have_no_holes_or_nans() {
+    const MAGENTA: [u8; 3] = [255, 0, 255];
+    for (eye, scale, material) in [
+        // 89° from the normal.
+        (
+            Vec3::new(0.0, 1.8 * 0.01745, 1.8),
+            0.05,
+            Material::bricks(256),
+        ),
+        (Vec3::new(0.0, 1.25, 1.8), 0.0, Material::bricks(256)),
+        (
+            Vec3::new(0.0, 0.3, 1.8),
+            0.1,
+            Material::constant([128, 128, 128, 255], Vec3::Z),
+        ),
+    ] {
+        let mut s = TestScene::new(Mesh::quad(), material);
+        s.camera = Camera::new(eye, Vec3::ZERO, 45.0);
+        s.clear = [1.0, 0.0, 1.0, 1.0];
+        s.shading.height_scale = scale;
+        s.shading.technique = Technique::Flat;
+        let mask = s.render();
+        let covered = mask
+            .rgba
+            .chunks_exact(4)
+            .filter(|p| p[..3] != MAGENTA)
+            .count();
+        assert!(
+            covered > 100,
+            "eye {eye}: the quad covers only {covered} pixels"
+        );
+        for t in Technique::ALL.iter().copied() {
+            s.shading.technique = t;
+            let img = s.render();
+            for (i, (m, p)) in mask
+                .rgba
+                .chunks_exact(4)
+                .zip(img.rgba.chunks_exact(4))
+                .enumerate()
+            {
+                if m[..3] != MAGENTA {
+                    // NaN colours store as 0; the ambient term keeps every real pixel above it.
+                    assert!(
+                        p[..3] != [0, 0, 0] && p[..3] != MAGENTA,
+                        "{t} eye {eye}: pixel {i} is {p:?}"
+                    );
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,124 @@
+//! CPU-only checks of every WGSL file: it parses, validates, and its uniform struct matches the
+//! Rust mirror byte for byte.
+
+use std::mem::{offset_of, size_of};
+
+fn wgsl_files() -> Vec<std::path::PathBuf> {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut v: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "wgsl"))
+        .collect();
+    v.sort();
+    v
+}
+
+fn parse(path: &std::path::Path) -> (naga::Module, naga::valid::ModuleInfo) {
+    let src = std::fs::read_to_string(path).unwrap();
+    let module = naga::front::wgsl::parse_str(&src)
+        .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
+    let info = naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::empty(),
+    )
+    .validate(&module)
+    .unwrap_or_else(|e| panic!("{}: {e:?}", path.display()));
+    (module, info)
+}
+
+#[test]
+fn every_wgsl_file_parses_and_validates() {
+    let files = wgsl_files();
+    assert!(
+        !files.is_empty(),
+        "no .wgsl files found next to the crate's Rust"
+    );
+    for f in files {
+        parse(&f);
+    }
+}
+
+#[test]
+fn the_embedded_shader_is_the_file_on_disk() {
+    let on_disk = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/mesh.wgsl"),
+    )
+    .unwrap();
+    assert_eq!(on_disk, relief_render::MESH_WGSL);
+}
+
+/// Size and member offsets of a named struct in a module, as naga lays it out for uniforms.
+fn layout_of(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
+    let mut layouter = naga::proc::Layouter::default();
+    layouter.update(module.to_ctx()).unwrap();
+    for (handle, ty) in module.types.iter() {
+        if ty.name.as_deref() == Some(name) {
+            if let naga::TypeInner::Struct { members, span } = &ty.inner {
+                let _ = layouter[handle];
+                return (
+                    *span,
+                    members
+                        .iter()
+                        .map(|m| (m.name.clone().unwrap_or_default(), m.offset))
+                        .collect(),
+                );
+            }
+        }
+    }
+    panic!("struct {name} not found");
+}
+
+#[test]
+fn globals_match_naga_layout() {
+    use relief_render::renderer::{Globals, GpuLight};
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/mesh.wgsl");
+    let (module, _) = parse(&path);
+    let (size, members) = layout_of(&module, "Globals");
+    assert_eq!(size as usize, size_of::<Globals>(), "Globals size");
+    let rust: Vec<(&str, usize)> = vec![
+        ("model_view", offset_of!(Globals, model_view)),
+        ("clip_from_model", offset_of!(Globals, clip_from_model)),
+        ("normal_matrix", offset_of!(Globals, normal_matrix)),
+        ("lights", offset_of!(Globals, lights)),
+        ("ambient", offset_of!(Globals, ambient)),
+        ("params", offset_of!(Globals, params)),
+        ("technique", offset_of!(Globals, technique)),
+        ("debug_view", offset_of!(Globals, debug_view)),
+        ("light_count", offset_of!(Globals, light_count)),
+        ("flags", offset_of!(Globals, flags)),
+        ("layers_min", offset_of!(Globals, layers_min)),
+        ("layers_max", offset_of!(Globals, layers_max)),
+        ("refine_steps", offset_of!(Globals, refine_steps)),
+        ("_pad", offset_of!(Globals, _pad)),
+    ];
+    assert_eq!(members.len(), rust.len(), "member count");
+    for ((wn, wo), (rn, ro)) in members.iter().zip(&rust) {
+        assert_eq!((wn.as_str(), *wo as usize), (*rn, *ro), "member {rn}");
+    }
+    let (lsize, lmembers) = layout_of(&module, "Light");
+    assert_eq!(lsize as usize, size_of::<GpuLight>());
+    assert_eq!(lmembers[1].1 as usize, offset_of!(GpuLight, color));
+}
+
+#[test]
+fn shader_constants_match_rust_enums() {
+    use relief_render::{DebugView, Technique};
+    let src = relief_render::MESH_WGSL;
+    for t in Technique::ALL {
+        let name = format!(
+            "const TECH_{}: u32 = {}u;",
+            t.name().to_uppercase(),
+            t.shader_id()
+        );
+        assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
+    }
+    for d in DebugView::ALL {
+        let name = format!(
+            "const DEBUG_{}: u32 = {}u;",
+            d.name().to_uppercase(),
+            d.shader_id()
+        );
+        assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
+    }
+}

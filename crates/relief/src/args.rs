@@ -1,0 +1,344 @@
+//! Scene options shared by `relief render` and (later) `relief view`, and the scene they build.
+
+use anyhow::{bail, Result};
+use clap::Args;
+use glam::{Mat4, Vec3};
+use relief_core::material::MaterialFiles;
+use relief_core::{tangent, Material, Mesh, NormalY, TangentMethod};
+use relief_render::{Backend, Camera, DebugView, Light, Shading, Technique};
+use std::path::{Path, PathBuf};
+use std::str::FromStr;
+
+/// Which mesh to draw.
+#[derive(Clone, Debug, PartialEq)]
+pub enum MeshSpec {
+    Quad,
+    Cube,
+    Sphere,
+    Torus,
+    Obj(PathBuf),
+}
+
+impl FromStr for MeshSpec {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Ok(match s {
+            "quad" => MeshSpec::Quad,
+            "cube" => MeshSpec::Cube,
+            "sphere" => MeshSpec::Sphere,
+            "torus" => MeshSpec::Torus,
+            p if p.to_ascii_lowercase().ends_with(".obj") => MeshSpec::Obj(PathBuf::from(p)),
+            other => {
+                return Err(format!(
+                    "unknown mesh `{other}` (expected quad, cube, sphere, torus or a PATH.obj)"
+                ))
+            }
+        })
+    }
+}
+
+/// `X,Y,Z` as a vector.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct V3(pub Vec3);
+
+impl FromStr for V3 {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+        if parts.len() != 3 {
+            return Err(format!(
+                "`{s}` is not X,Y,Z (three comma-separated numbers)"
+            ));
+        }
+        let mut v = [0.0f32; 3];
+        for (o, p) in v.iter_mut().zip(&parts) {
+            *o = p
+                .parse::<f32>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("`{p}` in `{s}` is not a finite number"))?;
+        }
+        Ok(V3(Vec3::from_array(v)))
+    }
+}
+
+/// `X,Y,Z[:RRGGBB][@INTENSITY]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightSpec(pub Light);
+
+impl FromStr for LightSpec {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (rest, intensity) = match s.split_once('@') {
+            Some((r, i)) => (
+                r,
+                i.parse::<f32>()
+                    .ok()
+                    .filter(|x| x.is_finite() && *x >= 0.0)
+                    .ok_or_else(|| format!("light intensity `{i}` is not a number >= 0"))?,
+            ),
+            None => (s, Light::DEFAULT_INTENSITY),
+        };
+        let (pos, color) = match rest.split_once(':') {
+            Some((p, c)) => (p, parse_hex_color(c)?),
+            None => (rest, Vec3::ONE),
+        };
+        let V3(position) = pos.parse()?;
+        Ok(LightSpec(Light {
+            position,
+            color,
+            intensity,
+        }))
+    }
+}
+
+/// `RRGGBB` (sRGB hex, as colour pickers give it) to linear RGB.
+fn parse_hex_color(c: &str) -> Result<Vec3, String> {
+    let c = c.trim_start_matches('#');
+    if c.len() != 6 || !c.chars().all(|ch| ch.is_ascii_hexdigit()) {
+        return Err(format!("light colour `{c}` is not RRGGBB hex"));
+    }
+    let byte = |i: usize| u8::from_str_radix(&c[i..i + 2], 16).unwrap() as f32 / 255.0;
+    Ok(Vec3::new(byte(0), byte(2), byte(4)).map(relief_core::material::srgb_to_linear))
+}
+
+/// `WxH`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Size(pub u32, pub u32);
+
+impl FromStr for Size {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let err = || format!("size `{s}` is not WIDTHxHEIGHT with both at least 1 (e.g. 1280x720)");
+        let (w, h) = s.split_once(['x', 'X']).ok_or_else(err)?;
+        let (w, h) = (w.parse().map_err(|_| err())?, h.parse().map_err(|_| err())?);
+        if w == 0 || h == 0 {
+            return Err(err());
+        }
+        Ok(Size(w, h))
+    }
+}
+
+/// `MIN,MAX`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Layers(pub u32, pub u32);
+
+impl FromStr for Layers {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let err = || format!("layers `{s}` is not MIN,MAX with 1 <= MIN <= MAX <= 256");
+        let (a, b) = s.split_once(',').ok_or_else(err)?;
+        let (a, b): (u32, u32) = (a.parse().map_err(|_| err())?, b.parse().map_err(|_| err())?);
+        if a == 0 || a > b || b > 256 {
+            return Err(err());
+        }
+        Ok(Layers(a, b))
+    }
+}
+
+fn parse_height_scale(s: &str) -> Result<f32, String> {
+    s.parse::<f32>()
+        .ok()
+        .filter(|x| x.is_finite() && (0.0..=1.0).contains(x))
+        .ok_or_else(|| format!("height scale `{s}` is not a number in 0..=1 (UV units)"))
+}
+
+/// Scene options.
+#[derive(Args, Clone, Debug)]
+pub struct SceneArgs {
+    /// quad, cube, sphere, torus, or a PATH.obj (needs texture coordinates)
+    #[arg(long, default_value = "quad", value_name = "MESH")]
+    pub mesh: MeshSpec,
+    /// Albedo (base colour) map, sRGB: PNG, JPEG or TGA. Default: the built-in bricks
+    #[arg(long, value_name = "PATH")]
+    pub albedo: Option<PathBuf>,
+    /// Tangent-space normal map (RGB or RG, 8 or 16 bit). Derived from --height when absent
+    #[arg(long, value_name = "PATH")]
+    pub normal: Option<PathBuf>,
+    /// Height map, grayscale, 1 = top
+    #[arg(long, value_name = "PATH")]
+    pub height: Option<PathBuf>,
+    /// Normal-map green channel convention: up (OpenGL) or down (DirectX)
+    #[arg(long, default_value = "up", value_name = "up|down")]
+    pub normal_y: NormalY,
+    /// Tangent frames: mikktspace, uv-gradient or edge (the tutorial's; wrong on curved/mirrored UVs)
+    #[arg(long, default_value = "mikktspace", value_name = "METHOD")]
+    pub tangents: TangentMethod,
+    /// flat, normal, parallax, steep, pom or relief
+    #[arg(long, default_value = "relief", value_name = "NAME")]
+    pub technique: Technique,
+    /// Debug view instead of lighting: normals, tangents, bitangents, uv, height, steps
+    #[arg(long, default_value = "none", value_name = "VIEW")]
+    pub debug: DebugView,
+    /// Depth of the height field in texture-coordinate units
+    #[arg(long, default_value_t = relief_core::material::DEFAULT_HEIGHT_SCALE, value_parser = parse_height_scale, value_name = "F")]
+    pub height_scale: f32,
+    /// Parallax offset limiting (Welsh 2004) for --technique parallax
+    #[arg(long)]
+    pub offset_limit: bool,
+    /// Layer counts of the marching techniques, facing and grazing
+    #[arg(long, default_value = "8,32", value_name = "MIN,MAX")]
+    pub layers: Layers,
+    /// Binary-search steps of --technique relief
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(0..=32), value_name = "N")]
+    pub refine: u32,
+    /// A point light X,Y,Z[:RRGGBB][@INTENSITY] (repeatable, up to 8; intensity default 2)
+    #[arg(long = "light", value_name = "SPEC")]
+    pub lights: Vec<LightSpec>,
+    /// Camera position
+    #[arg(long, value_name = "X,Y,Z")]
+    pub eye: Option<V3>,
+    /// Point the camera looks at
+    #[arg(long, value_name = "X,Y,Z")]
+    pub target: Option<V3>,
+    /// Vertical field of view in degrees
+    #[arg(long, default_value_t = 45.0, value_name = "DEG")]
+    pub fov: f32,
+    /// wgpu backend: auto, vulkan, gl, metal, dx12
+    #[arg(long, default_value = "auto", value_name = "NAME")]
+    pub backend: Backend,
+}
+
+/// The default view: the quad seen from 55° off its normal, the light low over its right side so
+/// its specular highlight sits on the visible part of the surface.
+pub const DEFAULT_EYE: Vec3 = Vec3::new(0.0, 1.25, 1.8);
+pub const DEFAULT_TARGET: Vec3 = Vec3::new(0.0, 0.0, 0.15);
+pub const DEFAULT_LIGHT: Vec3 = Vec3::new(0.7, 0.6, 0.5);
+
+/// A scene on the CPU, ready to upload.
+pub struct CpuScene {
+    pub mesh: Mesh,
+    pub mesh_name: String,
+    pub material: Material,
+    pub model: Mat4,
+    pub camera: Camera,
+    pub lights: Vec<Light>,
+    pub shading: Shading,
+}
+
+impl SceneArgs {
+    /// Every input file named by these options (to refuse an output that would overwrite one).
+    pub fn input_paths(&self) -> Vec<&Path> {
+        let mut v: Vec<&Path> = [&self.albedo, &self.normal, &self.height]
+            .into_iter()
+            .flatten()
+            .map(|p| p.as_path())
+            .collect();
+        if let MeshSpec::Obj(p) = &self.mesh {
+            v.push(p);
+        }
+        v
+    }
+
+    pub fn shading(&self) -> Shading {
+        Shading {
+            technique: self.technique,
+            debug: self.debug,
+            height_scale: self.height_scale,
+            offset_limit: self.offset_limit,
+            layers: (self.layers.0, self.layers.1),
+            refine: self.refine,
+            ..Shading::default()
+        }
+    }
+
+    pub fn load_mesh(&self) -> Result<(Mesh, String)> {
+        let (mut mesh, name) = match &self.mesh {
+            MeshSpec::Quad => (Mesh::quad(), "quad".to_string()),
+            MeshSpec::Cube => (Mesh::cube(), "cube".into()),
+            MeshSpec::Sphere => (Mesh::sphere(64, 32), "sphere".into()),
+            MeshSpec::Torus => (Mesh::torus(1.0, 0.4, 96, 48), "torus".into()),
+            MeshSpec::Obj(p) => (relief_core::obj::load_obj(p)?, p.display().to_string()),
+        };
+        mesh.validate(&name)?;
+        tangent::generate(&mut mesh, self.tangents);
+        Ok((mesh, name))
+    }
+
+    pub fn load_material(&self) -> Result<Material> {
+        if self.albedo.is_none() && self.normal.is_none() && self.height.is_none() {
+            return Ok(Material::bricks(1024));
+        }
+        let files = MaterialFiles {
+            albedo: self.albedo.as_deref(),
+            normal: self.normal.as_deref(),
+            height: self.height.as_deref(),
+            normal_y: self.normal_y,
+        };
+        Ok(Material::from_files(&files, self.height_scale)?)
+    }
+
+    /// Builds the whole scene: mesh (with tangents), material, camera framing the mesh, lights.
+    pub fn build(&self) -> Result<CpuScene> {
+        if self.lights.len() > relief_render::MAX_LIGHTS {
+            bail!(
+                "{} lights given; at most {} are supported",
+                self.lights.len(),
+                relief_render::MAX_LIGHTS
+            );
+        }
+        if !(1.0..=170.0).contains(&self.fov) {
+            bail!("--fov {} is outside 1..=170 degrees", self.fov);
+        }
+        let (mesh, mesh_name) = self.load_mesh()?;
+        let material = self.load_material()?;
+        let (lo, hi) = mesh.bounds();
+        let radius = ((hi - lo).length() * 0.5).max(1e-3);
+        // Non-quad meshes: keep the default viewing direction, scaled to the mesh's size.
+        let (eye, target) = match (self.eye, self.target, &self.mesh) {
+            (e, t, MeshSpec::Quad) => (
+                e.map_or(DEFAULT_EYE, |v| v.0),
+                t.map_or(DEFAULT_TARGET, |v| v.0),
+            ),
+            (e, t, _) => {
+                let c = (lo + hi) * 0.5;
+                let t = t.map_or(c, |v| v.0);
+                (
+                    e.map_or(t + DEFAULT_EYE.normalize() * radius * 2.2, |v| v.0),
+                    t,
+                )
+            }
+        };
+        if (eye - target).length() < 1e-6 {
+            bail!("--eye and --target are the same point");
+        }
+        let lights = if self.lights.is_empty() {
+            let scale = if self.mesh == MeshSpec::Quad {
+                1.0
+            } else {
+                radius * 1.6
+            };
+            vec![Light {
+                position: DEFAULT_LIGHT * scale,
+                color: Vec3::ONE,
+                intensity: Light::DEFAULT_INTENSITY * scale * scale,
+            }]
+        } else {
+            self.lights.iter().map(|l| l.0).collect()
+        };
+        Ok(CpuScene {
+            mesh,
+            mesh_name,
+            material,
+            model: Mat4::IDENTITY,
+            camera: Camera::new(eye, target, self.fov),
+            lights,
+            shading: self.shading(),
+        })
+    }
+}
+
+/// Refuses an output path that names one of the inputs (never overwrite an input).
+pub fn check_output_is_not_input(out: &Path, inputs: &[&Path]) -> Result<()> {
+    let canon = |p: &Path| std::fs::canonicalize(p).ok();
+    let out_c = canon(out);
+    for i in inputs {
+        if out == *i || (out_c.is_some() && out_c == canon(i)) {
+            bail!(
+                "output {} is also an input; refusing to overwrite it",
+                out.display()
+            );
+        }
+    }
+    Ok(())
+}
