@@ -19,6 +19,35 @@ pub struct Material {
     pub albedo: RgbaImage,
     pub normal: NormalMap,
     pub height: HeightMap,
+    /// Where each map came from, for messages (`None`: generated or derived).
+    pub sources: MaterialSources,
+}
+
+/// The files a material's maps were read from.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MaterialSources {
+    pub albedo: Option<std::path::PathBuf>,
+    pub normal: Option<std::path::PathBuf>,
+    pub height: Option<std::path::PathBuf>,
+}
+
+impl Material {
+    /// Names one map for an error message: its file, or what it was made from.
+    pub fn describe(&self, role: &str) -> String {
+        let src = match role {
+            "albedo" => &self.sources.albedo,
+            "normal map" => &self.sources.normal,
+            _ => &self.sources.height,
+        };
+        match src {
+            Some(p) => format!("{role} {}", p.display()),
+            None if role == "normal map" && self.sources.height.is_some() => format!(
+                "normal map derived from {}",
+                self.sources.height.as_ref().unwrap().display()
+            ),
+            None => format!("{} {role}", self.name),
+        }
+    }
 }
 
 /// Which files make up a material; every field is optional.
@@ -56,11 +85,17 @@ impl Material {
             .and_then(|p| p.file_stem())
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "custom".into());
+        let own = |p: Option<&Path>| p.map(Path::to_path_buf);
         Ok(Material {
             name,
             albedo,
             normal,
             height,
+            sources: MaterialSources {
+                albedo: own(files.albedo),
+                normal: own(files.normal),
+                height: own(files.height),
+            },
         })
     }
 
@@ -71,6 +106,7 @@ impl Material {
             albedo: RgbaImage::from_pixel(1, 1, image::Rgba(albedo)),
             normal: NormalMap::constant(1, 1, normal),
             height: HeightMap::constant(1, 1, 1.0),
+            sources: MaterialSources::default(),
         }
     }
 
@@ -186,6 +222,7 @@ fn bricks(size: u32) -> Material {
         albedo,
         normal,
         height,
+        sources: MaterialSources::default(),
     }
 }
 

@@ -61,7 +61,7 @@ impl Mesh {
                 return bad(format!("tangent of vertex {i} is NaN or infinite"));
             }
         }
-        if self.indices.len() % 3 != 0 {
+        if !self.indices.len().is_multiple_of(3) {
             return bad(format!(
                 "index count {} is not a multiple of 3",
                 self.indices.len()

@@ -83,7 +83,7 @@ impl NormalMap {
         let (width, height) = (img.width(), img.height());
         let texels = match channels {
             // 16-bit sources keep their precision: decode from u16 directly.
-            2 | 3 | 4 if img.color().bytes_per_pixel() as usize / channels == 2 => {
+            2..=4 if img.color().bytes_per_pixel() as usize / channels == 2 => {
                 let buf = img.to_rgba16();
                 buf.pixels()
                     .map(|p| {
@@ -92,7 +92,7 @@ impl NormalMap {
                     })
                     .collect()
             }
-            2 | 3 | 4 => {
+            2..=4 => {
                 // `to_rgba8` would spread luma into RGB for a LumaA image; take the raw channels.
                 let buf = img.to_rgba8();
                 let raw = if channels == 2 {

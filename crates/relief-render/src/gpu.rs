@@ -115,7 +115,11 @@ impl Gpu {
         }))
         .map_err(|e| RenderError::NoAdapter {
             backend: backend.name().into(),
-            detail: format!(" ({e})"),
+            // wgpu's NotFound text lists every backend it did not try: noise for a user.
+            detail: match e {
+                wgpu::RequestAdapterError::NotFound { .. } => String::new(),
+                other => format!(" ({other})"),
+            },
         })?;
         // Timestamp queries are optional: `relief bench` uses them where the adapter has them.
         let wanted = wgpu::Features::TIMESTAMP_QUERY;

@@ -15,4 +15,7 @@ pub use gpu::{Backend, Gpu};
 pub use offscreen::{read_texture, Offscreen, OFFSCREEN_FORMAT};
 pub use renderer::{Globals, Renderer, MAX_LIGHTS, MESH_WGSL};
 pub use resources::{GpuMaterial, GpuMesh, Vertex};
-pub use scene::{Camera, DebugView, Light, ParseError, Scene, Shading, Technique};
+pub use scene::{
+    Camera, DebugView, Light, ParseError, Scene, Shading, Technique, DEFAULT_EYE, DEFAULT_FOV,
+    DEFAULT_LIGHT, DEFAULT_TARGET,
+};

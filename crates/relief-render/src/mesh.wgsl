@@ -61,6 +61,8 @@ struct Globals {
 @group(1) @binding(1) var normal_map: texture_2d<f32>;
 @group(1) @binding(2) var height_map: texture_2d<f32>;
 @group(1) @binding(3) var material_sampler: sampler;
+// Trilinear without anisotropy: see `height_sampler` in renderer.rs.
+@group(1) @binding(4) var height_sampler: sampler;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -106,7 +108,7 @@ fn srgb_to_linear(c: vec3<f32>) -> vec3<f32> {
 // One height sample with explicit gradients: inside loops, implicit derivatives are undefined
 // (non-uniform control flow) and would pick wrong mips at the edges of the march.
 fn height_at(uv: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>) -> f32 {
-    return textureSampleGrad(height_map, material_sampler, uv, dx, dy).r;
+    return textureSampleGrad(height_map, height_sampler, uv, dx, dy).r;
 }
 
 struct Trace {

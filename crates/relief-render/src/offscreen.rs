@@ -46,7 +46,7 @@ impl Offscreen {
         });
         let view = texture.create_view(&Default::default());
         Ok(Offscreen {
-            renderer: Renderer::new(&gpu.device, OFFSCREEN_FORMAT, samples),
+            renderer: Renderer::new(gpu, OFFSCREEN_FORMAT, samples),
             texture,
             view,
             width,

@@ -1,6 +1,7 @@
 //! The one render path: `Renderer::render(encoder, target view, scene)`, shared by the CLI, the
 //! viewer and the tests.
 
+use crate::gpu::Gpu;
 use crate::resources::Vertex;
 use crate::scene::Scene;
 use bytemuck::{Pod, Zeroable};
@@ -95,6 +96,7 @@ pub struct Renderer {
     globals_layout: wgpu::BindGroupLayout,
     material_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
+    height_sampler: wgpu::Sampler,
     format: wgpu::TextureFormat,
     samples: u32,
     attachments: Option<Attachments>,
@@ -102,7 +104,8 @@ pub struct Renderer {
 
 impl Renderer {
     /// `format` is the final target's format (sRGB for correct output); `samples` is 1 or 4.
-    pub fn new(device: &wgpu::Device, format: wgpu::TextureFormat, samples: u32) -> Renderer {
+    pub fn new(gpu: &Gpu, format: wgpu::TextureFormat, samples: u32) -> Renderer {
+        let device = &gpu.device;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("mesh.wgsl"),
             source: wgpu::ShaderSource::Wgsl(MESH_WGSL.into()),
@@ -138,6 +141,12 @@ impl Renderer {
                 tex(2),
                 wgpu::BindGroupLayoutEntry {
                     binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 4,
                     visibility: wgpu::ShaderStages::FRAGMENT,
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
@@ -199,7 +208,27 @@ impl Renderer {
             mag_filter: wgpu::FilterMode::Linear,
             min_filter: wgpu::FilterMode::Linear,
             mipmap_filter: wgpu::MipmapFilterMode::Linear,
-            anisotropy_clamp: 8,
+            // 8× anisotropic filtering keeps grazing views sharp on GPUs. Software rasterisers
+            // get plain trilinear: lavapipe's anisotropic path speckles isolated pixels where the
+            // traced UV jumps between layers (seen on `steep`).
+            anisotropy_clamp: if gpu.adapter.get_info().device_type == wgpu::DeviceType::Cpu {
+                1
+            } else {
+                8
+            },
+            ..Default::default()
+        });
+        // Height samples inside a march must be point estimates of the field at one LOD:
+        // anisotropic filtering averages along the footprint's long axis (smearing steps), and
+        // on lavapipe it adds per-pixel noise that shows as speckles on steep and relief.
+        let height_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("relief height"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            address_mode_w: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
             ..Default::default()
         });
         Renderer {
@@ -208,6 +237,7 @@ impl Renderer {
             globals_layout,
             material_layout,
             sampler,
+            height_sampler,
             format,
             samples,
             attachments: None,
@@ -297,6 +327,10 @@ impl Renderer {
                 wgpu::BindGroupEntry {
                     binding: 3,
                     resource: wgpu::BindingResource::Sampler(&self.sampler),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: wgpu::BindingResource::Sampler(&self.height_sampler),
                 },
             ],
         });

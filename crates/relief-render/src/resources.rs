@@ -189,11 +189,13 @@ impl GpuMaterial {
     pub fn new(gpu: &Gpu, material: &Material) -> Result<GpuMaterial> {
         material.validate()?;
         let (aw, ah) = material.albedo.dimensions();
-        check_size(gpu, &format!("{} albedo", material.name), aw, ah)?;
         let (nw, nh) = (material.normal.width, material.normal.height);
-        check_size(gpu, &format!("{} normal map", material.name), nw, nh)?;
         let (hw, hh) = (material.height.width, material.height.height);
-        check_size(gpu, &format!("{} height map", material.name), hw, hh)?;
+        // Height before normal: a normal map derived from an oversized height map is reported
+        // as the height map's fault.
+        check_size(gpu, &material.describe("albedo"), aw, ah)?;
+        check_size(gpu, &material.describe("height map"), hw, hh)?;
+        check_size(gpu, &material.describe("normal map"), nw, nh)?;
 
         let albedo_levels = mip::srgb_chain(material.albedo.as_raw(), aw, ah);
         let albedo = upload(

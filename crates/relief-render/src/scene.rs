@@ -110,7 +110,23 @@ pub struct Light {
 
 impl Light {
     pub const DEFAULT_INTENSITY: f32 = 2.0;
+
+    /// The default scene's light: low over the quad's right side, so that its specular highlight
+    /// lies on the visible part of the surface.
+    pub fn default_light() -> Light {
+        Light {
+            position: DEFAULT_LIGHT,
+            color: Vec3::ONE,
+            intensity: Light::DEFAULT_INTENSITY,
+        }
+    }
 }
+
+/// The default view of the quad: 55° off its normal.
+pub const DEFAULT_EYE: Vec3 = Vec3::new(0.0, 1.25, 1.8);
+pub const DEFAULT_TARGET: Vec3 = Vec3::new(0.0, 0.0, 0.15);
+pub const DEFAULT_LIGHT: Vec3 = Vec3::new(0.7, 0.6, 0.5);
+pub const DEFAULT_FOV: f32 = 45.0;
 
 /// A perspective camera (right-handed, Y up, depth 0..1 as wgpu wants).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -133,6 +149,11 @@ impl Camera {
             near: d * 0.01,
             far: d * 100.0,
         }
+    }
+
+    /// The default scene's camera (see [`DEFAULT_EYE`]).
+    pub fn default_view() -> Camera {
+        Camera::new(DEFAULT_EYE, DEFAULT_TARGET, DEFAULT_FOV)
     }
 
     /// The world → view matrix. The up vector is +Y unless the view looks straight along Y.

@@ -6,7 +6,7 @@ use common::{Image, TestScene};
 use glam::{Mat4, Quat, Vec3};
 use relief_core::material::{linear_to_srgb, srgb_to_linear};
 use relief_core::{tangent, Material, Mesh, TangentMethod};
-use relief_render::{Backend, Camera, Gpu, Light, Technique};
+use relief_render::{Backend, Camera, Gpu, Light, Shading, Technique};
 
 #[test]
 fn renders_something_lit_on_a_dark_background() {
@@ -43,10 +43,9 @@ fn blinn_phong(
     p: Vec3,
     eye: Vec3,
     light: &Light,
-    ambient: Vec3,
-    shininess: f32,
-    ks: f32,
+    shading: &Shading,
 ) -> [f32; 3] {
+    let (ambient, shininess, ks) = (shading.ambient, shading.shininess, shading.specular);
     let albedo = Vec3::from_array(albedo_srgb.map(|c| srgb_to_linear(c as f32 / 255.0)));
     let to_l = light.position - p;
     let l = to_l.normalize();
@@ -89,16 +88,7 @@ fn tilted_normal_map_gives_the_blinn_phong_value_at_the_centre() {
         // Quad frame: T = +X (u), B = -Z (image up), N = +Y.
         let n = (Vec3::X * m.x + Vec3::NEG_Z * m.y + Vec3::Y * m.z).normalize();
         let sh = s.shading;
-        let want = blinn_phong(
-            albedo,
-            n,
-            Vec3::ZERO,
-            eye,
-            &s.lights[0],
-            sh.ambient,
-            sh.shininess,
-            sh.specular,
-        );
+        let want = blinn_phong(albedo, n, Vec3::ZERO, eye, &s.lights[0], &sh);
         let got = img.px(50, 50);
         for c in 0..3 {
             assert!(
@@ -107,16 +97,7 @@ fn tilted_normal_map_gives_the_blinn_phong_value_at_the_centre() {
             );
         }
         // And the tilt matters: the flat-normal value is different.
-        let flat = blinn_phong(
-            albedo,
-            Vec3::Y,
-            Vec3::ZERO,
-            eye,
-            &s.lights[0],
-            sh.ambient,
-            sh.shininess,
-            sh.specular,
-        );
+        let flat = blinn_phong(albedo, Vec3::Y, Vec3::ZERO, eye, &s.lights[0], &sh);
         assert!((0..3).any(|c| (flat[c] - want[c]).abs() > 6.0));
     }
 }
@@ -167,9 +148,7 @@ fn non_uniform_scale_keeps_normals_perpendicular() {
         Vec3::new(0.0, 0.3, 0.0),
         s.camera.eye,
         &s.lights[0],
-        s.shading.ambient,
-        s.shading.shininess,
-        s.shading.specular,
+        &s.shading,
     );
     let got = img.px(50, 50);
     assert!(

@@ -5,7 +5,10 @@ use clap::Args;
 use glam::{Mat4, Vec3};
 use relief_core::material::MaterialFiles;
 use relief_core::{tangent, Material, Mesh, NormalY, TangentMethod};
-use relief_render::{Backend, Camera, DebugView, Light, Shading, Technique};
+use relief_render::{
+    Backend, Camera, DebugView, Light, Shading, Technique, DEFAULT_EYE, DEFAULT_FOV, DEFAULT_LIGHT,
+    DEFAULT_TARGET,
+};
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
@@ -192,18 +195,12 @@ pub struct SceneArgs {
     #[arg(long, value_name = "X,Y,Z")]
     pub target: Option<V3>,
     /// Vertical field of view in degrees
-    #[arg(long, default_value_t = 45.0, value_name = "DEG")]
+    #[arg(long, default_value_t = DEFAULT_FOV, value_name = "DEG")]
     pub fov: f32,
     /// wgpu backend: auto, vulkan, gl, metal, dx12
     #[arg(long, default_value = "auto", value_name = "NAME")]
     pub backend: Backend,
 }
-
-/// The default view: the quad seen from 55° off its normal, the light low over its right side so
-/// its specular highlight sits on the visible part of the surface.
-pub const DEFAULT_EYE: Vec3 = Vec3::new(0.0, 1.25, 1.8);
-pub const DEFAULT_TARGET: Vec3 = Vec3::new(0.0, 0.0, 0.15);
-pub const DEFAULT_LIGHT: Vec3 = Vec3::new(0.7, 0.6, 0.5);
 
 /// A scene on the CPU, ready to upload.
 pub struct CpuScene {

@@ -1,7 +1,7 @@
 //! Shared helpers of the GPU tests: one device per test binary, a scene builder, image metrics.
 #![allow(dead_code)]
 
-use glam::{Mat4, Vec3};
+use glam::Mat4;
 use relief_core::{tangent, Material, Mesh, TangentMethod};
 use relief_render::{Backend, Camera, Gpu, GpuMaterial, GpuMesh, Light, Offscreen, Scene, Shading};
 use std::sync::OnceLock;
@@ -36,12 +36,8 @@ impl TestScene {
             mesh,
             material,
             model: Mat4::IDENTITY,
-            camera: Camera::new(Vec3::new(0.0, 1.25, 1.8), Vec3::new(0.0, 0.0, 0.15), 45.0),
-            lights: vec![Light {
-                position: Vec3::new(0.7, 0.6, 0.5),
-                color: Vec3::ONE,
-                intensity: 2.0,
-            }],
+            camera: Camera::default_view(),
+            lights: vec![Light::default_light()],
             shading: Shading::default(),
             size: (160, 96),
             msaa: 1,

@@ -1,0 +1,251 @@
+//! The `relief` binary end to end: the default render, and every kind of bad input (message, exit
+//! code 2, nothing written).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+struct Dir(PathBuf);
+
+impl Dir {
+    fn new(name: &str) -> Dir {
+        let p = std::env::temp_dir().join(format!("relief-cli-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&p);
+        std::fs::create_dir_all(&p).unwrap();
+        Dir(p)
+    }
+    fn path(&self, f: &str) -> PathBuf {
+        self.0.join(f)
+    }
+    fn files(&self) -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(&self.0)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    }
+}
+
+impl Drop for Dir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn relief(dir: &Path, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_relief"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
+/// Our error line (drivers may print their own noise to stderr before it).
+fn error_line(o: &Output) -> String {
+    let s = String::from_utf8_lossy(&o.stderr);
+    s.lines()
+        .rev()
+        .find(|l| !l.trim().is_empty() && !l.contains("XDG_RUNTIME_DIR"))
+        .unwrap_or("")
+        .to_string()
+}
+
+/// Runs a command that must fail with exit code 2, an error naming all of `needles`, and no new
+/// file in the directory.
+fn must_fail(dir: &Dir, args: &[&str], needles: &[&str]) {
+    let before = dir.files();
+    let o = relief(&dir.0, args);
+    let line = error_line(&o);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {line}");
+    for n in needles {
+        assert!(line.contains(n), "{args:?}: `{line}` lacks `{n}`");
+    }
+    assert_eq!(dir.files(), before, "{args:?} left files behind");
+}
+
+fn write_png(path: &Path, w: u32, h: u32, color: image::ColorType) {
+    let bytes = color.bytes_per_pixel() as usize;
+    let data: Vec<u8> = (0..(w * h) as usize * bytes)
+        .map(|i| (i * 37 % 251) as u8)
+        .collect();
+    image::save_buffer(path, &data, w, h, color).unwrap();
+}
+
+#[test]
+fn default_render_writes_relief_png_at_1280x720() {
+    let dir = Dir::new("default");
+    let o = relief(&dir.0, &["render"]);
+    assert!(o.status.success(), "{}", error_line(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(stdout.contains("wrote relief.png"), "{stdout}");
+    let img = image::open(dir.path("relief.png")).unwrap();
+    assert_eq!((img.width(), img.height()), (1280, 720));
+    assert_eq!(
+        dir.files(),
+        vec!["relief.png".to_string()],
+        "temp files left"
+    );
+    // Lit: the middle of the picture is far brighter than the background corner.
+    let rgb = img.to_rgb8();
+    let corner = rgb.get_pixel(2, 2).0.iter().map(|&c| c as u32).sum::<u32>();
+    let centre = rgb
+        .get_pixel(640, 450)
+        .0
+        .iter()
+        .map(|&c| c as u32)
+        .sum::<u32>();
+    assert!(centre > corner + 150, "centre {centre} corner {corner}");
+}
+
+#[test]
+fn user_textures_and_meshes_render() {
+    let dir = Dir::new("user");
+    write_png(&dir.path("albedo.png"), 64, 64, image::ColorType::Rgb8);
+    write_png(&dir.path("height.png"), 64, 64, image::ColorType::L16);
+    std::fs::write(
+        dir.path("tri.obj"),
+        "v -1 0 -1\nv 1 0 -1\nv 0 0 1\nvt 0 1\nvt 1 1\nvt 0.5 0\nf 1/1 3/3 2/2\n",
+    )
+    .unwrap();
+    for extra in [
+        &["--mesh", "tri.obj"][..],
+        &[
+            "--mesh",
+            "torus",
+            "--technique",
+            "pom",
+            "--light",
+            "1,2,2:ffcc88@4",
+        ],
+        &["--debug", "tangents", "--tangents", "edge", "--msaa", "1"],
+    ] {
+        let mut args = vec!["render", "--albedo", "albedo.png", "--height", "height.png"];
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--size", "96x64", "-o", "out.png"]);
+        let o = relief(&dir.0, &args);
+        assert!(o.status.success(), "{args:?}: {}", error_line(&o));
+        let img = image::open(dir.path("out.png")).unwrap();
+        assert_eq!((img.width(), img.height()), (96, 64));
+    }
+}
+
+#[test]
+fn missing_and_corrupt_images_are_named() {
+    let dir = Dir::new("images");
+    must_fail(
+        &dir,
+        &["render", "--albedo", "nope.png"],
+        &["nope.png", "not found"],
+    );
+    std::fs::write(dir.path("bad.png"), b"\x89PNG\r\n\x1a\ngarbage").unwrap();
+    must_fail(
+        &dir,
+        &["render", "--normal", "bad.png"],
+        &["bad.png", "not a readable image"],
+    );
+    std::fs::write(dir.path("notes.tga"), b"hello").unwrap();
+    must_fail(&dir, &["render", "--height", "notes.tga"], &["notes.tga"]);
+}
+
+#[test]
+fn wrong_channel_counts_are_refused() {
+    let dir = Dir::new("channels");
+    write_png(&dir.path("gray.png"), 8, 8, image::ColorType::L8);
+    write_png(&dir.path("colour.png"), 8, 8, image::ColorType::Rgb8);
+    must_fail(
+        &dir,
+        &["render", "--normal", "gray.png"],
+        &["gray.png", "channel"],
+    );
+    must_fail(&dir, &["render", "--height", "colour.png"], &["colour.png"]);
+}
+
+#[test]
+fn bad_meshes_are_named() {
+    let dir = Dir::new("meshes");
+    must_fail(
+        &dir,
+        &["render", "--mesh", "gone.obj"],
+        &["gone.obj", "not found"],
+    );
+    std::fs::write(dir.path("nouv.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    must_fail(
+        &dir,
+        &["render", "--mesh", "nouv.obj"],
+        &["nouv.obj", "texture coordinates"],
+    );
+    std::fs::write(
+        dir.path("nan.obj"),
+        "v 0 0 0\nv nan 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n",
+    )
+    .unwrap();
+    must_fail(&dir, &["render", "--mesh", "nan.obj"], &["nan.obj"]);
+    std::fs::write(
+        dir.path("flat.obj"),
+        "v 0 0 0\nv 1 0 0\nv 2 0 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n",
+    )
+    .unwrap();
+    must_fail(&dir, &["render", "--mesh", "flat.obj"], &["flat.obj"]);
+    must_fail(&dir, &["render", "--mesh", "teapot"], &["teapot", "quad"]);
+}
+
+#[test]
+fn textures_over_the_device_limit_are_refused() {
+    let dir = Dir::new("limit");
+    // 40000 wide is beyond every current device's 2D limit (lavapipe: 16384).
+    write_png(&dir.path("wide.png"), 40000, 1, image::ColorType::L8);
+    must_fail(
+        &dir,
+        &["render", "--height", "wide.png"],
+        &["wide.png", "texture limit"],
+    );
+}
+
+#[test]
+fn unknown_option_values_are_refused() {
+    let dir = Dir::new("options");
+    must_fail(&dir, &["render", "--technique", "magic"], &["magic", "pom"]);
+    must_fail(&dir, &["render", "--debug", "xray"], &["xray"]);
+    must_fail(&dir, &["render", "--tangents", "guess"], &["guess"]);
+    must_fail(&dir, &["render", "--normal-y", "sideways"], &["sideways"]);
+    must_fail(&dir, &["render", "--size", "0x10"], &["0x10"]);
+    must_fail(&dir, &["render", "--msaa", "8"], &["8"]);
+    must_fail(&dir, &["render", "--light", "1,2"], &["1,2"]);
+    must_fail(&dir, &["render", "--light", "1,2,3:zzzzzz"], &["zzzzzz"]);
+    must_fail(&dir, &["render", "--height-scale", "nan"], &["nan"]);
+    must_fail(
+        &dir,
+        &["render", "--eye", "0,0,0.15", "--target", "0,0,0.15"],
+        &["same point"],
+    );
+    must_fail(&dir, &["render", "-o", "out.jpg"], &["out.jpg", ".png"]);
+}
+
+#[test]
+fn no_adapter_says_how_to_get_one() {
+    let dir = Dir::new("adapter");
+    // No Metal on Linux (and no DX12), so this backend has no adapter here.
+    let backend = if cfg!(target_os = "macos") {
+        "dx12"
+    } else {
+        "metal"
+    };
+    must_fail(
+        &dir,
+        &["render", "--backend", backend],
+        &["no usable GPU adapter", "mesa-vulkan-drivers"],
+    );
+}
+
+#[test]
+fn output_equal_to_an_input_is_refused() {
+    let dir = Dir::new("overwrite");
+    write_png(&dir.path("albedo.png"), 8, 8, image::ColorType::Rgb8);
+    let before = std::fs::read(dir.path("albedo.png")).unwrap();
+    must_fail(
+        &dir,
+        &["render", "--albedo", "albedo.png", "-o", "./albedo.png"],
+        &["albedo.png", "also an input"],
+    );
+    assert_eq!(std::fs::read(dir.path("albedo.png")).unwrap(), before);
+}
