@@ -17,12 +17,15 @@
 pub mod error;
 pub mod height;
 pub mod image_io;
+pub mod label;
 pub mod material;
 pub mod mesh;
 pub mod mip;
 pub mod normal_map;
 pub mod obj;
+pub mod procedural;
 pub mod tangent;
+pub mod trace;
 
 pub use error::{CoreError, Result};
 pub use height::{Border, HeightMap};

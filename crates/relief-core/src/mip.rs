@@ -119,6 +119,60 @@ pub fn height_chain(data: &[f32], w: u32, h: u32) -> Vec<(Vec<f32>, u32, u32)> {
     out
 }
 
+/// The maximum-height pyramid of the exact tracer (Tevs, Ihrke & Seidel 2008, "Maximum
+/// mipmaps for fast, accurate, and scalable dynamic height field rendering").
+///
+/// Level 0 has one entry per *bilinear cell*: the square between texel centres `(x, y)` and
+/// `(x + 1, y + 1)` (wrapping), holding the largest of its four corner heights, which bounds the
+/// bilinear patch from above. Level `k` entry `(x, y)` is the maximum over level-0 cells
+/// `[x·2^k, (x+1)·2^k) × [y·2^k, (y+1)·2^k)` clipped to the map. Sizes are padded to powers of
+/// two so that level `k` is exactly `max(1, P >> k)` wide (a GPU mip chain's size), entries past
+/// the map's edge are unused. Returns `(levels, padded width, padded height)`.
+pub fn max_pyramid(data: &[f32], w: u32, h: u32) -> (Vec<Vec<f32>>, u32, u32) {
+    let (pw, ph) = (w.next_power_of_two(), h.next_power_of_two());
+    let at = |x: u32, y: u32| data[((y % h) * w + (x % w)) as usize];
+    let mut base = vec![0.0f32; (pw * ph) as usize];
+    for y in 0..h {
+        for x in 0..w {
+            base[(y * pw + x) as usize] = at(x, y)
+                .max(at(x + 1, y))
+                .max(at(x, y + 1))
+                .max(at(x + 1, y + 1));
+        }
+    }
+    let mut levels = vec![base];
+    let (mut lw, mut lh) = (pw, ph);
+    // Valid (unpadded) extent of each level: ceil(w / 2^k).
+    let (mut vw, mut vh) = (w, h);
+    while lw > 1 || lh > 1 {
+        let (nw, nh) = ((lw / 2).max(1), (lh / 2).max(1));
+        let (nvw, nvh) = (
+            if lw > 1 { vw.div_ceil(2) } else { vw },
+            if lh > 1 { vh.div_ceil(2) } else { vh },
+        );
+        let prev = levels.last().unwrap();
+        let mut next = vec![0.0f32; (nw * nh) as usize];
+        for y in 0..nvh {
+            for x in 0..nvw {
+                let mut m = f32::NEG_INFINITY;
+                let xs = if lw > 1 { [2 * x, 2 * x + 1] } else { [x, x] };
+                let ys = if lh > 1 { [2 * y, 2 * y + 1] } else { [y, y] };
+                for &yy in &ys {
+                    for &xx in &xs {
+                        if xx < vw && yy < vh {
+                            m = m.max(prev[(yy * lw + xx) as usize]);
+                        }
+                    }
+                }
+                next[(y * nw + x) as usize] = m;
+            }
+        }
+        levels.push(next);
+        (lw, lh, vw, vh) = (nw, nh, nvw, nvh);
+    }
+    (levels, pw, ph)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -150,6 +204,42 @@ mod tests {
         let (dirs, lens, _, _) = &chain[1];
         assert!((dirs[0] - Vec3::Z).length() < 1e-6);
         assert!((lens[0] - 0.8).abs() < 1e-6);
+    }
+
+    #[test]
+    fn max_pyramid_bounds_every_bilinear_cell() {
+        // A 5×3 map (non power of two): every level-k entry is the max of its cells' corners.
+        let data: Vec<f32> = (0..15).map(|i| ((i * 7) % 11) as f32 / 10.0).collect();
+        let (levels, pw, ph) = max_pyramid(&data, 5, 3);
+        assert_eq!((pw, ph), (8, 4));
+        assert_eq!(levels.len(), 4);
+        let at = |x: u32, y: u32| data[((y % 3) * 5 + x % 5) as usize];
+        let cell = |x: u32, y: u32| {
+            at(x, y)
+                .max(at(x + 1, y))
+                .max(at(x, y + 1))
+                .max(at(x + 1, y + 1))
+        };
+        for (k, level) in levels.iter().enumerate() {
+            let lw = (pw >> k).max(1);
+            let span = 1u32 << k;
+            for y in 0..3u32.div_ceil(span.min(4)) {
+                for x in 0..5u32.div_ceil(span) {
+                    let mut want = f32::NEG_INFINITY;
+                    for cy in (y * span)..((y + 1) * span).min(3) {
+                        for cx in (x * span)..((x + 1) * span).min(5) {
+                            want = want.max(cell(cx, cy));
+                        }
+                    }
+                    if want.is_finite() {
+                        assert_eq!(level[(y * lw + x) as usize], want, "level {k} ({x}, {y})");
+                    }
+                }
+            }
+        }
+        // The top entry is the global maximum.
+        let global = data.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
+        assert_eq!(levels.last().unwrap()[0], global);
     }
 
     #[test]

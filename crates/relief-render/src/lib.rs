@@ -3,6 +3,7 @@
 //! One render path, [`Renderer::render`]`(encoder, target view, scene)`, is used by the CLI, the
 //! viewer and the tests alike. The surface shader is `mesh.wgsl`, next to this crate's Rust.
 
+pub mod accuracy;
 pub mod error;
 pub mod gpu;
 pub mod offscreen;
@@ -16,6 +17,6 @@ pub use offscreen::{read_texture, Offscreen, OFFSCREEN_FORMAT};
 pub use renderer::{Globals, Renderer, MAX_LIGHTS, MESH_WGSL};
 pub use resources::{GpuMaterial, GpuMesh, Vertex};
 pub use scene::{
-    Camera, DebugView, Light, ParseError, Scene, Shading, Technique, DEFAULT_EYE, DEFAULT_FOV,
-    DEFAULT_LIGHT, DEFAULT_TARGET,
+    Camera, DebugView, Light, Object, ParseError, Scene, Shading, Technique, DEFAULT_EYE,
+    DEFAULT_FOV, DEFAULT_LIGHT, DEFAULT_TARGET,
 };

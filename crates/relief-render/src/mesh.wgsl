@@ -14,6 +14,7 @@ const TECH_PARALLAX: u32 = 2u;
 const TECH_STEEP: u32 = 3u;
 const TECH_POM: u32 = 4u;
 const TECH_RELIEF: u32 = 5u;
+const TECH_EXACT: u32 = 6u;
 
 // Keep in sync with `DebugView` in scene.rs.
 const DEBUG_NONE: u32 = 0u;
@@ -23,8 +24,15 @@ const DEBUG_BITANGENTS: u32 = 3u;
 const DEBUG_UV: u32 = 4u;
 const DEBUG_HEIGHT: u32 = 5u;
 const DEBUG_STEPS: u32 = 6u;
+const DEBUG_DEPTH: u32 = 7u;
+// Raw (u, v, depth, samples) for a float target: what `relief bench` reads back.
+const DEBUG_HIT: u32 = 8u;
+
+const DESCENT: i32 = 3;
 
 const FLAG_OFFSET_LIMIT: u32 = 1u;
+const FLAG_SILHOUETTE: u32 = 2u;
+const FLAG_SHADOWS: u32 = 4u;
 
 struct Light {
     // View-space position; w unused.
@@ -40,12 +48,16 @@ struct Globals {
     // Inverse transpose of the model-view's 3×3, padded to a mat4. Normals need it; tangents do
     // not (they are surface directions and transform with the model-view itself).
     normal_matrix: mat4x4<f32>,
+    // View → clip, for the depth of traced points (--depth-offset).
+    projection: mat4x4<f32>,
     lights: array<Light, 8>,
     // rgb = ambient light colour.
     ambient: vec4<f32>,
     // x = height scale (UV units), y = specular exponent, z = specular strength,
     // w = sign of det(model-view): a mirroring transform flips the handedness of every frame.
     params: vec4<f32>,
+    // x = the height map's maximum, y = its minimum (from the max pyramid, at load time).
+    material: vec4<f32>,
     technique: u32,
     debug_view: u32,
     light_count: u32,
@@ -53,7 +65,8 @@ struct Globals {
     layers_min: u32,
     layers_max: u32,
     refine_steps: u32,
-    _pad: u32,
+    // Soft-shadow penumbra sharpness (Tatarchuk 2006's scale on the occluder height).
+    shadow_sharpness: f32,
 }
 
 @group(0) @binding(0) var<uniform> globals: Globals;
@@ -63,6 +76,11 @@ struct Globals {
 @group(1) @binding(3) var material_sampler: sampler;
 // Trilinear without anisotropy: see `height_sampler` in renderer.rs.
 @group(1) @binding(4) var height_sampler: sampler;
+// The exact tracer's inputs, read with textureLoad (no filtering): the level-0 heights as f32,
+// and the maximum pyramid over bilinear cells (relief_core::mip::max_pyramid), padded to powers
+// of two.
+@group(1) @binding(5) var height_exact: texture_2d<f32>;
+@group(1) @binding(6) var height_max: texture_2d<f32>;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -113,15 +131,18 @@ fn height_at(uv: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>) -> f32 {
 
 struct Trace {
     uv: vec2<f32>,
+    // Depth of the hit below the polygon, in [0, 1] (multiply by the height scale for UV units).
+    depth: f32,
     samples: u32,
 }
 
 // Parallax along the tangent-space eye vector `v` (unit, v.z > 0). In tangent space +x is +u and
-// +y is *image up*, i.e. -v in texture coordinates, hence the sign flip on y below. `shift` is the
-// texture-coordinate displacement that reaches the deepest point (depth 1) of the height field.
+// +y is *image up*, i.e. -v in texture coordinates, hence the sign flip on y below. A ray that
+// descends by depth 1 (the full height scale) moves `shift` in texture coordinates.
 fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
     var t: Trace;
     t.uv = uv0;
+    t.depth = 0.0;
     t.samples = 0u;
     let scale = globals.params.x;
     let tech = globals.technique;
@@ -129,7 +150,7 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
         return t;
     }
     let vz = max(v.z, 1e-3);
-    var dir = vec2<f32>(-v.x, v.y);
+    let dir = vec2<f32>(-v.x, v.y);
     if tech == TECH_PARALLAX {
         // The tutorial's single step (Kaneko et al. 2001): offset by the depth read at the entry
         // point. Offset limiting (Welsh 2004) drops the 1/v.z so grazing views cannot swim away.
@@ -140,13 +161,18 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
             shift = shift / vz;
         }
         t.uv = uv0 + shift;
+        t.depth = depth;
         return t;
+    }
+    let shift = dir / vz * scale;
+    if tech == TECH_EXACT {
+        return trace_exact(uv0, shift);
     }
     // Steep parallax (McGuire & McGuire 2005): march equal depth layers, more when grazing.
     let n_layers = mix(f32(globals.layers_max), f32(globals.layers_min), clamp(v.z, 0.0, 1.0));
     let layers = max(1.0, round(n_layers));
     let layer_depth = 1.0 / layers;
-    let step_uv = dir / vz * scale * layer_depth;
+    let step_uv = shift * layer_depth;
     var uv = uv0;
     var depth = 0.0;
     var map_depth = 1.0 - height_at(uv, dx, dy);
@@ -168,8 +194,9 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
         // Parallax occlusion mapping (Tatarchuk 2006, as in LearnOpenGL): intersect the segment
         // between the last two layers with the linearly interpolated height.
         let gap = map_depth - depth; // <= 0 below the surface
-        let w = gap / (gap - prev_gap);
-        uv = mix(uv, prev_uv, clamp(w, 0.0, 1.0));
+        let w = clamp(gap / (gap - prev_gap), 0.0, 1.0);
+        uv = mix(uv, prev_uv, w);
+        depth = depth - w * layer_depth;
     } else if tech == TECH_RELIEF {
         // Relief mapping (Policarpo et al. 2005): binary search between the last two layers.
         var lo_uv = prev_uv;
@@ -190,10 +217,169 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
             }
         }
         uv = 0.5 * (lo_uv + hi_uv);
+        depth = 0.5 * (lo_d + hi_d);
     }
     t.uv = uv;
+    t.depth = depth;
     t.samples = samples;
     return t;
+}
+
+// Level-0 height of texel `c` (any integer, wrapped: the material tiles).
+fn texel_height(c: vec2<i32>, size: vec2<i32>) -> f32 {
+    let w = ((c % size) + size) % size;
+    return textureLoad(height_exact, w, 0).r;
+}
+
+// The exact intersection with the bilinearly interpolated height field, by hierarchical
+// traversal of the maximum pyramid (Tevs, Ihrke & Seidel 2008; Drobot 2009 "Quadtree
+// displacement mapping"). Texel space has texel centres on integers; cell c spans [c, c + 1]
+// between four texel centres, and its bilinear patch is bounded above by the level-0 maximum.
+// While the ray is above a cell's bound it skips the whole cell (and climbs a level); when it is
+// below it, it descends; at level 0 it solves ray against patch in closed form: along a line a
+// bilinear patch is a quadratic. Never misses a feature however thin or grazing the view, since
+// every cell the ray passes is either proven empty by its bound or solved exactly.
+// The same computation in f64 is relief_core::trace, the reference it is tested against.
+fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
+    var r: Trace;
+    let isize = vec2<i32>(textureDimensions(height_exact, 0));
+    let size = vec2<f32>(isize);
+    let top = i32(textureNumLevels(height_max)) - 1;
+    let p0 = uv0 * size - 0.5;
+    let d = shift * size;
+    // A point on a cell boundary belongs to the cell the ray moves into.
+    let nudge = sign(d) * 1e-4;
+    // Two shortcuts before the traversal: nothing lies above the map's highest point (known when
+    // the material loads), so the ray can start there; and no cell coarser than the ray's whole extent
+    // can help, so the traversal starts at the level whose cells are about that long.
+    var t = max(1.0 - globals.material.x, 0.0);
+    var samples = 0u;
+    let span = max(abs(d.x), abs(d.y));
+    var level = clamp(i32(ceil(log2(max(span, 1.0)))), 0, top);
+    var hit = false;
+    for (var iter = 0u; iter < 512u; iter++) {
+        let p = p0 + d * t;
+        let pc = p + nudge;
+        let tile = floor(pc / size) * size;
+        let ci = clamp(vec2<i32>(floor(pc - tile)), vec2<i32>(0), isize - 1);
+        let lv = vec2<u32>(u32(level));
+        let cc = ci >> lv;
+        let lo = vec2<f32>(cc << lv) + tile;
+        let hi = min(vec2<f32>((cc + 1) << lv), size) + tile;
+        // Where the ray leaves this cell's box (per axis, then the nearer), capped at depth 1.
+        var t_exit = 1.0;
+        if d.x > 0.0 { t_exit = min(t_exit, (hi.x - p0.x) / d.x); }
+        if d.x < 0.0 { t_exit = min(t_exit, (lo.x - p0.x) / d.x); }
+        if d.y > 0.0 { t_exit = min(t_exit, (hi.y - p0.y) / d.y); }
+        if d.y < 0.0 { t_exit = min(t_exit, (lo.y - p0.y) / d.y); }
+        t_exit = max(t_exit, t);
+        var advance = false;
+        if level > 0 {
+            let d_min = 1.0 - textureLoad(height_max, cc, level).r;
+            samples++;
+            if t < d_min && d_min >= t_exit {
+                // Above everything in this cell: skip it whole.
+                advance = true;
+            } else {
+                // Into the cell's bound, and finer.
+                t = max(t, d_min);
+                level = max(level - DESCENT, 0);
+                continue;
+            }
+        } else {
+            // Level 0: ray against the bilinear patch over [t, t_exit]. (No pyramid read here:
+            // its bound would only say whether to solve, and the solve costs the same one read
+            // of four texels that a bilinear sample does.)
+            let h00 = texel_height(ci, isize);
+            let h10 = texel_height(ci + vec2<i32>(1, 0), isize);
+            let h01 = texel_height(ci + vec2<i32>(0, 1), isize);
+            let h11 = texel_height(ci + vec2<i32>(1, 1), isize);
+            samples++;
+            let e1 = h10 - h00;
+            let e2 = h01 - h00;
+            let e3 = h00 - h10 - h01 + h11;
+            let q = p - (vec2<f32>(ci) + tile);
+            // f(τ) = ray depth − surface depth = (t + τ) − (1 − h(q + d τ)), a quadratic in τ.
+            let a = e3 * d.x * d.y;
+            let b = 1.0 + e1 * d.x + e2 * d.y + e3 * (q.x * d.y + q.y * d.x);
+            let c = t - 1.0 + h00 + e1 * q.x + e2 * q.y + e3 * q.x * q.y;
+            let tmax = t_exit - t;
+            if c >= 0.0 {
+                hit = true;
+                break;
+            }
+            var root = -1.0;
+            if abs(a) < 1e-7 * (abs(b) + abs(c)) {
+                if b > 0.0 {
+                    root = -c / b;
+                }
+            } else {
+                let disc = b * b - 4.0 * a * c;
+                if disc >= 0.0 {
+                    // The numerically stable pair of roots (Numerical Recipes §5.6).
+                    let qq = -0.5 * (b + select(-1.0, 1.0, b >= 0.0) * sqrt(disc));
+                    let r1 = qq / a;
+                    let r2 = select(1e30, c / qq, qq != 0.0);
+                    let rlo = min(r1, r2);
+                    let rhi = max(r1, r2);
+                    if rlo >= 0.0 && rlo <= tmax {
+                        root = rlo;
+                    } else if rhi >= 0.0 && rhi <= tmax {
+                        root = rhi;
+                    }
+                }
+            }
+            if root >= 0.0 && root <= tmax {
+                t = t + root;
+                hit = true;
+                break;
+            }
+            advance = true;
+        }
+        if advance {
+            if t_exit >= 1.0 {
+                t = 1.0;
+                hit = true;
+                break;
+            }
+            t = t_exit;
+            // Climb one level only when the ray has left its parent cell: inside the same parent
+            // the parent's bound is already known not to stop the ray. (Any level is correct;
+            // this choice only saves reads.)
+            let pn = p0 + d * t + nudge;
+            let tile_n = floor(pn / size) * size;
+            let cn = clamp(vec2<i32>(floor(pn - tile_n)), vec2<i32>(0), isize - 1);
+            let up = vec2<u32>(u32(level + 1));
+            if any(tile_n != tile) || any((cn >> up) != (ci >> up)) {
+                level = min(level + 1, top);
+            }
+        }
+    }
+    r.uv = uv0 + shift * t;
+    r.depth = t;
+    r.samples = samples;
+    return r;
+}
+
+// Soft self-shadowing (Tatarchuk 2006): march from the hit toward the light through the height
+// field; the light is attenuated by the highest occluder above the ray, weighted toward the hit.
+fn self_shadow(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> f32 {
+    if depth <= 0.0 || l.z <= 0.0 {
+        return 1.0;
+    }
+    let scale = globals.params.x;
+    // Climbing by depth Δ toward the light moves Δ·scale·(l.x, l.y)/l.z in tangent space,
+    // (+x, -y) in texture coordinates.
+    let climb = vec2<f32>(l.x, -l.y) / max(l.z, 0.05) * scale;
+    let n = 16.0;
+    var occlusion = 0.0;
+    for (var i = 1.0; i <= n; i += 1.0) {
+        let up = depth * i / n;
+        let ray_depth = depth - up;
+        let surface_depth = 1.0 - height_at(uv + climb * up, dx, dy);
+        occlusion = max(occlusion, (ray_depth - surface_depth) * (1.0 - i / n));
+    }
+    return 1.0 - clamp(occlusion * globals.shadow_sharpness, 0.0, 1.0);
 }
 
 // Heat colour for a count: blue (few) → green → yellow → red (64 or more).
@@ -202,11 +388,20 @@ fn heat(x: f32) -> vec3<f32> {
     return clamp(vec3<f32>(4.0 * t - 2.0, 2.0 - abs(4.0 * t - 2.0), 2.0 - 4.0 * t), vec3<f32>(0.0), vec3<f32>(1.0));
 }
 
-@fragment
-fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+struct Shaded {
+    color: vec4<f32>,
+    // Clip-space depth of the traced point (for --depth-offset).
+    depth: f32,
+}
+
+fn shade(in: VertexOut, front: bool) -> Shaded {
+    var out: Shaded;
+    out.depth = in.clip.z;
     // Gradients once, in uniform control flow, before any branch or loop.
     let dx = dpdx(in.uv);
     let dy = dpdy(in.uv);
+    let dpx = dpdx(in.view_pos);
+    let dpy = dpdy(in.view_pos);
 
     // The interpolated, unnormalised frame (MikkTSpace's per-fragment bitangent).
     var n_i = in.normal;
@@ -230,8 +425,40 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     let view_to_tangent = transpose(tangent_to_view);
 
     let eye_ts = normalize(view_to_tangent * (-in.view_pos));
-    let tr = trace(in.uv, eye_ts, dx, dy);
+
+    // Parallax fades out where its largest offset is under a texel at the sampled mip level:
+    // there it cannot be seen, only alias (and it costs the whole march).
+    let hsize = vec2<f32>(textureDimensions(height_map, 0));
+    let footprint = max(length(dx * hsize), length(dy * hsize));
+    let lod = max(log2(max(footprint, 1e-8)), 0.0);
+    let max_shift = length(vec2<f32>(eye_ts.x, eye_ts.y) / max(eye_ts.z, 1e-3)) * globals.params.x;
+    let fade = clamp(max_shift * max(hsize.x, hsize.y) / exp2(lod) - 1.0, 0.0, 1.0);
+    var tr: Trace;
+    tr.uv = in.uv;
+    tr.depth = 0.0;
+    tr.samples = 0u;
+    if fade > 0.0 || globals.technique == TECH_EXACT {
+        tr = trace(in.uv, eye_ts, dx, dy);
+        if globals.technique != TECH_EXACT {
+            tr.uv = mix(in.uv, tr.uv, fade);
+            tr.depth = tr.depth * fade;
+        }
+    }
     let uv = tr.uv;
+    if (globals.flags & FLAG_SILHOUETTE) != 0u && (any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0))) {
+        discard;
+    }
+
+    // The traced point lies on this pixel's view ray, `depth · scale` UV units below the polygon:
+    // `depth · scale · k / v.z` further along the ray, with k the world size of one UV unit
+    // (from the screen-space Jacobian: sqrt of world area over UV area).
+    let uv_area = abs(dx.x * dy.y - dx.y * dy.x);
+    let world_area = length(cross(dpx, dpy));
+    let k = sqrt(world_area / max(uv_area, 1e-20));
+    let along = tr.depth * globals.params.x * k / max(eye_ts.z, 1e-3);
+    let hit_view = in.view_pos + normalize(in.view_pos) * along;
+    let hit_clip = globals.projection * vec4<f32>(hit_view, 1.0);
+    out.depth = clamp(hit_clip.z / hit_clip.w, 0.0, 1.0);
 
     // The shading normal in tangent space.
     var n_ts = vec3<f32>(0.0, 0.0, 1.0);
@@ -247,22 +474,36 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
 
     switch globals.debug_view {
         case DEBUG_NORMALS: {
-            return vec4<f32>(srgb_to_linear(normalize(tangent_to_view * n_ts) * 0.5 + 0.5), 1.0);
+            out.color = vec4<f32>(srgb_to_linear(normalize(tangent_to_view * n_ts) * 0.5 + 0.5), 1.0);
+            return out;
         }
         case DEBUG_TANGENTS: {
-            return vec4<f32>(srgb_to_linear(t * 0.5 + 0.5), 1.0);
+            out.color = vec4<f32>(srgb_to_linear(t * 0.5 + 0.5), 1.0);
+            return out;
         }
         case DEBUG_BITANGENTS: {
-            return vec4<f32>(srgb_to_linear(b * 0.5 + 0.5), 1.0);
+            out.color = vec4<f32>(srgb_to_linear(b * 0.5 + 0.5), 1.0);
+            return out;
         }
         case DEBUG_UV: {
-            return vec4<f32>(srgb_to_linear(vec3<f32>(fract(uv), 0.0)), 1.0);
+            out.color = vec4<f32>(srgb_to_linear(vec3<f32>(fract(uv), 0.0)), 1.0);
+            return out;
         }
         case DEBUG_HEIGHT: {
-            return vec4<f32>(srgb_to_linear(vec3<f32>(height_at(uv, dx, dy))), 1.0);
+            out.color = vec4<f32>(srgb_to_linear(vec3<f32>(height_at(uv, dx, dy))), 1.0);
+            return out;
         }
         case DEBUG_STEPS: {
-            return vec4<f32>(srgb_to_linear(heat(f32(tr.samples) / 64.0)), 1.0);
+            out.color = vec4<f32>(srgb_to_linear(heat(f32(tr.samples) / 64.0)), 1.0);
+            return out;
+        }
+        case DEBUG_DEPTH: {
+            out.color = vec4<f32>(srgb_to_linear(vec3<f32>(1.0 - tr.depth)), 1.0);
+            return out;
+        }
+        case DEBUG_HIT: {
+            out.color = vec4<f32>(uv, tr.depth, f32(tr.samples));
+            return out;
         }
         default: {}
     }
@@ -288,10 +529,35 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
             specular = pow(max(dot(n_ts, h), 0.0), shininess);
         }
         // Intensity over (1 + d²): inverse-square fall-off without the singularity at d = 0.
-        let attenuation = light.color.w / (1.0 + d2);
+        var attenuation = light.color.w / (1.0 + d2);
+        if (globals.flags & FLAG_SHADOWS) != 0u && globals.technique >= TECH_PARALLAX {
+            attenuation *= self_shadow(uv, tr.depth, l, dx, dy);
+        }
         color += light.color.rgb * attenuation * (albedo * diffuse + spec_strength * specular);
     }
-    return vec4<f32>(color, 1.0);
+    out.color = vec4<f32>(color, 1.0);
+    return out;
+}
+
+@fragment
+fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    return shade(in, front).color;
+}
+
+struct DepthOut {
+    @location(0) color: vec4<f32>,
+    @builtin(frag_depth) depth: f32,
+}
+
+// --depth-offset: the same shading, and the depth of the traced point, so that parallax surfaces
+// intersect other geometry where the relief says, not where the polygon is.
+@fragment
+fn fs_depth(in: VertexOut, @builtin(front_facing) front: bool) -> DepthOut {
+    let s = shade(in, front);
+    var out: DepthOut;
+    out.color = s.color;
+    out.depth = s.depth;
+    return out;
 }
 
 fn sign_or_one(x: f32) -> f32 {

@@ -3,7 +3,7 @@
 
 use crate::gpu::Gpu;
 use crate::resources::Vertex;
-use crate::scene::Scene;
+use crate::scene::{Object, Scene};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Mat4, Vec4};
 use wgpu::util::DeviceExt;
@@ -31,9 +31,11 @@ pub struct Globals {
     pub model_view: [[f32; 4]; 4],
     pub clip_from_model: [[f32; 4]; 4],
     pub normal_matrix: [[f32; 4]; 4],
+    pub projection: [[f32; 4]; 4],
     pub lights: [GpuLight; MAX_LIGHTS],
     pub ambient: [f32; 4],
     pub params: [f32; 4],
+    pub material: [f32; 4],
     pub technique: u32,
     pub debug_view: u32,
     pub light_count: u32,
@@ -41,17 +43,20 @@ pub struct Globals {
     pub layers_min: u32,
     pub layers_max: u32,
     pub refine_steps: u32,
-    pub _pad: u32,
+    pub shadow_sharpness: f32,
 }
-const _: () = assert!(std::mem::size_of::<Globals>() == 512);
+const _: () = assert!(std::mem::size_of::<Globals>() == 592);
 
 pub const FLAG_OFFSET_LIMIT: u32 = 1;
+pub const FLAG_SILHOUETTE: u32 = 2;
+pub const FLAG_SHADOWS: u32 = 4;
 
 impl Globals {
-    /// Computes the uniforms of `scene` drawn at `aspect` (width / height).
-    pub fn new(scene: &Scene, aspect: f32) -> Globals {
+    /// Computes the uniforms of one object of `scene` drawn at `aspect` (width / height).
+    pub fn new(scene: &Scene, object: &Object, aspect: f32) -> Globals {
+        let model = object.model;
         let view = scene.camera.view();
-        let mv = view * scene.model;
+        let mv = view * model;
         let proj = scene.camera.projection(aspect);
         let mv3 = Mat3::from_mat4(mv);
         // The inverse transpose keeps normals perpendicular to surfaces under non-uniform scale;
@@ -68,17 +73,31 @@ impl Globals {
             model_view: mv.to_cols_array_2d(),
             clip_from_model: (proj * mv).to_cols_array_2d(),
             normal_matrix: normal.to_cols_array_2d(),
+            projection: proj.to_cols_array_2d(),
             lights,
             ambient: Vec4::from((s.ambient, 0.0)).to_array(),
             params: [s.height_scale.max(0.0), s.shininess, s.specular, det_sign],
+            material: [
+                object.material.height_range.1,
+                object.material.height_range.0,
+                0.0,
+                0.0,
+            ],
             technique: s.technique.shader_id(),
             debug_view: s.debug.shader_id(),
             light_count: scene.lights.len().min(MAX_LIGHTS) as u32,
-            flags: if s.offset_limit { FLAG_OFFSET_LIMIT } else { 0 },
+            flags: [
+                (s.offset_limit, FLAG_OFFSET_LIMIT),
+                (s.silhouette, FLAG_SILHOUETTE),
+                (s.shadows, FLAG_SHADOWS),
+            ]
+            .iter()
+            .filter(|(on, _)| *on)
+            .fold(0, |f, (_, bit)| f | bit),
             layers_min: s.layers.0.clamp(1, 256),
             layers_max: s.layers.1.clamp(s.layers.0.clamp(1, 256), 256),
             refine_steps: s.refine.min(32),
-            _pad: 0,
+            shadow_sharpness: s.shadow_sharpness,
         }
     }
 }
@@ -93,6 +112,8 @@ struct Attachments {
 pub struct Renderer {
     device: wgpu::Device,
     pipeline: wgpu::RenderPipeline,
+    /// The same with `fs_depth`, which writes the traced point's depth (--depth-offset).
+    depth_pipeline: wgpu::RenderPipeline,
     globals_layout: wgpu::BindGroupLayout,
     material_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
@@ -133,6 +154,17 @@ impl Renderer {
             },
             count: None,
         };
+        // The exact tracer's f32 textures are read with textureLoad only.
+        let unfiltered = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        };
         let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("relief material"),
             entries: &[
@@ -151,6 +183,8 @@ impl Renderer {
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
                 },
+                unfiltered(5),
+                unfiltered(6),
             ],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -158,48 +192,52 @@ impl Renderer {
             bind_group_layouts: &[Some(&globals_layout), Some(&material_layout)],
             immediate_size: 0,
         });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("relief surface"),
-            layout: Some(&layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(Vertex::layout())],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                front_face: wgpu::FrontFace::Ccw,
-                // Not culled: a single quad must be visible from both sides (the shader flips the
-                // normal of back faces).
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState {
-                count: samples,
-                mask: !0,
-                alpha_to_coverage_enabled: false,
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
-        });
+        let make_pipeline = |fs: &str| {
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(fs),
+                layout: Some(&layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(Vertex::layout())],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    front_face: wgpu::FrontFace::Ccw,
+                    // Not culled: a single quad must be visible from both sides (the shader flips the
+                    // normal of back faces).
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: samples,
+                    mask: !0,
+                    alpha_to_coverage_enabled: false,
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(fs),
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let pipeline = make_pipeline("fs_main");
+        let depth_pipeline = make_pipeline("fs_depth");
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("relief material"),
             address_mode_u: wgpu::AddressMode::Repeat,
@@ -234,6 +272,7 @@ impl Renderer {
         Renderer {
             device: device.clone(),
             pipeline,
+            depth_pipeline,
             globals_layout,
             material_layout,
             sampler,
@@ -291,50 +330,37 @@ impl Renderer {
     ) {
         let tex = target.texture();
         let size = (tex.width(), tex.height());
-        let globals = Globals::new(scene, size.0 as f32 / size.1.max(1) as f32);
-        let buffer = self
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("relief globals"),
-                contents: bytemuck::bytes_of(&globals),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
-        let globals_bg = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("relief globals"),
-            layout: &self.globals_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: buffer.as_entire_binding(),
-            }],
-        });
-        let m = scene.material;
-        let material_bg = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("relief material"),
-            layout: &self.material_layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: wgpu::BindingResource::TextureView(&m.albedo),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&m.normal),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(&m.height),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::Sampler(&self.sampler),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 4,
-                    resource: wgpu::BindingResource::Sampler(&self.height_sampler),
-                },
-            ],
-        });
-        let pipeline = self.pipeline.clone();
+        let aspect = size.0 as f32 / size.1.max(1) as f32;
+        // Per object: its uniforms (in a buffer made for this call, so several calls may be
+        // recorded before one submit) and its material's bind group.
+        let bind_groups: Vec<(wgpu::BindGroup, wgpu::BindGroup)> = scene
+            .objects
+            .iter()
+            .map(|o| {
+                let globals = Globals::new(scene, o, aspect);
+                let buffer = self
+                    .device
+                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                        label: Some("relief globals"),
+                        contents: bytemuck::bytes_of(&globals),
+                        usage: wgpu::BufferUsages::UNIFORM,
+                    });
+                let globals_bg = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("relief globals"),
+                    layout: &self.globals_layout,
+                    entries: &[wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: buffer.as_entire_binding(),
+                    }],
+                });
+                (globals_bg, self.material_bind_group(o.material))
+            })
+            .collect();
+        let pipeline = if scene.shading.depth_offset {
+            self.depth_pipeline.clone()
+        } else {
+            self.pipeline.clone()
+        };
         let att = self.attachments(size);
         let (view, resolve_target) = match &att.msaa {
             Some(msaa) => (msaa, Some(target)),
@@ -370,10 +396,40 @@ impl Renderer {
             multiview_mask: None,
         });
         pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &globals_bg, &[]);
-        pass.set_bind_group(1, &material_bg, &[]);
-        pass.set_vertex_buffer(0, scene.mesh.vertices.slice(..));
-        pass.set_index_buffer(scene.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-        pass.draw_indexed(0..scene.mesh.index_count, 0, 0..1);
+        for (o, (globals_bg, material_bg)) in scene.objects.iter().zip(&bind_groups) {
+            pass.set_bind_group(0, globals_bg, &[]);
+            pass.set_bind_group(1, material_bg, &[]);
+            pass.set_vertex_buffer(0, o.mesh.vertices.slice(..));
+            pass.set_index_buffer(o.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..o.mesh.index_count, 0, 0..1);
+        }
+    }
+}
+
+impl Renderer {
+    fn material_bind_group(&self, m: &crate::resources::GpuMaterial) -> wgpu::BindGroup {
+        let view = |binding, v| wgpu::BindGroupEntry {
+            binding,
+            resource: wgpu::BindingResource::TextureView(v),
+        };
+        self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("relief material"),
+            layout: &self.material_layout,
+            entries: &[
+                view(0, &m.albedo),
+                view(1, &m.normal),
+                view(2, &m.height),
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::Sampler(&self.sampler),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: wgpu::BindingResource::Sampler(&self.height_sampler),
+                },
+                view(5, &m.height_exact),
+                view(6, &m.height_max),
+            ],
+        })
     }
 }

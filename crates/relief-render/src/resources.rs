@@ -80,6 +80,12 @@ pub struct GpuMaterial {
     pub albedo: wgpu::TextureView,
     pub normal: wgpu::TextureView,
     pub height: wgpu::TextureView,
+    /// Level-0 heights as f32, for the exact tracer's patch solve.
+    pub height_exact: wgpu::TextureView,
+    /// The maximum pyramid over bilinear cells ([`relief_core::mip::max_pyramid`]).
+    pub height_max: wgpu::TextureView,
+    /// The height map's (minimum, maximum).
+    pub height_range: (f32, f32),
     pub size: (u32, u32),
 }
 
@@ -243,10 +249,39 @@ impl GpuMaterial {
             wgpu::TextureFormat::R16Float,
             &height_levels,
         );
+        let f32_bytes = |d: &[f32]| -> Vec<u8> { bytemuck::cast_slice(d).to_vec() };
+        let height_exact = upload(
+            gpu,
+            "relief exact heights",
+            wgpu::TextureFormat::R32Float,
+            &[(f32_bytes(&material.height.data), hw, hh)],
+        );
+        let (pyramid, pw, ph) = mip::max_pyramid(&material.height.data, hw, hh);
+        check_size(gpu, &material.describe("height map"), pw, ph)?;
+        let max_levels: Vec<_> = pyramid
+            .iter()
+            .enumerate()
+            .map(|(k, l)| (f32_bytes(l), (pw >> k).max(1), (ph >> k).max(1)))
+            .collect();
+        let height_max = upload(
+            gpu,
+            "relief max pyramid",
+            wgpu::TextureFormat::R32Float,
+            &max_levels,
+        );
         Ok(GpuMaterial {
             albedo,
             normal,
             height,
+            height_exact,
+            height_max,
+            height_range: material
+                .height
+                .data
+                .iter()
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), &h| {
+                    (lo.min(h), hi.max(h))
+                }),
             size: (aw, ah),
         })
     }

@@ -60,6 +60,8 @@ named_enum!(
         Pom = "pom",
         /// Relief mapping: the march plus binary-search refinement.
         Relief = "relief",
+        /// The exact intersection with the bilinear height field, by maximum-mipmap traversal.
+        Exact = "exact",
     }
 );
 
@@ -79,6 +81,10 @@ named_enum!(
         Height = "height",
         /// Height samples per pixel: blue 0, green 32, red 64 or more.
         Steps = "steps",
+        /// Traced depth below the polygon: white at the top, black at the deepest point.
+        Depth = "depth",
+        /// Raw `(u, v, depth, samples)` for a float target (what `relief bench` reads back).
+        Hit = "hit",
     }
 );
 
@@ -185,6 +191,14 @@ pub struct Shading {
     pub layers: (u32, u32),
     /// Binary-search steps of `relief`.
     pub refine: u32,
+    /// Discard fragments whose traced UV leaves `[0, 1]` (for non-tiling materials).
+    pub silhouette: bool,
+    /// Soft self-shadowing by the height field toward each light.
+    pub shadows: bool,
+    /// Write the depth of the traced point rather than the polygon's.
+    pub depth_offset: bool,
+    /// Penumbra sharpness of the self-shadows.
+    pub shadow_sharpness: f32,
     pub ambient: Vec3,
     pub shininess: f32,
     pub specular: f32,
@@ -199,6 +213,10 @@ impl Default for Shading {
             offset_limit: false,
             layers: (8, 32),
             refine: 5,
+            silhouette: false,
+            shadows: false,
+            depth_offset: false,
+            shadow_sharpness: 12.0,
             ambient: Vec3::splat(0.06),
             shininess: 48.0,
             specular: 0.5,
@@ -206,12 +224,18 @@ impl Default for Shading {
     }
 }
 
-/// Everything one `render` call draws.
-pub struct Scene<'a> {
+/// One drawn mesh with its material and placement.
+#[derive(Clone, Copy)]
+pub struct Object<'a> {
     pub mesh: &'a GpuMesh,
     pub material: &'a GpuMaterial,
     /// Model → world.
     pub model: Mat4,
+}
+
+/// Everything one `render` call draws.
+pub struct Scene<'a> {
+    pub objects: &'a [Object<'a>],
     pub camera: Camera,
     /// At most [`crate::MAX_LIGHTS`] are used.
     pub lights: &'a [Light],

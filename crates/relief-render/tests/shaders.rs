@@ -80,9 +80,11 @@ fn globals_match_naga_layout() {
         ("model_view", offset_of!(Globals, model_view)),
         ("clip_from_model", offset_of!(Globals, clip_from_model)),
         ("normal_matrix", offset_of!(Globals, normal_matrix)),
+        ("projection", offset_of!(Globals, projection)),
         ("lights", offset_of!(Globals, lights)),
         ("ambient", offset_of!(Globals, ambient)),
         ("params", offset_of!(Globals, params)),
+        ("material", offset_of!(Globals, material)),
         ("technique", offset_of!(Globals, technique)),
         ("debug_view", offset_of!(Globals, debug_view)),
         ("light_count", offset_of!(Globals, light_count)),
@@ -90,7 +92,7 @@ fn globals_match_naga_layout() {
         ("layers_min", offset_of!(Globals, layers_min)),
         ("layers_max", offset_of!(Globals, layers_max)),
         ("refine_steps", offset_of!(Globals, refine_steps)),
-        ("_pad", offset_of!(Globals, _pad)),
+        ("shadow_sharpness", offset_of!(Globals, shadow_sharpness)),
     ];
     assert_eq!(members.len(), rust.len(), "member count");
     for ((wn, wo), (rn, ro)) in members.iter().zip(&rust) {

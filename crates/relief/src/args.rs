@@ -139,6 +139,14 @@ impl FromStr for Layers {
     }
 }
 
+fn parse_debug(s: &str) -> Result<DebugView, String> {
+    match s.parse::<DebugView>().map_err(|e| e.to_string())? {
+        // Raw floats: only meaningful on the float target `relief bench` reads back.
+        DebugView::Hit => Err("debug view `hit` is internal to `relief bench`".into()),
+        d => Ok(d),
+    }
+}
+
 fn parse_height_scale(s: &str) -> Result<f32, String> {
     s.parse::<f32>()
         .ok()
@@ -167,11 +175,11 @@ pub struct SceneArgs {
     /// Tangent frames: mikktspace, uv-gradient or edge (the tutorial's; wrong on curved/mirrored UVs)
     #[arg(long, default_value = "mikktspace", value_name = "METHOD")]
     pub tangents: TangentMethod,
-    /// flat, normal, parallax, steep, pom or relief
-    #[arg(long, default_value = "relief", value_name = "NAME")]
+    /// flat, normal, parallax, steep, pom, relief or exact
+    #[arg(long, default_value = "exact", value_name = "NAME")]
     pub technique: Technique,
-    /// Debug view instead of lighting: normals, tangents, bitangents, uv, height, steps
-    #[arg(long, default_value = "none", value_name = "VIEW")]
+    /// Debug view instead of lighting: normals, tangents, bitangents, uv, height, steps, depth
+    #[arg(long, default_value = "none", value_name = "VIEW", value_parser = parse_debug)]
     pub debug: DebugView,
     /// Depth of the height field in texture-coordinate units
     #[arg(long, default_value_t = relief_core::material::DEFAULT_HEIGHT_SCALE, value_parser = parse_height_scale, value_name = "F")]
@@ -182,6 +190,15 @@ pub struct SceneArgs {
     /// Layer counts of the marching techniques, facing and grazing
     #[arg(long, default_value = "8,32", value_name = "MIN,MAX")]
     pub layers: Layers,
+    /// Discard pixels whose traced UV leaves [0,1] (silhouettes of non-tiling materials)
+    #[arg(long)]
+    pub silhouette: bool,
+    /// Soft self-shadowing through the height field toward each light
+    #[arg(long)]
+    pub shadows: bool,
+    /// Write the traced point's depth, so relief intersects other geometry correctly
+    #[arg(long)]
+    pub depth_offset: bool,
     /// Binary-search steps of --technique relief
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(0..=32), value_name = "N")]
     pub refine: u32,
@@ -235,6 +252,9 @@ impl SceneArgs {
             offset_limit: self.offset_limit,
             layers: (self.layers.0, self.layers.1),
             refine: self.refine,
+            silhouette: self.silhouette,
+            shadows: self.shadows,
+            depth_offset: self.depth_offset,
             ..Shading::default()
         }
     }

@@ -5,7 +5,7 @@ mod args;
 use anyhow::{Context, Result};
 use args::{check_output_is_not_input, SceneArgs, Size};
 use clap::{Parser, Subcommand};
-use relief_render::{Gpu, GpuMaterial, GpuMesh, Offscreen, Scene};
+use relief_render::{Gpu, GpuMaterial, GpuMesh, Object, Offscreen, Scene};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -75,10 +75,13 @@ fn render(a: &RenderArgs) -> Result<()> {
     let mesh = GpuMesh::new(&gpu, &cpu.mesh, &cpu.mesh_name)?;
     let material = GpuMaterial::new(&gpu, &cpu.material)?;
     let mut target = Offscreen::new(&gpu, a.size.0, a.size.1, a.msaa)?;
-    let scene = Scene {
+    let objects = [Object {
         mesh: &mesh,
         material: &material,
         model: cpu.model,
+    }];
+    let scene = Scene {
+        objects: &objects,
         camera: cpu.camera,
         lights: &cpu.lights,
         shading: cpu.shading,

@@ -3,7 +3,9 @@
 
 use glam::Mat4;
 use relief_core::{tangent, Material, Mesh, TangentMethod};
-use relief_render::{Backend, Camera, Gpu, GpuMaterial, GpuMesh, Light, Offscreen, Scene, Shading};
+use relief_render::{
+    Backend, Camera, Gpu, GpuMaterial, GpuMesh, Light, Object, Offscreen, Scene, Shading,
+};
 use std::sync::OnceLock;
 
 /// The Vulkan device (lavapipe in CI). A missing adapter fails the test with the renderer's hint.
@@ -24,6 +26,8 @@ pub struct TestScene {
     pub size: (u32, u32),
     pub msaa: u32,
     pub clear: [f64; 4],
+    /// More objects drawn with the main one: (mesh with tangents, material, model matrix).
+    pub extra: Vec<(Mesh, Material, Mat4)>,
 }
 
 impl TestScene {
@@ -42,27 +46,53 @@ impl TestScene {
             size: (160, 96),
             msaa: 1,
             clear: [0.0, 0.0, 0.0, 1.0],
+            extra: Vec::new(),
         }
     }
 
     pub fn render_on(&self, gpu: &Gpu) -> Image {
-        let mesh = GpuMesh::new(gpu, &self.mesh, "test mesh").unwrap();
-        let material = GpuMaterial::new(gpu, &self.material).unwrap();
         let mut target = Offscreen::new(gpu, self.size.0, self.size.1, self.msaa).unwrap();
+        Image {
+            width: self.size.0,
+            height: self.size.1,
+            rgba: self.draw(gpu, |scene| target.render(gpu, scene).unwrap()),
+        }
+    }
+
+    /// Uploads the scene's objects and hands the assembled [`Scene`] to `f`.
+    pub fn draw<R>(&self, gpu: &Gpu, f: impl FnOnce(&Scene) -> R) -> R {
+        let mut parts = vec![(
+            GpuMesh::new(gpu, &self.mesh, "test mesh").unwrap(),
+            GpuMaterial::new(gpu, &self.material).unwrap(),
+            self.model,
+        )];
+        for (m, mat, model) in &self.extra {
+            let mut m = m.clone();
+            if m.tangents.is_none() {
+                tangent::generate(&mut m, TangentMethod::MikkTSpace);
+            }
+            parts.push((
+                GpuMesh::new(gpu, &m, "extra mesh").unwrap(),
+                GpuMaterial::new(gpu, mat).unwrap(),
+                *model,
+            ));
+        }
+        let objects: Vec<Object> = parts
+            .iter()
+            .map(|(mesh, material, model)| Object {
+                mesh,
+                material,
+                model: *model,
+            })
+            .collect();
         let scene = Scene {
-            mesh: &mesh,
-            material: &material,
-            model: self.model,
+            objects: &objects,
             camera: self.camera,
             lights: &self.lights,
             shading: self.shading,
             clear: self.clear,
         };
-        Image {
-            width: self.size.0,
-            height: self.size.1,
-            rgba: target.render(gpu, &scene).unwrap(),
-        }
+        f(&scene)
     }
 
     pub fn render(&self) -> Image {

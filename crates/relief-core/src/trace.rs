@@ -1,0 +1,255 @@
+//! The CPU reference height-field tracer: the ground truth for the parallax techniques.
+//!
+//! The surface is the *bilinearly interpolated* height field as a GPU samples it at level 0:
+//! texel centres at `(i + 0.5) / w`, the map tiling (wrap). A view ray enters the polygon at
+//! `uv0` (depth 0) and descends to depth 1 (the deepest possible point), moving `shift` in UV per
+//! unit of depth. The exact first hit is found by visiting every cell between four texel centres
+//! the ray crosses (a 2D DDA, Amanatides & Woo 1987) and solving the ray against that cell's
+//! bilinear patch: along a line the patch is a quadratic in the ray parameter, so the first root
+//! is found in closed form. Everything is f64.
+
+use crate::height::{Border, HeightMap};
+use glam::{DMat4, DVec2, DVec3, DVec4};
+
+/// Where a ray meets the height field.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    /// Texture coordinate of the hit (not wrapped into [0, 1]).
+    pub uv: DVec2,
+    /// Depth below the polygon in `[0, 1]` (`1 - h` at the hit).
+    pub depth: f64,
+}
+
+/// The bilinear height at a point in texel space (texel centres on integers).
+pub fn bilinear(map: &HeightMap, p: DVec2) -> f64 {
+    let (i, j) = (p.x.floor(), p.y.floor());
+    let (fx, fy) = (p.x - i, p.y - j);
+    let at = |x: f64, y: f64| map.at(x as i64, y as i64, Border::Wrap) as f64;
+    let h00 = at(i, j);
+    let h10 = at(i + 1.0, j);
+    let h01 = at(i, j + 1.0);
+    let h11 = at(i + 1.0, j + 1.0);
+    h00 + (h10 - h00) * fx + (h01 - h00) * fy + (h00 - h10 - h01 + h11) * fx * fy
+}
+
+/// The smallest root in `[0, tmax]` of `a τ² + b τ + c` given `c < 0`, if any.
+pub fn first_root(a: f64, b: f64, c: f64, tmax: f64) -> Option<f64> {
+    let ok = |r: f64| (0.0..=tmax).contains(&r).then_some(r);
+    if a.abs() < 1e-14 * (b.abs() + c.abs()).max(1e-300) {
+        return if b > 0.0 { ok(-c / b) } else { None };
+    }
+    let disc = b * b - 4.0 * a * c;
+    if disc < 0.0 {
+        return None;
+    }
+    // The numerically stable pair of roots (Numerical Recipes §5.6).
+    let q = -0.5 * (b + b.signum() * disc.sqrt());
+    let (r1, r2) = (q / a, if q != 0.0 { c / q } else { f64::INFINITY });
+    let (lo, hi) = if r1 < r2 { (r1, r2) } else { (r2, r1) };
+    ok(lo).or_else(|| ok(hi))
+}
+
+/// Traces one ray. `shift` is the UV displacement per unit depth (`scale · (-V.x, V.y) / V.z` for
+/// a tangent-space eye vector `V`). Always hits by depth 1, since every height is `>= 0`.
+pub fn trace(map: &HeightMap, uv0: DVec2, shift: DVec2) -> Hit {
+    trace_counted(map, uv0, shift).0
+}
+
+/// [`trace`], also returning the number of cells visited.
+pub fn trace_counted(map: &HeightMap, uv0: DVec2, shift: DVec2) -> (Hit, u32) {
+    let size = DVec2::new(map.width as f64, map.height as f64);
+    let p0 = uv0 * size - 0.5;
+    let d = shift * size;
+    let at = |x: i64, y: i64| map.at(x, y, Border::Wrap) as f64;
+    let mut t = 0.0f64;
+    let mut cells = 0u32;
+    // Direction-aware cell lookup: a point on a cell boundary belongs to the cell ahead.
+    let nudge = DVec2::new(d.x.signum(), d.y.signum()) * 1e-9;
+    loop {
+        cells += 1;
+        let p = p0 + d * t;
+        let c = (p + nudge).floor();
+        let exit_axis = |lo: f64, di: f64, p0i: f64| {
+            if di > 0.0 {
+                (lo + 1.0 - p0i) / di
+            } else if di < 0.0 {
+                (lo - p0i) / di
+            } else {
+                f64::INFINITY
+            }
+        };
+        let t_exit = exit_axis(c.x, d.x, p0.x)
+            .min(exit_axis(c.y, d.y, p0.y))
+            .min(1.0)
+            .max(t);
+        let (ix, iy) = (c.x as i64, c.y as i64);
+        let h00 = at(ix, iy);
+        let e1 = at(ix + 1, iy) - h00;
+        let e2 = at(ix, iy + 1) - h00;
+        let e3 = h00 - at(ix + 1, iy) - at(ix, iy + 1) + at(ix + 1, iy + 1);
+        let q = p - c;
+        // f(τ) = ray depth - surface depth = (t + τ) - (1 - h(q + d τ)).
+        let a = e3 * d.x * d.y;
+        let b = 1.0 + e1 * d.x + e2 * d.y + e3 * (q.x * d.y + q.y * d.x);
+        let c0 = t - 1.0 + h00 + e1 * q.x + e2 * q.y + e3 * q.x * q.y;
+        let hit_t = if c0 >= 0.0 {
+            Some(t)
+        } else {
+            first_root(a, b, c0, t_exit - t).map(|tau| t + tau)
+        };
+        if let Some(th) = hit_t {
+            return (
+                Hit {
+                    uv: uv0 + shift * th,
+                    depth: th,
+                },
+                cells,
+            );
+        }
+        if t_exit >= 1.0 {
+            return (
+                Hit {
+                    uv: uv0 + shift,
+                    depth: 1.0,
+                },
+                cells,
+            );
+        }
+        t = t_exit;
+    }
+}
+
+/// Per-pixel reference hits for the built-in quad (`Mesh::quad`: XZ plane, `-1..1`, facing +Y,
+/// `u = (x + 1) / 2`, `v = (z + 1) / 2`, tangent frame `T = +X`, `B = -Z`, `N = +Y`) seen
+/// through `view_proj` from `eye`, rays through pixel centres of a `width × height` image.
+/// `None` where the pixel's ray misses the quad.
+pub fn quad_reference(
+    map: &HeightMap,
+    view_proj: DMat4,
+    eye: DVec3,
+    width: u32,
+    height: u32,
+    height_scale: f64,
+) -> Vec<Option<Hit>> {
+    let inv = view_proj.inverse();
+    let mut out = Vec::with_capacity((width * height) as usize);
+    for py in 0..height {
+        for px in 0..width {
+            let ndc_x = (px as f64 + 0.5) / width as f64 * 2.0 - 1.0;
+            let ndc_y = 1.0 - (py as f64 + 0.5) / height as f64 * 2.0;
+            let far = inv * DVec4::new(ndc_x, ndc_y, 1.0, 1.0);
+            let far = far.truncate() / far.w;
+            let dir = (far - eye).normalize();
+            if dir.y.abs() < 1e-12 || (eye.y > 0.0) == (dir.y > 0.0) {
+                out.push(None);
+                continue;
+            }
+            let s = -eye.y / dir.y;
+            let p = eye + dir * s;
+            if p.x.abs() > 1.0 || p.z.abs() > 1.0 {
+                out.push(None);
+                continue;
+            }
+            let uv0 = DVec2::new((p.x + 1.0) * 0.5, (p.z + 1.0) * 0.5);
+            // The eye vector (surface → eye) in tangent space (T, B, N) = (+X, -Z, +Y).
+            let v = -dir;
+            let v_ts = DVec3::new(v.x, -v.z, v.y);
+            let shift = DVec2::new(-v_ts.x, v_ts.y) / v_ts.z.max(1e-3) * height_scale;
+            out.push(Some(trace(map, uv0, shift)));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn close(a: f64, b: f64, eps: f64) -> bool {
+        (a - b).abs() <= eps
+    }
+
+    #[test]
+    fn a_plane_is_hit_at_its_depth() {
+        for h in [1.0, 0.7, 0.25, 0.0] {
+            let map = HeightMap::constant(16, 16, h);
+            for shift in [DVec2::ZERO, DVec2::new(0.3, -0.2), DVec2::new(-2.0, 1.5)] {
+                let hit = trace(&map, DVec2::new(0.4, 0.6), shift);
+                assert!(close(hit.depth, 1.0 - h as f64, 1e-6), "h {h}: {hit:?}");
+                let want = DVec2::new(0.4, 0.6) + shift * (1.0 - h as f64);
+                assert!((hit.uv - want).length() < 1e-6);
+            }
+        }
+    }
+
+    #[test]
+    fn a_linear_ramp_is_hit_where_the_line_meets_it() {
+        // h = x / w along u (texel-centre coordinates): linear, so bilinear reproduces it
+        // exactly away from the wrap seam.
+        let w = 64;
+        let map = HeightMap::new(w, 4, |x, _| x as f32 / w as f32);
+        let uv0 = DVec2::new(0.3, 0.5);
+        let shift = DVec2::new(0.2, 0.0);
+        let hit = trace(&map, uv0, shift);
+        // Ray depth t, surface depth 1 - h(p), p = (u·w - 0.5) texels, h = p / w:
+        // t = 1 - (u0 + 0.2 t - 0.5/w)  =>  t = (1 - u0 + 0.5/w) / 1.2.
+        let want = (1.0 - 0.3 + 0.5 / w as f64) / 1.2;
+        assert!(close(hit.depth, want, 1e-9), "{hit:?} vs {want}");
+    }
+
+    #[test]
+    fn a_raised_box_stops_rays_at_its_wall_and_top() {
+        // 32² map: a box of height 1 over texels 12..20 in x and y, floor 0.
+        let map = HeightMap::new(32, 32, |x, y| {
+            if (12..20).contains(&x) && (12..20).contains(&y) {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        // Straight down onto the box's top: hit at depth 0.
+        let top = trace(&map, DVec2::new(16.0 / 32.0, 16.0 / 32.0), DVec2::ZERO);
+        assert!(close(top.depth, 0.0, 1e-12));
+        // Straight down onto the floor: depth 1.
+        let floor = trace(&map, DVec2::new(4.0 / 32.0, 4.0 / 32.0), DVec2::ZERO);
+        assert!(close(floor.depth, 1.0, 1e-12));
+        // A slanted ray from the left, aimed to pass under where the box starts: it must stop at
+        // the box's (bilinear-ramped) wall between texel centres 11 and 12, i.e. x in [11, 12].
+        let uv0 = DVec2::new(8.0 / 32.0, 16.5 / 32.0);
+        let shift = DVec2::new(10.0 / 32.0, 0.0);
+        let hit = trace(&map, uv0, shift);
+        let x = hit.uv.x * 32.0 - 0.5;
+        assert!((11.0..=12.0).contains(&x), "hit at texel x {x}, {hit:?}");
+        // On the wall the ramp is h = x - 11, the ray depth t = (x - 7.5) / 10 and the surface
+        // depth 1 - h: solve 1 - (x - 11) = (x - 7.5) / 10  =>  x = 11.6818...
+        assert!(close(x, (12.0 * 10.0 + 7.5) / 11.0, 1e-9), "{x}");
+        // The brute-force answer agrees: sample the ray finely and find the first crossing.
+        let mut t = 0.0;
+        while t < 1.0 {
+            let p = (uv0 + shift * t) * 32.0 - 0.5;
+            if t >= 1.0 - bilinear(&map, p) {
+                break;
+            }
+            t += 1e-6;
+        }
+        assert!(close(t, hit.depth, 2e-6), "{t} vs {}", hit.depth);
+    }
+
+    #[test]
+    fn thin_features_are_not_missed_at_grazing_angles() {
+        // A one-texel wall, ray nearly horizontal: a 32-layer march would step over it.
+        let map = HeightMap::new(256, 4, |x, _| if x == 200 { 1.0 } else { 0.0 });
+        let hit = trace(&map, DVec2::new(0.1, 0.5), DVec2::new(8.0, 0.0));
+        let x = hit.uv.x * 256.0 - 0.5;
+        assert!((199.0..=200.0).contains(&x), "{x}");
+    }
+
+    #[test]
+    fn roots() {
+        assert_eq!(first_root(0.0, 2.0, -1.0, 1.0), Some(0.5));
+        assert_eq!(first_root(0.0, -2.0, -1.0, 1.0), None);
+        let r = first_root(1.0, 0.0, -0.25, 1.0).unwrap();
+        assert!(close(r, 0.5, 1e-12));
+        assert_eq!(first_root(1.0, 0.0, -4.0, 1.0), None);
+    }
+}

@@ -1,0 +1,155 @@
+//! Hit accuracy against the CPU reference tracer: render the traced UV of every pixel into a float
+//! target, trace the same rays in f64 on the CPU, and measure the distance in texels.
+
+use crate::error::Result;
+use crate::gpu::Gpu;
+use crate::offscreen::read_texture;
+use crate::renderer::Renderer;
+use crate::scene::{DebugView, Scene};
+use glam::{DMat4, DVec2, DVec3};
+use relief_core::trace::{quad_reference, Hit};
+use relief_core::HeightMap;
+
+/// Float target format of hit images.
+pub const HIT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+
+/// Per pixel `(u, v, depth, samples)` as the GPU traced it; `None` where nothing was drawn.
+pub struct HitImage {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<Option<[f32; 4]>>,
+}
+
+/// Renders `scene` with the `hit` debug view into a float target (no MSAA: one ray per pixel
+/// centre, the rays the CPU reference traces).
+pub fn render_hits(gpu: &Gpu, scene: &Scene, width: u32, height: u32) -> Result<HitImage> {
+    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("relief hits"),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: HIT_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&Default::default());
+    let mut renderer = Renderer::new(gpu, HIT_FORMAT, 1);
+    let mut shading = scene.shading;
+    shading.debug = DebugView::Hit;
+    let hit_scene = Scene {
+        objects: scene.objects,
+        camera: scene.camera,
+        lights: scene.lights,
+        shading,
+        // Samples are never negative: -1 marks the background.
+        clear: [-1.0, -1.0, -1.0, -1.0],
+    };
+    let mut encoder = gpu
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+    renderer.render(&mut encoder, &view, &hit_scene);
+    gpu.queue.submit([encoder.finish()]);
+    let bytes = read_texture(gpu, &texture)?;
+    let floats: &[f32] = bytemuck::cast_slice(&bytes);
+    let pixels = floats
+        .chunks_exact(4)
+        .map(|p| (p[3] >= 0.0).then(|| [p[0], p[1], p[2], p[3]]))
+        .collect();
+    Ok(HitImage {
+        width,
+        height,
+        pixels,
+    })
+}
+
+/// The CPU reference hits for the built-in quad drawn with identity model matrix by `scene`.
+pub fn reference_hits(
+    scene: &Scene,
+    height: &HeightMap,
+    width_px: u32,
+    height_px: u32,
+) -> Vec<Option<Hit>> {
+    let aspect = width_px as f32 / height_px as f32;
+    let vp = scene.camera.projection(aspect) * scene.camera.view();
+    quad_reference(
+        height,
+        DMat4::from_cols_array(&vp.to_cols_array().map(|x| x as f64)),
+        scene.camera.eye.as_dvec3(),
+        width_px,
+        height_px,
+        scene.shading.height_scale as f64,
+    )
+}
+
+/// Error statistics in texels of the height map.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ErrorStats {
+    /// Pixels compared (drawn by the GPU and hit by the reference).
+    pub pixels: usize,
+    pub mean: f64,
+    pub p99: f64,
+    pub max: f64,
+    /// Share of pixels more than one texel off.
+    pub over_one: f64,
+    /// Height samples per pixel, as the shader counted them.
+    pub mean_samples: f64,
+    pub max_samples: f64,
+}
+
+/// Compares GPU hits with reference hits; also returns the per-pixel error (NaN where not
+/// compared) for heatmaps.
+pub fn compare(
+    gpu: &HitImage,
+    reference: &[Option<Hit>],
+    map: (u32, u32),
+) -> (ErrorStats, Vec<f32>) {
+    let size = DVec2::new(map.0 as f64, map.1 as f64);
+    let mut errors = Vec::new();
+    let mut per_pixel = vec![f32::NAN; gpu.pixels.len()];
+    let (mut samples_sum, mut samples_max) = (0.0f64, 0.0f64);
+    for (i, (g, r)) in gpu.pixels.iter().zip(reference).enumerate() {
+        if let (Some(g), Some(r)) = (g, r) {
+            let e = ((DVec2::new(g[0] as f64, g[1] as f64) - r.uv) * size).length();
+            per_pixel[i] = e as f32;
+            errors.push(e);
+            samples_sum += g[3] as f64;
+            samples_max = samples_max.max(g[3] as f64);
+        }
+    }
+    if errors.is_empty() {
+        return (ErrorStats::default(), per_pixel);
+    }
+    let n = errors.len();
+    let mean = errors.iter().sum::<f64>() / n as f64;
+    let over = errors.iter().filter(|e| **e > 1.0).count() as f64 / n as f64;
+    errors.sort_by(|a, b| a.total_cmp(b));
+    let p99 = errors[((n as f64 * 0.99).ceil() as usize).clamp(1, n) - 1];
+    (
+        ErrorStats {
+            pixels: n,
+            mean,
+            p99,
+            max: errors[n - 1],
+            over_one: over,
+            mean_samples: samples_sum / n as f64,
+            max_samples: samples_max,
+        },
+        per_pixel,
+    )
+}
+
+/// A camera on the quad's `x = 0` plane, `angle_deg` from the normal, looking at the centre.
+pub fn angled_camera(angle_deg: f32, distance: f32, fov_deg: f32) -> crate::scene::Camera {
+    let a = angle_deg.to_radians();
+    let eye = DVec3::new(
+        0.0,
+        (a.cos() * distance) as f64,
+        (a.sin() * distance) as f64,
+    );
+    crate::scene::Camera::new(eye.as_vec3(), glam::Vec3::ZERO, fov_deg)
+}
