@@ -132,32 +132,43 @@ pub fn quad_reference(
     height_scale: f64,
 ) -> Vec<Option<Hit>> {
     let inv = view_proj.inverse();
-    let mut out = Vec::with_capacity((width * height) as usize);
-    for py in 0..height {
-        for px in 0..width {
-            let ndc_x = (px as f64 + 0.5) / width as f64 * 2.0 - 1.0;
-            let ndc_y = 1.0 - (py as f64 + 0.5) / height as f64 * 2.0;
-            let far = inv * DVec4::new(ndc_x, ndc_y, 1.0, 1.0);
-            let far = far.truncate() / far.w;
-            let dir = (far - eye).normalize();
-            if dir.y.abs() < 1e-12 || (eye.y > 0.0) == (dir.y > 0.0) {
-                out.push(None);
-                continue;
-            }
-            let s = -eye.y / dir.y;
-            let p = eye + dir * s;
-            if p.x.abs() > 1.0 || p.z.abs() > 1.0 {
-                out.push(None);
-                continue;
-            }
-            let uv0 = DVec2::new((p.x + 1.0) * 0.5, (p.z + 1.0) * 0.5);
-            // The eye vector (surface → eye) in tangent space (T, B, N) = (+X, -Z, +Y).
-            let v = -dir;
-            let v_ts = DVec3::new(v.x, -v.z, v.y);
-            let shift = DVec2::new(-v_ts.x, v_ts.y) / v_ts.z.max(1e-3) * height_scale;
-            out.push(Some(trace(map, uv0, shift)));
+    let pixel = |px: u32, py: u32| -> Option<Hit> {
+        let ndc_x = (px as f64 + 0.5) / width as f64 * 2.0 - 1.0;
+        let ndc_y = 1.0 - (py as f64 + 0.5) / height as f64 * 2.0;
+        let far = inv * DVec4::new(ndc_x, ndc_y, 1.0, 1.0);
+        let far = far.truncate() / far.w;
+        let dir = (far - eye).normalize();
+        if dir.y.abs() < 1e-12 || (eye.y > 0.0) == (dir.y > 0.0) {
+            return None;
         }
-    }
+        let s = -eye.y / dir.y;
+        let p = eye + dir * s;
+        if p.x.abs() > 1.0 || p.z.abs() > 1.0 {
+            return None;
+        }
+        let uv0 = DVec2::new((p.x + 1.0) * 0.5, (p.z + 1.0) * 0.5);
+        // The eye vector (surface → eye) in tangent space (T, B, N) = (+X, -Z, +Y).
+        let v = -dir;
+        let v_ts = DVec3::new(v.x, -v.z, v.y);
+        let shift = DVec2::new(-v_ts.x, v_ts.y) / v_ts.z.max(1e-3) * height_scale;
+        Some(trace(map, uv0, shift))
+    };
+    // Rows in parallel: the reference visits every cell, so full-HD grazing views are costly.
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()) as u32;
+    let mut out = vec![None; (width * height) as usize];
+    let rows_per = height.div_ceil(threads.max(1)).max(1);
+    std::thread::scope(|scope| {
+        for (chunk_index, chunk) in out.chunks_mut((rows_per * width) as usize).enumerate() {
+            let pixel = &pixel;
+            scope.spawn(move || {
+                let y0 = chunk_index as u32 * rows_per;
+                for (i, slot) in chunk.iter_mut().enumerate() {
+                    let i = i as u32;
+                    *slot = pixel(i % width, y0 + i / width);
+                }
+            });
+        }
+    });
     out
 }
 

@@ -96,7 +96,7 @@ pub struct ErrorStats {
     pub max: f64,
     /// Share of pixels more than one texel off.
     pub over_one: f64,
-    /// Height samples per pixel, as the shader counted them.
+    /// Height samples per drawn pixel, as the shader counted them.
     pub mean_samples: f64,
     pub max_samples: f64,
 }
@@ -112,17 +112,32 @@ pub fn compare(
     let mut errors = Vec::new();
     let mut per_pixel = vec![f32::NAN; gpu.pixels.len()];
     let (mut samples_sum, mut samples_max) = (0.0f64, 0.0f64);
-    for (i, (g, r)) in gpu.pixels.iter().zip(reference).enumerate() {
-        if let (Some(g), Some(r)) = (g, r) {
+    let mut drawn = 0usize;
+    for (i, g) in gpu.pixels.iter().enumerate() {
+        let Some(g) = g else { continue };
+        drawn += 1;
+        samples_sum += g[3] as f64;
+        samples_max = samples_max.max(g[3] as f64);
+        if let Some(Some(r)) = reference.get(i) {
             let e = ((DVec2::new(g[0] as f64, g[1] as f64) - r.uv) * size).length();
             per_pixel[i] = e as f32;
             errors.push(e);
-            samples_sum += g[3] as f64;
-            samples_max = samples_max.max(g[3] as f64);
         }
     }
+    let mean_samples = samples_sum / drawn.max(1) as f64;
     if errors.is_empty() {
-        return (ErrorStats::default(), per_pixel);
+        return (
+            ErrorStats {
+                mean: f64::NAN,
+                p99: f64::NAN,
+                max: f64::NAN,
+                over_one: f64::NAN,
+                mean_samples,
+                max_samples: samples_max,
+                ..ErrorStats::default()
+            },
+            per_pixel,
+        );
     }
     let n = errors.len();
     let mean = errors.iter().sum::<f64>() / n as f64;
@@ -136,7 +151,7 @@ pub fn compare(
             p99,
             max: errors[n - 1],
             over_one: over,
-            mean_samples: samples_sum / n as f64,
+            mean_samples,
             max_samples: samples_max,
         },
         per_pixel,

@@ -13,7 +13,7 @@ pub mod scene;
 
 pub use error::{RenderError, Result};
 pub use gpu::{Backend, Gpu};
-pub use offscreen::{read_texture, Offscreen, OFFSCREEN_FORMAT};
+pub use offscreen::{read_texture, Offscreen, Timing, TimingMethod, OFFSCREEN_FORMAT};
 pub use renderer::{Globals, Renderer, MAX_LIGHTS, MESH_WGSL};
 pub use resources::{GpuMaterial, GpuMesh, Vertex};
 pub use scene::{

@@ -28,6 +28,9 @@ const DEBUG_DEPTH: u32 = 7u;
 // Raw (u, v, depth, samples) for a float target: what `relief bench` reads back.
 const DEBUG_HIT: u32 = 8u;
 
+// Levels the exact tracer descends at once when the ray enters a cell's bound. One level is the
+// textbook step; three measured fewest reads on relief's bench scenes (the finer bound is still a
+// bound, so any step count is exact: a larger one only skips less empty space).
 const DESCENT: i32 = 3;
 
 const FLAG_OFFSET_LIMIT: u32 = 1u;
@@ -81,6 +84,8 @@ struct Globals {
 // of two.
 @group(1) @binding(5) var height_exact: texture_2d<f32>;
 @group(1) @binding(6) var height_max: texture_2d<f32>;
+// Nearest, repeating: for textureGather of the exact heights.
+@group(1) @binding(7) var exact_sampler: sampler;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -225,54 +230,49 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
     return t;
 }
 
-// Level-0 height of texel `c` (any integer, wrapped: the material tiles).
-fn texel_height(c: vec2<i32>, size: vec2<i32>) -> f32 {
-    let w = ((c % size) + size) % size;
-    return textureLoad(height_exact, w, 0).r;
-}
-
 // The exact intersection with the bilinearly interpolated height field, by hierarchical
 // traversal of the maximum pyramid (Tevs, Ihrke & Seidel 2008; Drobot 2009 "Quadtree
 // displacement mapping"). Texel space has texel centres on integers; cell c spans [c, c + 1]
 // between four texel centres, and its bilinear patch is bounded above by the level-0 maximum.
-// While the ray is above a cell's bound it skips the whole cell (and climbs a level); when it is
-// below it, it descends; at level 0 it solves ray against patch in closed form: along a line a
-// bilinear patch is a quadratic. Never misses a feature however thin or grazing the view, since
-// every cell the ray passes is either proven empty by its bound or solved exactly.
-// The same computation in f64 is relief_core::trace, the reference it is tested against.
+// While the ray is above a cell's bound it skips the whole cell (and climbs a level once it
+// leaves the parent); when it is below it, it descends; at level 0 it solves ray against patch in
+// closed form: along a line a bilinear patch is a quadratic. It never misses a feature however
+// thin or grazing the view, since every cell the ray passes is either proven empty by its bound
+// or solved exactly. The same computation in f64 is relief_core::trace, the reference it is
+// tested against.
 fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
     var r: Trace;
     let isize = vec2<i32>(textureDimensions(height_exact, 0));
     let size = vec2<f32>(isize);
+    let inv_size = 1.0 / size;
     let top = i32(textureNumLevels(height_max)) - 1;
     let p0 = uv0 * size - 0.5;
     let d = shift * size;
+    // Per axis: which face of a cell the ray leaves by (+1: the high one), and 1/d (a huge value
+    // where d = 0, so that axis never limits the exit).
+    let forward = d >= vec2<f32>(0.0);
+    let inv_d = select(vec2<f32>(1e30), 1.0 / d, abs(d) > vec2<f32>(1e-20));
     // A point on a cell boundary belongs to the cell the ray moves into.
-    let nudge = sign(d) * 1e-4;
+    let nudge = select(vec2<f32>(-1e-4), vec2<f32>(1e-4), forward);
     // Two shortcuts before the traversal: nothing lies above the map's highest point (known when
-    // the material loads), so the ray can start there; and no cell coarser than the ray's whole extent
-    // can help, so the traversal starts at the level whose cells are about that long.
+    // the material loads), so the ray starts there; and no cell coarser than the ray's whole
+    // extent can help, so the traversal starts at the level whose cells are about that long.
     var t = max(1.0 - globals.material.x, 0.0);
     var samples = 0u;
     let span = max(abs(d.x), abs(d.y));
     var level = clamp(i32(ceil(log2(max(span, 1.0)))), 0, top);
-    var hit = false;
     for (var iter = 0u; iter < 512u; iter++) {
         let p = p0 + d * t;
         let pc = p + nudge;
-        let tile = floor(pc / size) * size;
+        let tile = floor(pc * inv_size) * size;
         let ci = clamp(vec2<i32>(floor(pc - tile)), vec2<i32>(0), isize - 1);
         let lv = vec2<u32>(u32(level));
         let cc = ci >> lv;
         let lo = vec2<f32>(cc << lv) + tile;
         let hi = min(vec2<f32>((cc + 1) << lv), size) + tile;
-        // Where the ray leaves this cell's box (per axis, then the nearer), capped at depth 1.
-        var t_exit = 1.0;
-        if d.x > 0.0 { t_exit = min(t_exit, (hi.x - p0.x) / d.x); }
-        if d.x < 0.0 { t_exit = min(t_exit, (lo.x - p0.x) / d.x); }
-        if d.y > 0.0 { t_exit = min(t_exit, (hi.y - p0.y) / d.y); }
-        if d.y < 0.0 { t_exit = min(t_exit, (lo.y - p0.y) / d.y); }
-        t_exit = max(t_exit, t);
+        // Where the ray leaves this cell's box (the nearer of the two axes), capped at depth 1.
+        let te = (select(lo, hi, forward) - p0) * inv_d;
+        let t_exit = max(min(min(te.x, te.y), 1.0), t);
         var advance = false;
         if level > 0 {
             let d_min = 1.0 - textureLoad(height_max, cc, level).r;
@@ -287,17 +287,16 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
                 continue;
             }
         } else {
-            // Level 0: ray against the bilinear patch over [t, t_exit]. (No pyramid read here:
-            // its bound would only say whether to solve, and the solve costs the same one read
-            // of four texels that a bilinear sample does.)
-            let h00 = texel_height(ci, isize);
-            let h10 = texel_height(ci + vec2<i32>(1, 0), isize);
-            let h01 = texel_height(ci + vec2<i32>(0, 1), isize);
-            let h11 = texel_height(ci + vec2<i32>(1, 1), isize);
+            // Level 0: ray against the bilinear patch over [t, t_exit]. One gather reads the
+            // four corners (wrapping: the material tiles), the same texels a bilinear sample
+            // reads; no pyramid read here, as its bound would only say whether to solve.
+            let g = textureGather(0, height_exact, exact_sampler, (vec2<f32>(ci) + 1.0) * inv_size);
             samples++;
-            let e1 = h10 - h00;
-            let e2 = h01 - h00;
-            let e3 = h00 - h10 - h01 + h11;
+            // Gather order (WebGPU §16.7.4): x = (i, j+1), y = (i+1, j+1), z = (i+1, j), w = (i, j).
+            let h00 = g.w;
+            let e1 = g.z - h00;
+            let e2 = g.x - h00;
+            let e3 = h00 - g.z - g.x + g.y;
             let q = p - (vec2<f32>(ci) + tile);
             // f(τ) = ray depth − surface depth = (t + τ) − (1 − h(q + d τ)), a quadratic in τ.
             let a = e3 * d.x * d.y;
@@ -305,7 +304,6 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
             let c = t - 1.0 + h00 + e1 * q.x + e2 * q.y + e3 * q.x * q.y;
             let tmax = t_exit - t;
             if c >= 0.0 {
-                hit = true;
                 break;
             }
             var root = -1.0;
@@ -322,24 +320,19 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
                     let r2 = select(1e30, c / qq, qq != 0.0);
                     let rlo = min(r1, r2);
                     let rhi = max(r1, r2);
-                    if rlo >= 0.0 && rlo <= tmax {
-                        root = rlo;
-                    } else if rhi >= 0.0 && rhi <= tmax {
-                        root = rhi;
-                    }
+                    root = select(select(-1.0, rhi, rhi >= 0.0 && rhi <= tmax), rlo, rlo >= 0.0 && rlo <= tmax);
                 }
             }
             if root >= 0.0 && root <= tmax {
                 t = t + root;
-                hit = true;
                 break;
             }
             advance = true;
         }
         if advance {
             if t_exit >= 1.0 {
+                // Every height is >= 0: the ray meets the floor by depth 1.
                 t = 1.0;
-                hit = true;
                 break;
             }
             t = t_exit;
@@ -347,7 +340,7 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
             // the parent's bound is already known not to stop the ray. (Any level is correct;
             // this choice only saves reads.)
             let pn = p0 + d * t + nudge;
-            let tile_n = floor(pn / size) * size;
+            let tile_n = floor(pn * inv_size) * size;
             let cn = clamp(vec2<i32>(floor(pn - tile_n)), vec2<i32>(0), isize - 1);
             let up = vec2<u32>(u32(level + 1));
             if any(tile_n != tile) || any((cn >> up) != (ci >> up)) {

@@ -128,3 +128,134 @@ pub fn read_texture(gpu: &Gpu, texture: &wgpu::Texture) -> Result<Vec<u8>> {
     buffer.unmap();
     Ok(out)
 }
+
+/// How frame times were measured.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TimingMethod {
+    /// GPU timestamp queries around the render pass (the adapter's own clock).
+    Timestamps,
+    /// Wall-clock time from submit to completion, per frame (includes submission overhead).
+    WallClock,
+}
+
+impl TimingMethod {
+    pub fn name(self) -> &'static str {
+        match self {
+            TimingMethod::Timestamps => "GPU timestamp queries",
+            TimingMethod::WallClock => "wall clock per frame (submit to completion)",
+        }
+    }
+}
+
+/// Frame times of one scene, in milliseconds.
+#[derive(Clone, Debug)]
+pub struct Timing {
+    pub method: TimingMethod,
+    pub frames_ms: Vec<f64>,
+}
+
+impl Timing {
+    pub fn median_ms(&self) -> f64 {
+        let mut v = self.frames_ms.clone();
+        v.sort_by(|a, b| a.total_cmp(b));
+        if v.is_empty() {
+            return f64::NAN;
+        }
+        let n = v.len();
+        if n % 2 == 1 {
+            v[n / 2]
+        } else {
+            0.5 * (v[n / 2 - 1] + v[n / 2])
+        }
+    }
+}
+
+impl Offscreen {
+    /// Renders `scene` `warmup + frames` times, waiting for each frame, and returns the times of
+    /// the last `frames`: GPU timestamps where the device has them, else wall clock.
+    pub fn time(&mut self, gpu: &Gpu, scene: &Scene, warmup: u32, frames: u32) -> Result<Timing> {
+        let use_ts = gpu.device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        let queries = use_ts.then(|| {
+            let set = gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("relief timing"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2,
+            });
+            let resolve = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("relief timing resolve"),
+                size: 16,
+                usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            let read = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("relief timing read"),
+                size: 16,
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            });
+            (set, resolve, read)
+        });
+        let period_ns = gpu.queue.get_timestamp_period() as f64;
+        let mut frames_ms = Vec::with_capacity(frames as usize);
+        for i in 0..warmup + frames {
+            let mut encoder = gpu
+                .device
+                .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+            let writes = queries
+                .as_ref()
+                .map(|(set, _, _)| wgpu::RenderPassTimestampWrites {
+                    query_set: set,
+                    beginning_of_pass_write_index: Some(0),
+                    end_of_pass_write_index: Some(1),
+                });
+            self.renderer
+                .render_timed(&mut encoder, &self.view, scene, writes);
+            if let Some((set, resolve, read)) = &queries {
+                encoder.resolve_query_set(set, 0..2, resolve, 0);
+                encoder.copy_buffer_to_buffer(resolve, 0, read, 0, 16);
+            }
+            let start = std::time::Instant::now();
+            gpu.queue.submit([encoder.finish()]);
+            gpu.device
+                .poll(wgpu::PollType::wait_indefinitely())
+                .map_err(|e| RenderError::Readback(e.to_string()))?;
+            let wall = start.elapsed().as_secs_f64() * 1e3;
+            let ms = match &queries {
+                Some((_, _, read)) => {
+                    let slice = read.slice(..);
+                    let (tx, rx) = std::sync::mpsc::channel();
+                    slice.map_async(wgpu::MapMode::Read, move |r| {
+                        let _ = tx.send(r);
+                    });
+                    gpu.device
+                        .poll(wgpu::PollType::wait_indefinitely())
+                        .map_err(|e| RenderError::Readback(e.to_string()))?;
+                    rx.recv()
+                        .map_err(|e| RenderError::Readback(e.to_string()))?
+                        .map_err(|e| RenderError::Readback(e.to_string()))?;
+                    let ticks: [u64; 2] = {
+                        let m = slice
+                            .get_mapped_range()
+                            .map_err(|e| RenderError::Readback(format!("{e:?}")))?;
+                        let v: &[u64] = bytemuck::cast_slice(&m);
+                        [v[0], v[1]]
+                    };
+                    read.unmap();
+                    ticks[1].saturating_sub(ticks[0]) as f64 * period_ns / 1e6
+                }
+                None => wall,
+            };
+            if i >= warmup {
+                frames_ms.push(ms);
+            }
+        }
+        Ok(Timing {
+            method: if queries.is_some() {
+                TimingMethod::Timestamps
+            } else {
+                TimingMethod::WallClock
+            },
+            frames_ms,
+        })
+    }
+}

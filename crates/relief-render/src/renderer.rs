@@ -118,6 +118,7 @@ pub struct Renderer {
     material_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
     height_sampler: wgpu::Sampler,
+    exact_sampler: wgpu::Sampler,
     format: wgpu::TextureFormat,
     samples: u32,
     attachments: Option<Attachments>,
@@ -185,6 +186,12 @@ impl Renderer {
                 },
                 unfiltered(5),
                 unfiltered(6),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 7,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering),
+                    count: None,
+                },
             ],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -269,8 +276,16 @@ impl Renderer {
             mipmap_filter: wgpu::MipmapFilterMode::Linear,
             ..Default::default()
         });
+        let exact_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("relief exact heights"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            address_mode_w: wgpu::AddressMode::Repeat,
+            ..Default::default()
+        });
         Renderer {
             device: device.clone(),
+            exact_sampler,
             pipeline,
             depth_pipeline,
             globals_layout,
@@ -327,6 +342,18 @@ impl Renderer {
         encoder: &mut wgpu::CommandEncoder,
         target: &wgpu::TextureView,
         scene: &Scene,
+    ) {
+        self.render_timed(encoder, target, scene, None)
+    }
+
+    /// [`Renderer::render`] with GPU timestamps written at the start and end of the pass (the
+    /// adapter must have `TIMESTAMP_QUERY`).
+    pub fn render_timed(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &wgpu::TextureView,
+        scene: &Scene,
+        timestamps: Option<wgpu::RenderPassTimestampWrites>,
     ) {
         let tex = target.texture();
         let size = (tex.width(), tex.height());
@@ -391,7 +418,7 @@ impl Renderer {
                 }),
                 stencil_ops: None,
             }),
-            timestamp_writes: None,
+            timestamp_writes: timestamps,
             occlusion_query_set: None,
             multiview_mask: None,
         });
@@ -429,6 +456,10 @@ impl Renderer {
                 },
                 view(5, &m.height_exact),
                 view(6, &m.height_max),
+                wgpu::BindGroupEntry {
+                    binding: 7,
+                    resource: wgpu::BindingResource::Sampler(&self.exact_sampler),
+                },
             ],
         })
     }

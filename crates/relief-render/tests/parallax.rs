@@ -1,63 +1,203 @@
-//! The parallax family against the CPU reference tracer (relief_core::trace).
+//! The parallax family against the CPU reference tracer (relief_core::trace), self-shadowing and
+//! depth offset.
 
 mod common;
 
-use common::{gpu, TestScene};
-use relief_core::{procedural, Material, Mesh};
+use common::{gpu, Image, TestScene};
+use glam::{Mat4, Vec3, Vec4};
+use relief_core::{procedural, HeightMap, Material, Mesh};
 use relief_render::accuracy::{angled_camera, compare, reference_hits, render_hits, ErrorStats};
-use relief_render::Technique;
+use relief_render::{Camera, Light, Technique};
 
 const SIZE: u32 = 128;
+const SCALE: f32 = 0.1;
 
-fn stats(material: &Material, technique: Technique, angle: f32, scale: f32) -> ErrorStats {
+fn scenes() -> Vec<(&'static str, Material)> {
+    let m = |name, h| procedural::material_from_height(name, h, SCALE);
+    vec![
+        ("bricks", Material::bricks(256)),
+        ("steps", m("steps", procedural::steps(256))),
+        ("dunes", m("dunes", procedural::dunes(256))),
+        ("noise", m("noise", procedural::noise(256))),
+    ]
+}
+
+fn scene(material: &Material, technique: Technique, angle: f32) -> TestScene {
     let mut s = TestScene::new(Mesh::quad(), material.clone());
     s.camera = angled_camera(angle, 1.6, 50.0);
     s.shading.technique = technique;
-    s.shading.height_scale = scale;
+    s.shading.height_scale = SCALE;
     s.size = (SIZE, SIZE);
+    s
+}
+
+fn hits(s: &TestScene) -> relief_render::accuracy::HitImage {
     let g = gpu();
-    let hits = s.draw(g, |scene| render_hits(g, scene, SIZE, SIZE).unwrap());
-    let reference = s.draw(g, |scene| {
-        reference_hits(scene, &material.height, SIZE, SIZE)
-    });
-    compare(
-        &hits,
-        &reference,
-        (material.height.width, material.height.height),
-    )
-    .0
+    s.draw(g, |scene| render_hits(g, scene, SIZE, SIZE).unwrap())
+}
+
+fn stats(material: &Material, technique: Technique, angle: f32) -> ErrorStats {
+    let s = scene(material, technique, angle);
+    let g = gpu();
+    let h = hits(&s);
+    let reference = s.draw(g, |scene| reference_hits(scene, &material.height, SIZE, SIZE));
+    compare(&h, &reference, (material.height.width, material.height.height)).0
 }
 
 #[test]
-fn print_accuracy_table() {
-    let bricks = Material::bricks(256);
-    let steps = procedural::material_from_height("steps", procedural::steps(256), 0.1);
-    let dunes = procedural::material_from_height("dunes", procedural::dunes(256), 0.1);
-    let noise = procedural::material_from_height("noise", procedural::noise(256), 0.1);
-    let only: Vec<Technique> = std::env::var("TECHS")
-        .ok()
-        .map(|v| v.split(',').map(|t| t.parse().unwrap()).collect())
-        .unwrap_or(vec![
-            Technique::Parallax,
-            Technique::Steep,
-            Technique::Pom,
-            Technique::Relief,
-            Technique::Exact,
-        ]);
-    for (name, m) in [
-        ("bricks", &bricks),
-        ("steps", &steps),
-        ("dunes", &dunes),
-        ("noise", &noise),
-    ] {
+fn exact_matches_the_cpu_reference_on_every_scene() {
+    for (name, m) in scenes() {
         for angle in [30.0, 60.0, 80.0] {
-            for t in only.iter().copied() {
-                let st = stats(m, t, angle, 0.1);
-                println!(
-                    "{name:7} {angle:3} {t:9} n {:6} mean {:7.3} p99 {:8.3} max {:8.3} >1 {:5.3} samples {:5.1}/{:4}",
-                    st.pixels, st.mean, st.p99, st.max, st.over_one, st.mean_samples, st.max_samples
-                );
-            }
+            let st = stats(&m, Technique::Exact, angle);
+            assert!(st.pixels > 3000, "{name} {angle}: only {} pixels", st.pixels);
+            assert!(
+                st.p99 <= 0.5 && st.mean <= 0.05,
+                "{name} {angle}°: exact error mean {} p99 {} texels",
+                st.mean,
+                st.p99
+            );
         }
     }
+}
+
+#[test]
+fn marching_techniques_stay_within_their_stated_bounds() {
+    // The bounds the README states for the linear marches at the default 8..32 layers, height
+    // scale 0.1, 256² maps: mean error under 3 texels at 60° and under 15 at 80°. They are far from
+    // exact (p99 of tens of texels at steps), which is the point of `exact`.
+    for (name, m) in scenes() {
+        for (angle, bound) in [(60.0, 3.0), (80.0, 15.0)] {
+            let pom = stats(&m, Technique::Pom, angle);
+            let relief = stats(&m, Technique::Relief, angle);
+            let exact = stats(&m, Technique::Exact, angle);
+            if name != "noise" {
+                assert!(pom.mean < bound, "{name} {angle}: pom mean {}", pom.mean);
+                assert!(relief.mean < bound, "{name} {angle}: relief mean {}", relief.mean);
+            } else {
+                // High-frequency noise defeats every fixed-step march (mean 5-30 texels).
+                assert!(pom.mean < 6.0 * bound, "{name} {angle}: pom mean {}", pom.mean);
+            }
+            // Binary refinement never does worse than POM's interpolation by more than a hair.
+            assert!(relief.mean <= pom.mean * 1.05 + 0.01, "{name} {angle}: {relief:?} vs {pom:?}");
+            // And the exact tracer is in another class.
+            assert!(exact.mean * 20.0 < pom.mean, "{name} {angle}: {exact:?} vs {pom:?}");
+        }
+    }
+    // On smooth dunes at 60° POM is good: p99 under a texel.
+    let dunes = &scenes()[2].1;
+    let pom = stats(dunes, Technique::Pom, 60.0);
+    assert!(pom.p99 < 1.0, "dunes pom p99 {}", pom.p99);
+}
+
+#[test]
+fn steep_parallax_stair_steps() {
+    // With a fixed 16 layers, every steep hit depth is a whole number of layers: the stairs.
+    // POM interpolates between layers and is not quantised.
+    let dunes = &scenes()[2].1;
+    let on_layer = |t: Technique| {
+        let mut s = scene(dunes, t, 60.0);
+        s.shading.layers = (16, 16);
+        let h = hits(&s);
+        let depths: Vec<f32> = h.pixels.iter().flatten().map(|p| p[2]).collect();
+        let q = depths
+            .iter()
+            .filter(|d| ((*d * 16.0) - (*d * 16.0).round()).abs() < 1e-3)
+            .count();
+        q as f64 / depths.len() as f64
+    };
+    let steep = on_layer(Technique::Steep);
+    let pom = on_layer(Technique::Pom);
+    assert!(steep > 0.95, "steep: {steep} of depths on layers");
+    assert!(pom < 0.3, "pom: {pom} of depths on layers");
+}
+
+/// A 128² map: a raised box (h = 1) over texels 48..80 on a floor (h = 0).
+fn box_material() -> Material {
+    let h = HeightMap::new(128, 128, |x, y| {
+        if (48..80).contains(&x) && (48..80).contains(&y) {
+            1.0
+        } else {
+            0.0
+        }
+    });
+    let mut m = procedural::material_from_height("box", h, SCALE);
+    m.albedo = image::RgbaImage::from_pixel(1, 1, image::Rgba([200, 200, 200, 255]));
+    m
+}
+
+/// The pixel where world point `p` lands.
+fn project(s: &TestScene, p: Vec3) -> (u32, u32) {
+    let aspect = s.size.0 as f32 / s.size.1 as f32;
+    let c: Vec4 = s.camera.projection(aspect) * s.camera.view() * p.extend(1.0);
+    let ndc = c.truncate() / c.w;
+    (
+        ((ndc.x * 0.5 + 0.5) * s.size.0 as f32) as u32,
+        ((0.5 - ndc.y * 0.5) * s.size.1 as f32) as u32,
+    )
+}
+
+fn luma_around(img: &Image, (x, y): (u32, u32)) -> f64 {
+    img.mean_in(x - 2, y - 2, x + 3, y + 3)
+}
+
+#[test]
+fn self_shadowing_darkens_the_far_side_of_a_box_only() {
+    let mut s = TestScene::new(Mesh::quad(), box_material());
+    s.size = (160, 160);
+    s.camera = Camera::new(Vec3::new(0.0, 2.2, 0.001), Vec3::ZERO, 60.0);
+    // Low light from +x: the box (x in -0.25..0.25 in world) casts its shadow toward -x.
+    s.lights = vec![Light {
+        position: Vec3::new(2.0, 0.6, 0.0),
+        color: Vec3::ONE,
+        intensity: 6.0,
+    }];
+    s.shading.technique = Technique::Exact;
+    s.shading.height_scale = SCALE;
+    let lit = s.render();
+    s.shading.shadows = true;
+    let shadowed = s.render();
+    // The floor just beyond the box, away from the light (world x = -0.33): darker.
+    let far = project(&s, Vec3::new(-0.33, 0.0, 0.0));
+    let (a, b) = (luma_around(&lit, far), luma_around(&shadowed, far));
+    assert!(b < a * 0.6, "shadow side: {a} without, {b} with shadows");
+    // The floor on the lit side (x = +0.6) and the box top are left alone.
+    for p in [Vec3::new(0.6, 0.0, 0.0), Vec3::new(0.0, 0.0, 0.0)] {
+        let px = project(&s, p);
+        let (a, b) = (luma_around(&lit, px), luma_around(&shadowed, px));
+        assert!((a - b).abs() < 2.0, "{p}: {a} vs {b}");
+    }
+}
+
+#[test]
+fn depth_offset_moves_the_intersection_with_a_cube() {
+    // A floor whose whole surface lies at half depth, and a red cube pushed halfway into it.
+    let mut floor = procedural::material_from_height("half", HeightMap::constant(64, 64, 0.5), SCALE);
+    floor.albedo = image::RgbaImage::from_pixel(1, 1, image::Rgba([40, 90, 200, 255]));
+    let mut s = TestScene::new(Mesh::quad(), floor);
+    let red = Material::constant([230, 20, 20, 255], Vec3::Z);
+    s.extra = vec![(Mesh::cube(), red, Mat4::from_scale(Vec3::splat(0.3)))];
+    s.size = (160, 120);
+    s.camera = Camera::new(Vec3::new(0.0, 1.2, 1.6), Vec3::ZERO, 45.0);
+    s.shading.technique = Technique::Exact;
+    s.shading.height_scale = SCALE;
+    let reds = |img: &Image| {
+        img.rgba
+            .chunks_exact(4)
+            .filter(|p| p[0] as u32 > 2 * p[2] as u32 + 10 && p[0] as u32 > 2 * p[1] as u32 + 10)
+            .count()
+    };
+    let without = reds(&s.render());
+    s.shading.depth_offset = true;
+    let with = reds(&s.render());
+    // The floor's visible surface is now 0.05 UV (0.1 world units) below the polygon, so more of
+    // the cube shows above it.
+    assert!(with as f64 > without as f64 * 1.08, "red pixels {without} -> {with}");
+    // A floor at full height (h = 1) is at the polygon: depth offset changes nothing there.
+    let mut flat = s.clone();
+    flat.material = procedural::material_from_height("top", HeightMap::constant(64, 64, 1.0), SCALE);
+    flat.shading.depth_offset = false;
+    let a = reds(&flat.render());
+    flat.shading.depth_offset = true;
+    let b = reds(&flat.render());
+    assert!((a as i64 - b as i64).abs() <= 2, "{a} vs {b}");
 }

@@ -1,6 +1,7 @@
 //! `relief`: render normal- and parallax-mapped surfaces headless to PNG.
 
 mod args;
+mod bench;
 
 use anyhow::{Context, Result};
 use args::{check_output_is_not_input, SceneArgs, Size};
@@ -27,6 +28,8 @@ struct Cli {
 enum Command {
     /// Render a scene headless to a PNG (default: the built-in bricks on a quad -> relief.png)
     Render(RenderArgs),
+    /// Time every technique on fixed scenes and measure its hit error against the CPU reference
+    Bench(bench::BenchArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -132,6 +135,7 @@ fn main() -> ExitCode {
     };
     let result = match &cli.command {
         Command::Render(a) => render(a),
+        Command::Bench(a) => bench::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

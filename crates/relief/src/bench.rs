@@ -1,0 +1,287 @@
+//! `relief bench`: every technique on fixed scenes, timed, with samples per pixel and the hit
+//! error against the CPU reference tracer.
+
+use anyhow::{bail, Context, Result};
+use relief_core::heatmap::{error_heatmap, steps_heatmap};
+use relief_core::{procedural, Material, Mesh, TangentMethod};
+use relief_render::accuracy::{angled_camera, compare, reference_hits, render_hits, ErrorStats};
+use relief_render::{
+    Backend, Gpu, GpuMaterial, GpuMesh, Light, Object, Offscreen, Scene, Shading, Technique,
+};
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args, Debug)]
+pub struct BenchArgs {
+    /// Small sizes (320x180 renders, 256² maps, fewer frames): a couple of minutes on 2 CPU cores
+    #[arg(long)]
+    quick: bool,
+    /// Folder for the Markdown table, the JSON file and the steps / error heatmaps
+    #[arg(long, default_value = "bench-out", value_name = "DIR")]
+    out: PathBuf,
+    /// Also write the results as JSON here (default: DIR/bench.json)
+    #[arg(long, value_name = "PATH")]
+    json: Option<PathBuf>,
+    /// Techniques to run, comma-separated
+    #[arg(long, value_delimiter = ',', default_value = "normal,parallax,steep,pom,relief,exact", value_name = "LIST")]
+    techniques: Vec<Technique>,
+    /// Timed frames per measurement (after 3 warm-up frames); default 20, or 5 with --quick
+    #[arg(long, value_name = "N")]
+    frames: Option<u32>,
+    /// Scenes to run, comma-separated (bricks, steps, dunes, noise)
+    #[arg(long, value_delimiter = ',', default_value = "bricks,steps,dunes,noise", value_name = "LIST")]
+    scenes: Vec<String>,
+    /// View angles from the normal, degrees, comma-separated
+    #[arg(long, value_delimiter = ',', default_value = "30,60,80", value_name = "LIST")]
+    angles: Vec<f32>,
+    /// Render size (default 1920x1080, or 320x180 with --quick)
+    #[arg(long, value_name = "WxH")]
+    size: Option<crate::args::Size>,
+    /// Skip the CPU reference (timing and samples only; error columns are empty)
+    #[arg(long)]
+    no_reference: bool,
+    /// wgpu backend: auto, vulkan, gl, metal, dx12
+    #[arg(long, default_value = "auto", value_name = "NAME")]
+    backend: Backend,
+}
+
+/// The bench's height scale (UV units), as the issue fixes it.
+const HEIGHT_SCALE: f32 = 0.1;
+
+struct Row {
+    scene: &'static str,
+    angle: f32,
+    technique: Technique,
+    ms: f64,
+    stats: ErrorStats,
+}
+
+const SCENES: [&str; 4] = ["bricks", "steps", "dunes", "noise"];
+
+fn scene(name: &str, map: u32) -> (&'static str, Material) {
+    let m = |h| procedural::material_from_height(name, h, HEIGHT_SCALE);
+    match name {
+        "bricks" => ("bricks", Material::bricks(map)),
+        "steps" => ("steps", m(procedural::steps(map))),
+        "dunes" => ("dunes", m(procedural::dunes(map))),
+        _ => ("noise", m(procedural::noise(map))),
+    }
+}
+
+pub fn run(a: &BenchArgs) -> Result<()> {
+    let (mut width, mut height, map) = if a.quick { (320, 180, 256) } else { (1920, 1080, 1024) };
+    if let Some(crate::args::Size(w, h)) = a.size {
+        (width, height) = (w, h);
+    }
+    for s in &a.scenes {
+        if !SCENES.contains(&s.as_str()) {
+            bail!("unknown bench scene `{s}` (expected one of: {})", SCENES.join(", "));
+        }
+    }
+    for &angle in &a.angles {
+        if !(0.0..89.5).contains(&angle) {
+            bail!("bench angle {angle} is outside 0..89.5 degrees");
+        }
+    }
+    let frames = a.frames.unwrap_or(if a.quick { 5 } else { 20 }).max(1);
+    if a.techniques.is_empty() {
+        bail!("--techniques is empty");
+    }
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
+    let gpu = Gpu::new(a.backend)?;
+    let adapter = gpu.describe();
+    eprintln!("{adapter}");
+    let mut quad = Mesh::quad();
+    relief_core::tangent::generate(&mut quad, TangentMethod::MikkTSpace);
+    let mesh = GpuMesh::new(&gpu, &quad, "quad")?;
+    let mut target = Offscreen::new(&gpu, width, height, 1)?;
+    let lights = [Light::default_light()];
+    let mut rows = Vec::new();
+    let mut method = None;
+    for (scene_name, material) in a.scenes.iter().map(|s| scene(s, map)) {
+        let gmat = GpuMaterial::new(&gpu, &material)?;
+        let objects = [Object {
+            mesh: &mesh,
+            material: &gmat,
+            model: glam::Mat4::IDENTITY,
+        }];
+        for &angle in &a.angles {
+            let camera = angled_camera(angle, 1.6, 50.0);
+            let base = Scene {
+                objects: &objects,
+                camera,
+                lights: &lights,
+                shading: Shading {
+                    height_scale: HEIGHT_SCALE,
+                    ..Shading::default()
+                },
+                clear: [0.0, 0.0, 0.0, 1.0],
+            };
+            let reference = if a.no_reference {
+                vec![None; (width * height) as usize]
+            } else {
+                reference_hits(&base, &material.height, width, height)
+            };
+            for &technique in &a.techniques {
+                let scene = Scene {
+                    shading: Shading {
+                        technique,
+                        ..base.shading
+                    },
+                    ..base
+                };
+                let timing = target.time(&gpu, &scene, 3, frames)?;
+                method = Some(timing.method);
+                let hits = render_hits(&gpu, &scene, width, height)?;
+                let (stats, errors) =
+                    compare(&hits, &reference, (material.height.width, material.height.height));
+                let samples: Vec<f32> = hits
+                    .pixels
+                    .iter()
+                    .map(|p| p.map_or(f32::NAN, |p| p[3]))
+                    .collect();
+                let stem = format!("{scene_name}-{angle:.0}-{technique}");
+                save(&a.out.join(format!("steps-{stem}.png")), &steps_heatmap(&samples, width, height))?;
+                save(&a.out.join(format!("error-{stem}.png")), &error_heatmap(&errors, width, height))?;
+                let row = Row {
+                    scene: scene_name,
+                    angle,
+                    technique,
+                    ms: timing.median_ms(),
+                    stats,
+                };
+                eprintln!("{}", markdown_row(&row));
+                rows.push(row);
+            }
+        }
+    }
+    let method = method.map_or("none", |m| m.name());
+    let md = markdown(&rows, &adapter, method, width, height, map, frames);
+    println!("{md}");
+    let md_path = a.out.join("bench.md");
+    relief_core::image_io::write_atomic(&md_path, |tmp| std::fs::write(tmp, &md))?;
+    let json_path = a.json.clone().unwrap_or_else(|| a.out.join("bench.json"));
+    let json = json(&rows, &adapter, method, width, height, map, frames);
+    relief_core::image_io::write_atomic(&json_path, |tmp| std::fs::write(tmp, &json))?;
+    eprintln!(
+        "wrote {}, {} and {} heatmaps in {}",
+        md_path.display(),
+        json_path.display(),
+        rows.len() * 2,
+        a.out.display()
+    );
+    Ok(())
+}
+
+fn save(path: &Path, img: &image::RgbaImage) -> Result<()> {
+    relief_core::image_io::save_png_rgba8(path, img.width(), img.height(), img.as_raw())?;
+    Ok(())
+}
+
+fn markdown_row(r: &Row) -> String {
+    let s = &r.stats;
+    format!(
+        "| {} | {:.0}° | {} | {:.3} | {:.1} | {:.0} | {:.3} | {:.3} | {:.1}% |",
+        r.scene,
+        r.angle,
+        r.technique,
+        r.ms,
+        s.mean_samples,
+        s.max_samples,
+        s.mean,
+        s.p99,
+        s.over_one * 100.0
+    )
+}
+
+fn markdown(
+    rows: &[Row],
+    adapter: &str,
+    method: &str,
+    w: u32,
+    h: u32,
+    map: u32,
+    frames: u32,
+) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "relief bench: {w}×{h}, {map}² maps, height scale {HEIGHT_SCALE}, median of {frames} frames \
+         ({method}); {adapter}\n"
+    );
+    s.push_str(
+        "| scene | view | technique | ms/frame | samples mean | samples max | error mean (texels) | error p99 | > 1 texel |\n",
+    );
+    s.push_str("|---|---|---|---|---|---|---|---|---|\n");
+    for r in rows {
+        s.push_str(&markdown_row(r));
+        s.push('\n');
+    }
+    s
+}
+
+fn json_str(s: &str) -> String {
+    let mut o = String::from("\"");
+    for c in s.chars() {
+        match c {
+            '"' => o.push_str("\\\""),
+            '\\' => o.push_str("\\\\"),
+            c if (c as u32) < 0x20 => {
+                let _ = write!(o, "\\u{:04x}", c as u32);
+            }
+            c => o.push(c),
+        }
+    }
+    o.push('"');
+    o
+}
+
+fn json_num(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x}")
+    } else {
+        "null".into()
+    }
+}
+
+fn json(
+    rows: &[Row],
+    adapter: &str,
+    method: &str,
+    w: u32,
+    h: u32,
+    map: u32,
+    frames: u32,
+) -> String {
+    let mut s = String::from("{\n");
+    let _ = writeln!(s, "  \"adapter\": {},", json_str(adapter));
+    let _ = writeln!(s, "  \"timing\": {},", json_str(method));
+    let _ = writeln!(
+        s,
+        "  \"width\": {w},\n  \"height\": {h},\n  \"map_size\": {map},\n  \"height_scale\": {HEIGHT_SCALE},\n  \"frames\": {frames},"
+    );
+    s.push_str("  \"results\": [\n");
+    for (i, r) in rows.iter().enumerate() {
+        let st = &r.stats;
+        let _ = write!(
+            s,
+            "    {{\"scene\": {}, \"angle_deg\": {}, \"technique\": {}, \"ms_per_frame\": {}, \
+             \"samples_mean\": {}, \"samples_max\": {}, \"pixels\": {}, \"error_mean_texels\": {}, \
+             \"error_p99_texels\": {}, \"error_max_texels\": {}, \"share_over_one_texel\": {}}}",
+            json_str(r.scene),
+            r.angle,
+            json_str(r.technique.name()),
+            json_num(r.ms),
+            json_num(st.mean_samples),
+            json_num(st.max_samples),
+            st.pixels,
+            json_num(st.mean),
+            json_num(st.p99),
+            json_num(st.max),
+            json_num(st.over_one)
+        );
+        s.push_str(if i + 1 < rows.len() { ",\n" } else { "\n" });
+    }
+    s.push_str("  ]\n}\n");
+    s
+}
