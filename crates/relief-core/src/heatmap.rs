@@ -44,15 +44,43 @@ pub fn with_legend(img: &RgbaImage, title: &str, ticks: &[(f32, String)]) -> Rgb
     let bar_h = 6 * s;
     for x in 0..bar_w {
         let c = heat(x as f32 / (bar_w.max(2) - 1) as f32);
-        fill_rect(&mut out, bar_x + x, bar_y, 1, bar_h, [c[0], c[1], c[2], 255]);
+        fill_rect(
+            &mut out,
+            bar_x + x,
+            bar_y,
+            1,
+            bar_h,
+            [c[0], c[1], c[2], 255],
+        );
     }
-    draw_text(&mut out, margin as i64, (bar_y) as i64, title, s, [230, 230, 230, 255]);
+    draw_text(
+        &mut out,
+        margin as i64,
+        (bar_y) as i64,
+        title,
+        s,
+        [230, 230, 230, 255],
+    );
     for (t, text) in ticks {
         let x = bar_x as f32 + t.clamp(0.0, 1.0) * (bar_w - 1) as f32;
-        fill_rect(&mut out, x as u32, bar_y + bar_h, s.max(1), 2 * s, [230, 230, 230, 255]);
+        fill_rect(
+            &mut out,
+            x as u32,
+            bar_y + bar_h,
+            s.max(1),
+            2 * s,
+            [230, 230, 230, 255],
+        );
         let tw = text_width(text, s) as f32;
         let tx = (x - tw / 2.0).clamp(0.0, (w as f32 - tw).max(0.0));
-        draw_text(&mut out, tx as i64, (bar_y + bar_h + 3 * s) as i64, text, s, [230, 230, 230, 255]);
+        draw_text(
+            &mut out,
+            tx as i64,
+            (bar_y + bar_h + 3 * s) as i64,
+            text,
+            s,
+            [230, 230, 230, 255],
+        );
     }
     out
 }
@@ -86,7 +114,10 @@ pub fn heatmap(
             } else {
                 format!("{t}")
             };
-            (t / full_scale, format!("{num}{}{unit}", if last { "+" } else { "" }))
+            (
+                t / full_scale,
+                format!("{num}{}{unit}", if last { "+" } else { "" }),
+            )
         })
         .collect();
     with_legend(&img, title, &labels)

@@ -174,7 +174,10 @@ impl Offscreen {
     /// Renders `scene` `warmup + frames` times, waiting for each frame, and returns the times of
     /// the last `frames`: GPU timestamps where the device has them, else wall clock.
     pub fn time(&mut self, gpu: &Gpu, scene: &Scene, warmup: u32, frames: u32) -> Result<Timing> {
-        let use_ts = gpu.device.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        let use_ts = gpu
+            .device
+            .features()
+            .contains(wgpu::Features::TIMESTAMP_QUERY);
         let queries = use_ts.then(|| {
             let set = gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
                 label: Some("relief timing"),

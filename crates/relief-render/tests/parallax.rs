@@ -40,8 +40,15 @@ fn stats(material: &Material, technique: Technique, angle: f32) -> ErrorStats {
     let s = scene(material, technique, angle);
     let g = gpu();
     let h = hits(&s);
-    let reference = s.draw(g, |scene| reference_hits(scene, &material.height, SIZE, SIZE));
-    compare(&h, &reference, (material.height.width, material.height.height)).0
+    let reference = s.draw(g, |scene| {
+        reference_hits(scene, &material.height, SIZE, SIZE)
+    });
+    compare(
+        &h,
+        &reference,
+        (material.height.width, material.height.height),
+    )
+    .0
 }
 
 #[test]
@@ -49,7 +56,11 @@ fn exact_matches_the_cpu_reference_on_every_scene() {
     for (name, m) in scenes() {
         for angle in [30.0, 60.0, 80.0] {
             let st = stats(&m, Technique::Exact, angle);
-            assert!(st.pixels > 3000, "{name} {angle}: only {} pixels", st.pixels);
+            assert!(
+                st.pixels > 3000,
+                "{name} {angle}: only {} pixels",
+                st.pixels
+            );
             assert!(
                 st.p99 <= 0.5 && st.mean <= 0.05,
                 "{name} {angle}°: exact error mean {} p99 {} texels",
@@ -72,15 +83,29 @@ fn marching_techniques_stay_within_their_stated_bounds() {
             let exact = stats(&m, Technique::Exact, angle);
             if name != "noise" {
                 assert!(pom.mean < bound, "{name} {angle}: pom mean {}", pom.mean);
-                assert!(relief.mean < bound, "{name} {angle}: relief mean {}", relief.mean);
+                assert!(
+                    relief.mean < bound,
+                    "{name} {angle}: relief mean {}",
+                    relief.mean
+                );
             } else {
                 // High-frequency noise defeats every fixed-step march (mean 5-30 texels).
-                assert!(pom.mean < 6.0 * bound, "{name} {angle}: pom mean {}", pom.mean);
+                assert!(
+                    pom.mean < 6.0 * bound,
+                    "{name} {angle}: pom mean {}",
+                    pom.mean
+                );
             }
             // Binary refinement never does worse than POM's interpolation by more than a hair.
-            assert!(relief.mean <= pom.mean * 1.05 + 0.01, "{name} {angle}: {relief:?} vs {pom:?}");
+            assert!(
+                relief.mean <= pom.mean * 1.05 + 0.01,
+                "{name} {angle}: {relief:?} vs {pom:?}"
+            );
             // And the exact tracer is in another class.
-            assert!(exact.mean * 20.0 < pom.mean, "{name} {angle}: {exact:?} vs {pom:?}");
+            assert!(
+                exact.mean * 20.0 < pom.mean,
+                "{name} {angle}: {exact:?} vs {pom:?}"
+            );
         }
     }
     // On smooth dunes at 60° POM is good: p99 under a texel.
@@ -171,7 +196,8 @@ fn self_shadowing_darkens_the_far_side_of_a_box_only() {
 #[test]
 fn depth_offset_moves_the_intersection_with_a_cube() {
     // A floor whose whole surface lies at half depth, and a red cube pushed halfway into it.
-    let mut floor = procedural::material_from_height("half", HeightMap::constant(64, 64, 0.5), SCALE);
+    let mut floor =
+        procedural::material_from_height("half", HeightMap::constant(64, 64, 0.5), SCALE);
     floor.albedo = image::RgbaImage::from_pixel(1, 1, image::Rgba([40, 90, 200, 255]));
     let mut s = TestScene::new(Mesh::quad(), floor);
     let red = Material::constant([230, 20, 20, 255], Vec3::Z);
@@ -191,10 +217,14 @@ fn depth_offset_moves_the_intersection_with_a_cube() {
     let with = reds(&s.render());
     // The floor's visible surface is now 0.05 UV (0.1 world units) below the polygon, so more of
     // the cube shows above it.
-    assert!(with as f64 > without as f64 * 1.08, "red pixels {without} -> {with}");
+    assert!(
+        with as f64 > without as f64 * 1.08,
+        "red pixels {without} -> {with}"
+    );
     // A floor at full height (h = 1) is at the polygon: depth offset changes nothing there.
     let mut flat = s.clone();
-    flat.material = procedural::material_from_height("top", HeightMap::constant(64, 64, 1.0), SCALE);
+    flat.material =
+        procedural::material_from_height("top", HeightMap::constant(64, 64, 1.0), SCALE);
     flat.shading.depth_offset = false;
     let a = reds(&flat.render());
     flat.shading.depth_offset = true;

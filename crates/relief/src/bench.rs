@@ -23,16 +23,31 @@ pub struct BenchArgs {
     #[arg(long, value_name = "PATH")]
     json: Option<PathBuf>,
     /// Techniques to run, comma-separated
-    #[arg(long, value_delimiter = ',', default_value = "normal,parallax,steep,pom,relief,exact", value_name = "LIST")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "normal,parallax,steep,pom,relief,exact",
+        value_name = "LIST"
+    )]
     techniques: Vec<Technique>,
     /// Timed frames per measurement (after 3 warm-up frames); default 20, or 5 with --quick
     #[arg(long, value_name = "N")]
     frames: Option<u32>,
     /// Scenes to run, comma-separated (bricks, steps, dunes, noise)
-    #[arg(long, value_delimiter = ',', default_value = "bricks,steps,dunes,noise", value_name = "LIST")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "bricks,steps,dunes,noise",
+        value_name = "LIST"
+    )]
     scenes: Vec<String>,
     /// View angles from the normal, degrees, comma-separated
-    #[arg(long, value_delimiter = ',', default_value = "30,60,80", value_name = "LIST")]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "30,60,80",
+        value_name = "LIST"
+    )]
     angles: Vec<f32>,
     /// Render size (default 1920x1080, or 320x180 with --quick)
     #[arg(long, value_name = "WxH")]
@@ -69,13 +84,20 @@ fn scene(name: &str, map: u32) -> (&'static str, Material) {
 }
 
 pub fn run(a: &BenchArgs) -> Result<()> {
-    let (mut width, mut height, map) = if a.quick { (320, 180, 256) } else { (1920, 1080, 1024) };
+    let (mut width, mut height, map) = if a.quick {
+        (320, 180, 256)
+    } else {
+        (1920, 1080, 1024)
+    };
     if let Some(crate::args::Size(w, h)) = a.size {
         (width, height) = (w, h);
     }
     for s in &a.scenes {
         if !SCENES.contains(&s.as_str()) {
-            bail!("unknown bench scene `{s}` (expected one of: {})", SCENES.join(", "));
+            bail!(
+                "unknown bench scene `{s}` (expected one of: {})",
+                SCENES.join(", ")
+            );
         }
     }
     for &angle in &a.angles {
@@ -133,16 +155,25 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                 let timing = target.time(&gpu, &scene, 3, frames)?;
                 method = Some(timing.method);
                 let hits = render_hits(&gpu, &scene, width, height)?;
-                let (stats, errors) =
-                    compare(&hits, &reference, (material.height.width, material.height.height));
+                let (stats, errors) = compare(
+                    &hits,
+                    &reference,
+                    (material.height.width, material.height.height),
+                );
                 let samples: Vec<f32> = hits
                     .pixels
                     .iter()
                     .map(|p| p.map_or(f32::NAN, |p| p[3]))
                     .collect();
                 let stem = format!("{scene_name}-{angle:.0}-{technique}");
-                save(&a.out.join(format!("steps-{stem}.png")), &steps_heatmap(&samples, width, height))?;
-                save(&a.out.join(format!("error-{stem}.png")), &error_heatmap(&errors, width, height))?;
+                save(
+                    &a.out.join(format!("steps-{stem}.png")),
+                    &steps_heatmap(&samples, width, height),
+                )?;
+                save(
+                    &a.out.join(format!("error-{stem}.png")),
+                    &error_heatmap(&errors, width, height),
+                )?;
                 let row = Row {
                     scene: scene_name,
                     angle,

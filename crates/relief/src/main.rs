@@ -2,6 +2,7 @@
 
 mod args;
 mod bench;
+mod compare;
 
 use anyhow::{Context, Result};
 use args::{check_output_is_not_input, SceneArgs, Size};
@@ -45,6 +46,10 @@ struct RenderArgs {
     /// Output PNG (written to a temp file, then renamed)
     #[arg(short, long, default_value = "relief.png", value_name = "PATH")]
     output: PathBuf,
+    /// Render the same view with each named technique and tile them into one labelled image
+    /// (technique, GPU ms per frame, height samples per pixel)
+    #[arg(long, value_delimiter = ',', value_name = "A,B,..")]
+    compare: Vec<relief_render::Technique>,
     /// Print the adapter, backend and timings
     #[arg(short, long)]
     verbose: bool,
@@ -91,9 +96,27 @@ fn render(a: &RenderArgs) -> Result<()> {
         clear: [0.02, 0.02, 0.025, 1.0],
     };
     let t1 = Instant::now();
-    let pixels = target.render(&gpu, &scene)?;
+    let (pixels, width, height) = if a.compare.is_empty() {
+        let mut pixels = target.render(&gpu, &scene)?;
+        if matches!(cpu.shading.debug, relief_render::DebugView::Steps) {
+            // The steps view gets its legend under the image.
+            let img = image::RgbaImage::from_raw(a.size.0, a.size.1, pixels).unwrap();
+            let ticks = [0.0, 16.0, 32.0, 48.0, 64.0].map(|t: f32| {
+                let last = t == relief_core::heatmap::STEPS_FULL_SCALE;
+                (t / 64.0, format!("{t:.0}{}", if last { "+" } else { "" }))
+            });
+            let out = relief_core::heatmap::with_legend(&img, "height samples", &ticks);
+            let (w, h) = out.dimensions();
+            pixels = out.into_raw();
+            (pixels, w, h)
+        } else {
+            (pixels, a.size.0, a.size.1)
+        }
+    } else {
+        compare::tiles(&gpu, &mut target, &scene, &a.compare, a.size.0, a.size.1)?
+    };
     let t_render = t1.elapsed();
-    relief_core::image_io::save_png_rgba8(&a.output, a.size.0, a.size.1, &pixels)
+    relief_core::image_io::save_png_rgba8(&a.output, width, height, &pixels)
         .with_context(|| format!("writing {}", a.output.display()))?;
     if a.verbose {
         eprintln!(
@@ -108,9 +131,17 @@ fn render(a: &RenderArgs) -> Result<()> {
     println!(
         "wrote {} ({}x{}, {} on {}, {})",
         a.output.display(),
-        a.size.0,
-        a.size.1,
-        cpu.shading.technique,
+        width,
+        height,
+        if a.compare.is_empty() {
+            cpu.shading.technique.to_string()
+        } else {
+            a.compare
+                .iter()
+                .map(|t| t.name())
+                .collect::<Vec<_>>()
+                .join(" | ")
+        },
         cpu.mesh_name,
         cpu.material.name
     );

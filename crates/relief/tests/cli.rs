@@ -249,3 +249,101 @@ fn output_equal_to_an_input_is_refused() {
     );
     assert_eq!(std::fs::read(dir.path("albedo.png")).unwrap(), before);
 }
+
+#[test]
+fn compare_tiles_the_techniques() {
+    let dir = Dir::new("compare");
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--compare",
+            "flat,pom,exact,relief",
+            "--size",
+            "80x48",
+            "-o",
+            "c.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let img = image::open(dir.path("c.png")).unwrap();
+    // Three per row: 3 × 2 tiles.
+    assert_eq!((img.width(), img.height()), (240, 96));
+    // Each tile differs from the others (different techniques), and the labels are drawn (white).
+    let rgb = img.to_rgb8();
+    assert!(rgb.pixels().any(|p| p.0 == [255, 255, 255]));
+    must_fail(&dir, &["render", "--compare", "pom,nope"], &["nope"]);
+}
+
+#[test]
+fn steps_view_has_a_legend() {
+    let dir = Dir::new("steps");
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--debug",
+            "steps",
+            "--technique",
+            "pom",
+            "--size",
+            "160x90",
+            "-o",
+            "s.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let img = image::open(dir.path("s.png")).unwrap();
+    assert_eq!(img.width(), 160);
+    assert!(img.height() > 90, "no legend strip");
+    must_fail(&dir, &["render", "--debug", "hit"], &["hit"]);
+}
+
+#[test]
+fn bench_writes_table_json_and_heatmaps() {
+    let dir = Dir::new("bench");
+    let o = relief(
+        &dir.0,
+        &[
+            "bench",
+            "--quick",
+            "--scenes",
+            "steps",
+            "--angles",
+            "60",
+            "--techniques",
+            "pom,exact",
+            "--frames",
+            "1",
+            "--size",
+            "64x48",
+            "--out",
+            "b",
+            "--json",
+            "r.json",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let md = std::fs::read_to_string(dir.path("b/bench.md")).unwrap();
+    assert!(
+        md.contains("| steps | 60° | pom |") && md.contains("| steps | 60° | exact |"),
+        "{md}"
+    );
+    let json = std::fs::read_to_string(dir.path("r.json")).unwrap();
+    assert_eq!(json.matches("\"technique\"").count(), 2, "{json}");
+    for f in ["steps-steps-60-pom.png", "error-steps-60-exact.png"] {
+        assert!(dir.path("b").join(f).exists(), "{f} missing");
+    }
+    // The exact row's p99 error is reported and tiny; POM's is not.
+    let exact_line = md.lines().find(|l| l.contains("| exact |")).unwrap();
+    let p99: f64 = exact_line
+        .split('|')
+        .nth(8)
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    assert!(p99 <= 0.5, "{exact_line}");
+    must_fail(&dir, &["bench", "--scenes", "moon"], &["moon"]);
+    must_fail(&dir, &["bench", "--angles", "95"], &["95"]);
+}

@@ -1,0 +1,58 @@
+//! `relief render --compare a,b,c`: one view, several techniques, tiled and labelled.
+
+use anyhow::Result;
+use relief_core::label::{draw_text, fill_rect, text_height};
+use relief_render::accuracy::render_hits;
+use relief_render::{Gpu, Offscreen, Scene, Shading, Technique};
+
+/// Renders `scene` once per technique and tiles the results (up to three per row), each labelled
+/// with its name, median GPU (or wall) time over a few frames and mean height samples per pixel.
+/// Returns RGBA8 pixels and the tiled size.
+pub fn tiles(
+    gpu: &Gpu,
+    target: &mut Offscreen,
+    scene: &Scene,
+    techniques: &[Technique],
+    w: u32,
+    h: u32,
+) -> Result<(Vec<u8>, u32, u32)> {
+    let cols = (techniques.len() as u32).min(3);
+    let rows = (techniques.len() as u32).div_ceil(cols);
+    let mut out = image::RgbaImage::new(w * cols, h * rows);
+    let scale = (w / 320).clamp(1, 4);
+    for (i, &t) in techniques.iter().enumerate() {
+        let s = Scene {
+            shading: Shading {
+                technique: t,
+                ..scene.shading
+            },
+            ..*scene
+        };
+        let pixels = target.render(gpu, &s)?;
+        let timing = target.time(gpu, &s, 1, 5)?;
+        let hits = render_hits(gpu, &s, w, h)?;
+        let drawn: Vec<f32> = hits.pixels.iter().flatten().map(|p| p[3]).collect();
+        let samples = drawn.iter().sum::<f32>() / drawn.len().max(1) as f32;
+        let mut tile = image::RgbaImage::from_raw(w, h, pixels).expect("tile size");
+        let label = format!(
+            "{}  {:.2} ms  {:.1} samples/px",
+            t.name(),
+            timing.median_ms(),
+            samples
+        );
+        let bar = text_height(scale) + 6 * scale;
+        fill_rect(&mut tile, 0, 0, w, bar, [0, 0, 0, 200]);
+        draw_text(
+            &mut tile,
+            (3 * scale) as i64,
+            (3 * scale) as i64,
+            &label,
+            scale,
+            [255, 255, 255, 255],
+        );
+        let (x, y) = ((i as u32 % cols) * w, (i as u32 / cols) * h);
+        image::imageops::replace(&mut out, &tile, x as i64, y as i64);
+    }
+    let (tw, th) = out.dimensions();
+    Ok((out.into_raw(), tw, th))
+}
