@@ -27,6 +27,8 @@ const DEBUG_STEPS: u32 = 6u;
 const DEBUG_DEPTH: u32 = 7u;
 // Raw (u, v, depth, samples) for a float target: what `relief bench` reads back.
 const DEBUG_HIT: u32 = 8u;
+// Composed on the CPU from DEBUG_HIT and the reference tracer; the shader draws it lit.
+const DEBUG_ERROR: u32 = 9u;
 
 // Levels the exact tracer descends at once when the ray enters a cell's bound. One level is the
 // textbook step; three measured fewest reads on relief's bench scenes (the finer bound is still a

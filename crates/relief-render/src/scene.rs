@@ -85,6 +85,9 @@ named_enum!(
         Depth = "depth",
         /// Raw `(u, v, depth, samples)` for a float target (what `relief bench` reads back).
         Hit = "hit",
+        /// Hit error against the CPU reference tracer, in texels. Not drawn by the shader: the
+        /// caller traces the reference and composes the heatmap (quad only).
+        Error = "error",
     }
 );
 

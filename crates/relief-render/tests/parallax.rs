@@ -231,3 +231,44 @@ fn depth_offset_moves_the_intersection_with_a_cube() {
     let b = reds(&flat.render());
     assert!((a as i64 - b as i64).abs() <= 2, "{a} vs {b}");
 }
+
+#[test]
+fn silhouette_discards_what_leaves_the_texture() {
+    let m = procedural::material_from_height("steps", procedural::steps(256), SCALE);
+    let mut s = scene(&m, Technique::Exact, 70.0);
+    let all = hits(&s);
+    s.shading.silhouette = true;
+    let cut = hits(&s);
+    let covered = |h: &relief_render::accuracy::HitImage| h.pixels.iter().flatten().count();
+    // Near the quad's far and side edges the traced UV leaves [0, 1]: those pixels go.
+    assert!(
+        covered(&cut) + 50 < covered(&all),
+        "{} vs {}",
+        covered(&cut),
+        covered(&all)
+    );
+    for p in cut.pixels.iter().flatten() {
+        assert!(
+            (0.0..=1.0).contains(&p[0]) && (0.0..=1.0).contains(&p[1]),
+            "{p:?}"
+        );
+    }
+}
+
+#[test]
+fn parallax_fades_out_below_one_texel() {
+    // At a height scale whose largest offset is a fifth of a texel, every parallax technique
+    // renders exactly like plain normal mapping; at a visible scale they do not.
+    let m = Material::bricks(256);
+    for t in [Technique::Parallax, Technique::Pom, Technique::Relief] {
+        let mut s = scene(&m, Technique::Normal, 60.0);
+        s.shading.height_scale = 0.2 / (256.0 * 60f32.to_radians().tan());
+        let normal = s.render();
+        s.shading.technique = t;
+        let faded = s.render();
+        assert_eq!(normal.diff(&faded).0, 0, "{t} at a sub-texel scale");
+        s.shading.height_scale = SCALE;
+        let (_, mean) = normal.diff(&s.render());
+        assert!(mean > 1.0, "{t} at a visible scale: {mean}");
+    }
+}

@@ -82,7 +82,7 @@ fn snapshot_debug_views() {
     for d in DebugView::ALL
         .iter()
         .copied()
-        .filter(|d| !matches!(d, DebugView::None | DebugView::Hit))
+        .filter(|d| !matches!(d, DebugView::None | DebugView::Hit | DebugView::Error))
     {
         let mut s = default_scene();
         s.shading.technique = Technique::Relief;

@@ -178,7 +178,8 @@ pub struct SceneArgs {
     /// flat, normal, parallax, steep, pom, relief or exact
     #[arg(long, default_value = "exact", value_name = "NAME")]
     pub technique: Technique,
-    /// Debug view instead of lighting: normals, tangents, bitangents, uv, height, steps, depth
+    /// Debug view instead of lighting: normals, tangents, bitangents, uv, height, steps, depth,
+    /// error (hit error against the CPU reference tracer; quad only)
     #[arg(long, default_value = "none", value_name = "VIEW", value_parser = parse_debug)]
     pub debug: DebugView,
     /// Depth of the height field in texture-coordinate units

@@ -96,7 +96,32 @@ fn render(a: &RenderArgs) -> Result<()> {
         clear: [0.02, 0.02, 0.025, 1.0],
     };
     let t1 = Instant::now();
-    let (pixels, width, height) = if a.compare.is_empty() {
+    let (pixels, width, height) = if cpu.shading.debug == relief_render::DebugView::Error {
+        if a.scene.mesh != args::MeshSpec::Quad {
+            anyhow::bail!("--debug error needs --mesh quad (the CPU reference traces the quad)");
+        }
+        let hits = relief_render::accuracy::render_hits(&gpu, &scene, a.size.0, a.size.1)?;
+        let reference = relief_render::accuracy::reference_hits(
+            &scene,
+            &cpu.material.height,
+            a.size.0,
+            a.size.1,
+        );
+        let h = &cpu.material.height;
+        let (stats, errors) =
+            relief_render::accuracy::compare(&hits, &reference, (h.width, h.height));
+        eprintln!(
+            "{}: hit error mean {:.3}, p99 {:.3}, max {:.3} texels; {:.1}% over one texel",
+            cpu.shading.technique,
+            stats.mean,
+            stats.p99,
+            stats.max,
+            stats.over_one * 100.0
+        );
+        let img = relief_core::heatmap::error_heatmap(&errors, a.size.0, a.size.1);
+        let (w, h) = img.dimensions();
+        (img.into_raw(), w, h)
+    } else if a.compare.is_empty() {
         let mut pixels = target.render(&gpu, &scene)?;
         if matches!(cpu.shading.debug, relief_render::DebugView::Steps) {
             // The steps view gets its legend under the image.

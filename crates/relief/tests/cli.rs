@@ -297,6 +297,31 @@ fn steps_view_has_a_legend() {
     assert_eq!(img.width(), 160);
     assert!(img.height() > 90, "no legend strip");
     must_fail(&dir, &["render", "--debug", "hit"], &["hit"]);
+    // The error view: exact is exact, so the heatmap is all "0" (blue) where the quad is.
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--debug",
+            "error",
+            "--technique",
+            "exact",
+            "--size",
+            "96x64",
+            "-o",
+            "e.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains("hit error mean"), "{stderr}");
+    let img = image::open(dir.path("e.png")).unwrap().to_rgb8();
+    assert_eq!(img.get_pixel(48, 40).0, [0, 0, 255]);
+    must_fail(
+        &dir,
+        &["render", "--debug", "error", "--mesh", "cube"],
+        &["quad"],
+    );
 }
 
 #[test]
