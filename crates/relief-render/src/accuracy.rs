@@ -48,6 +48,8 @@ pub fn render_hits(gpu: &Gpu, scene: &Scene, width: u32, height: u32) -> Result<
         shading,
         // Samples are never negative: -1 marks the background.
         clear: [-1.0, -1.0, -1.0, -1.0],
+        scissor: None,
+        viewport: None,
     };
     let mut encoder = gpu
         .device

@@ -56,12 +56,20 @@ impl Offscreen {
 
     /// Renders `scene` and returns tightly packed RGBA8 (sRGB-encoded) rows, top row first.
     pub fn render(&mut self, gpu: &Gpu, scene: &Scene) -> Result<Vec<u8>> {
+        self.render_layers(gpu, &[*scene])
+    }
+
+    /// Renders several scenes in order into the same target (later ones usually with a
+    /// `scissor`, as the viewer's A/B split does), then reads the result back.
+    pub fn render_layers(&mut self, gpu: &Gpu, scenes: &[Scene]) -> Result<Vec<u8>> {
         let mut encoder = gpu
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("relief offscreen"),
             });
-        self.renderer.render(&mut encoder, &self.view, scene);
+        for scene in scenes {
+            self.renderer.render(&mut encoder, &self.view, scene);
+        }
         gpu.queue.submit([encoder.finish()]);
         read_texture(gpu, &self.texture)
     }

@@ -357,7 +357,10 @@ impl Renderer {
     ) {
         let tex = target.texture();
         let size = (tex.width(), tex.height());
-        let aspect = size.0 as f32 / size.1.max(1) as f32;
+        let aspect = match scene.viewport {
+            Some([_, _, w, h]) => w as f32 / h.max(1) as f32,
+            None => size.0 as f32 / size.1.max(1) as f32,
+        };
         // Per object: its uniforms (in a buffer made for this call, so several calls may be
         // recorded before one submit) and its material's bind group.
         let bind_groups: Vec<(wgpu::BindGroup, wgpu::BindGroup)> = scene
@@ -401,12 +404,18 @@ impl Renderer {
                 depth_slice: None,
                 resolve_target,
                 ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color {
-                        r: c[0],
-                        g: c[1],
-                        b: c[2],
-                        a: c[3],
-                    }),
+                    // With a scissor the rest of the target is kept: load it (from the MSAA
+                    // buffer, which is stored for that reason, when multisampling).
+                    load: if scene.scissor.is_some() {
+                        wgpu::LoadOp::Load
+                    } else {
+                        wgpu::LoadOp::Clear(wgpu::Color {
+                            r: c[0],
+                            g: c[1],
+                            b: c[2],
+                            a: c[3],
+                        })
+                    },
                     store: wgpu::StoreOp::Store,
                 },
             })],
@@ -423,6 +432,19 @@ impl Renderer {
             multiview_mask: None,
         });
         pass.set_pipeline(&pipeline);
+        if let Some([x, y, w, h]) = scene.viewport {
+            let (x, y) = (x.min(size.0 - 1), y.min(size.1 - 1));
+            let (w, h) = (w.clamp(1, size.0 - x), h.clamp(1, size.1 - y));
+            pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
+        }
+        if let Some([x, y, w, h]) = scene.scissor {
+            let (x, y) = (x.min(size.0), y.min(size.1));
+            let (w, h) = (w.min(size.0 - x), h.min(size.1 - y));
+            if w == 0 || h == 0 {
+                return;
+            }
+            pass.set_scissor_rect(x, y, w, h);
+        }
         for (o, (globals_bg, material_bg)) in scene.objects.iter().zip(&bind_groups) {
             pass.set_bind_group(0, globals_bg, &[]);
             pass.set_bind_group(1, material_bg, &[]);

@@ -237,6 +237,7 @@ pub struct Object<'a> {
 }
 
 /// Everything one `render` call draws.
+#[derive(Clone, Copy)]
 pub struct Scene<'a> {
     pub objects: &'a [Object<'a>],
     pub camera: Camera,
@@ -245,4 +246,11 @@ pub struct Scene<'a> {
     pub shading: Shading,
     /// Linear RGBA background.
     pub clear: [f64; 4],
+    /// Draw only inside this rectangle `[x, y, width, height]` of the target (pixels), keeping
+    /// what the target holds elsewhere (the viewer's A/B split). `None`: the whole target,
+    /// cleared to `clear` first.
+    pub scissor: Option<[u32; 4]>,
+    /// Draw into this rectangle `[x, y, width, height]` of the target (pixels) as if it were the
+    /// whole target (the camera's aspect is its aspect). `None`: the whole target.
+    pub viewport: Option<[u32; 4]>,
 }

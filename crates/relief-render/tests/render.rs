@@ -282,3 +282,36 @@ fn grazing_angles_and_zero_height_have_no_holes_or_nans() {
         }
     }
 }
+
+#[test]
+fn split_view_draws_each_technique_on_its_side() {
+    let mut s = TestScene::new(Mesh::quad(), Material::bricks(256));
+    s.msaa = 4;
+    let mut a = s.shading;
+    a.technique = Technique::Flat;
+    let mut b = s.shading;
+    b.technique = Technique::Exact;
+    let split = s.size.0 / 2;
+    let both = s.render_split(a, b, split);
+    s.shading = a;
+    let flat = s.render();
+    s.shading = b;
+    let exact = s.render();
+    let cols = |img: &Image, x0: u32, x1: u32| -> Vec<u8> {
+        (0..img.height)
+            .flat_map(|y| (x0..x1).flat_map(move |x| img.px(x, y)))
+            .collect()
+    };
+    let w = s.size.0;
+    assert_eq!(
+        cols(&both, 0, split),
+        cols(&flat, 0, split),
+        "left half is A"
+    );
+    assert_eq!(
+        cols(&both, split, w),
+        cols(&exact, split, w),
+        "right half is B"
+    );
+    assert_ne!(cols(&flat, split, w), cols(&exact, split, w));
+}

@@ -360,3 +360,13 @@ pub fn check_output_is_not_input(out: &Path, inputs: &[&Path]) -> Result<()> {
     }
     Ok(())
 }
+
+/// The scene options with every default, as `relief render` with no arguments has them.
+pub fn default_scene_args() -> SceneArgs {
+    #[derive(clap::Parser)]
+    struct Wrap {
+        #[command(flatten)]
+        scene: SceneArgs,
+    }
+    <Wrap as clap::Parser>::parse_from(["relief"]).scene
+}

@@ -138,6 +138,8 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     ..Shading::default()
                 },
                 clear: [0.0, 0.0, 0.0, 1.0],
+                scissor: None,
+                viewport: None,
             };
             let reference = if a.no_reference {
                 vec![None; (width * height) as usize]

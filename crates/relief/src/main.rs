@@ -3,6 +3,7 @@
 mod args;
 mod bench;
 mod compare;
+mod view;
 
 use anyhow::{Context, Result};
 use args::{check_output_is_not_input, SceneArgs, Size};
@@ -31,6 +32,8 @@ enum Command {
     Render(RenderArgs),
     /// Time every technique on fixed scenes and measure its hit error against the CPU reference
     Bench(bench::BenchArgs),
+    /// Open the interactive viewer (same scene options as render), with A/B split comparison
+    View(view::ViewArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -94,6 +97,8 @@ fn render(a: &RenderArgs) -> Result<()> {
         lights: &cpu.lights,
         shading: cpu.shading,
         clear: [0.02, 0.02, 0.025, 1.0],
+        scissor: None,
+        viewport: None,
     };
     let t1 = Instant::now();
     let (pixels, width, height) = if cpu.shading.debug == relief_render::DebugView::Error {
@@ -189,9 +194,10 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let result = match &cli.command {
-        Command::Render(a) => render(a),
-        Command::Bench(a) => bench::run(a),
+    let result = match cli.command {
+        Command::Render(a) => render(&a),
+        Command::Bench(a) => bench::run(&a),
+        Command::View(a) => view::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -372,3 +372,126 @@ fn bench_writes_table_json_and_heatmaps() {
     must_fail(&dir, &["bench", "--scenes", "moon"], &["moon"]);
     must_fail(&dir, &["bench", "--angles", "95"], &["95"]);
 }
+
+/// Runs `relief view ...` under a private Xvfb server (xvfb-run), as CI does.
+fn view_under_xvfb(dir: &Path, args: &[&str]) -> Output {
+    let which = Command::new("sh")
+        .args(["-c", "command -v xvfb-run"])
+        .output()
+        .unwrap();
+    assert!(
+        which.status.success(),
+        "xvfb-run is needed for the viewer tests (apt-get install xvfb)"
+    );
+    let mut cmd = Command::new("xvfb-run");
+    cmd.args([
+        "-a",
+        "-s",
+        "-screen 0 1600x1000x24",
+        env!("CARGO_BIN_EXE_relief"),
+        "view",
+    ])
+    .args(args)
+    .current_dir(dir)
+    .env_remove("WAYLAND_DISPLAY");
+    cmd.output().unwrap()
+}
+
+/// Mean absolute difference between horizontally adjacent pixels: how much detail a region has.
+fn detail(img: &image::RgbImage, x0: u32, x1: u32, y0: u32, y1: u32) -> f64 {
+    let mut s = 0.0;
+    let mut n = 0.0;
+    for y in y0..y1 {
+        for x in x0..x1 - 1 {
+            let a = img.get_pixel(x, y).0;
+            let b = img.get_pixel(x + 1, y).0;
+            s += (0..3).map(|c| a[c].abs_diff(b[c]) as f64).sum::<f64>();
+            n += 1.0;
+        }
+    }
+    s / n
+}
+
+#[test]
+fn viewer_screenshot_shows_panel_and_a_lit_surface() {
+    let dir = Dir::new("view");
+    let o = view_under_xvfb(
+        &dir.0,
+        &[
+            "--frames",
+            "4",
+            "--screenshot",
+            "shot.png",
+            "--size",
+            "800x500",
+            "--msaa",
+            "1",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(dir.path("shot.png")).unwrap().to_rgb8();
+    assert_eq!((img.width(), img.height()), (800, 500));
+    // The panel (right, egui's dark theme) is one flat colour over most of its area; the scene
+    // (left) is lit and textured: bright, with detail.
+    let mut counts = std::collections::HashMap::new();
+    for x in 560..800 {
+        for y in 0..500 {
+            *counts.entry(img.get_pixel(x, y).0).or_insert(0usize) += 1;
+        }
+    }
+    let (panel, same) = counts.into_iter().max_by_key(|(_, n)| *n).unwrap();
+    assert!(same > 240 * 500 / 2, "panel region is not uniform: {same} of {panel:?}");
+    // The scene is not that colour.
+    assert_ne!(img.get_pixel(250, 380).0, panel);
+    let lum = |(x, y): (u32, u32)| img.get_pixel(x, y).0.iter().map(|&c| c as u32).sum::<u32>();
+    assert!(
+        lum((250, 380)) > 150,
+        "surface not lit: {:?}",
+        img.get_pixel(250, 380)
+    );
+    assert!(
+        detail(&img, 100, 400, 300, 450) > 2.0,
+        "surface not textured"
+    );
+}
+
+#[test]
+fn viewer_split_differs_as_the_techniques_do() {
+    let dir = Dir::new("split");
+    let o = view_under_xvfb(
+        &dir.0,
+        &[
+            "--frames",
+            "4",
+            "--screenshot",
+            "split.png",
+            "--size",
+            "640x400",
+            "--split",
+            "flat,normal",
+            "--panel",
+            "off",
+            "--msaa",
+            "1",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(dir.path("split.png")).unwrap().to_rgb8();
+    assert_eq!((img.width(), img.height()), (640, 400));
+    // Left: flat shading (smooth); right: normal mapping (bevels, noise): more detail.
+    let left = detail(&img, 120, 300, 250, 390);
+    let right = detail(&img, 340, 520, 250, 390);
+    assert!(right > left * 1.5, "flat {left} vs normal {right}");
+}
+
+#[test]
+fn viewer_bad_texture_on_the_command_line_exits_2() {
+    let dir = Dir::new("viewbad");
+    must_fail(
+        &dir,
+        &["view", "--albedo", "missing.png"],
+        &["missing.png", "not found"],
+    );
+    must_fail(&dir, &["view", "--split", "pom"], &["two techniques"]);
+    must_fail(&dir, &["view", "--screenshot", "x.png"], &["--frames"]);
+}

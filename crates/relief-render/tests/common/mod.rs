@@ -91,8 +91,34 @@ impl TestScene {
             lights: &self.lights,
             shading: self.shading,
             clear: self.clear,
+            scissor: None,
+            viewport: None,
         };
         f(&scene)
+    }
+
+    /// This scene with `a` on the whole target, then `b` drawn over the columns from `split_x`
+    /// on: the viewer's A/B split.
+    pub fn render_split(&self, a: Shading, b: Shading, split_x: u32) -> Image {
+        let g = gpu();
+        let mut target = Offscreen::new(g, self.size.0, self.size.1, self.msaa).unwrap();
+        let rgba = self.draw(g, |scene| {
+            let left = Scene {
+                shading: a,
+                ..*scene
+            };
+            let right = Scene {
+                shading: b,
+                scissor: Some([split_x, 0, self.size.0 - split_x, self.size.1]),
+                ..*scene
+            };
+            target.render_layers(g, &[left, right]).unwrap()
+        });
+        Image {
+            width: self.size.0,
+            height: self.size.1,
+            rgba,
+        }
     }
 
     pub fn render(&self) -> Image {

@@ -1,0 +1,1239 @@
+//! `relief view`: the interactive viewer (winit + egui), on the same render path as
+//! `relief render`. Everything the panel edits lives in [`Model`], which needs no window, so the
+//! loading and error paths are tested without one.
+
+use crate::args::{MeshSpec, SceneArgs, Size};
+use anyhow::{anyhow, bail, Context, Result};
+use glam::{Mat4, Vec2, Vec3, Vec4};
+use relief_core::material::MaterialFiles;
+use relief_core::{Material, Mesh, NormalY, TangentMethod};
+use relief_render::{
+    Camera, DebugView, Gpu, GpuMaterial, GpuMesh, Light, Object, Renderer, Scene, Shading,
+    Technique,
+};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::{Instant, SystemTime};
+
+#[derive(clap::Args, Debug)]
+pub struct ViewArgs {
+    #[command(flatten)]
+    pub scene: SceneArgs,
+    /// Initial window size (logical pixels)
+    #[arg(long, default_value = "1280x720", value_name = "WxH")]
+    size: Size,
+    /// Multisample anti-aliasing: 1 or 4
+    #[arg(long, default_value = "4", value_parser = crate::parse_msaa, value_name = "1|4")]
+    msaa: u32,
+    /// Run this many frames of the window loop, then exit (for tests and screenshots)
+    #[arg(long, value_name = "N")]
+    frames: Option<u32>,
+    /// With --frames: write the window's contents (scene and panel) here before exiting
+    #[arg(long, value_name = "PATH")]
+    screenshot: Option<PathBuf>,
+    /// Start in A/B split view: technique A left of the divider, B right of it
+    #[arg(long, value_delimiter = ',', value_name = "A,B")]
+    split: Vec<Technique>,
+    /// Show the side panel: on or off
+    #[arg(long, default_value = "on", value_parser = parse_on_off, action = clap::ArgAction::Set, value_name = "on|off")]
+    panel: bool,
+    /// Print the adapter and backend
+    #[arg(short, long)]
+    verbose: bool,
+}
+
+fn parse_on_off(s: &str) -> Result<bool, String> {
+    match s {
+        "on" => Ok(true),
+        "off" => Ok(false),
+        _ => Err(format!("`{s}` is not on or off")),
+    }
+}
+
+/// What a dropped file is used as.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    Albedo,
+    Normal,
+    Height,
+    Mesh,
+}
+
+impl Role {
+    pub fn name(self) -> &'static str {
+        match self {
+            Role::Albedo => "albedo",
+            Role::Normal => "normal map",
+            Role::Height => "height map",
+            Role::Mesh => "mesh",
+        }
+    }
+}
+
+/// Guesses a file's role from its name, as material libraries name them (`rock_albedo.png`,
+/// `Brick_Normal_DX.tga`, `wall-disp.png`, `model.obj`). `None` when nothing matches.
+pub fn guess_role(path: &Path) -> Option<Role> {
+    let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
+    if name.ends_with(".obj") {
+        return Some(Role::Mesh);
+    }
+    let stem = name.rsplit_once('.').map_or(name.as_str(), |(s, _)| s);
+    let tokens: Vec<&str> = stem.split(|c: char| !c.is_ascii_alphanumeric()).collect();
+    let has = |words: &[&str]| {
+        tokens.iter().any(|t| {
+            words
+                .iter()
+                .any(|w| t == w || (w.len() > 3 && t.ends_with(w)))
+        })
+    };
+    if has(&["normal", "nrm", "nor", "normalgl", "normaldx"]) {
+        Some(Role::Normal)
+    } else if has(&["height", "disp", "displacement", "depth", "bump"]) {
+        Some(Role::Height)
+    } else if has(&[
+        "albedo",
+        "basecolor",
+        "diffuse",
+        "color",
+        "colour",
+        "col",
+        "base",
+    ]) {
+        Some(Role::Albedo)
+    } else {
+        None
+    }
+}
+
+/// An orbit camera: `yaw` about +Y, `pitch` above the XZ plane, `distance` from `target`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Orbit {
+    pub target: Vec3,
+    pub yaw: f32,
+    pub pitch: f32,
+    pub distance: f32,
+    pub fov: f32,
+}
+
+impl Orbit {
+    pub fn from_camera(c: &Camera) -> Orbit {
+        let d = c.eye - c.target;
+        let distance = d.length().max(1e-3);
+        Orbit {
+            target: c.target,
+            yaw: d.x.atan2(d.z),
+            pitch: (d.y / distance).clamp(-1.0, 1.0).asin(),
+            distance,
+            fov: c.fov_y_deg,
+        }
+    }
+
+    pub fn eye(&self) -> Vec3 {
+        let (sy, cy) = self.yaw.sin_cos();
+        let (sp, cp) = self.pitch.sin_cos();
+        self.target + Vec3::new(cp * sy, sp, cp * cy) * self.distance
+    }
+
+    pub fn camera(&self) -> Camera {
+        Camera::new(self.eye(), self.target, self.fov)
+    }
+
+    /// Left-drag: turn around the target (pixels to radians).
+    pub fn rotate(&mut self, delta: Vec2) {
+        self.yaw -= delta.x * 0.008;
+        self.pitch = (self.pitch + delta.y * 0.008).clamp(-1.55, 1.55);
+    }
+
+    /// Middle- or shift-drag: move the target in the view plane, scaled so the surface under the
+    /// cursor follows it.
+    pub fn pan(&mut self, delta: Vec2, viewport_height: f32) {
+        let c = self.camera();
+        let view = c.view();
+        let right = Vec3::new(view.x_axis.x, view.y_axis.x, view.z_axis.x);
+        let up = Vec3::new(view.x_axis.y, view.y_axis.y, view.z_axis.y);
+        let per_pixel =
+            2.0 * self.distance * (self.fov.to_radians() * 0.5).tan() / viewport_height.max(1.0);
+        self.target += (-right * delta.x + up * delta.y) * per_pixel;
+    }
+
+    /// Wheel: zoom toward the target.
+    pub fn zoom(&mut self, scroll: f32) {
+        self.distance = (self.distance * (-scroll * 0.002).exp()).clamp(0.05, 500.0);
+    }
+}
+
+/// Paths of the current material's maps, with the modification times last seen (hot reload).
+#[derive(Clone, Debug, Default)]
+struct Files {
+    albedo: Option<PathBuf>,
+    normal: Option<PathBuf>,
+    height: Option<PathBuf>,
+    seen: Vec<(PathBuf, Option<SystemTime>)>,
+}
+
+fn mtime(p: &Path) -> Option<SystemTime> {
+    std::fs::metadata(p).and_then(|m| m.modified()).ok()
+}
+
+/// The viewer's state without the window: scene, panel settings, messages.
+pub struct Model {
+    pub mesh_spec: MeshSpec,
+    pub mesh: Mesh,
+    pub mesh_name: String,
+    pub tangents: TangentMethod,
+    pub normal_y: NormalY,
+    pub material: Material,
+    files: Files,
+    pub lights: Vec<Light>,
+    pub selected_light: usize,
+    pub orbit_lights: bool,
+    pub a: Shading,
+    pub b: Shading,
+    /// Divider position as a fraction of the scene's width; `None`: no split.
+    pub split: Option<f32>,
+    pub orbit: Orbit,
+    home: Orbit,
+    /// The last load error (shown in the panel), or an informational line.
+    pub message: Option<String>,
+    /// The last dropped file and the role it was given (the panel can correct it).
+    pub last_drop: Option<(PathBuf, Role)>,
+    /// Set when the mesh or material changed and must be uploaded again.
+    pub mesh_dirty: bool,
+    pub material_dirty: bool,
+}
+
+impl Model {
+    pub fn new(args: &SceneArgs) -> Result<Model> {
+        let cpu = args.build()?;
+        let files = Files {
+            albedo: args.albedo.clone(),
+            normal: args.normal.clone(),
+            height: args.height.clone(),
+            seen: Vec::new(),
+        };
+        let orbit = Orbit::from_camera(&cpu.camera);
+        let mut m = Model {
+            mesh_spec: args.mesh.clone(),
+            mesh: cpu.mesh,
+            mesh_name: cpu.mesh_name,
+            tangents: args.tangents,
+            normal_y: args.normal_y,
+            material: cpu.material,
+            files,
+            lights: cpu.lights,
+            selected_light: 0,
+            orbit_lights: false,
+            a: cpu.shading,
+            b: Shading {
+                technique: Technique::Normal,
+                ..cpu.shading
+            },
+            split: None,
+            orbit,
+            home: orbit,
+            message: None,
+            last_drop: None,
+            mesh_dirty: true,
+            material_dirty: true,
+        };
+        m.remember_mtimes();
+        Ok(m)
+    }
+
+    fn remember_mtimes(&mut self) {
+        let f = &self.files;
+        let mut paths: Vec<PathBuf> = [&f.albedo, &f.normal, &f.height]
+            .into_iter()
+            .flatten()
+            .cloned()
+            .collect();
+        if let MeshSpec::Obj(p) = &self.mesh_spec {
+            paths.push(p.clone());
+        }
+        self.files.seen = paths.into_iter().map(|p| (p.clone(), mtime(&p))).collect();
+    }
+
+    /// Reloads the material from its files (after a drop, a role change, a Y-convention change
+    /// or an edit on disk). On error the previous material stays and the message says why.
+    pub fn reload_material(&mut self) -> Result<()> {
+        let f = &self.files;
+        let result = if f.albedo.is_none() && f.normal.is_none() && f.height.is_none() {
+            Ok(Material::bricks(1024))
+        } else {
+            Material::from_files(
+                &MaterialFiles {
+                    albedo: f.albedo.as_deref(),
+                    normal: f.normal.as_deref(),
+                    height: f.height.as_deref(),
+                    normal_y: self.normal_y,
+                },
+                self.a.height_scale,
+            )
+            .map_err(anyhow::Error::from)
+        };
+        match result {
+            Ok(m) => {
+                self.material = m;
+                self.material_dirty = true;
+                self.remember_mtimes();
+                Ok(())
+            }
+            Err(e) => {
+                self.message = Some(format!("{e:#}"));
+                Err(e)
+            }
+        }
+    }
+
+    /// Reloads the mesh (after a drop or a tangent-method change); keeps the old one on error.
+    pub fn reload_mesh(&mut self) -> Result<()> {
+        let args = SceneArgs {
+            mesh: self.mesh_spec.clone(),
+            tangents: self.tangents,
+            ..crate::args::default_scene_args()
+        };
+        match args.load_mesh() {
+            Ok((mesh, name)) => {
+                self.mesh = mesh;
+                self.mesh_name = name;
+                self.mesh_dirty = true;
+                self.remember_mtimes();
+                Ok(())
+            }
+            Err(e) => {
+                self.message = Some(format!("{e:#}"));
+                Err(e)
+            }
+        }
+    }
+
+    /// Loads a dropped file in the role its name suggests (or `role` when given). A bad file
+    /// leaves the scene as it was and puts the error in [`Model::message`].
+    pub fn load_dropped(&mut self, path: &Path, role: Option<Role>) -> Result<Role> {
+        let role = match role.or_else(|| guess_role(path)) {
+            Some(r) => r,
+            None => {
+                let e = anyhow!(
+                    "{}: cannot tell its role from the name (expected e.g. _albedo, _normal, \
+                     _height or .obj); choose one in the panel",
+                    path.display()
+                );
+                self.message = Some(e.to_string());
+                self.last_drop = Some((path.to_owned(), Role::Albedo));
+                return Err(e);
+            }
+        };
+        self.last_drop = Some((path.to_owned(), role));
+        if role == Role::Mesh {
+            let old = std::mem::replace(&mut self.mesh_spec, MeshSpec::Obj(path.to_owned()));
+            if let Err(e) = self.reload_mesh() {
+                self.mesh_spec = old;
+                return Err(e);
+            }
+        } else {
+            let old = self.files.clone();
+            let slot = match role {
+                Role::Albedo => &mut self.files.albedo,
+                Role::Normal => &mut self.files.normal,
+                _ => &mut self.files.height,
+            };
+            *slot = Some(path.to_owned());
+            if let Err(e) = self.reload_material() {
+                self.files = old;
+                return Err(e);
+            }
+        }
+        self.message = Some(format!("loaded {} as {}", path.display(), role.name()));
+        Ok(role)
+    }
+
+    /// Files on disk that changed since they were loaded.
+    pub fn changed_on_disk(&self) -> bool {
+        self.files.seen.iter().any(|(p, t)| mtime(p) != *t)
+    }
+
+    /// The hot-reload step: reloads what changed on disk (errors go to the message).
+    pub fn reload_changed(&mut self) {
+        if !self.changed_on_disk() {
+            return;
+        }
+        let mesh_changed =
+            self.files.seen.iter().any(|(p, t)| {
+                matches!(&self.mesh_spec, MeshSpec::Obj(m) if m == p) && mtime(p) != *t
+            });
+        let _ = if mesh_changed {
+            self.reload_mesh()
+        } else {
+            self.reload_material()
+        };
+        // Remember the new times even on failure, so a broken file is not retried every frame.
+        self.remember_mtimes();
+    }
+
+    pub fn reset_view(&mut self) {
+        self.orbit = self.home;
+    }
+
+    /// Frames the mesh: target its centre, back off to fit its bounding sphere.
+    pub fn frame_mesh(&mut self) {
+        let (lo, hi) = self.mesh.bounds();
+        let r = ((hi - lo).length() * 0.5).max(1e-3);
+        self.orbit.target = (lo + hi) * 0.5;
+        self.orbit.distance = r / (self.orbit.fov.to_radians() * 0.5).sin() * 1.1;
+    }
+
+    /// Advances the light animation by `dt` seconds (the tutorial's moving light).
+    pub fn animate(&mut self, dt: f32) {
+        if self.orbit_lights {
+            let r = glam::Quat::from_rotation_y(dt * 0.8);
+            for l in &mut self.lights {
+                l.position = r * l.position;
+            }
+        }
+    }
+
+    /// Moves the selected light to where the ray through `ndc` meets its own height plane.
+    pub fn drag_light(&mut self, ndc: Vec2, aspect: f32) {
+        let Some(light) = self.lights.get_mut(self.selected_light) else {
+            return;
+        };
+        let c = self.orbit.camera();
+        let inv = (c.projection(aspect) * c.view()).inverse();
+        let far = inv * Vec4::new(ndc.x, ndc.y, 1.0, 1.0);
+        let far = far.truncate() / far.w;
+        let dir = (far - c.eye).normalize();
+        if dir.y.abs() < 1e-4 {
+            return;
+        }
+        let t = (light.position.y - c.eye.y) / dir.y;
+        if t > 0.0 {
+            let p = c.eye + dir * t;
+            light.position.x = p.x;
+            light.position.z = p.z;
+        }
+    }
+}
+
+/// Projects a world point to window pixels (`None` behind the camera).
+fn project(c: &Camera, aspect: f32, p: Vec3, w: f32, h: f32) -> Option<Vec2> {
+    let clip = c.projection(aspect) * c.view() * p.extend(1.0);
+    (clip.w > 1e-4).then(|| {
+        let n = clip.truncate() / clip.w;
+        Vec2::new((n.x * 0.5 + 0.5) * w, (0.5 - n.y * 0.5) * h)
+    })
+}
+
+/// The debug views the `D` key cycles through.
+const CYCLED_VIEWS: [DebugView; 8] = [
+    DebugView::None,
+    DebugView::Normals,
+    DebugView::Tangents,
+    DebugView::Bitangents,
+    DebugView::Uv,
+    DebugView::Height,
+    DebugView::Steps,
+    DebugView::Depth,
+];
+
+fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading) {
+    ui.label(egui::RichText::new(label).strong());
+    egui::ComboBox::from_id_salt(format!("{label} technique"))
+        .selected_text(s.technique.name())
+        .show_ui(ui, |ui| {
+            for t in Technique::ALL {
+                ui.selectable_value(&mut s.technique, *t, t.name());
+            }
+        });
+    egui::ComboBox::from_id_salt(format!("{label} debug"))
+        .selected_text(format!("debug: {}", s.debug.name()))
+        .show_ui(ui, |ui| {
+            for d in CYCLED_VIEWS {
+                ui.selectable_value(&mut s.debug, d, d.name());
+            }
+        });
+    if s.technique.uses_height() {
+        ui.add(egui::Slider::new(&mut s.height_scale, 0.0..=0.2).text("height scale"));
+    }
+    if matches!(
+        s.technique,
+        Technique::Steep | Technique::Pom | Technique::Relief
+    ) {
+        let (mut lo, mut hi) = s.layers;
+        ui.add(egui::Slider::new(&mut lo, 1..=64).text("min layers"));
+        ui.add(egui::Slider::new(&mut hi, 1..=256).text("max layers"));
+        s.layers = (lo.min(hi), hi.max(lo));
+    }
+    if s.technique == Technique::Relief {
+        ui.add(egui::Slider::new(&mut s.refine, 0..=16).text("refine steps"));
+    }
+    if s.technique == Technique::Parallax {
+        ui.checkbox(&mut s.offset_limit, "offset limiting");
+    }
+    if s.technique.uses_height() {
+        ui.checkbox(&mut s.shadows, "self-shadowing");
+        ui.checkbox(&mut s.depth_offset, "depth offset");
+        ui.checkbox(&mut s.silhouette, "silhouette");
+    }
+}
+
+/// Frame timing shown in the panel.
+#[derive(Default)]
+struct Stats {
+    frame_ms: f32,
+    render_ms: f32,
+}
+
+fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
+    ui.heading("relief");
+    ui.label(format!(
+        "frame {:.1} ms (CPU), scene {:.1} ms",
+        stats.frame_ms, stats.render_ms
+    ));
+    ui.label("GPU time: `relief bench` (timestamp queries)");
+    ui.separator();
+    let mut split = m.split.is_some();
+    ui.checkbox(&mut split, "A/B split");
+    if split != m.split.is_some() {
+        m.split = split.then_some(0.5);
+    }
+    shading_ui(ui, if split { "A (left)" } else { "Technique" }, &mut m.a);
+    if split {
+        ui.separator();
+        shading_ui(ui, "B (right)", &mut m.b);
+    }
+    ui.separator();
+    ui.label(egui::RichText::new("Mesh and maps").strong());
+    ui.label(format!("mesh: {}", m.mesh_name));
+    let mut tangents = m.tangents;
+    egui::ComboBox::from_id_salt("tangents")
+        .selected_text(format!("tangents: {}", tangents.name()))
+        .show_ui(ui, |ui| {
+            for t in TangentMethod::ALL {
+                ui.selectable_value(&mut tangents, t, t.name());
+            }
+        });
+    if tangents != m.tangents {
+        m.tangents = tangents;
+        let _ = m.reload_mesh();
+    }
+    let mut ny = m.normal_y;
+    ui.horizontal(|ui| {
+        ui.label("normal Y:");
+        ui.selectable_value(&mut ny, NormalY::Up, "up (GL)");
+        ui.selectable_value(&mut ny, NormalY::Down, "down (DX)");
+    });
+    if ny != m.normal_y {
+        m.normal_y = ny;
+        let _ = m.reload_material();
+    }
+    for (role, p) in [
+        ("albedo", &m.files.albedo),
+        ("normal", &m.files.normal),
+        ("height", &m.files.height),
+    ] {
+        ui.label(format!(
+            "{role}: {}",
+            p.as_ref()
+                .map_or("built-in".to_string(), |p| p.display().to_string())
+        ));
+    }
+    if let Some((path, role)) = m.last_drop.clone() {
+        let mut r = role;
+        ui.horizontal(|ui| {
+            ui.label("last drop as:");
+            for c in [Role::Albedo, Role::Normal, Role::Height] {
+                ui.selectable_value(&mut r, c, c.name());
+            }
+        });
+        if r != role {
+            let _ = m.load_dropped(&path, Some(r));
+        }
+    }
+    ui.label("drop images or an OBJ on the window");
+    ui.separator();
+    ui.label(egui::RichText::new("Lights").strong());
+    ui.checkbox(&mut m.orbit_lights, "orbit (animate)");
+    let mut remove = None;
+    for (i, l) in m.lights.iter_mut().enumerate() {
+        ui.horizontal(|ui| {
+            ui.radio_value(&mut m.selected_light, i, format!("{}", i + 1));
+            let mut c = l.color.to_array();
+            ui.color_edit_button_rgb(&mut c);
+            l.color = Vec3::from_array(c);
+            ui.add(
+                egui::DragValue::new(&mut l.intensity)
+                    .range(0.0..=100.0)
+                    .speed(0.05),
+            );
+            if ui.small_button("x").clicked() {
+                remove = Some(i);
+            }
+        });
+        ui.horizontal(|ui| {
+            for v in [&mut l.position.x, &mut l.position.y, &mut l.position.z] {
+                ui.add(egui::DragValue::new(v).speed(0.01));
+            }
+        });
+    }
+    if let Some(i) = remove {
+        m.lights.remove(i);
+        m.selected_light = m.selected_light.min(m.lights.len().saturating_sub(1));
+    }
+    if m.lights.len() < relief_render::MAX_LIGHTS && ui.button("add light").clicked() {
+        m.lights.push(Light::default_light());
+        m.selected_light = m.lights.len() - 1;
+    }
+    ui.separator();
+    if let Some(msg) = &m.message {
+        ui.colored_label(egui::Color32::from_rgb(255, 200, 120), msg);
+    }
+    ui.small("drag: orbit · shift/middle-drag: pan · wheel: zoom · right-drag: move light");
+    ui.small("F frame · R reset · 1-7 technique · D debug view · P/F12 screenshot · Esc quit");
+}
+
+/// Everything that needs the window and the GPU.
+struct Running {
+    window: Arc<winit::window::Window>,
+    surface: wgpu::Surface<'static>,
+    config: wgpu::SurfaceConfiguration,
+    gpu: Gpu,
+    renderer: Renderer,
+    egui_state: egui_winit::State,
+    egui_renderer: egui_wgpu::Renderer,
+    /// The frame is drawn here, then copied to the window: a screenshot reads the same pixels.
+    frame: Option<(wgpu::Texture, wgpu::TextureView)>,
+    mesh: Option<GpuMesh>,
+    material: Option<GpuMaterial>,
+    last: Instant,
+    last_reload_check: Instant,
+    stats: Stats,
+    frames: u32,
+}
+
+struct App {
+    args: ViewArgs,
+    model: Model,
+    running: Option<Running>,
+    result: Result<()>,
+    screenshots: u32,
+}
+
+impl App {
+    fn start(&mut self, el: &winit::event_loop::ActiveEventLoop) -> Result<()> {
+        let attrs = winit::window::Window::default_attributes()
+            .with_title("relief")
+            .with_inner_size(winit::dpi::LogicalSize::new(
+                self.args.size.0 as f64,
+                self.args.size.1 as f64,
+            ));
+        let window = Arc::new(el.create_window(attrs).context("cannot open a window")?);
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = self.args.scene.backend.backends();
+        let instance = wgpu::Instance::new(desc);
+        let surface = instance
+            .create_surface(window.clone())
+            .context("cannot create a drawing surface for the window")?;
+        let gpu = Gpu::with_instance(instance, self.args.scene.backend, Some(&surface))?;
+        if self.args.verbose {
+            eprintln!("{}", gpu.describe());
+        }
+        let size = window.inner_size();
+        let caps = surface.get_capabilities(&gpu.adapter);
+        let format = caps
+            .formats
+            .iter()
+            .copied()
+            .find(|f| f.is_srgb())
+            .or_else(|| caps.formats.first().copied())
+            .ok_or_else(|| anyhow!("the window surface offers no format"))?;
+        if !caps.usages.contains(wgpu::TextureUsages::COPY_DST) {
+            bail!("the window surface cannot be copied to (no COPY_DST usage)");
+        }
+        let config = wgpu::SurfaceConfiguration {
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_DST,
+            format,
+            width: size.width.max(1),
+            height: size.height.max(1),
+            present_mode: wgpu::PresentMode::AutoVsync,
+            desired_maximum_frame_latency: 2,
+            alpha_mode: caps.alpha_modes[0],
+            view_formats: vec![],
+            color_space: wgpu::SurfaceColorSpace::Auto,
+        };
+        surface.configure(&gpu.device, &config);
+        let renderer = Renderer::new(&gpu, format, self.args.msaa);
+        let ctx = egui::Context::default();
+        let egui_state = egui_winit::State::new(
+            ctx,
+            egui::ViewportId::ROOT,
+            &window,
+            Some(window.scale_factor() as f32),
+            None,
+            Some(gpu.max_texture_size() as usize),
+        );
+        let egui_renderer =
+            egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
+        self.running = Some(Running {
+            window,
+            surface,
+            config,
+            gpu,
+            renderer,
+            egui_state,
+            egui_renderer,
+            frame: None,
+            mesh: None,
+            material: None,
+            last: Instant::now(),
+            last_reload_check: Instant::now(),
+            stats: Stats::default(),
+            frames: 0,
+        });
+        Ok(())
+    }
+
+    /// One frame: input and panel (egui), scene (A, and B right of the divider), panel on top,
+    /// copy to the window. Returns whether to exit.
+    fn frame(&mut self) -> Result<bool> {
+        let r = self.running.as_mut().unwrap();
+        let m = &mut self.model;
+        let now = Instant::now();
+        let dt = now.duration_since(r.last).as_secs_f32();
+        r.stats.frame_ms = dt * 1e3;
+        r.last = now;
+        m.animate(dt);
+        if now.duration_since(r.last_reload_check).as_secs_f32() > 0.5 {
+            r.last_reload_check = now;
+            m.reload_changed();
+        }
+        // Uploads after loads. A material over the device limit is an error in the panel.
+        if m.mesh_dirty || r.mesh.is_none() {
+            match GpuMesh::new(&r.gpu, &m.mesh, &m.mesh_name) {
+                Ok(g) => r.mesh = Some(g),
+                Err(e) => m.message = Some(e.to_string()),
+            }
+            m.mesh_dirty = false;
+        }
+        if m.material_dirty || r.material.is_none() {
+            match GpuMaterial::new(&r.gpu, &m.material) {
+                Ok(g) => r.material = Some(g),
+                Err(e) => m.message = Some(e.to_string()),
+            }
+            m.material_dirty = false;
+        }
+        let (w, h) = (r.config.width, r.config.height);
+        let ppp = r.window.scale_factor() as f32;
+
+        // --- egui: panel and input ---
+        let raw = r.egui_state.take_egui_input(&r.window);
+        let mut quit = false;
+        let mut screenshot = false;
+        let show_panel = self.args.panel;
+        let stats = &r.stats;
+        let mut scene_rect =
+            egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(w as f32 / ppp, h as f32 / ppp));
+        let mut full = r.egui_state.egui_ctx().clone().run_ui(raw, |ui| {
+            let ctx = ui.ctx().clone();
+            for f in ctx.input(|i| i.raw.dropped_files.clone()) {
+                let _ = m.load_dropped(f.path(), None);
+            }
+            if show_panel {
+                egui::Panel::right("panel")
+                    .default_size(300.0)
+                    .show(ui, |ui| {
+                        egui::ScrollArea::vertical().show(ui, |ui| panel_ui(ui, m, stats));
+                    });
+            }
+            egui::CentralPanel::no_frame().show(ui, |ui| {
+                let rect = ui.max_rect();
+                scene_rect = rect;
+                let resp = ui.allocate_rect(rect, egui::Sense::click_and_drag());
+                let shift = ctx.input(|i| i.modifiers.shift);
+                let d = resp.drag_delta();
+                let delta = Vec2::new(d.x, d.y);
+                let aspect = rect.width() / rect.height().max(1.0);
+                // The divider: grab within 6 points of it.
+                let mut on_divider = false;
+                if let Some(f) = m.split {
+                    let x = rect.left() + f * rect.width();
+                    let near = resp
+                        .interact_pointer_pos()
+                        .or(resp.hover_pos())
+                        .is_some_and(|p| (p.x - x).abs() < 6.0);
+                    if near && resp.dragged_by(egui::PointerButton::Primary) {
+                        on_divider = true;
+                        if let Some(p) = resp.interact_pointer_pos() {
+                            m.split = Some(((p.x - rect.left()) / rect.width()).clamp(0.0, 1.0));
+                        }
+                    }
+                    ui.painter().line_segment(
+                        [egui::pos2(x, rect.top()), egui::pos2(x, rect.bottom())],
+                        egui::Stroke::new(2.0, egui::Color32::WHITE),
+                    );
+                    let label = |t: &Shading| format!("{} ", t.technique.name());
+                    ui.painter().text(
+                        egui::pos2(x - 8.0, rect.top() + 8.0),
+                        egui::Align2::RIGHT_TOP,
+                        label(&m.a),
+                        egui::FontId::proportional(16.0),
+                        egui::Color32::WHITE,
+                    );
+                    ui.painter().text(
+                        egui::pos2(x + 8.0, rect.top() + 8.0),
+                        egui::Align2::LEFT_TOP,
+                        label(&m.b),
+                        egui::FontId::proportional(16.0),
+                        egui::Color32::WHITE,
+                    );
+                }
+                if !on_divider {
+                    if resp.dragged_by(egui::PointerButton::Middle)
+                        || (shift && resp.dragged_by(egui::PointerButton::Primary))
+                    {
+                        m.orbit.pan(delta, rect.height());
+                    } else if resp.dragged_by(egui::PointerButton::Primary) {
+                        m.orbit.rotate(delta);
+                    } else if resp.dragged_by(egui::PointerButton::Secondary) {
+                        if let Some(p) = resp.interact_pointer_pos() {
+                            let ndc = Vec2::new(
+                                (p.x - rect.left()) / rect.width() * 2.0 - 1.0,
+                                1.0 - (p.y - rect.top()) / rect.height() * 2.0,
+                            );
+                            m.drag_light(ndc, aspect);
+                        }
+                    }
+                }
+                if resp.hovered() {
+                    let scroll = ctx.input(|i| i.smooth_scroll_delta.y);
+                    if scroll != 0.0 {
+                        m.orbit.zoom(scroll);
+                    }
+                }
+                // Light markers.
+                let cam = m.orbit.camera();
+                for (i, l) in m.lights.iter().enumerate() {
+                    if let Some(p) = project(&cam, aspect, l.position, rect.width(), rect.height())
+                    {
+                        let c = (l.color / l.color.max_element().max(1e-3)) * 255.0;
+                        let pos = egui::pos2(rect.left() + p.x, rect.top() + p.y);
+                        let color = egui::Color32::from_rgb(c.x as u8, c.y as u8, c.z as u8);
+                        ui.painter().circle_filled(pos, 5.0, color);
+                        if i == m.selected_light {
+                            ui.painter().circle_stroke(
+                                pos,
+                                9.0,
+                                egui::Stroke::new(1.5, egui::Color32::WHITE),
+                            );
+                        }
+                    }
+                }
+            });
+            // Keys (not while typing into a panel field).
+            if !ctx.egui_wants_keyboard_input() {
+                ctx.input(|i| {
+                    use egui::Key;
+                    let keys = [
+                        Key::Num1,
+                        Key::Num2,
+                        Key::Num3,
+                        Key::Num4,
+                        Key::Num5,
+                        Key::Num6,
+                        Key::Num7,
+                        Key::Num8,
+                        Key::Num9,
+                    ];
+                    for (k, t) in keys.iter().zip(Technique::ALL) {
+                        if i.key_pressed(*k) {
+                            m.a.technique = *t;
+                        }
+                    }
+                    if i.key_pressed(Key::D) {
+                        let at = CYCLED_VIEWS
+                            .iter()
+                            .position(|v| *v == m.a.debug)
+                            .unwrap_or(0);
+                        m.a.debug = CYCLED_VIEWS[(at + 1) % CYCLED_VIEWS.len()];
+                    }
+                    if i.key_pressed(Key::F) {
+                        m.frame_mesh();
+                    }
+                    if i.key_pressed(Key::R) {
+                        m.reset_view();
+                    }
+                    if i.key_pressed(Key::P) || i.key_pressed(Key::F12) {
+                        screenshot = true;
+                    }
+                    if i.key_pressed(Key::Escape) {
+                        quit = true;
+                    }
+                });
+            }
+        });
+        r.egui_state
+            .handle_platform_output(&r.window, full.platform_output);
+        let shapes = std::mem::take(&mut full.shapes);
+        let jobs = r
+            .egui_state
+            .egui_ctx()
+            .tessellate(shapes, full.pixels_per_point);
+
+        // --- the frame texture ---
+        if r.frame.as_ref().map(|(t, _)| (t.width(), t.height())) != Some((w, h)) {
+            let t = r.gpu.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("relief view frame"),
+                size: wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: r.config.format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            });
+            let v = t.create_view(&Default::default());
+            r.frame = Some((t, v));
+        }
+        let (frame_tex, frame_view) = r.frame.as_ref().unwrap();
+        let t_render = Instant::now();
+        let mut encoder = r
+            .gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+        if let (Some(mesh), Some(material)) = (&r.mesh, &r.material) {
+            let objects = [Object {
+                mesh,
+                material,
+                model: Mat4::IDENTITY,
+            }];
+            let base = Scene {
+                objects: &objects,
+                camera: m.orbit.camera(),
+                lights: &m.lights,
+                shading: m.a,
+                clear: [0.02, 0.02, 0.025, 1.0],
+                scissor: None,
+                // The scene fills the area left of the panel.
+                viewport: Some([
+                    (scene_rect.left() * ppp).round() as u32,
+                    (scene_rect.top() * ppp).round() as u32,
+                    ((scene_rect.width() * ppp).round() as u32).max(1),
+                    ((scene_rect.height() * ppp).round() as u32).max(1),
+                ]),
+            };
+            r.renderer.render(&mut encoder, frame_view, &base);
+            if let Some(f) = m.split {
+                let x = ((scene_rect.left() + f * scene_rect.width()) * ppp).round() as u32;
+                let b = Scene {
+                    shading: m.b,
+                    scissor: Some([x.min(w), 0, w.saturating_sub(x), h]),
+                    ..base
+                };
+                r.renderer.render(&mut encoder, frame_view, &b);
+            }
+        }
+        let screen = egui_wgpu::ScreenDescriptor {
+            size_in_pixels: [w, h],
+            pixels_per_point: full.pixels_per_point,
+        };
+        // Drained: epaint checks (in debug builds) that every delta was applied.
+        let mut textures = std::mem::take(&mut full.textures_delta);
+        for (id, deltas) in textures.set.drain() {
+            for delta in deltas {
+                r.egui_renderer
+                    .update_texture(&r.gpu.device, &r.gpu.queue, id, &delta);
+            }
+        }
+        r.egui_renderer
+            .update_buffers(&r.gpu.device, &r.gpu.queue, &mut encoder, &jobs, &screen);
+        {
+            let pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("egui"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: frame_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Load,
+                        store: wgpu::StoreOp::Store,
+                    },
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            r.egui_renderer
+                .render(&mut pass.forget_lifetime(), &jobs, &screen);
+        }
+        for id in textures.free.drain() {
+            r.egui_renderer.free_texture(&id);
+        }
+        // To the window.
+        let surface_tex = match r.surface.get_current_texture() {
+            wgpu::CurrentSurfaceTexture::Success(t)
+            | wgpu::CurrentSurfaceTexture::Suboptimal(t) => Some(t),
+            wgpu::CurrentSurfaceTexture::Outdated | wgpu::CurrentSurfaceTexture::Lost => {
+                r.surface.configure(&r.gpu.device, &r.config);
+                None
+            }
+            _ => None,
+        };
+        if let Some(st) = &surface_tex {
+            if (st.texture.width(), st.texture.height()) == (w, h) {
+                encoder.copy_texture_to_texture(
+                    frame_tex.as_image_copy(),
+                    st.texture.as_image_copy(),
+                    wgpu::Extent3d {
+                        width: w,
+                        height: h,
+                        depth_or_array_layers: 1,
+                    },
+                );
+            }
+        }
+        r.gpu.queue.submit([encoder.finish()]);
+        if let Some(st) = surface_tex {
+            r.window.pre_present_notify();
+            r.gpu.queue.present(st);
+        }
+        r.stats.render_ms = t_render.elapsed().as_secs_f32() * 1e3;
+        r.frames += 1;
+
+        let done = self.args.frames.is_some_and(|n| r.frames >= n);
+        if screenshot || (done && self.args.screenshot.is_some()) {
+            let path = match (&self.args.screenshot, done) {
+                (Some(p), true) => p.clone(),
+                _ => {
+                    self.screenshots += 1;
+                    PathBuf::from(format!("relief-screenshot-{}.png", self.screenshots))
+                }
+            };
+            let mut rgba = relief_render::read_texture(&r.gpu, frame_tex)?;
+            if matches!(
+                r.config.format,
+                wgpu::TextureFormat::Bgra8Unorm | wgpu::TextureFormat::Bgra8UnormSrgb
+            ) {
+                for p in rgba.chunks_exact_mut(4) {
+                    p.swap(0, 2);
+                }
+            }
+            relief_core::image_io::save_png_rgba8(&path, w, h, &rgba)?;
+            let msg = format!("screenshot written to {}", path.display());
+            println!("{msg}");
+            self.model.message = Some(msg);
+        }
+        Ok(quit || done)
+    }
+}
+
+impl winit::application::ApplicationHandler for App {
+    fn resumed(&mut self, el: &winit::event_loop::ActiveEventLoop) {
+        if self.running.is_none() {
+            if let Err(e) = self.start(el) {
+                self.result = Err(e);
+                el.exit();
+            }
+        }
+    }
+
+    fn window_event(
+        &mut self,
+        el: &winit::event_loop::ActiveEventLoop,
+        _id: winit::window::WindowId,
+        event: winit::event::WindowEvent,
+    ) {
+        let Some(r) = self.running.as_mut() else {
+            return;
+        };
+        let _ = r.egui_state.on_window_event(&r.window, &event);
+        match event {
+            winit::event::WindowEvent::CloseRequested => el.exit(),
+            winit::event::WindowEvent::Resized(size) => {
+                r.config.width = size.width.max(1);
+                r.config.height = size.height.max(1);
+                r.surface.configure(&r.gpu.device, &r.config);
+                r.window.request_redraw();
+            }
+            winit::event::WindowEvent::RedrawRequested => match self.frame() {
+                Ok(true) => el.exit(),
+                Ok(false) => {}
+                Err(e) => {
+                    self.result = Err(e);
+                    el.exit();
+                }
+            },
+            _ => {}
+        }
+    }
+
+    fn about_to_wait(&mut self, _el: &winit::event_loop::ActiveEventLoop) {
+        if let Some(r) = &self.running {
+            r.window.request_redraw();
+        }
+    }
+}
+
+pub fn run(args: ViewArgs) -> Result<()> {
+    if !(args.split.is_empty() || args.split.len() == 2) {
+        bail!(
+            "--split takes two techniques, A,B (got {})",
+            args.split.len()
+        );
+    }
+    if args.screenshot.is_some() && args.frames.is_none() {
+        bail!("--screenshot needs --frames N (the screenshot is taken after N frames)");
+    }
+    if let Some(p) = &args.screenshot {
+        crate::args::check_output_is_not_input(p, &args.scene.input_paths())?;
+    }
+    let mut model = Model::new(&args.scene)?;
+    if let [a, b] = args.split[..] {
+        model.a.technique = a;
+        model.b.technique = b;
+        model.split = Some(0.5);
+    }
+    let event_loop = winit::event_loop::EventLoop::new().map_err(|e| {
+        anyhow!("cannot open a window ({e}); is a display available (DISPLAY / WAYLAND_DISPLAY)? Use `relief render` headless")
+    })?;
+    event_loop.set_control_flow(winit::event_loop::ControlFlow::Poll);
+    let mut app = App {
+        args,
+        model,
+        running: None,
+        result: Ok(()),
+        screenshots: 0,
+    };
+    event_loop.run_app(&mut app).context("window event loop")?;
+    app.result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Wrap {
+        #[command(flatten)]
+        scene: SceneArgs,
+    }
+
+    fn model() -> Model {
+        Model::new(&Wrap::parse_from(["x"]).scene).unwrap()
+    }
+
+    #[test]
+    fn roles_are_guessed_from_names() {
+        let g = |n: &str| guess_role(Path::new(n));
+        assert_eq!(g("rock_albedo.png"), Some(Role::Albedo));
+        assert_eq!(g("Rock_BaseColor.jpg"), Some(Role::Albedo));
+        assert_eq!(g("bricks-diffuse.tga"), Some(Role::Albedo));
+        assert_eq!(g("bricks_color.png"), Some(Role::Albedo));
+        assert_eq!(g("Wall_Normal_DX.png"), Some(Role::Normal));
+        assert_eq!(g("wall_nrm.png"), Some(Role::Normal));
+        assert_eq!(g("wall_nor_gl.png"), Some(Role::Normal));
+        assert_eq!(g("wall_height.png"), Some(Role::Height));
+        assert_eq!(g("wall_disp.png"), Some(Role::Height));
+        assert_eq!(g("wall_Displacement.png"), Some(Role::Height));
+        assert_eq!(g("wall_depth.png"), Some(Role::Height));
+        assert_eq!(g("model.OBJ"), Some(Role::Mesh));
+        assert_eq!(g("holiday.png"), None);
+    }
+
+    #[test]
+    fn a_bad_dropped_file_keeps_the_scene_and_says_why() {
+        let dir = std::env::temp_dir().join(format!("relief-view-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut m = model();
+        let before = (m.material.name.clone(), m.material.normal.clone());
+        // Corrupt image, correctly named.
+        let bad = dir.join("wall_normal.png");
+        std::fs::write(&bad, b"\x89PNG\r\n\x1a\nnot really").unwrap();
+        assert!(m.load_dropped(&bad, None).is_err());
+        let msg = m.message.clone().unwrap();
+        assert!(
+            msg.contains("wall_normal.png") && msg.contains("not a readable image"),
+            "{msg}"
+        );
+        assert_eq!((m.material.name.clone(), m.material.normal.clone()), before);
+        // A name that says nothing.
+        assert!(m.load_dropped(&dir.join("holiday.png"), None).is_err());
+        assert!(m.message.clone().unwrap().contains("role"));
+        // A broken OBJ keeps the old mesh.
+        let obj = dir.join("broken.obj");
+        std::fs::write(&obj, "v 0 0 0\nf 1 2 3\n").unwrap();
+        let mesh_before = m.mesh.clone();
+        assert!(m.load_dropped(&obj, None).is_err());
+        assert_eq!(m.mesh, mesh_before);
+        assert_eq!(m.mesh_spec, MeshSpec::Quad);
+        // A good file loads in its role, and a wrong guess can be corrected.
+        let good = dir.join("wall_albedo.png");
+        image::RgbImage::from_pixel(4, 4, image::Rgb([10, 200, 30]))
+            .save(&good)
+            .unwrap();
+        assert_eq!(m.load_dropped(&good, None).unwrap(), Role::Albedo);
+        assert_eq!(m.material.albedo.get_pixel(0, 0).0, [10, 200, 30, 255]);
+        assert!(m.material_dirty);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn files_changed_on_disk_are_reloaded() {
+        let dir = std::env::temp_dir().join(format!("relief-hot-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let p = dir.join("a_albedo.png");
+        image::RgbImage::from_pixel(2, 2, image::Rgb([1, 2, 3]))
+            .save(&p)
+            .unwrap();
+        let mut m = model();
+        m.load_dropped(&p, None).unwrap();
+        assert!(!m.changed_on_disk());
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        image::RgbImage::from_pixel(2, 2, image::Rgb([9, 8, 7]))
+            .save(&p)
+            .unwrap();
+        // Force a different mtime even on coarse file systems.
+        let later = SystemTime::now() + std::time::Duration::from_secs(5);
+        std::fs::File::options()
+            .write(true)
+            .open(&p)
+            .unwrap()
+            .set_modified(later)
+            .unwrap();
+        assert!(m.changed_on_disk());
+        m.reload_changed();
+        assert_eq!(m.material.albedo.get_pixel(0, 0).0, [9, 8, 7, 255]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn orbit_round_trips_the_camera_and_zooms() {
+        let c = Camera::new(Vec3::new(0.3, 1.2, 1.7), Vec3::new(0.0, 0.0, 0.1), 45.0);
+        let o = Orbit::from_camera(&c);
+        assert!((o.eye() - c.eye).length() < 1e-5);
+        let mut z = o;
+        z.zoom(100.0);
+        assert!(z.distance < o.distance);
+        let mut r = o;
+        r.rotate(Vec2::new(50.0, 0.0));
+        assert!((r.distance - o.distance).abs() < 1e-5 && (r.eye() - o.eye()).length() > 0.1);
+    }
+
+    #[test]
+    fn dragging_a_light_moves_it_under_the_cursor() {
+        let mut m = model();
+        let y = m.lights[0].position.y;
+        // The ray through the screen centre meets the light's plane on the view axis.
+        m.drag_light(Vec2::ZERO, 16.0 / 9.0);
+        let p = m.lights[0].position;
+        assert!((p.y - y).abs() < 1e-6);
+        let c = m.orbit.camera();
+        let to = (p - c.eye).normalize();
+        let axis = (c.target - c.eye).normalize();
+        assert!(to.dot(axis) > 0.9999, "{p}");
+    }
+}
