@@ -297,21 +297,20 @@ fn split_view_draws_each_technique_on_its_side() {
     let flat = s.render();
     s.shading = b;
     let exact = s.render();
-    let cols = |img: &Image, x0: u32, x1: u32| -> Vec<u8> {
-        (0..img.height)
-            .flat_map(|y| (x0..x1).flat_map(move |x| img.px(x, y)))
-            .collect()
+    // Pixels of `a` and `b` that differ in columns x0..x1 (count, first one).
+    let differ = |a: &Image, b: &Image, x0: u32, x1: u32| {
+        let d: Vec<(u32, u32)> = (0..a.height)
+            .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+            .filter(|&(x, y)| a.px(x, y) != b.px(x, y))
+            .collect();
+        (d.len(), d.first().copied())
     };
     let w = s.size.0;
-    assert_eq!(
-        cols(&both, 0, split),
-        cols(&flat, 0, split),
-        "left half is A"
-    );
-    assert_eq!(
-        cols(&both, split, w),
-        cols(&exact, split, w),
-        "right half is B"
-    );
-    assert_ne!(cols(&flat, split, w), cols(&exact, split, w));
+    // (The column touching the divider is left out: lavapipe's multisample resolve of the second
+    // pass may touch it. The viewer draws the divider line over it.)
+    let l = differ(&both, &flat, 0, split - 1);
+    assert_eq!(l.0, 0, "left half is A: {l:?}");
+    let r = differ(&both, &exact, split, w);
+    assert_eq!(r.0, 0, "right half is B: {r:?}");
+    assert!(differ(&flat, &exact, split, w).0 > 100);
 }

@@ -440,7 +440,10 @@ fn viewer_screenshot_shows_panel_and_a_lit_surface() {
         }
     }
     let (panel, same) = counts.into_iter().max_by_key(|(_, n)| *n).unwrap();
-    assert!(same > 240 * 500 / 2, "panel region is not uniform: {same} of {panel:?}");
+    assert!(
+        same > 240 * 500 / 2,
+        "panel region is not uniform: {same} of {panel:?}"
+    );
     // The scene is not that colour.
     assert_ne!(img.get_pixel(250, 380).0, panel);
     let lum = |(x, y): (u32, u32)| img.get_pixel(x, y).0.iter().map(|&c| c as u32).sum::<u32>();
