@@ -254,8 +254,10 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
     // where d = 0, so that axis never limits the exit).
     let forward = d >= vec2<f32>(0.0);
     let inv_d = select(vec2<f32>(1e30), 1.0 / d, abs(d) > vec2<f32>(1e-20));
-    // A point on a cell boundary belongs to the cell the ray moves into.
-    let nudge = select(vec2<f32>(-1e-4), vec2<f32>(1e-4), forward);
+    // A point on a cell boundary belongs to the cell the ray moves into. The nudge is a few f32
+    // ulps at texel coordinates in the thousands (ulp 6e-5 at 1024), so a boundary point is never
+    // rounded back into the cell the ray is leaving.
+    let nudge = select(vec2<f32>(-2e-3), vec2<f32>(2e-3), forward);
     // Two shortcuts before the traversal: nothing lies above the map's highest point (known when
     // the material loads), so the ray starts there; and no cell coarser than the ray's whole
     // extent can help, so the traversal starts at the level whose cells are about that long.
@@ -263,7 +265,11 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
     var samples = 0u;
     let span = max(abs(d.x), abs(d.y));
     var level = clamp(i32(ceil(log2(max(span, 1.0)))), 0, top);
-    for (var iter = 0u; iter < 512u; iter++) {
+    // A bound on the reads (a guard against float stalls, not a quality knob): a grazing ray
+    // skimming a plateau may visit every level-0 cell it crosses, up to a few per texel of its
+    // path.
+    let max_iter = 4u * u32(ceil(span)) + 64u;
+    for (var iter = 0u; iter < max_iter; iter++) {
         let p = p0 + d * t;
         let pc = p + nudge;
         let tile = floor(pc * inv_size) * size;
@@ -337,7 +343,8 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
                 t = 1.0;
                 break;
             }
-            t = t_exit;
+            // Always progress, even where rounding put the exit on the entry.
+            t = max(t_exit, t + 1e-6);
             // Climb one level only when the ray has left its parent cell: inside the same parent
             // the parent's bound is already known not to stop the ray. (Any level is correct;
             // this choice only saves reads.)
