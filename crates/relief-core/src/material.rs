@@ -131,6 +131,165 @@ impl Material {
     }
 }
 
+/// The role of one map of a material.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MapRole {
+    Albedo,
+    Normal,
+    Height,
+}
+
+impl MapRole {
+    pub fn name(self) -> &'static str {
+        match self {
+            MapRole::Albedo => "albedo",
+            MapRole::Normal => "normal",
+            MapRole::Height => "height",
+        }
+    }
+}
+
+/// Guesses a map's role from its file name as material libraries name them (`rock_albedo.png`,
+/// `Brick_Normal_DX.tga`, `wall-disp.png`, `Wood_BaseColor.jpg`); `None` when nothing matches.
+pub fn guess_map_role(path: &Path) -> Option<MapRole> {
+    let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
+    let stem = name.rsplit_once('.').map_or(name.as_str(), |(s, _)| s);
+    let tokens: Vec<&str> = stem
+        .split(|c: char| !c.is_ascii_alphanumeric())
+        .filter(|t| !t.is_empty())
+        .collect();
+    let has = |words: &[&str]| {
+        tokens.iter().any(|t| {
+            words
+                .iter()
+                .any(|w| t == w || (w.len() > 3 && t.ends_with(w)))
+        })
+    };
+    if has(&["normal", "nrm", "nor", "normalgl", "normaldx"]) {
+        Some(MapRole::Normal)
+    } else if has(&["height", "disp", "displacement", "depth", "bump"]) {
+        Some(MapRole::Height)
+    } else if has(&["albedo", "basecolor", "diffuse", "color", "colour", "col"]) {
+        Some(MapRole::Albedo)
+    } else {
+        None
+    }
+}
+
+/// The maps of a texture-set folder, roles guessed from file names. Files are visited in name
+/// order and the first file of each role wins; the report says which file took which role and
+/// which were skipped.
+pub fn maps_in_dir(dir: &Path) -> Result<(MaterialPaths, Vec<String>)> {
+    if !dir.exists() {
+        return Err(CoreError::NotFound {
+            path: dir.to_owned(),
+        });
+    }
+    if !dir.is_dir() {
+        return Err(CoreError::invalid(
+            dir.display().to_string(),
+            "not a folder",
+        ));
+    }
+    let mut names: Vec<std::path::PathBuf> = std::fs::read_dir(dir)
+        .map_err(|source| CoreError::Io {
+            path: dir.to_owned(),
+            source,
+        })?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            p.extension()
+                .and_then(|e| e.to_str())
+                .map(|e| e.to_ascii_lowercase())
+                .is_some_and(|e| ["png", "jpg", "jpeg", "tga"].contains(&e.as_str()))
+        })
+        .collect();
+    names.sort();
+    let mut out = MaterialPaths::default();
+    let mut report = Vec::new();
+    for p in names {
+        let Some(role) = guess_map_role(&p) else {
+            report.push(format!("{}: role not recognised, skipped", p.display()));
+            continue;
+        };
+        let slot = match role {
+            MapRole::Albedo => &mut out.albedo,
+            MapRole::Normal => &mut out.normal,
+            MapRole::Height => &mut out.height,
+        };
+        if slot.is_some() {
+            report.push(format!(
+                "{}: another {} map came first, skipped",
+                p.display(),
+                role.name()
+            ));
+        } else {
+            report.push(format!("{} -> {}", p.display(), role.name()));
+            *slot = Some(p);
+        }
+    }
+    if out.albedo.is_none() && out.normal.is_none() && out.height.is_none() {
+        return Err(CoreError::invalid(
+            dir.display().to_string(),
+            "no albedo, normal or height map found (names like *_albedo.png, *_normal.png, \
+             *_height.png)",
+        ));
+    }
+    Ok((out, report))
+}
+
+/// Owned paths of a material's maps.
+pub type MaterialPaths = MaterialSources;
+
+impl Material {
+    /// Downscales every map larger than `max` texels on a side (by whole mip levels, with the
+    /// map's own filter) and says what it did: for textures beyond a device's limit.
+    pub fn fit_within(&mut self, max: u32) -> Vec<String> {
+        let mut notes = Vec::new();
+        let max = max.max(1);
+        let fits = |w: u32, h: u32| w <= max && h <= max;
+        let (w, h) = self.albedo.dimensions();
+        if !fits(w, h) {
+            let chain = crate::mip::srgb_chain(self.albedo.as_raw(), w, h);
+            let (data, nw, nh) = chain.into_iter().find(|(_, w, h)| fits(*w, *h)).unwrap();
+            notes.push(format!(
+                "{} {w}×{h} downscaled to {nw}×{nh} (device limit {max})",
+                self.describe("albedo")
+            ));
+            self.albedo = RgbaImage::from_raw(nw, nh, data).unwrap();
+        }
+        let (w, h) = (self.normal.width, self.normal.height);
+        if !fits(w, h) {
+            let chain = crate::mip::normal_chain(&self.normal.texels, w, h);
+            let (texels, _, nw, nh) = chain.into_iter().find(|(_, _, w, h)| fits(*w, *h)).unwrap();
+            notes.push(format!(
+                "{} {w}×{h} downscaled to {nw}×{nh} (device limit {max})",
+                self.describe("normal map")
+            ));
+            self.normal = NormalMap {
+                width: nw,
+                height: nh,
+                texels,
+            };
+        }
+        let (w, h) = (self.height.width, self.height.height);
+        if !fits(w, h) {
+            let chain = crate::mip::height_chain(&self.height.data, w, h);
+            let (data, nw, nh) = chain.into_iter().find(|(_, w, h)| fits(*w, *h)).unwrap();
+            notes.push(format!(
+                "{} {w}×{h} downscaled to {nw}×{nh} (device limit {max})",
+                self.describe("height map")
+            ));
+            self.height = HeightMap {
+                width: nw,
+                height: nh,
+                data,
+            };
+        }
+        notes
+    }
+}
+
 /// A 32-bit integer hash (Wang/Jenkins style avalanche) mapped to `[0, 1)`.
 fn hash(mut x: u32) -> f32 {
     x = (x ^ 61) ^ (x >> 16);
@@ -262,6 +421,33 @@ mod tests {
         let edge = a.normal.texels[(4 * 256 + 32) as usize];
         assert!(edge.y > 0.2, "{edge}");
         a.validate().unwrap();
+    }
+
+    #[test]
+    fn map_roles_from_names() {
+        let g = |n: &str| guess_map_role(Path::new(n));
+        assert_eq!(g("rock_albedo.png"), Some(MapRole::Albedo));
+        assert_eq!(g("Rock_BaseColor.jpg"), Some(MapRole::Albedo));
+        assert_eq!(g("bricks-diffuse.tga"), Some(MapRole::Albedo));
+        assert_eq!(g("Wall_Normal_DX.png"), Some(MapRole::Normal));
+        assert_eq!(g("wall_nrm.png"), Some(MapRole::Normal));
+        assert_eq!(g("wall_nor_gl.png"), Some(MapRole::Normal));
+        assert_eq!(g("wall_disp.png"), Some(MapRole::Height));
+        assert_eq!(g("wall_Displacement.png"), Some(MapRole::Height));
+        assert_eq!(g("wall_depth.png"), Some(MapRole::Height));
+        assert_eq!(g("wall_bump.png"), Some(MapRole::Height));
+        assert_eq!(g("holiday.png"), None);
+    }
+
+    #[test]
+    fn oversized_maps_are_downscaled_with_a_note() {
+        let mut m = Material::bricks(64);
+        let notes = m.fit_within(16);
+        assert_eq!(notes.len(), 3, "{notes:?}");
+        assert!(notes[0].contains("64×64 downscaled to 16×16"), "{notes:?}");
+        assert_eq!(m.albedo.dimensions(), (16, 16));
+        assert_eq!((m.normal.width, m.height.width), (16, 16));
+        assert!(m.fit_within(16).is_empty());
     }
 
     #[test]

@@ -106,6 +106,14 @@ pub fn normal_chain(texels: &[Vec3], w: u32, h: u32) -> Vec<(Vec<Vec3>, Vec<f32>
     out
 }
 
+/// Toksvig's effective specular exponent for a mean normal of length `len` (Toksvig 2005,
+/// "Mipmapping normal maps"): `s · |Na| / (|Na| + s(1 − |Na|))`, at least 1. The shader applies
+/// the same formula to the normal map's mip alpha.
+pub fn toksvig_exponent(len: f32, s: f32) -> f32 {
+    let len = len.clamp(1e-3, 1.0);
+    (s * len / (len + s * (1.0 - len))).max(1.0)
+}
+
 /// The full chain of a height field (mean of each footprint).
 pub fn height_chain(data: &[f32], w: u32, h: u32) -> Vec<(Vec<f32>, u32, u32)> {
     let mut out = vec![(data.to_vec(), w, h)];
@@ -240,6 +248,15 @@ mod tests {
         // The top entry is the global maximum.
         let global = data.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
         assert_eq!(levels.last().unwrap()[0], global);
+    }
+
+    #[test]
+    fn toksvig_lowers_the_exponent_where_normals_disagree() {
+        assert_eq!(toksvig_exponent(1.0, 48.0), 48.0);
+        // The mip of two opposite tilts (length 0.8, see above): a much wider lobe.
+        let s = toksvig_exponent(0.8, 48.0);
+        assert!(s < 48.0 / 5.0, "{s}");
+        assert!(toksvig_exponent(0.9, 48.0) > s);
     }
 
     #[test]

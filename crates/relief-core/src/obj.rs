@@ -1,9 +1,10 @@
 //! Wavefront OBJ meshes through `tobj`.
 
 use crate::error::{CoreError, Result};
+use crate::material::MaterialSources;
 use crate::mesh::Mesh;
 use glam::{Vec2, Vec3};
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// Loads every object of an OBJ file into one mesh. Faces are triangulated; OBJ's bottom-left UV
 /// origin is flipped to our top-left one. Normals are computed (area-weighted, smooth) when the
@@ -26,9 +27,71 @@ pub fn load_obj(path: &Path) -> Result<Mesh> {
     };
     let (models, _materials) =
         tobj::load_obj(path, &opts).map_err(|e| bad(format!("not a valid OBJ file ({e})")))?;
+    mesh_from_models(path, &models)
+}
+
+/// The texture files the OBJ's MTL library names for its first textured material: `map_Kd` as
+/// albedo, `map_Bump` / `bump` / `norm` as the normal map, `disp` as the height map, each
+/// resolved from the MTL's folder. Empty when the OBJ has no MTL or no textures; a texture that
+/// is named but missing is an error naming the MTL and the file.
+pub fn mtl_textures(path: &Path) -> Result<MaterialSources> {
+    let text = std::fs::read_to_string(path).map_err(|source| CoreError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
+    let obj_dir = path.parent().unwrap_or(Path::new("."));
+    for lib in text
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("mtllib "))
+        .map(str::trim)
+    {
+        let mtl = obj_dir.join(lib);
+        let (materials, _) = tobj::load_mtl(&mtl).map_err(|e| CoreError::BadMesh {
+            path: mtl.clone(),
+            reason: format!("cannot read the material library ({e})"),
+        })?;
+        let mtl_dir = mtl.parent().unwrap_or(obj_dir).to_path_buf();
+        // Options such as `-bm 1.0` come before the file name, which is the last word.
+        let file = |v: &Option<String>| -> Result<Option<PathBuf>> {
+            let Some(v) = v else { return Ok(None) };
+            let Some(name) = v.split_whitespace().last() else {
+                return Ok(None);
+            };
+            let p = mtl_dir.join(name);
+            if !p.exists() {
+                return Err(CoreError::BadMesh {
+                    path: mtl.clone(),
+                    reason: format!("names texture {} which does not exist", p.display()),
+                });
+            }
+            Ok(Some(p))
+        };
+        for m in &materials {
+            let sources = MaterialSources {
+                albedo: file(&m.diffuse_texture)?,
+                normal: file(
+                    &m.normal_texture
+                        .clone()
+                        .or_else(|| m.unknown_param.get("norm").cloned()),
+                )?,
+                height: file(&m.unknown_param.get("disp").cloned())?,
+            };
+            if sources.albedo.is_some() || sources.normal.is_some() || sources.height.is_some() {
+                return Ok(sources);
+            }
+        }
+    }
+    Ok(MaterialSources::default())
+}
+
+fn mesh_from_models(path: &Path, models: &[tobj::Model]) -> Result<Mesh> {
+    let bad = |reason: String| CoreError::BadMesh {
+        path: path.to_owned(),
+        reason,
+    };
     let mut mesh = Mesh::default();
     let mut missing_normals = false;
-    for model in &models {
+    for model in models {
         let m = &model.mesh;
         let n = m.positions.len() / 3;
         if n == 0 {
@@ -101,6 +164,31 @@ mod tests {
             .position(|p| *p == Vec3::new(-1.0, 0.0, 1.0))
             .unwrap();
         assert_eq!(m.uvs[i], Vec2::new(0.0, 1.0));
+    }
+
+    #[test]
+    fn mtl_textures_resolve_from_the_mtl_folder() {
+        let dir = std::env::temp_dir().join(format!("relief-mtl-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("mat/tex")).unwrap();
+        for f in ["a.png", "n.png", "h.png"] {
+            std::fs::write(dir.join("mat/tex").join(f), b"x").unwrap();
+        }
+        std::fs::write(
+            dir.join("mat/m.mtl"),
+            "newmtl plain\nKd 1 1 1\nnewmtl wall\nmap_Kd tex/a.png\nmap_Bump -bm 1.0 tex/n.png\ndisp tex/h.png\n",
+        )
+        .unwrap();
+        let obj = dir.join("o.obj");
+        std::fs::write(&obj, "mtllib mat/m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl wall\nf 1/1 2/2 3/3\n").unwrap();
+        let s = mtl_textures(&obj).unwrap();
+        assert_eq!(s.albedo.unwrap(), dir.join("mat/tex/a.png"));
+        assert_eq!(s.normal.unwrap(), dir.join("mat/tex/n.png"));
+        assert_eq!(s.height.unwrap(), dir.join("mat/tex/h.png"));
+        // A missing texture names the MTL and the file.
+        std::fs::remove_file(dir.join("mat/tex/n.png")).unwrap();
+        let e = mtl_textures(&obj).unwrap_err().to_string();
+        assert!(e.contains("m.mtl") && e.contains("n.png"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -38,6 +38,7 @@ const DESCENT: i32 = 3;
 const FLAG_OFFSET_LIMIT: u32 = 1u;
 const FLAG_SILHOUETTE: u32 = 2u;
 const FLAG_SHADOWS: u32 = 4u;
+const FLAG_TOKSVIG: u32 = 8u;
 
 struct Light {
     // View-space position; w unused.
@@ -464,10 +465,15 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
 
     // The shading normal in tangent space.
     var n_ts = vec3<f32>(0.0, 0.0, 1.0);
+    // Length of the mean normal over the texel footprint (alpha of the normal map's mips): 1
+    // where the footprint is flat, smaller where its normals disagree.
+    var normal_length = 1.0;
     if globals.technique != TECH_FLAT {
         // The map was decoded from `rgb * 2 - 1` on the CPU (with the Y convention applied) and
         // stored as signed normalised texels, so it is read back as the vector itself.
-        let m = textureSampleGrad(normal_map, material_sampler, uv, dx, dy).xyz;
+        let texel = textureSampleGrad(normal_map, material_sampler, uv, dx, dy);
+        let m = texel.xyz;
+        normal_length = clamp(texel.w, 1e-3, 1.0);
         // Build it as MikkTSpace does, from the unnormalised frame, then express it in the
         // orthonormal frame (a change of basis only: the lighting below is unchanged by it).
         let nv = normalize(m.x * t_i + m.y * b_i + m.z * n_i);
@@ -512,8 +518,18 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
 
     let albedo = textureSampleGrad(albedo_map, material_sampler, uv, dx, dy).rgb;
     var color = globals.ambient.rgb * albedo;
-    let shininess = globals.params.y;
-    let spec_strength = globals.params.z;
+    var shininess = globals.params.y;
+    var spec_strength = globals.params.z;
+    if (globals.flags & FLAG_TOKSVIG) != 0u {
+        // Toksvig (2005), "Mipmapping normal maps": a mean normal of length |Na| < 1 means the
+        // footprint's normals spread, so the lobe widens: s' = ft·s with
+        // ft = |Na| / (|Na| + s(1 − |Na|)); (1 + s')/(1 + s) keeps the highlight's energy.
+        // This removes the shimmer of distant normal-mapped surfaces.
+        let ft = normal_length / (normal_length + shininess * (1.0 - normal_length));
+        let s_eff = max(ft * shininess, 1.0);
+        spec_strength *= (1.0 + s_eff) / (1.0 + shininess);
+        shininess = s_eff;
+    }
     for (var i = 0u; i < min(globals.light_count, MAX_LIGHTS); i++) {
         let light = globals.lights[i];
         let to_light = light.position.xyz - in.view_pos;

@@ -50,6 +50,7 @@ const _: () = assert!(std::mem::size_of::<Globals>() == 592);
 pub const FLAG_OFFSET_LIMIT: u32 = 1;
 pub const FLAG_SILHOUETTE: u32 = 2;
 pub const FLAG_SHADOWS: u32 = 4;
+pub const FLAG_TOKSVIG: u32 = 8;
 
 impl Globals {
     /// Computes the uniforms of one object of `scene` drawn at `aspect` (width / height).
@@ -90,6 +91,7 @@ impl Globals {
                 (s.offset_limit, FLAG_OFFSET_LIMIT),
                 (s.silhouette, FLAG_SILHOUETTE),
                 (s.shadows, FLAG_SHADOWS),
+                (s.toksvig, FLAG_TOKSVIG),
             ]
             .iter()
             .filter(|(on, _)| *on)

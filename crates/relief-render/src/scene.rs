@@ -200,6 +200,8 @@ pub struct Shading {
     pub shadows: bool,
     /// Write the depth of the traced point rather than the polygon's.
     pub depth_offset: bool,
+    /// Toksvig's specular correction from the normal map's mip length (Toksvig 2005).
+    pub toksvig: bool,
     /// Penumbra sharpness of the self-shadows.
     pub shadow_sharpness: f32,
     pub ambient: Vec3,
@@ -219,6 +221,7 @@ impl Default for Shading {
             silhouette: false,
             shadows: false,
             depth_offset: false,
+            toksvig: true,
             shadow_sharpness: 12.0,
             ambient: Vec3::splat(0.06),
             shininess: 48.0,

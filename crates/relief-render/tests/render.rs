@@ -314,3 +314,41 @@ fn split_view_draws_each_technique_on_its_side() {
     assert_eq!(r.0, 0, "right half is B: {r:?}");
     assert!(differ(&flat, &exact, split, w).0 > 100);
 }
+
+#[test]
+fn toksvig_changes_only_where_mipped_normals_disagree() {
+    // Columns of alternating ±x tilts, one texel wide, seen from far away: the sampled mips
+    // average them to a short normal, and Toksvig widens (and dims) the highlight there.
+    let tilts = relief_core::NormalMap {
+        width: 64,
+        height: 64,
+        texels: (0..64 * 64)
+            .map(|i| {
+                let s = if i % 2 == 0 { 0.6 } else { -0.6 };
+                Vec3::new(s, 0.0, 0.8)
+            })
+            .collect(),
+    };
+    let mut m = Material::constant([200, 200, 200, 255], Vec3::Z);
+    m.normal = tilts;
+    let mut s = TestScene::new(Mesh::quad(), m);
+    s.size = (64, 48);
+    s.camera = Camera::new(Vec3::new(0.0, 4.0, 3.0), Vec3::ZERO, 30.0);
+    s.lights[0].position = Vec3::new(0.0, 2.0, -1.5);
+    s.lights[0].intensity = 6.0;
+    s.shading.toksvig = false;
+    let off = s.render();
+    s.shading.toksvig = true;
+    let on = s.render();
+    assert!(
+        off.diff(&on).1 > 0.5,
+        "Toksvig had no effect: {:?}",
+        off.diff(&on)
+    );
+    // A flat map has full-length mips everywhere: Toksvig changes nothing.
+    let mut flat = s.clone();
+    flat.material = Material::constant([200, 200, 200, 255], Vec3::Z);
+    let a = flat.render();
+    flat.shading.toksvig = false;
+    assert_eq!(a.diff(&flat.render()).0, 0);
+}

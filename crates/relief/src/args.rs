@@ -139,6 +139,14 @@ impl FromStr for Layers {
     }
 }
 
+pub fn parse_on_off(s: &str) -> Result<bool, String> {
+    match s {
+        "on" => Ok(true),
+        "off" => Ok(false),
+        _ => Err(format!("`{s}` is not on or off")),
+    }
+}
+
 fn parse_debug(s: &str) -> Result<DebugView, String> {
     match s.parse::<DebugView>().map_err(|e| e.to_string())? {
         // Raw floats: only meaningful on the float target `relief bench` reads back.
@@ -169,6 +177,14 @@ pub struct SceneArgs {
     /// Height map, grayscale, 1 = top
     #[arg(long, value_name = "PATH")]
     pub height: Option<PathBuf>,
+    /// A texture-set folder: roles guessed from file names (*_albedo / _basecolor / _diffuse /
+    /// _color, *_normal / _nrm / _nor, *_height / _disp / _depth / _bump); --albedo, --normal and
+    /// --height override it; -v says which file took which role
+    #[arg(long, value_name = "DIR")]
+    pub material: Option<PathBuf>,
+    /// Refuse textures beyond the device's size limit instead of downscaling them with a warning
+    #[arg(long)]
+    pub strict: bool,
     /// Normal-map green channel convention: up (OpenGL) or down (DirectX)
     #[arg(long, default_value = "up", value_name = "up|down")]
     pub normal_y: NormalY,
@@ -200,6 +216,9 @@ pub struct SceneArgs {
     /// Write the traced point's depth, so relief intersects other geometry correctly
     #[arg(long)]
     pub depth_offset: bool,
+    /// Toksvig specular correction from the normal map's mips (removes distant shimmer): on|off
+    #[arg(long, default_value = "on", value_parser = parse_on_off, action = clap::ArgAction::Set, value_name = "on|off")]
+    pub toksvig: bool,
     /// Binary-search steps of --technique relief
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(0..=32), value_name = "N")]
     pub refine: u32,
@@ -229,6 +248,8 @@ pub struct CpuScene {
     pub camera: Camera,
     pub lights: Vec<Light>,
     pub shading: Shading,
+    /// Which file of a --material folder took which role.
+    pub material_report: Vec<String>,
 }
 
 impl SceneArgs {
@@ -245,6 +266,15 @@ impl SceneArgs {
         v
     }
 
+    /// The files of a --material folder (so that an output there is never one of them).
+    pub fn folder_files(&self) -> Vec<PathBuf> {
+        self.material
+            .as_ref()
+            .and_then(|d| std::fs::read_dir(d).ok())
+            .map(|r| r.filter_map(|e| e.ok().map(|e| e.path())).collect())
+            .unwrap_or_default()
+    }
+
     pub fn shading(&self) -> Shading {
         Shading {
             technique: self.technique,
@@ -256,6 +286,7 @@ impl SceneArgs {
             silhouette: self.silhouette,
             shadows: self.shadows,
             depth_offset: self.depth_offset,
+            toksvig: self.toksvig,
             ..Shading::default()
         }
     }
@@ -273,17 +304,51 @@ impl SceneArgs {
         Ok((mesh, name))
     }
 
-    pub fn load_material(&self) -> Result<Material> {
-        if self.albedo.is_none() && self.normal.is_none() && self.height.is_none() {
-            return Ok(Material::bricks(1024));
-        }
-        let files = MaterialFiles {
+    /// The material and, for `--material DIR`, which file took which role.
+    pub fn load_material(&self) -> Result<(Material, Vec<String>)> {
+        let mut files = MaterialFiles {
             albedo: self.albedo.as_deref(),
             normal: self.normal.as_deref(),
             height: self.height.as_deref(),
             normal_y: self.normal_y,
         };
-        Ok(Material::from_files(&files, self.height_scale)?)
+        let mut report = Vec::new();
+        let folder;
+        if let Some(dir) = &self.material {
+            let (paths, lines) = relief_core::material::maps_in_dir(dir)?;
+            folder = paths;
+            files.albedo = files.albedo.or(folder.albedo.as_deref());
+            files.normal = files.normal.or(folder.normal.as_deref());
+            files.height = files.height.or(folder.height.as_deref());
+            report = lines;
+        }
+        let mtl;
+        if let (MeshSpec::Obj(obj), None, None, None, None) = (
+            &self.mesh,
+            &self.albedo,
+            &self.normal,
+            &self.height,
+            &self.material,
+        ) {
+            // An OBJ's own MTL textures, unless maps were given.
+            mtl = relief_core::obj::mtl_textures(obj)?;
+            files.albedo = mtl.albedo.as_deref();
+            files.normal = mtl.normal.as_deref();
+            files.height = mtl.height.as_deref();
+            for (role, p) in [
+                ("albedo", &mtl.albedo),
+                ("normal", &mtl.normal),
+                ("height", &mtl.height),
+            ] {
+                if let Some(p) = p {
+                    report.push(format!("{} -> {role} (from the MTL)", p.display()));
+                }
+            }
+        }
+        if files.albedo.is_none() && files.normal.is_none() && files.height.is_none() {
+            return Ok((Material::bricks(1024), report));
+        }
+        Ok((Material::from_files(&files, self.height_scale)?, report))
     }
 
     /// Builds the whole scene: mesh (with tangents), material, camera framing the mesh, lights.
@@ -299,7 +364,7 @@ impl SceneArgs {
             bail!("--fov {} is outside 1..=170 degrees", self.fov);
         }
         let (mesh, mesh_name) = self.load_mesh()?;
-        let material = self.load_material()?;
+        let (material, material_report) = self.load_material()?;
         let (lo, hi) = mesh.bounds();
         let radius = ((hi - lo).length() * 0.5).max(1e-3);
         // Non-quad meshes: keep the default viewing direction, scaled to the mesh's size.
@@ -342,6 +407,7 @@ impl SceneArgs {
             camera: Camera::new(eye, target, self.fov),
             lights,
             shading: self.shading(),
+            material_report,
         })
     }
 }

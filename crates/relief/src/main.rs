@@ -67,7 +67,10 @@ fn parse_msaa(s: &str) -> Result<u32, String> {
 }
 
 fn render(a: &RenderArgs) -> Result<()> {
-    check_output_is_not_input(&a.output, &a.scene.input_paths())?;
+    let folder = a.scene.folder_files();
+    let mut inputs = a.scene.input_paths();
+    inputs.extend(folder.iter().map(|p| p.as_path()));
+    check_output_is_not_input(&a.output, &inputs)?;
     if a.output
         .extension()
         .and_then(|e| e.to_str())
@@ -77,11 +80,19 @@ fn render(a: &RenderArgs) -> Result<()> {
         anyhow::bail!("output {} must end in .png", a.output.display());
     }
     let t0 = Instant::now();
-    let cpu = a.scene.build()?;
+    let mut cpu = a.scene.build()?;
     let t_load = t0.elapsed();
     let gpu = Gpu::new(a.scene.backend)?;
     if a.verbose {
         eprintln!("{}", gpu.describe());
+        for line in &cpu.material_report {
+            eprintln!("material: {line}");
+        }
+    }
+    if !a.scene.strict {
+        for note in cpu.material.fit_within(gpu.max_texture_size()) {
+            eprintln!("warning: {note}");
+        }
     }
     let mesh = GpuMesh::new(&gpu, &cpu.mesh, &cpu.mesh_name)?;
     let material = GpuMaterial::new(&gpu, &cpu.material)?;

@@ -35,19 +35,11 @@ pub struct ViewArgs {
     #[arg(long, value_delimiter = ',', value_name = "A,B")]
     split: Vec<Technique>,
     /// Show the side panel: on or off
-    #[arg(long, default_value = "on", value_parser = parse_on_off, action = clap::ArgAction::Set, value_name = "on|off")]
+    #[arg(long, default_value = "on", value_parser = crate::args::parse_on_off, action = clap::ArgAction::Set, value_name = "on|off")]
     panel: bool,
     /// Print the adapter and backend
     #[arg(short, long)]
     verbose: bool,
-}
-
-fn parse_on_off(s: &str) -> Result<bool, String> {
-    match s {
-        "on" => Ok(true),
-        "off" => Ok(false),
-        _ => Err(format!("`{s}` is not on or off")),
-    }
 }
 
 /// What a dropped file is used as.
@@ -70,39 +62,19 @@ impl Role {
     }
 }
 
-/// Guesses a file's role from its name, as material libraries name them (`rock_albedo.png`,
-/// `Brick_Normal_DX.tga`, `wall-disp.png`, `model.obj`). `None` when nothing matches.
+/// Guesses a dropped file's role from its name: `.obj` is a mesh, images as
+/// [`relief_core::material::guess_map_role`] says. `None` when nothing matches.
 pub fn guess_role(path: &Path) -> Option<Role> {
+    use relief_core::material::{guess_map_role, MapRole};
     let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
     if name.ends_with(".obj") {
         return Some(Role::Mesh);
     }
-    let stem = name.rsplit_once('.').map_or(name.as_str(), |(s, _)| s);
-    let tokens: Vec<&str> = stem.split(|c: char| !c.is_ascii_alphanumeric()).collect();
-    let has = |words: &[&str]| {
-        tokens.iter().any(|t| {
-            words
-                .iter()
-                .any(|w| t == w || (w.len() > 3 && t.ends_with(w)))
-        })
-    };
-    if has(&["normal", "nrm", "nor", "normalgl", "normaldx"]) {
-        Some(Role::Normal)
-    } else if has(&["height", "disp", "displacement", "depth", "bump"]) {
-        Some(Role::Height)
-    } else if has(&[
-        "albedo",
-        "basecolor",
-        "diffuse",
-        "color",
-        "colour",
-        "col",
-        "base",
-    ]) {
-        Some(Role::Albedo)
-    } else {
-        None
-    }
+    guess_map_role(path).map(|r| match r {
+        MapRole::Albedo => Role::Albedo,
+        MapRole::Normal => Role::Normal,
+        MapRole::Height => Role::Height,
+    })
 }
 
 /// An orbit camera: `yaw` about +Y, `pitch` above the XZ plane, `distance` from `target`.
@@ -205,10 +177,12 @@ pub struct Model {
 impl Model {
     pub fn new(args: &SceneArgs) -> Result<Model> {
         let cpu = args.build()?;
+        // The files actually used (from the options, a --material folder or the OBJ's MTL).
+        let src = &cpu.material.sources;
         let files = Files {
-            albedo: args.albedo.clone(),
-            normal: args.normal.clone(),
-            height: args.height.clone(),
+            albedo: src.albedo.clone(),
+            normal: src.normal.clone(),
+            height: src.height.clone(),
             seen: Vec::new(),
         };
         let orbit = Orbit::from_camera(&cpu.camera);
@@ -474,6 +448,9 @@ fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading) {
         ui.checkbox(&mut s.depth_offset, "depth offset");
         ui.checkbox(&mut s.silhouette, "silhouette");
     }
+    if s.technique != Technique::Flat {
+        ui.checkbox(&mut s.toksvig, "Toksvig specular");
+    }
 }
 
 /// Frame timing shown in the panel.
@@ -481,15 +458,87 @@ fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading) {
 struct Stats {
     frame_ms: f32,
     render_ms: f32,
+    /// GPU time of the scene passes, from timestamp queries (`None`: the adapter has none).
+    gpu_ms: Option<f32>,
+}
+
+/// Timestamp queries around the scene passes, read back without stalling: a frame's result is
+/// picked up on a later frame, once its buffer has mapped.
+struct GpuTimer {
+    set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    read: wgpu::Buffer,
+    /// The read buffer is mapped or being mapped: do not write it this frame.
+    in_flight: bool,
+    mapped: Arc<std::sync::atomic::AtomicBool>,
+    period_ns: f32,
+}
+
+impl GpuTimer {
+    fn new(gpu: &Gpu) -> Option<GpuTimer> {
+        if !gpu
+            .device
+            .features()
+            .contains(wgpu::Features::TIMESTAMP_QUERY)
+        {
+            return None;
+        }
+        let buffer = |usage, label| {
+            gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: 16,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        Some(GpuTimer {
+            set: gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
+                label: Some("relief view timing"),
+                ty: wgpu::QueryType::Timestamp,
+                count: 2,
+            }),
+            resolve: buffer(
+                wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                "relief view timing resolve",
+            ),
+            read: buffer(
+                wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                "relief view timing read",
+            ),
+            in_flight: false,
+            mapped: Arc::new(std::sync::atomic::AtomicBool::new(false)),
+            period_ns: gpu.queue.get_timestamp_period(),
+        })
+    }
+
+    /// The last finished measurement, if one has arrived since the previous call.
+    fn poll(&mut self) -> Option<f32> {
+        if !self.in_flight || !self.mapped.load(std::sync::atomic::Ordering::Acquire) {
+            return None;
+        }
+        let ms = {
+            let view = self.read.slice(..).get_mapped_range().ok()?;
+            let t: &[u64] = bytemuck::cast_slice(&view);
+            t[1].saturating_sub(t[0]) as f32 * self.period_ns / 1e6
+        };
+        self.read.unmap();
+        self.in_flight = false;
+        self.mapped
+            .store(false, std::sync::atomic::Ordering::Release);
+        Some(ms)
+    }
 }
 
 fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
     ui.heading("relief");
     ui.label(format!(
-        "frame {:.1} ms (CPU), scene {:.1} ms",
+        "frame {:.1} ms (CPU), scene recorded in {:.1} ms",
         stats.frame_ms, stats.render_ms
     ));
-    ui.label("GPU time: `relief bench` (timestamp queries)");
+    ui.label(match stats.gpu_ms {
+        Some(ms) => format!("GPU: scene {ms:.2} ms (timestamp queries)"),
+        None => "GPU time: no timestamp queries on this adapter".to_string(),
+    });
     ui.separator();
     let mut split = m.split.is_some();
     ui.checkbox(&mut split, "A/B split");
@@ -607,6 +656,7 @@ struct Running {
     last: Instant,
     last_reload_check: Instant,
     stats: Stats,
+    timer: Option<GpuTimer>,
     frames: u32,
 }
 
@@ -673,6 +723,7 @@ impl App {
         );
         let egui_renderer =
             egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
+        let timer = GpuTimer::new(&gpu);
         self.running = Some(Running {
             window,
             surface,
@@ -687,6 +738,7 @@ impl App {
             last: Instant::now(),
             last_reload_check: Instant::now(),
             stats: Stats::default(),
+            timer,
             frames: 0,
         });
         Ok(())
@@ -715,6 +767,10 @@ impl App {
             m.mesh_dirty = false;
         }
         if m.material_dirty || r.material.is_none() {
+            let notes = m.material.fit_within(r.gpu.max_texture_size());
+            if !notes.is_empty() {
+                m.message = Some(format!("warning: {}", notes.join("; ")));
+            }
             match GpuMaterial::new(&r.gpu, &m.material) {
                 Ok(g) => r.material = Some(g),
                 Err(e) => m.message = Some(e.to_string()),
@@ -924,17 +980,38 @@ impl App {
                     ((scene_rect.height() * ppp).round() as u32).max(1),
                 ]),
             };
-            r.renderer.render(&mut encoder, frame_view, &base);
-            if let Some(f) = m.split {
+            // Timestamps: the start of the first scene pass and the end of the last one.
+            let timer = r.timer.as_ref().filter(|t| !t.in_flight);
+            let stamp = |begin: bool, end: bool| {
+                timer.map(|t| wgpu::RenderPassTimestampWrites {
+                    query_set: &t.set,
+                    beginning_of_pass_write_index: begin.then_some(0),
+                    end_of_pass_write_index: end.then_some(1),
+                })
+            };
+            let split = m.split;
+            r.renderer.render_timed(
+                &mut encoder,
+                frame_view,
+                &base,
+                stamp(true, split.is_none()),
+            );
+            if let Some(f) = split {
                 let x = ((scene_rect.left() + f * scene_rect.width()) * ppp).round() as u32;
                 let b = Scene {
                     shading: m.b,
                     scissor: Some([x.min(w), 0, w.saturating_sub(x), h]),
                     ..base
                 };
-                r.renderer.render(&mut encoder, frame_view, &b);
+                r.renderer
+                    .render_timed(&mut encoder, frame_view, &b, stamp(false, true));
+            }
+            if let Some(t) = timer {
+                encoder.resolve_query_set(&t.set, 0..2, &t.resolve, 0);
+                encoder.copy_buffer_to_buffer(&t.resolve, 0, &t.read, 0, 16);
             }
         }
+        let timed = r.timer.as_ref().is_some_and(|t| !t.in_flight) && r.mesh.is_some();
         let screen = egui_wgpu::ScreenDescriptor {
             size_in_pixels: [w, h],
             pixels_per_point: full.pixels_per_point,
@@ -996,6 +1073,21 @@ impl App {
             }
         }
         r.gpu.queue.submit([encoder.finish()]);
+        if let Some(t) = r.timer.as_mut() {
+            if timed {
+                t.in_flight = true;
+                let flag = t.mapped.clone();
+                t.read.slice(..).map_async(wgpu::MapMode::Read, move |res| {
+                    if res.is_ok() {
+                        flag.store(true, std::sync::atomic::Ordering::Release);
+                    }
+                });
+            }
+            let _ = r.gpu.device.poll(wgpu::PollType::Poll);
+            if let Some(ms) = t.poll() {
+                r.stats.gpu_ms = Some(ms);
+            }
+        }
         if let Some(st) = surface_tex {
             r.window.pre_present_notify();
             r.gpu.queue.present(st);

@@ -196,8 +196,200 @@ fn textures_over_the_device_limit_are_refused() {
     write_png(&dir.path("wide.png"), 40000, 1, image::ColorType::L8);
     must_fail(
         &dir,
-        &["render", "--height", "wide.png"],
+        &["render", "--height", "wide.png", "--strict"],
         &["wide.png", "texture limit"],
+    );
+    // Without --strict it is downscaled by whole mip levels, with a warning naming it.
+    let o = relief(
+        &dir.0,
+        &[
+            "render", "--height", "wide.png", "--size", "32x32", "-o", "w.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("warning:") && stderr.contains("wide.png") && stderr.contains("downscaled"),
+        "{stderr}"
+    );
+}
+
+/// A tilted-normal test pattern in the OpenGL (green = up) or DirectX (green = down) convention.
+fn write_normal_map(path: &Path, directx: bool) {
+    let img = image::RgbImage::from_fn(32, 32, |x, y| {
+        let nx = ((x as f32 / 31.0) - 0.5) * 0.8;
+        let ny = ((y as f32 / 31.0) - 0.5) * 0.8;
+        let nz = (1.0 - nx * nx - ny * ny).sqrt();
+        let ny = if directx { -ny } else { ny };
+        let e = |c: f32| ((c * 0.5 + 0.5) * 255.0).round() as u8;
+        image::Rgb([e(nx), e(ny), e(nz)])
+    });
+    img.save(path).unwrap();
+}
+
+#[test]
+fn material_folders_load_with_the_right_roles() {
+    let dir = Dir::new("folder");
+    std::fs::create_dir_all(dir.path("gl")).unwrap();
+    std::fs::create_dir_all(dir.path("dx")).unwrap();
+    for set in ["gl", "dx"] {
+        write_png(
+            &dir.path(set).join("Rock_BaseColor.png"),
+            16,
+            16,
+            image::ColorType::Rgb8,
+        );
+        write_png(
+            &dir.path(set).join("rock_disp.png"),
+            16,
+            16,
+            image::ColorType::L8,
+        );
+        std::fs::write(dir.path(set).join("notes.png"), b"x").unwrap();
+    }
+    write_normal_map(&dir.path("gl/rock_normal.png"), false);
+    write_normal_map(&dir.path("dx/rock_Normal_DX.png"), true);
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--material",
+            "gl",
+            "-v",
+            "--technique",
+            "normal",
+            "--size",
+            "64x48",
+            "-o",
+            "gl.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    for want in [
+        "Rock_BaseColor.png -> albedo",
+        "rock_normal.png -> normal",
+        "rock_disp.png -> height",
+        "notes.png: role not recognised",
+    ] {
+        assert!(stderr.contains(want), "-v lacks `{want}`: {stderr}");
+    }
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--material",
+            "dx",
+            "--normal-y",
+            "down",
+            "--technique",
+            "normal",
+            "--size",
+            "64x48",
+            "-o",
+            "dx.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let gl = image::open(dir.path("gl.png")).unwrap().to_rgb8();
+    let dx = image::open(dir.path("dx.png")).unwrap().to_rgb8();
+    let diff = |a: &image::RgbImage, b: &image::RgbImage| -> (u8, f64) {
+        let d: Vec<u8> = a
+            .as_raw()
+            .iter()
+            .zip(b.as_raw())
+            .map(|(x, y)| x.abs_diff(*y))
+            .collect();
+        (
+            *d.iter().max().unwrap(),
+            d.iter().map(|&x| x as f64).sum::<f64>() / d.len() as f64,
+        )
+    };
+    // Equal up to the 8-bit rounding of the two encodings.
+    let (max, mean) = diff(&gl, &dx);
+    assert!(
+        max <= 2 && mean < 0.05,
+        "DirectX set + --normal-y down vs OpenGL set: max {max}, mean {mean}"
+    );
+    // Without --normal-y down it does not.
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--material",
+            "dx",
+            "--technique",
+            "normal",
+            "--size",
+            "64x48",
+            "-o",
+            "dx2.png",
+        ],
+    );
+    assert!(o.status.success());
+    let (_, mean) = diff(&gl, &image::open(dir.path("dx2.png")).unwrap().to_rgb8());
+    assert!(mean > 0.5, "the wrong convention should show: mean {mean}");
+    must_fail(
+        &dir,
+        &["render", "--material", "nowhere"],
+        &["nowhere", "not found"],
+    );
+    std::fs::create_dir_all(dir.path("empty")).unwrap();
+    must_fail(
+        &dir,
+        &["render", "--material", "empty"],
+        &["empty", "no albedo"],
+    );
+    // An output that would overwrite a file of the folder is refused.
+    must_fail(
+        &dir,
+        &["render", "--material", "gl", "-o", "gl/rock_normal.png"],
+        &["also an input"],
+    );
+}
+
+#[test]
+fn obj_with_mtl_uses_its_textures() {
+    let dir = Dir::new("mtl");
+    std::fs::create_dir_all(dir.path("tex")).unwrap();
+    image::RgbImage::from_pixel(8, 8, image::Rgb([20, 220, 40]))
+        .save(dir.path("tex/green.png"))
+        .unwrap();
+    std::fs::write(dir.path("m.mtl"), "newmtl g\nmap_Kd tex/green.png\n").unwrap();
+    std::fs::write(
+        dir.path("quad.obj"),
+        "mtllib m.mtl\nv -1 0 1\nv 1 0 1\nv 1 0 -1\nv -1 0 -1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 1 0\nusemtl g\nf 1/1/1 2/2/1 3/3/1 4/4/1\n",
+    )
+    .unwrap();
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--mesh",
+            "quad.obj",
+            "--technique",
+            "normal",
+            "--size",
+            "64x48",
+            "-v",
+            "-o",
+            "o.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("green.png -> albedo (from the MTL)"));
+    let img = image::open(dir.path("o.png")).unwrap().to_rgb8();
+    let p = img.get_pixel(32, 30).0;
+    assert!(
+        p[1] > 2 * p[0] && p[1] > 2 * p[2],
+        "not the MTL's green: {p:?}"
+    );
+    // An MTL naming a missing texture: exit 2, naming both.
+    std::fs::write(dir.path("m.mtl"), "newmtl g\nmap_Kd tex/gone.png\n").unwrap();
+    must_fail(
+        &dir,
+        &["render", "--mesh", "quad.obj"],
+        &["m.mtl", "gone.png"],
     );
 }
 
