@@ -15,6 +15,7 @@
 //!   Parallax tracers work with depth `1 - h` below the polygon.
 
 pub mod error;
+pub mod gltf_file;
 pub mod heatmap;
 pub mod height;
 pub mod image_io;

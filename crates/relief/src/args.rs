@@ -20,6 +20,8 @@ pub enum MeshSpec {
     Sphere,
     Torus,
     Obj(PathBuf),
+    /// glTF 2.0, `.gltf` or `.glb`.
+    Gltf(PathBuf),
 }
 
 impl FromStr for MeshSpec {
@@ -31,9 +33,16 @@ impl FromStr for MeshSpec {
             "sphere" => MeshSpec::Sphere,
             "torus" => MeshSpec::Torus,
             p if p.to_ascii_lowercase().ends_with(".obj") => MeshSpec::Obj(PathBuf::from(p)),
+            p if [".gltf", ".glb"]
+                .iter()
+                .any(|e| p.to_ascii_lowercase().ends_with(e)) =>
+            {
+                MeshSpec::Gltf(PathBuf::from(p))
+            }
             other => {
                 return Err(format!(
-                    "unknown mesh `{other}` (expected quad, cube, sphere, torus or a PATH.obj)"
+                    "unknown mesh `{other}` (expected quad, cube, sphere, torus, PATH.obj, \
+                     PATH.gltf or PATH.glb)"
                 ))
             }
         })
@@ -165,7 +174,7 @@ fn parse_height_scale(s: &str) -> Result<f32, String> {
 /// Scene options.
 #[derive(Args, Clone, Debug)]
 pub struct SceneArgs {
-    /// quad, cube, sphere, torus, or a PATH.obj (needs texture coordinates)
+    /// quad, cube, sphere, torus, a PATH.obj (with its MTL) or a glTF 2.0 PATH.gltf / PATH.glb
     #[arg(long, default_value = "quad", value_name = "MESH")]
     pub mesh: MeshSpec,
     /// Albedo (base colour) map, sRGB: PNG, JPEG or TGA. Default: the built-in bricks
@@ -188,9 +197,10 @@ pub struct SceneArgs {
     /// Normal-map green channel convention: up (OpenGL) or down (DirectX)
     #[arg(long, default_value = "up", value_name = "up|down")]
     pub normal_y: NormalY,
-    /// Tangent frames: mikktspace, uv-gradient or edge (the tutorial's; wrong on curved/mirrored UVs)
-    #[arg(long, default_value = "mikktspace", value_name = "METHOD")]
-    pub tangents: TangentMethod,
+    /// Tangent frames: mikktspace (default), uv-gradient or edge (the tutorial's; wrong on
+    /// curved/mirrored UVs). A glTF file's own TANGENTs are used unless this is given
+    #[arg(long, value_name = "METHOD")]
+    pub tangents: Option<TangentMethod>,
     /// flat, normal, parallax, steep, pom, relief or exact
     #[arg(long, default_value = "exact", value_name = "NAME")]
     pub technique: Technique,
@@ -260,7 +270,7 @@ impl SceneArgs {
             .flatten()
             .map(|p| p.as_path())
             .collect();
-        if let MeshSpec::Obj(p) = &self.mesh {
+        if let MeshSpec::Obj(p) | MeshSpec::Gltf(p) = &self.mesh {
             v.push(p);
         }
         v
@@ -291,16 +301,47 @@ impl SceneArgs {
         }
     }
 
-    pub fn load_mesh(&self) -> Result<(Mesh, String)> {
+    /// The tangent method in effect (MikkTSpace unless --tangents says otherwise).
+    pub fn tangent_method(&self) -> TangentMethod {
+        self.tangents.unwrap_or_default()
+    }
+
+    /// The mesh with tangents, its name, and a glTF file's own material and report lines.
+    pub fn load_mesh_full(&self) -> Result<(Mesh, String, Option<Material>, Vec<String>)> {
+        let mut report = Vec::new();
+        let mut material = None;
+        let mut supplied = false;
         let (mut mesh, name) = match &self.mesh {
             MeshSpec::Quad => (Mesh::quad(), "quad".to_string()),
             MeshSpec::Cube => (Mesh::cube(), "cube".into()),
             MeshSpec::Sphere => (Mesh::sphere(64, 32), "sphere".into()),
             MeshSpec::Torus => (Mesh::torus(1.0, 0.4, 96, 48), "torus".into()),
             MeshSpec::Obj(p) => (relief_core::obj::load_obj(p)?, p.display().to_string()),
+            MeshSpec::Gltf(p) => {
+                let g = relief_core::gltf_file::load_gltf(p)?;
+                supplied = g.tangents_supplied;
+                material = g.material;
+                report = g.report;
+                (g.mesh, p.display().to_string())
+            }
         };
         mesh.validate(&name)?;
-        tangent::generate(&mut mesh, self.tangents);
+        if supplied && self.tangents.is_none() {
+            // Supplied TANGENTs are used as given (glTF 2.0 §3.7.2.1).
+        } else {
+            if supplied {
+                report.push(format!(
+                    "tangents: regenerated with {}",
+                    self.tangent_method().name()
+                ));
+            }
+            tangent::generate(&mut mesh, self.tangent_method());
+        }
+        Ok((mesh, name, material, report))
+    }
+
+    pub fn load_mesh(&self) -> Result<(Mesh, String)> {
+        let (mesh, name, _, _) = self.load_mesh_full()?;
         Ok((mesh, name))
     }
 
@@ -363,8 +404,17 @@ impl SceneArgs {
         if !(1.0..=170.0).contains(&self.fov) {
             bail!("--fov {} is outside 1..=170 degrees", self.fov);
         }
-        let (mesh, mesh_name) = self.load_mesh()?;
-        let (material, material_report) = self.load_material()?;
+        let (mesh, mesh_name, gltf_material, mesh_report) = self.load_mesh_full()?;
+        let no_maps = self.albedo.is_none()
+            && self.normal.is_none()
+            && self.height.is_none()
+            && self.material.is_none();
+        let (material, mut material_report) = match gltf_material {
+            // A glTF's own material, unless maps were given.
+            Some(m) if no_maps => (m, Vec::new()),
+            _ => self.load_material()?,
+        };
+        material_report.extend(mesh_report);
         let (lo, hi) = mesh.bounds();
         let radius = ((hi - lo).length() * 0.5).max(1e-3);
         // Non-quad meshes: keep the default viewing direction, scaled to the mesh's size.

@@ -67,7 +67,7 @@ impl Role {
 pub fn guess_role(path: &Path) -> Option<Role> {
     use relief_core::material::{guess_map_role, MapRole};
     let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
-    if name.ends_with(".obj") {
+    if [".obj", ".gltf", ".glb"].iter().any(|e| name.ends_with(e)) {
         return Some(Role::Mesh);
     }
     guess_map_role(path).map(|r| match r {
@@ -190,7 +190,7 @@ impl Model {
             mesh_spec: args.mesh.clone(),
             mesh: cpu.mesh,
             mesh_name: cpu.mesh_name,
-            tangents: args.tangents,
+            tangents: args.tangent_method(),
             normal_y: args.normal_y,
             material: cpu.material,
             files,
@@ -221,7 +221,7 @@ impl Model {
             .flatten()
             .cloned()
             .collect();
-        if let MeshSpec::Obj(p) = &self.mesh_spec {
+        if let MeshSpec::Obj(p) | MeshSpec::Gltf(p) = &self.mesh_spec {
             paths.push(p.clone());
         }
         self.files.seen = paths.into_iter().map(|p| (p.clone(), mtime(&p))).collect();
@@ -263,7 +263,7 @@ impl Model {
     pub fn reload_mesh(&mut self) -> Result<()> {
         let args = SceneArgs {
             mesh: self.mesh_spec.clone(),
-            tangents: self.tangents,
+            tangents: Some(self.tangents),
             ..crate::args::default_scene_args()
         };
         match args.load_mesh() {
@@ -299,7 +299,15 @@ impl Model {
         };
         self.last_drop = Some((path.to_owned(), role));
         if role == Role::Mesh {
-            let old = std::mem::replace(&mut self.mesh_spec, MeshSpec::Obj(path.to_owned()));
+            let spec = if path
+                .extension()
+                .is_some_and(|e| e.eq_ignore_ascii_case("obj"))
+            {
+                MeshSpec::Obj(path.to_owned())
+            } else {
+                MeshSpec::Gltf(path.to_owned())
+            };
+            let old = std::mem::replace(&mut self.mesh_spec, spec);
             if let Err(e) = self.reload_mesh() {
                 self.mesh_spec = old;
                 return Err(e);

@@ -690,3 +690,180 @@ fn viewer_bad_texture_on_the_command_line_exits_2() {
     must_fail(&dir, &["view", "--split", "pom"], &["two techniques"]);
     must_fail(&dir, &["view", "--screenshot", "x.png"], &["--frames"]);
 }
+
+fn b64(data: &[u8]) -> String {
+    const T: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::new();
+    for c in data.chunks(3) {
+        let b = [c[0], *c.get(1).unwrap_or(&0), *c.get(2).unwrap_or(&0)];
+        let v = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
+        for k in 0..4 {
+            s.push(if k <= c.len() {
+                T[(v >> (18 - 6 * k) & 63) as usize] as char
+            } else {
+                '='
+            });
+        }
+    }
+    s
+}
+
+/// Like Khronos' NormalTangentMirrorTest: a 2×1 grid whose right half mirrors the left half's
+/// UVs, with supplied TANGENTs (MikkTSpace's, or with every w forced to +1), and a constant tilted
+/// normal map, as a self-contained .gltf.
+fn mirror_gltf(force_w_positive: bool) -> String {
+    use relief_core::{tangent, Mesh, TangentMethod};
+    let mut m = Mesh::grid(2, 1, 1.0);
+    m.mirror_uvs_right_half();
+    tangent::generate(&mut m, TangentMethod::MikkTSpace);
+    let tangents = m.tangents.clone().unwrap();
+    let mut buf = Vec::new();
+    let mut push = |v: &[f32]| {
+        v.iter()
+            .for_each(|x| buf.extend_from_slice(&x.to_le_bytes()))
+    };
+    for p in &m.positions {
+        push(&p.to_array());
+    }
+    for n in &m.normals {
+        push(&n.to_array());
+    }
+    for uv in &m.uvs {
+        push(&uv.to_array());
+    }
+    for t in &tangents {
+        let w = if force_w_positive { 1.0 } else { t.w };
+        push(&[t.x, t.y, t.z, w]);
+    }
+    let n = m.positions.len();
+    for i in &m.indices {
+        buf.extend_from_slice(&i.to_le_bytes());
+    }
+    let tilt = glam::Vec3::new(0.45, 0.35, 0.82).normalize();
+    let e = |c: f32| ((c * 0.5 + 0.5) * 255.0).round() as u8;
+    let img = image::RgbImage::from_pixel(4, 4, image::Rgb([e(tilt.x), e(tilt.y), e(tilt.z)]));
+    let mut png = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut png, image::ImageFormat::Png).unwrap();
+    let (o_n, o_uv, o_t, o_i) = (n * 12, n * 24, n * 32, n * 48);
+    format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}], "nodes": [{{"mesh": 0}}],
+ "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2, "TANGENT": 3}}, "indices": 4, "material": 0}}]}}],
+ "materials": [{{"name": "mirror", "pbrMetallicRoughness": {{"baseColorFactor": [0.55, 0.55, 0.55, 1.0]}}, "normalTexture": {{"index": 0}}}}],
+ "textures": [{{"source": 0}}], "images": [{{"uri": "data:image/png;base64,{png}"}}],
+ "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{data}"}}],
+ "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": {o_n}}}, {{"buffer": 0, "byteOffset": {o_n}, "byteLength": {l3}}},
+   {{"buffer": 0, "byteOffset": {o_uv}, "byteLength": {l2}}}, {{"buffer": 0, "byteOffset": {o_t}, "byteLength": {l4}}},
+   {{"buffer": 0, "byteOffset": {o_i}, "byteLength": {li}}}],
+ "accessors": [
+  {{"bufferView": 0, "componentType": 5126, "count": {n}, "type": "VEC3", "min": [-1, 0, -1], "max": [1, 0, 1]}},
+  {{"bufferView": 1, "componentType": 5126, "count": {n}, "type": "VEC3"}},
+  {{"bufferView": 2, "componentType": 5126, "count": {n}, "type": "VEC2"}},
+  {{"bufferView": 3, "componentType": 5126, "count": {n}, "type": "VEC4"}},
+  {{"bufferView": 4, "componentType": 5125, "count": {ni}, "type": "SCALAR"}}]}}"#,
+        png = b64(png.get_ref()),
+        len = buf.len(),
+        data = b64(&buf),
+        l3 = n * 12,
+        l2 = n * 8,
+        l4 = n * 16,
+        li = m.indices.len() * 4,
+        ni = m.indices.len(),
+    )
+}
+
+/// Mean left-right asymmetry of an image (0: a perfect mirror image).
+fn asymmetry(img: &image::RgbImage) -> f64 {
+    let (w, h) = img.dimensions();
+    let mut s = 0.0;
+    for y in 0..h {
+        for x in 0..w {
+            let a = img.get_pixel(x, y).0;
+            let b = img.get_pixel(w - 1 - x, y).0;
+            s += (0..3).map(|c| a[c].abs_diff(b[c]) as f64).sum::<f64>() / 3.0;
+        }
+    }
+    s / (w * h) as f64
+}
+
+#[test]
+fn gltf_mirrored_uvs_light_symmetrically_with_supplied_and_generated_tangents() {
+    let dir = Dir::new("gltfmirror");
+    std::fs::write(dir.path("mirror.gltf"), mirror_gltf(false)).unwrap();
+    std::fs::write(dir.path("broken.gltf"), mirror_gltf(true)).unwrap();
+    let view = [
+        "--eye",
+        "0,1.6,1.6",
+        "--target",
+        "0,0,0",
+        "--light",
+        "0,0.7,0.3",
+        "--size",
+        "128x96",
+        "--msaa",
+        "1",
+    ];
+    let render = |file: &str, extra: &[&str], out: &str| {
+        let mut args = vec!["render", "--mesh", file, "-v", "-o", out];
+        args.extend_from_slice(&view);
+        args.extend_from_slice(extra);
+        let o = relief(&dir.0, &args);
+        assert!(o.status.success(), "{args:?}: {}", error_line(&o));
+        (
+            image::open(dir.path(out)).unwrap().to_rgb8(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let (supplied, log) = render("mirror.gltf", &["--technique", "normal"], "s.png");
+    assert!(log.contains("supplied by the file"), "{log}");
+    let (generated, log) = render(
+        "mirror.gltf",
+        &["--technique", "normal", "--tangents", "mikktspace"],
+        "g.png",
+    );
+    assert!(log.contains("regenerated"), "{log}");
+    let (broken, _) = render("broken.gltf", &["--technique", "normal"], "b.png");
+    let (a, b, c) = (
+        asymmetry(&supplied),
+        asymmetry(&generated),
+        asymmetry(&broken),
+    );
+    assert!(
+        a < 0.3 && b < 0.3,
+        "mirrored halves should match: supplied {a}, generated {b}"
+    );
+    assert!(
+        c > 3.0,
+        "ignoring the w sign should visibly break the mirror: {c}"
+    );
+    // The material's normal map took effect (a tilted map differs from a flat vertex normal).
+    let (flat, _) = render("mirror.gltf", &["--technique", "flat"], "f.png");
+    let d: f64 = flat
+        .as_raw()
+        .iter()
+        .zip(supplied.as_raw())
+        .map(|(x, y)| x.abs_diff(*y) as f64)
+        .sum::<f64>()
+        / flat.as_raw().len() as f64;
+    assert!(d > 2.0, "normal map had no effect: {d}");
+}
+
+#[test]
+fn bad_gltf_files_exit_2_naming_the_file() {
+    let dir = Dir::new("gltfbad");
+    std::fs::write(dir.path("t.glb"), b"glTF\x02\x00\x00\x00\xff\x00\x00\x00JS").unwrap();
+    must_fail(&dir, &["render", "--mesh", "t.glb"], &["t.glb"]);
+    std::fs::write(dir.path("j.gltf"), br#"{"not": "gltf"}"#).unwrap();
+    must_fail(&dir, &["render", "--mesh", "j.gltf"], &["j.gltf", "glTF"]);
+    let missing_tex = mirror_gltf(false).replace("data:image/png;base64,", "gone.png#");
+    std::fs::write(dir.path("tex.gltf"), missing_tex).unwrap();
+    must_fail(&dir, &["render", "--mesh", "tex.gltf"], &["tex.gltf"]);
+    let missing_buf =
+        mirror_gltf(false).replace("data:application/octet-stream;base64,", "gone.bin#");
+    std::fs::write(dir.path("buf.gltf"), missing_buf).unwrap();
+    must_fail(&dir, &["render", "--mesh", "buf.gltf"], &["buf.gltf"]);
+    must_fail(
+        &dir,
+        &["render", "--mesh", "nothere.glb"],
+        &["nothere.glb", "not found"],
+    );
+}
