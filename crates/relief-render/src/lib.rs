@@ -6,6 +6,7 @@
 pub mod accuracy;
 pub mod error;
 pub mod gpu;
+pub mod mips;
 pub mod offscreen;
 pub mod renderer;
 pub mod resources;
@@ -13,7 +14,9 @@ pub mod scene;
 
 pub use error::{RenderError, Result};
 pub use gpu::{Backend, Gpu};
-pub use offscreen::{read_texture, Offscreen, Timing, TimingMethod, OFFSCREEN_FORMAT};
+pub use offscreen::{
+    read_texture, read_texture_level, Offscreen, Timing, TimingMethod, OFFSCREEN_FORMAT,
+};
 pub use renderer::{Globals, Renderer, MAX_LIGHTS, MESH_WGSL};
 pub use resources::{GpuMaterial, GpuMesh, Vertex};
 pub use scene::{

@@ -470,7 +470,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     var normal_length = 1.0;
     if globals.technique != TECH_FLAT {
         // The map was decoded from `rgb * 2 - 1` on the CPU (with the Y convention applied) and
-        // stored as signed normalised texels, so it is read back as the vector itself.
+        // stored as floats, so it is read back as the vector itself.
         let texel = textureSampleGrad(normal_map, material_sampler, uv, dx, dy);
         let m = texel.xyz;
         normal_length = clamp(texel.w, 1e-3, 1.0);

@@ -75,9 +75,17 @@ impl Offscreen {
     }
 }
 
-/// Copies a 4-byte-per-texel texture to the CPU, removing the row padding.
+/// Copies level 0 of a texture to the CPU, removing the row padding.
 pub fn read_texture(gpu: &Gpu, texture: &wgpu::Texture) -> Result<Vec<u8>> {
-    let (w, h) = (texture.width(), texture.height());
+    read_texture_level(gpu, texture, 0)
+}
+
+/// Copies one mip level of a texture to the CPU, tightly packed, top row first.
+pub fn read_texture_level(gpu: &Gpu, texture: &wgpu::Texture, level: u32) -> Result<Vec<u8>> {
+    let (w, h) = (
+        (texture.width() >> level).max(1),
+        (texture.height() >> level).max(1),
+    );
     let bpp = texture.format().block_copy_size(None).unwrap_or(4);
     let padded = padded_bytes_per_row(w, bpp);
     let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
@@ -94,7 +102,7 @@ pub fn read_texture(gpu: &Gpu, texture: &wgpu::Texture) -> Result<Vec<u8>> {
     encoder.copy_texture_to_buffer(
         wgpu::TexelCopyTextureInfo {
             texture,
-            mip_level: 0,
+            mip_level: level,
             origin: wgpu::Origin3d::ZERO,
             aspect: wgpu::TextureAspect::All,
         },

@@ -2,6 +2,7 @@
 
 use crate::error::{RenderError, Result};
 use crate::gpu::Gpu;
+use crate::mips::{MipFilter, Mipmapper};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
 use relief_core::{mip, Material, Mesh};
@@ -87,7 +88,23 @@ pub struct GpuMaterial {
     /// The height map's (minimum, maximum).
     pub height_range: (f32, f32),
     pub size: (u32, u32),
+    /// Wall time of building every mip chain and the pyramid on the GPU, in milliseconds
+    /// (submit to completion).
+    pub mip_ms: f64,
+    /// The textures behind the views (for reading mip levels back in tests).
+    pub textures: MaterialTextures,
 }
+
+/// The textures of a [`GpuMaterial`].
+pub struct MaterialTextures {
+    pub albedo: wgpu::Texture,
+    pub normal: wgpu::Texture,
+    pub height: wgpu::Texture,
+    pub height_max: wgpu::Texture,
+}
+
+/// Format of the normal map: xyz = unit direction, w = length of the mean normal.
+pub const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
 fn check_size(gpu: &Gpu, what: &str, w: u32, h: u32) -> Result<()> {
     let max = gpu.max_texture_size();
@@ -102,13 +119,28 @@ fn check_size(gpu: &Gpu, what: &str, w: u32, h: u32) -> Result<()> {
     Ok(())
 }
 
-/// Creates a texture and uploads every level; `levels[i]` holds tightly packed rows.
+/// Whether this adapter can render into `format` (GL's downlevel rules refuse some float
+/// formats): where it cannot, that map's mips are built on the CPU instead.
+fn renderable(gpu: &Gpu, format: wgpu::TextureFormat) -> bool {
+    gpu.adapter
+        .get_texture_format_features(format)
+        .allowed_usages
+        .contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
+}
+
+fn f16_bytes(v: impl Iterator<Item = f32>) -> Vec<u8> {
+    v.flat_map(|c| f32_to_f16(c).to_le_bytes()).collect()
+}
+
+/// Creates a texture with `mip_count` levels and uploads the first `levels.len()` of them
+/// (`levels[i]` holds tightly packed rows); the rest are drawn on the GPU.
 fn upload(
     gpu: &Gpu,
     label: &str,
     format: wgpu::TextureFormat,
     levels: &[(Vec<u8>, u32, u32)],
-) -> wgpu::TextureView {
+    mip_count: u32,
+) -> wgpu::Texture {
     let (w, h) = (levels[0].1, levels[0].2);
     let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
@@ -117,11 +149,18 @@ fn upload(
             height: h,
             depth_or_array_layers: 1,
         },
-        mip_level_count: levels.len() as u32,
+        mip_level_count: mip_count.max(levels.len() as u32),
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
         format,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_DST
+            | wgpu::TextureUsages::COPY_SRC
+            | if renderable(gpu, format) && mip_count > levels.len() as u32 {
+                wgpu::TextureUsages::RENDER_ATTACHMENT
+            } else {
+                wgpu::TextureUsages::empty()
+            },
         view_formats: &[],
     });
     let bpp = format.block_copy_size(None).unwrap_or(4);
@@ -146,13 +185,25 @@ fn upload(
             },
         );
     }
-    texture.create_view(&wgpu::TextureViewDescriptor::default())
+    texture
 }
 
-/// A value in [-1, 1] as an 8-bit signed normalised byte (round to nearest, as the GPU decodes
-/// `max(b / 127, -1)`).
-pub fn snorm8(x: f32) -> u8 {
-    ((x.clamp(-1.0, 1.0) * 127.0).round() as i8) as u8
+/// f32 from IEEE 754 binary16 (for reading float textures back).
+pub fn f16_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let exp = ((h >> 10) & 0x1f) as i32;
+    let man = (h & 0x3ff) as f32;
+    sign * match exp {
+        0 => man * 2f32.powi(-24),
+        0x1f => {
+            if man == 0.0 {
+                f32::INFINITY
+            } else {
+                f32::NAN
+            }
+        }
+        e => (1.0 + man / 1024.0) * 2f32.powi(e - 15),
+    }
 }
 
 /// IEEE 754 binary16 from f32, round to nearest even (for the R16Float height texture; heights
@@ -203,71 +254,158 @@ impl GpuMaterial {
         check_size(gpu, &material.describe("height map"), hw, hh)?;
         check_size(gpu, &material.describe("normal map"), nw, nh)?;
 
-        let albedo_levels = mip::srgb_chain(material.albedo.as_raw(), aw, ah);
-        let albedo = upload(
-            gpu,
-            "relief albedo",
-            wgpu::TextureFormat::Rgba8UnormSrgb,
-            &albedo_levels,
-        );
-
+        // Level 0 of every map is uploaded and its mip chain drawn on the GPU (mips.wgsl), with
+        // the filter each kind of data needs; where the adapter cannot render a format (GL
+        // downlevel), that chain comes from the CPU reference (relief_core::mip) instead.
+        let levels = |w: u32, h: u32| mip::level_count(w, h);
+        use wgpu::TextureFormat as F;
+        let mut gpu_chains: Vec<(&wgpu::Texture, MipFilter)> = Vec::new();
+        let albedo = if renderable(gpu, F::Rgba8UnormSrgb) {
+            upload(
+                gpu,
+                "relief albedo",
+                F::Rgba8UnormSrgb,
+                &[(material.albedo.as_raw().clone(), aw, ah)],
+                levels(aw, ah),
+            )
+        } else {
+            upload(
+                gpu,
+                "relief albedo",
+                F::Rgba8UnormSrgb,
+                &mip::srgb_chain(material.albedo.as_raw(), aw, ah),
+                1,
+            )
+        };
         // Normals are decoded on the CPU (`rgb * 2 - 1`, Y convention, RG reconstruction) and
-        // stored signed: Rgba8Snorm represents 0 exactly, so a flat map is exactly (0, 0, 1),
-        // which `rgb * 2 - 1` on 8-bit unorm cannot do (128 decodes to +1/255).
-        let normal_levels: Vec<_> = mip::normal_chain(&material.normal.texels, nw, nh)
-            .into_iter()
-            .map(|(dirs, lens, w, h)| {
-                // Alpha keeps the pre-normalisation length (Toksvig's input).
-                let bytes = dirs
+        // stored as floats: a flat map is exactly (0, 0, 1), which 8-bit `rgb * 2 - 1` cannot
+        // represent (128 decodes to +1/255). Alpha is the length of the mean normal (1 at level
+        // 0), lower in the mips where normals disagree (Toksvig's input).
+        let normal = if renderable(gpu, NORMAL_FORMAT) {
+            let bytes = f16_bytes(
+                material
+                    .normal
+                    .texels
                     .iter()
-                    .zip(&lens)
-                    .flat_map(|(n, l)| [snorm8(n.x), snorm8(n.y), snorm8(n.z), snorm8(*l)])
-                    .collect();
-                (bytes, w, h)
-            })
-            .collect();
-        let normal = upload(
-            gpu,
-            "relief normal map",
-            wgpu::TextureFormat::Rgba8Snorm,
-            &normal_levels,
-        );
-
-        let height_levels: Vec<_> = mip::height_chain(&material.height.data, hw, hh)
-            .into_iter()
-            .map(|(d, w, h)| {
-                let bytes = d
-                    .iter()
-                    .flat_map(|v| f32_to_f16(*v).to_le_bytes())
-                    .collect();
-                (bytes, w, h)
-            })
-            .collect();
-        let height = upload(
-            gpu,
-            "relief height map",
-            wgpu::TextureFormat::R16Float,
-            &height_levels,
-        );
-        let f32_bytes = |d: &[f32]| -> Vec<u8> { bytemuck::cast_slice(d).to_vec() };
+                    .flat_map(|n| [n.x, n.y, n.z, 1.0]),
+            );
+            upload(
+                gpu,
+                "relief normal map",
+                NORMAL_FORMAT,
+                &[(bytes, nw, nh)],
+                levels(nw, nh),
+            )
+        } else {
+            let chain: Vec<_> = mip::normal_chain(&material.normal.texels, nw, nh)
+                .into_iter()
+                .map(|(d, l, w, h)| {
+                    (
+                        f16_bytes(d.iter().zip(&l).flat_map(|(n, l)| [n.x, n.y, n.z, *l])),
+                        w,
+                        h,
+                    )
+                })
+                .collect();
+            upload(gpu, "relief normal map", NORMAL_FORMAT, &chain, 1)
+        };
+        let height = if renderable(gpu, F::R16Float) {
+            let bytes = f16_bytes(material.height.data.iter().copied());
+            upload(
+                gpu,
+                "relief height map",
+                F::R16Float,
+                &[(bytes, hw, hh)],
+                levels(hw, hh),
+            )
+        } else {
+            let chain: Vec<_> = mip::height_chain(&material.height.data, hw, hh)
+                .into_iter()
+                .map(|(d, w, h)| (f16_bytes(d.into_iter()), w, h))
+                .collect();
+            upload(gpu, "relief height map", F::R16Float, &chain, 1)
+        };
         let height_exact = upload(
             gpu,
             "relief exact heights",
-            wgpu::TextureFormat::R32Float,
-            &[(f32_bytes(&material.height.data), hw, hh)],
+            F::R32Float,
+            &[(bytemuck::cast_slice(&material.height.data).to_vec(), hw, hh)],
+            1,
         );
-        let (pyramid, pw, ph) = mip::max_pyramid(&material.height.data, hw, hh);
+        let (pw, ph) = (hw.next_power_of_two(), hh.next_power_of_two());
         check_size(gpu, &material.describe("height map"), pw, ph)?;
-        let max_levels: Vec<_> = pyramid
-            .iter()
-            .enumerate()
-            .map(|(k, l)| (f32_bytes(l), (pw >> k).max(1), (ph >> k).max(1)))
-            .collect();
-        let height_max = upload(
-            gpu,
-            "relief max pyramid",
-            wgpu::TextureFormat::R32Float,
-            &max_levels,
+        let max_on_gpu = renderable(gpu, F::R32Float);
+        let height_max = if max_on_gpu {
+            gpu.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("relief max pyramid"),
+                size: wgpu::Extent3d {
+                    width: pw,
+                    height: ph,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: levels(pw, ph),
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: F::R32Float,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING
+                    | wgpu::TextureUsages::COPY_SRC
+                    | wgpu::TextureUsages::RENDER_ATTACHMENT,
+                view_formats: &[],
+            })
+        } else {
+            let (pyramid, pw, ph) = mip::max_pyramid(&material.height.data, hw, hh);
+            let chain: Vec<_> = pyramid
+                .iter()
+                .enumerate()
+                .map(|(k, l)| {
+                    (
+                        bytemuck::cast_slice(l).to_vec(),
+                        (pw >> k).max(1),
+                        (ph >> k).max(1),
+                    )
+                })
+                .collect();
+            upload(gpu, "relief max pyramid", F::R32Float, &chain, 1)
+        };
+        for (t, f) in [
+            (&albedo, MipFilter::Mean),
+            (&normal, MipFilter::Normal),
+            (&height, MipFilter::Mean),
+        ] {
+            if t.mip_level_count() > 1 && t.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
+            {
+                gpu_chains.push((t, f));
+            }
+        }
+        let start = std::time::Instant::now();
+        let mut mipmapper = Mipmapper::new(&gpu.device);
+        let mut encoder = gpu
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("relief mips"),
+            });
+        for (t, f) in gpu_chains {
+            mipmapper.generate(&gpu.device, &mut encoder, t, f);
+        }
+        if max_on_gpu {
+            mipmapper.max_pyramid(&gpu.device, &mut encoder, &height_exact, &height_max);
+        }
+        gpu.queue.submit([encoder.finish()]);
+        let _ = gpu.device.poll(wgpu::PollType::wait_indefinitely());
+        let mip_ms = start.elapsed().as_secs_f64() * 1e3;
+        let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
+        let (albedo_tex, normal_tex, height_tex, height_max_tex) = (
+            albedo.clone(),
+            normal.clone(),
+            height.clone(),
+            height_max.clone(),
+        );
+        let (albedo, normal, height, height_exact, height_max) = (
+            view(&albedo),
+            view(&normal),
+            view(&height),
+            view(&height_exact),
+            view(&height_max),
         );
         Ok(GpuMaterial {
             albedo,
@@ -283,6 +421,13 @@ impl GpuMaterial {
                     (lo.min(h), hi.max(h))
                 }),
             size: (aw, ah),
+            mip_ms,
+            textures: MaterialTextures {
+                albedo: albedo_tex,
+                normal: normal_tex,
+                height: height_tex,
+                height_max: height_max_tex,
+            },
         })
     }
 }

@@ -96,6 +96,12 @@ fn render(a: &RenderArgs) -> Result<()> {
     }
     let mesh = GpuMesh::new(&gpu, &cpu.mesh, &cpu.mesh_name)?;
     let material = GpuMaterial::new(&gpu, &cpu.material)?;
+    if a.verbose {
+        eprintln!(
+            "material {}: {}×{} albedo, mip chains and max pyramid built on the GPU in {:.1} ms",
+            cpu.material.name, material.size.0, material.size.1, material.mip_ms
+        );
+    }
     let mut target = Offscreen::new(&gpu, a.size.0, a.size.1, a.msaa)?;
     let objects = [Object {
         mesh: &mesh,

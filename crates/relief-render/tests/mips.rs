@@ -1,0 +1,139 @@
+//! GPU-built mip chains against the CPU reference (relief_core::mip).
+
+mod common;
+
+use common::gpu;
+use glam::Vec3;
+use relief_core::{mip, HeightMap, Material, NormalMap};
+use relief_render::resources::f16_to_f32;
+use relief_render::{read_texture_level, GpuMaterial};
+
+/// A deterministic pseudo-random value in [0, 1).
+fn rnd(i: u32) -> f32 {
+    let mut x = i.wrapping_mul(0x9E37_79B9) ^ 0x5bd1_e995;
+    x ^= x >> 15;
+    x = x.wrapping_mul(0x2C1B_3C6D);
+    x ^= x >> 12;
+    (x >> 8) as f32 / (1u32 << 24) as f32
+}
+
+/// A material of odd, non-power-of-two size with random maps.
+fn random_material(w: u32, h: u32) -> Material {
+    let mut m = Material::constant([0, 0, 0, 255], Vec3::Z);
+    m.albedo = image::RgbaImage::from_fn(w, h, |x, y| {
+        let i = (y * w + x) * 4;
+        image::Rgba([
+            (rnd(i) * 255.0) as u8,
+            (rnd(i + 1) * 255.0) as u8,
+            (rnd(i + 2) * 255.0) as u8,
+            255,
+        ])
+    });
+    m.normal = NormalMap {
+        width: w,
+        height: h,
+        texels: (0..w * h)
+            .map(|i| Vec3::new(rnd(i * 3) - 0.5, rnd(i * 3 + 1) - 0.5, 0.6).normalize())
+            .collect(),
+    };
+    m.height = HeightMap::new(w, h, |x, y| rnd(x * 7919 + y * 104_729));
+    m
+}
+
+#[test]
+fn gpu_mips_match_the_cpu_reference() {
+    let (w, h) = (37, 23);
+    let m = random_material(w, h);
+    let g = gpu();
+    let gm = GpuMaterial::new(g, &m).unwrap();
+    // (Lavapipe renders every format used, so all these chains were drawn on the GPU.)
+    for t in [
+        &gm.textures.albedo,
+        &gm.textures.normal,
+        &gm.textures.height,
+        &gm.textures.height_max,
+    ] {
+        assert!(
+            t.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT),
+            "{t:?} built on the CPU"
+        );
+    }
+    // Colour, in linear light: within one 8-bit step.
+    for (level, (want, lw, lh)) in mip::srgb_chain(m.albedo.as_raw(), w, h).iter().enumerate() {
+        let got = read_texture_level(g, &gm.textures.albedo, level as u32).unwrap();
+        assert_eq!(got.len(), (lw * lh * 4) as usize);
+        let worst = got
+            .iter()
+            .zip(want)
+            .map(|(a, b)| a.abs_diff(*b))
+            .max()
+            .unwrap();
+        assert!(
+            worst <= 1,
+            "albedo level {level} ({lw}×{lh}): off by {worst}"
+        );
+    }
+    // Normals: direction and pre-normalisation length (half floats).
+    for (level, (dirs, lens, lw, lh)) in
+        mip::normal_chain(&m.normal.texels, w, h).iter().enumerate()
+    {
+        let got = read_texture_level(g, &gm.textures.normal, level as u32).unwrap();
+        let v: Vec<f32> = got
+            .chunks_exact(2)
+            .map(|b| f16_to_f32(u16::from_le_bytes([b[0], b[1]])))
+            .collect();
+        assert_eq!(v.len(), (lw * lh * 4) as usize);
+        for (i, (d, l)) in dirs.iter().zip(lens).enumerate() {
+            let gd = Vec3::new(v[4 * i], v[4 * i + 1], v[4 * i + 2]);
+            assert!(
+                gd.dot(*d) > 0.999,
+                "normal level {level} texel {i}: {gd} vs {d}"
+            );
+            assert!(
+                (v[4 * i + 3] - l).abs() < 4e-3,
+                "length level {level} texel {i}: {} vs {l}",
+                v[4 * i + 3]
+            );
+        }
+    }
+    // Heights (half floats).
+    for (level, (want, _, _)) in mip::height_chain(&m.height.data, w, h).iter().enumerate() {
+        let got = read_texture_level(g, &gm.textures.height, level as u32).unwrap();
+        for (i, b) in got.chunks_exact(2).enumerate() {
+            let x = f16_to_f32(u16::from_le_bytes([b[0], b[1]]));
+            assert!(
+                (x - want[i]).abs() < 1e-3,
+                "height level {level} texel {i}: {x} vs {}",
+                want[i]
+            );
+        }
+    }
+    // The maximum pyramid: exactly the CPU one on every valid entry.
+    let (levels, pw, _) = mip::max_pyramid(&m.height.data, w, h);
+    for (k, want) in levels.iter().enumerate() {
+        let got = read_texture_level(g, &gm.textures.height_max, k as u32).unwrap();
+        let got: &[f32] = bytemuck::cast_slice(&got);
+        let lw = (pw >> k).max(1);
+        let (vw, vh) = (w.div_ceil(1 << k).max(1), h.div_ceil(1 << k).max(1));
+        for y in 0..vh.min(got.len() as u32 / lw) {
+            for x in 0..vw.min(lw) {
+                let i = (y * lw + x) as usize;
+                assert_eq!(got[i], want[i], "max level {k} ({x}, {y})");
+            }
+        }
+    }
+}
+
+#[test]
+fn black_and_white_average_to_linear_half_on_the_gpu() {
+    let mut m = Material::constant([0, 0, 0, 255], Vec3::Z);
+    m.albedo = image::RgbaImage::from_fn(2, 2, |x, y| {
+        let v = if (x + y) % 2 == 0 { 0 } else { 255 };
+        image::Rgba([v, v, v, 255])
+    });
+    let g = gpu();
+    let gm = GpuMaterial::new(g, &m).unwrap();
+    let level1 = read_texture_level(g, &gm.textures.albedo, 1).unwrap();
+    // Linear 0.5 is sRGB byte 188 (a byte average would give 128).
+    assert!(level1[0].abs_diff(188) <= 1, "{}", level1[0]);
+}
