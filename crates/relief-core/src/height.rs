@@ -43,6 +43,44 @@ impl HeightMap {
         HeightMap::new(width, height, |_, _| h)
     }
 
+    /// A 32-bit float image (EXR). Heights in [0, 1] are used as they are; any other range
+    /// (displacement in scene units, say) is mapped linearly from its min..max onto 0..1.
+    fn from_float_image(img: &DynamicImage, what: &Path) -> Result<HeightMap> {
+        let rgb = img.to_rgb32f();
+        if rgb
+            .pixels()
+            .any(|p| (p[0] - p[1]).abs() > 1e-4 || (p[0] - p[2]).abs() > 1e-4)
+        {
+            return Err(CoreError::invalid(
+                what.display().to_string(),
+                "height map is a colour image (its R, G and B differ); expected grayscale",
+            ));
+        }
+        let mut data: Vec<f32> = rgb.pixels().map(|p| p[0]).collect();
+        if let Some(i) = data.iter().position(|v| !v.is_finite()) {
+            return Err(CoreError::invalid(
+                what.display().to_string(),
+                format!("height map has a non-finite value at texel {i}"),
+            ));
+        }
+        let (lo, hi) = data
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        if lo < 0.0 || hi > 1.0 {
+            let span = (hi - lo).max(1e-12);
+            for v in &mut data {
+                *v = (*v - lo) / span;
+            }
+        }
+        Ok(HeightMap {
+            width: img.width(),
+            height: img.height(),
+            data,
+        })
+    }
+
     /// The texel at integer coordinates, with the border rule applied.
     pub fn at(&self, x: i64, y: i64, border: Border) -> f32 {
         let (w, h) = (self.width as i64, self.height as i64);
@@ -59,6 +97,12 @@ impl HeightMap {
     pub fn from_image(img: &DynamicImage, what: &Path) -> Result<HeightMap> {
         let (width, height) = (img.width(), img.height());
         let channels = img.color().channel_count();
+        if matches!(
+            img.color(),
+            image::ColorType::Rgb32F | image::ColorType::Rgba32F
+        ) {
+            return Self::from_float_image(img, what);
+        }
         let data: Vec<f32> = if channels <= 2 {
             img.to_luma16()
                 .pixels()
@@ -159,6 +203,29 @@ mod tests {
         // At the last column, wrapping sees the drop back to 0; clamping sees a half slope.
         assert!(wrap.texels[7].x > 0.0);
         assert!(clamp.texels[7].x < 0.0);
+    }
+
+    #[test]
+    fn float_exr_heights_load_exactly_or_rescaled() {
+        let dir = std::env::temp_dir().join(format!("relief-exr-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let save = |name: &str, f: &dyn Fn(u32) -> f32| {
+            let img = image::Rgb32FImage::from_fn(8, 4, |x, y| {
+                let v = f(y * 8 + x);
+                image::Rgb([v, v, v])
+            });
+            let p = dir.join(name);
+            DynamicImage::ImageRgb32F(img).save(&p).unwrap();
+            p
+        };
+        let p = save("unit.exr", &|i| i as f32 / 31.0);
+        let h = HeightMap::from_image(&crate::image_io::load_image(&p).unwrap(), &p).unwrap();
+        assert!((h.data[5] - 5.0 / 31.0).abs() < 1e-6, "{}", h.data[5]);
+        // Scene-unit displacement (-2..6) is mapped onto 0..1.
+        let p = save("disp.exr", &|i| -2.0 + 8.0 * i as f32 / 31.0);
+        let h = HeightMap::from_image(&crate::image_io::load_image(&p).unwrap(), &p).unwrap();
+        assert!(h.data[0].abs() < 1e-6 && (h.data[31] - 1.0).abs() < 1e-6);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -25,7 +25,7 @@ pub fn load_image(path: &Path) -> Result<DynamicImage> {
     if reader.format().is_none() {
         return Err(CoreError::BadImage {
             path: path.to_owned(),
-            reason: "unrecognised format (expected PNG, JPEG or TGA)".into(),
+            reason: "unrecognised format (expected PNG, JPEG, TGA or EXR)".into(),
         });
     }
     reader.decode().map_err(|e| CoreError::BadImage {

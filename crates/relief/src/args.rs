@@ -183,7 +183,8 @@ pub struct SceneArgs {
     /// Tangent-space normal map (RGB or RG, 8 or 16 bit). Derived from --height when absent
     #[arg(long, value_name = "PATH")]
     pub normal: Option<PathBuf>,
-    /// Height map, grayscale, 1 = top
+    /// Height map, grayscale, 1 = top: 8/16-bit PNG, JPEG, TGA, or 32-bit float EXR (a range
+    /// outside 0..1 is mapped onto it)
     #[arg(long, value_name = "PATH")]
     pub height: Option<PathBuf>,
     /// A texture-set folder: roles guessed from file names (*_albedo / _basecolor / _diffuse /

@@ -716,6 +716,17 @@ fn mirror_gltf(force_w_positive: bool) -> String {
     let mut m = Mesh::grid(2, 1, 1.0);
     m.mirror_uvs_right_half();
     tangent::generate(&mut m, TangentMethod::MikkTSpace);
+    mesh_gltf(&m, force_w_positive, None, true)
+}
+
+/// A self-contained .gltf of `m` (with its tangents), under a node with `matrix`, optionally with
+/// a material whose normal map is a constant tilt.
+fn mesh_gltf(
+    m: &relief_core::Mesh,
+    force_w_positive: bool,
+    matrix: Option<[f32; 16]>,
+    with_material: bool,
+) -> String {
     let tangents = m.tangents.clone().unwrap();
     let mut buf = Vec::new();
     let mut push = |v: &[f32]| {
@@ -745,22 +756,36 @@ fn mirror_gltf(force_w_positive: bool) -> String {
     let mut png = std::io::Cursor::new(Vec::new());
     img.write_to(&mut png, image::ImageFormat::Png).unwrap();
     let (o_n, o_uv, o_t, o_i) = (n * 12, n * 24, n * 32, n * 48);
+    let node = match matrix {
+        Some(mx) => format!(r#"{{"mesh": 0, "matrix": {mx:?}}}"#),
+        None => r#"{"mesh": 0}"#.to_string(),
+    };
+    let (mat_ref, mat) = if with_material {
+        (
+            r#", "material": 0"#.to_string(),
+            format!(
+                r#""materials": [{{"name": "mirror", "pbrMetallicRoughness": {{"baseColorFactor": [0.55, 0.55, 0.55, 1.0]}}, "normalTexture": {{"index": 0}}}}],
+ "textures": [{{"source": 0}}], "images": [{{"uri": "data:image/png;base64,{}"}}],"#,
+                b64(png.get_ref())
+            ),
+        )
+    } else {
+        (String::new(), String::new())
+    };
     format!(
-        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}], "nodes": [{{"mesh": 0}}],
- "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2, "TANGENT": 3}}, "indices": 4, "material": 0}}]}}],
- "materials": [{{"name": "mirror", "pbrMetallicRoughness": {{"baseColorFactor": [0.55, 0.55, 0.55, 1.0]}}, "normalTexture": {{"index": 0}}}}],
- "textures": [{{"source": 0}}], "images": [{{"uri": "data:image/png;base64,{png}"}}],
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}], "nodes": [{node}],
+ "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2, "TANGENT": 3}}, "indices": 4{mat_ref}}}]}}],
+ {mat}
  "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{data}"}}],
  "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": {o_n}}}, {{"buffer": 0, "byteOffset": {o_n}, "byteLength": {l3}}},
    {{"buffer": 0, "byteOffset": {o_uv}, "byteLength": {l2}}}, {{"buffer": 0, "byteOffset": {o_t}, "byteLength": {l4}}},
    {{"buffer": 0, "byteOffset": {o_i}, "byteLength": {li}}}],
  "accessors": [
-  {{"bufferView": 0, "componentType": 5126, "count": {n}, "type": "VEC3", "min": [-1, 0, -1], "max": [1, 0, 1]}},
+  {{"bufferView": 0, "componentType": 5126, "count": {n}, "type": "VEC3", "min": [{lo}], "max": [{hi}]}},
   {{"bufferView": 1, "componentType": 5126, "count": {n}, "type": "VEC3"}},
   {{"bufferView": 2, "componentType": 5126, "count": {n}, "type": "VEC2"}},
   {{"bufferView": 3, "componentType": 5126, "count": {n}, "type": "VEC4"}},
   {{"bufferView": 4, "componentType": 5125, "count": {ni}, "type": "SCALAR"}}]}}"#,
-        png = b64(png.get_ref()),
         len = buf.len(),
         data = b64(&buf),
         l3 = n * 12,
@@ -768,6 +793,14 @@ fn mirror_gltf(force_w_positive: bool) -> String {
         l4 = n * 16,
         li = m.indices.len() * 4,
         ni = m.indices.len(),
+        lo = {
+            let (l, _) = m.bounds();
+            format!("{}, {}, {}", l.x, l.y, l.z)
+        },
+        hi = {
+            let (_, h) = m.bounds();
+            format!("{}, {}, {}", h.x, h.y, h.z)
+        },
     )
 }
 
@@ -866,4 +899,73 @@ fn bad_gltf_files_exit_2_naming_the_file() {
         &["render", "--mesh", "nothere.glb"],
         &["nothere.glb", "not found"],
     );
+}
+
+#[test]
+fn gltf_rotated_and_scaled_nodes_light_like_the_same_geometry_built_in() {
+    use glam::{Mat4, Vec3};
+    use relief_core::{tangent, Mesh, TangentMethod};
+    let dir = Dir::new("gltfnodes");
+    let view = [
+        "--technique",
+        "normal",
+        "--eye",
+        "0,1.3,1.7",
+        "--target",
+        "0,0,0",
+        "--light",
+        "0.5,0.8,0.4",
+        "--size",
+        "96x64",
+        "--msaa",
+        "1",
+    ];
+    let render = |mesh: &str, out: &str| {
+        let mut args = vec!["render", "--mesh", mesh, "-o", out];
+        args.extend_from_slice(&view);
+        let o = relief(&dir.0, &args);
+        assert!(o.status.success(), "{args:?}: {}", error_line(&o));
+        image::open(dir.path(out)).unwrap().to_rgb8()
+    };
+    let reference = render("quad", "ref.png");
+    // The quad stood up in the XY plane (facing +Z) under a node turned -90° about X: the same
+    // surface as the built-in quad, so the same picture (bricks, generated tangents).
+    let mut standing = Mesh::quad();
+    standing.transform(Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2));
+    tangent::generate(&mut standing, TangentMethod::MikkTSpace);
+    let rot = Mat4::from_rotation_x(-std::f32::consts::FRAC_PI_2).to_cols_array();
+    std::fs::write(
+        dir.path("rot.gltf"),
+        mesh_gltf(&standing, false, Some(rot), false),
+    )
+    .unwrap();
+    let mean = |a: &image::RgbImage, b: &image::RgbImage| {
+        a.as_raw()
+            .iter()
+            .zip(b.as_raw())
+            .map(|(x, y)| x.abs_diff(*y) as f64)
+            .sum::<f64>()
+            / a.as_raw().len() as f64
+    };
+    let d = mean(&render("rot.gltf", "rot.png"), &reference);
+    assert!(d < 0.5, "rotated node: mean difference {d}");
+    // A node with a non-uniform scale between two turns, over a quad pre-transformed by
+    // its inverse: the world geometry is the built-in quad again, but its normals come out right
+    // only through the inverse-transpose (the matrix itself would tilt them).
+    let m = Mat4::from_rotation_z(0.52)
+        * Mat4::from_scale(Vec3::new(0.5, 3.0, 2.0))
+        * Mat4::from_rotation_x(0.3);
+    let mut pre = Mesh::quad();
+    pre.transform(m.inverse());
+    // The pre-image's normal, computed here independently: (M⁻¹)⁻ᵀ = Mᵀ.
+    let n0 = (glam::Mat3::from_mat4(m).transpose() * Vec3::Y).normalize();
+    pre.normals = vec![n0; pre.normals.len()];
+    tangent::generate(&mut pre, TangentMethod::MikkTSpace);
+    std::fs::write(
+        dir.path("scale.gltf"),
+        mesh_gltf(&pre, false, Some(m.to_cols_array()), false),
+    )
+    .unwrap();
+    let d = mean(&render("scale.gltf", "scale.png"), &reference);
+    assert!(d < 0.5, "scaled node: mean difference {d}");
 }
