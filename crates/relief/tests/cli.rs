@@ -214,15 +214,16 @@ fn textures_over_the_device_limit_are_refused() {
     );
 }
 
-/// A tilted-normal test pattern in the OpenGL (green = up) or DirectX (green = down) convention.
+/// A tilted-normal test pattern in the OpenGL (green = up) or DirectX (green = down) convention;
+/// the DirectX one is the OpenGL one with green inverted byte for byte, as converters make it.
 fn write_normal_map(path: &Path, directx: bool) {
     let img = image::RgbImage::from_fn(32, 32, |x, y| {
         let nx = ((x as f32 / 31.0) - 0.5) * 0.8;
         let ny = ((y as f32 / 31.0) - 0.5) * 0.8;
         let nz = (1.0 - nx * nx - ny * ny).sqrt();
-        let ny = if directx { -ny } else { ny };
         let e = |c: f32| ((c * 0.5 + 0.5) * 255.0).round() as u8;
-        image::Rgb([e(nx), e(ny), e(nz)])
+        let g = e(ny);
+        image::Rgb([e(nx), if directx { 255 - g } else { g }, e(nz)])
     });
     img.save(path).unwrap();
 }
@@ -305,10 +306,10 @@ fn material_folders_load_with_the_right_roles() {
             d.iter().map(|&x| x as f64).sum::<f64>() / d.len() as f64,
         )
     };
-    // Equal up to the 8-bit rounding of the two encodings.
+    // Equal up to float rounding in the decode.
     let (max, mean) = diff(&gl, &dx);
     assert!(
-        max <= 2 && mean < 0.05,
+        max <= 1 && mean < 0.01,
         "DirectX set + --normal-y down vs OpenGL set: max {max}, mean {mean}"
     );
     // Without --normal-y down it does not.
