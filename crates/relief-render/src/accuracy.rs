@@ -23,20 +23,7 @@ pub struct HitImage {
 /// Renders `scene` with the `hit` debug view into a float target (no MSAA: one ray per pixel
 /// centre, the rays the CPU reference traces).
 pub fn render_hits(gpu: &Gpu, scene: &Scene, width: u32, height: u32) -> Result<HitImage> {
-    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("relief hits"),
-        size: wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: HIT_FORMAT,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    });
+    let texture = crate::offscreen::readable_target(gpu, width, height, HIT_FORMAT);
     let view = texture.create_view(&Default::default());
     let mut renderer = Renderer::new(gpu, HIT_FORMAT, 1);
     let mut shading = scene.shading;

@@ -30,20 +30,7 @@ impl Offscreen {
         if width == 0 || height == 0 || width > max || height > max {
             return Err(RenderError::BadSize { width, height, max });
         }
-        let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("relief offscreen"),
-            size: wgpu::Extent3d {
-                width,
-                height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: OFFSCREEN_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        let texture = readable_target(gpu, width, height, OFFSCREEN_FORMAT);
         let view = texture.create_view(&Default::default());
         Ok(Offscreen {
             renderer: Renderer::new(gpu, OFFSCREEN_FORMAT, samples),
@@ -73,6 +60,46 @@ impl Offscreen {
         gpu.queue.submit([encoder.finish()]);
         read_texture(gpu, &self.texture)
     }
+}
+
+/// Maps a buffer slice for reading and waits for it (after the work writing it was submitted).
+fn map_blocking<'a>(gpu: &Gpu, slice: wgpu::BufferSlice<'a>) -> Result<wgpu::BufferView> {
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    gpu.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    rx.recv()
+        .map_err(|e| RenderError::Readback(e.to_string()))?
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    slice
+        .get_mapped_range()
+        .map_err(|e| RenderError::Readback(format!("{e:?}")))
+}
+
+/// A render target of `format` that can be read back.
+pub fn readable_target(
+    gpu: &Gpu,
+    width: u32,
+    height: u32,
+    format: wgpu::TextureFormat,
+) -> wgpu::Texture {
+    gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("relief target"),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    })
 }
 
 /// Copies level 0 of a texture to the CPU, removing the row padding.
@@ -122,19 +149,7 @@ pub fn read_texture_level(gpu: &Gpu, texture: &wgpu::Texture, level: u32) -> Res
     );
     gpu.queue.submit([encoder.finish()]);
     let slice = buffer.slice(..);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    gpu.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| RenderError::Readback(e.to_string()))?;
-    rx.recv()
-        .map_err(|e| RenderError::Readback(e.to_string()))?
-        .map_err(|e| RenderError::Readback(e.to_string()))?;
-    let mapped = slice
-        .get_mapped_range()
-        .map_err(|e| RenderError::Readback(format!("{e:?}")))?;
+    let mapped = map_blocking(gpu, slice)?;
     let row = (w * bpp) as usize;
     let mut out = Vec::with_capacity(row * h as usize);
     for r in mapped.chunks(padded as usize).take(h as usize) {
@@ -241,21 +256,8 @@ impl Offscreen {
             let wall = start.elapsed().as_secs_f64() * 1e3;
             let ms = match &queries {
                 Some((_, _, read)) => {
-                    let slice = read.slice(..);
-                    let (tx, rx) = std::sync::mpsc::channel();
-                    slice.map_async(wgpu::MapMode::Read, move |r| {
-                        let _ = tx.send(r);
-                    });
-                    gpu.device
-                        .poll(wgpu::PollType::wait_indefinitely())
-                        .map_err(|e| RenderError::Readback(e.to_string()))?;
-                    rx.recv()
-                        .map_err(|e| RenderError::Readback(e.to_string()))?
-                        .map_err(|e| RenderError::Readback(e.to_string()))?;
                     let ticks: [u64; 2] = {
-                        let m = slice
-                            .get_mapped_range()
-                            .map_err(|e| RenderError::Readback(format!("{e:?}")))?;
+                        let m = map_blocking(gpu, read.slice(..))?;
                         let v: &[u64] = bytemuck::cast_slice(&m);
                         [v[0], v[1]]
                     };
