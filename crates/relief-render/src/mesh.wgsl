@@ -349,11 +349,12 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
             // Climb one level only when the ray has left its parent cell: inside the same parent
             // the parent's bound is already known not to stop the ray. (Any level is correct;
             // this choice only saves reads.)
-            let pn = p0 + d * t + nudge;
-            let tile_n = floor(pn * inv_size) * size;
-            let cn = clamp(vec2<i32>(floor(pn - tile_n)), vec2<i32>(0), isize - 1);
-            let up = vec2<u32>(u32(level + 1));
-            if any(tile_n != tile) || any((cn >> up) != (ci >> up)) {
+            // The next cell at this level is one step along the exit axis; integer arithmetic
+            // says whether it shares the parent (or leaves the tile, which always climbs).
+            let step = select(vec2<i32>(-1), vec2<i32>(1), forward);
+            let nc = cc + select(vec2<i32>(0, step.y), vec2<i32>(step.x, 0), te.x <= te.y);
+            let cells = (isize + (vec2<i32>(1) << lv) - 1) >> lv;
+            if any(nc < vec2<i32>(0)) || any(nc >= cells) || any((nc >> vec2<u32>(1u)) != (cc >> vec2<u32>(1u))) {
                 level = min(level + 1, top);
             }
         }
