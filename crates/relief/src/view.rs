@@ -1228,19 +1228,15 @@ mod tests {
 
     #[test]
     fn roles_are_guessed_from_names() {
+        // Meshes by extension; images as relief_core::material::guess_map_role says (tested
+        // there in full).
         let g = |n: &str| guess_role(Path::new(n));
-        assert_eq!(g("rock_albedo.png"), Some(Role::Albedo));
-        assert_eq!(g("Rock_BaseColor.jpg"), Some(Role::Albedo));
-        assert_eq!(g("bricks-diffuse.tga"), Some(Role::Albedo));
-        assert_eq!(g("bricks_color.png"), Some(Role::Albedo));
-        assert_eq!(g("Wall_Normal_DX.png"), Some(Role::Normal));
-        assert_eq!(g("wall_nrm.png"), Some(Role::Normal));
-        assert_eq!(g("wall_nor_gl.png"), Some(Role::Normal));
-        assert_eq!(g("wall_height.png"), Some(Role::Height));
-        assert_eq!(g("wall_disp.png"), Some(Role::Height));
-        assert_eq!(g("wall_Displacement.png"), Some(Role::Height));
-        assert_eq!(g("wall_depth.png"), Some(Role::Height));
         assert_eq!(g("model.OBJ"), Some(Role::Mesh));
+        assert_eq!(g("scene.glb"), Some(Role::Mesh));
+        assert_eq!(g("scene.gltf"), Some(Role::Mesh));
+        assert_eq!(g("rock_albedo.png"), Some(Role::Albedo));
+        assert_eq!(g("Wall_Normal_DX.png"), Some(Role::Normal));
+        assert_eq!(g("wall_disp.png"), Some(Role::Height));
         assert_eq!(g("holiday.png"), None);
     }
 
