@@ -124,6 +124,7 @@ pub struct Renderer {
     format: wgpu::TextureFormat,
     samples: u32,
     attachments: Option<Attachments>,
+    material_groups: std::collections::HashMap<u64, wgpu::BindGroup>,
 }
 
 impl Renderer {
@@ -297,6 +298,7 @@ impl Renderer {
             format,
             samples,
             attachments: None,
+            material_groups: std::collections::HashMap::new(),
         }
     }
 
@@ -458,7 +460,21 @@ impl Renderer {
 }
 
 impl Renderer {
-    fn material_bind_group(&self, m: &crate::resources::GpuMaterial) -> wgpu::BindGroup {
+    /// The material's bind group, made once per material (cached by its id; a few live at a
+    /// time, so the cache is simply cleared when it grows).
+    fn material_bind_group(&mut self, m: &crate::resources::GpuMaterial) -> wgpu::BindGroup {
+        if let Some(bg) = self.material_groups.get(&m.id) {
+            return bg.clone();
+        }
+        if self.material_groups.len() >= 16 {
+            self.material_groups.clear();
+        }
+        let bg = self.make_material_bind_group(m);
+        self.material_groups.insert(m.id, bg.clone());
+        bg
+    }
+
+    fn make_material_bind_group(&self, m: &crate::resources::GpuMaterial) -> wgpu::BindGroup {
         let view = |binding, v| wgpu::BindGroupEntry {
             binding,
             resource: wgpu::BindingResource::TextureView(v),

@@ -93,6 +93,8 @@ pub struct GpuMaterial {
     pub mip_ms: f64,
     /// The textures behind the views (for reading mip levels back in tests).
     pub textures: MaterialTextures,
+    /// Unique per material load (renderers cache bind groups by it).
+    pub id: u64,
 }
 
 /// The textures of a [`GpuMaterial`].
@@ -422,6 +424,10 @@ impl GpuMaterial {
                 }),
             size: (aw, ah),
             mip_ms,
+            id: {
+                static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
+                NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+            },
             textures: MaterialTextures {
                 albedo: albedo_tex,
                 normal: normal_tex,
