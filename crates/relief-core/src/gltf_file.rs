@@ -100,6 +100,7 @@ pub fn load_gltf(path: &Path) -> Result<GltfScene> {
         tangents: Some(Vec::new()),
         ..Mesh::default()
     };
+    // (`uvs1` stays None unless some primitive's base colour uses a second set.)
     let mut all_tangents = true;
     let mut material_index: Option<Option<usize>> = None;
     // Depth-first over the node tree with world matrices.
@@ -130,6 +131,12 @@ pub fn load_gltf(path: &Path) -> Result<GltfScene> {
                         .map(|t| t.tex_coord())
                 })
                 .unwrap_or(0);
+            // The base colour's own set, when it names a different one.
+            let albedo_set = mat
+                .pbr_metallic_roughness()
+                .base_color_texture()
+                .map(|t| t.tex_coord())
+                .filter(|s| *s != uv_set);
             let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
             let positions: Vec<Vec3> = reader
                 .read_positions()
@@ -154,6 +161,28 @@ pub fn load_gltf(path: &Path) -> Result<GltfScene> {
                     ))
                 }
             };
+            let uvs1: Option<Vec<Vec2>> = match albedo_set {
+                None => None,
+                Some(set) => Some(
+                    reader
+                        .read_tex_coords(set)
+                        .ok_or_else(|| {
+                            bad(path, format!("mesh {}: baseColorTexture names TEXCOORD_{set}, which is absent", gmesh.index()))
+                        })?
+                        .into_f32()
+                        .map(Vec2::from_array)
+                        .collect(),
+                ),
+            };
+            if uvs1.as_ref().is_some_and(|u| u.len() != n) {
+                return Err(bad(
+                    path,
+                    format!(
+                        "mesh {}: TEXCOORD count differs from vertex count",
+                        gmesh.index()
+                    ),
+                ));
+            }
             let indices: Vec<u32> = match reader.read_indices() {
                 Some(i) => i.into_u32().collect(),
                 None => (0..n as u32).collect(),
@@ -202,6 +231,7 @@ pub fn load_gltf(path: &Path) -> Result<GltfScene> {
                         positions,
                         normals,
                         uvs,
+                        uvs1,
                         tangents,
                         indices,
                     }
@@ -209,7 +239,10 @@ pub fn load_gltf(path: &Path) -> Result<GltfScene> {
                 None => {
                     // Flat normals: one vertex per corner, the face normal on each; supplied
                     // tangents are ignored (glTF 2.0 §3.7.2.1).
-                    let mut m = Mesh::default();
+                    let mut m = Mesh {
+                        uvs1: uvs1.as_ref().map(|_| Vec::new()),
+                        ..Mesh::default()
+                    };
                     for tri in indices.chunks_exact(3) {
                         let [a, b, c] = [tri[0], tri[1], tri[2]].map(|i| i as usize);
                         let fn_ = (positions[b] - positions[a])
@@ -220,6 +253,9 @@ pub fn load_gltf(path: &Path) -> Result<GltfScene> {
                             m.indices.push(m.positions.len() as u32);
                             m.positions.push(positions[i]);
                             m.uvs.push(uvs[i]);
+                            if let (Some(dst), Some(src)) = (&mut m.uvs1, &uvs1) {
+                                dst.push(src[i]);
+                            }
                             m.normals.push(fn_);
                         }
                     }
@@ -236,6 +272,17 @@ pub fn load_gltf(path: &Path) -> Result<GltfScene> {
             mesh.positions.extend(&part.positions);
             mesh.normals.extend(&part.normals);
             mesh.uvs.extend(&part.uvs);
+            match (&mut mesh.uvs1, &part.uvs1) {
+                (Some(dst), Some(src)) => dst.extend(src),
+                (Some(dst), None) => dst.extend(&part.uvs),
+                (None, Some(src)) => {
+                    // Earlier primitives read the albedo through their only set.
+                    let mut all = mesh.uvs[..mesh.uvs.len() - part.uvs.len()].to_vec();
+                    all.extend(src);
+                    mesh.uvs1 = Some(all);
+                }
+                (None, None) => {}
+            }
             mesh.tangents.as_mut().unwrap().extend(
                 part.tangents
                     .clone()

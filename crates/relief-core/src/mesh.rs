@@ -14,6 +14,9 @@ pub struct Mesh {
     pub positions: Vec<Vec3>,
     pub normals: Vec<Vec3>,
     pub uvs: Vec<Vec2>,
+    /// A second texture-coordinate set for the albedo, when a glTF material reads its base
+    /// colour through a different set than its normal map (`None`: the albedo uses `uvs`).
+    pub uvs1: Option<Vec<Vec2>>,
     pub tangents: Option<Vec<Vec4>>,
     pub indices: Vec<u32>,
 }
@@ -52,6 +55,14 @@ impl Mesh {
                 self.normals.len(),
                 self.uvs.len()
             ));
+        }
+        if let Some(u) = &self.uvs1 {
+            if u.len() != n {
+                return bad(format!("{} second-set UVs for {} vertices", u.len(), n));
+            }
+            if let Some(i) = u.iter().position(|v| !v.is_finite()) {
+                return bad(format!("second-set UV {i} is not finite"));
+            }
         }
         if let Some(t) = &self.tangents {
             if t.len() != n {

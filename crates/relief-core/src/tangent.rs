@@ -227,6 +227,9 @@ fn mikktspace(mesh: &mut Mesh, flip_v: bool) {
                     mesh.positions.push(mesh.positions[vi]);
                     mesh.normals.push(mesh.normals[vi]);
                     mesh.uvs.push(mesh.uvs[vi]);
+                    if let Some(u1) = &mut mesh.uvs1 {
+                        u1.push(u1[vi]);
+                    }
                     tangents.push(t);
                     (mesh.positions.len() - 1) as u32
                 });
@@ -366,6 +369,7 @@ mod tests {
             positions: p.to_vec(),
             normals: vec![n; 3],
             uvs: uv.to_vec(),
+            uvs1: None,
             tangents: None,
             indices: vec![0, 1, 2],
         }

@@ -39,6 +39,8 @@ const FLAG_OFFSET_LIMIT: u32 = 1u;
 const FLAG_SILHOUETTE: u32 = 2u;
 const FLAG_SHADOWS: u32 = 4u;
 const FLAG_TOKSVIG: u32 = 8u;
+// The albedo has its own texture coordinates (a glTF base colour on another TEXCOORD set).
+const FLAG_ALBEDO_UV1: u32 = 16u;
 
 struct Light {
     // View-space position; w unused.
@@ -96,6 +98,8 @@ struct VertexIn {
     @location(2) uv: vec2<f32>,
     // xyz = tangent, w = handedness (±1), as glTF and MikkTSpace store it.
     @location(3) tangent: vec4<f32>,
+    // The albedo's texture coordinate (equal to `uv` unless the mesh has a second set).
+    @location(4) uv1: vec2<f32>,
 }
 
 struct VertexOut {
@@ -105,6 +109,7 @@ struct VertexOut {
     @location(2) normal: vec3<f32>,
     // xyz = view-space tangent, w = handedness including the transform's mirror sign.
     @location(3) tangent: vec4<f32>,
+    @location(4) uv1: vec2<f32>,
 }
 
 @vertex
@@ -114,6 +119,7 @@ fn vs_main(v: VertexIn) -> VertexOut {
     out.clip = globals.clip_from_model * vec4<f32>(v.position, 1.0);
     out.view_pos = p.xyz;
     out.uv = v.uv;
+    out.uv1 = v.uv1;
     // MikkTSpace's rule (mikktspace.h, "vertex shader"): normalise N and T per vertex, do not
     // renormalise per fragment, and rebuild B per fragment from the interpolated N and T. That is
     // what makes a baked normal map come out exactly as the baker saw it.
@@ -404,6 +410,8 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     // Gradients once, in uniform control flow, before any branch or loop.
     let dx = dpdx(in.uv);
     let dy = dpdy(in.uv);
+    let dx1 = dpdx(in.uv1);
+    let dy1 = dpdy(in.uv1);
     let dpx = dpdx(in.view_pos);
     let dpy = dpdy(in.view_pos);
 
@@ -517,7 +525,14 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         default: {}
     }
 
-    let albedo = textureSampleGrad(albedo_map, material_sampler, uv, dx, dy).rgb;
+    var albedo: vec3<f32>;
+    if (globals.flags & FLAG_ALBEDO_UV1) != 0u {
+        // Its own set, shifted by the parallax offset found in the height / normal map's set
+        // (the two sets are assumed to have the same scale where parallax is used).
+        albedo = textureSampleGrad(albedo_map, material_sampler, in.uv1 + (uv - in.uv), dx1, dy1).rgb;
+    } else {
+        albedo = textureSampleGrad(albedo_map, material_sampler, uv, dx, dy).rgb;
+    }
     var color = globals.ambient.rgb * albedo;
     var shininess = globals.params.y;
     var spec_strength = globals.params.z;

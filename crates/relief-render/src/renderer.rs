@@ -51,6 +51,7 @@ pub const FLAG_OFFSET_LIMIT: u32 = 1;
 pub const FLAG_SILHOUETTE: u32 = 2;
 pub const FLAG_SHADOWS: u32 = 4;
 pub const FLAG_TOKSVIG: u32 = 8;
+pub const FLAG_ALBEDO_UV1: u32 = 16;
 
 impl Globals {
     /// Computes the uniforms of one object of `scene` drawn at `aspect` (width / height).
@@ -92,6 +93,7 @@ impl Globals {
                 (s.silhouette, FLAG_SILHOUETTE),
                 (s.shadows, FLAG_SHADOWS),
                 (s.toksvig, FLAG_TOKSVIG),
+                (object.mesh.has_uv1, FLAG_ALBEDO_UV1),
             ]
             .iter()
             .filter(|(on, _)| *on)

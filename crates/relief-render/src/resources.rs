@@ -16,12 +16,15 @@ pub struct Vertex {
     pub normal: [f32; 3],
     pub uv: [f32; 2],
     pub tangent: [f32; 4],
+    /// The albedo's texture coordinate (= `uv` unless the mesh has a second set).
+    pub uv1: [f32; 2],
 }
-const _: () = assert!(std::mem::size_of::<Vertex>() == 48);
+const _: () = assert!(std::mem::size_of::<Vertex>() == 56);
 
 impl Vertex {
-    pub const ATTRIBUTES: [wgpu::VertexAttribute; 4] =
-        wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4];
+    pub const ATTRIBUTES: [wgpu::VertexAttribute; 5] = wgpu::vertex_attr_array![
+        0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4, 4 => Float32x2
+    ];
     pub fn layout() -> wgpu::VertexBufferLayout<'static> {
         wgpu::VertexBufferLayout {
             array_stride: std::mem::size_of::<Vertex>() as u64,
@@ -36,6 +39,8 @@ pub struct GpuMesh {
     pub vertices: wgpu::Buffer,
     pub indices: wgpu::Buffer,
     pub index_count: u32,
+    /// Whether the albedo has its own texture coordinates (`uv1`).
+    pub has_uv1: bool,
     /// Model-space bounds, for framing the camera.
     pub bounds: (Vec3, Vec3),
 }
@@ -54,6 +59,7 @@ impl GpuMesh {
                 normal: mesh.normals[i].to_array(),
                 uv: mesh.uvs[i].to_array(),
                 tangent: tangents[i].to_array(),
+                uv1: mesh.uvs1.as_ref().map_or(mesh.uvs[i], |u| u[i]).to_array(),
             })
             .collect();
         let device = &gpu.device;
@@ -69,6 +75,7 @@ impl GpuMesh {
                 usage: wgpu::BufferUsages::INDEX,
             }),
             index_count: mesh.indices.len() as u32,
+            has_uv1: mesh.uvs1.is_some(),
             bounds: mesh.bounds(),
         })
     }

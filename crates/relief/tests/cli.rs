@@ -970,3 +970,114 @@ fn gltf_rotated_and_scaled_nodes_light_like_the_same_geometry_built_in() {
     let d = mean(&render("scale.gltf", "scale.png"), &reference);
     assert!(d < 0.5, "scaled node: mean difference {d}");
 }
+
+#[test]
+fn gltf_base_colour_reads_its_own_texcoord_set() {
+    use relief_core::{tangent, Mesh, TangentMethod};
+    // The built-in quad with TEXCOORD_0 as usual and TEXCOORD_1 mirrored in u; the base colour
+    // (left half red, right half green) names set 1, the flat normal map set 0.
+    let mut m = Mesh::quad();
+    tangent::generate(&mut m, TangentMethod::MikkTSpace);
+    let n = m.positions.len();
+    let mut buf = Vec::new();
+    let mut push = |v: &[f32]| {
+        v.iter()
+            .for_each(|x| buf.extend_from_slice(&x.to_le_bytes()))
+    };
+    for p in &m.positions {
+        push(&p.to_array());
+    }
+    for x in &m.normals {
+        push(&x.to_array());
+    }
+    for uv in &m.uvs {
+        push(&uv.to_array());
+    }
+    for uv in &m.uvs {
+        push(&[1.0 - uv.x, uv.y]);
+    }
+    for i in &m.indices {
+        buf.extend_from_slice(&i.to_le_bytes());
+    }
+    let png = |img: image::RgbImage| {
+        let mut c = std::io::Cursor::new(Vec::new());
+        img.write_to(&mut c, image::ImageFormat::Png).unwrap();
+        b64(c.get_ref())
+    };
+    let colour = png(image::RgbImage::from_fn(2, 1, |x, _| {
+        if x == 0 {
+            image::Rgb([230, 20, 20])
+        } else {
+            image::Rgb([20, 230, 20])
+        }
+    }));
+    let flat = png(image::RgbImage::from_pixel(
+        1,
+        1,
+        image::Rgb([128, 128, 255]),
+    ));
+    let json = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scenes": [{{"nodes": [0]}}], "nodes": [{{"mesh": 0}}],
+ "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2, "TEXCOORD_1": 3}}, "indices": 4, "material": 0}}]}}],
+ "materials": [{{"pbrMetallicRoughness": {{"baseColorTexture": {{"index": 0, "texCoord": 1}}}}, "normalTexture": {{"index": 1, "texCoord": 0}}}}],
+ "samplers": [{{"magFilter": 9728, "minFilter": 9728}}],
+ "textures": [{{"source": 0}}, {{"source": 1}}],
+ "images": [{{"uri": "data:image/png;base64,{colour}"}}, {{"uri": "data:image/png;base64,{flat}"}}],
+ "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{data}"}}],
+ "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": {a}}}, {{"buffer": 0, "byteOffset": {a}, "byteLength": {a}}},
+   {{"buffer": 0, "byteOffset": {b}, "byteLength": {c}}}, {{"buffer": 0, "byteOffset": {d}, "byteLength": {c}}},
+   {{"buffer": 0, "byteOffset": {e}, "byteLength": {f}}}],
+ "accessors": [
+  {{"bufferView": 0, "componentType": 5126, "count": {n}, "type": "VEC3", "min": [-1, 0, -1], "max": [1, 0, 1]}},
+  {{"bufferView": 1, "componentType": 5126, "count": {n}, "type": "VEC3"}},
+  {{"bufferView": 2, "componentType": 5126, "count": {n}, "type": "VEC2"}},
+  {{"bufferView": 3, "componentType": 5126, "count": {n}, "type": "VEC2"}},
+  {{"bufferView": 4, "componentType": 5125, "count": {ni}, "type": "SCALAR"}}]}}"#,
+        len = buf.len(),
+        data = b64(&buf),
+        a = n * 12,
+        b = n * 24,
+        c = n * 8,
+        d = n * 32,
+        e = n * 40,
+        f = m.indices.len() * 4,
+        ni = m.indices.len(),
+    );
+    let dir = Dir::new("gltfuv1");
+    std::fs::write(dir.path("two.gltf"), json).unwrap();
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--mesh",
+            "two.gltf",
+            "--technique",
+            "normal",
+            "--eye",
+            "0,2.5,0.01",
+            "--target",
+            "0,0,0",
+            "--light",
+            "0,2,0@4",
+            "--size",
+            "64x64",
+            "--msaa",
+            "1",
+            "-o",
+            "o.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let img = image::open(dir.path("o.png")).unwrap().to_rgb8();
+    // Seen from above, the quad's left (u = 0 in set 0) shows set 1's u = 1: green.
+    let left = img.get_pixel(20, 32).0;
+    let right = img.get_pixel(44, 32).0;
+    assert!(
+        left[1] as i32 > left[0] as i32 + 40,
+        "left should be green: {left:?}"
+    );
+    assert!(
+        right[0] as i32 > right[1] as i32 + 40,
+        "right should be red: {right:?}"
+    );
+}
