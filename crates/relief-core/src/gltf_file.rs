@@ -22,12 +22,23 @@ use std::path::Path;
 /// A loaded glTF scene: one merged mesh and, when the file has one, its material.
 #[derive(Debug)]
 pub struct GltfScene {
+    /// Every primitive merged.
     pub mesh: Mesh,
+    /// The merged mesh's material: the first textured one.
     pub material: Option<Material>,
+    /// The primitives grouped by material, to draw each with its own.
+    pub groups: Vec<GltfGroup>,
     /// Whether every primitive supplied TANGENT (then `mesh.tangents` holds them).
     pub tangents_supplied: bool,
     /// Lines for `-v`: what was found.
     pub report: Vec<String>,
+}
+
+/// The primitives of one material.
+#[derive(Debug)]
+pub struct GltfGroup {
+    pub mesh: Mesh,
+    pub material: Option<Material>,
 }
 
 fn bad(path: &Path, reason: impl Into<String>) -> CoreError {
@@ -96,13 +107,8 @@ pub fn load_gltf(path: &Path) -> Result<GltfScene> {
         .or_else(|| doc.scenes().next())
         .ok_or_else(|| bad(path, "has no scene"))?;
     let mut report = Vec::new();
-    let mut mesh = Mesh {
-        tangents: Some(Vec::new()),
-        ..Mesh::default()
-    };
-    // (`uvs1` stays None unless some primitive's base colour uses a second set.)
-    let mut all_tangents = true;
-    let mut material_index: Option<Option<usize>> = None;
+    // Every triangle primitive, placed in world space, with its material index.
+    let mut parts: Vec<(Option<usize>, Mesh)> = Vec::new();
     // Depth-first over the node tree with world matrices.
     let mut stack: Vec<(gltf::Node, Mat4)> = scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();
     while let Some((node, parent)) = stack.pop() {
@@ -267,56 +273,94 @@ pub fn load_gltf(path: &Path) -> Result<GltfScene> {
                 }
             };
             part.transform(world);
-            all_tangents &= part.tangents.is_some();
-            let base = mesh.positions.len() as u32;
-            mesh.positions.extend(&part.positions);
-            mesh.normals.extend(&part.normals);
-            mesh.uvs.extend(&part.uvs);
-            match (&mut mesh.uvs1, &part.uvs1) {
-                (Some(dst), Some(src)) => dst.extend(src),
-                (Some(dst), None) => dst.extend(&part.uvs),
-                (None, Some(src)) => {
-                    // Earlier primitives read the albedo through their only set.
-                    let mut all = mesh.uvs[..mesh.uvs.len() - part.uvs.len()].to_vec();
-                    all.extend(src);
-                    mesh.uvs1 = Some(all);
-                }
-                (None, None) => {}
-            }
-            mesh.tangents.as_mut().unwrap().extend(
-                part.tangents
-                    .clone()
-                    .unwrap_or_else(|| vec![Vec4::ZERO; part.positions.len()]),
-            );
-            mesh.indices.extend(part.indices.iter().map(|i| i + base));
-            if material_index.is_none() || (material_index == Some(None) && mat.index().is_some()) {
-                material_index = Some(mat.index());
-            }
+            parts.push((mat.index(), part));
         }
     }
-    if mesh.indices.is_empty() {
+    if parts.is_empty() {
         return Err(bad(path, "contains no triangles"));
     }
-    if !all_tangents {
-        mesh.tangents = None;
-    } else {
+    let all_tangents = parts.iter().all(|(_, p)| p.tangents.is_some());
+    if all_tangents {
         report.push("tangents: supplied by the file (TANGENT)".into());
     }
-    mesh.validate(&path.display().to_string())?;
-
-    let material = match material_index
-        .flatten()
-        .and_then(|i| doc.materials().nth(i))
-    {
-        None => None,
-        Some(mat) => Some(material(path, &mat, &images, &mut report)?),
+    // One group per material, in the order first met; and everything merged (for callers that
+    // draw one mesh with one material, such as the viewer).
+    let mut order: Vec<Option<usize>> = Vec::new();
+    for (m, _) in &parts {
+        if !order.contains(m) {
+            order.push(*m);
+        }
+    }
+    let merge = |pick: &dyn Fn(Option<usize>) -> bool| -> Result<Mesh> {
+        let mut mesh = Mesh::default();
+        let mut tangents = Some(Vec::new());
+        for (m, part) in parts.iter().filter(|(m, _)| pick(*m)) {
+            let _ = m;
+            append(&mut mesh, &mut tangents, part);
+        }
+        mesh.tangents = tangents;
+        mesh.validate(&path.display().to_string())?;
+        Ok(mesh)
     };
+    let mesh = merge(&|_| true)?;
+    let mut groups = Vec::new();
+    for m in &order {
+        let group_mesh = merge(&|x| x == *m)?;
+        let group_material = match m.and_then(|i| doc.materials().nth(i)) {
+            None => None,
+            Some(mat) => Some(material(path, &mat, &images, &mut report)?),
+        };
+        groups.push(GltfGroup {
+            mesh: group_mesh,
+            material: group_material,
+        });
+    }
+    // The merged mesh's material: the first textured one (else the first).
+    let material = groups
+        .iter()
+        .filter_map(|g| g.material.as_ref())
+        .find(|m| m.albedo.width() > 1 || m.normal.width > 1)
+        .or_else(|| groups.iter().find_map(|g| g.material.as_ref()))
+        .cloned();
+    if groups.len() > 1 {
+        report.push(format!(
+            "{} materials: drawn as {} objects",
+            groups.len(),
+            groups.len()
+        ));
+    }
     Ok(GltfScene {
         mesh,
         material,
+        groups,
         tangents_supplied: all_tangents,
         report,
     })
+}
+
+/// Appends `part` to `dst`; `tangents` becomes `None` once a part has none.
+fn append(dst: &mut Mesh, tangents: &mut Option<Vec<Vec4>>, part: &Mesh) {
+    let base = dst.positions.len() as u32;
+    let before = dst.uvs.len();
+    dst.positions.extend(&part.positions);
+    dst.normals.extend(&part.normals);
+    dst.uvs.extend(&part.uvs);
+    match (&mut dst.uvs1, &part.uvs1) {
+        (Some(d), Some(src)) => d.extend(src),
+        (Some(d), None) => d.extend(&part.uvs),
+        (None, Some(src)) => {
+            // Earlier parts read the albedo through their only set.
+            let mut all = dst.uvs[..before].to_vec();
+            all.extend(src);
+            dst.uvs1 = Some(all);
+        }
+        (None, None) => {}
+    }
+    match (tangents.as_mut(), &part.tangents) {
+        (Some(t), Some(pt)) => t.extend(pt),
+        _ => *tangents = None,
+    }
+    dst.indices.extend(part.indices.iter().map(|i| i + base));
 }
 
 fn material(

@@ -261,6 +261,8 @@ pub struct CpuScene {
     pub shading: Shading,
     /// Which file of a --material folder took which role.
     pub material_report: Vec<String>,
+    /// More objects (a multi-material glTF's other materials), drawn with the main one.
+    pub extra: Vec<(Mesh, Material)>,
 }
 
 impl SceneArgs {
@@ -308,7 +310,40 @@ impl SceneArgs {
     }
 
     /// The mesh with tangents, its name, and a glTF file's own material and report lines.
+    /// Prepares tangents: supplied ones are used as given (glTF 2.0 §3.7.2.1) unless
+    /// --tangents was given; otherwise they are generated.
+    fn prepare_tangents(&self, mesh: &mut Mesh, supplied: bool, report: &mut Vec<String>) {
+        if supplied && self.tangents.is_none() {
+            return;
+        }
+        if supplied {
+            report.push(format!(
+                "tangents: regenerated with {}",
+                self.tangent_method().name()
+            ));
+        }
+        tangent::generate(mesh, self.tangent_method());
+    }
+
     pub fn load_mesh_full(&self) -> Result<(Mesh, String, Option<Material>, Vec<String>)> {
+        let (mesh, name, material, report, _) = self.load_mesh_with(false)?;
+        Ok((mesh, name, material, report))
+    }
+
+    /// `split`: for a multi-material glTF, the first material's primitives as the mesh and the
+    /// other materials' as extra objects (each with its material); otherwise everything merged.
+    #[allow(clippy::type_complexity)]
+    fn load_mesh_with(
+        &self,
+        split: bool,
+    ) -> Result<(
+        Mesh,
+        String,
+        Option<Material>,
+        Vec<String>,
+        Vec<(Mesh, Material)>,
+    )> {
+        let mut extra = Vec::new();
         let mut report = Vec::new();
         let mut material = None;
         let mut supplied = false;
@@ -319,26 +354,34 @@ impl SceneArgs {
             MeshSpec::Torus => (Mesh::torus(1.0, 0.4, 96, 48), "torus".into()),
             MeshSpec::Obj(p) => (relief_core::obj::load_obj(p)?, p.display().to_string()),
             MeshSpec::Gltf(p) => {
-                let g = relief_core::gltf_file::load_gltf(p)?;
-                supplied = g.tangents_supplied;
-                material = g.material;
+                let mut g = relief_core::gltf_file::load_gltf(p)?;
                 report = g.report;
-                (g.mesh, p.display().to_string())
+                if split && g.groups.len() > 1 {
+                    let mut groups = std::mem::take(&mut g.groups).into_iter();
+                    let first = groups.next().unwrap();
+                    for group in groups {
+                        let mut m = group.mesh;
+                        let has = m.tangents.is_some();
+                        self.prepare_tangents(&mut m, has, &mut Vec::new());
+                        let mat = group.material.unwrap_or_else(|| {
+                            // glTF's default material: white, no maps.
+                            Material::constant([255, 255, 255, 255], glam::Vec3::Z)
+                        });
+                        extra.push((m, mat));
+                    }
+                    supplied = first.mesh.tangents.is_some();
+                    material = first.material;
+                    (first.mesh, p.display().to_string())
+                } else {
+                    supplied = g.tangents_supplied;
+                    material = g.material;
+                    (g.mesh, p.display().to_string())
+                }
             }
         };
         mesh.validate(&name)?;
-        if supplied && self.tangents.is_none() {
-            // Supplied TANGENTs are used as given (glTF 2.0 §3.7.2.1).
-        } else {
-            if supplied {
-                report.push(format!(
-                    "tangents: regenerated with {}",
-                    self.tangent_method().name()
-                ));
-            }
-            tangent::generate(&mut mesh, self.tangent_method());
-        }
-        Ok((mesh, name, material, report))
+        self.prepare_tangents(&mut mesh, supplied, &mut report);
+        Ok((mesh, name, material, report, extra))
     }
 
     pub fn load_mesh(&self) -> Result<(Mesh, String)> {
@@ -405,18 +448,23 @@ impl SceneArgs {
         if !(1.0..=170.0).contains(&self.fov) {
             bail!("--fov {} is outside 1..=170 degrees", self.fov);
         }
-        let (mesh, mesh_name, gltf_material, mesh_report) = self.load_mesh_full()?;
         let no_maps = self.albedo.is_none()
             && self.normal.is_none()
             && self.height.is_none()
             && self.material.is_none();
+        // A multi-material glTF without maps given is drawn as one object per material.
+        let split = no_maps && matches!(self.mesh, MeshSpec::Gltf(_));
+        let (mesh, mesh_name, gltf_material, mesh_report, extra) = self.load_mesh_with(split)?;
         let (material, mut material_report) = match gltf_material {
             // A glTF's own material, unless maps were given.
             Some(m) if no_maps => (m, Vec::new()),
             _ => self.load_material()?,
         };
         material_report.extend(mesh_report);
-        let (lo, hi) = mesh.bounds();
+        let (lo, hi) = extra.iter().fold(mesh.bounds(), |(lo, hi), (m, _)| {
+            let (a, b) = m.bounds();
+            (lo.min(a), hi.max(b))
+        });
         let radius = ((hi - lo).length() * 0.5).max(1e-3);
         // Non-quad meshes: keep the default viewing direction, scaled to the mesh's size.
         let (eye, target) = match (self.eye, self.target, &self.mesh) {
@@ -459,6 +507,7 @@ impl SceneArgs {
             lights,
             shading: self.shading(),
             material_report,
+            extra,
         })
     }
 }

@@ -103,11 +103,23 @@ fn render(a: &RenderArgs) -> Result<()> {
         );
     }
     let mut target = Offscreen::new(&gpu, a.size.0, a.size.1, a.msaa)?;
-    let objects = [Object {
+    let mut extra = Vec::new();
+    for (i, (m, mat)) in cpu.extra.iter().enumerate() {
+        extra.push((
+            GpuMesh::new(&gpu, m, &format!("{} (material {})", cpu.mesh_name, i + 2))?,
+            GpuMaterial::new(&gpu, mat)?,
+        ));
+    }
+    let mut objects = vec![Object {
         mesh: &mesh,
         material: &material,
         model: cpu.model,
     }];
+    objects.extend(extra.iter().map(|(m, mat)| Object {
+        mesh: m,
+        material: mat,
+        model: cpu.model,
+    }));
     let scene = Scene {
         objects: &objects,
         camera: cpu.camera,

@@ -1081,3 +1081,89 @@ fn gltf_base_colour_reads_its_own_texcoord_set() {
         "right should be red: {right:?}"
     );
 }
+
+#[test]
+fn gltf_with_two_materials_draws_each_with_its_own() {
+    use relief_core::Mesh;
+    let m = Mesh::quad();
+    let n = m.positions.len();
+    let mut buf = Vec::new();
+    let mut push = |v: &[f32]| {
+        v.iter()
+            .for_each(|x| buf.extend_from_slice(&x.to_le_bytes()))
+    };
+    for p in &m.positions {
+        push(&p.to_array());
+    }
+    for x in &m.normals {
+        push(&x.to_array());
+    }
+    for uv in &m.uvs {
+        push(&uv.to_array());
+    }
+    for i in &m.indices {
+        buf.extend_from_slice(&i.to_le_bytes());
+    }
+    // Two nodes side by side share the quad's accessors; one mesh per material.
+    let json = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scenes": [{{"nodes": [0, 1]}}],
+ "nodes": [{{"mesh": 0, "translation": [-1.05, 0, 0]}}, {{"mesh": 1, "translation": [1.05, 0, 0]}}],
+ "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}}, "indices": 3, "material": 0}}]}},
+            {{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}}, "indices": 3, "material": 1}}]}}],
+ "materials": [{{"pbrMetallicRoughness": {{"baseColorFactor": [0.9, 0.05, 0.05, 1]}}}},
+               {{"pbrMetallicRoughness": {{"baseColorFactor": [0.05, 0.9, 0.05, 1]}}}}],
+ "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{data}"}}],
+ "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": {a}}}, {{"buffer": 0, "byteOffset": {a}, "byteLength": {a}}},
+   {{"buffer": 0, "byteOffset": {b}, "byteLength": {c}}}, {{"buffer": 0, "byteOffset": {d}, "byteLength": {e}}}],
+ "accessors": [
+  {{"bufferView": 0, "componentType": 5126, "count": {n}, "type": "VEC3", "min": [-1, 0, -1], "max": [1, 0, 1]}},
+  {{"bufferView": 1, "componentType": 5126, "count": {n}, "type": "VEC3"}},
+  {{"bufferView": 2, "componentType": 5126, "count": {n}, "type": "VEC2"}},
+  {{"bufferView": 3, "componentType": 5125, "count": {ni}, "type": "SCALAR"}}]}}"#,
+        len = buf.len(),
+        data = b64(&buf),
+        a = n * 12,
+        b = n * 24,
+        c = n * 8,
+        d = n * 32,
+        e = m.indices.len() * 4,
+        ni = m.indices.len(),
+    );
+    let dir = Dir::new("gltf2mat");
+    std::fs::write(dir.path("two.gltf"), json).unwrap();
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--mesh",
+            "two.gltf",
+            "--technique",
+            "normal",
+            "--eye",
+            "0,4,0.01",
+            "--target",
+            "0,0,0",
+            "--light",
+            "0,3,1@12",
+            "--size",
+            "96x64",
+            "--msaa",
+            "1",
+            "-v",
+            "-o",
+            "o.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("2 materials"));
+    let img = image::open(dir.path("o.png")).unwrap().to_rgb8();
+    let (l, r) = (img.get_pixel(28, 32).0, img.get_pixel(68, 32).0);
+    assert!(
+        l[0] as i32 > l[1] as i32 + 40,
+        "left quad should be red: {l:?}"
+    );
+    assert!(
+        r[1] as i32 > r[0] as i32 + 40,
+        "right quad should be green: {r:?}"
+    );
+}
