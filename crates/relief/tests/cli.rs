@@ -568,6 +568,9 @@ fn bench_writes_table_json_and_heatmaps() {
 
 /// Runs `relief view ...` under a private Xvfb server (xvfb-run), as CI does.
 fn view_under_xvfb(dir: &Path, args: &[&str]) -> Output {
+    // One at a time: concurrent `xvfb-run -a` can race for the same display number.
+    static XVFB: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _one = XVFB.lock().unwrap_or_else(|e| e.into_inner());
     let which = Command::new("sh")
         .args(["-c", "command -v xvfb-run"])
         .output()
