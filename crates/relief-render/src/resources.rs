@@ -82,8 +82,8 @@ impl GpuMesh {
 }
 
 /// A material's three maps as mipmapped textures: albedo sRGB (the sampler linearises it), normal
-/// and height linear. Mip chains are built on the CPU with the right filter for each kind of data
-/// (see [`relief_core::mip`]).
+/// and height linear. Mip chains are drawn on the GPU when it loads ([`crate::mips`]) with the
+/// right filter for each kind of data; [`relief_core::mip`] is their CPU reference.
 pub struct GpuMaterial {
     pub albedo: wgpu::TextureView,
     pub normal: wgpu::TextureView,
