@@ -52,6 +52,9 @@ pub struct BenchArgs {
     /// Render size (default 1920x1080, or 320x180 with --quick)
     #[arg(long, value_name = "WxH")]
     size: Option<crate::args::Size>,
+    /// Layer counts of the marching techniques (steep, pom, relief), facing and grazing
+    #[arg(long, default_value = "8,32", value_name = "MIN,MAX")]
+    layers: crate::args::Layers,
     /// Skip the CPU reference (timing and samples only; error columns are empty)
     #[arg(long)]
     no_reference: bool,
@@ -135,6 +138,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                 lights: &lights,
                 shading: Shading {
                     height_scale: HEIGHT_SCALE,
+                    layers: (a.layers.0, a.layers.1),
                     ..Shading::default()
                 },
                 clear: [0.0, 0.0, 0.0, 1.0],
@@ -189,12 +193,13 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         }
     }
     let method = method.map_or("none", |m| m.name());
-    let md = markdown(&rows, &adapter, method, width, height, map, frames);
+    let layers = format!("{}..{}", a.layers.0, a.layers.1);
+    let md = markdown(&rows, &adapter, method, width, height, map, frames, &layers);
     println!("{md}");
     let md_path = a.out.join("bench.md");
     relief_core::image_io::write_atomic(&md_path, |tmp| std::fs::write(tmp, &md))?;
     let json_path = a.json.clone().unwrap_or_else(|| a.out.join("bench.json"));
-    let json = json(&rows, &adapter, method, width, height, map, frames);
+    let json = json(&rows, &adapter, method, width, height, map, frames, &layers);
     relief_core::image_io::write_atomic(&json_path, |tmp| std::fs::write(tmp, &json))?;
     eprintln!(
         "wrote {}, {} and {} heatmaps in {}",
@@ -227,6 +232,7 @@ fn markdown_row(r: &Row) -> String {
     )
 }
 
+#[allow(clippy::too_many_arguments)]
 fn markdown(
     rows: &[Row],
     adapter: &str,
@@ -235,12 +241,13 @@ fn markdown(
     h: u32,
     map: u32,
     frames: u32,
+    layers: &str,
 ) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "relief bench: {w}×{h}, {map}² maps, height scale {HEIGHT_SCALE}, median of {frames} frames \
-         ({method}); {adapter}\n"
+        "relief bench: {w}×{h}, {map}² maps, height scale {HEIGHT_SCALE}, marching layers \
+         {layers}, median of {frames} frames ({method}); {adapter}\n"
     );
     s.push_str(
         "| scene | view | technique | ms/frame | samples mean | samples max | error mean (texels) | error p99 | > 1 texel |\n",
@@ -277,6 +284,7 @@ fn json_num(x: f64) -> String {
     }
 }
 
+#[allow(clippy::too_many_arguments)]
 fn json(
     rows: &[Row],
     adapter: &str,
@@ -285,10 +293,12 @@ fn json(
     h: u32,
     map: u32,
     frames: u32,
+    layers: &str,
 ) -> String {
     let mut s = String::from("{\n");
     let _ = writeln!(s, "  \"adapter\": {},", json_str(adapter));
     let _ = writeln!(s, "  \"timing\": {},", json_str(method));
+    let _ = writeln!(s, "  \"layers\": {},", json_str(layers));
     let _ = writeln!(
         s,
         "  \"width\": {w},\n  \"height\": {h},\n  \"map_size\": {map},\n  \"height_scale\": {HEIGHT_SCALE},\n  \"frames\": {frames},"
