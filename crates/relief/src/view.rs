@@ -755,6 +755,7 @@ impl App {
     /// One frame: input and panel (egui), scene (A, and B right of the divider), panel on top,
     /// copy to the window. Returns whether to exit.
     fn frame(&mut self) -> Result<bool> {
+        let strict = self.args.scene.strict;
         let r = self.running.as_mut().unwrap();
         let m = &mut self.model;
         let now = Instant::now();
@@ -775,7 +776,11 @@ impl App {
             m.mesh_dirty = false;
         }
         if m.material_dirty || r.material.is_none() {
-            let notes = m.material.fit_within(r.gpu.max_texture_size());
+            let notes = if strict {
+                Vec::new()
+            } else {
+                m.material.fit_within(r.gpu.max_texture_size())
+            };
             if !notes.is_empty() {
                 m.message = Some(format!("warning: {}", notes.join("; ")));
             }
