@@ -294,8 +294,7 @@ pub fn load_gltf(path: &Path) -> Result<GltfScene> {
     let merge = |pick: &dyn Fn(Option<usize>) -> bool| -> Result<Mesh> {
         let mut mesh = Mesh::default();
         let mut tangents = Some(Vec::new());
-        for (m, part) in parts.iter().filter(|(m, _)| pick(*m)) {
-            let _ = m;
+        for (_, part) in parts.iter().filter(|(m, _)| pick(*m)) {
             append(&mut mesh, &mut tangents, part);
         }
         mesh.tangents = tangents;

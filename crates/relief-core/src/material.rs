@@ -179,7 +179,7 @@ pub fn guess_map_role(path: &Path) -> Option<MapRole> {
 /// The maps of a texture-set folder, roles guessed from file names. Files are visited in name
 /// order and the first file of each role wins; the report says which file took which role and
 /// which were skipped.
-pub fn maps_in_dir(dir: &Path) -> Result<(MaterialPaths, Vec<String>)> {
+pub fn maps_in_dir(dir: &Path) -> Result<(MaterialSources, Vec<String>)> {
     if !dir.exists() {
         return Err(CoreError::NotFound {
             path: dir.to_owned(),
@@ -205,7 +205,7 @@ pub fn maps_in_dir(dir: &Path) -> Result<(MaterialPaths, Vec<String>)> {
         })
         .collect();
     names.sort();
-    let mut out = MaterialPaths::default();
+    let mut out = MaterialSources::default();
     let mut report = Vec::new();
     for p in names {
         let Some(role) = guess_map_role(&p) else {
@@ -237,9 +237,6 @@ pub fn maps_in_dir(dir: &Path) -> Result<(MaterialPaths, Vec<String>)> {
     }
     Ok((out, report))
 }
-
-/// Owned paths of a material's maps.
-pub type MaterialPaths = MaterialSources;
 
 impl Material {
     /// Downscales every map larger than `max` texels on a side (by whole mip levels, with the

@@ -1219,16 +1219,9 @@ pub fn run(args: ViewArgs) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use clap::Parser;
-
-    #[derive(Parser)]
-    struct Wrap {
-        #[command(flatten)]
-        scene: SceneArgs,
-    }
 
     fn model() -> Model {
-        Model::new(&Wrap::parse_from(["x"]).scene).unwrap()
+        Model::new(&crate::args::default_scene_args()).unwrap()
     }
 
     #[test]
