@@ -723,6 +723,88 @@ fn mirror_gltf(force_w_positive: bool) -> String {
     mesh_gltf(&m, force_w_positive, None, true)
 }
 
+/// The binary half of a self-contained glTF: each attribute `(name, accessor type, values)` and
+/// the u32 indices in one base64 buffer, with a view and an accessor each (POSITION with its
+/// bounds). Returns the primitive's `"attributes": {..}, "indices": N` and the `"buffers"`,
+/// `"bufferViews"` and `"accessors"` members.
+fn gltf_geometry(attrs: &[(&str, &str, Vec<f32>)], indices: &[u32]) -> (String, String) {
+    let mut buf = Vec::new();
+    let (mut names, mut views, mut accessors) = (Vec::new(), Vec::new(), Vec::new());
+    for (i, (name, ty, values)) in attrs.iter().enumerate() {
+        let comps = match *ty {
+            "VEC2" => 2,
+            "VEC3" => 3,
+            _ => 4,
+        };
+        let count = values.len() / comps;
+        views.push(format!(
+            r#"{{"buffer": 0, "byteOffset": {}, "byteLength": {}}}"#,
+            buf.len(),
+            values.len() * 4
+        ));
+        values
+            .iter()
+            .for_each(|x| buf.extend_from_slice(&x.to_le_bytes()));
+        let bounds = if *name == "POSITION" {
+            let axis = |k: usize, f: fn(f32, f32) -> f32| {
+                values.iter().skip(k).step_by(3).copied().reduce(f).unwrap()
+            };
+            format!(
+                r#", "min": [{}, {}, {}], "max": [{}, {}, {}]"#,
+                axis(0, f32::min),
+                axis(1, f32::min),
+                axis(2, f32::min),
+                axis(0, f32::max),
+                axis(1, f32::max),
+                axis(2, f32::max)
+            )
+        } else {
+            String::new()
+        };
+        accessors.push(format!(
+            r#"{{"bufferView": {i}, "componentType": 5126, "count": {count}, "type": "{ty}"{bounds}}}"#
+        ));
+        names.push(format!(r#""{name}": {i}"#));
+    }
+    let n = attrs.len();
+    views.push(format!(
+        r#"{{"buffer": 0, "byteOffset": {}, "byteLength": {}}}"#,
+        buf.len(),
+        indices.len() * 4
+    ));
+    indices
+        .iter()
+        .for_each(|i| buf.extend_from_slice(&i.to_le_bytes()));
+    accessors.push(format!(
+        r#"{{"bufferView": {n}, "componentType": 5125, "count": {}, "type": "SCALAR"}}"#,
+        indices.len()
+    ));
+    (
+        format!(r#""attributes": {{{}}}, "indices": {n}"#, names.join(", ")),
+        format!(
+            r#""buffers": [{{"byteLength": {}, "uri": "data:application/octet-stream;base64,{}"}}],
+ "bufferViews": [{}],
+ "accessors": [{}]"#,
+            buf.len(),
+            b64(&buf),
+            views.join(", "),
+            accessors.join(", ")
+        ),
+    )
+}
+
+/// Flattens vectors into the f32 list of a glTF accessor.
+fn flat<const N: usize>(v: impl IntoIterator<Item = [f32; N]>) -> Vec<f32> {
+    v.into_iter().flatten().collect()
+}
+
+/// A PNG as a base64 data URI payload.
+fn png_b64(img: image::RgbImage) -> String {
+    let mut c = std::io::Cursor::new(Vec::new());
+    img.write_to(&mut c, image::ImageFormat::Png).unwrap();
+    b64(c.get_ref())
+}
+
 /// A self-contained .gltf of `m` (with its tangents), under a node with `matrix`, optionally with
 /// a material whose normal map is a constant tilt.
 fn mesh_gltf(
@@ -732,34 +814,42 @@ fn mesh_gltf(
     with_material: bool,
 ) -> String {
     let tangents = m.tangents.clone().unwrap();
-    let mut buf = Vec::new();
-    let mut push = |v: &[f32]| {
-        v.iter()
-            .for_each(|x| buf.extend_from_slice(&x.to_le_bytes()))
-    };
-    for p in &m.positions {
-        push(&p.to_array());
-    }
-    for n in &m.normals {
-        push(&n.to_array());
-    }
-    for uv in &m.uvs {
-        push(&uv.to_array());
-    }
-    for t in &tangents {
-        let w = if force_w_positive { 1.0 } else { t.w };
-        push(&[t.x, t.y, t.z, w]);
-    }
-    let n = m.positions.len();
-    for i in &m.indices {
-        buf.extend_from_slice(&i.to_le_bytes());
-    }
+    let (prim, geometry) = gltf_geometry(
+        &[
+            (
+                "POSITION",
+                "VEC3",
+                flat(m.positions.iter().map(|p| p.to_array())),
+            ),
+            (
+                "NORMAL",
+                "VEC3",
+                flat(m.normals.iter().map(|n| n.to_array())),
+            ),
+            (
+                "TEXCOORD_0",
+                "VEC2",
+                flat(m.uvs.iter().map(|u| u.to_array())),
+            ),
+            (
+                "TANGENT",
+                "VEC4",
+                flat(
+                    tangents
+                        .iter()
+                        .map(|t| [t.x, t.y, t.z, if force_w_positive { 1.0 } else { t.w }]),
+                ),
+            ),
+        ],
+        &m.indices,
+    );
     let tilt = glam::Vec3::new(0.45, 0.35, 0.82).normalize();
     let e = |c: f32| ((c * 0.5 + 0.5) * 255.0).round() as u8;
-    let img = image::RgbImage::from_pixel(4, 4, image::Rgb([e(tilt.x), e(tilt.y), e(tilt.z)]));
-    let mut png = std::io::Cursor::new(Vec::new());
-    img.write_to(&mut png, image::ImageFormat::Png).unwrap();
-    let (o_n, o_uv, o_t, o_i) = (n * 12, n * 24, n * 32, n * 48);
+    let png = png_b64(image::RgbImage::from_pixel(
+        4,
+        4,
+        image::Rgb([e(tilt.x), e(tilt.y), e(tilt.z)]),
+    ));
     let node = match matrix {
         Some(mx) => format!(r#"{{"mesh": 0, "matrix": {mx:?}}}"#),
         None => r#"{"mesh": 0}"#.to_string(),
@@ -769,8 +859,7 @@ fn mesh_gltf(
             r#", "material": 0"#.to_string(),
             format!(
                 r#""materials": [{{"name": "mirror", "pbrMetallicRoughness": {{"baseColorFactor": [0.55, 0.55, 0.55, 1.0]}}, "normalTexture": {{"index": 0}}}}],
- "textures": [{{"source": 0}}], "images": [{{"uri": "data:image/png;base64,{}"}}],"#,
-                b64(png.get_ref())
+ "textures": [{{"source": 0}}], "images": [{{"uri": "data:image/png;base64,{png}"}}],"#
             ),
         )
     } else {
@@ -778,33 +867,9 @@ fn mesh_gltf(
     };
     format!(
         r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}], "nodes": [{node}],
- "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2, "TANGENT": 3}}, "indices": 4{mat_ref}}}]}}],
+ "meshes": [{{"primitives": [{{{prim}{mat_ref}}}]}}],
  {mat}
- "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{data}"}}],
- "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": {o_n}}}, {{"buffer": 0, "byteOffset": {o_n}, "byteLength": {l3}}},
-   {{"buffer": 0, "byteOffset": {o_uv}, "byteLength": {l2}}}, {{"buffer": 0, "byteOffset": {o_t}, "byteLength": {l4}}},
-   {{"buffer": 0, "byteOffset": {o_i}, "byteLength": {li}}}],
- "accessors": [
-  {{"bufferView": 0, "componentType": 5126, "count": {n}, "type": "VEC3", "min": [{lo}], "max": [{hi}]}},
-  {{"bufferView": 1, "componentType": 5126, "count": {n}, "type": "VEC3"}},
-  {{"bufferView": 2, "componentType": 5126, "count": {n}, "type": "VEC2"}},
-  {{"bufferView": 3, "componentType": 5126, "count": {n}, "type": "VEC4"}},
-  {{"bufferView": 4, "componentType": 5125, "count": {ni}, "type": "SCALAR"}}]}}"#,
-        len = buf.len(),
-        data = b64(&buf),
-        l3 = n * 12,
-        l2 = n * 8,
-        l4 = n * 16,
-        li = m.indices.len() * 4,
-        ni = m.indices.len(),
-        lo = {
-            let (l, _) = m.bounds();
-            format!("{}, {}, {}", l.x, l.y, l.z)
-        },
-        hi = {
-            let (_, h) = m.bounds();
-            format!("{}, {}, {}", h.x, h.y, h.z)
-        },
+ {geometry}}}"#
     )
 }
 
@@ -981,70 +1046,51 @@ fn gltf_base_colour_reads_its_own_texcoord_set() {
     // (left half red, right half green) names set 1, the flat normal map set 0.
     let mut m = Mesh::quad();
     tangent::generate(&mut m, TangentMethod::MikkTSpace);
-    let n = m.positions.len();
-    let mut buf = Vec::new();
-    let mut push = |v: &[f32]| {
-        v.iter()
-            .for_each(|x| buf.extend_from_slice(&x.to_le_bytes()))
-    };
-    for p in &m.positions {
-        push(&p.to_array());
-    }
-    for x in &m.normals {
-        push(&x.to_array());
-    }
-    for uv in &m.uvs {
-        push(&uv.to_array());
-    }
-    for uv in &m.uvs {
-        push(&[1.0 - uv.x, uv.y]);
-    }
-    for i in &m.indices {
-        buf.extend_from_slice(&i.to_le_bytes());
-    }
-    let png = |img: image::RgbImage| {
-        let mut c = std::io::Cursor::new(Vec::new());
-        img.write_to(&mut c, image::ImageFormat::Png).unwrap();
-        b64(c.get_ref())
-    };
-    let colour = png(image::RgbImage::from_fn(2, 1, |x, _| {
+    let (prim, geometry) = gltf_geometry(
+        &[
+            (
+                "POSITION",
+                "VEC3",
+                flat(m.positions.iter().map(|p| p.to_array())),
+            ),
+            (
+                "NORMAL",
+                "VEC3",
+                flat(m.normals.iter().map(|n| n.to_array())),
+            ),
+            (
+                "TEXCOORD_0",
+                "VEC2",
+                flat(m.uvs.iter().map(|u| u.to_array())),
+            ),
+            (
+                "TEXCOORD_1",
+                "VEC2",
+                flat(m.uvs.iter().map(|u| [1.0 - u.x, u.y])),
+            ),
+        ],
+        &m.indices,
+    );
+    let colour = png_b64(image::RgbImage::from_fn(2, 1, |x, _| {
         if x == 0 {
             image::Rgb([230, 20, 20])
         } else {
             image::Rgb([20, 230, 20])
         }
     }));
-    let flat = png(image::RgbImage::from_pixel(
+    let flat_map = png_b64(image::RgbImage::from_pixel(
         1,
         1,
         image::Rgb([128, 128, 255]),
     ));
     let json = format!(
         r#"{{"asset": {{"version": "2.0"}}, "scenes": [{{"nodes": [0]}}], "nodes": [{{"mesh": 0}}],
- "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2, "TEXCOORD_1": 3}}, "indices": 4, "material": 0}}]}}],
+ "meshes": [{{"primitives": [{{{prim}, "material": 0}}]}}],
  "materials": [{{"pbrMetallicRoughness": {{"baseColorTexture": {{"index": 0, "texCoord": 1}}}}, "normalTexture": {{"index": 1, "texCoord": 0}}}}],
  "samplers": [{{"magFilter": 9728, "minFilter": 9728}}],
  "textures": [{{"source": 0}}, {{"source": 1}}],
- "images": [{{"uri": "data:image/png;base64,{colour}"}}, {{"uri": "data:image/png;base64,{flat}"}}],
- "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{data}"}}],
- "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": {a}}}, {{"buffer": 0, "byteOffset": {a}, "byteLength": {a}}},
-   {{"buffer": 0, "byteOffset": {b}, "byteLength": {c}}}, {{"buffer": 0, "byteOffset": {d}, "byteLength": {c}}},
-   {{"buffer": 0, "byteOffset": {e}, "byteLength": {f}}}],
- "accessors": [
-  {{"bufferView": 0, "componentType": 5126, "count": {n}, "type": "VEC3", "min": [-1, 0, -1], "max": [1, 0, 1]}},
-  {{"bufferView": 1, "componentType": 5126, "count": {n}, "type": "VEC3"}},
-  {{"bufferView": 2, "componentType": 5126, "count": {n}, "type": "VEC2"}},
-  {{"bufferView": 3, "componentType": 5126, "count": {n}, "type": "VEC2"}},
-  {{"bufferView": 4, "componentType": 5125, "count": {ni}, "type": "SCALAR"}}]}}"#,
-        len = buf.len(),
-        data = b64(&buf),
-        a = n * 12,
-        b = n * 24,
-        c = n * 8,
-        d = n * 32,
-        e = n * 40,
-        f = m.indices.len() * 4,
-        ni = m.indices.len(),
+ "images": [{{"uri": "data:image/png;base64,{colour}"}}, {{"uri": "data:image/png;base64,{flat_map}"}}],
+ {geometry}}}"#
     );
     let dir = Dir::new("gltfuv1");
     std::fs::write(dir.path("two.gltf"), json).unwrap();
@@ -1089,48 +1135,34 @@ fn gltf_base_colour_reads_its_own_texcoord_set() {
 fn gltf_with_two_materials_draws_each_with_its_own() {
     use relief_core::Mesh;
     let m = Mesh::quad();
-    let n = m.positions.len();
-    let mut buf = Vec::new();
-    let mut push = |v: &[f32]| {
-        v.iter()
-            .for_each(|x| buf.extend_from_slice(&x.to_le_bytes()))
-    };
-    for p in &m.positions {
-        push(&p.to_array());
-    }
-    for x in &m.normals {
-        push(&x.to_array());
-    }
-    for uv in &m.uvs {
-        push(&uv.to_array());
-    }
-    for i in &m.indices {
-        buf.extend_from_slice(&i.to_le_bytes());
-    }
+    let (prim, geometry) = gltf_geometry(
+        &[
+            (
+                "POSITION",
+                "VEC3",
+                flat(m.positions.iter().map(|p| p.to_array())),
+            ),
+            (
+                "NORMAL",
+                "VEC3",
+                flat(m.normals.iter().map(|n| n.to_array())),
+            ),
+            (
+                "TEXCOORD_0",
+                "VEC2",
+                flat(m.uvs.iter().map(|u| u.to_array())),
+            ),
+        ],
+        &m.indices,
+    );
     // Two nodes side by side share the quad's accessors; one mesh per material.
     let json = format!(
         r#"{{"asset": {{"version": "2.0"}}, "scenes": [{{"nodes": [0, 1]}}],
  "nodes": [{{"mesh": 0, "translation": [-1.05, 0, 0]}}, {{"mesh": 1, "translation": [1.05, 0, 0]}}],
- "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}}, "indices": 3, "material": 0}}]}},
-            {{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}}, "indices": 3, "material": 1}}]}}],
+ "meshes": [{{"primitives": [{{{prim}, "material": 0}}]}}, {{"primitives": [{{{prim}, "material": 1}}]}}],
  "materials": [{{"pbrMetallicRoughness": {{"baseColorFactor": [0.9, 0.05, 0.05, 1]}}}},
                {{"pbrMetallicRoughness": {{"baseColorFactor": [0.05, 0.9, 0.05, 1]}}}}],
- "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{data}"}}],
- "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": {a}}}, {{"buffer": 0, "byteOffset": {a}, "byteLength": {a}}},
-   {{"buffer": 0, "byteOffset": {b}, "byteLength": {c}}}, {{"buffer": 0, "byteOffset": {d}, "byteLength": {e}}}],
- "accessors": [
-  {{"bufferView": 0, "componentType": 5126, "count": {n}, "type": "VEC3", "min": [-1, 0, -1], "max": [1, 0, 1]}},
-  {{"bufferView": 1, "componentType": 5126, "count": {n}, "type": "VEC3"}},
-  {{"bufferView": 2, "componentType": 5126, "count": {n}, "type": "VEC2"}},
-  {{"bufferView": 3, "componentType": 5125, "count": {ni}, "type": "SCALAR"}}]}}"#,
-        len = buf.len(),
-        data = b64(&buf),
-        a = n * 12,
-        b = n * 24,
-        c = n * 8,
-        d = n * 32,
-        e = m.indices.len() * 4,
-        ni = m.indices.len(),
+ {geometry}}}"#
     );
     let dir = Dir::new("gltf2mat");
     std::fs::write(dir.path("two.gltf"), json).unwrap();
