@@ -251,6 +251,17 @@ pub struct SceneArgs {
 }
 
 /// A scene on the CPU, ready to upload.
+/// A loaded mesh and what came with it ([`SceneArgs::load_mesh_parts`]).
+pub struct MeshParts {
+    pub mesh: Mesh,
+    pub name: String,
+    /// A glTF file's own material (of the first group when split).
+    pub material: Option<Material>,
+    pub report: Vec<String>,
+    /// A split multi-material glTF's other groups, each with its material.
+    pub extra: Vec<(Mesh, Material)>,
+}
+
 pub struct CpuScene {
     pub mesh: Mesh,
     pub mesh_name: String,
@@ -309,7 +320,6 @@ impl SceneArgs {
         self.tangents.unwrap_or_default()
     }
 
-    /// The mesh with tangents, its name, and a glTF file's own material and report lines.
     /// Prepares tangents: supplied ones are used as given (glTF 2.0 §3.7.2.1) unless
     /// --tangents was given; otherwise they are generated.
     fn prepare_tangents(&self, mesh: &mut Mesh, supplied: bool, report: &mut Vec<String>) {
@@ -325,24 +335,11 @@ impl SceneArgs {
         tangent::generate(mesh, self.tangent_method());
     }
 
-    pub fn load_mesh_full(&self) -> Result<(Mesh, String, Option<Material>, Vec<String>)> {
-        let (mesh, name, material, report, _) = self.load_mesh_with(false)?;
-        Ok((mesh, name, material, report))
-    }
-
-    /// `split`: for a multi-material glTF, the first material's primitives as the mesh and the
-    /// other materials' as extra objects (each with its material); otherwise everything merged.
-    #[allow(clippy::type_complexity)]
-    fn load_mesh_with(
-        &self,
-        split: bool,
-    ) -> Result<(
-        Mesh,
-        String,
-        Option<Material>,
-        Vec<String>,
-        Vec<(Mesh, Material)>,
-    )> {
+    /// The mesh with tangents, its name, a glTF file's own material and report lines. `split`:
+    /// for a multi-material glTF, the first material's primitives as the mesh and the other
+    /// materials' as [`MeshParts::extra`] objects (each with its material); otherwise
+    /// everything merged.
+    pub fn load_mesh_parts(&self, split: bool) -> Result<MeshParts> {
         let mut extra = Vec::new();
         let mut report = Vec::new();
         let mut material = None;
@@ -381,12 +378,13 @@ impl SceneArgs {
         };
         mesh.validate(&name)?;
         self.prepare_tangents(&mut mesh, supplied, &mut report);
-        Ok((mesh, name, material, report, extra))
-    }
-
-    pub fn load_mesh(&self) -> Result<(Mesh, String)> {
-        let (mesh, name, _, _) = self.load_mesh_full()?;
-        Ok((mesh, name))
+        Ok(MeshParts {
+            mesh,
+            name,
+            material,
+            report,
+            extra,
+        })
     }
 
     /// The material and, for `--material DIR`, which file took which role.
@@ -454,7 +452,13 @@ impl SceneArgs {
             && self.material.is_none();
         // A multi-material glTF without maps given is drawn as one object per material.
         let split = no_maps && matches!(self.mesh, MeshSpec::Gltf(_));
-        let (mesh, mesh_name, gltf_material, mesh_report, extra) = self.load_mesh_with(split)?;
+        let MeshParts {
+            mesh,
+            name: mesh_name,
+            material: gltf_material,
+            report: mesh_report,
+            extra,
+        } = self.load_mesh_parts(split)?;
         let (material, mut material_report) = match gltf_material {
             // A glTF's own material, unless maps were given.
             Some(m) if no_maps => (m, Vec::new()),

@@ -155,6 +155,12 @@ pub struct Model {
     pub tangents: TangentMethod,
     pub normal_y: NormalY,
     pub material: Material,
+    /// A multi-material glTF's other materials: more objects, each with its own material
+    /// (uploaded with the mesh).
+    pub extra: Vec<(Mesh, Material)>,
+    /// Whether [`Model::material`] is the glTF mesh's own (reloaded with it when the file
+    /// changes) rather than maps given or dropped.
+    material_from_mesh: bool,
     files: Files,
     pub lights: Vec<Light>,
     pub selected_light: usize,
@@ -193,6 +199,11 @@ impl Model {
             tangents: args.tangent_method(),
             normal_y: args.normal_y,
             material: cpu.material,
+            extra: cpu.extra,
+            material_from_mesh: matches!(args.mesh, MeshSpec::Gltf(_))
+                && [&args.albedo, &args.normal, &args.height, &args.material]
+                    .iter()
+                    .all(|o| o.is_none()),
             files,
             lights: cpu.lights,
             selected_light: 0,
@@ -260,16 +271,30 @@ impl Model {
     }
 
     /// Reloads the mesh (after a drop or a tangent-method change); keeps the old one on error.
-    pub fn reload_mesh(&mut self) -> Result<()> {
+    /// A multi-material glTF is split into one object per material, as `relief render` draws
+    /// it, unless maps were given for the whole mesh. `adopt_material`: a newly dropped glTF
+    /// brings its own material (the first group's), replacing the maps in use.
+    pub fn reload_mesh(&mut self, adopt_material: bool) -> Result<()> {
         let args = SceneArgs {
             mesh: self.mesh_spec.clone(),
             tangents: Some(self.tangents),
             ..crate::args::default_scene_args()
         };
-        match args.load_mesh() {
-            Ok((mesh, name)) => {
-                self.mesh = mesh;
-                self.mesh_name = name;
+        let split = adopt_material || !self.extra.is_empty();
+        match args.load_mesh_parts(split) {
+            Ok(parts) => {
+                self.mesh = parts.mesh;
+                self.mesh_name = parts.name;
+                self.extra = parts.extra;
+                if let (true, Some(material)) = (adopt_material, parts.material) {
+                    let src = &material.sources;
+                    self.files.albedo = src.albedo.clone();
+                    self.files.normal = src.normal.clone();
+                    self.files.height = src.height.clone();
+                    self.material = material;
+                    self.material_dirty = true;
+                    self.material_from_mesh = true;
+                }
                 self.mesh_dirty = true;
                 self.remember_mtimes();
                 Ok(())
@@ -308,7 +333,7 @@ impl Model {
                 MeshSpec::Gltf(path.to_owned())
             };
             let old = std::mem::replace(&mut self.mesh_spec, spec);
-            if let Err(e) = self.reload_mesh() {
+            if let Err(e) = self.reload_mesh(true) {
                 self.mesh_spec = old;
                 return Err(e);
             }
@@ -324,6 +349,7 @@ impl Model {
                 self.files = old;
                 return Err(e);
             }
+            self.material_from_mesh = false;
         }
         self.message = Some(format!("loaded {} as {}", path.display(), role.name()));
         Ok(role)
@@ -339,12 +365,14 @@ impl Model {
         if !self.changed_on_disk() {
             return;
         }
-        let mesh_changed =
-            self.files.seen.iter().any(|(p, t)| {
-                matches!(&self.mesh_spec, MeshSpec::Obj(m) if m == p) && mtime(p) != *t
-            });
-        let _ = if mesh_changed {
-            self.reload_mesh()
+        let mesh_changed = self.files.seen.iter().any(|(p, t)| {
+            matches!(&self.mesh_spec, MeshSpec::Obj(m) | MeshSpec::Gltf(m) if m == p)
+                && mtime(p) != *t
+        });
+        // A glTF's own material is rebuilt from the glTF (factors, texture sets), not the bare
+        // texture files.
+        let _ = if mesh_changed || self.material_from_mesh {
+            self.reload_mesh(self.material_from_mesh)
         } else {
             self.reload_material()
         };
@@ -571,7 +599,7 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
         });
     if tangents != m.tangents {
         m.tangents = tangents;
-        let _ = m.reload_mesh();
+        let _ = m.reload_mesh(false);
     }
     let mut ny = m.normal_y;
     ui.horizontal(|ui| {
@@ -661,6 +689,8 @@ struct Running {
     frame: Option<(wgpu::Texture, wgpu::TextureView)>,
     mesh: Option<GpuMesh>,
     material: Option<GpuMaterial>,
+    /// The uploads of [`Model::extra`].
+    extra: Vec<(GpuMesh, GpuMaterial)>,
     last: Instant,
     last_reload_check: Instant,
     stats: Stats,
@@ -743,6 +773,7 @@ impl App {
             frame: None,
             mesh: None,
             material: None,
+            extra: Vec::new(),
             last: Instant::now(),
             last_reload_check: Instant::now(),
             stats: Stats::default(),
@@ -772,6 +803,19 @@ impl App {
             match GpuMesh::new(&r.gpu, &m.mesh, &m.mesh_name) {
                 Ok(g) => r.mesh = Some(g),
                 Err(e) => m.message = Some(e.to_string()),
+            }
+            r.extra.clear();
+            for (i, (mesh, material)) in m.extra.iter_mut().enumerate() {
+                let name = format!("{} (material {})", m.mesh_name, i + 2);
+                if !strict {
+                    material.fit_within(r.gpu.max_texture_size());
+                }
+                match GpuMesh::new(&r.gpu, mesh, &name)
+                    .and_then(|g| Ok((g, GpuMaterial::new(&r.gpu, material)?)))
+                {
+                    Ok(g) => r.extra.push(g),
+                    Err(e) => m.message = Some(e.to_string()),
+                }
             }
             m.mesh_dirty = false;
         }
@@ -973,11 +1017,14 @@ impl App {
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
         if let (Some(mesh), Some(material)) = (&r.mesh, &r.material) {
-            let objects = [Object {
-                mesh,
-                material,
-                model: Mat4::IDENTITY,
-            }];
+            let objects: Vec<Object> = std::iter::once((mesh, material))
+                .chain(r.extra.iter().map(|(m, mat)| (m, mat)))
+                .map(|(mesh, material)| Object {
+                    mesh,
+                    material,
+                    model: Mat4::IDENTITY,
+                })
+                .collect();
             let base = Scene {
                 objects: &objects,
                 camera: m.orbit.camera(),
@@ -1272,6 +1319,109 @@ mod tests {
         assert_eq!(m.load_dropped(&good, None).unwrap(), Role::Albedo);
         assert_eq!(m.material.albedo.get_pixel(0, 0).0, [10, 200, 30, 255]);
         assert!(m.material_dirty);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Two triangles side by side, each its own primitive with its own material (red, green),
+    /// geometry in an external .bin.
+    fn write_two_material_gltf(dir: &Path) -> PathBuf {
+        let tri = |x: f32| [[x, 0.0, 0.0], [x + 1.0, 0.0, 0.0], [x, 0.0, -1.0]];
+        let mut bin = Vec::new();
+        for x in [-1.5, 0.5] {
+            for p in tri(x) {
+                bin.extend(p.iter().flat_map(|v| v.to_le_bytes()));
+            }
+        }
+        for _ in 0..6 {
+            bin.extend([0.0f32, 1.0, 0.0].iter().flat_map(|v| v.to_le_bytes()));
+        }
+        for _ in 0..2 {
+            for uv in [[0.0f32, 1.0], [1.0, 1.0], [0.0, 0.0]] {
+                bin.extend(uv.iter().flat_map(|v| v.to_le_bytes()));
+            }
+        }
+        std::fs::write(dir.join("two.bin"), &bin).unwrap();
+        let prim = |i: usize, m: usize| {
+            format!(
+                r#"{{"attributes": {{"POSITION": {}, "NORMAL": {}, "TEXCOORD_0": {}}}, "material": {m}}}"#,
+                i,
+                2 + i,
+                4 + i
+            )
+        };
+        let view = |i: usize, off: usize, len: usize| {
+            format!(r#"{{"buffer": 0, "byteOffset": {off}, "byteLength": {len}}}"#)
+                + if i < 5 { "," } else { "" }
+        };
+        let acc = |i: usize, ty: &str, minmax: &str| {
+            format!(
+                r#"{{"bufferView": {i}, "componentType": 5126, "count": 3, "type": "{ty}"{minmax}}}"#
+            ) + if i < 5 { "," } else { "" }
+        };
+        let json = format!(
+            r#"{{"asset": {{"version": "2.0"}}, "scenes": [{{"nodes": [0]}}], "nodes": [{{"mesh": 0}}],
+ "meshes": [{{"primitives": [{}, {}]}}],
+ "materials": [{{"pbrMetallicRoughness": {{"baseColorFactor": [0.9, 0.05, 0.05, 1]}}}},
+               {{"pbrMetallicRoughness": {{"baseColorFactor": [0.05, 0.9, 0.05, 1]}}}}],
+ "buffers": [{{"uri": "two.bin", "byteLength": {}}}],
+ "bufferViews": [{} {} {} {} {} {}],
+ "accessors": [{} {} {} {} {} {}]}}"#,
+            prim(0, 0),
+            prim(1, 1),
+            bin.len(),
+            view(0, 0, 36),
+            view(1, 36, 36),
+            view(2, 72, 36),
+            view(3, 108, 36),
+            view(4, 144, 24),
+            view(5, 168, 24),
+            acc(0, "VEC3", r#", "min": [-1.5, 0, -1], "max": [-0.5, 0, 0]"#),
+            acc(1, "VEC3", r#", "min": [0.5, 0, -1], "max": [1.5, 0, 0]"#),
+            acc(2, "VEC3", ""),
+            acc(3, "VEC3", ""),
+            acc(4, "VEC2", ""),
+            acc(5, "VEC2", ""),
+        );
+        let path = dir.join("two.gltf");
+        std::fs::write(&path, json).unwrap();
+        path
+    }
+
+    #[test]
+    fn a_dropped_multi_material_gltf_brings_each_material() {
+        let dir = std::env::temp_dir().join(format!("relief-view-gltf-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = write_two_material_gltf(&dir);
+        let red = |m: &Material| {
+            let p = m.albedo.get_pixel(0, 0).0;
+            p[0] > p[1] + 100
+        };
+        let green = |m: &Material| {
+            let p = m.albedo.get_pixel(0, 0).0;
+            p[1] > p[0] + 100
+        };
+        // Dropped: the first material's triangle is the mesh, with that material; the other
+        // triangle is an extra object with its own.
+        let mut m = model();
+        assert_eq!(m.load_dropped(&path, None).unwrap(), Role::Mesh);
+        assert_eq!(m.mesh.indices.len(), 3);
+        assert!(red(&m.material), "{:?}", m.material.albedo.get_pixel(0, 0));
+        assert_eq!(m.extra.len(), 1);
+        assert!(green(&m.extra[0].1));
+        assert!(m.mesh_dirty && m.material_dirty);
+        // A tangent-method change reloads both objects and keeps the materials.
+        m.tangents = TangentMethod::UvGradient;
+        m.reload_mesh(false).unwrap();
+        assert_eq!(m.extra.len(), 1);
+        assert!(red(&m.material));
+        // Opened from the command line: the same split.
+        let args = SceneArgs {
+            mesh: MeshSpec::Gltf(path.clone()),
+            ..crate::args::default_scene_args()
+        };
+        let m = Model::new(&args).unwrap();
+        assert_eq!(m.extra.len(), 1);
+        assert!(red(&m.material) && green(&m.extra[0].1));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -1131,8 +1131,8 @@ fn gltf_base_colour_reads_its_own_texcoord_set() {
     );
 }
 
-#[test]
-fn gltf_with_two_materials_draws_each_with_its_own() {
+/// Two quads side by side, red (left, material 0) and green (right, material 1).
+fn two_material_gltf() -> String {
     use relief_core::Mesh;
     let m = Mesh::quad();
     let (prim, geometry) = gltf_geometry(
@@ -1156,14 +1156,19 @@ fn gltf_with_two_materials_draws_each_with_its_own() {
         &m.indices,
     );
     // Two nodes side by side share the quad's accessors; one mesh per material.
-    let json = format!(
+    format!(
         r#"{{"asset": {{"version": "2.0"}}, "scenes": [{{"nodes": [0, 1]}}],
  "nodes": [{{"mesh": 0, "translation": [-1.05, 0, 0]}}, {{"mesh": 1, "translation": [1.05, 0, 0]}}],
  "meshes": [{{"primitives": [{{{prim}, "material": 0}}]}}, {{"primitives": [{{{prim}, "material": 1}}]}}],
  "materials": [{{"pbrMetallicRoughness": {{"baseColorFactor": [0.9, 0.05, 0.05, 1]}}}},
                {{"pbrMetallicRoughness": {{"baseColorFactor": [0.05, 0.9, 0.05, 1]}}}}],
  {geometry}}}"#
-    );
+    )
+}
+
+#[test]
+fn gltf_with_two_materials_draws_each_with_its_own() {
+    let json = two_material_gltf();
     let dir = Dir::new("gltf2mat");
     std::fs::write(dir.path("two.gltf"), json).unwrap();
     let o = relief(
@@ -1193,6 +1198,48 @@ fn gltf_with_two_materials_draws_each_with_its_own() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("2 materials"));
     let img = image::open(dir.path("o.png")).unwrap().to_rgb8();
     let (l, r) = (img.get_pixel(28, 32).0, img.get_pixel(68, 32).0);
+    assert!(
+        l[0] as i32 > l[1] as i32 + 40,
+        "left quad should be red: {l:?}"
+    );
+    assert!(
+        r[1] as i32 > r[0] as i32 + 40,
+        "right quad should be green: {r:?}"
+    );
+}
+
+#[test]
+fn viewer_draws_each_gltf_material() {
+    let dir = Dir::new("view2mat");
+    std::fs::write(dir.path("two.gltf"), two_material_gltf()).unwrap();
+    let o = view_under_xvfb(
+        &dir.0,
+        &[
+            "--mesh",
+            "two.gltf",
+            "--technique",
+            "normal",
+            "--eye",
+            "0,4,0.01",
+            "--target",
+            "0,0,0",
+            "--light",
+            "0,3,1@12",
+            "--frames",
+            "3",
+            "--screenshot",
+            "v.png",
+            "--size",
+            "192x128",
+            "--panel",
+            "off",
+            "--msaa",
+            "1",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let img = image::open(dir.path("v.png")).unwrap().to_rgb8();
+    let (l, r) = (img.get_pixel(56, 64).0, img.get_pixel(136, 64).0);
     assert!(
         l[0] as i32 > l[1] as i32 + 40,
         "left quad should be red: {l:?}"
