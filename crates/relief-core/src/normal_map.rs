@@ -141,6 +141,122 @@ impl NormalMap {
     }
 }
 
+/// What a normal-map image holds, before decoding normalises it ([`inspect`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct NormalStats {
+    pub width: u32,
+    pub height: u32,
+    pub channels: u8,
+    pub bits: u8,
+    /// Share of texels whose encoded vector `2c - 1` is off unit length by more than 0.1
+    /// (3- and 4-channel maps; an RG map's z is rebuilt, so it is always unit).
+    pub not_unit: f64,
+    /// Share of texels pointing into the surface (`z < 0`: blue under one half).
+    pub inward: f64,
+    /// Mean decoded normal (near +Z for a tangent-space map; far from it for an object-space
+    /// one).
+    pub mean: Vec3,
+    /// Which green convention the map follows, from its integrability ([`y_evidence`]).
+    pub evidence: YEvidence,
+}
+
+/// Reads the statistics of a normal-map image (2, 3 or 4 channels, 8 or 16 bits), decoding
+/// it in the OpenGL convention.
+pub fn inspect(img: &DynamicImage, what: &Path) -> Result<NormalStats> {
+    let map = NormalMap::from_image(img, NormalY::Up, what)?;
+    let channels = img.color().channel_count();
+    let bits = (img.color().bytes_per_pixel() / channels * 8).min(16);
+    let rgb = img.to_rgb32f();
+    let n = rgb.pixels().len().max(1) as f64;
+    let mut not_unit = 0usize;
+    let mut inward = 0usize;
+    for p in rgb.pixels() {
+        let v = Vec3::new(p[0], p[1], p[2]) * 2.0 - 1.0;
+        if channels >= 3 {
+            not_unit += usize::from((v.length() - 1.0).abs() > 0.1);
+            inward += usize::from(v.z < 0.0);
+        }
+    }
+    let mean = map.texels.iter().copied().sum::<Vec3>() / map.texels.len().max(1) as f32;
+    Ok(NormalStats {
+        width: map.width,
+        height: map.height,
+        channels,
+        bits,
+        not_unit: not_unit as f64 / n,
+        inward: inward as f64 / n,
+        mean,
+        evidence: y_evidence(&map),
+    })
+}
+
+/// How well a map decoded in each green convention fits *some* height field.
+///
+/// A tangent-space normal `n` of the surface `z = h(x, y)` gives the slopes `p = -n.x / n.z =
+/// ∂h/∂x` and `q = n.y / n.z = ∂h/∂y` (OpenGL convention, image rows downward). Slopes of a real
+/// height field are integrable: the mixed derivatives agree, `∂p/∂y = ∂q/∂x`
+/// (Frankot & Chellappa 1988). Reading a DirectX map as OpenGL negates `q`, so the residual of
+/// that identity is small for the right convention and as large as `2·h_xy` for the wrong one.
+/// Fields with no mixed derivative (flat, or ridges along one axis) cannot tell them apart.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct YEvidence {
+    /// Mean squared `∂p/∂y − ∂q/∂x` with green read as +Y (OpenGL).
+    pub residual_up: f64,
+    /// The same with green read as −Y (DirectX).
+    pub residual_down: f64,
+}
+
+impl YEvidence {
+    /// The convention whose residual is under a quarter of the other's; `None` when neither
+    /// clearly wins (or the map has no mixed slopes).
+    pub fn verdict(&self) -> Option<NormalY> {
+        let (u, d) = (self.residual_up, self.residual_down);
+        if u + d < 1e-10 {
+            None
+        } else if u < 0.25 * d {
+            Some(NormalY::Up)
+        } else if d < 0.25 * u {
+            Some(NormalY::Down)
+        } else {
+            None
+        }
+    }
+}
+
+/// The integrability residuals of `map` (decoded in the OpenGL convention) for both green
+/// conventions, by central differences on the wrapped grid; texels nearly edge-on (`n.z <
+/// 0.05`), whose slopes are unbounded, are left out.
+pub fn y_evidence(map: &NormalMap) -> YEvidence {
+    let (w, h) = (map.width as i64, map.height as i64);
+    let slope = |x: i64, y: i64| {
+        let n = map.texels[(y.rem_euclid(h) * w + x.rem_euclid(w)) as usize];
+        (n.z >= 0.05).then(|| (-n.x / n.z, n.y / n.z))
+    };
+    let (mut up, mut down, mut count) = (0.0f64, 0.0f64, 0usize);
+    for y in 0..h {
+        for x in 0..w {
+            let (Some(py0), Some(py1), Some(qx0), Some(qx1)) = (
+                slope(x, y - 1),
+                slope(x, y + 1),
+                slope(x - 1, y),
+                slope(x + 1, y),
+            ) else {
+                continue;
+            };
+            let dp_dy = ((py1.0 - py0.0) * 0.5) as f64;
+            let dq_dx = ((qx1.1 - qx0.1) * 0.5) as f64;
+            up += (dp_dy - dq_dx).powi(2);
+            down += (dp_dy + dq_dx).powi(2);
+            count += 1;
+        }
+    }
+    let c = count.max(1) as f64;
+    YEvidence {
+        residual_up: up / c,
+        residual_down: down / c,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -212,5 +328,51 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("n.png") && e.contains("1 channel"), "{e}");
+    }
+
+    #[test]
+    fn the_green_convention_is_told_by_integrability() {
+        use crate::{procedural, Border};
+        for h in [procedural::dunes(64), procedural::noise(64)] {
+            let gl = h.to_normal_map(3.0, Border::Wrap);
+            assert_eq!(
+                y_evidence(&gl).verdict(),
+                Some(NormalY::Up),
+                "{:?}",
+                y_evidence(&gl)
+            );
+            // The same map saved as DirectX and read as OpenGL: green negated.
+            let mut dx = gl.clone();
+            for n in &mut dx.texels {
+                n.y = -n.y;
+            }
+            assert_eq!(y_evidence(&dx).verdict(), Some(NormalY::Down));
+        }
+        // A flat map and a ridge along one axis have no mixed slope: no verdict.
+        let flat = NormalMap::constant(8, 8, Vec3::Z);
+        assert_eq!(y_evidence(&flat).verdict(), None);
+        let ridges = crate::HeightMap::new(32, 32, |x, _| ((x as f32) * 0.4).sin() * 0.5 + 0.5)
+            .to_normal_map(2.0, Border::Wrap);
+        assert_eq!(y_evidence(&ridges).verdict(), None);
+    }
+
+    #[test]
+    fn inspect_counts_unnormalised_and_inward_texels() {
+        // Half the texels encode (0, 0, 1), a quarter a short vector, a quarter point inward.
+        let img = image::RgbImage::from_fn(4, 4, |x, _| match x {
+            0 | 1 => image::Rgb([128, 128, 255]),
+            2 => image::Rgb([128, 128, 160]),
+            _ => image::Rgb([128, 128, 40]),
+        });
+        let s = inspect(&DynamicImage::ImageRgb8(img), Path::new("t.png")).unwrap();
+        assert_eq!((s.width, s.height, s.channels, s.bits), (4, 4, 3, 8));
+        assert!((s.inward - 0.25).abs() < 1e-9, "{s:?}");
+        assert!((s.not_unit - 0.5).abs() < 1e-9, "{s:?}");
+        // A height map is refused, as everywhere a normal map is expected.
+        let gray = DynamicImage::ImageLuma8(image::GrayImage::new(2, 2));
+        assert!(inspect(&gray, Path::new("h.png"))
+            .unwrap_err()
+            .to_string()
+            .contains("height map"));
     }
 }

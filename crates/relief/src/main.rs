@@ -3,6 +3,7 @@
 mod args;
 mod bench;
 mod compare;
+mod texture;
 mod view;
 
 use anyhow::{Context, Result};
@@ -34,6 +35,8 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Open the interactive viewer (same scene options as render), with A/B split comparison
     View(view::ViewArgs),
+    /// Texture tools: normal map from a height map, OpenGL <-> DirectX conversion, checks
+    Texture(texture::TextureArgs),
 }
 
 #[derive(clap::Args, Debug)]
@@ -227,6 +230,7 @@ fn main() -> ExitCode {
         Command::Render(a) => render(&a),
         Command::Bench(a) => bench::run(&a),
         Command::View(a) => view::run(a),
+        Command::Texture(a) => texture::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1249,3 +1249,197 @@ fn viewer_draws_each_gltf_material() {
         "right quad should be green: {r:?}"
     );
 }
+
+#[test]
+fn texture_tools_derive_flip_and_check_normal_maps() {
+    let dir = Dir::new("texture");
+    let stdout = |o: &Output| String::from_utf8_lossy(&o.stdout).into_owned();
+    // A 16-bit height field with slopes in both directions (so the green convention shows).
+    let (w, h) = (48u32, 40u32);
+    let field = |x: u32, y: u32| {
+        0.5 + 0.25 * ((x as f32) * 0.35).sin() * ((y as f32) * 0.27).cos()
+            + 0.2 * x as f32 / w as f32
+    };
+    let heights = image::ImageBuffer::<image::Luma<u16>, _>::from_fn(w, h, |x, y| {
+        image::Luma([(field(x, y) * 65535.0).round() as u16])
+    });
+    heights.save(dir.path("h.png")).unwrap();
+    let run = |args: &[&str]| {
+        let o = relief(&dir.0, args);
+        assert!(o.status.success(), "{args:?}: {}", error_line(&o));
+        o
+    };
+    run(&[
+        "texture",
+        "normal-from-height",
+        "h.png",
+        "-o",
+        "n.png",
+        "--height-scale",
+        "0.05",
+    ]);
+    run(&[
+        "texture",
+        "normal-from-height",
+        "h.png",
+        "-o",
+        "n16.png",
+        "--height-scale",
+        "0.05",
+        "--bits",
+        "16",
+    ]);
+    run(&[
+        "texture",
+        "normal-from-height",
+        "h.png",
+        "-o",
+        "ndx.png",
+        "--height-scale",
+        "0.05",
+        "--normal-y",
+        "down",
+    ]);
+    run(&[
+        "texture",
+        "normal-from-height",
+        "h.png",
+        "-o",
+        "nclamp.png",
+        "--height-scale",
+        "0.05",
+        "--border",
+        "clamp",
+    ]);
+    let rgb = |f: &str| image::open(dir.path(f)).unwrap().to_rgb8();
+    let (n, ndx, nclamp) = (rgb("n.png"), rgb("ndx.png"), rgb("nclamp.png"));
+    // Inside the map the Sobel normal of z = s·W·h, s = 0.05 (texels), against finite
+    // differences of the field itself: x right, green toward the image's top.
+    let s = 0.05 * w as f32;
+    for (x, y) in [(10u32, 12u32), (30, 25), (20, 33)] {
+        let dx = (field(x + 1, y) - field(x - 1, y)) * 0.5;
+        let dy_down = (field(x, y + 1) - field(x, y - 1)) * 0.5;
+        let len = (1.0 + s * s * (dx * dx + dy_down * dy_down)).sqrt();
+        let want = [-s * dx / len, s * dy_down / len];
+        let got = nclamp.get_pixel(x, y).0;
+        for c in 0..2 {
+            let g = got[c] as f32 / 255.0 * 2.0 - 1.0;
+            assert!(
+                (g - want[c]).abs() < 0.03,
+                "({x}, {y}) channel {c}: {g} vs {}",
+                want[c]
+            );
+        }
+    }
+    // DirectX output = OpenGL output with green inverted; flip-y converts one into the other
+    // and back, losslessly.
+    for (a, b) in n.pixels().zip(ndx.pixels()) {
+        assert_eq!((a[0], a[2]), (b[0], b[2]));
+        assert!((a[1] as i32 - (255 - b[1] as i32)).abs() <= 1);
+    }
+    run(&["texture", "flip-y", "n.png", "-o", "flipped.png"]);
+    run(&["texture", "flip-y", "flipped.png", "-o", "back.png"]);
+    let flipped = rgb("flipped.png");
+    assert!(flipped
+        .pixels()
+        .zip(n.pixels())
+        .all(|(f, o)| f[1] == 255 - o[1] && f[0] == o[0]));
+    assert_eq!(rgb("back.png"), n);
+    let n16 = image::open(dir.path("n16.png")).unwrap();
+    assert_eq!(n16.color(), image::ColorType::Rgb16);
+    run(&["texture", "flip-y", "n16.png", "-o", "f16.png"]);
+    assert_eq!(
+        image::open(dir.path("f16.png")).unwrap().color(),
+        image::ColorType::Rgb16
+    );
+    // check tells the conventions apart.
+    let up = stdout(&run(&["texture", "check", "n.png"]));
+    assert!(
+        up.contains("Y up (OpenGL") && up.contains("3 channels, 8-bit"),
+        "{up}"
+    );
+    let down = stdout(&run(&["texture", "check", "flipped.png"]));
+    assert!(down.contains("Y down (DirectX"), "{down}");
+    // The derived map is the one the renderer derives from --height alone.
+    let render = |extra: &[&str], out: &str| {
+        let mut args = vec![
+            "render",
+            "--height",
+            "h.png",
+            "--technique",
+            "normal",
+            "--size",
+            "96x64",
+            "--msaa",
+            "1",
+            "-o",
+            out,
+        ];
+        args.extend_from_slice(extra);
+        run(&args);
+        rgb(out)
+    };
+    let derived = render(&[], "a.png");
+    let given = render(&["--normal", "n16.png"], "b.png");
+    let diff: f64 = derived
+        .as_raw()
+        .iter()
+        .zip(given.as_raw())
+        .map(|(a, b)| a.abs_diff(*b) as f64)
+        .sum::<f64>()
+        / derived.as_raw().len() as f64;
+    assert!(
+        diff < 0.5,
+        "render with the derived map differs by {diff}/255 on average"
+    );
+    // Bad input.
+    must_fail(
+        &dir,
+        &["texture", "check", "h.png"],
+        &["h.png", "height map"],
+    );
+    must_fail(
+        &dir,
+        &["texture", "flip-y", "h.png", "-o", "x.png"],
+        &["h.png", "height map"],
+    );
+    must_fail(
+        &dir,
+        &["texture", "flip-y", "n.png", "-o", "n.png"],
+        &["n.png", "refusing"],
+    );
+    must_fail(
+        &dir,
+        &["texture", "flip-y", "n.png", "-o", "x.jpg"],
+        &["x.jpg", ".png"],
+    );
+    must_fail(
+        &dir,
+        &["texture", "normal-from-height", "n.png", "-o", "x.png"],
+        &["n.png", "colour"],
+    );
+    must_fail(
+        &dir,
+        &[
+            "texture",
+            "normal-from-height",
+            "missing.png",
+            "-o",
+            "x.png",
+        ],
+        &["missing.png"],
+    );
+    must_fail(
+        &dir,
+        &[
+            "texture",
+            "normal-from-height",
+            "h.png",
+            "-o",
+            "x.png",
+            "--bits",
+            "12",
+        ],
+        &["12"],
+    );
+}

@@ -1,0 +1,233 @@
+//! `relief texture`: tools for the maps themselves (no GPU): derive a normal map from a height
+//! map the way the renderer does, convert a normal map between the OpenGL and DirectX green
+//! conventions, and check a normal map (channels, unnormalised or inward texels, and which
+//! convention it follows).
+
+use crate::args::check_output_is_not_input;
+use anyhow::{bail, Result};
+use clap::Subcommand;
+use relief_core::image_io::{load_image, write_atomic};
+use relief_core::normal_map::{encode_texel, inspect};
+use relief_core::{Border, HeightMap, NormalY};
+use std::path::{Path, PathBuf};
+
+#[derive(clap::Args, Debug)]
+pub struct TextureArgs {
+    #[command(subcommand)]
+    pub tool: Tool,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Tool {
+    /// Derive a tangent-space normal map from a height map (Sobel), exactly as `relief render`
+    /// does when given --height alone, so lighting and parallax agree at the same height scale
+    NormalFromHeight {
+        /// Height map: grayscale PNG / JPEG / TGA (8 or 16 bit) or float EXR, 1 = top
+        input: PathBuf,
+        /// Output PNG (written to a temp file, then renamed)
+        #[arg(short, long, value_name = "PATH")]
+        output: PathBuf,
+        /// Depth of the height field in texture-coordinate units (as render's --height-scale)
+        #[arg(long, default_value_t = relief_core::material::DEFAULT_HEIGHT_SCALE, value_name = "F")]
+        height_scale: f32,
+        /// Outside the map: wrap (tiling textures) or clamp (edge texels repeat)
+        #[arg(long, default_value = "wrap", value_name = "wrap|clamp", value_parser = parse_border)]
+        border: Border,
+        /// Green channel convention of the output: up (OpenGL) or down (DirectX)
+        #[arg(long, default_value = "up", value_name = "up|down")]
+        normal_y: NormalY,
+        /// Bits per channel of the output: 8 or 16
+        #[arg(long, default_value = "8", value_name = "8|16", value_parser = parse_bits)]
+        bits: u8,
+    },
+    /// Invert the green channel of a normal map, losslessly: OpenGL (Y up) <-> DirectX (Y down)
+    FlipY {
+        /// Normal map: PNG / JPEG / TGA, 2 to 4 channels, 8 or 16 bit
+        input: PathBuf,
+        /// Output PNG (same channels and bit depth; written to a temp file, then renamed)
+        #[arg(short, long, value_name = "PATH")]
+        output: PathBuf,
+    },
+    /// Report on a normal map: size, channels, bit depth, texels off unit length or pointing
+    /// inward, the mean normal, and which green convention it follows (from integrability)
+    Check {
+        /// Normal map: PNG / JPEG / TGA, 2 to 4 channels, 8 or 16 bit
+        input: PathBuf,
+    },
+}
+
+fn parse_border(s: &str) -> Result<Border, String> {
+    match s {
+        "wrap" => Ok(Border::Wrap),
+        "clamp" => Ok(Border::Clamp),
+        _ => Err(format!("border `{s}` is not wrap or clamp")),
+    }
+}
+
+fn parse_bits(s: &str) -> Result<u8, String> {
+    match s {
+        "8" => Ok(8),
+        "16" => Ok(16),
+        _ => Err(format!("bits `{s}` is not 8 or 16")),
+    }
+}
+
+/// Refuses an output that is not a .png or that names the input.
+fn check_output(output: &Path, input: &Path) -> Result<()> {
+    check_output_is_not_input(output, &[input])?;
+    if output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        != Some("png".into())
+    {
+        bail!("output {} must end in .png", output.display());
+    }
+    Ok(())
+}
+
+fn save(path: &Path, img: &image::DynamicImage) -> Result<()> {
+    write_atomic(path, |tmp| {
+        img.save_with_format(tmp, image::ImageFormat::Png)
+            .map_err(std::io::Error::other)
+    })?;
+    Ok(())
+}
+
+pub fn run(a: &TextureArgs) -> Result<()> {
+    match &a.tool {
+        Tool::NormalFromHeight {
+            input,
+            output,
+            height_scale,
+            border,
+            normal_y,
+            bits,
+        } => {
+            check_output(output, input)?;
+            if !(height_scale.is_finite() && *height_scale >= 0.0) {
+                bail!("--height-scale {height_scale} is not a number >= 0");
+            }
+            let h = HeightMap::from_image(&load_image(input)?, input)?;
+            // One texel spans 1/width in texture coordinates, so the height range spans
+            // height_scale · width texels: the slope scale of the Sobel normals.
+            let n = h.to_normal_map(height_scale * h.width as f32, *border);
+            let encoded = n.texels.iter().map(|t| encode_texel(*t, *normal_y));
+            let img = if *bits == 16 {
+                let data: Vec<u16> = encoded
+                    .flat_map(|c| c.map(|v| (v * 65535.0).round() as u16))
+                    .collect();
+                image::DynamicImage::ImageRgb16(
+                    image::ImageBuffer::from_raw(n.width, n.height, data).unwrap(),
+                )
+            } else {
+                let data: Vec<u8> = encoded
+                    .flat_map(|c| c.map(|v| (v * 255.0).round() as u8))
+                    .collect();
+                image::DynamicImage::ImageRgb8(
+                    image::ImageBuffer::from_raw(n.width, n.height, data).unwrap(),
+                )
+            };
+            save(output, &img)?;
+            println!(
+                "wrote {} ({}x{}, {bits}-bit, height scale {height_scale}, Y {})",
+                output.display(),
+                n.width,
+                n.height,
+                if *normal_y == NormalY::Up {
+                    "up (OpenGL)"
+                } else {
+                    "down (DirectX)"
+                }
+            );
+        }
+        Tool::FlipY { input, output } => {
+            check_output(output, input)?;
+            let img = load_image(input)?;
+            // Decoding checks the channel count with the usual message (a height map is refused).
+            relief_core::NormalMap::from_image(&img, NormalY::Up, input)?;
+            let flipped = flip_green(img);
+            save(output, &flipped)?;
+            println!(
+                "wrote {} (green inverted: OpenGL <-> DirectX)",
+                output.display()
+            );
+        }
+        Tool::Check { input } => {
+            let s = inspect(&load_image(input)?, input)?;
+            let pct = |x: f64| format!("{:.2}%", x * 100.0);
+            println!(
+                "{}: {}x{}, {} channels, {}-bit",
+                input.display(),
+                s.width,
+                s.height,
+                s.channels,
+                s.bits
+            );
+            println!(
+                "mean normal ({:.3}, {:.3}, {:.3}){}",
+                s.mean.x,
+                s.mean.y,
+                s.mean.z,
+                if s.mean.z < 0.5 {
+                    " — far from +Z: is this an object-space map?"
+                } else {
+                    ""
+                }
+            );
+            if s.channels >= 3 {
+                println!("off unit length by > 0.1: {}", pct(s.not_unit));
+                println!("pointing into the surface (z < 0): {}", pct(s.inward));
+            } else {
+                println!("two channels: z is rebuilt from x and y (always unit, facing out)");
+            }
+            let e = s.evidence;
+            let verdict = match e.verdict() {
+                Some(NormalY::Up) => "Y up (OpenGL, glTF, Blender): use --normal-y up",
+                Some(NormalY::Down) => {
+                    "Y down (DirectX, Unreal): use --normal-y down, or convert with `relief texture flip-y`"
+                }
+                None => "cannot tell (too flat, or its slopes vary along one axis only)",
+            };
+            println!(
+                "green convention: {verdict} (integrability residual: up {:.3e}, down {:.3e})",
+                e.residual_up, e.residual_down
+            );
+        }
+    }
+    Ok(())
+}
+
+/// The image with its green channel inverted (`max - g`), every other channel and the bit depth
+/// kept. For an RG (luma + alpha) image the second channel is green.
+fn flip_green(img: image::DynamicImage) -> image::DynamicImage {
+    use image::DynamicImage as D;
+    match img {
+        D::ImageLumaA8(mut b) => {
+            b.pixels_mut().for_each(|p| p[1] = 255 - p[1]);
+            D::ImageLumaA8(b)
+        }
+        D::ImageLumaA16(mut b) => {
+            b.pixels_mut().for_each(|p| p[1] = 65535 - p[1]);
+            D::ImageLumaA16(b)
+        }
+        D::ImageRgb8(mut b) => {
+            b.pixels_mut().for_each(|p| p[1] = 255 - p[1]);
+            D::ImageRgb8(b)
+        }
+        D::ImageRgba8(mut b) => {
+            b.pixels_mut().for_each(|p| p[1] = 255 - p[1]);
+            D::ImageRgba8(b)
+        }
+        D::ImageRgb16(mut b) => {
+            b.pixels_mut().for_each(|p| p[1] = 65535 - p[1]);
+            D::ImageRgb16(b)
+        }
+        D::ImageRgba16(mut b) => {
+            b.pixels_mut().for_each(|p| p[1] = 65535 - p[1]);
+            D::ImageRgba16(b)
+        }
+        // Float or other layouts: through 16-bit RGBA.
+        other => flip_green(D::ImageRgba16(other.to_rgba16())),
+    }
+}
