@@ -150,16 +150,37 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             } else {
                 reference_hits(&base, &material.height, width, height)
             };
-            for &technique in &a.techniques {
-                let scene = Scene {
+            let scenes: Vec<Scene> = a
+                .techniques
+                .iter()
+                .map(|&technique| Scene {
                     shading: Shading {
                         technique,
                         ..base.shading
                     },
                     ..base
+                })
+                .collect();
+            // Frames interleave the techniques (A B C, A B C, ...), so that a machine whose
+            // speed drifts (shared CPUs, thermal limits) slows them all alike; medians per
+            // technique after three warm-up frames each.
+            let mut times = vec![Vec::with_capacity(frames as usize); scenes.len()];
+            for scene in &scenes {
+                target.time(&gpu, scene, 3, 0)?;
+            }
+            for _ in 0..frames {
+                for (scene, t) in scenes.iter().zip(&mut times) {
+                    let timing = target.time(&gpu, scene, 0, 1)?;
+                    method = Some(timing.method);
+                    t.extend(timing.frames_ms);
+                }
+            }
+            for ((&technique, scene), frames_ms) in a.techniques.iter().zip(&scenes).zip(times) {
+                let timing = relief_render::Timing {
+                    method: method.unwrap(),
+                    frames_ms,
                 };
-                let timing = target.time(&gpu, &scene, 3, frames)?;
-                method = Some(timing.method);
+                let scene = *scene;
                 let hits = render_hits(&gpu, &scene, width, height)?;
                 let (stats, errors) = compare(
                     &hits,
@@ -247,7 +268,7 @@ fn markdown(
     let _ = writeln!(
         s,
         "relief bench: {w}×{h}, {map}² maps, height scale {HEIGHT_SCALE}, marching layers \
-         {layers}, median of {frames} frames ({method}); {adapter}\n"
+         {layers}, median of {frames} frames interleaved across techniques ({method}); {adapter}\n"
     );
     s.push_str(
         "| scene | view | technique | ms/frame | samples mean | samples max | error mean (texels) | error p99 | > 1 texel |\n",
