@@ -79,6 +79,9 @@ pub struct Gpu {
     pub adapter: wgpu::Adapter,
     pub device: wgpu::Device,
     pub queue: wgpu::Queue,
+    /// The mip builder, made on the first material load and kept: its shader module and
+    /// pipelines cost far more to create (a driver compile each) than the passes they draw.
+    pub(crate) mipmapper: std::sync::Mutex<Option<crate::mips::Mipmapper>>,
 }
 
 impl Gpu {
@@ -138,6 +141,7 @@ impl Gpu {
             adapter,
             device,
             queue,
+            mipmapper: std::sync::Mutex::new(None),
         })
     }
 

@@ -387,7 +387,8 @@ impl GpuMaterial {
             }
         }
         let start = std::time::Instant::now();
-        let mut mipmapper = Mipmapper::new(&gpu.device);
+        let mut cached = gpu.mipmapper.lock().unwrap_or_else(|e| e.into_inner());
+        let mipmapper = cached.get_or_insert_with(|| Mipmapper::new(&gpu.device));
         let mut encoder = gpu
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -399,6 +400,7 @@ impl GpuMaterial {
         if max_on_gpu {
             mipmapper.max_pyramid(&gpu.device, &mut encoder, &height_exact, &height_max);
         }
+        drop(cached);
         gpu.queue.submit([encoder.finish()]);
         let _ = gpu.device.poll(wgpu::PollType::wait_indefinitely());
         let mip_ms = start.elapsed().as_secs_f64() * 1e3;
