@@ -19,6 +19,7 @@ pub mod gltf_file;
 pub mod heatmap;
 pub mod height;
 pub mod image_io;
+pub mod integrate;
 pub mod label;
 pub mod material;
 pub mod mesh;

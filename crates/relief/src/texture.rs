@@ -1,7 +1,7 @@
 //! `relief texture`: tools for the maps themselves (no GPU): derive a normal map from a height
-//! map the way the renderer does, convert a normal map between the OpenGL and DirectX green
-//! conventions, and check a normal map (channels, unnormalised or inward texels, and which
-//! convention it follows).
+//! map the way the renderer does, integrate a normal map back into a height map, convert a
+//! normal map between the OpenGL and DirectX green conventions, and check a normal map
+//! (channels, unnormalised or inward texels, and which convention it follows).
 
 use crate::args::check_output_is_not_input;
 use anyhow::{bail, Result};
@@ -39,6 +39,19 @@ pub enum Tool {
         /// Bits per channel of the output: 8 or 16
         #[arg(long, default_value = "8", value_name = "8|16", value_parser = parse_bits)]
         bits: u8,
+    },
+    /// Integrate a normal map into a height map (least squares, exact Poisson solve on the tiling
+    /// grid) for parallax with assets that ship only normals; prints the --height-scale that
+    /// reproduces the map's slopes
+    HeightFromNormal {
+        /// Normal map: PNG / JPEG / TGA, 2 to 4 channels, 8 or 16 bit
+        input: PathBuf,
+        /// Output PNG, 16-bit grayscale, 1 = top (written to a temp file, then renamed)
+        #[arg(short, long, value_name = "PATH")]
+        output: PathBuf,
+        /// Green channel convention of the input: up (OpenGL) or down (DirectX)
+        #[arg(long, default_value = "up", value_name = "up|down")]
+        normal_y: NormalY,
     },
     /// Invert the green channel of a normal map, losslessly: OpenGL (Y up) <-> DirectX (Y down)
     FlipY {
@@ -140,6 +153,48 @@ pub fn run(a: &TextureArgs) -> Result<()> {
                     "down (DirectX)"
                 }
             );
+        }
+        Tool::HeightFromNormal {
+            input,
+            output,
+            normal_y,
+        } => {
+            check_output(output, input)?;
+            let map = relief_core::NormalMap::from_image(&load_image(input)?, *normal_y, input)?;
+            let r = relief_core::integrate::height_from_normals(&map);
+            let img = image::DynamicImage::ImageLuma16(
+                image::ImageBuffer::from_raw(map.width, map.height, r.height.to_luma16()).unwrap(),
+            );
+            save(output, &img)?;
+            println!(
+                "wrote {} ({}x{}, 16-bit); its slopes match the normal map at --height-scale {:.4}",
+                output.display(),
+                map.width,
+                map.height,
+                r.height_scale
+            );
+            println!(
+                "unmatched slope: {:.1}% of the RMS slope",
+                r.residual * 100.0
+            );
+            if r.residual > 0.3 {
+                println!(
+                    "warning: the normals are far from those of any height field; is the green \
+                     convention right? (`relief texture check` tells; try --normal-y {})",
+                    if *normal_y == NormalY::Up {
+                        "down"
+                    } else {
+                        "up"
+                    }
+                );
+            }
+            let (mx, my) = r.mean_slope;
+            if mx.hypot(my) > 0.02 {
+                println!(
+                    "warning: the map tilts as a whole (mean slope {mx:.3}, {my:.3}); a tiling \
+                     height field cannot, so the tilt was dropped"
+                );
+            }
         }
         Tool::FlipY { input, output } => {
             check_output(output, input)?;

@@ -1392,7 +1392,82 @@ fn texture_tools_derive_flip_and_check_normal_maps() {
         diff < 0.5,
         "render with the derived map differs by {diff}/255 on average"
     );
+    // Integrating the normals of a tiling field gives the field back (stretched to 0..1) and
+    // the height scale that reproduces them: 0.05 times the field's range, within a few
+    // percent. (The field above ramps across the map: no tiling height field has its slopes.)
+    let tiling = image::ImageBuffer::<image::Luma<u16>, _>::from_fn(w, h, |x, y| {
+        let (u, v) = (x as f32 / w as f32, y as f32 / h as f32);
+        let t = std::f32::consts::TAU;
+        let f = 0.5 + 0.3 * (t * u).sin() * (t * 2.0 * v).cos() + 0.15 * (t * 3.0 * u + 1.0).cos();
+        image::Luma([(f * 65535.0).round() as u16])
+    });
+    tiling.save(dir.path("t.png")).unwrap();
+    run(&[
+        "texture",
+        "normal-from-height",
+        "t.png",
+        "-o",
+        "tn.png",
+        "--bits",
+        "16",
+    ]);
+    let heights = tiling;
+    let out = stdout(&run(&[
+        "texture",
+        "height-from-normal",
+        "tn.png",
+        "-o",
+        "back_h.png",
+    ]));
+    let back = image::open(dir.path("back_h.png")).unwrap();
+    assert_eq!(back.color(), image::ColorType::L16);
+    let back = back.to_luma16();
+    let (lo, hi) = heights
+        .pixels()
+        .fold((u16::MAX, 0), |(l, u), p| (l.min(p[0]), u.max(p[0])));
+    let range = (hi - lo) as f32 / 65535.0;
+    let worst = back
+        .pixels()
+        .zip(heights.pixels())
+        .map(|(b, o)| (b[0] as f32 / 65535.0 - (o[0] - lo) as f32 / 65535.0 / range).abs())
+        .fold(0.0f32, f32::max);
+    assert!(worst < 0.06, "integrated heights off by up to {worst}");
+    let scale: f32 = out
+        .split("--height-scale ")
+        .nth(1)
+        .and_then(|t| t.split_whitespace().next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("no scale in {out}"));
+    assert!(
+        (scale / (0.05 * range) - 1.0).abs() < 0.05,
+        "scale {scale} vs {}",
+        0.05 * range
+    );
+    // Read in the wrong convention, the normals fit no height field, and it says so.
+    let wrong = stdout(&run(&[
+        "texture",
+        "height-from-normal",
+        "ndx.png",
+        "-o",
+        "wrong_h.png",
+    ]));
+    assert!(wrong.contains("green convention"), "{wrong}");
+    let right = stdout(&run(&[
+        "texture",
+        "height-from-normal",
+        "ndx.png",
+        "-o",
+        "right_h.png",
+        "--normal-y",
+        "down",
+    ]));
+    assert!(!right.contains("green convention"), "{right}");
     // Bad input.
+    must_fail(
+        &dir,
+        &["texture", "height-from-normal", "h.png", "-o", "x.png"],
+        &["h.png", "height map"],
+    );
     must_fail(
         &dir,
         &["texture", "check", "h.png"],
