@@ -255,34 +255,23 @@ pub fn run(a: &TextureArgs) -> Result<()> {
 
 /// The image with its green channel inverted (`max - g`), every other channel and the bit depth
 /// kept. For an RG (luma + alpha) image the second channel is green.
-fn flip_green(img: image::DynamicImage) -> image::DynamicImage {
+fn flip_green(mut img: image::DynamicImage) -> image::DynamicImage {
     use image::DynamicImage as D;
-    match img {
-        D::ImageLumaA8(mut b) => {
-            b.pixels_mut().for_each(|p| p[1] = 255 - p[1]);
-            D::ImageLumaA8(b)
-        }
-        D::ImageLumaA16(mut b) => {
-            b.pixels_mut().for_each(|p| p[1] = 65535 - p[1]);
-            D::ImageLumaA16(b)
-        }
-        D::ImageRgb8(mut b) => {
-            b.pixels_mut().for_each(|p| p[1] = 255 - p[1]);
-            D::ImageRgb8(b)
-        }
-        D::ImageRgba8(mut b) => {
-            b.pixels_mut().for_each(|p| p[1] = 255 - p[1]);
-            D::ImageRgba8(b)
-        }
-        D::ImageRgb16(mut b) => {
-            b.pixels_mut().for_each(|p| p[1] = 65535 - p[1]);
-            D::ImageRgb16(b)
-        }
-        D::ImageRgba16(mut b) => {
-            b.pixels_mut().for_each(|p| p[1] = 65535 - p[1]);
-            D::ImageRgba16(b)
-        }
-        // Float or other layouts: through 16-bit RGBA.
-        other => flip_green(D::ImageRgba16(other.to_rgba16())),
+    fn invert<T: Copy + std::ops::Sub<Output = T>>(data: &mut [T], channels: usize, max: T) {
+        data.iter_mut()
+            .skip(1)
+            .step_by(channels)
+            .for_each(|g| *g = max - *g);
     }
+    match &mut img {
+        D::ImageLumaA8(b) => invert(b, 2, 255u8),
+        D::ImageRgb8(b) => invert(b, 3, 255u8),
+        D::ImageRgba8(b) => invert(b, 4, 255u8),
+        D::ImageLumaA16(b) => invert(b, 2, 65535u16),
+        D::ImageRgb16(b) => invert(b, 3, 65535u16),
+        D::ImageRgba16(b) => invert(b, 4, 65535u16),
+        // Float or other layouts: through 16-bit RGBA.
+        other => return flip_green(D::ImageRgba16(other.to_rgba16())),
+    }
+    img
 }

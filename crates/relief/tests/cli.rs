@@ -1131,6 +1131,20 @@ fn gltf_base_colour_reads_its_own_texcoord_set() {
     );
 }
 
+/// The view of [`two_material_gltf`] (as `two.gltf`) that both its tests use: from above.
+const TWO_MATERIAL_VIEW: [&str; 10] = [
+    "--mesh",
+    "two.gltf",
+    "--technique",
+    "normal",
+    "--eye",
+    "0,4,0.01",
+    "--target",
+    "0,0,0",
+    "--light",
+    "0,3,1@12",
+];
+
 /// Two quads side by side, red (left, material 0) and green (right, material 1).
 fn two_material_gltf() -> String {
     use relief_core::Mesh;
@@ -1171,33 +1185,27 @@ fn gltf_with_two_materials_draws_each_with_its_own() {
     let json = two_material_gltf();
     let dir = Dir::new("gltf2mat");
     std::fs::write(dir.path("two.gltf"), json).unwrap();
-    let o = relief(
-        &dir.0,
-        &[
-            "render",
-            "--mesh",
-            "two.gltf",
-            "--technique",
-            "normal",
-            "--eye",
-            "0,4,0.01",
-            "--target",
-            "0,0,0",
-            "--light",
-            "0,3,1@12",
-            "--size",
-            "96x64",
-            "--msaa",
-            "1",
-            "-v",
-            "-o",
-            "o.png",
-        ],
-    );
+    let args = [
+        &["render"],
+        &TWO_MATERIAL_VIEW[..],
+        &["--size", "96x64", "--msaa", "1", "-v", "-o", "o.png"],
+    ]
+    .concat();
+    let o = relief(&dir.0, &args);
     assert!(o.status.success(), "{}", error_line(&o));
     assert!(String::from_utf8_lossy(&o.stderr).contains("2 materials"));
     let img = image::open(dir.path("o.png")).unwrap().to_rgb8();
-    let (l, r) = (img.get_pixel(28, 32).0, img.get_pixel(68, 32).0);
+    assert_red_left_green_right(&img);
+}
+
+/// The two-material glTF seen from above: the left quad red, the right one green (sampled at a
+/// quarter and three quarters of the width, mid-height).
+fn assert_red_left_green_right(img: &image::RgbImage) {
+    let (w, h) = (img.width(), img.height());
+    let (l, r) = (
+        img.get_pixel(w * 7 / 24, h / 2).0,
+        img.get_pixel(w * 17 / 24, h / 2).0,
+    );
     assert!(
         l[0] as i32 > l[1] as i32 + 40,
         "left quad should be red: {l:?}"
@@ -1215,39 +1223,25 @@ fn viewer_draws_each_gltf_material() {
     let o = view_under_xvfb(
         &dir.0,
         &[
-            "--mesh",
-            "two.gltf",
-            "--technique",
-            "normal",
-            "--eye",
-            "0,4,0.01",
-            "--target",
-            "0,0,0",
-            "--light",
-            "0,3,1@12",
-            "--frames",
-            "3",
-            "--screenshot",
-            "v.png",
-            "--size",
-            "192x128",
-            "--panel",
-            "off",
-            "--msaa",
-            "1",
-        ],
+            &TWO_MATERIAL_VIEW[..],
+            &[
+                "--frames",
+                "3",
+                "--screenshot",
+                "v.png",
+                "--size",
+                "192x128",
+                "--panel",
+                "off",
+                "--msaa",
+                "1",
+            ],
+        ]
+        .concat(),
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let img = image::open(dir.path("v.png")).unwrap().to_rgb8();
-    let (l, r) = (img.get_pixel(56, 64).0, img.get_pixel(136, 64).0);
-    assert!(
-        l[0] as i32 > l[1] as i32 + 40,
-        "left quad should be red: {l:?}"
-    );
-    assert!(
-        r[1] as i32 > r[0] as i32 + 40,
-        "right quad should be green: {r:?}"
-    );
+    assert_red_left_green_right(&img);
 }
 
 #[test]
