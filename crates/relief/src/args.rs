@@ -516,6 +516,20 @@ impl SceneArgs {
     }
 }
 
+/// A note when a parallax technique has no relief to trace: the height map is flat (none was
+/// given or found, as with glTF materials or a lone normal map), so it draws plain normal
+/// mapping.
+pub fn no_relief_note(material: &Material, technique: Technique) -> Option<String> {
+    let flat = material.height.data.windows(2).all(|w| w[0] == w[1]);
+    (technique.uses_height() && flat).then(|| {
+        format!(
+            "material {} has no height map, so --technique {technique} draws no parallax; give \
+             --height, or derive one from the normal map with `relief texture height-from-normal`",
+            material.name
+        )
+    })
+}
+
 /// Refuses an output path that names one of the inputs (never overwrite an input).
 pub fn check_output_is_not_input(out: &Path, inputs: &[&Path]) -> Result<()> {
     let canon = |p: &Path| std::fs::canonicalize(p).ok();

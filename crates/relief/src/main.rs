@@ -97,6 +97,17 @@ fn render(a: &RenderArgs) -> Result<()> {
             eprintln!("warning: {note}");
         }
     }
+    let techniques = if a.compare.is_empty() {
+        vec![cpu.shading.technique]
+    } else {
+        a.compare.clone()
+    };
+    if let Some(note) = techniques
+        .iter()
+        .find_map(|&t| args::no_relief_note(&cpu.material, t))
+    {
+        eprintln!("note: {note}");
+    }
     let mesh = GpuMesh::new(&gpu, &cpu.mesh, &cpu.mesh_name)?;
     let material = GpuMaterial::new(&gpu, &cpu.material)?;
     if a.verbose {

@@ -222,6 +222,7 @@ impl Model {
             material_dirty: true,
         };
         m.remember_mtimes();
+        m.message = crate::args::no_relief_note(&m.material, m.a.technique);
         Ok(m)
     }
 

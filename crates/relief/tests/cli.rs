@@ -1374,6 +1374,25 @@ fn texture_tools_derive_flip_and_check_normal_maps() {
         rgb(out)
     };
     let derived = render(&[], "a.png");
+    // A lone normal map has no relief for parallax: the render says so, and how to get one.
+    let o = run(&[
+        "render", "--normal", "n.png", "--size", "32x32", "-o", "lone.png",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("no height map") && err.contains("height-from-normal"),
+        "{err}"
+    );
+    let o = run(&[
+        "render",
+        "--height",
+        "h.png",
+        "--size",
+        "32x32",
+        "-o",
+        "with_h.png",
+    ]);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("no height map"));
     let given = render(&["--normal", "n16.png"], "b.png");
     let diff: f64 = derived
         .as_raw()
