@@ -280,13 +280,16 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
         let p = p0 + d * t;
         let pc = p + nudge;
         let tile = floor(pc * inv_size) * size;
-        let ci = clamp(vec2<i32>(floor(pc - tile)), vec2<i32>(0), isize - 1);
+        // pc - tile is in [0, size) up to rounding, so truncation is the floor.
+        let ci = min(vec2<i32>(pc - tile), isize - 1);
         let lv = vec2<u32>(u32(level));
         let cc = ci >> lv;
         let lo = vec2<f32>(cc << lv) + tile;
-        let hi = min(vec2<f32>((cc + 1) << lv), size) + tile;
+        let tile_end = tile + size;
+        let hi = min(lo + f32(1 << lv.x), tile_end);
         // Where the ray leaves this cell's box (the nearer of the two axes), capped at depth 1.
-        let te = (select(lo, hi, forward) - p0) * inv_d;
+        let face = select(lo, hi, forward);
+        let te = (face - p0) * inv_d;
         let t_exit = max(min(min(te.x, te.y), 1.0), t);
         var advance = false;
         if level > 0 {
@@ -357,10 +360,15 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
             // this choice only saves reads.)
             // The next cell at this level is one step along the exit axis; integer arithmetic
             // says whether it shares the parent (or leaves the tile, which always climbs).
-            let step = select(vec2<i32>(-1), vec2<i32>(1), forward);
-            let nc = cc + select(vec2<i32>(0, step.y), vec2<i32>(step.x, 0), te.x <= te.y);
-            let cells = (isize + (vec2<i32>(1) << lv) - 1) >> lv;
-            if any(nc < vec2<i32>(0)) || any(nc >= cells) || any((nc >> vec2<u32>(1u)) != (cc >> vec2<u32>(1u))) {
+            // Along the exit axis the next cell is cc ± 1: it shares the parent unless cc is the
+            // parent's last cell that way (odd going up, even going down), or the ray leaves
+            // the tile (whose edge need not be a parent's edge on non-power-of-two maps).
+            let x_exit = te.x <= te.y;
+            let odd = (select(cc.y, cc.x, x_exit) & 1) == 1;
+            let up = select(forward.y, forward.x, x_exit);
+            let f = select(face.y, face.x, x_exit);
+            let edge = select(select(tile.y, tile_end.y, up), select(tile.x, tile_end.x, up), x_exit);
+            if odd == up || f == edge {
                 level = min(level + 1, top);
             }
         }

@@ -72,6 +72,49 @@ fn exact_matches_the_cpu_reference_on_every_scene() {
 }
 
 #[test]
+fn exact_matches_the_cpu_reference_on_a_non_power_of_two_map() {
+    // 200×120 texels: the pyramid is padded to 256×128 and each tile of the map ends inside a
+    // coarse cell (rows 112..120 of level 4's 112..128), whose bound covers only the part on the
+    // map. A high wall a few rows into the map, low ground on both sides of the tile's edge:
+    // rays crossing into the next tile must meet the wall, which a cell reaching past the
+    // tile's end would skip. The camera looks along v from both sides, so rays cross the
+    // tile's edge both ways.
+    let h = HeightMap::new(200, 120, |x, y| {
+        if (4..20).contains(&y) {
+            1.0
+        } else if (40..80).contains(&y) && x % 20 < 12 {
+            0.6
+        } else {
+            0.2
+        }
+    });
+    let m = procedural::material_from_height("odd", h.clone(), SCALE);
+    let g = gpu();
+    for from_far_side in [false, true] {
+        for angle in [60.0f32, 80.0] {
+            let mut s = scene(&m, Technique::Exact, angle);
+            if from_far_side {
+                // From -z: rays move toward +v.
+                s.camera.eye.z = -s.camera.eye.z;
+            }
+            let hit = hits(&s);
+            let reference = s.draw(g, |scene| reference_hits(scene, &h, SIZE, SIZE));
+            let st = compare(&hit, &reference, (200, 120)).0;
+            assert!(st.pixels > 3000, "{angle}: only {} pixels", st.pixels);
+            // Errors here would sit only where rays cross the map's edge: count them.
+            assert!(
+                st.p99 <= 0.5 && st.mean <= 0.05 && st.over_one < 1e-3,
+                "far side {from_far_side}, {angle}°: exact error mean {} p99 {} texels, {:.3}% \
+                 over one",
+                st.mean,
+                st.p99,
+                st.over_one * 100.0
+            );
+        }
+    }
+}
+
+#[test]
 fn marching_techniques_stay_within_their_stated_bounds() {
     // The bounds the README states for the linear marches at the default 8..32 layers, height
     // scale 0.1, 256² maps: mean error under 3 texels at 60° and under 15 at 80°. They are far from
