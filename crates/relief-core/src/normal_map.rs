@@ -165,7 +165,7 @@ pub struct NormalStats {
 pub fn inspect(img: &DynamicImage, what: &Path) -> Result<NormalStats> {
     let map = NormalMap::from_image(img, NormalY::Up, what)?;
     let channels = img.color().channel_count();
-    let bits = (img.color().bytes_per_pixel() / channels * 8).min(16);
+    let bits = img.color().bytes_per_pixel() / channels * 8;
     let rgb = img.to_rgb32f();
     let n = rgb.pixels().len().max(1) as f64;
     let mut not_unit = 0usize;
