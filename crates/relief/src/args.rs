@@ -545,6 +545,20 @@ pub fn check_output_is_not_input(out: &Path, inputs: &[&Path]) -> Result<()> {
     Ok(())
 }
 
+/// Refuses a PNG output that does not end in `.png` or that names one of the inputs.
+pub fn check_png_output(out: &Path, inputs: &[&Path]) -> Result<()> {
+    check_output_is_not_input(out, inputs)?;
+    if out
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        != Some("png".into())
+    {
+        bail!("output {} must end in .png", out.display());
+    }
+    Ok(())
+}
+
 /// The scene options with every default, as `relief render` with no arguments has them.
 pub fn default_scene_args() -> SceneArgs {
     #[derive(clap::Parser)]

@@ -7,7 +7,7 @@ mod texture;
 mod view;
 
 use anyhow::{Context, Result};
-use args::{check_output_is_not_input, SceneArgs, Size};
+use args::{SceneArgs, Size};
 use clap::{Parser, Subcommand};
 use relief_render::{Gpu, GpuMaterial, GpuMesh, Object, Offscreen, Scene};
 use std::path::PathBuf;
@@ -73,15 +73,7 @@ fn render(a: &RenderArgs) -> Result<()> {
     let folder = a.scene.folder_files();
     let mut inputs = a.scene.input_paths();
     inputs.extend(folder.iter().map(|p| p.as_path()));
-    check_output_is_not_input(&a.output, &inputs)?;
-    if a.output
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        != Some("png".into())
-    {
-        anyhow::bail!("output {} must end in .png", a.output.display());
-    }
+    args::check_png_output(&a.output, &inputs)?;
     let t0 = Instant::now();
     let mut cpu = a.scene.build()?;
     let t_load = t0.elapsed();

@@ -3,7 +3,7 @@
 //! normal map between the OpenGL and DirectX green conventions, and check a normal map
 //! (channels, unnormalised or inward texels, and which convention it follows).
 
-use crate::args::check_output_is_not_input;
+use crate::args::check_png_output;
 use anyhow::{bail, Result};
 use clap::Subcommand;
 use relief_core::image_io::{load_image, write_atomic};
@@ -85,20 +85,6 @@ fn parse_bits(s: &str) -> Result<u8, String> {
     }
 }
 
-/// Refuses an output that is not a .png or that names the input.
-fn check_output(output: &Path, input: &Path) -> Result<()> {
-    check_output_is_not_input(output, &[input])?;
-    if output
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase)
-        != Some("png".into())
-    {
-        bail!("output {} must end in .png", output.display());
-    }
-    Ok(())
-}
-
 fn save(path: &Path, img: &image::DynamicImage) -> Result<()> {
     write_atomic(path, |tmp| {
         img.save_with_format(tmp, image::ImageFormat::Png)
@@ -117,7 +103,7 @@ pub fn run(a: &TextureArgs) -> Result<()> {
             normal_y,
             bits,
         } => {
-            check_output(output, input)?;
+            check_png_output(output, &[input])?;
             if !(height_scale.is_finite() && *height_scale >= 0.0) {
                 bail!("--height-scale {height_scale} is not a number >= 0");
             }
@@ -159,7 +145,7 @@ pub fn run(a: &TextureArgs) -> Result<()> {
             output,
             normal_y,
         } => {
-            check_output(output, input)?;
+            check_png_output(output, &[input])?;
             let map = relief_core::NormalMap::from_image(&load_image(input)?, *normal_y, input)?;
             let r = relief_core::integrate::height_from_normals(&map);
             let img = image::DynamicImage::ImageLuma16(
@@ -197,7 +183,7 @@ pub fn run(a: &TextureArgs) -> Result<()> {
             }
         }
         Tool::FlipY { input, output } => {
-            check_output(output, input)?;
+            check_png_output(output, &[input])?;
             let img = load_image(input)?;
             // Decoding checks the channel count with the usual message (a height map is refused).
             relief_core::NormalMap::from_image(&img, NormalY::Up, input)?;

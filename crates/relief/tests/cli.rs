@@ -723,6 +723,27 @@ fn mirror_gltf(force_w_positive: bool) -> String {
     mesh_gltf(&m, force_w_positive, None, true)
 }
 
+/// A mesh's POSITION, NORMAL and TEXCOORD_0 as [`gltf_geometry`] attributes.
+fn base_attributes(m: &relief_core::Mesh) -> Vec<(&'static str, &'static str, Vec<f32>)> {
+    vec![
+        (
+            "POSITION",
+            "VEC3",
+            flat(m.positions.iter().map(|p| p.to_array())),
+        ),
+        (
+            "NORMAL",
+            "VEC3",
+            flat(m.normals.iter().map(|n| n.to_array())),
+        ),
+        (
+            "TEXCOORD_0",
+            "VEC2",
+            flat(m.uvs.iter().map(|u| u.to_array())),
+        ),
+    ]
+}
+
 /// The binary half of a self-contained glTF: each attribute `(name, accessor type, values)` and
 /// the u32 indices in one base64 buffer, with a view and an accessor each (POSITION with its
 /// bounds). Returns the primitive's `"attributes": {..}, "indices": N` and the `"buffers"`,
@@ -816,22 +837,8 @@ fn mesh_gltf(
     let tangents = m.tangents.clone().unwrap();
     let (prim, geometry) = gltf_geometry(
         &[
-            (
-                "POSITION",
-                "VEC3",
-                flat(m.positions.iter().map(|p| p.to_array())),
-            ),
-            (
-                "NORMAL",
-                "VEC3",
-                flat(m.normals.iter().map(|n| n.to_array())),
-            ),
-            (
-                "TEXCOORD_0",
-                "VEC2",
-                flat(m.uvs.iter().map(|u| u.to_array())),
-            ),
-            (
+            base_attributes(m),
+            vec![(
                 "TANGENT",
                 "VEC4",
                 flat(
@@ -839,8 +846,9 @@ fn mesh_gltf(
                         .iter()
                         .map(|t| [t.x, t.y, t.z, if force_w_positive { 1.0 } else { t.w }]),
                 ),
-            ),
-        ],
+            )],
+        ]
+        .concat(),
         &m.indices,
     );
     let tilt = glam::Vec3::new(0.45, 0.35, 0.82).normalize();
@@ -1048,27 +1056,14 @@ fn gltf_base_colour_reads_its_own_texcoord_set() {
     tangent::generate(&mut m, TangentMethod::MikkTSpace);
     let (prim, geometry) = gltf_geometry(
         &[
-            (
-                "POSITION",
-                "VEC3",
-                flat(m.positions.iter().map(|p| p.to_array())),
-            ),
-            (
-                "NORMAL",
-                "VEC3",
-                flat(m.normals.iter().map(|n| n.to_array())),
-            ),
-            (
-                "TEXCOORD_0",
-                "VEC2",
-                flat(m.uvs.iter().map(|u| u.to_array())),
-            ),
-            (
+            base_attributes(&m),
+            vec![(
                 "TEXCOORD_1",
                 "VEC2",
                 flat(m.uvs.iter().map(|u| [1.0 - u.x, u.y])),
-            ),
-        ],
+            )],
+        ]
+        .concat(),
         &m.indices,
     );
     let colour = png_b64(image::RgbImage::from_fn(2, 1, |x, _| {
@@ -1149,26 +1144,7 @@ const TWO_MATERIAL_VIEW: [&str; 10] = [
 fn two_material_gltf() -> String {
     use relief_core::Mesh;
     let m = Mesh::quad();
-    let (prim, geometry) = gltf_geometry(
-        &[
-            (
-                "POSITION",
-                "VEC3",
-                flat(m.positions.iter().map(|p| p.to_array())),
-            ),
-            (
-                "NORMAL",
-                "VEC3",
-                flat(m.normals.iter().map(|n| n.to_array())),
-            ),
-            (
-                "TEXCOORD_0",
-                "VEC2",
-                flat(m.uvs.iter().map(|u| u.to_array())),
-            ),
-        ],
-        &m.indices,
-    );
+    let (prim, geometry) = gltf_geometry(&base_attributes(&m), &m.indices);
     // Two nodes side by side share the quad's accessors; one mesh per material.
     format!(
         r#"{{"asset": {{"version": "2.0"}}, "scenes": [{{"nodes": [0, 1]}}],
