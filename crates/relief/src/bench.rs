@@ -239,17 +239,20 @@ fn save(path: &Path, img: &image::RgbaImage) -> Result<()> {
 
 fn markdown_row(r: &Row) -> String {
     let s = &r.stats;
+    // Without the reference (--no-reference) the error statistics are NaN: the cells stay empty,
+    // as --help promises, rather than printing "NaN".
+    let err = |x: f64, text: String| if x.is_finite() { text } else { String::new() };
     format!(
-        "| {} | {:.0}° | {} | {:.3} | {:.1} | {:.0} | {:.3} | {:.3} | {:.1}% |",
+        "| {} | {:.0}° | {} | {:.3} | {:.1} | {:.0} | {} | {} | {} |",
         r.scene,
         r.angle,
         r.technique,
         r.ms,
         s.mean_samples,
         s.max_samples,
-        s.mean,
-        s.p99,
-        s.over_one * 100.0
+        err(s.mean, format!("{:.3}", s.mean)),
+        err(s.p99, format!("{:.3}", s.p99)),
+        err(s.over_one, format!("{:.1}%", s.over_one * 100.0))
     )
 }
 

@@ -562,6 +562,36 @@ fn bench_writes_table_json_and_heatmaps() {
         .parse()
         .unwrap();
     assert!(p99 <= 0.5, "{exact_line}");
+    // Without the reference the error cells are empty and the JSON says null.
+    let o = relief(
+        &dir.0,
+        &[
+            "bench",
+            "--quick",
+            "--scenes",
+            "steps",
+            "--angles",
+            "60",
+            "--techniques",
+            "exact",
+            "--frames",
+            "1",
+            "--size",
+            "32x24",
+            "--out",
+            "n",
+            "--no-reference",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let md = std::fs::read_to_string(dir.path("n/bench.md")).unwrap();
+    let line = md.lines().find(|l| l.contains("| exact |")).unwrap();
+    assert!(
+        line.ends_with("|  |  |  |") && !line.contains("NaN"),
+        "{line}"
+    );
+    let json = std::fs::read_to_string(dir.path("n/bench.json")).unwrap();
+    assert!(json.contains("\"error_p99_texels\": null"), "{json}");
     must_fail(&dir, &["bench", "--scenes", "moon"], &["moon"]);
     must_fail(&dir, &["bench", "--angles", "95"], &["95"]);
 }
