@@ -181,6 +181,34 @@ pub fn max_pyramid(data: &[f32], w: u32, h: u32) -> (Vec<Vec<f32>>, u32, u32) {
     (levels, pw, ph)
 }
 
+/// The exact tracer's pyramid as the GPU stores it: [`max_pyramid`] with level 0 widened to the
+/// four corner heights of each bilinear cell, `[h(x, y), h(x+1, y), h(x, y+1), h(x+1, y+1)]`
+/// (wrapping; zeros in the padding), and every coarser entry's maximum in all four channels.
+///
+/// One RGBA texel then serves both steps of the traversal: above level 0 the bound, at level 0
+/// the patch itself. The shader reads one texel per step instead of a bound plus a four-texel
+/// gather from a second texture; on a software rasteriser, which runs both sides of a branch for
+/// a whole SIMD group, that halves the fetches of every step. Returns `(levels, padded width,
+/// padded height)` as [`max_pyramid`] does.
+pub fn exact_pyramid(data: &[f32], w: u32, h: u32) -> (Vec<Vec<[f32; 4]>>, u32, u32) {
+    let (maxes, pw, ph) = max_pyramid(data, w, h);
+    let at = |x: u32, y: u32| data[((y % h) * w + (x % w)) as usize];
+    let mut base = vec![[0.0f32; 4]; (pw * ph) as usize];
+    for y in 0..h {
+        for x in 0..w {
+            base[(y * pw + x) as usize] = [at(x, y), at(x + 1, y), at(x, y + 1), at(x + 1, y + 1)];
+        }
+    }
+    let mut levels = vec![base];
+    levels.extend(
+        maxes
+            .iter()
+            .skip(1)
+            .map(|l| l.iter().map(|&m| [m; 4]).collect()),
+    );
+    (levels, pw, ph)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -248,6 +276,36 @@ mod tests {
         // The top entry is the global maximum.
         let global = data.iter().cloned().fold(f32::NEG_INFINITY, f32::max);
         assert_eq!(levels.last().unwrap()[0], global);
+    }
+
+    #[test]
+    fn exact_pyramid_holds_the_corners_then_the_bounds() {
+        let data: Vec<f32> = (0..15).map(|i| ((i * 7) % 11) as f32 / 10.0).collect();
+        let (cells, pw, ph) = exact_pyramid(&data, 5, 3);
+        let (maxes, mw, mh) = max_pyramid(&data, 5, 3);
+        assert_eq!((pw, ph, cells.len()), (mw, mh, maxes.len()));
+        let at = |x: u32, y: u32| data[((y % 3) * 5 + x % 5) as usize];
+        for y in 0..ph {
+            for x in 0..pw {
+                let c = cells[0][(y * pw + x) as usize];
+                if x < 5 && y < 3 {
+                    // The corners, in the order the shader's patch solve reads them, wrapping.
+                    assert_eq!(c, [at(x, y), at(x + 1, y), at(x, y + 1), at(x + 1, y + 1)]);
+                    // Their maximum is the level-0 bound.
+                    assert_eq!(
+                        c.iter().cloned().fold(0.0, f32::max),
+                        maxes[0][(y * pw + x) as usize]
+                    );
+                } else {
+                    assert_eq!(c, [0.0; 4], "padding ({x}, {y})");
+                }
+            }
+        }
+        for (k, level) in cells.iter().enumerate().skip(1) {
+            for (c, m) in level.iter().zip(&maxes[k]) {
+                assert_eq!(*c, [*m; 4], "level {k}");
+            }
+        }
     }
 
     #[test]

@@ -64,7 +64,7 @@ struct Globals {
     // x = height scale (UV units), y = specular exponent, z = specular strength,
     // w = sign of det(model-view): a mirroring transform flips the handedness of every frame.
     params: vec4<f32>,
-    // x = the height map's maximum, y = its minimum (from the max pyramid, at load time).
+    // x = the height map's maximum, y = its minimum (at load time); zw = its size in texels.
     material: vec4<f32>,
     technique: u32,
     debug_view: u32,
@@ -84,13 +84,10 @@ struct Globals {
 @group(1) @binding(3) var material_sampler: sampler;
 // Trilinear without anisotropy: see `height_sampler` in renderer.rs.
 @group(1) @binding(4) var height_sampler: sampler;
-// The exact tracer's inputs, read with textureLoad (no filtering): the level-0 heights as f32,
-// and the maximum pyramid over bilinear cells (relief_core::mip::max_pyramid), padded to powers
-// of two.
-@group(1) @binding(5) var height_exact: texture_2d<f32>;
-@group(1) @binding(6) var height_max: texture_2d<f32>;
-// Nearest, repeating: for textureGather of the exact heights.
-@group(1) @binding(7) var exact_sampler: sampler;
+// The exact tracer's input, read with textureLoad (no filtering): its pyramid
+// (relief_core::mip::exact_pyramid), padded to powers of two. Level 0 holds the four f32 corner
+// heights of every bilinear cell, each coarser level the cells' maximum (in every channel).
+@group(1) @binding(5) var exact_pyramid: texture_2d<f32>;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -242,7 +239,7 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
 // The exact intersection with the bilinearly interpolated height field, by hierarchical
 // traversal of the maximum pyramid (Tevs, Ihrke & Seidel 2008; Drobot 2009 "Quadtree
 // displacement mapping"). Texel space has texel centres on integers; cell c spans [c, c + 1]
-// between four texel centres, and its bilinear patch is bounded above by the level-0 maximum.
+// between four texel centres, and its bilinear patch is bounded above by its corners' maximum.
 // While the ray is above a cell's bound it skips the whole cell (and climbs a level once it
 // leaves the parent); when it is below it, it descends; at level 0 it solves ray against patch in
 // closed form: along a line a bilinear patch is a quadratic. It never misses a feature however
@@ -251,10 +248,10 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
 // tested against.
 fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
     var r: Trace;
-    let isize = vec2<i32>(textureDimensions(height_exact, 0));
-    let size = vec2<f32>(isize);
+    let size = globals.material.zw;
+    let isize = vec2<i32>(size);
     let inv_size = 1.0 / size;
-    let top = i32(textureNumLevels(height_max)) - 1;
+    let top = i32(textureNumLevels(exact_pyramid)) - 1;
     let p0 = uv0 * size - 0.5;
     let d = shift * size;
     // Per axis: which face of a cell the ray leaves by (+1: the high one), and 1/d (a huge value
@@ -292,9 +289,13 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
         let te = (face - p0) * inv_d;
         let t_exit = max(min(min(te.x, te.y), 1.0), t);
         var advance = false;
+        // One read per step, whatever the level: a software rasteriser runs both sides of the
+        // branch below for a whole SIMD group, so a second texture read there would cost every
+        // step.
+        let texel = textureLoad(exact_pyramid, cc, level);
+        samples++;
         if level > 0 {
-            let d_min = 1.0 - textureLoad(height_max, cc, level).r;
-            samples++;
+            let d_min = 1.0 - texel.r;
             if t < d_min && d_min >= t_exit {
                 // Above everything in this cell: skip it whole.
                 advance = true;
@@ -305,16 +306,13 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
                 continue;
             }
         } else {
-            // Level 0: ray against the bilinear patch over [t, t_exit]. One gather reads the
-            // four corners (wrapping: the material tiles), the same texels a bilinear sample
-            // reads; no pyramid read here, as its bound would only say whether to solve.
-            let g = textureGather(0, height_exact, exact_sampler, (vec2<f32>(ci) + 1.0) * inv_size);
-            samples++;
-            // Gather order (WebGPU §16.7.4): x = (i, j+1), y = (i+1, j+1), z = (i+1, j), w = (i, j).
-            let h00 = g.w;
-            let e1 = g.z - h00;
-            let e2 = g.x - h00;
-            let e3 = h00 - g.z - g.x + g.y;
+            // Level 0: ray against the bilinear patch over [t, t_exit], from the cell's four
+            // corners (wrapped when the pyramid was built: the material tiles), the texels a
+            // bilinear sample reads: (h00, h10, h01, h11).
+            let h00 = texel.r;
+            let e1 = texel.g - h00;
+            let e2 = texel.b - h00;
+            let e3 = h00 - texel.g - texel.b + texel.a;
             let q = p - (vec2<f32>(ci) + tile);
             // f(τ) = ray depth − surface depth = (t + τ) − (1 − h(q + d τ)), a quadratic in τ.
             let a = e3 * d.x * d.y;

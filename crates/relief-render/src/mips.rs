@@ -15,9 +15,9 @@ pub enum MipFilter {
     Mean,
     /// Mean of `dir · length`, stored as direction and length.
     Normal,
-    /// Maximum (the exact tracer's pyramid above level 0).
+    /// Maximum over all channels (the exact tracer's pyramid above level 0).
     Max,
-    /// Level 0 of the maximum pyramid: max of the four corners of each bilinear cell.
+    /// Level 0 of the exact tracer's pyramid: the four corners of each bilinear cell.
     MaxCells,
 }
 
@@ -199,9 +199,9 @@ impl Mipmapper {
         }
     }
 
-    /// The maximum pyramid in `dst` (power-of-two sized, full chain) from the level-0 heights
-    /// in `heights`.
-    pub fn max_pyramid(
+    /// The exact tracer's pyramid ([`relief_core::mip::exact_pyramid`]) in `dst` (RGBA32F,
+    /// power-of-two sized, full chain) from the level-0 heights in `heights` (R32F).
+    pub fn exact_pyramid(
         &mut self,
         device: &wgpu::Device,
         encoder: &mut wgpu::CommandEncoder,

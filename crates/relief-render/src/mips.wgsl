@@ -6,7 +6,8 @@
 //  * normals: rgb = unit direction, a = length of the mean before normalising; the next level
 //    averages dir·length (the unnormalised means) and stores its direction and length;
 //  * heights: the mean;
-//  * maximum pyramid: the max (level 0 from the four corners of every bilinear cell).
+//  * the exact tracer's pyramid (relief_core::mip::exact_pyramid): level 0 holds the four corner
+//    heights of every bilinear cell, each coarser level the max over all channels, in all four.
 // Footprints follow the CPU rule: 2×2, and the last row / column of an odd-sized level folds into
 // the last output texel, so no texel is lost.
 
@@ -76,18 +77,22 @@ fn fs_normal(v: VsOut) -> @location(0) vec4<f32> {
 
 @fragment
 fn fs_max(v: VsOut) -> @location(0) vec4<f32> {
-    // Entries past the map's edge hold 0 (heights are >= 0), so a plain 2×2 max is exact.
+    // Entries past the map's edge hold 0 (heights are >= 0), so a plain 2×2 max is exact. The
+    // source is either level 0 (four corners per texel) or a coarser level (the bound in every
+    // channel): the max over all channels is right for both.
     let s = textureDimensions(src, 0);
     let p = vec2<u32>(v.pos.xy) * 2u;
-    let a = textureLoad(src, min(p, s - 1u), 0).r;
-    let b = textureLoad(src, min(p + vec2<u32>(1u, 0u), s - 1u), 0).r;
-    let c = textureLoad(src, min(p + vec2<u32>(0u, 1u), s - 1u), 0).r;
-    let d = textureLoad(src, min(p + vec2<u32>(1u, 1u), s - 1u), 0).r;
-    return vec4<f32>(max(max(a, b), max(c, d)));
+    let a = textureLoad(src, min(p, s - 1u), 0);
+    let b = textureLoad(src, min(p + vec2<u32>(1u, 0u), s - 1u), 0);
+    let c = textureLoad(src, min(p + vec2<u32>(0u, 1u), s - 1u), 0);
+    let d = textureLoad(src, min(p + vec2<u32>(1u, 1u), s - 1u), 0);
+    let m = max(max(a, b), max(c, d));
+    return vec4<f32>(max(max(m.x, m.y), max(m.z, m.w)));
 }
 
-// Level 0 of the maximum pyramid, from the full-resolution heights (`src`): the largest of the
-// four corners of bilinear cell p (wrapping), 0 past the map's edge (padding to powers of two).
+// Level 0 of the exact pyramid, from the full-resolution heights (`src`): the four corners of
+// bilinear cell p, (h(p), h(p + x), h(p + y), h(p + x + y)) wrapping, 0 past the map's edge
+// (padding to powers of two).
 @fragment
 fn fs_max_cells(v: VsOut) -> @location(0) vec4<f32> {
     let s = textureDimensions(src, 0);
@@ -100,5 +105,5 @@ fn fs_max_cells(v: VsOut) -> @location(0) vec4<f32> {
     let b = textureLoad(src, vec2<u32>(q.x, p.y), 0).r;
     let c = textureLoad(src, vec2<u32>(p.x, q.y), 0).r;
     let d = textureLoad(src, q, 0).r;
-    return vec4<f32>(max(max(a, b), max(c, d)));
+    return vec4<f32>(a, b, c, d);
 }

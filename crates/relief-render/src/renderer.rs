@@ -82,8 +82,8 @@ impl Globals {
             material: [
                 object.material.height_range.1,
                 object.material.height_range.0,
-                0.0,
-                0.0,
+                object.material.height_size.0 as f32,
+                object.material.height_size.1 as f32,
             ],
             technique: s.technique.shader_id(),
             debug_view: s.debug.shader_id(),
@@ -122,7 +122,6 @@ pub struct Renderer {
     material_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
     height_sampler: wgpu::Sampler,
-    exact_sampler: wgpu::Sampler,
     format: wgpu::TextureFormat,
     samples: u32,
     attachments: Option<Attachments>,
@@ -160,7 +159,7 @@ impl Renderer {
             },
             count: None,
         };
-        // The exact tracer's f32 textures are read with textureLoad only.
+        // The exact tracer's f32 pyramid is read with textureLoad only.
         let unfiltered = |binding| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::FRAGMENT,
@@ -190,13 +189,6 @@ impl Renderer {
                     count: None,
                 },
                 unfiltered(5),
-                unfiltered(6),
-                wgpu::BindGroupLayoutEntry {
-                    binding: 7,
-                    visibility: wgpu::ShaderStages::FRAGMENT,
-                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::NonFiltering),
-                    count: None,
-                },
             ],
         });
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
@@ -281,16 +273,8 @@ impl Renderer {
             mipmap_filter: wgpu::MipmapFilterMode::Linear,
             ..Default::default()
         });
-        let exact_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("relief exact heights"),
-            address_mode_u: wgpu::AddressMode::Repeat,
-            address_mode_v: wgpu::AddressMode::Repeat,
-            address_mode_w: wgpu::AddressMode::Repeat,
-            ..Default::default()
-        });
         Renderer {
             device: device.clone(),
-            exact_sampler,
             pipeline,
             depth_pipeline,
             globals_layout,
@@ -496,12 +480,7 @@ impl Renderer {
                     binding: 4,
                     resource: wgpu::BindingResource::Sampler(&self.height_sampler),
                 },
-                view(5, &m.height_exact),
-                view(6, &m.height_max),
-                wgpu::BindGroupEntry {
-                    binding: 7,
-                    resource: wgpu::BindingResource::Sampler(&self.exact_sampler),
-                },
+                view(5, &m.exact_pyramid),
             ],
         })
     }

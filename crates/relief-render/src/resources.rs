@@ -88,13 +88,14 @@ pub struct GpuMaterial {
     pub albedo: wgpu::TextureView,
     pub normal: wgpu::TextureView,
     pub height: wgpu::TextureView,
-    /// Level-0 heights as f32, for the exact tracer's patch solve.
-    pub height_exact: wgpu::TextureView,
-    /// The maximum pyramid over bilinear cells ([`relief_core::mip::max_pyramid`]).
-    pub height_max: wgpu::TextureView,
+    /// The exact tracer's pyramid ([`relief_core::mip::exact_pyramid`]): the corner heights of
+    /// every bilinear cell at level 0, the maximum pyramid above.
+    pub exact_pyramid: wgpu::TextureView,
     /// The height map's (minimum, maximum).
     pub height_range: (f32, f32),
     pub size: (u32, u32),
+    /// The height map's size (the exact pyramid is padded to powers of two).
+    pub height_size: (u32, u32),
     /// Wall time of building every mip chain and the pyramid on the GPU, in milliseconds
     /// (submit to completion).
     pub mip_ms: f64,
@@ -109,7 +110,7 @@ pub struct MaterialTextures {
     pub albedo: wgpu::Texture,
     pub normal: wgpu::Texture,
     pub height: wgpu::Texture,
-    pub height_max: wgpu::Texture,
+    pub exact_pyramid: wgpu::Texture,
 }
 
 /// Format of the normal map: xyz = unit direction, w = length of the mean normal.
@@ -334,19 +335,22 @@ impl GpuMaterial {
                 .collect();
             upload(gpu, "relief height map", F::R16Float, &chain, 1)
         };
-        let height_exact = upload(
-            gpu,
-            "relief exact heights",
-            F::R32Float,
-            &[(bytemuck::cast_slice(&material.height.data).to_vec(), hw, hh)],
-            1,
-        );
         let (pw, ph) = (hw.next_power_of_two(), hh.next_power_of_two());
         check_size(gpu, &material.describe("height map"), pw, ph)?;
-        let max_on_gpu = renderable(gpu, F::R32Float);
-        let height_max = if max_on_gpu {
-            gpu.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("relief max pyramid"),
+        // The exact tracer's pyramid (relief_core::mip::exact_pyramid): RGBA32F, because its
+        // level 0 holds the four f32 corner heights of each cell (the patch is solved from the
+        // heights as loaded, in full precision), drawn from an R32F copy of the heights.
+        let pyramid_on_gpu = renderable(gpu, F::Rgba32Float);
+        let (exact_pyramid, exact_heights) = if pyramid_on_gpu {
+            let heights = upload(
+                gpu,
+                "relief exact heights",
+                F::R32Float,
+                &[(bytemuck::cast_slice(&material.height.data).to_vec(), hw, hh)],
+                1,
+            );
+            let pyramid = gpu.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("relief exact pyramid"),
                 size: wgpu::Extent3d {
                     width: pw,
                     height: ph,
@@ -355,14 +359,15 @@ impl GpuMaterial {
                 mip_level_count: levels(pw, ph),
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
-                format: F::R32Float,
+                format: F::Rgba32Float,
                 usage: wgpu::TextureUsages::TEXTURE_BINDING
                     | wgpu::TextureUsages::COPY_SRC
                     | wgpu::TextureUsages::RENDER_ATTACHMENT,
                 view_formats: &[],
-            })
+            });
+            (pyramid, Some(heights))
         } else {
-            let (pyramid, pw, ph) = mip::max_pyramid(&material.height.data, hw, hh);
+            let (pyramid, pw, ph) = mip::exact_pyramid(&material.height.data, hw, hh);
             let chain: Vec<_> = pyramid
                 .iter()
                 .enumerate()
@@ -374,7 +379,8 @@ impl GpuMaterial {
                     )
                 })
                 .collect();
-            upload(gpu, "relief max pyramid", F::R32Float, &chain, 1)
+            let pyramid = upload(gpu, "relief exact pyramid", F::Rgba32Float, &chain, 1);
+            (pyramid, None)
         };
         for (t, f) in [
             (&albedo, MipFilter::Mean),
@@ -397,33 +403,31 @@ impl GpuMaterial {
         for (t, f) in gpu_chains {
             mipmapper.generate(&gpu.device, &mut encoder, t, f);
         }
-        if max_on_gpu {
-            mipmapper.max_pyramid(&gpu.device, &mut encoder, &height_exact, &height_max);
+        if let Some(heights) = &exact_heights {
+            mipmapper.exact_pyramid(&gpu.device, &mut encoder, heights, &exact_pyramid);
         }
         drop(cached);
         gpu.queue.submit([encoder.finish()]);
         let _ = gpu.device.poll(wgpu::PollType::wait_indefinitely());
         let mip_ms = start.elapsed().as_secs_f64() * 1e3;
         let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
-        let (albedo_tex, normal_tex, height_tex, height_max_tex) = (
+        let (albedo_tex, normal_tex, height_tex, exact_pyramid_tex) = (
             albedo.clone(),
             normal.clone(),
             height.clone(),
-            height_max.clone(),
+            exact_pyramid.clone(),
         );
-        let (albedo, normal, height, height_exact, height_max) = (
+        let (albedo, normal, height, exact_pyramid) = (
             view(&albedo),
             view(&normal),
             view(&height),
-            view(&height_exact),
-            view(&height_max),
+            view(&exact_pyramid),
         );
         Ok(GpuMaterial {
             albedo,
             normal,
             height,
-            height_exact,
-            height_max,
+            exact_pyramid,
             height_range: material
                 .height
                 .data
@@ -432,6 +436,7 @@ impl GpuMaterial {
                     (lo.min(h), hi.max(h))
                 }),
             size: (aw, ah),
+            height_size: (hw, hh),
             mip_ms,
             id: {
                 static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
@@ -441,7 +446,7 @@ impl GpuMaterial {
                 albedo: albedo_tex,
                 normal: normal_tex,
                 height: height_tex,
-                height_max: height_max_tex,
+                exact_pyramid: exact_pyramid_tex,
             },
         })
     }

@@ -51,7 +51,7 @@ fn gpu_mips_match_the_cpu_reference() {
         &gm.textures.albedo,
         &gm.textures.normal,
         &gm.textures.height,
-        &gm.textures.height_max,
+        &gm.textures.exact_pyramid,
     ] {
         assert!(
             t.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT),
@@ -108,18 +108,14 @@ fn gpu_mips_match_the_cpu_reference() {
             );
         }
     }
-    // The maximum pyramid: exactly the CPU one on every valid entry.
-    let (levels, pw, _) = mip::max_pyramid(&m.height.data, w, h);
+    // The exact pyramid: exactly the CPU one on every entry, padding included.
+    let (levels, _, _) = mip::exact_pyramid(&m.height.data, w, h);
     for (k, want) in levels.iter().enumerate() {
-        let got = read_texture_level(g, &gm.textures.height_max, k as u32).unwrap();
-        let got: &[f32] = bytemuck::cast_slice(&got);
-        let lw = (pw >> k).max(1);
-        let (vw, vh) = (w.div_ceil(1 << k).max(1), h.div_ceil(1 << k).max(1));
-        for y in 0..vh.min(got.len() as u32 / lw) {
-            for x in 0..vw.min(lw) {
-                let i = (y * lw + x) as usize;
-                assert_eq!(got[i], want[i], "max level {k} ({x}, {y})");
-            }
+        let got = read_texture_level(g, &gm.textures.exact_pyramid, k as u32).unwrap();
+        let got: &[[f32; 4]] = bytemuck::cast_slice(&got);
+        assert_eq!(got.len(), want.len(), "exact pyramid level {k}");
+        for (i, (a, b)) in got.iter().zip(want).enumerate() {
+            assert_eq!(a, b, "exact pyramid level {k} entry {i}");
         }
     }
 }

@@ -217,7 +217,7 @@ fn gl_and_vulkan_agree() {
         Gpu::new(Backend::Gl).expect("the GL backend (llvmpipe through EGL) must be available");
     let mut s = TestScene::new(Mesh::quad(), Material::bricks(256));
     s.size = (192, 108);
-    for t in [Technique::Normal, Technique::Relief] {
+    for t in [Technique::Normal, Technique::Relief, Technique::Exact] {
         s.shading.technique = t;
         let vk = s.render();
         let g = s.render_on(&gl);
