@@ -533,9 +533,18 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
 
     var albedo: vec3<f32>;
     if (globals.flags & FLAG_ALBEDO_UV1) != 0u {
-        // Its own set, shifted by the parallax offset found in the height / normal map's set
-        // (the two sets are assumed to have the same scale where parallax is used).
-        albedo = textureSampleGrad(albedo_map, material_sampler, in.uv1 + (uv - in.uv), dx1, dy1).rgb;
+        // Its own set, shifted by the parallax offset found in the height / normal map's set,
+        // carried over by the local Jacobian between the two sets: screen-space derivatives
+        // give [dx1 dy1] = J [dx dy], so J = [dx1 dy1] [dx dy]^-1. It is exact where one set is
+        // an affine function of the other (one TEXCOORD under two KHR_texture_transforms:
+        // scaled, rotated or mirrored), and the first-order map between unrelated sets.
+        let det = dx.x * dy.y - dx.y * dy.x;
+        var offset1 = uv - in.uv;
+        if abs(det) > 1e-30 {
+            let inv = mat2x2<f32>(vec2<f32>(dy.y, -dx.y), vec2<f32>(-dy.x, dx.x)) * (1.0 / det);
+            offset1 = (mat2x2<f32>(dx1, dy1) * inv) * offset1;
+        }
+        albedo = textureSampleGrad(albedo_map, material_sampler, in.uv1 + offset1, dx1, dy1).rgb;
     } else {
         albedo = textureSampleGrad(albedo_map, material_sampler, uv, dx, dy).rgb;
     }

@@ -315,3 +315,45 @@ fn parallax_fades_out_below_one_texel() {
         assert!(mean > 1.0, "{t} at a visible scale: {mean}");
     }
 }
+
+#[test]
+fn a_second_uv_set_follows_the_parallax_offset_through_its_own_mapping() {
+    // The albedo on its own set, mirrored in u (uv1 = (1 - u, v)), with the albedo image mirrored
+    // to match, must render exactly as the plain material: the parallax offset found in set 0
+    // moves set 1 by J·offset with J = diag(-1, 1). Applying the offset unchanged would shift
+    // the bricks the wrong way along u.
+    let base = Material::bricks(256);
+    let mut mirrored = base.clone();
+    mirrored.albedo = image::imageops::flip_horizontal(&base.albedo);
+    let mut two_sets = Mesh::quad();
+    two_sets.uvs1 = Some(
+        two_sets
+            .uvs
+            .iter()
+            .map(|u| glam::Vec2::new(1.0 - u.x, u.y))
+            .collect(),
+    );
+    // Seen from the side along u as well as v, so the offset has a large u component.
+    let setup = |mesh: Mesh, material: Material, scale: f32| {
+        let mut s = TestScene::new(mesh, material);
+        s.camera = Camera::new(Vec3::new(1.3, 0.9, 0.5), Vec3::ZERO, 45.0);
+        s.shading.technique = Technique::Exact;
+        s.shading.height_scale = scale;
+        s.size = (SIZE, SIZE);
+        s
+    };
+    let plain = setup(Mesh::quad(), base.clone(), SCALE).render();
+    let mirrored_set = setup(two_sets, mirrored, SCALE).render();
+    let (_, mean) = mirrored_set.diff(&plain);
+    let flip = mirrored_set.flip_mean(&plain);
+    // The check can fail: parallax moves this view's albedo by far more than the tolerance.
+    let (_, moved) = setup(Mesh::quad(), base, 0.0).render().diff(&plain);
+    assert!(
+        moved > 5.0,
+        "parallax barely moves the view: mean abs {moved}"
+    );
+    assert!(
+        mean < 0.5 && flip < 0.01,
+        "mirrored second set: mean abs {mean}, flip {flip} (parallax moves {moved})"
+    );
+}
