@@ -104,7 +104,7 @@ fn render(a: &RenderArgs) -> Result<()> {
     let material = GpuMaterial::new(&gpu, &cpu.material)?;
     if a.verbose {
         eprintln!(
-            "material {}: {}×{} albedo, mip chains and max pyramid built on the GPU in {:.1} ms",
+            "material {}: {}×{} albedo, mip chains and exact pyramid built on the GPU in {:.1} ms",
             cpu.material.name, material.size.0, material.size.1, material.mip_ms
         );
     }
