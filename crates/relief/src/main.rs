@@ -213,7 +213,37 @@ fn render(a: &RenderArgs) -> Result<()> {
     Ok(())
 }
 
+/// On a headless Linux machine without `XDG_RUNTIME_DIR`, libwayland (probed by the EGL
+/// platform that wgpu's GL backend initialises) prints "error: XDG_RUNTIME_DIR is invalid or not
+/// set in the environment." to stderr on every run, which reads like a failure of relief's own.
+/// Pointing the variable at a private, empty folder makes that probe fail quietly; a desktop
+/// session always sets it, and then nothing changes.
+#[cfg(target_os = "linux")]
+fn quiet_wayland_probe() {
+    use std::os::unix::fs::{DirBuilderExt, MetadataExt};
+    let usable = std::env::var_os("XDG_RUNTIME_DIR")
+        .map(std::path::PathBuf::from)
+        .is_some_and(|d| d.is_absolute() && d.is_dir());
+    if usable {
+        return;
+    }
+    let Ok(uid) = std::fs::metadata("/proc/self").map(|m| m.uid()) else {
+        return;
+    };
+    let dir = std::env::temp_dir().join(format!("relief-runtime-{uid}"));
+    // It may exist from an earlier run; use it only if it is a folder of ours.
+    let _ = std::fs::DirBuilder::new().mode(0o700).create(&dir);
+    if std::fs::metadata(&dir).is_ok_and(|m| m.is_dir() && m.uid() == uid) {
+        // Called first thing in main, before any thread exists (set_var is not thread-safe).
+        std::env::set_var("XDG_RUNTIME_DIR", &dir);
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn quiet_wayland_probe() {}
+
 fn main() -> ExitCode {
+    quiet_wayland_probe();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if !e.use_stderr() => {

@@ -72,6 +72,23 @@ fn write_png(path: &Path, w: u32, h: u32, color: image::ColorType) {
 }
 
 #[test]
+fn headless_runs_without_xdg_runtime_dir_print_no_driver_error() {
+    // libwayland, probed through EGL by wgpu's GL backend, prints "error: XDG_RUNTIME_DIR is
+    // invalid..." when the variable is missing (as on CI and in containers); relief points it
+    // at a private folder first, so stderr has nothing that reads like a failure.
+    let dir = Dir::new("xdg");
+    let o = Command::new(env!("CARGO_BIN_EXE_relief"))
+        .args(["render", "--size", "32x32", "-o", "q.png"])
+        .current_dir(&dir.0)
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", error_line(&o));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!stderr.contains("XDG_RUNTIME_DIR"), "{stderr}");
+}
+
+#[test]
 fn default_render_writes_relief_png_at_1280x720() {
     let dir = Dir::new("default");
     let o = relief(&dir.0, &["render"]);
