@@ -181,17 +181,19 @@ pub fn max_pyramid(data: &[f32], w: u32, h: u32) -> (Vec<Vec<f32>>, u32, u32) {
     (levels, pw, ph)
 }
 
-/// The exact tracer's pyramid as the GPU stores it: [`max_pyramid`] with level 0 widened to the
-/// four corner heights of each bilinear cell, `[h(x, y), h(x+1, y), h(x, y+1), h(x+1, y+1)]`
-/// (wrapping; zeros in the padding), and every coarser entry's maximum in all four channels.
+/// The exact tracer's pyramid as the GPU stores it, padded to powers of two like
+/// [`max_pyramid`]. Level 0 has the four corner heights of each bilinear cell,
+/// `[h(x, y), h(x+1, y), h(x, y+1), h(x+1, y+1)]` (wrapping; zeros in the padding); every coarser
+/// entry is `[max, min, max, min]` over the corners of its cells, with the padding's zeros taken
+/// in (which only lowers a minimum: a cell is never taken for flat when it is not).
 ///
-/// One RGBA texel then serves both steps of the traversal: above level 0 the bound, at level 0
-/// the patch itself. The shader reads one texel per step instead of a bound plus a four-texel
-/// gather from a second texture; on a software rasteriser, which runs both sides of a branch for
-/// a whole SIMD group, that halves the fetches of every step. Returns `(levels, padded width,
-/// padded height)` as [`max_pyramid`] does.
+/// One RGBA texel then serves every step of the traversal: above level 0 the bound (and, where
+/// max = min, the proof that the whole cell is one flat plane, so the ray's hit there is known
+/// without descending), at level 0 the patch itself. Storing max and min twice makes one rule,
+/// "max and min over all channels of the 2×2 below", build every level from the one under it.
+/// Returns `(levels, padded width, padded height)`.
 pub fn exact_pyramid(data: &[f32], w: u32, h: u32) -> (Vec<Vec<[f32; 4]>>, u32, u32) {
-    let (maxes, pw, ph) = max_pyramid(data, w, h);
+    let (pw, ph) = (w.next_power_of_two(), h.next_power_of_two());
     let at = |x: u32, y: u32| data[((y % h) * w + (x % w)) as usize];
     let mut base = vec![[0.0f32; 4]; (pw * ph) as usize];
     for y in 0..h {
@@ -200,12 +202,28 @@ pub fn exact_pyramid(data: &[f32], w: u32, h: u32) -> (Vec<Vec<[f32; 4]>>, u32, 
         }
     }
     let mut levels = vec![base];
-    levels.extend(
-        maxes
-            .iter()
-            .skip(1)
-            .map(|l| l.iter().map(|&m| [m; 4]).collect()),
-    );
+    let (mut lw, mut lh) = (pw, ph);
+    while lw > 1 || lh > 1 {
+        let (nw, nh) = ((lw / 2).max(1), (lh / 2).max(1));
+        let prev = levels.last().unwrap();
+        let mut next = vec![[0.0f32; 4]; (nw * nh) as usize];
+        for y in 0..nh {
+            for x in 0..nw {
+                // The GPU's footprint: 2×2, clamped to the level below (a 1-wide axis repeats).
+                let (mut mx, mut mn) = (f32::NEG_INFINITY, f32::INFINITY);
+                for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    let (sx, sy) = ((2 * x + dx).min(lw - 1), (2 * y + dy).min(lh - 1));
+                    for c in prev[(sy * lw + sx) as usize] {
+                        mx = mx.max(c);
+                        mn = mn.min(c);
+                    }
+                }
+                next[(y * nw + x) as usize] = [mx, mn, mx, mn];
+            }
+        }
+        levels.push(next);
+        (lw, lh) = (nw, nh);
+    }
     (levels, pw, ph)
 }
 
@@ -279,8 +297,19 @@ mod tests {
     }
 
     #[test]
+    fn toksvig_lowers_the_exponent_where_normals_disagree() {
+        assert_eq!(toksvig_exponent(1.0, 48.0), 48.0);
+        // The mip of two opposite tilts (length 0.8, see above): a much wider lobe.
+        let s = toksvig_exponent(0.8, 48.0);
+        assert!(s < 48.0 / 5.0, "{s}");
+        assert!(toksvig_exponent(0.9, 48.0) > s);
+    }
+
+    #[test]
     fn exact_pyramid_holds_the_corners_then_the_bounds() {
-        let data: Vec<f32> = (0..15).map(|i| ((i * 7) % 11) as f32 / 10.0).collect();
+        let data: Vec<f32> = (0..15)
+            .map(|i| ((i * 7) % 11) as f32 / 10.0 + 0.05)
+            .collect();
         let (cells, pw, ph) = exact_pyramid(&data, 5, 3);
         let (maxes, mw, mh) = max_pyramid(&data, 5, 3);
         assert_eq!((pw, ph, cells.len()), (mw, mh, maxes.len()));
@@ -292,29 +321,55 @@ mod tests {
                     // The corners, in the order the shader's patch solve reads them, wrapping.
                     assert_eq!(c, [at(x, y), at(x + 1, y), at(x, y + 1), at(x + 1, y + 1)]);
                     // Their maximum is the level-0 bound.
-                    assert_eq!(
-                        c.iter().cloned().fold(0.0, f32::max),
-                        maxes[0][(y * pw + x) as usize]
-                    );
+                    let m = c.iter().cloned().fold(0.0, f32::max);
+                    assert_eq!(m, maxes[0][(y * pw + x) as usize]);
                 } else {
                     assert_eq!(c, [0.0; 4], "padding ({x}, {y})");
                 }
             }
         }
+        // Coarser levels: the max is max_pyramid's on every entry over the map; the min is the
+        // smallest corner of the cells below, or 0 where the entry reaches into the padding.
         for (k, level) in cells.iter().enumerate().skip(1) {
-            for (c, m) in level.iter().zip(&maxes[k]) {
-                assert_eq!(*c, [*m; 4], "level {k}");
+            let lw = (pw >> k).max(1);
+            let span = 1u32 << k;
+            for (i, c) in level.iter().enumerate() {
+                let (x, y) = (i as u32 % lw, i as u32 / lw);
+                let (x0, y0) = ((x * span).min(pw - 1), (y * span).min(ph - 1));
+                let (x1, y1) = (((x + 1) * span).min(pw), ((y + 1) * span).min(ph));
+                if x0 >= 5 || y0 >= 3 {
+                    continue;
+                }
+                let (mut mx, mut mn) = (f32::NEG_INFINITY, f32::INFINITY);
+                for cy in y0..y1 {
+                    for cx in x0..x1 {
+                        for v in cells[0][(cy * pw + cx) as usize] {
+                            mx = mx.max(v);
+                            mn = mn.min(v);
+                        }
+                    }
+                }
+                assert_eq!(*c, [mx, mn, mx, mn], "level {k} ({x}, {y})");
+                assert_eq!(mx, maxes[k][i], "level {k} ({x}, {y}) max");
+                let padded = x1 > 5 || y1 > 3;
+                assert_eq!(mn == 0.0, padded, "level {k} ({x}, {y}) min {mn}");
             }
         }
     }
 
     #[test]
-    fn toksvig_lowers_the_exponent_where_normals_disagree() {
-        assert_eq!(toksvig_exponent(1.0, 48.0), 48.0);
-        // The mip of two opposite tilts (length 0.8, see above): a much wider lobe.
-        let s = toksvig_exponent(0.8, 48.0);
-        assert!(s < 48.0 / 5.0, "{s}");
-        assert!(toksvig_exponent(0.9, 48.0) > s);
+    fn a_flat_region_has_equal_bounds_and_a_step_does_not() {
+        // 8×8, height 0.5 except one raised texel at (6, 6): cells away from it are flat.
+        let data: Vec<f32> = (0..64)
+            .map(|i| if i == 6 * 8 + 6 { 0.9 } else { 0.5 })
+            .collect();
+        let (cells, _, _) = exact_pyramid(&data, 8, 8);
+        // Level 2 (4×4 cells each): the top-left entry covers cells 0..4, all corners 0.5.
+        assert_eq!(cells[2][0], [0.5; 4]);
+        // The bottom-right one covers the raised texel's four cells.
+        assert_eq!(cells[2][3], [0.9, 0.5, 0.9, 0.5]);
+        // Level 1 entry (1, 1) covers cells (2..4, 2..4), whose corners reach texel 4 only.
+        assert_eq!(cells[1][5], [0.5; 4]);
     }
 
     #[test]

@@ -86,7 +86,7 @@ struct Globals {
 @group(1) @binding(4) var height_sampler: sampler;
 // The exact tracer's input, read with textureLoad (no filtering): its pyramid
 // (relief_core::mip::exact_pyramid), padded to powers of two. Level 0 holds the four f32 corner
-// heights of every bilinear cell, each coarser level the cells' maximum (in every channel).
+// heights of every bilinear cell, each coarser level (max, min, max, min) over its cells.
 @group(1) @binding(5) var exact_pyramid: texture_2d<f32>;
 
 struct VertexIn {
@@ -241,7 +241,8 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
 // displacement mapping"). Texel space has texel centres on integers; cell c spans [c, c + 1]
 // between four texel centres, and its bilinear patch is bounded above by its corners' maximum.
 // While the ray is above a cell's bound it skips the whole cell (and climbs a level once it
-// leaves the parent); when it is below it, it descends; at level 0 it solves ray against patch in
+// leaves the parent); when it is below it, it descends, unless the cell is flat (max = min: one
+// plane, met where the ray reaches its depth); at level 0 it solves ray against patch in
 // closed form: along a line a bilinear patch is a quadratic. It never misses a feature however
 // thin or grazing the view, since every cell the ray passes is either proven empty by its bound
 // or solved exactly. The same computation in f64 is relief_core::trace, the reference it is
@@ -299,6 +300,12 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
             if t < d_min && d_min >= t_exit {
                 // Above everything in this cell: skip it whole.
                 advance = true;
+            } else if texel.r == texel.g {
+                // Max = min: every patch in the cell is the plane at that height, so the ray
+                // meets it where it reaches that depth, inside the cell (the test above failed).
+                // Exact without descending: terraces and floors cost one read.
+                t = max(t, d_min);
+                break;
             } else {
                 // Into the cell's bound, and finer.
                 t = max(t, d_min);

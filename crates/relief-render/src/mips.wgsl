@@ -7,7 +7,7 @@
 //    averages dir·length (the unnormalised means) and stores its direction and length;
 //  * heights: the mean;
 //  * the exact tracer's pyramid (relief_core::mip::exact_pyramid): level 0 holds the four corner
-//    heights of every bilinear cell, each coarser level the max over all channels, in all four.
+//    heights of every bilinear cell, each coarser level (max, min, max, min) over them.
 // Footprints follow the CPU rule: 2×2, and the last row / column of an odd-sized level folds into
 // the last output texel, so no texel is lost.
 
@@ -77,17 +77,21 @@ fn fs_normal(v: VsOut) -> @location(0) vec4<f32> {
 
 @fragment
 fn fs_max(v: VsOut) -> @location(0) vec4<f32> {
-    // Entries past the map's edge hold 0 (heights are >= 0), so a plain 2×2 max is exact. The
-    // source is either level 0 (four corners per texel) or a coarser level (the bound in every
-    // channel): the max over all channels is right for both.
+    // The source is either level 0 (four corners per texel) or a coarser level (max, min, max,
+    // min): the max and the min over all channels of the 2×2 footprint are right for both.
+    // Entries past the map's edge hold 0 (heights are >= 0): they leave every max exact and can
+    // only lower a min, so no cell is ever taken for flat when it is not.
     let s = textureDimensions(src, 0);
     let p = vec2<u32>(v.pos.xy) * 2u;
     let a = textureLoad(src, min(p, s - 1u), 0);
     let b = textureLoad(src, min(p + vec2<u32>(1u, 0u), s - 1u), 0);
     let c = textureLoad(src, min(p + vec2<u32>(0u, 1u), s - 1u), 0);
     let d = textureLoad(src, min(p + vec2<u32>(1u, 1u), s - 1u), 0);
-    let m = max(max(a, b), max(c, d));
-    return vec4<f32>(max(max(m.x, m.y), max(m.z, m.w)));
+    let hi = max(max(a, b), max(c, d));
+    let lo = min(min(a, b), min(c, d));
+    let mx = max(max(hi.x, hi.y), max(hi.z, hi.w));
+    let mn = min(min(lo.x, lo.y), min(lo.z, lo.w));
+    return vec4<f32>(mx, mn, mx, mn);
 }
 
 // Level 0 of the exact pyramid, from the full-resolution heights (`src`): the four corners of
