@@ -537,27 +537,23 @@ fn steps_view_has_a_legend() {
 #[test]
 fn bench_writes_table_json_and_heatmaps() {
     let dir = Dir::new("bench");
-    let o = relief(
-        &dir.0,
-        &[
-            "bench",
-            "--quick",
-            "--scenes",
-            "steps",
-            "--angles",
-            "60",
-            "--techniques",
-            "pom,exact",
-            "--frames",
-            "1",
-            "--size",
-            "64x48",
-            "--out",
-            "b",
-            "--json",
-            "r.json",
-        ],
-    );
+    // One small scene, one frame: what every run below shares.
+    let bench = |more: &[&str]| {
+        let base = [
+            "bench", "--quick", "--scenes", "steps", "--angles", "60", "--frames", "1",
+        ];
+        relief(&dir.0, &[&base[..], more].concat())
+    };
+    let o = bench(&[
+        "--techniques",
+        "pom,exact",
+        "--size",
+        "64x48",
+        "--out",
+        "b",
+        "--json",
+        "r.json",
+    ]);
     assert!(o.status.success(), "{}", error_line(&o));
     let md = std::fs::read_to_string(dir.path("b/bench.md")).unwrap();
     assert!(
@@ -580,26 +576,15 @@ fn bench_writes_table_json_and_heatmaps() {
         .unwrap();
     assert!(p99 <= 0.5, "{exact_line}");
     // Without the reference the error cells are empty and the JSON says null.
-    let o = relief(
-        &dir.0,
-        &[
-            "bench",
-            "--quick",
-            "--scenes",
-            "steps",
-            "--angles",
-            "60",
-            "--techniques",
-            "exact",
-            "--frames",
-            "1",
-            "--size",
-            "32x24",
-            "--out",
-            "n",
-            "--no-reference",
-        ],
-    );
+    let o = bench(&[
+        "--techniques",
+        "exact",
+        "--size",
+        "32x24",
+        "--out",
+        "n",
+        "--no-reference",
+    ]);
     assert!(o.status.success(), "{}", error_line(&o));
     let md = std::fs::read_to_string(dir.path("n/bench.md")).unwrap();
     let line = md.lines().find(|l| l.contains("| exact |")).unwrap();
