@@ -99,6 +99,9 @@ pub struct GpuMaterial {
     /// Wall time of building every mip chain and the pyramid on the GPU, in milliseconds
     /// (submit to completion).
     pub mip_ms: f64,
+    /// The maps whose mip chain came from the CPU reference because the adapter cannot render
+    /// their format (empty on Vulkan and Metal).
+    pub cpu_chains: Vec<&'static str>,
     /// The textures behind the views (for reading mip levels back in tests).
     pub textures: MaterialTextures,
     /// Unique per material load (renderers cache bind groups by it).
@@ -270,6 +273,18 @@ impl GpuMaterial {
         let levels = |w: u32, h: u32| mip::level_count(w, h);
         use wgpu::TextureFormat as F;
         let mut gpu_chains: Vec<(&wgpu::Texture, MipFilter)> = Vec::new();
+        // The maps whose chain the adapter cannot draw (reported by `relief render -v`).
+        let mut cpu_chains = Vec::new();
+        for (what, format) in [
+            ("albedo", F::Rgba8UnormSrgb),
+            ("normal map", NORMAL_FORMAT),
+            ("height map", F::R16Float),
+            ("exact pyramid", F::Rgba32Float),
+        ] {
+            if !renderable(gpu, format) {
+                cpu_chains.push(what);
+            }
+        }
         let albedo = if renderable(gpu, F::Rgba8UnormSrgb) {
             upload(
                 gpu,
@@ -438,6 +453,7 @@ impl GpuMaterial {
             size: (aw, ah),
             height_size: (hw, hh),
             mip_ms,
+            cpu_chains,
             id: {
                 static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
                 NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)

@@ -103,8 +103,17 @@ fn render(a: &RenderArgs) -> Result<()> {
     let mesh = GpuMesh::new(&gpu, &cpu.mesh, &cpu.mesh_name)?;
     let material = GpuMaterial::new(&gpu, &cpu.material)?;
     if a.verbose {
+        // Where the adapter cannot render a format, that chain came from the CPU reference.
+        let where_built = if material.cpu_chains.is_empty() {
+            "on the GPU".to_string()
+        } else {
+            format!(
+                "on the GPU, except on the CPU for what the adapter cannot render into: {}",
+                material.cpu_chains.join(", ")
+            )
+        };
         eprintln!(
-            "material {}: {}×{} albedo, mip chains and exact pyramid built on the GPU in {:.1} ms",
+            "material {}: {}×{} albedo, mip chains and exact pyramid built in {:.1} ms, {where_built}",
             cpu.material.name, material.size.0, material.size.1, material.mip_ms
         );
     }

@@ -89,6 +89,57 @@ fn headless_runs_without_xdg_runtime_dir_print_no_driver_error() {
 }
 
 #[test]
+fn verbose_render_says_which_mip_chains_came_from_the_cpu() {
+    // Lavapipe's Vulkan renders every format relief uses; where an adapter cannot render into
+    // RGBA32F (llvmpipe's GL), the exact pyramid comes from the CPU reference, and -v says so.
+    let dir = Dir::new("verbose");
+    for (name, backend) in [
+        ("vulkan", relief_render::Backend::Vulkan),
+        ("gl", relief_render::Backend::Gl),
+    ] {
+        let gpu = relief_render::Gpu::new(backend).unwrap();
+        let pyramid_on_cpu = !gpu
+            .adapter
+            .get_texture_format_features(wgpu::TextureFormat::Rgba32Float)
+            .allowed_usages
+            .contains(wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let o = relief(
+            &dir.0,
+            &[
+                "render",
+                "--backend",
+                name,
+                "--size",
+                "32x32",
+                "-v",
+                "-o",
+                "q.png",
+            ],
+        );
+        assert!(o.status.success(), "{name}: {}", error_line(&o));
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        let line = stderr
+            .lines()
+            .find(|l| l.starts_with("material "))
+            .unwrap_or("");
+        assert!(
+            line.contains("built in") && line.contains("on the GPU"),
+            "{name}: {line}"
+        );
+        // What follows "render into: " lists the chains built on the CPU.
+        let on_cpu = line.split("render into: ").nth(1).unwrap_or("");
+        assert_eq!(
+            on_cpu.contains("exact pyramid"),
+            pyramid_on_cpu,
+            "{name}: {line}"
+        );
+        if name == "vulkan" {
+            assert!(!line.contains("on the CPU"), "{name}: {line}");
+        }
+    }
+}
+
+#[test]
 fn default_render_writes_relief_png_at_1280x720() {
     let dir = Dir::new("default");
     let o = relief(&dir.0, &["render"]);
