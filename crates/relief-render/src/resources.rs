@@ -89,7 +89,7 @@ pub struct GpuMaterial {
     pub normal: wgpu::TextureView,
     pub height: wgpu::TextureView,
     /// The exact tracer's pyramid ([`relief_core::mip::exact_pyramid`]): the corner heights of
-    /// every bilinear cell at level 0, the maximum pyramid above.
+    /// every bilinear cell at level 0, (max, min, max, min) over its cells above.
     pub exact_pyramid: wgpu::TextureView,
     /// The height map's (minimum, maximum).
     pub height_range: (f32, f32),
@@ -273,19 +273,17 @@ impl GpuMaterial {
         let levels = |w: u32, h: u32| mip::level_count(w, h);
         use wgpu::TextureFormat as F;
         let mut gpu_chains: Vec<(&wgpu::Texture, MipFilter)> = Vec::new();
-        // The maps whose chain the adapter cannot draw (reported by `relief render -v`).
+        // Whether the adapter can draw a map's chain; the maps it cannot are listed for
+        // `relief render -v`.
         let mut cpu_chains = Vec::new();
-        for (what, format) in [
-            ("albedo", F::Rgba8UnormSrgb),
-            ("normal map", NORMAL_FORMAT),
-            ("height map", F::R16Float),
-            ("exact pyramid", F::Rgba32Float),
-        ] {
-            if !renderable(gpu, format) {
+        let mut on_gpu = |what: &'static str, format: F| {
+            let ok = renderable(gpu, format);
+            if !ok {
                 cpu_chains.push(what);
             }
-        }
-        let albedo = if renderable(gpu, F::Rgba8UnormSrgb) {
+            ok
+        };
+        let albedo = if on_gpu("albedo", F::Rgba8UnormSrgb) {
             upload(
                 gpu,
                 "relief albedo",
@@ -306,7 +304,7 @@ impl GpuMaterial {
         // stored as floats: a flat map is exactly (0, 0, 1), which 8-bit `rgb * 2 - 1` cannot
         // represent (128 decodes to +1/255). Alpha is the length of the mean normal (1 at level
         // 0), lower in the mips where normals disagree (Toksvig's input).
-        let normal = if renderable(gpu, NORMAL_FORMAT) {
+        let normal = if on_gpu("normal map", NORMAL_FORMAT) {
             let bytes = f16_bytes(
                 material
                     .normal
@@ -334,7 +332,7 @@ impl GpuMaterial {
                 .collect();
             upload(gpu, "relief normal map", NORMAL_FORMAT, &chain, 1)
         };
-        let height = if renderable(gpu, F::R16Float) {
+        let height = if on_gpu("height map", F::R16Float) {
             let bytes = f16_bytes(material.height.data.iter().copied());
             upload(
                 gpu,
@@ -355,8 +353,7 @@ impl GpuMaterial {
         // The exact tracer's pyramid (relief_core::mip::exact_pyramid): RGBA32F, because its
         // level 0 holds the four f32 corner heights of each cell (the patch is solved from the
         // heights as loaded, in full precision), drawn from an R32F copy of the heights.
-        let pyramid_on_gpu = renderable(gpu, F::Rgba32Float);
-        let (exact_pyramid, exact_heights) = if pyramid_on_gpu {
+        let (exact_pyramid, exact_heights) = if on_gpu("exact pyramid", F::Rgba32Float) {
             let heights = upload(
                 gpu,
                 "relief exact heights",
