@@ -127,65 +127,18 @@ pub fn height_chain(data: &[f32], w: u32, h: u32) -> Vec<(Vec<f32>, u32, u32)> {
     out
 }
 
-/// The maximum-height pyramid of the exact tracer (Tevs, Ihrke & Seidel 2008, "Maximum
-/// mipmaps for fast, accurate, and scalable dynamic height field rendering").
+/// The exact tracer's pyramid as the GPU stores it: a maximum mipmap (Tevs, Ihrke & Seidel 2008,
+/// "Maximum mipmaps for fast, accurate, and scalable dynamic height field rendering") with the
+/// minimum beside it and the patches themselves at the bottom.
 ///
-/// Level 0 has one entry per *bilinear cell*: the square between texel centres `(x, y)` and
-/// `(x + 1, y + 1)` (wrapping), holding the largest of its four corner heights, which bounds the
-/// bilinear patch from above. Level `k` entry `(x, y)` is the maximum over level-0 cells
-/// `[x·2^k, (x+1)·2^k) × [y·2^k, (y+1)·2^k)` clipped to the map. Sizes are padded to powers of
-/// two so that level `k` is exactly `max(1, P >> k)` wide (a GPU mip chain's size), entries past
-/// the map's edge are unused. Returns `(levels, padded width, padded height)`.
-pub fn max_pyramid(data: &[f32], w: u32, h: u32) -> (Vec<Vec<f32>>, u32, u32) {
-    let (pw, ph) = (w.next_power_of_two(), h.next_power_of_two());
-    let at = |x: u32, y: u32| data[((y % h) * w + (x % w)) as usize];
-    let mut base = vec![0.0f32; (pw * ph) as usize];
-    for y in 0..h {
-        for x in 0..w {
-            base[(y * pw + x) as usize] = at(x, y)
-                .max(at(x + 1, y))
-                .max(at(x, y + 1))
-                .max(at(x + 1, y + 1));
-        }
-    }
-    let mut levels = vec![base];
-    let (mut lw, mut lh) = (pw, ph);
-    // Valid (unpadded) extent of each level: ceil(w / 2^k).
-    let (mut vw, mut vh) = (w, h);
-    while lw > 1 || lh > 1 {
-        let (nw, nh) = ((lw / 2).max(1), (lh / 2).max(1));
-        let (nvw, nvh) = (
-            if lw > 1 { vw.div_ceil(2) } else { vw },
-            if lh > 1 { vh.div_ceil(2) } else { vh },
-        );
-        let prev = levels.last().unwrap();
-        let mut next = vec![0.0f32; (nw * nh) as usize];
-        for y in 0..nvh {
-            for x in 0..nvw {
-                let mut m = f32::NEG_INFINITY;
-                let xs = if lw > 1 { [2 * x, 2 * x + 1] } else { [x, x] };
-                let ys = if lh > 1 { [2 * y, 2 * y + 1] } else { [y, y] };
-                for &yy in &ys {
-                    for &xx in &xs {
-                        if xx < vw && yy < vh {
-                            m = m.max(prev[(yy * lw + xx) as usize]);
-                        }
-                    }
-                }
-                next[(y * nw + x) as usize] = m;
-            }
-        }
-        levels.push(next);
-        (lw, lh, vw, vh) = (nw, nh, nvw, nvh);
-    }
-    (levels, pw, ph)
-}
-
-/// The exact tracer's pyramid as the GPU stores it, padded to powers of two like
-/// [`max_pyramid`]. Level 0 has the four corner heights of each bilinear cell,
-/// `[h(x, y), h(x+1, y), h(x, y+1), h(x+1, y+1)]` (wrapping; zeros in the padding); every coarser
-/// entry is `[max, min, max, min]` over the corners of its cells, with the padding's zeros taken
-/// in (which only lowers a minimum: a cell is never taken for flat when it is not).
+/// Level 0 has one entry per *bilinear cell*, the square between texel centres `(x, y)` and
+/// `(x + 1, y + 1)`: its four corner heights `[h(x, y), h(x+1, y), h(x, y+1), h(x+1, y+1)]`
+/// (wrapping; zeros in the padding), whose maximum bounds the bilinear patch from above. Level
+/// `k` entry `(x, y)` is `[max, min, max, min]` over the corners of level-0 cells
+/// `[x·2^k, (x+1)·2^k) × [y·2^k, (y+1)·2^k)`, with the padding's zeros taken in (heights are
+/// never negative, so they leave every max exact and only lower a minimum: a cell is never taken
+/// for flat when it is not). Sizes are padded to powers of two so that level `k` is exactly
+/// `max(1, P >> k)` wide (a GPU mip chain's size); entries wholly past the map's edge are unused.
 ///
 /// One RGBA texel then serves every step of the traversal: above level 0 the bound (and, where
 /// max = min, the proof that the whole cell is one flat plane, so the ray's hit there is known
@@ -261,10 +214,19 @@ mod tests {
     }
 
     #[test]
-    fn max_pyramid_bounds_every_bilinear_cell() {
-        // A 5×3 map (non power of two): every level-k entry is the max of its cells' corners.
+    fn exact_pyramid_bounds_every_bilinear_cell() {
+        // A 5×3 map (non power of two): every level-k entry's max is the max of its cells'
+        // corners (at level 0, the largest of the four corners it holds).
         let data: Vec<f32> = (0..15).map(|i| ((i * 7) % 11) as f32 / 10.0).collect();
-        let (levels, pw, ph) = max_pyramid(&data, 5, 3);
+        let (cells, pw, ph) = exact_pyramid(&data, 5, 3);
+        let levels: Vec<Vec<f32>> = cells
+            .iter()
+            .map(|l| {
+                l.iter()
+                    .map(|c| c.iter().cloned().fold(f32::MIN, f32::max))
+                    .collect()
+            })
+            .collect();
         assert_eq!((pw, ph), (8, 4));
         assert_eq!(levels.len(), 4);
         let at = |x: u32, y: u32| data[((y % 3) * 5 + x % 5) as usize];
@@ -311,8 +273,7 @@ mod tests {
             .map(|i| ((i * 7) % 11) as f32 / 10.0 + 0.05)
             .collect();
         let (cells, pw, ph) = exact_pyramid(&data, 5, 3);
-        let (maxes, mw, mh) = max_pyramid(&data, 5, 3);
-        assert_eq!((pw, ph, cells.len()), (mw, mh, maxes.len()));
+        assert_eq!((pw, ph, cells.len()), (8, 4, 4));
         let at = |x: u32, y: u32| data[((y % 3) * 5 + x % 5) as usize];
         for y in 0..ph {
             for x in 0..pw {
@@ -320,16 +281,14 @@ mod tests {
                 if x < 5 && y < 3 {
                     // The corners, in the order the shader's patch solve reads them, wrapping.
                     assert_eq!(c, [at(x, y), at(x + 1, y), at(x, y + 1), at(x + 1, y + 1)]);
-                    // Their maximum is the level-0 bound.
-                    let m = c.iter().cloned().fold(0.0, f32::max);
-                    assert_eq!(m, maxes[0][(y * pw + x) as usize]);
                 } else {
                     assert_eq!(c, [0.0; 4], "padding ({x}, {y})");
                 }
             }
         }
-        // Coarser levels: the max is max_pyramid's on every entry over the map; the min is the
-        // smallest corner of the cells below, or 0 where the entry reaches into the padding.
+        // Coarser levels: max and min over the corners of the cells below (the max against
+        // the map-only definition in exact_pyramid_bounds_every_bilinear_cell); the min is 0
+        // where the entry reaches into the padding.
         for (k, level) in cells.iter().enumerate().skip(1) {
             let lw = (pw >> k).max(1);
             let span = 1u32 << k;
@@ -350,7 +309,6 @@ mod tests {
                     }
                 }
                 assert_eq!(*c, [mx, mn, mx, mn], "level {k} ({x}, {y})");
-                assert_eq!(mx, maxes[k][i], "level {k} ({x}, {y}) max");
                 let padded = x1 > 5 || y1 > 3;
                 assert_eq!(mn == 0.0, padded, "level {k} ({x}, {y}) min {mn}");
             }
