@@ -1,0 +1,116 @@
+//! CPU benchmarks of relief-core (criterion): the work done when a material or mesh loads and
+//! the CPU reference tracer that `relief bench` and the tests compare the GPU against. GPU frame
+//! times are measured by `relief bench`, not here.
+//!
+//! `cargo bench -p relief-core` (all), or `cargo bench -p relief-core -- trace` (one group).
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use glam::{DMat4, DVec2, DVec3};
+use relief_core::{
+    consistency, integrate, mip, procedural, tangent, trace, Border, Material, Mesh, TangentMethod,
+};
+use std::hint::black_box;
+use std::time::Duration;
+
+/// Tangent frames of a 64k-triangle sphere and a 32k-triangle torus, each method.
+fn tangents(c: &mut Criterion) {
+    let mut g = c.benchmark_group("tangents");
+    g.sample_size(10).measurement_time(Duration::from_secs(3));
+    for (name, mesh) in [
+        ("sphere-65k-tris", Mesh::sphere(256, 128)),
+        ("torus-32k-tris", Mesh::torus(1.0, 0.35, 128, 128)),
+    ] {
+        g.throughput(Throughput::Elements(mesh.triangle_count() as u64));
+        for method in TangentMethod::ALL {
+            g.bench_with_input(BenchmarkId::new(method.name(), name), &mesh, |b, mesh| {
+                b.iter_batched_ref(
+                    || mesh.clone(),
+                    |m| tangent::generate(m, method),
+                    criterion::BatchSize::LargeInput,
+                )
+            });
+        }
+    }
+    g.finish();
+}
+
+/// Map conversions at 1024² (the built-in material's size): Sobel normals from a height map,
+/// the least-squares integration back, and the height / normal consistency check.
+fn maps(c: &mut Criterion) {
+    let mut g = c.benchmark_group("maps");
+    g.sample_size(10).measurement_time(Duration::from_secs(4));
+    let height = procedural::noise(1024);
+    let normals = height.to_normal_map(4.0, Border::Wrap);
+    g.throughput(Throughput::Elements(1024 * 1024));
+    g.bench_function("normal-from-height-1024", |b| {
+        b.iter(|| black_box(&height).to_normal_map(4.0, Border::Wrap))
+    });
+    g.bench_function("height-from-normal-1024", |b| {
+        b.iter(|| integrate::height_from_normals(black_box(&normals)))
+    });
+    g.bench_function("consistency-check-1024", |b| {
+        b.iter(|| consistency::compare(black_box(&height), black_box(&normals)))
+    });
+    g.bench_function("bricks-material-1024", |b| {
+        b.iter(|| Material::bricks(black_box(1024)))
+    });
+    g.finish();
+}
+
+/// The CPU mip chains and the exact tracer's maximum pyramid (the renderer builds them on the
+/// GPU; these are the mirrors the tests check it against).
+fn mips(c: &mut Criterion) {
+    let mut g = c.benchmark_group("mips");
+    g.sample_size(10).measurement_time(Duration::from_secs(3));
+    let h = procedural::noise(1024);
+    g.throughput(Throughput::Elements(1024 * 1024));
+    g.bench_function("exact-pyramid-1024", |b| {
+        b.iter(|| mip::exact_pyramid(black_box(&h.data), 1024, 1024))
+    });
+    g.bench_function("height-chain-1024", |b| {
+        b.iter(|| mip::height_chain(black_box(&h.data), 1024, 1024))
+    });
+    g.finish();
+}
+
+/// The f64 reference tracer: single grazing rays through a 1024² map, and a whole 128×128
+/// view of the quad at 60° and 80° (what the CPU-reference tests render).
+fn reference(c: &mut Criterion) {
+    let mut g = c.benchmark_group("trace");
+    g.sample_size(10).measurement_time(Duration::from_secs(4));
+    let noise = procedural::noise(1024);
+    let steps = procedural::steps(1024);
+    for (name, map) in [("noise", &noise), ("steps", &steps)] {
+        for deg in [30.0f64, 80.0] {
+            // 64 rays from spread-out entry points, along the diagonal, at height scale 0.1.
+            let shift =
+                DVec2::splat(std::f64::consts::FRAC_1_SQRT_2) * deg.to_radians().tan() * 0.1;
+            let starts: Vec<DVec2> = (0..64)
+                .map(|i| DVec2::new((i as f64 * 0.618) % 1.0, (i as f64 * 0.377) % 1.0))
+                .collect();
+            g.throughput(Throughput::Elements(starts.len() as u64));
+            g.bench_function(format!("ray-{name}-1024-{deg}deg"), |b| {
+                b.iter(|| {
+                    for &uv in &starts {
+                        black_box(trace::trace(map, uv, shift));
+                    }
+                })
+            });
+        }
+    }
+    let map = procedural::noise(256);
+    for deg in [60.0f64, 80.0] {
+        let a = deg.to_radians();
+        let eye = DVec3::new(0.0, 2.0 * a.cos(), 2.0 * a.sin());
+        let view = DMat4::look_at_rh(eye, DVec3::ZERO, DVec3::Y);
+        let proj = DMat4::perspective_rh(45f64.to_radians(), 1.0, 0.05, 20.0);
+        g.throughput(Throughput::Elements(128 * 128));
+        g.bench_function(format!("quad-view-128px-noise-256-{deg}deg"), |b| {
+            b.iter(|| trace::quad_reference(&map, proj * view, eye, 128, 128, 0.1))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, tangents, maps, mips, reference);
+criterion_main!(benches);
