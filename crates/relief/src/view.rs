@@ -479,12 +479,15 @@ impl Model {
     }
 
     /// Where a light's marker is drawn: a point light at its position; a directional one at
-    /// the scene's edge in its direction, seen from the orbit's target.
+    /// the scene's edge in its direction, seen from the orbit's target. The sphere it lies on
+    /// shrinks when the camera comes closer than the scene's edge, so that a sun toward the
+    /// camera never ends up behind it (markers are drawn over the scene, not depth-tested).
     pub fn light_marker(&self, l: &Light) -> Vec3 {
         if !l.directional {
             return l.position;
         }
-        self.orbit.target + l.position.normalize_or(Vec3::Y) * self.radius * 1.5
+        let radius = (self.radius * 1.5).min(self.orbit.distance * 0.75);
+        self.orbit.target + l.position.normalize_or(Vec3::Y) * radius
     }
 
     /// Turns the selected light into a directional one shining from where it was (seen from
@@ -1789,6 +1792,23 @@ mod tests {
         m.set_directional(0, false);
         assert!(!m.lights[0].directional);
         assert!((m.lights[0].position - marker).length() < 1e-4);
+    }
+
+    #[test]
+    fn a_sun_toward_the_camera_stays_in_front_of_it_when_zoomed_in() {
+        let mut m = model();
+        m.set_directional(0, true);
+        // Zoomed in to a fifth of the scene's radius, a sun right behind the camera.
+        m.orbit.distance = m.radius * 0.2;
+        let c = m.orbit.camera();
+        m.lights[0].position = (c.eye - c.target).normalize();
+        let marker = m.light_marker(&m.lights[0]);
+        let ahead = (marker - c.eye).dot((c.target - c.eye).normalize());
+        assert!(ahead > 0.0, "marker {marker} is behind the eye {}", c.eye);
+        // Far out, it stays at the scene's edge.
+        m.orbit.distance = m.radius * 10.0;
+        let marker = m.light_marker(&m.lights[0]);
+        assert!(((marker - m.orbit.target).length() - m.radius * 1.5).abs() < 1e-4);
     }
 
     #[test]
