@@ -16,6 +16,14 @@ const TECH_POM: u32 = 4u;
 const TECH_RELIEF: u32 = 5u;
 const TECH_EXACT: u32 = 6u;
 
+// The technique is a pipeline-overridable constant, not a uniform: each technique gets its own
+// pipeline with every other technique's code folded away (renderer.rs). An uber-shader with a
+// uniform switch pays for its largest branch everywhere: on lavapipe, plain normal mapping drew
+// the bench's 960×540 quad in 132 ms through the uber-shader against 25 ms specialised, and POM
+// and exact ran 6–9 % faster; on a GPU the uber-shader's register allocation, sized for the
+// exact tracer's loop, would cost every technique occupancy.
+override TECHNIQUE: u32 = TECH_EXACT;
+
 // Keep in sync with `DebugView` in scene.rs.
 const DEBUG_NONE: u32 = 0u;
 const DEBUG_NORMALS: u32 = 1u;
@@ -67,7 +75,8 @@ struct Globals {
     params: vec4<f32>,
     // x = the height map's maximum, y = its minimum (at load time); zw = its size in texels.
     material: vec4<f32>,
-    technique: u32,
+    // Unused (the technique is the TECHNIQUE override); keeps the layout of the members after it.
+    reserved: u32,
     debug_view: u32,
     light_count: u32,
     flags: u32,
@@ -158,7 +167,7 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
     t.depth = 0.0;
     t.samples = 0u;
     let scale = globals.params.x;
-    let tech = globals.technique;
+    let tech = TECHNIQUE;
     if scale <= 0.0 || tech < TECH_PARALLAX {
         return t;
     }
@@ -464,9 +473,9 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     tr.uv = in.uv;
     tr.depth = 0.0;
     tr.samples = 0u;
-    if fade > 0.0 || globals.technique == TECH_EXACT {
+    if fade > 0.0 || TECHNIQUE == TECH_EXACT {
         tr = trace(in.uv, eye_ts, dx, dy);
-        if globals.technique != TECH_EXACT {
+        if TECHNIQUE != TECH_EXACT {
             tr.uv = mix(in.uv, tr.uv, fade);
             tr.depth = tr.depth * fade;
         }
@@ -492,7 +501,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     // Length of the mean normal over the texel footprint (alpha of the normal map's mips): 1
     // where the footprint is flat, smaller where its normals disagree.
     var normal_length = 1.0;
-    if globals.technique != TECH_FLAT {
+    if TECHNIQUE != TECH_FLAT {
         // The map was decoded from `rgb * 2 - 1` on the CPU (with the Y convention applied) and
         // stored as floats, so it is read back as the vector itself.
         let texel = textureSampleGrad(normal_map, material_sampler, uv, dx, dy);
@@ -591,7 +600,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         // Intensity over (1 + d²): inverse-square fall-off without the singularity at d = 0
         // (d = 0 for a directional light).
         var attenuation = light.color.w / (1.0 + d2);
-        if (globals.flags & FLAG_SHADOWS) != 0u && globals.technique >= TECH_PARALLAX {
+        if (globals.flags & FLAG_SHADOWS) != 0u && TECHNIQUE >= TECH_PARALLAX {
             attenuation *= self_shadow(uv, tr.depth, l, dx, dy);
         }
         color += light.color.rgb * attenuation * (albedo * diffuse + spec_strength * specular);

@@ -3,7 +3,7 @@
 
 use crate::gpu::Gpu;
 use crate::resources::Vertex;
-use crate::scene::{Object, Scene};
+use crate::scene::{Object, Scene, Technique};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Mat4, Vec4};
 use wgpu::util::DeviceExt;
@@ -36,7 +36,8 @@ pub struct Globals {
     pub ambient: [f32; 4],
     pub params: [f32; 4],
     pub material: [f32; 4],
-    pub technique: u32,
+    /// Unused by the shader: the technique is its `TECHNIQUE` override (one pipeline each).
+    pub reserved: u32,
     pub debug_view: u32,
     pub light_count: u32,
     pub flags: u32,
@@ -88,7 +89,7 @@ impl Globals {
                 object.material.height_size.0 as f32,
                 object.material.height_size.1 as f32,
             ],
-            technique: s.technique.shader_id(),
+            reserved: 0,
             debug_view: s.debug.shader_id(),
             light_count: scene.lights.len().min(MAX_LIGHTS) as u32,
             flags: [
@@ -118,9 +119,11 @@ struct Attachments {
 /// A pipeline for one target format and sample count, plus the attachments it draws into.
 pub struct Renderer {
     device: wgpu::Device,
-    pipeline: wgpu::RenderPipeline,
-    /// The same with `fs_depth`, which writes the traced point's depth (--depth-offset).
-    depth_pipeline: wgpu::RenderPipeline,
+    module: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
+    /// One pipeline per technique (the shader's `TECHNIQUE` override) and fragment entry point
+    /// (`fs_depth` writes the traced point's depth, for --depth-offset), made when first drawn.
+    pipelines: std::collections::HashMap<(Technique, bool), wgpu::RenderPipeline>,
     globals_layout: wgpu::BindGroupLayout,
     material_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
@@ -199,52 +202,6 @@ impl Renderer {
             bind_group_layouts: &[Some(&globals_layout), Some(&material_layout)],
             immediate_size: 0,
         });
-        let make_pipeline = |fs: &str| {
-            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(fs),
-                layout: Some(&layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_main"),
-                    compilation_options: Default::default(),
-                    buffers: &[Some(Vertex::layout())],
-                },
-                primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
-                    front_face: wgpu::FrontFace::Ccw,
-                    // Not culled: a single quad must be visible from both sides (the shader flips the
-                    // normal of back faces).
-                    cull_mode: None,
-                    ..Default::default()
-                },
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
-                    depth_compare: Some(wgpu::CompareFunction::Less),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: wgpu::MultisampleState {
-                    count: samples,
-                    mask: !0,
-                    alpha_to_coverage_enabled: false,
-                },
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some(fs),
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::ColorTargetState {
-                        format,
-                        blend: None,
-                        write_mask: wgpu::ColorWrites::ALL,
-                    })],
-                }),
-                multiview_mask: None,
-                cache: None,
-            })
-        };
-        let pipeline = make_pipeline("fs_main");
-        let depth_pipeline = make_pipeline("fs_depth");
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("relief material"),
             address_mode_u: wgpu::AddressMode::Repeat,
@@ -278,8 +235,9 @@ impl Renderer {
         });
         Renderer {
             device: device.clone(),
-            pipeline,
-            depth_pipeline,
+            module,
+            layout,
+            pipelines: std::collections::HashMap::new(),
             globals_layout,
             material_layout,
             sampler,
@@ -379,11 +337,7 @@ impl Renderer {
                 (globals_bg, self.material_bind_group(o.material))
             })
             .collect();
-        let pipeline = if scene.shading.depth_offset {
-            self.depth_pipeline.clone()
-        } else {
-            self.pipeline.clone()
-        };
+        let pipeline = self.pipeline(scene.shading.technique, scene.shading.depth_offset);
         let att = self.attachments(size);
         let (view, resolve_target) = match &att.msaa {
             Some(msaa) => (msaa, Some(target)),
@@ -449,6 +403,66 @@ impl Renderer {
 }
 
 impl Renderer {
+    /// The pipeline of `technique`, with or without depth output, compiled on first use (a
+    /// frame that switches technique pays one shader compile, once).
+    fn pipeline(&mut self, technique: Technique, depth_offset: bool) -> wgpu::RenderPipeline {
+        if let Some(p) = self.pipelines.get(&(technique, depth_offset)) {
+            return p.clone();
+        }
+        let fs = if depth_offset { "fs_depth" } else { "fs_main" };
+        let label = format!("relief {} {fs}", technique.name());
+        let pipeline = self
+            .device
+            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(&label),
+                layout: Some(&self.layout),
+                vertex: wgpu::VertexState {
+                    module: &self.module,
+                    entry_point: Some("vs_main"),
+                    compilation_options: Default::default(),
+                    buffers: &[Some(Vertex::layout())],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    front_face: wgpu::FrontFace::Ccw,
+                    // Not culled: a single quad must be visible from both sides (the shader flips the
+                    // normal of back faces).
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: self.samples,
+                    mask: !0,
+                    alpha_to_coverage_enabled: false,
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &self.module,
+                    entry_point: Some(fs),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants: &[("TECHNIQUE", technique.shader_id() as f64)],
+                        ..Default::default()
+                    },
+                    targets: &[Some(wgpu::ColorTargetState {
+                        format: self.format,
+                        blend: None,
+                        write_mask: wgpu::ColorWrites::ALL,
+                    })],
+                }),
+                multiview_mask: None,
+                cache: None,
+            });
+        self.pipelines
+            .insert((technique, depth_offset), pipeline.clone());
+        pipeline
+    }
+
     /// The material's bind group, made once per material (cached by its id; a few live at a
     /// time, so the cache is simply cleared when it grows).
     fn material_bind_group(&mut self, m: &crate::resources::GpuMaterial) -> wgpu::BindGroup {

@@ -85,7 +85,7 @@ fn globals_match_naga_layout() {
         ("ambient", offset_of!(Globals, ambient)),
         ("params", offset_of!(Globals, params)),
         ("material", offset_of!(Globals, material)),
-        ("technique", offset_of!(Globals, technique)),
+        ("reserved", offset_of!(Globals, reserved)),
         ("debug_view", offset_of!(Globals, debug_view)),
         ("light_count", offset_of!(Globals, light_count)),
         ("flags", offset_of!(Globals, flags)),
@@ -123,4 +123,41 @@ fn shader_constants_match_rust_enums() {
         );
         assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
     }
+}
+
+/// Every technique's pipeline is the shader specialised by its `TECHNIQUE` override (the
+/// renderer makes one pipeline each): each specialisation must process, validate and compile to
+/// SPIR-V, and an unknown override name must be refused, so a renamed override cannot slip by.
+#[test]
+fn every_technique_specialisation_compiles() {
+    use relief_render::Technique;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/mesh.wgsl");
+    let (module, info) = parse(&path);
+    assert!(
+        module
+            .overrides
+            .iter()
+            .any(|(_, o)| o.name.as_deref() == Some("TECHNIQUE")),
+        "mesh.wgsl has no `override TECHNIQUE`"
+    );
+    for t in Technique::ALL {
+        for fs in ["fs_main", "fs_depth"] {
+            let mut constants = naga::back::PipelineConstants::default();
+            constants.insert("TECHNIQUE".into(), t.shader_id() as f64);
+            let (m, i) = naga::back::pipeline_constants::process_overrides(
+                &module,
+                &info,
+                Some((naga::ShaderStage::Fragment, fs)),
+                &constants,
+            )
+            .unwrap_or_else(|e| panic!("{} {fs}: {e:?}", t.name()));
+            naga::back::spv::write_vec(&m, &i, &Default::default(), None)
+                .unwrap_or_else(|e| panic!("{} {fs}: SPIR-V: {e:?}", t.name()));
+        }
+    }
+    let mut wrong = naga::back::PipelineConstants::default();
+    wrong.insert("TECHNIQE".into(), 6.0);
+    assert!(
+        naga::back::pipeline_constants::process_overrides(&module, &info, None, &wrong).is_err()
+    );
 }
