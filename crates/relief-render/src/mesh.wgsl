@@ -23,6 +23,12 @@ const TECH_EXACT: u32 = 6u;
 // and exact ran 6–9 % faster; on a GPU the uber-shader's register allocation, sized for the
 // exact tracer's loop, would cost every technique occupancy.
 override TECHNIQUE: u32 = TECH_EXACT;
+// Self-shadowing (--shadows) and the debug view likewise. The mere presence of the shadow march
+// inside the light loop, switched off by a uniform, doubled POM's time on lavapipe (bricks at 30°,
+// 960×540: 133 ms with the code present and off, 64 ms without it); the debug views' switch cost
+// normal, POM and exact another 10–20 %.
+override SHADOWS: bool = false;
+override DEBUG_VIEW: u32 = DEBUG_NONE;
 
 // Keep in sync with `DebugView` in scene.rs.
 const DEBUG_NONE: u32 = 0u;
@@ -45,7 +51,6 @@ const DESCENT: i32 = 3;
 
 const FLAG_OFFSET_LIMIT: u32 = 1u;
 const FLAG_SILHOUETTE: u32 = 2u;
-const FLAG_SHADOWS: u32 = 4u;
 const FLAG_TOKSVIG: u32 = 8u;
 // The albedo has its own texture coordinates (a glTF base colour on another TEXCOORD set).
 const FLAG_ALBEDO_UV1: u32 = 16u;
@@ -75,9 +80,9 @@ struct Globals {
     params: vec4<f32>,
     // x = the height map's maximum, y = its minimum (at load time); zw = its size in texels.
     material: vec4<f32>,
-    // Unused (the technique is the TECHNIQUE override); keeps the layout of the members after it.
-    reserved: u32,
-    debug_view: u32,
+    // Unused (the technique and the debug view are overrides); keeps the layout of the members
+    // after it.
+    reserved: vec2<u32>,
     light_count: u32,
     flags: u32,
     layers_min: u32,
@@ -513,7 +518,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         n_ts = view_to_tangent * nv;
     }
 
-    switch globals.debug_view {
+    switch DEBUG_VIEW {
         case DEBUG_NORMALS: {
             out.color = vec4<f32>(srgb_to_linear(normalize(tangent_to_view * n_ts) * 0.5 + 0.5), 1.0);
             return out;
@@ -600,7 +605,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         // Intensity over (1 + d²): inverse-square fall-off without the singularity at d = 0
         // (d = 0 for a directional light).
         var attenuation = light.color.w / (1.0 + d2);
-        if (globals.flags & FLAG_SHADOWS) != 0u && TECHNIQUE >= TECH_PARALLAX {
+        if SHADOWS && TECHNIQUE >= TECH_PARALLAX {
             attenuation *= self_shadow(uv, tr.depth, l, dx, dy);
         }
         color += light.color.rgb * attenuation * (albedo * diffuse + spec_strength * specular);

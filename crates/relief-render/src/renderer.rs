@@ -3,7 +3,7 @@
 
 use crate::gpu::Gpu;
 use crate::resources::Vertex;
-use crate::scene::{Object, Scene, Technique};
+use crate::scene::{DebugView, Object, Scene, Technique};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Mat4, Vec4};
 use wgpu::util::DeviceExt;
@@ -36,9 +36,9 @@ pub struct Globals {
     pub ambient: [f32; 4],
     pub params: [f32; 4],
     pub material: [f32; 4],
-    /// Unused by the shader: the technique is its `TECHNIQUE` override (one pipeline each).
-    pub reserved: u32,
-    pub debug_view: u32,
+    /// Unused by the shader: the technique and the debug view are its `TECHNIQUE` and
+    /// `DEBUG_VIEW` overrides (one pipeline each).
+    pub reserved: [u32; 2],
     pub light_count: u32,
     pub flags: u32,
     pub layers_min: u32,
@@ -50,7 +50,6 @@ const _: () = assert!(std::mem::size_of::<Globals>() == 592);
 
 pub const FLAG_OFFSET_LIMIT: u32 = 1;
 pub const FLAG_SILHOUETTE: u32 = 2;
-pub const FLAG_SHADOWS: u32 = 4;
 pub const FLAG_TOKSVIG: u32 = 8;
 pub const FLAG_ALBEDO_UV1: u32 = 16;
 
@@ -89,13 +88,11 @@ impl Globals {
                 object.material.height_size.0 as f32,
                 object.material.height_size.1 as f32,
             ],
-            reserved: 0,
-            debug_view: s.debug.shader_id(),
+            reserved: [0; 2],
             light_count: scene.lights.len().min(MAX_LIGHTS) as u32,
             flags: [
                 (s.offset_limit, FLAG_OFFSET_LIMIT),
                 (s.silhouette, FLAG_SILHOUETTE),
-                (s.shadows, FLAG_SHADOWS),
                 (s.toksvig, FLAG_TOKSVIG),
                 (object.mesh.has_uv1, FLAG_ALBEDO_UV1),
             ]
@@ -110,6 +107,15 @@ impl Globals {
     }
 }
 
+/// What a pipeline is specialised for (see [`Renderer::pipeline`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct PipelineKey {
+    technique: Technique,
+    debug: DebugView,
+    shadows: bool,
+    depth_offset: bool,
+}
+
 struct Attachments {
     size: (u32, u32),
     msaa: Option<wgpu::TextureView>,
@@ -121,9 +127,10 @@ pub struct Renderer {
     device: wgpu::Device,
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
-    /// One pipeline per technique (the shader's `TECHNIQUE` override) and fragment entry point
-    /// (`fs_depth` writes the traced point's depth, for --depth-offset), made when first drawn.
-    pipelines: std::collections::HashMap<(Technique, bool), wgpu::RenderPipeline>,
+    /// One pipeline per technique, debug view and self-shadowing on or off (the shader's
+    /// `TECHNIQUE`, `DEBUG_VIEW` and `SHADOWS` overrides) and fragment entry point (`fs_depth` writes the traced point's
+    /// depth, for --depth-offset), made when first drawn.
+    pipelines: std::collections::HashMap<PipelineKey, wgpu::RenderPipeline>,
     globals_layout: wgpu::BindGroupLayout,
     material_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
@@ -337,7 +344,12 @@ impl Renderer {
                 (globals_bg, self.material_bind_group(o.material))
             })
             .collect();
-        let pipeline = self.pipeline(scene.shading.technique, scene.shading.depth_offset);
+        let pipeline = self.pipeline(PipelineKey {
+            technique: scene.shading.technique,
+            debug: scene.shading.debug,
+            shadows: scene.shading.shadows,
+            depth_offset: scene.shading.depth_offset,
+        });
         let att = self.attachments(size);
         let (view, resolve_target) = match &att.msaa {
             Some(msaa) => (msaa, Some(target)),
@@ -403,14 +415,23 @@ impl Renderer {
 }
 
 impl Renderer {
-    /// The pipeline of `technique`, with or without depth output, compiled on first use (a
-    /// frame that switches technique pays one shader compile, once).
-    fn pipeline(&mut self, technique: Technique, depth_offset: bool) -> wgpu::RenderPipeline {
-        if let Some(p) = self.pipelines.get(&(technique, depth_offset)) {
+    /// The pipeline of `key`, compiled on first use (a frame that switches technique, debug
+    /// view or shadows pays one shader compile, once).
+    fn pipeline(&mut self, key: PipelineKey) -> wgpu::RenderPipeline {
+        if let Some(p) = self.pipelines.get(&key) {
             return p.clone();
         }
-        let fs = if depth_offset { "fs_depth" } else { "fs_main" };
-        let label = format!("relief {} {fs}", technique.name());
+        let fs = if key.depth_offset {
+            "fs_depth"
+        } else {
+            "fs_main"
+        };
+        let label = format!(
+            "relief {}{} {:?} {fs}",
+            key.technique.name(),
+            if key.shadows { " shadows" } else { "" },
+            key.debug
+        );
         let pipeline = self
             .device
             .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -446,7 +467,11 @@ impl Renderer {
                     module: &self.module,
                     entry_point: Some(fs),
                     compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: &[("TECHNIQUE", technique.shader_id() as f64)],
+                        constants: &[
+                            ("TECHNIQUE", key.technique.shader_id() as f64),
+                            ("SHADOWS", if key.shadows { 1.0 } else { 0.0 }),
+                            ("DEBUG_VIEW", key.debug.shader_id() as f64),
+                        ],
                         ..Default::default()
                     },
                     targets: &[Some(wgpu::ColorTargetState {
@@ -458,8 +483,7 @@ impl Renderer {
                 multiview_mask: None,
                 cache: None,
             });
-        self.pipelines
-            .insert((technique, depth_offset), pipeline.clone());
+        self.pipelines.insert(key, pipeline.clone());
         pipeline
     }
 

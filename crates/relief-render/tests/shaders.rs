@@ -86,7 +86,6 @@ fn globals_match_naga_layout() {
         ("params", offset_of!(Globals, params)),
         ("material", offset_of!(Globals, material)),
         ("reserved", offset_of!(Globals, reserved)),
-        ("debug_view", offset_of!(Globals, debug_view)),
         ("light_count", offset_of!(Globals, light_count)),
         ("flags", offset_of!(Globals, flags)),
         ("layers_min", offset_of!(Globals, layers_min)),
@@ -125,34 +124,42 @@ fn shader_constants_match_rust_enums() {
     }
 }
 
-/// Every technique's pipeline is the shader specialised by its `TECHNIQUE` override (the
-/// renderer makes one pipeline each): each specialisation must process, validate and compile to
-/// SPIR-V, and an unknown override name must be refused, so a renamed override cannot slip by.
+/// Every pipeline is the shader specialised by its `TECHNIQUE`, `SHADOWS` and `DEBUG_VIEW`
+/// overrides (the renderer makes one per combination it draws): each specialisation must
+/// process, validate and compile to SPIR-V, and an unknown override name must be refused, so a renamed override cannot
+/// slip by.
 #[test]
 fn every_technique_specialisation_compiles() {
-    use relief_render::Technique;
+    use relief_render::{DebugView, Technique};
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/mesh.wgsl");
     let (module, info) = parse(&path);
-    assert!(
-        module
-            .overrides
-            .iter()
-            .any(|(_, o)| o.name.as_deref() == Some("TECHNIQUE")),
-        "mesh.wgsl has no `override TECHNIQUE`"
-    );
+    for name in ["TECHNIQUE", "SHADOWS", "DEBUG_VIEW"] {
+        assert!(
+            module
+                .overrides
+                .iter()
+                .any(|(_, o)| o.name.as_deref() == Some(name)),
+            "mesh.wgsl has no `override {name}`"
+        );
+    }
     for t in Technique::ALL {
-        for fs in ["fs_main", "fs_depth"] {
-            let mut constants = naga::back::PipelineConstants::default();
-            constants.insert("TECHNIQUE".into(), t.shader_id() as f64);
-            let (m, i) = naga::back::pipeline_constants::process_overrides(
-                &module,
-                &info,
-                Some((naga::ShaderStage::Fragment, fs)),
-                &constants,
-            )
-            .unwrap_or_else(|e| panic!("{} {fs}: {e:?}", t.name()));
-            naga::back::spv::write_vec(&m, &i, &Default::default(), None)
-                .unwrap_or_else(|e| panic!("{} {fs}: SPIR-V: {e:?}", t.name()));
+        for d in DebugView::ALL {
+            for (fs, shadows) in [("fs_main", false), ("fs_main", true), ("fs_depth", true)] {
+                let what = format!("{} {} shadows={shadows} {fs}", t.name(), d.name());
+                let mut constants = naga::back::PipelineConstants::default();
+                constants.insert("TECHNIQUE".into(), t.shader_id() as f64);
+                constants.insert("SHADOWS".into(), if shadows { 1.0 } else { 0.0 });
+                constants.insert("DEBUG_VIEW".into(), d.shader_id() as f64);
+                let (m, i) = naga::back::pipeline_constants::process_overrides(
+                    &module,
+                    &info,
+                    Some((naga::ShaderStage::Fragment, fs)),
+                    &constants,
+                )
+                .unwrap_or_else(|e| panic!("{what}: {e:?}"));
+                naga::back::spv::write_vec(&m, &i, &Default::default(), None)
+                    .unwrap_or_else(|e| panic!("{what}: SPIR-V: {e:?}"));
+            }
         }
     }
     let mut wrong = naga::back::PipelineConstants::default();
