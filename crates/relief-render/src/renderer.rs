@@ -122,7 +122,8 @@ struct Attachments {
     depth: wgpu::TextureView,
 }
 
-/// A pipeline for one target format and sample count, plus the attachments it draws into.
+/// The surface renderer for one target format and sample count: its pipelines (one per
+/// specialisation drawn), the attachments it draws into and the bind groups it reuses.
 pub struct Renderer {
     device: wgpu::Device,
     module: wgpu::ShaderModule,
