@@ -16,19 +16,27 @@ const TECH_POM: u32 = 4u;
 const TECH_RELIEF: u32 = 5u;
 const TECH_EXACT: u32 = 6u;
 
-// The technique is a pipeline-overridable constant, not a uniform: each technique gets its own
-// pipeline with every other technique's code folded away (renderer.rs). An uber-shader with a
-// uniform switch pays for its largest branch everywhere: on lavapipe, plain normal mapping drew
-// the bench's 960×540 quad in 132 ms through the uber-shader against 25 ms specialised, and POM
-// and exact ran 6–9 % faster; on a GPU the uber-shader's register allocation, sized for the
-// exact tracer's loop, would cost every technique occupancy.
+// Every switch of this shader is a pipeline-overridable constant, not a uniform: each
+// combination drawn gets its own pipeline with the code it does not use folded away
+// (renderer.rs, `PipelineKey`). An uber-shader with uniform switches pays for its largest branch
+// everywhere. Measured on lavapipe (bench quad, 960×540): normal mapping took 132 ms through the
+// uber-shader against 25 ms with the technique specialised; the shadow march present but switched
+// off doubled POM's time (133 against 64 ms on the bricks at 30°); the debug views' switch cost
+// another 10–20 %, and the four flags below 10–22 %. On a GPU, an uber-shader's register
+// allocation is sized for its worst branch (the exact tracer's loop) and costs every technique
+// occupancy.
 override TECHNIQUE: u32 = TECH_EXACT;
-// Self-shadowing (--shadows) and the debug view likewise. The mere presence of the shadow march
-// inside the light loop, switched off by a uniform, doubled POM's time on lavapipe (bricks at 30°,
-// 960×540: 133 ms with the code present and off, 64 ms without it); the debug views' switch cost
-// normal, POM and exact another 10–20 %.
-override SHADOWS: bool = false;
 override DEBUG_VIEW: u32 = DEBUG_NONE;
+// --shadows: soft self-shadowing toward each light.
+override SHADOWS: bool = false;
+// --offset-limit (Welsh 2004), for `parallax`.
+override OFFSET_LIMIT: bool = false;
+// --silhouette: discard where the traced UV leaves [0, 1].
+override SILHOUETTE: bool = false;
+// Toksvig specular correction from the normal map's mips (--toksvig, on by default).
+override TOKSVIG: bool = true;
+// The albedo has its own texture coordinates (a glTF base colour on another TEXCOORD set).
+override ALBEDO_UV1: bool = false;
 
 // Keep in sync with `DebugView` in scene.rs.
 const DEBUG_NONE: u32 = 0u;
@@ -48,12 +56,6 @@ const DEBUG_ERROR: u32 = 9u;
 // textbook step; three measured fewest reads on relief's bench scenes (the finer bound is still a
 // bound, so any step count is exact: a larger one only skips less empty space).
 const DESCENT: i32 = 3;
-
-const FLAG_OFFSET_LIMIT: u32 = 1u;
-const FLAG_SILHOUETTE: u32 = 2u;
-const FLAG_TOKSVIG: u32 = 8u;
-// The albedo has its own texture coordinates (a glTF base colour on another TEXCOORD set).
-const FLAG_ALBEDO_UV1: u32 = 16u;
 
 struct Light {
     // View-space homogeneous position: w = 1 for a point light, w = 0 for a directional one
@@ -80,11 +82,7 @@ struct Globals {
     params: vec4<f32>,
     // x = the height map's maximum, y = its minimum (at load time); zw = its size in texels.
     material: vec4<f32>,
-    // Unused (the technique and the debug view are overrides); keeps the layout of the members
-    // after it.
-    reserved: vec2<u32>,
     light_count: u32,
-    flags: u32,
     layers_min: u32,
     layers_max: u32,
     refine_steps: u32,
@@ -184,7 +182,7 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
         let depth = 1.0 - height_at(uv0, dx, dy);
         t.samples = 1u;
         var shift = dir * scale * depth;
-        if (globals.flags & FLAG_OFFSET_LIMIT) == 0u {
+        if !OFFSET_LIMIT {
             shift = shift / vz;
         }
         t.uv = uv0 + shift;
@@ -486,7 +484,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         }
     }
     let uv = tr.uv;
-    if (globals.flags & FLAG_SILHOUETTE) != 0u && (any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0))) {
+    if SILHOUETTE && (any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0))) {
         discard;
     }
 
@@ -555,7 +553,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     }
 
     var albedo: vec3<f32>;
-    if (globals.flags & FLAG_ALBEDO_UV1) != 0u {
+    if ALBEDO_UV1 {
         // Its own set, shifted by the parallax offset found in the height / normal map's set,
         // carried over by the local Jacobian between the two sets: screen-space derivatives
         // give [dx1 dy1] = J [dx dy], so J = [dx1 dy1] [dx dy]^-1. It is exact where one set is
@@ -574,7 +572,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     var color = globals.ambient.rgb * albedo;
     var shininess = globals.params.y;
     var spec_strength = globals.params.z;
-    if (globals.flags & FLAG_TOKSVIG) != 0u {
+    if TOKSVIG {
         // Toksvig (2005), "Mipmapping normal maps": a mean normal of length |Na| < 1 means the
         // footprint's normals spread, so the lobe widens: s' = ft·s with
         // ft = |Na| / (|Na| + s(1 − |Na|)); (1 + s')/(1 + s) keeps the highlight's energy.

@@ -36,22 +36,15 @@ pub struct Globals {
     pub ambient: [f32; 4],
     pub params: [f32; 4],
     pub material: [f32; 4],
-    /// Unused by the shader: the technique and the debug view are its `TECHNIQUE` and
-    /// `DEBUG_VIEW` overrides (one pipeline each).
-    pub reserved: [u32; 2],
     pub light_count: u32,
-    pub flags: u32,
     pub layers_min: u32,
     pub layers_max: u32,
     pub refine_steps: u32,
     pub shadow_sharpness: f32,
+    /// WGSL rounds the struct up to its 16-byte alignment.
+    pub _pad: [u32; 3],
 }
 const _: () = assert!(std::mem::size_of::<Globals>() == 592);
-
-pub const FLAG_OFFSET_LIMIT: u32 = 1;
-pub const FLAG_SILHOUETTE: u32 = 2;
-pub const FLAG_TOKSVIG: u32 = 8;
-pub const FLAG_ALBEDO_UV1: u32 = 16;
 
 impl Globals {
     /// Computes the uniforms of one object of `scene` drawn at `aspect` (width / height).
@@ -88,32 +81,59 @@ impl Globals {
                 object.material.height_size.0 as f32,
                 object.material.height_size.1 as f32,
             ],
-            reserved: [0; 2],
             light_count: scene.lights.len().min(MAX_LIGHTS) as u32,
-            flags: [
-                (s.offset_limit, FLAG_OFFSET_LIMIT),
-                (s.silhouette, FLAG_SILHOUETTE),
-                (s.toksvig, FLAG_TOKSVIG),
-                (object.mesh.has_uv1, FLAG_ALBEDO_UV1),
-            ]
-            .iter()
-            .filter(|(on, _)| *on)
-            .fold(0, |f, (_, bit)| f | bit),
             layers_min: s.layers.0.clamp(1, 256),
             layers_max: s.layers.1.clamp(s.layers.0.clamp(1, 256), 256),
             refine_steps: s.refine.min(32),
             shadow_sharpness: s.shadow_sharpness,
+            _pad: [0; 3],
         }
     }
 }
 
-/// What a pipeline is specialised for (see [`Renderer::pipeline`]).
+/// What a pipeline is specialised for: the shader's overrides (see mesh.wgsl) and its fragment
+/// entry point. Only the combinations drawn are compiled ([`Renderer::pipeline`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 struct PipelineKey {
     technique: Technique,
     debug: DebugView,
     shadows: bool,
+    offset_limit: bool,
+    silhouette: bool,
+    toksvig: bool,
+    albedo_uv1: bool,
+    /// `fs_depth` (writes the traced point's depth, --depth-offset) instead of `fs_main`.
     depth_offset: bool,
+}
+
+impl PipelineKey {
+    fn new(scene: &Scene, object: &Object) -> PipelineKey {
+        let s = &scene.shading;
+        PipelineKey {
+            technique: s.technique,
+            debug: s.debug,
+            shadows: s.shadows,
+            offset_limit: s.offset_limit,
+            silhouette: s.silhouette,
+            toksvig: s.toksvig,
+            albedo_uv1: object.mesh.has_uv1,
+            depth_offset: s.depth_offset,
+        }
+    }
+
+    /// The values of the shader's overrides.
+    fn constants(&self) -> [(&'static str, f64); 7] {
+        let b = |on: bool| if on { 1.0 } else { 0.0 };
+        [
+            ("TECHNIQUE", self.technique.shader_id() as f64),
+            ("DEBUG_VIEW", self.debug.shader_id() as f64),
+            ("SHADOWS", b(self.shadows)),
+            ("OFFSET_LIMIT", b(self.offset_limit)),
+            ("SILHOUETTE", b(self.silhouette)),
+            ("TOKSVIG", b(self.toksvig)),
+            ("ALBEDO_UV1", b(self.albedo_uv1)),
+        ]
+    }
 }
 
 struct Attachments {
@@ -128,9 +148,7 @@ pub struct Renderer {
     device: wgpu::Device,
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
-    /// One pipeline per technique, debug view and self-shadowing on or off (the shader's
-    /// `TECHNIQUE`, `DEBUG_VIEW` and `SHADOWS` overrides) and fragment entry point (`fs_depth` writes the traced point's
-    /// depth, for --depth-offset), made when first drawn.
+    /// One pipeline per specialisation of the shader drawn so far.
     pipelines: std::collections::HashMap<PipelineKey, wgpu::RenderPipeline>,
     globals_layout: wgpu::BindGroupLayout,
     material_layout: wgpu::BindGroupLayout,
@@ -322,7 +340,7 @@ impl Renderer {
         };
         // Per object: its uniforms (in a buffer made for this call, so several calls may be
         // recorded before one submit) and its material's bind group.
-        let bind_groups: Vec<(wgpu::BindGroup, wgpu::BindGroup)> = scene
+        let bind_groups: Vec<(wgpu::RenderPipeline, wgpu::BindGroup, wgpu::BindGroup)> = scene
             .objects
             .iter()
             .map(|o| {
@@ -342,15 +360,13 @@ impl Renderer {
                         resource: buffer.as_entire_binding(),
                     }],
                 });
-                (globals_bg, self.material_bind_group(o.material))
+                (
+                    self.pipeline(PipelineKey::new(scene, o)),
+                    globals_bg,
+                    self.material_bind_group(o.material),
+                )
             })
             .collect();
-        let pipeline = self.pipeline(PipelineKey {
-            technique: scene.shading.technique,
-            debug: scene.shading.debug,
-            shadows: scene.shading.shadows,
-            depth_offset: scene.shading.depth_offset,
-        });
         let att = self.attachments(size);
         let (view, resolve_target) = match &att.msaa {
             Some(msaa) => (msaa, Some(target)),
@@ -391,7 +407,6 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        pass.set_pipeline(&pipeline);
         if let Some([x, y, w, h]) = scene.viewport {
             let (x, y) = (x.min(size.0 - 1), y.min(size.1 - 1));
             let (w, h) = (w.clamp(1, size.0 - x), h.clamp(1, size.1 - y));
@@ -405,7 +420,8 @@ impl Renderer {
             }
             pass.set_scissor_rect(x, y, w, h);
         }
-        for (o, (globals_bg, material_bg)) in scene.objects.iter().zip(&bind_groups) {
+        for (o, (pipeline, globals_bg, material_bg)) in scene.objects.iter().zip(&bind_groups) {
+            pass.set_pipeline(pipeline);
             pass.set_bind_group(0, globals_bg, &[]);
             pass.set_bind_group(1, material_bg, &[]);
             pass.set_vertex_buffer(0, o.mesh.vertices.slice(..));
@@ -416,8 +432,8 @@ impl Renderer {
 }
 
 impl Renderer {
-    /// The pipeline of `key`, compiled on first use (a frame that switches technique, debug
-    /// view or shadows pays one shader compile, once).
+    /// The pipeline of `key`, compiled on first use: a frame that switches a setting pays one
+    /// shader compile (tens of milliseconds on lavapipe), once.
     fn pipeline(&mut self, key: PipelineKey) -> wgpu::RenderPipeline {
         if let Some(p) = self.pipelines.get(&key) {
             return p.clone();
@@ -427,12 +443,7 @@ impl Renderer {
         } else {
             "fs_main"
         };
-        let label = format!(
-            "relief {}{} {:?} {fs}",
-            key.technique.name(),
-            if key.shadows { " shadows" } else { "" },
-            key.debug
-        );
+        let label = format!("relief {key:?}");
         let pipeline = self
             .device
             .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
@@ -468,11 +479,7 @@ impl Renderer {
                     module: &self.module,
                     entry_point: Some(fs),
                     compilation_options: wgpu::PipelineCompilationOptions {
-                        constants: &[
-                            ("TECHNIQUE", key.technique.shader_id() as f64),
-                            ("SHADOWS", if key.shadows { 1.0 } else { 0.0 }),
-                            ("DEBUG_VIEW", key.debug.shader_id() as f64),
-                        ],
+                        constants: &key.constants(),
                         ..Default::default()
                     },
                     targets: &[Some(wgpu::ColorTargetState {

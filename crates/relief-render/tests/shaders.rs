@@ -85,9 +85,7 @@ fn globals_match_naga_layout() {
         ("ambient", offset_of!(Globals, ambient)),
         ("params", offset_of!(Globals, params)),
         ("material", offset_of!(Globals, material)),
-        ("reserved", offset_of!(Globals, reserved)),
         ("light_count", offset_of!(Globals, light_count)),
-        ("flags", offset_of!(Globals, flags)),
         ("layers_min", offset_of!(Globals, layers_min)),
         ("layers_max", offset_of!(Globals, layers_max)),
         ("refine_steps", offset_of!(Globals, refine_steps)),
@@ -124,8 +122,8 @@ fn shader_constants_match_rust_enums() {
     }
 }
 
-/// Every pipeline is the shader specialised by its `TECHNIQUE`, `SHADOWS` and `DEBUG_VIEW`
-/// overrides (the renderer makes one per combination it draws): each specialisation must
+/// Every pipeline is the shader specialised by its overrides (the renderer makes one per
+/// combination it draws): each specialisation must
 /// process, validate and compile to SPIR-V, and an unknown override name must be refused, so a renamed override cannot
 /// slip by.
 #[test]
@@ -133,7 +131,14 @@ fn every_technique_specialisation_compiles() {
     use relief_render::{DebugView, Technique};
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/mesh.wgsl");
     let (module, info) = parse(&path);
-    for name in ["TECHNIQUE", "SHADOWS", "DEBUG_VIEW"] {
+    const FLAGS: [&str; 5] = [
+        "SHADOWS",
+        "OFFSET_LIMIT",
+        "SILHOUETTE",
+        "TOKSVIG",
+        "ALBEDO_UV1",
+    ];
+    for name in ["TECHNIQUE", "DEBUG_VIEW"].iter().chain(&FLAGS) {
         assert!(
             module
                 .overrides
@@ -142,23 +147,28 @@ fn every_technique_specialisation_compiles() {
             "mesh.wgsl has no `override {name}`"
         );
     }
+    // Every technique × debug view × entry point × combination of the five flags.
     for t in Technique::ALL {
         for d in DebugView::ALL {
-            for (fs, shadows) in [("fs_main", false), ("fs_main", true), ("fs_depth", true)] {
-                let what = format!("{} {} shadows={shadows} {fs}", t.name(), d.name());
-                let mut constants = naga::back::PipelineConstants::default();
-                constants.insert("TECHNIQUE".into(), t.shader_id() as f64);
-                constants.insert("SHADOWS".into(), if shadows { 1.0 } else { 0.0 });
-                constants.insert("DEBUG_VIEW".into(), d.shader_id() as f64);
-                let (m, i) = naga::back::pipeline_constants::process_overrides(
-                    &module,
-                    &info,
-                    Some((naga::ShaderStage::Fragment, fs)),
-                    &constants,
-                )
-                .unwrap_or_else(|e| panic!("{what}: {e:?}"));
-                naga::back::spv::write_vec(&m, &i, &Default::default(), None)
-                    .unwrap_or_else(|e| panic!("{what}: SPIR-V: {e:?}"));
+            for fs in ["fs_main", "fs_depth"] {
+                for bits in 0..1u32 << FLAGS.len() {
+                    let what = format!("{} {} {fs} flags {bits:05b}", t.name(), d.name());
+                    let mut constants = naga::back::PipelineConstants::default();
+                    constants.insert("TECHNIQUE".into(), t.shader_id() as f64);
+                    constants.insert("DEBUG_VIEW".into(), d.shader_id() as f64);
+                    for (i, name) in FLAGS.iter().enumerate() {
+                        constants.insert(name.to_string(), (bits >> i & 1) as f64);
+                    }
+                    let (m, i) = naga::back::pipeline_constants::process_overrides(
+                        &module,
+                        &info,
+                        Some((naga::ShaderStage::Fragment, fs)),
+                        &constants,
+                    )
+                    .unwrap_or_else(|e| panic!("{what}: {e:?}"));
+                    naga::back::spv::write_vec(&m, &i, &Default::default(), None)
+                        .unwrap_or_else(|e| panic!("{what}: SPIR-V: {e:?}"));
+                }
             }
         }
     }
