@@ -18,6 +18,10 @@ pub struct Hit {
     pub uv: DVec2,
     /// Depth below the polygon in `[0, 1]` (`1 - h` at the hit).
     pub depth: f64,
+    /// Cells the ray crossed from the polygon to the hit, the hit's included: what a walk
+    /// that solves every cell pays, and about what any exact tracer pays where no coarse bound
+    /// excludes the ray (`relief bench` reports its mean).
+    pub cells: u32,
 }
 
 /// The bilinear height at a point in texel space (texel centres on integers).
@@ -52,11 +56,6 @@ pub fn first_root(a: f64, b: f64, c: f64, tmax: f64) -> Option<f64> {
 /// Traces one ray. `shift` is the UV displacement per unit depth (`scale · (-V.x, V.y) / V.z` for
 /// a tangent-space eye vector `V`). Always hits by depth 1, since every height is `>= 0`.
 pub fn trace(map: &HeightMap, uv0: DVec2, shift: DVec2) -> Hit {
-    trace_counted(map, uv0, shift).0
-}
-
-/// [`trace`], also returning the number of cells visited.
-pub fn trace_counted(map: &HeightMap, uv0: DVec2, shift: DVec2) -> (Hit, u32) {
     let size = DVec2::new(map.width as f64, map.height as f64);
     let p0 = uv0 * size - 0.5;
     let d = shift * size;
@@ -98,22 +97,18 @@ pub fn trace_counted(map: &HeightMap, uv0: DVec2, shift: DVec2) -> (Hit, u32) {
             first_root(a, b, c0, t_exit - t).map(|tau| t + tau)
         };
         if let Some(th) = hit_t {
-            return (
-                Hit {
-                    uv: uv0 + shift * th,
-                    depth: th,
-                },
+            return Hit {
+                uv: uv0 + shift * th,
+                depth: th,
                 cells,
-            );
+            };
         }
         if t_exit >= 1.0 {
-            return (
-                Hit {
-                    uv: uv0 + shift,
-                    depth: 1.0,
-                },
+            return Hit {
+                uv: uv0 + shift,
+                depth: 1.0,
                 cells,
-            );
+            };
         }
         t = t_exit;
     }
@@ -191,6 +186,28 @@ mod tests {
                 assert!((hit.uv - want).length() < 1e-6);
             }
         }
+    }
+
+    #[test]
+    fn cells_count_every_cell_from_the_polygon_to_the_hit() {
+        // 10 texels along x per unit depth from x = 3.25 (cell 3), y = 2.5 (cell 2, never left).
+        let map = HeightMap::constant(64, 64, 0.5);
+        let uv0 = DVec2::new((3.25 + 0.5) / 64.0, (2.5 + 0.5) / 64.0);
+        let shift = DVec2::new(10.0 / 64.0, 0.0);
+        // Hit at depth 0.5, x = 8.25: cells 3..=8.
+        assert_eq!(trace(&map, uv0, shift).cells, 6);
+        // A floor at depth 1, x = 13.25: cells 3..=13.
+        assert_eq!(
+            trace(&HeightMap::constant(64, 64, 0.0), uv0, shift).cells,
+            11
+        );
+        // Straight down: the first cell.
+        assert_eq!(trace(&map, uv0, DVec2::ZERO).cells, 1);
+        // Diagonally, every boundary of either axis starts a cell.
+        let diag = DVec2::new(10.0 / 64.0, 10.0 / 64.0);
+        let uv1 = DVec2::new((3.25 + 0.5) / 64.0, (2.75 + 0.5) / 64.0);
+        // x: 3.25 → 8.25 crosses 5 lines, y: 2.75 → 7.75 crosses 5: 11 cells.
+        assert_eq!(trace(&map, uv1, diag).cells, 11);
     }
 
     #[test]

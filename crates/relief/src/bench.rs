@@ -72,6 +72,8 @@ struct Row {
     technique: Technique,
     ms: f64,
     stats: ErrorStats,
+    /// Mean cells the reference ray crosses before its hit (NaN without the reference).
+    reference_cells: f64,
 }
 
 const SCENES: [&str; 4] = ["bricks", "steps", "dunes", "noise"];
@@ -150,6 +152,17 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             } else {
                 reference_hits(&base, &material.height, width, height)
             };
+            // What solving every crossed cell would cost: the floor of an exact tracer's reads
+            // where no coarse bound excludes the ray (high-frequency relief).
+            let (cells, rays) = reference
+                .iter()
+                .flatten()
+                .fold((0u64, 0u64), |(c, n), h| (c + h.cells as u64, n + 1));
+            let reference_cells = if rays == 0 {
+                f64::NAN
+            } else {
+                cells as f64 / rays as f64
+            };
             let scenes: Vec<Scene> = a
                 .techniques
                 .iter()
@@ -207,6 +220,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     technique,
                     ms: timing.median_ms(),
                     stats,
+                    reference_cells,
                 };
                 eprintln!("{}", markdown_row(&row));
                 rows.push(row);
@@ -243,7 +257,7 @@ fn markdown_row(r: &Row) -> String {
     // as --help promises, rather than printing "NaN".
     let err = |x: f64, text: String| if x.is_finite() { text } else { String::new() };
     format!(
-        "| {} | {:.0}° | {} | {:.3} | {:.1} | {:.0} | {} | {} | {} |",
+        "| {} | {:.0}° | {} | {:.3} | {:.1} | {:.0} | {} | {} | {} | {} |",
         r.scene,
         r.angle,
         r.technique,
@@ -252,7 +266,8 @@ fn markdown_row(r: &Row) -> String {
         s.max_samples,
         err(s.mean, format!("{:.3}", s.mean)),
         err(s.p99, format!("{:.3}", s.p99)),
-        err(s.over_one, format!("{:.1}%", s.over_one * 100.0))
+        err(s.over_one, format!("{:.1}%", s.over_one * 100.0)),
+        err(r.reference_cells, format!("{:.1}", r.reference_cells))
     )
 }
 
@@ -271,12 +286,14 @@ fn markdown(
     let _ = writeln!(
         s,
         "relief bench: {w}×{h}, {map}² maps, height scale {HEIGHT_SCALE}, marching layers \
-         {layers}, median of {frames} frames interleaved across techniques ({method}); {adapter}\n"
+         {layers}, median of {frames} frames interleaved across techniques ({method}); {adapter}. \
+         Reference cells: the mean number of cells the CPU reference ray crosses before its hit, \
+         the reads of a tracer that solves every cell.\n"
     );
     s.push_str(
-        "| scene | view | technique | ms/frame | samples mean | samples max | error mean (texels) | error p99 | > 1 texel |\n",
+        "| scene | view | technique | ms/frame | samples mean | samples max | error mean (texels) | error p99 | > 1 texel | reference cells |\n",
     );
-    s.push_str("|---|---|---|---|---|---|---|---|---|\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|---|\n");
     for r in rows {
         s.push_str(&markdown_row(r));
         s.push('\n');
@@ -334,7 +351,8 @@ fn json(
             s,
             "    {{\"scene\": {}, \"angle_deg\": {}, \"technique\": {}, \"ms_per_frame\": {}, \
              \"samples_mean\": {}, \"samples_max\": {}, \"pixels\": {}, \"error_mean_texels\": {}, \
-             \"error_p99_texels\": {}, \"error_max_texels\": {}, \"share_over_one_texel\": {}}}",
+             \"error_p99_texels\": {}, \"error_max_texels\": {}, \"share_over_one_texel\": {}, \
+             \"reference_cells_mean\": {}}}",
             json_str(r.scene),
             r.angle,
             json_str(r.technique.name()),
@@ -345,7 +363,8 @@ fn json(
             json_num(st.mean),
             json_num(st.p99),
             json_num(st.max),
-            json_num(st.over_one)
+            json_num(st.over_one),
+            json_num(r.reference_cells)
         );
         s.push_str(if i + 1 < rows.len() { ",\n" } else { "\n" });
     }

@@ -686,6 +686,15 @@ fn bench_writes_table_json_and_heatmaps() {
         .parse()
         .unwrap();
     assert!(p99 <= 0.5, "{exact_line}");
+    // The reference's cells per ray belong to the scene: the same on every technique's row, and
+    // at least the one cell a ray starts in.
+    let cells = |technique: &str| -> f64 {
+        let line = md.lines().find(|l| l.contains(technique)).unwrap();
+        line.split('|').nth(10).unwrap().trim().parse().unwrap()
+    };
+    assert!(cells("| exact |") >= 1.0, "{md}");
+    assert_eq!(cells("| exact |"), cells("| pom |"), "{md}");
+    assert!(json.contains("\"reference_cells_mean\": "), "{json}");
     // Without the reference the error cells are empty and the JSON says null.
     let o = bench(&[
         "--techniques",
@@ -700,11 +709,12 @@ fn bench_writes_table_json_and_heatmaps() {
     let md = std::fs::read_to_string(dir.path("n/bench.md")).unwrap();
     let line = md.lines().find(|l| l.contains("| exact |")).unwrap();
     assert!(
-        line.ends_with("|  |  |  |") && !line.contains("NaN"),
+        line.ends_with("|  |  |  |  |") && !line.contains("NaN"),
         "{line}"
     );
     let json = std::fs::read_to_string(dir.path("n/bench.json")).unwrap();
     assert!(json.contains("\"error_p99_texels\": null"), "{json}");
+    assert!(json.contains("\"reference_cells_mean\": null"), "{json}");
     must_fail(&dir, &["bench", "--scenes", "moon"], &["moon"]);
     must_fail(&dir, &["bench", "--angles", "95"], &["95"]);
 }
