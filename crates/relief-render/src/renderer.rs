@@ -148,7 +148,8 @@ pub struct Renderer {
     device: wgpu::Device,
     module: wgpu::ShaderModule,
     layout: wgpu::PipelineLayout,
-    /// One pipeline per specialisation of the shader drawn so far.
+    /// One pipeline per specialisation of the shader drawn so far (kept: a session toggles
+    /// through a few dozen at most).
     pipelines: std::collections::HashMap<PipelineKey, wgpu::RenderPipeline>,
     globals_layout: wgpu::BindGroupLayout,
     material_layout: wgpu::BindGroupLayout,
@@ -338,9 +339,10 @@ impl Renderer {
             Some([_, _, w, h]) => w as f32 / h.max(1) as f32,
             None => size.0 as f32 / size.1.max(1) as f32,
         };
-        // Per object: its uniforms (in a buffer made for this call, so several calls may be
-        // recorded before one submit) and its material's bind group.
-        let bind_groups: Vec<(wgpu::RenderPipeline, wgpu::BindGroup, wgpu::BindGroup)> = scene
+        // Per object: its pipeline (the UV-set flag belongs to the mesh), its uniforms (in a
+        // buffer made for this call, so several calls may be recorded before one submit) and its
+        // material's bind group.
+        let draws: Vec<(wgpu::RenderPipeline, wgpu::BindGroup, wgpu::BindGroup)> = scene
             .objects
             .iter()
             .map(|o| {
@@ -420,7 +422,7 @@ impl Renderer {
             }
             pass.set_scissor_rect(x, y, w, h);
         }
-        for (o, (pipeline, globals_bg, material_bg)) in scene.objects.iter().zip(&bind_groups) {
+        for (o, (pipeline, globals_bg, material_bg)) in scene.objects.iter().zip(&draws) {
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, globals_bg, &[]);
             pass.set_bind_group(1, material_bg, &[]);
