@@ -22,9 +22,9 @@ const TECH_EXACT: u32 = 6u;
 // everywhere. Measured on lavapipe (bench quad, 960×540): normal mapping took 132 ms through the
 // uber-shader against 25 ms with the technique specialised; the shadow march present but switched
 // off doubled POM's time (133 against 64 ms on the bricks at 30°); the debug views' switch cost
-// another 10–20 %, and the four flags below 10–22 %. On a GPU, an uber-shader's register
-// allocation is sized for its worst branch (the exact tracer's loop) and costs every technique
-// occupancy.
+// another 10–20 %, and the four flags below 12–22 % of normal's and POM's (2–10 % of exact's).
+// On a GPU, an uber-shader's register allocation is sized for its worst branch (the exact
+// tracer's loop) and costs every technique occupancy.
 override TECHNIQUE: u32 = TECH_EXACT;
 override DEBUG_VIEW: u32 = DEBUG_NONE;
 // --shadows: soft self-shadowing toward each light.
