@@ -127,20 +127,6 @@ pub fn height_chain(data: &[f32], w: u32, h: u32) -> Vec<(Vec<f32>, u32, u32)> {
     out
 }
 
-/// The exact tracer's pyramid as the GPU stores it: a maximum mipmap (Tevs, Ihrke & Seidel 2008,
-/// "Maximum mipmaps for fast, accurate, and scalable dynamic height field rendering") with the
-/// minimum beside it and the patches themselves at the bottom.
-///
-/// Level 0 has one entry per *bilinear cell*, the square between texel centres `(x, y)` and
-/// `(x + 1, y + 1)`: its four corner heights `[h(x, y), h(x+1, y), h(x, y+1), h(x+1, y+1)]`
-/// (wrapping; zeros in the padding), whose maximum bounds the bilinear patch from above. Level
-/// `k` entry `(x, y)` is `[max, min, max, min]` over the corners of level-0 cells
-/// `[x·2^k, (x+1)·2^k) × [y·2^k, (y+1)·2^k)`, with the padding's zeros taken in (heights are
-/// never negative, so they leave every max exact and only lower a minimum: a cell is never taken
-/// for flat when it is not). Sizes are padded ([`exact_pyramid_size`]) so that level `k` is
-/// exactly `max(1, P >> k)` wide (a GPU mip chain's size) and still covers the whole map;
-/// entries wholly past the map's edge are unused.
-///
 /// Padded size and level count of the exact pyramid of a `w`×`h` height map.
 ///
 /// A GPU mip level is `max(1, P >> k)` texels wide (rounded down), so level `k` covers the whole
@@ -170,6 +156,20 @@ pub fn exact_pyramid_size(w: u32, h: u32) -> (u32, u32, u32) {
         .unwrap_or((w, h, 1))
 }
 
+/// The exact tracer's pyramid as the GPU stores it: a maximum mipmap (Tevs, Ihrke & Seidel 2008,
+/// "Maximum mipmaps for fast, accurate, and scalable dynamic height field rendering") with the
+/// minimum beside it and the patches themselves at the bottom.
+///
+/// Level 0 has one entry per *bilinear cell*, the square between texel centres `(x, y)` and
+/// `(x + 1, y + 1)`: its four corner heights `[h(x, y), h(x+1, y), h(x, y+1), h(x+1, y+1)]`
+/// (wrapping; zeros in the padding), whose maximum bounds the bilinear patch from above. Level
+/// `k` entry `(x, y)` is `[max, min, max, min]` over the corners of level-0 cells
+/// `[x·2^k, (x+1)·2^k) × [y·2^k, (y+1)·2^k)`, with the padding's zeros taken in (heights are
+/// never negative, so they leave every max exact and only lower a minimum: a cell is never taken
+/// for flat when it is not). Sizes are padded ([`exact_pyramid_size`]) so that level `k` is
+/// exactly `max(1, P >> k)` wide (a GPU mip chain's size) and still covers the whole map;
+/// entries wholly past the map's edge are unused.
+///
 /// One RGBA texel then serves every step of the traversal: above level 0 the bound (and, where
 /// max = min, the proof that the whole cell is one flat plane, so the ray's hit there is known
 /// without descending), at level 0 the patch itself. Storing max and min twice makes one rule,
