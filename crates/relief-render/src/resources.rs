@@ -94,7 +94,8 @@ pub struct GpuMaterial {
     /// The height map's (minimum, maximum).
     pub height_range: (f32, f32),
     pub size: (u32, u32),
-    /// The height map's size (the exact pyramid is padded: `relief_core::mip::exact_pyramid_size`).
+    /// The height map's size (the exact pyramid is padded:
+    /// `relief_core::mip::exact_pyramid_size`).
     pub height_size: (u32, u32),
     /// Wall time of building every mip chain and the pyramid on the GPU, in milliseconds
     /// (submit to completion).
@@ -144,8 +145,8 @@ impl MaterialTextures {
 
 /// GPU memory a material's textures take, from its map sizes alone (before anything is
 /// created): albedo RGBA8, normals RGBA16F and heights R16F with full mip chains, and the exact
-/// pyramid, RGBA32F, padded as [`mip::exact_pyramid_size`] says. The transient R32F copy of the heights that the
-/// pyramid is drawn from is not counted.
+/// pyramid, RGBA32F, padded as [`mip::exact_pyramid_size`] says. The transient R32F copy of the
+/// heights that the pyramid is drawn from is not counted.
 pub fn material_bytes(material: &Material) -> u64 {
     let (aw, ah) = material.albedo.dimensions();
     let (nw, nh) = (material.normal.width, material.normal.height);

@@ -75,7 +75,8 @@ fn exact_matches_the_cpu_reference_on_every_scene() {
 fn exact_matches_the_cpu_reference_on_a_non_power_of_two_map() {
     // 200×120 texels: the pyramid is padded to 224×128 (six levels, the top one 7×4 cells of
     // 32 texels, which 80° rays cross several of) and each tile of the map ends inside a coarse
-    // cell (rows 112..120 of level 4's 112..128), whose bound covers only the part on the map. A high wall a few rows into the map, low ground on both sides of the tile's edge:
+    // cell (rows 112..120 of level 4's 112..128), whose bound covers only the part on the map.
+    // A high wall a few rows into the map, low ground on both sides of the tile's edge:
     // rays crossing into the next tile must meet the wall, which a cell reaching past the
     // tile's end would skip. The camera looks along v from both sides, so rays cross the
     // tile's edge both ways.

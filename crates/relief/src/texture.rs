@@ -131,8 +131,6 @@ pub fn run(a: &TextureArgs) -> Result<()> {
                 bail!("--height-scale {height_scale} is not a number >= 0");
             }
             let h = HeightMap::load(input, *invert_height)?;
-            // One texel spans 1/width in texture coordinates, so the height range spans
-            // height_scale · width texels: the slope scale of the Sobel normals.
             let n = h.normals_at(*height_scale, *border);
             let encoded = n.texels.iter().map(|t| encode_texel(*t, *normal_y));
             let img = if *bits == 16 {

@@ -1433,6 +1433,19 @@ pub fn run(args: ViewArgs) -> Result<()> {
 mod tests {
     use super::*;
 
+    /// Writes a normal map as an 8-bit RGB PNG (Y up), as a tool would.
+    fn save_rgb_normals(path: &Path, n: &relief_core::NormalMap) {
+        let rgb = n
+            .encode_rgba8(NormalY::Up)
+            .chunks(4)
+            .flat_map(|c| [c[0], c[1], c[2]])
+            .collect();
+        image::RgbImage::from_raw(n.width, n.height, rgb)
+            .unwrap()
+            .save(path)
+            .unwrap();
+    }
+
     fn model() -> Model {
         Model::new(&crate::args::default_scene_args()).unwrap()
     }
@@ -1458,19 +1471,7 @@ mod tests {
         // The built-in bricks' normal map beside their depth map (1 - h).
         let bricks = Material::bricks(128);
         let normal = dir.join("wall_normal.png");
-        image::RgbImage::from_raw(
-            128,
-            128,
-            bricks
-                .normal
-                .encode_rgba8(NormalY::Up)
-                .chunks(4)
-                .flat_map(|c| [c[0], c[1], c[2]])
-                .collect(),
-        )
-        .unwrap()
-        .save(&normal)
-        .unwrap();
+        save_rgb_normals(&normal, &bricks.normal);
         let depth = dir.join("wall_depth.png");
         let levels: Vec<u16> = bricks
             .height
@@ -1509,18 +1510,10 @@ mod tests {
             .save(&height)
             .unwrap();
         let normal = dir.join("wall_normal.png");
-        let n = bricks
-            .height
-            .to_normal_map(0.03 * 128.0, relief_core::Border::Wrap);
-        let rgb = n
-            .encode_rgba8(NormalY::Up)
-            .chunks(4)
-            .flat_map(|c| [c[0], c[1], c[2]])
-            .collect();
-        image::RgbImage::from_raw(128, 128, rgb)
-            .unwrap()
-            .save(&normal)
-            .unwrap();
+        save_rgb_normals(
+            &normal,
+            &bricks.height.normals_at(0.03, relief_core::Border::Wrap),
+        );
         let args = SceneArgs {
             normal: Some(normal),
             height: Some(height),
