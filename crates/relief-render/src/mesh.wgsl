@@ -37,6 +37,9 @@ override SILHOUETTE: bool = false;
 override TOKSVIG: bool = true;
 // The albedo has its own texture coordinates (a glTF base colour on another TEXCOORD set).
 override ALBEDO_UV1: bool = false;
+// The height map's sides are powers of two, so `exact` finds its cells with shifts and masks
+// instead of locating the tile every step (6–11 % of exact's time on lavapipe, 1024² maps).
+override TILE_POW2: bool = false;
 
 // Keep in sync with `DebugView` in scene.rs.
 const DEBUG_NONE: u32 = 0u;
@@ -291,14 +294,36 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
     for (var iter = 0u; iter < max_iter; iter++) {
         let p = p0 + d * t;
         let pc = p + nudge;
-        let tile = floor(pc * inv_size) * size;
-        // pc - tile is in [0, size) up to rounding, so truncation is the floor.
-        let ci = min(vec2<i32>(pc - tile), isize - 1);
         let lv = vec2<u32>(u32(level));
-        let cc = ci >> lv;
-        let lo = vec2<f32>(cc << lv) + tile;
-        let tile_end = tile + size;
-        let hi = min(lo + f32(1 << lv.x), tile_end);
+        // This level's cell as the pyramid stores it (cc), its box in unwrapped texel space
+        // (lo..hi), the level-0 cell's lower corner there (origin) and an index whose parity
+        // says which half of its parent the cell is (cell).
+        var cc: vec2<i32>;
+        var cell: vec2<i32>;
+        var lo: vec2<f32>;
+        var hi: vec2<f32>;
+        var origin: vec2<f32>;
+        var tile = vec2<f32>(0.0);
+        if TILE_POW2 {
+            // Tile edges are then edges of every level's cells (of those finer than the map;
+            // a coarser one spans whole tiles on that axis, its 1-wide level covering them all),
+            // so cells are found in unwrapped space and wrapped with a mask.
+            let ip = vec2<i32>(floor(pc));
+            cell = ip >> lv;
+            cc = cell & (max(isize >> lv, vec2<i32>(1)) - 1);
+            lo = vec2<f32>(cell << lv);
+            hi = lo + f32(1 << lv.x);
+            origin = vec2<f32>(ip);
+        } else {
+            tile = floor(pc * inv_size) * size;
+            // pc - tile is in [0, size) up to rounding, so truncation is the floor.
+            let ci = min(vec2<i32>(pc - tile), isize - 1);
+            cc = ci >> lv;
+            cell = cc;
+            lo = vec2<f32>(cc << lv) + tile;
+            hi = min(lo + f32(1 << lv.x), tile + size);
+            origin = vec2<f32>(ci) + tile;
+        }
         // Where the ray leaves this cell's box (the nearer of the two axes), capped at depth 1.
         let face = select(lo, hi, forward);
         let te = (face - p0) * inv_d;
@@ -334,7 +359,7 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
             let e1 = texel.g - h00;
             let e2 = texel.b - h00;
             let e3 = h00 - texel.g - texel.b + texel.a;
-            let q = p - (vec2<f32>(ci) + tile);
+            let q = p - origin;
             // f(τ) = ray depth − surface depth = (t + τ) − (1 − h(q + d τ)), a quadratic in τ.
             let a = e3 * d.x * d.y;
             let b = 1.0 + e1 * d.x + e2 * d.y + e3 * (q.x * d.y + q.y * d.x);
@@ -383,11 +408,16 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
             // parent's last cell that way (odd going up, even going down), or the ray leaves
             // the tile (whose edge need not be a parent's edge on non-power-of-two maps).
             let x_exit = te.x <= te.y;
-            let odd = (select(cc.y, cc.x, x_exit) & 1) == 1;
+            let odd = (select(cell.y, cell.x, x_exit) & 1) == 1;
             let up = select(forward.y, forward.x, x_exit);
-            let f = select(face.y, face.x, x_exit);
-            let edge = select(select(tile.y, tile_end.y, up), select(tile.x, tile_end.x, up), x_exit);
-            if odd == up || f == edge {
+            var leaves_tile = false;
+            if !TILE_POW2 {
+                let tile_end = tile + size;
+                let f = select(face.y, face.x, x_exit);
+                let edge = select(select(tile.y, tile_end.y, up), select(tile.x, tile_end.x, up), x_exit);
+                leaves_tile = f == edge;
+            }
+            if odd == up || leaves_tile {
                 level = min(level + 1, top);
             }
         }

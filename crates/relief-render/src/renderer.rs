@@ -102,6 +102,9 @@ struct PipelineKey {
     silhouette: bool,
     toksvig: bool,
     albedo_uv1: bool,
+    /// `exact` on a height map whose sides are powers of two (false for the other techniques,
+    /// which ignore it, so that they share one pipeline per material size).
+    tile_pow2: bool,
     /// `fs_depth` (writes the traced point's depth, --depth-offset) instead of `fs_main`.
     depth_offset: bool,
 }
@@ -117,12 +120,16 @@ impl PipelineKey {
             silhouette: s.silhouette,
             toksvig: s.toksvig,
             albedo_uv1: object.mesh.has_uv1,
+            tile_pow2: s.technique == Technique::Exact && {
+                let (w, h) = object.material.height_size;
+                w.is_power_of_two() && h.is_power_of_two()
+            },
             depth_offset: s.depth_offset,
         }
     }
 
     /// The values of the shader's overrides.
-    fn constants(&self) -> [(&'static str, f64); 7] {
+    fn constants(&self) -> [(&'static str, f64); 8] {
         let b = |on: bool| if on { 1.0 } else { 0.0 };
         [
             ("TECHNIQUE", self.technique.shader_id() as f64),
@@ -132,6 +139,7 @@ impl PipelineKey {
             ("SILHOUETTE", b(self.silhouette)),
             ("TOKSVIG", b(self.toksvig)),
             ("ALBEDO_UV1", b(self.albedo_uv1)),
+            ("TILE_POW2", b(self.tile_pow2)),
         ]
     }
 }

@@ -76,20 +76,32 @@ fn exact_matches_the_cpu_reference_on_a_non_power_of_two_map() {
     // 200×120 texels: the pyramid is padded to 224×128 (six levels, the top one 7×4 cells of
     // 32 texels, which 80° rays cross several of) and each tile of the map ends inside a coarse
     // cell (rows 112..120 of level 4's 112..128), whose bound covers only the part on the map.
-    // A high wall a few rows into the map, low ground on both sides of the tile's edge:
-    // rays crossing into the next tile must meet the wall, which a cell reaching past the
-    // tile's end would skip. The camera looks along v from both sides, so rays cross the
-    // tile's edge both ways.
-    let h = HeightMap::new(200, 120, |x, y| {
+    // Rays crossing into the next tile must meet the wall, which a cell reaching past the
+    // tile's end would skip.
+    exact_across_tile_edges(200, 120);
+}
+
+#[test]
+fn exact_matches_the_cpu_reference_on_a_non_square_power_of_two_map() {
+    // 256×64 texels: the shader's power-of-two path (cells by shift and mask). From level 6 on
+    // the pyramid is one texel tall, so a coarse cell spans several tiles along v, and the rays
+    // (which move along v) cross many of them.
+    exact_across_tile_edges(256, 64);
+}
+
+/// A high wall a few rows into a `w`×`h` map, lower blocks and low ground on both sides of the
+/// tile's edge, seen along v from both sides, so that rays cross the tile's edge both ways.
+fn exact_across_tile_edges(w: u32, h: u32) {
+    let map = HeightMap::new(w, h, |x, y| {
         if (4..20).contains(&y) {
             1.0
-        } else if (40..80).contains(&y) && x % 20 < 12 {
+        } else if (h / 3..h * 2 / 3).contains(&y) && x % 20 < 12 {
             0.6
         } else {
             0.2
         }
     });
-    let m = procedural::material_from_height("odd", h.clone(), SCALE);
+    let m = procedural::material_from_height("tiled", map.clone(), SCALE);
     let g = gpu();
     for from_far_side in [false, true] {
         for angle in [60.0f32, 80.0] {
@@ -99,14 +111,18 @@ fn exact_matches_the_cpu_reference_on_a_non_power_of_two_map() {
                 s.camera.eye.z = -s.camera.eye.z;
             }
             let hit = hits(&s);
-            let reference = s.draw(g, |scene| reference_hits(scene, &h, SIZE, SIZE));
-            let st = compare(&hit, &reference, (200, 120)).0;
-            assert!(st.pixels > 3000, "{angle}: only {} pixels", st.pixels);
+            let reference = s.draw(g, |scene| reference_hits(scene, &map, SIZE, SIZE));
+            let st = compare(&hit, &reference, (w, h)).0;
+            assert!(
+                st.pixels > 3000,
+                "{w}×{h} {angle}: only {} pixels",
+                st.pixels
+            );
             // Errors here would sit only where rays cross the map's edge: count them.
             assert!(
                 st.p99 <= 0.5 && st.mean <= 0.05 && st.over_one < 1e-3,
-                "far side {from_far_side}, {angle}°: exact error mean {} p99 {} texels, {:.3}% \
-                 over one",
+                "{w}×{h}, far side {from_far_side}, {angle}°: exact error mean {} p99 {} \
+                 texels, {:.3}% over one",
                 st.mean,
                 st.p99,
                 st.over_one * 100.0

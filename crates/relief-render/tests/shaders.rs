@@ -138,7 +138,10 @@ fn every_technique_specialisation_compiles() {
         "TOKSVIG",
         "ALBEDO_UV1",
     ];
-    for name in ["TECHNIQUE", "DEBUG_VIEW"].iter().chain(&FLAGS) {
+    for name in ["TECHNIQUE", "DEBUG_VIEW", "TILE_POW2"]
+        .iter()
+        .chain(&FLAGS)
+    {
         assert!(
             module
                 .overrides
@@ -147,15 +150,29 @@ fn every_technique_specialisation_compiles() {
             "mesh.wgsl has no `override {name}`"
         );
     }
-    // Every technique × debug view × entry point × combination of the five flags.
+    // Every technique × debug view × entry point × combination of the five flags, and for
+    // `exact` (the only technique the renderer sets it for) with and without TILE_POW2.
     for t in Technique::ALL {
-        for d in DebugView::ALL {
+        let pow2s: &[bool] = if *t == Technique::Exact {
+            &[false, true]
+        } else {
+            &[false]
+        };
+        for (d, &pow2) in DebugView::ALL
+            .into_iter()
+            .flat_map(|d| pow2s.iter().map(move |p| (d, p)))
+        {
             for fs in ["fs_main", "fs_depth"] {
                 for bits in 0..1u32 << FLAGS.len() {
-                    let what = format!("{} {} {fs} flags {bits:05b}", t.name(), d.name());
+                    let what = format!(
+                        "{} {} {fs} flags {bits:05b} pow2 {pow2}",
+                        t.name(),
+                        d.name()
+                    );
                     let mut constants = naga::back::PipelineConstants::default();
                     constants.insert("TECHNIQUE".into(), t.shader_id() as f64);
                     constants.insert("DEBUG_VIEW".into(), d.shader_id() as f64);
+                    constants.insert("TILE_POW2".into(), pow2 as u8 as f64);
                     for (i, name) in FLAGS.iter().enumerate() {
                         constants.insert(name.to_string(), (bits >> i & 1) as f64);
                     }
