@@ -291,6 +291,9 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
     // skimming a plateau may visit every level-0 cell it crosses, up to a few per texel of its
     // path.
     let max_iter = 4u * u32(ceil(span)) + 64u;
+    // The quadratic (a, b, c) and the extent of the level-0 cell where the ray meets its patch.
+    var quad = vec4<f32>(0.0);
+    var solve = false;
     for (var iter = 0u; iter < max_iter; iter++) {
         let p = p0 + d * t;
         let pc = p + nudge;
@@ -365,28 +368,17 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
             let b = 1.0 + e1 * d.x + e2 * d.y + e3 * (q.x * d.y + q.y * d.x);
             let c = t - 1.0 + h00 + e1 * q.x + e2 * q.y + e3 * q.x * q.y;
             let tmax = t_exit - t;
-            if c >= 0.0 {
-                break;
-            }
-            var root = -1.0;
-            if abs(a) < 1e-7 * (abs(b) + abs(c)) {
-                if b > 0.0 {
-                    root = -c / b;
-                }
-            } else {
-                let disc = b * b - 4.0 * a * c;
-                if disc >= 0.0 {
-                    // The numerically stable pair of roots (Numerical Recipes §5.6).
-                    let qq = -0.5 * (b + select(-1.0, 1.0, b >= 0.0) * sqrt(disc));
-                    let r1 = qq / a;
-                    let r2 = select(1e30, c / qq, qq != 0.0);
-                    let rlo = min(r1, r2);
-                    let rhi = max(r1, r2);
-                    root = select(select(-1.0, rhi, rhi >= 0.0 && rhi <= tmax), rlo, rlo >= 0.0 && rlo <= tmax);
-                }
-            }
-            if root >= 0.0 && root <= tmax {
-                t = t + root;
+            // Whether f reaches 0 on [0, tmax], without solving for where: f(0) = c >= 0 (the
+            // ray entered below the patch), or f(tmax) >= 0 (one root between), or f is concave
+            // with its apex inside and at or above 0 (two roots between; a convex f below 0 at
+            // both ends stays below). The root itself is solved once, after the loop: a SIMD
+            // group runs the loop body for every lane at every step, so a square root and two
+            // divisions here would be paid for every cell visited, not once per ray.
+            let f_end = (a * tmax + b) * tmax + c;
+            let apex_inside = a < 0.0 && b > 0.0 && b < -2.0 * a * tmax && b * b >= 4.0 * a * c;
+            if c >= 0.0 || f_end >= 0.0 || apex_inside {
+                quad = vec4<f32>(a, b, c, tmax);
+                solve = true;
                 break;
             }
             advance = true;
@@ -422,10 +414,37 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
             }
         }
     }
+    if solve {
+        t += first_root(quad.x, quad.y, quad.z, quad.w);
+    }
     r.uv = uv0 + shift * t;
     r.depth = t;
     r.samples = samples;
     return r;
+}
+
+// The first τ in [0, tmax] where aτ² + bτ + c reaches 0, given that it does (trace_exact's
+// test): 0 if c >= 0 already. With c < 0 the roots have opposite signs when a > 0 and, where
+// trace_exact found one, are both positive when a < 0, so the first crossing is the smaller
+// non-negative root. Clamped, since rounding may put it a hair outside the cell.
+fn first_root(a: f32, b: f32, c: f32, tmax: f32) -> f32 {
+    if c >= 0.0 {
+        return 0.0;
+    }
+    var root: f32;
+    if abs(a) < 1e-7 * (abs(b) + abs(c)) {
+        // Linear: f(tmax) >= 0 > f(0), so b > 0.
+        root = -c / b;
+    } else {
+        // The numerically stable pair of roots (Numerical Recipes §5.6).
+        let disc = max(b * b - 4.0 * a * c, 0.0);
+        let qq = -0.5 * (b + select(-1.0, 1.0, b >= 0.0) * sqrt(disc));
+        let r1 = qq / a;
+        let r2 = select(1e30, c / qq, qq != 0.0);
+        let rlo = min(r1, r2);
+        root = select(max(r1, r2), rlo, rlo >= 0.0);
+    }
+    return clamp(root, 0.0, tmax);
 }
 
 // Soft self-shadowing (Tatarchuk 2006): march from the hit toward the light through the height
