@@ -88,6 +88,40 @@ pub struct ErrorStats {
     /// Height samples per drawn pixel, as the shader counted them.
     pub mean_samples: f64,
     pub max_samples: f64,
+    /// The mean over [`GROUP`]-sized pixel blocks of the block's largest sample count
+    /// ([`group_max_mean`]): what SIMD hardware pays, since a group of lanes shading a block
+    /// together loops until its slowest lane is done.
+    pub group_samples: f64,
+}
+
+/// The pixel block of [`ErrorStats::group_samples`]: 8×4, a 32-lane warp's worth of pixels.
+/// (llvmpipe's groups are smaller, 4×2 with AVX2; the blocks a GPU shades together vary with
+/// its rasteriser, so this is a model of divergence, not any one chip's.)
+pub const GROUP: (u32, u32) = (8, 4);
+
+/// The mean over `block`-sized tiles of a `width`×`height` image (row-major, `None` where
+/// nothing was drawn; tiles with nothing drawn are left out) of the tile's largest value.
+pub fn group_max_mean(values: &[Option<f32>], width: u32, height: u32, block: (u32, u32)) -> f64 {
+    let (w, h) = (width as usize, height as usize);
+    let (bw, bh) = (block.0.max(1) as usize, block.1.max(1) as usize);
+    let (mut sum, mut tiles) = (0.0f64, 0usize);
+    for ty in (0..h).step_by(bh) {
+        for tx in (0..w).step_by(bw) {
+            let max = (ty..(ty + bh).min(h))
+                .flat_map(|y| (tx..(tx + bw).min(w)).map(move |x| y * w + x))
+                .filter_map(|i| values.get(i).copied().flatten())
+                .reduce(f32::max);
+            if let Some(m) = max {
+                sum += m as f64;
+                tiles += 1;
+            }
+        }
+    }
+    if tiles == 0 {
+        f64::NAN
+    } else {
+        sum / tiles as f64
+    }
 }
 
 /// Compares GPU hits with reference hits; also returns the per-pixel error (NaN where not
@@ -114,6 +148,8 @@ pub fn compare(
         }
     }
     let mean_samples = samples_sum / drawn.max(1) as f64;
+    let samples: Vec<Option<f32>> = gpu.pixels.iter().map(|p| p.map(|p| p[3])).collect();
+    let group_samples = group_max_mean(&samples, gpu.width, gpu.height, GROUP);
     if errors.is_empty() {
         return (
             ErrorStats {
@@ -123,6 +159,7 @@ pub fn compare(
                 over_one: f64::NAN,
                 mean_samples,
                 max_samples: samples_max,
+                group_samples,
                 ..ErrorStats::default()
             },
             per_pixel,
@@ -142,6 +179,7 @@ pub fn compare(
             over_one: over,
             mean_samples,
             max_samples: samples_max,
+            group_samples,
         },
         per_pixel,
     )
@@ -156,4 +194,32 @@ pub fn angled_camera(angle_deg: f32, distance: f32, fov_deg: f32) -> crate::scen
         (a.sin() * distance) as f64,
     );
     crate::scene::Camera::new(eye.as_vec3(), glam::Vec3::ZERO, fov_deg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_group_pays_for_its_slowest_pixel() {
+        // 10×5 pixels in 4×2 tiles: a 3×3 grid of tiles, the right column 2 wide and the bottom
+        // row 1 tall. Every pixel takes 1 step but one in the first tile (9) and one in the
+        // last (5); the tile at (1, 1) has nothing drawn and is left out.
+        let (w, h) = (10u32, 5u32);
+        let mut v: Vec<Option<f32>> = vec![Some(1.0); (w * h) as usize];
+        v[(w + 2) as usize] = Some(9.0);
+        v[(4 * w + 9) as usize] = Some(5.0);
+        for y in 2..4 {
+            for x in 4..8 {
+                v[(y * w + x) as usize] = None;
+            }
+        }
+        let m = group_max_mean(&v, w, h, (4, 2));
+        assert!((m - (9.0 + 5.0 + 6.0) / 8.0).abs() < 1e-12, "{m}");
+        // Tiles of one pixel: the plain mean of what was drawn.
+        let drawn: Vec<f32> = v.iter().flatten().copied().collect();
+        let mean = drawn.iter().sum::<f32>() as f64 / drawn.len() as f64;
+        assert!((group_max_mean(&v, w, h, (1, 1)) - mean).abs() < 1e-9);
+        assert!(group_max_mean(&[None; 4], 2, 2, (2, 2)).is_nan());
+    }
 }

@@ -257,13 +257,14 @@ fn markdown_row(r: &Row) -> String {
     // as --help promises, rather than printing "NaN".
     let err = |x: f64, text: String| if x.is_finite() { text } else { String::new() };
     format!(
-        "| {} | {:.0}° | {} | {:.3} | {:.1} | {:.0} | {} | {} | {} | {} |",
+        "| {} | {:.0}° | {} | {:.3} | {:.1} | {:.0} | {:.1} | {} | {} | {} | {} |",
         r.scene,
         r.angle,
         r.technique,
         r.ms,
         s.mean_samples,
         s.max_samples,
+        s.group_samples,
         err(s.mean, format!("{:.3}", s.mean)),
         err(s.p99, format!("{:.3}", s.p99)),
         err(s.over_one, format!("{:.1}%", s.over_one * 100.0)),
@@ -287,13 +288,15 @@ fn markdown(
         s,
         "relief bench: {w}×{h}, {map}² maps, height scale {HEIGHT_SCALE}, marching layers \
          {layers}, median of {frames} frames interleaved across techniques ({method}); {adapter}. \
-         Reference cells: the mean number of cells the CPU reference ray crosses before its hit, \
-         the reads of a tracer that solves every cell.\n"
+         Samples per group: the mean over 8×4 pixel blocks of the block's most samples, what a \
+         32-lane SIMD group shading the block together pays (it loops until its last lane is \
+         done). Reference cells: the mean number of cells the CPU reference ray crosses before \
+         its hit, the reads of a tracer that solves every cell.\n"
     );
     s.push_str(
-        "| scene | view | technique | ms/frame | samples mean | samples max | error mean (texels) | error p99 | > 1 texel | reference cells |\n",
+        "| scene | view | technique | ms/frame | samples mean | samples max | samples per group | error mean (texels) | error p99 | > 1 texel | reference cells |\n",
     );
-    s.push_str("|---|---|---|---|---|---|---|---|---|---|\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
     for r in rows {
         s.push_str(&markdown_row(r));
         s.push('\n');
@@ -350,7 +353,8 @@ fn json(
         let _ = write!(
             s,
             "    {{\"scene\": {}, \"angle_deg\": {}, \"technique\": {}, \"ms_per_frame\": {}, \
-             \"samples_mean\": {}, \"samples_max\": {}, \"pixels\": {}, \"error_mean_texels\": {}, \
+             \"samples_mean\": {}, \"samples_max\": {}, \"samples_group_max_mean\": {}, \
+             \"pixels\": {}, \"error_mean_texels\": {}, \
              \"error_p99_texels\": {}, \"error_max_texels\": {}, \"share_over_one_texel\": {}, \
              \"reference_cells_mean\": {}}}",
             json_str(r.scene),
@@ -359,6 +363,7 @@ fn json(
             json_num(r.ms),
             json_num(st.mean_samples),
             json_num(st.max_samples),
+            json_num(st.group_samples),
             st.pixels,
             json_num(st.mean),
             json_num(st.p99),

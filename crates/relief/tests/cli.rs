@@ -680,7 +680,7 @@ fn bench_writes_table_json_and_heatmaps() {
     let exact_line = md.lines().find(|l| l.contains("| exact |")).unwrap();
     let p99: f64 = exact_line
         .split('|')
-        .nth(8)
+        .nth(9)
         .unwrap()
         .trim()
         .parse()
@@ -690,11 +690,20 @@ fn bench_writes_table_json_and_heatmaps() {
     // at least the one cell a ray starts in.
     let cells = |technique: &str| -> f64 {
         let line = md.lines().find(|l| l.contains(technique)).unwrap();
-        line.split('|').nth(10).unwrap().trim().parse().unwrap()
+        line.split('|').nth(11).unwrap().trim().parse().unwrap()
     };
     assert!(cells("| exact |") >= 1.0, "{md}");
     assert_eq!(cells("| exact |"), cells("| pom |"), "{md}");
     assert!(json.contains("\"reference_cells_mean\": "), "{json}");
+    // A group pays for its slowest pixel: its samples lie between the mean and the maximum (as
+    // printed: the mean and the group to 0.1, the maximum to 1).
+    for technique in ["| pom |", "| exact |"] {
+        let line = md.lines().find(|l| l.contains(technique)).unwrap();
+        let col = |i: usize| -> f64 { line.split('|').nth(i).unwrap().trim().parse().unwrap() };
+        let (mean, max, group) = (col(5), col(6), col(7));
+        assert!(mean - 0.05 <= group && group <= max + 0.5, "{line}");
+    }
+    assert!(json.contains("\"samples_group_max_mean\": "), "{json}");
     // Without the reference the error cells are empty and the JSON says null.
     let o = bench(&[
         "--techniques",
