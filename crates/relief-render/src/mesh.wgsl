@@ -393,12 +393,10 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
             t = max(t_exit, t + 1e-6);
             // Climb one level only when the ray has left its parent cell: inside the same parent
             // the parent's bound is already known not to stop the ray. (Any level is correct;
-            // this choice only saves reads.)
-            // The next cell at this level is one step along the exit axis; integer arithmetic
-            // says whether it shares the parent (or leaves the tile, which always climbs).
-            // Along the exit axis the next cell is cc ± 1: it shares the parent unless cc is the
-            // parent's last cell that way (odd going up, even going down), or the ray leaves
-            // the tile (whose edge need not be a parent's edge on non-power-of-two maps).
+            // this choice only saves reads.) Along the exit axis the next cell is cell ± 1: it
+            // shares the parent unless this one is the parent's last cell that way (odd going
+            // up, even going down), or the ray leaves the tile (whose edge need not be a
+            // parent's edge on non-power-of-two maps).
             let x_exit = te.x <= te.y;
             let odd = (select(cell.y, cell.x, x_exit) & 1) == 1;
             let up = select(forward.y, forward.x, x_exit);
