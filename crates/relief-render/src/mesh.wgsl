@@ -38,7 +38,7 @@ override TOKSVIG: bool = true;
 // The albedo has its own texture coordinates (a glTF base colour on another TEXCOORD set).
 override ALBEDO_UV1: bool = false;
 // The height map's sides are powers of two, so `exact` finds its cells with shifts and masks
-// instead of locating the tile every step (6–11 % of exact's time on lavapipe, 1024² maps).
+// instead of locating the tile every step (4–10 % of exact's time on lavapipe, 1024² maps).
 override TILE_POW2: bool = false;
 
 // Keep in sync with `DebugView` in scene.rs.
