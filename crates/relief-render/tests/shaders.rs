@@ -159,7 +159,7 @@ fn every_technique_specialisation_compiles() {
             &[false]
         };
         for (d, &pow2) in DebugView::ALL
-            .into_iter()
+            .iter()
             .flat_map(|d| pow2s.iter().map(move |p| (d, p)))
         {
             for fs in ["fs_main", "fs_depth"] {
