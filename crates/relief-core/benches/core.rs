@@ -57,8 +57,8 @@ fn maps(c: &mut Criterion) {
     g.finish();
 }
 
-/// The CPU mip chains and the exact tracer's maximum pyramid (the renderer builds them on the
-/// GPU; these are the mirrors the tests check it against).
+/// The exact tracer's pyramid (built on the CPU when a material loads: it runs on every core)
+/// and the CPU mirror of the height mip chain (the renderer draws that one on the GPU).
 fn mips(c: &mut Criterion) {
     let mut g = c.benchmark_group("mips");
     g.sample_size(10).measurement_time(Duration::from_secs(3));

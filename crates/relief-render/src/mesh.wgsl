@@ -254,16 +254,18 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
 }
 
 // The exact intersection with the bilinearly interpolated height field, by hierarchical
-// traversal of the maximum pyramid (Tevs, Ihrke & Seidel 2008; Drobot 2009 "Quadtree
-// displacement mapping"). Texel space has texel centres on integers; cell c spans [c, c + 1]
-// between four texel centres, and its bilinear patch is bounded above by its corners' maximum.
-// While the ray is above a cell's bound it skips the whole cell (and climbs a level once it
-// leaves the parent); when it is below it, it descends, unless the cell is flat (max = min: one
-// plane, met where the ray reaches its depth); at level 0 it solves ray against patch in
-// closed form: along a line a bilinear patch is a quadratic. It never misses a feature however
-// thin or grazing the view, since every cell the ray passes is either proven empty by its bound
-// or solved exactly. The same computation in f64 is relief_core::trace, the reference it is
-// tested against.
+// traversal of a maximum pyramid (Tevs, Ihrke & Seidel 2008; Drobot 2009 "Quadtree
+// displacement mapping") whose bounds are tilted planes (relief_core::mip::exact_pyramid).
+// Texel space has texel centres on integers; cell c spans [c, c + 1] between four texel
+// centres. Above level 0 an entry bounds the field over its cells between a lower plane and
+// that plane raised by its thickness. While the ray stays above the upper plane across a cell
+// it skips the whole cell (and climbs a level once it leaves the parent); otherwise it moves to
+// where it meets the upper plane and descends, unless the thickness is 0 (the field there is
+// that plane: the meeting point is the hit); at level 0 it solves ray against patch in closed
+// form: along a line a bilinear patch is a quadratic. It never misses a feature however thin
+// or grazing the view, since every cell the ray passes is either proven empty by its bound or
+// solved exactly. relief_core::trace finds the same intersection in f64, cell by cell: the
+// reference this is tested against.
 fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
     var r: Trace;
     let size = globals.material.zw;
@@ -338,19 +340,22 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
         let texel = textureLoad(exact_pyramid, cc, level);
         samples++;
         if level > 0 {
-            let d_min = 1.0 - texel.r;
-            if t < d_min && d_min >= t_exit {
-                // Above everything in this cell: skip it whole.
+            // texel = (c, sx, sy, thickness): the upper plane is c + thickness + s·(x − lo).
+            // g(τ) = ray depth − upper plane's depth, linear along the ray; g < 0 above it.
+            let g0 = t - 1.0 + texel.r + texel.a + dot(texel.gb, p - lo);
+            let rate = 1.0 + dot(texel.gb, d);
+            let g1 = g0 + (t_exit - t) * rate;
+            if g0 < 0.0 && g1 < 0.0 {
+                // Above the bound from entry to exit: skip the cell whole.
                 advance = true;
-            } else if texel.r == texel.g {
-                // Max = min: every patch in the cell is the plane at that height, so the ray
-                // meets it where it reaches that depth, inside the cell (the test above failed).
-                // Exact without descending: terraces and floors cost one read.
-                t = max(t, d_min);
-                break;
             } else {
-                // Into the cell's bound, and finer.
-                t = max(t, d_min);
+                // On to where the ray meets the upper plane (g0 < 0 <= g1 says rate > 0).
+                t = min(t + select(-g0 / rate, 0.0, g0 >= 0.0), t_exit);
+                if texel.a == 0.0 {
+                    // The field over the cell is that plane (a terrace, a straight ramp): the
+                    // ray meets it here. Exact in one read, without descending.
+                    break;
+                }
                 level = max(level - DESCENT, 0);
                 continue;
             }

@@ -15,10 +15,6 @@ pub enum MipFilter {
     Mean,
     /// Mean of `dir · length`, stored as direction and length.
     Normal,
-    /// Maximum over all channels (the exact tracer's pyramid above level 0).
-    Max,
-    /// Level 0 of the exact tracer's pyramid: the four corners of each bilinear cell.
-    MaxCells,
 }
 
 impl MipFilter {
@@ -26,8 +22,6 @@ impl MipFilter {
         match self {
             MipFilter::Mean => "fs_mean",
             MipFilter::Normal => "fs_normal",
-            MipFilter::Max => "fs_max",
-            MipFilter::MaxCells => "fs_max_cells",
         }
     }
 }
@@ -185,7 +179,7 @@ impl Mipmapper {
         pass.draw(0..3, 0..1);
     }
 
-    /// Fills levels `1..` of `texture` from level 0 with `filter` (Mean, Normal or Max).
+    /// Fills levels `1..` of `texture` from level 0 with `filter` (Mean or Normal).
     pub fn generate(
         &mut self,
         device: &wgpu::Device,
@@ -197,19 +191,5 @@ impl Mipmapper {
             let src = level_view(texture, level - 1);
             self.pass(device, encoder, &src, texture, level, filter);
         }
-    }
-
-    /// The exact tracer's pyramid ([`relief_core::mip::exact_pyramid`]) in `dst` (RGBA32F,
-    /// power-of-two sized, full chain) from the level-0 heights in `heights` (R32F).
-    pub fn exact_pyramid(
-        &mut self,
-        device: &wgpu::Device,
-        encoder: &mut wgpu::CommandEncoder,
-        heights: &wgpu::Texture,
-        dst: &wgpu::Texture,
-    ) {
-        let src = level_view(heights, 0);
-        self.pass(device, encoder, &src, dst, 0, MipFilter::MaxCells);
-        self.generate(device, encoder, dst, MipFilter::Max);
     }
 }

@@ -5,9 +5,8 @@
 //    re-encodes: the average is taken in linear light;
 //  * normals: rgb = unit direction, a = length of the mean before normalising; the next level
 //    averages dir·length (the unnormalised means) and stores its direction and length;
-//  * heights: the mean;
-//  * the exact tracer's pyramid (relief_core::mip::exact_pyramid): level 0 holds the four corner
-//    heights of every bilinear cell, each coarser level (max, min, max, min) over them.
+//  * heights: the mean.
+// (The exact tracer's pyramid is built on the CPU: relief_core::mip::exact_pyramid.)
 // Footprints follow the CPU rule: 2×2, and the last row / column of an odd-sized level folds into
 // the last output texel, so no texel is lost.
 
@@ -73,41 +72,4 @@ fn fs_normal(v: VsOut) -> @location(0) vec4<f32> {
         return vec4<f32>(0.0, 0.0, 1.0, 0.0);
     }
     return vec4<f32>(mean / len, min(len, 1.0));
-}
-
-@fragment
-fn fs_max(v: VsOut) -> @location(0) vec4<f32> {
-    // The source is either level 0 (four corners per texel) or a coarser level (max, min, max,
-    // min): the max and the min over all channels of the 2×2 footprint are right for both.
-    // Entries past the map's edge hold 0 (heights are >= 0): they leave every max exact and can
-    // only lower a min, so no cell is ever taken for flat when it is not.
-    let s = textureDimensions(src, 0);
-    let p = vec2<u32>(v.pos.xy) * 2u;
-    let a = textureLoad(src, min(p, s - 1u), 0);
-    let b = textureLoad(src, min(p + vec2<u32>(1u, 0u), s - 1u), 0);
-    let c = textureLoad(src, min(p + vec2<u32>(0u, 1u), s - 1u), 0);
-    let d = textureLoad(src, min(p + vec2<u32>(1u, 1u), s - 1u), 0);
-    let hi = max(max(a, b), max(c, d));
-    let lo = min(min(a, b), min(c, d));
-    let mx = max(max(hi.x, hi.y), max(hi.z, hi.w));
-    let mn = min(min(lo.x, lo.y), min(lo.z, lo.w));
-    return vec4<f32>(mx, mn, mx, mn);
-}
-
-// Level 0 of the exact pyramid, from the full-resolution heights (`src`): the four corners of
-// bilinear cell p, (h(p), h(p + x), h(p + y), h(p + x + y)) wrapping, 0 past the map's edge
-// (the padding, relief_core::mip::exact_pyramid_size).
-@fragment
-fn fs_max_cells(v: VsOut) -> @location(0) vec4<f32> {
-    let s = textureDimensions(src, 0);
-    let p = vec2<u32>(v.pos.xy);
-    if p.x >= s.x || p.y >= s.y {
-        return vec4<f32>(0.0);
-    }
-    let q = (p + 1u) % s;
-    let a = textureLoad(src, p, 0).r;
-    let b = textureLoad(src, vec2<u32>(q.x, p.y), 0).r;
-    let c = textureLoad(src, vec2<u32>(p.x, q.y), 0).r;
-    let d = textureLoad(src, q, 0).r;
-    return vec4<f32>(a, b, c, d);
 }

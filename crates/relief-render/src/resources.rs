@@ -97,9 +97,11 @@ pub struct GpuMaterial {
     /// The height map's size (the exact pyramid is padded:
     /// `relief_core::mip::exact_pyramid_size`).
     pub height_size: (u32, u32),
-    /// Wall time of building every mip chain and the pyramid on the GPU, in milliseconds
-    /// (submit to completion).
+    /// Wall time of building the mip chains on the GPU, in milliseconds (submit to
+    /// completion).
     pub mip_ms: f64,
+    /// Wall time of building the exact pyramid on the CPU, in milliseconds.
+    pub pyramid_ms: f64,
     /// The maps whose mip chain came from the CPU reference because the adapter cannot render
     /// their format (empty on Vulkan and Metal).
     pub cpu_chains: Vec<&'static str>,
@@ -145,8 +147,7 @@ impl MaterialTextures {
 
 /// GPU memory a material's textures take, from its map sizes alone (before anything is
 /// created): albedo RGBA8, normals RGBA16F and heights R16F with full mip chains, and the exact
-/// pyramid, RGBA32F, padded as [`mip::exact_pyramid_size`] says. The transient R32F copy of the
-/// heights that the pyramid is drawn from is not counted.
+/// pyramid, RGBA32F, padded as [`mip::exact_pyramid_size`] says.
 pub fn material_bytes(material: &Material) -> u64 {
     let (aw, ah) = material.albedo.dimensions();
     let (nw, nh) = (material.normal.width, material.normal.height);
@@ -407,38 +408,16 @@ impl GpuMaterial {
                 .collect();
             upload(gpu, "relief height map", F::R16Float, &chain, 1)
         };
-        let (pw, ph, pyramid_levels) = mip::exact_pyramid_size(hw, hh);
+        let (pw, ph, _) = mip::exact_pyramid_size(hw, hh);
         check_size(gpu, &material.describe("height map"), pw, ph)?;
-        // The exact tracer's pyramid (relief_core::mip::exact_pyramid): RGBA32F, because its
-        // level 0 holds the four f32 corner heights of each cell (the patch is solved from the
-        // heights as loaded, in full precision), drawn from an R32F copy of the heights.
-        let (exact_pyramid, exact_heights) = if on_gpu("exact pyramid", F::Rgba32Float) {
-            let heights = upload(
-                gpu,
-                "relief exact heights",
-                F::R32Float,
-                &[(bytemuck::cast_slice(&material.height.data).to_vec(), hw, hh)],
-                1,
-            );
-            let pyramid = gpu.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("relief exact pyramid"),
-                size: wgpu::Extent3d {
-                    width: pw,
-                    height: ph,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: pyramid_levels,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: F::Rgba32Float,
-                usage: wgpu::TextureUsages::TEXTURE_BINDING
-                    | wgpu::TextureUsages::COPY_SRC
-                    | wgpu::TextureUsages::RENDER_ATTACHMENT,
-                view_formats: &[],
-            });
-            (pyramid, Some(heights))
-        } else {
-            let (pyramid, pw, ph) = mip::exact_pyramid(&material.height.data, hw, hh);
+        // The exact tracer's pyramid (relief_core::mip::exact_pyramid), built on the CPU: each
+        // coarse entry's bound is a plane fitted over all of its texels, which is no 2×2 mip
+        // filter. RGBA32F, because its level 0 holds the four f32 corner heights of each cell
+        // (the patch is solved from the heights as loaded, in full precision).
+        let start = std::time::Instant::now();
+        let (pyramid, pw, ph) = mip::exact_pyramid(&material.height.data, hw, hh);
+        let pyramid_ms = start.elapsed().as_secs_f64() * 1e3;
+        let exact_pyramid = {
             let chain: Vec<_> = pyramid
                 .iter()
                 .enumerate()
@@ -450,8 +429,7 @@ impl GpuMaterial {
                     )
                 })
                 .collect();
-            let pyramid = upload(gpu, "relief exact pyramid", F::Rgba32Float, &chain, 1);
-            (pyramid, None)
+            upload(gpu, "relief exact pyramid", F::Rgba32Float, &chain, 1)
         };
         for (t, f) in [
             (&albedo, MipFilter::Mean),
@@ -473,9 +451,6 @@ impl GpuMaterial {
             });
         for (t, f) in gpu_chains {
             mipmapper.generate(&gpu.device, &mut encoder, t, f);
-        }
-        if let Some(heights) = &exact_heights {
-            mipmapper.exact_pyramid(&gpu.device, &mut encoder, heights, &exact_pyramid);
         }
         drop(cached);
         gpu.queue.submit([encoder.finish()]);
@@ -509,6 +484,7 @@ impl GpuMaterial {
             size: (aw, ah),
             height_size: (hw, hh),
             mip_ms,
+            pyramid_ms,
             cpu_chains,
             id: {
                 static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);

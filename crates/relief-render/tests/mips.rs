@@ -1,4 +1,5 @@
-//! GPU-built mip chains against the CPU reference (relief_core::mip).
+//! GPU-built mip chains against the CPU reference (relief_core::mip), and the uploaded exact
+//! pyramid against the CPU build.
 
 mod common;
 
@@ -51,7 +52,6 @@ fn gpu_mips_match_the_cpu_reference() {
         &gm.textures.albedo,
         &gm.textures.normal,
         &gm.textures.height,
-        &gm.textures.exact_pyramid,
     ] {
         assert!(
             t.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT),
@@ -108,8 +108,8 @@ fn gpu_mips_match_the_cpu_reference() {
             );
         }
     }
-    // The exact pyramid: exactly the CPU one on every entry, padding included (37×23 pads to
-    // 48×32 with five levels).
+    // The exact pyramid (built on the CPU and uploaded): every level as built, padding included
+    // (37×23 pads to 48×32 with five levels).
     let (levels, _, _) = mip::exact_pyramid(&m.height.data, w, h);
     assert_eq!(mip::exact_pyramid_size(w, h), (48, 32, 5));
     assert_eq!(

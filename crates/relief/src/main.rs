@@ -126,12 +126,13 @@ fn render(a: &RenderArgs) -> Result<()> {
             )
         };
         eprintln!(
-            "material {}: {}×{} albedo, mip chains and exact pyramid built in {:.1} ms, {where_built}; \
-             {:.1} MiB of textures",
+            "material {}: {}×{} albedo, mip chains built in {:.1} ms {where_built}, exact pyramid \
+             built in {:.1} ms on the CPU; {:.1} MiB of textures",
             cpu.material.name,
             material.size.0,
             material.size.1,
             material.mip_ms,
+            material.pyramid_ms,
             material.textures.bytes() as f64 / (1024.0 * 1024.0)
         );
     }

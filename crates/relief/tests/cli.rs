@@ -89,20 +89,22 @@ fn headless_runs_without_xdg_runtime_dir_print_no_driver_error() {
 }
 
 #[test]
-fn verbose_render_says_which_mip_chains_came_from_the_cpu() {
-    // Lavapipe's Vulkan renders every format relief uses; where an adapter cannot render into
-    // RGBA32F (llvmpipe's GL), the exact pyramid comes from the CPU reference, and -v says so.
+fn verbose_render_says_where_mip_chains_and_the_pyramid_were_built() {
+    // Lavapipe's Vulkan renders every format relief's mip chains use: -v says they were all
+    // drawn on the GPU; where an adapter cannot render a chain's format, -v names it. The exact
+    // pyramid is always built on the CPU, and -v says so with its time.
     let dir = Dir::new("verbose");
     for (name, backend) in [
         ("vulkan", relief_render::Backend::Vulkan),
         ("gl", relief_render::Backend::Gl),
     ] {
         let gpu = relief_render::Gpu::new(backend).unwrap();
-        let pyramid_on_cpu = !gpu
-            .adapter
-            .get_texture_format_features(wgpu::TextureFormat::Rgba32Float)
-            .allowed_usages
-            .contains(wgpu::TextureUsages::RENDER_ATTACHMENT);
+        let cannot_render = |f: wgpu::TextureFormat| {
+            !gpu.adapter
+                .get_texture_format_features(f)
+                .allowed_usages
+                .contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
+        };
         let o = relief(
             &dir.0,
             &[
@@ -123,18 +125,28 @@ fn verbose_render_says_which_mip_chains_came_from_the_cpu() {
             .find(|l| l.starts_with("material "))
             .unwrap_or("");
         assert!(
-            line.contains("built in") && line.contains("on the GPU"),
+            line.contains("mip chains built in") && line.contains("on the GPU"),
+            "{name}: {line}"
+        );
+        assert!(
+            line.contains("exact pyramid built in") && line.contains("ms on the CPU"),
             "{name}: {line}"
         );
         // What follows "render into: " lists the chains built on the CPU.
         let on_cpu = line.split("render into: ").nth(1).unwrap_or("");
-        assert_eq!(
-            on_cpu.contains("exact pyramid"),
-            pyramid_on_cpu,
-            "{name}: {line}"
-        );
+        for (what, format) in [
+            ("albedo", wgpu::TextureFormat::Rgba8UnormSrgb),
+            ("normal map", relief_render::resources::NORMAL_FORMAT),
+            ("height map", wgpu::TextureFormat::R16Float),
+        ] {
+            assert_eq!(
+                on_cpu.contains(what),
+                cannot_render(format),
+                "{name} {what}: {line}"
+            );
+        }
         if name == "vulkan" {
-            assert!(!line.contains("on the CPU"), "{name}: {line}");
+            assert!(!line.contains("render into"), "{name}: {line}");
         }
     }
 }
