@@ -89,6 +89,45 @@ fn exact_matches_the_cpu_reference_on_a_non_square_power_of_two_map() {
     exact_across_tile_edges(256, 64);
 }
 
+#[test]
+fn exact_meets_a_straight_ramp_in_a_few_reads() {
+    // A ramp rising along v, h = 0.25 + v/512 (dyadic: exact in f32, so its texels lie on one
+    // plane exactly), and a tiling seam where it wraps. Away from the seam every coarse entry of the pyramid is that plane exactly
+    // (thickness 0), so a ray meets it in the first such entry it reads: where a flat (maximum)
+    // bound would descend to level 0 and solve the patches there.
+    let map = HeightMap::new(256, 256, |_, y| 0.25 + y as f32 / 512.0);
+    let m = procedural::material_from_height("ramp", map.clone(), SCALE);
+    let g = gpu();
+    for angle in [60.0f32, 80.0] {
+        let s = scene(&m, Technique::Exact, angle);
+        let hit = hits(&s);
+        let reference = s.draw(g, |scene| reference_hits(scene, &map, SIZE, SIZE));
+        let st = compare(&hit, &reference, (256, 256)).0;
+        assert!(
+            st.pixels > 3000 && st.p99 <= 0.5 && st.mean <= 0.05,
+            "{angle}°: {} pixels, exact error mean {} p99 {} texels",
+            st.pixels,
+            st.mean,
+            st.p99
+        );
+        // Reads per pixel against the cells its ray crosses before the hit (what a tracer
+        // that solves every cell reads): a ray descends from its starting entry (which holds
+        // the seam at 80°) to the first entry that is the plane, and meets it there. (Measured:
+        // 1.5 reads for 24 cells at 60°, 3.3 for 58 at 80°; with flat bounds only, 4.0 and 6.5.)
+        let (mut reads, mut cells, mut n) = (0.0, 0.0, 0.0);
+        for (g, r) in hit.pixels.iter().zip(&reference) {
+            if let (Some(g), Some(r)) = (g, r) {
+                (reads, cells, n) = (reads + g[3] as f64, cells + r.cells as f64, n + 1.0);
+            }
+        }
+        let (reads, cells) = (reads / n, cells / n);
+        assert!(
+            reads * 12.0 < cells,
+            "{angle}°: {reads:.2} reads per pixel, {cells:.1} cells crossed"
+        );
+    }
+}
+
 /// A high wall a few rows into a `w`×`h` map, lower blocks and low ground on both sides of the
 /// tile's edge, seen along v from both sides, so that rays cross the tile's edge both ways.
 fn exact_across_tile_edges(w: u32, h: u32) {
