@@ -191,11 +191,11 @@ fn f16_bytes(v: impl Iterator<Item = f32>) -> Vec<u8> {
 
 /// Creates a texture with `mip_count` levels and uploads the first `levels.len()` of them
 /// (`levels[i]` holds tightly packed rows); the rest are drawn on the GPU.
-fn upload(
+fn upload<B: AsRef<[u8]>>(
     gpu: &Gpu,
     label: &str,
     format: wgpu::TextureFormat,
-    levels: &[(Vec<u8>, u32, u32)],
+    levels: &[(B, u32, u32)],
     mip_count: u32,
 ) -> wgpu::Texture {
     let (w, h) = (levels[0].1, levels[0].2);
@@ -229,7 +229,7 @@ fn upload(
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,
             },
-            data,
+            data.as_ref(),
             wgpu::TexelCopyBufferLayout {
                 offset: 0,
                 bytes_per_row: Some(lw * bpp),
@@ -415,22 +415,17 @@ impl GpuMaterial {
         // filter. RGBA32F, because its level 0 holds the four f32 corner heights of each cell
         // (the patch is solved from the heights as loaded, in full precision).
         let start = std::time::Instant::now();
-        let (pyramid, pw, ph) = mip::exact_pyramid(&material.height.data, hw, hh);
-        let pyramid_ms = start.elapsed().as_secs_f64() * 1e3;
         let exact_pyramid = {
-            let chain: Vec<_> = pyramid
+            let (pyramid, pw, ph) = mip::exact_pyramid(&material.height.data, hw, hh);
+            // Uploaded from the levels themselves, without a byte copy (341 MiB at 4096²).
+            let chain: Vec<(&[u8], u32, u32)> = pyramid
                 .iter()
                 .enumerate()
-                .map(|(k, l)| {
-                    (
-                        bytemuck::cast_slice(l).to_vec(),
-                        (pw >> k).max(1),
-                        (ph >> k).max(1),
-                    )
-                })
+                .map(|(k, l)| (bytemuck::cast_slice(l), (pw >> k).max(1), (ph >> k).max(1)))
                 .collect();
             upload(gpu, "relief exact pyramid", F::Rgba32Float, &chain, 1)
         };
+        let pyramid_ms = start.elapsed().as_secs_f64() * 1e3;
         for (t, f) in [
             (&albedo, MipFilter::Mean),
             (&normal, MipFilter::Normal),
