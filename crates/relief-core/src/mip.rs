@@ -4,7 +4,8 @@
 //! * colour is averaged in *linear light* (averaging sRGB bytes darkens: the mean of black and
 //!   white must be linear 0.5, i.e. sRGB byte 188, not 128);
 //! * normals are averaged as vectors and renormalised;
-//! * heights are averaged (the min/max pyramid for exact tracing is built separately).
+//! * heights are averaged (the exact tracer's pyramid of plane bounds, [`exact_pyramid`], is
+//!   built separately).
 //!
 //! Levels halve each dimension (rounding down, never below 1) and use a 2×2 box filter; for an odd
 //! size the last row/column is folded into its neighbour so no texel is lost.
@@ -174,11 +175,11 @@ pub fn exact_pyramid_size(w: u32, h: u32) -> (u32, u32, u32) {
 ///
 /// A flat bound (`sx = sy = 0`, the plain maximum) is poor on slopes: a ray grazing a smooth
 /// rise must come within the rise's whole height change across a cell before the cell stops
-/// excluding it, while a plane fitted to the rise excludes it until it is within the plane's
-/// thickness. Each entry takes, of three planes, the one whose upper bound is lowest on average
-/// over the entry (the most rays pass above it): the least-squares fit to its texels, the mean
-/// slope of its four children, and flat. On the bench's maps this cut the exact tracer's reads
-/// by 4–55 %.
+/// excluding it, while a plane along the rise excludes it until it is within the plane's
+/// thickness. Each entry's plane has the field's mean gradient over the entry (exact for the
+/// bilinear field, and summed up the levels from the cells' edge differences), or is flat where
+/// the flat bound is the lower one on average over the entry. On the bench's maps this cut
+/// the exact tracer's reads by 5–55 % (the most on the smooth dunes, the least on the noise).
 ///
 /// On an axis along which the entry is longer than the map (a one-texel-wide top level), the
 /// entry spans several tiles of the tiling material there, so its slope on that axis is 0.

@@ -103,7 +103,8 @@ struct Globals {
 // The exact tracer's input, read with textureLoad (no filtering): its pyramid
 // (relief_core::mip::exact_pyramid), padded to a multiple of its top cell (which may leave
 // several top cells: the walk treats them like any level's). Level 0 holds the four f32 corner
-// heights of every bilinear cell, each coarser level (max, min, max, min) over its cells.
+// heights of every bilinear cell, each coarser level (c, sx, sy, thickness): a lower plane and
+// how far above it the field over its cells can reach.
 @group(1) @binding(5) var exact_pyramid: texture_2d<f32>;
 
 struct VertexIn {

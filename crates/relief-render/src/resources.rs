@@ -89,7 +89,7 @@ pub struct GpuMaterial {
     pub normal: wgpu::TextureView,
     pub height: wgpu::TextureView,
     /// The exact tracer's pyramid ([`relief_core::mip::exact_pyramid`]): the corner heights of
-    /// every bilinear cell at level 0, (max, min, max, min) over its cells above.
+    /// every bilinear cell at level 0, a bounding plane and thickness over its cells above.
     pub exact_pyramid: wgpu::TextureView,
     /// The height map's (minimum, maximum).
     pub height_range: (f32, f32),
