@@ -515,9 +515,10 @@ mod tests {
                 })
                 .collect()
         };
-        // Non-powers of two (5×3 pads to 8×4 and its top levels are one texel tall; 70×45
-        // pads to 80×48 and its top has 5×3 entries), a power of two and a thin one.
-        for (w, h) in [(5, 3), (70, 45), (64, 64), (256, 4)] {
+        // Degenerate sizes (one texel; one row), non-powers of two (5×3 pads to 8×4 and its
+        // top levels are one texel tall; 70×45 pads to 80×48 and its top has 5×3 entries), a
+        // power of two and a thin one.
+        for (w, h) in [(1, 1), (7, 1), (2, 2), (5, 3), (70, 45), (64, 64), (256, 4)] {
             check_bounds(&noise(w, h), w, h);
             check_bounds(&slopes(w, h), w, h);
         }
