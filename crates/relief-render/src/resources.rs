@@ -100,7 +100,8 @@ pub struct GpuMaterial {
     /// Wall time of building the mip chains on the GPU, in milliseconds (submit to
     /// completion).
     pub mip_ms: f64,
-    /// Wall time of building the exact pyramid on the CPU, in milliseconds.
+    /// Wall time of building the exact pyramid on the CPU and handing its levels to the queue
+    /// (the upload's copy), in milliseconds.
     pub pyramid_ms: f64,
     /// The maps whose mip chain came from the CPU reference because the adapter cannot render
     /// their format (empty on Vulkan and Metal).

@@ -92,9 +92,10 @@ fn exact_matches_the_cpu_reference_on_a_non_square_power_of_two_map() {
 #[test]
 fn exact_meets_a_straight_ramp_in_a_few_reads() {
     // A ramp rising along v, h = 0.25 + v/512 (dyadic: exact in f32, so its texels lie on one
-    // plane exactly), and a tiling seam where it wraps. Away from the seam every coarse entry of the pyramid is that plane exactly
-    // (thickness 0), so a ray meets it in the first such entry it reads: where a flat (maximum)
-    // bound would descend to level 0 and solve the patches there.
+    // plane exactly), and a tiling seam where it wraps. Away from the seam every coarse entry
+    // of the pyramid is that plane exactly (thickness 0), so a ray meets it in the first such
+    // entry it reads: where a flat (maximum) bound would descend to level 0 and solve the
+    // patches there.
     let map = HeightMap::new(256, 256, |_, y| 0.25 + y as f32 / 512.0);
     let m = procedural::material_from_height("ramp", map.clone(), SCALE);
     let g = gpu();

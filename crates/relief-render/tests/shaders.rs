@@ -123,9 +123,8 @@ fn shader_constants_match_rust_enums() {
 }
 
 /// Every pipeline is the shader specialised by its overrides (the renderer makes one per
-/// combination it draws): each specialisation must
-/// process, validate and compile to SPIR-V, and an unknown override name must be refused, so a renamed override cannot
-/// slip by.
+/// combination it draws): each specialisation must process, validate and compile to SPIR-V,
+/// and an unknown override name must be refused, so that a renamed override cannot slip by.
 #[test]
 fn every_technique_specialisation_compiles() {
     use relief_render::{DebugView, Technique};
