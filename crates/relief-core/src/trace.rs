@@ -114,6 +114,25 @@ pub fn trace(map: &HeightMap, uv0: DVec2, shift: DVec2) -> Hit {
     }
 }
 
+/// How near the point (in texels along the light ray) a shadow ray's first hit must be for the
+/// point to count as lit (the shader's `SHADOW_TOLERANCE`): a hit a hair below a surface that
+/// the light grazes would otherwise shadow itself.
+pub const SHADOW_TOLERANCE: f64 = 0.1;
+
+/// Whether a light reaches the surface point at `uv`, `depth` through the height field (the
+/// reference of `--shadows exact`). `climb` is the UV displacement per unit of depth risen
+/// toward the light (`scale · (L.x, -L.y) / L.z` for a tangent-space light direction `L`). The
+/// light's ray enters the field's box at depth 0 where the point's ray toward the light leaves
+/// it, and is traced down to the point: the point is lit when that ray's first hit is the point
+/// itself, within [`SHADOW_TOLERANCE`] texels.
+pub fn lit(map: &HeightMap, uv: DVec2, depth: f64, climb: DVec2, height_scale: f64) -> bool {
+    let top = uv + climb * depth;
+    let hit = trace(map, top, -climb);
+    let size = DVec2::new(map.width as f64, map.height as f64);
+    let per_depth = (climb * size).extend(height_scale * size.x).length();
+    (depth - hit.depth) * per_depth <= SHADOW_TOLERANCE
+}
+
 /// Per-pixel reference hits for the built-in quad (`Mesh::quad`: XZ plane, `-1..1`, facing +Y,
 /// `u = (x + 1) / 2`, `v = (z + 1) / 2`, tangent frame `T = +X`, `B = -Z`, `N = +Y`) seen
 /// through `view_proj` from `eye`, rays through pixel centres of a `width × height` image.
@@ -186,6 +205,35 @@ mod tests {
                 assert!((hit.uv - want).length() < 1e-6);
             }
         }
+    }
+
+    #[test]
+    fn a_wall_shadows_the_floor_behind_it_and_not_in_front() {
+        // A floor at height 0 and a one-texel wall at texel column 20 of a 64² map: a ridge
+        // h = 1 - |x - 20| between x = 19 and 21. The light is toward +u, 4 texels of run per
+        // unit of depth risen. A floor point at x sees the ridge block it where, at some
+        // height h, 1 - |x + 4h - 20| >= h: for 16 <= x < 19 (x = 16 grazes the peak).
+        let map = HeightMap::new(64, 64, |x, _| if x == 20 { 1.0 } else { 0.0 });
+        let scale = 0.1;
+        let climb = DVec2::new(4.0 / 64.0, 0.0);
+        let at = |x: f64| DVec2::new((x + 0.5) / 64.0, 0.5);
+        for x in [16.5, 17.0, 18.0, 18.9] {
+            assert!(
+                !lit(&map, at(x), 1.0, climb, scale),
+                "behind the wall at {x}"
+            );
+        }
+        // Beyond the shadow's reach, and on the floor before the wall.
+        for x in [14.0, 15.5, 22.0, 30.0] {
+            assert!(lit(&map, at(x), 1.0, climb, scale), "lit at {x}");
+        }
+        // The ridge's peak and its slope facing the light are lit, the slope facing away is
+        // not (its own surface is in the way), and a plane is lit.
+        assert!(lit(&map, at(20.0), 0.0, climb, scale));
+        assert!(lit(&map, at(20.5), 0.5, climb, scale));
+        assert!(!lit(&map, at(19.5), 0.5, climb, scale));
+        let plane = HeightMap::constant(16, 16, 0.4);
+        assert!(lit(&plane, DVec2::new(0.3, 0.7), 0.6, climb, scale));
     }
 
     #[test]

@@ -23,11 +23,23 @@ pub struct HitImage {
 /// Renders `scene` with the `hit` debug view into a float target (no MSAA: one ray per pixel
 /// centre, the rays the CPU reference traces).
 pub fn render_hits(gpu: &Gpu, scene: &Scene, width: u32, height: u32) -> Result<HitImage> {
+    render_floats(gpu, scene, DebugView::Hit, width, height)
+}
+
+/// Renders `scene` with debug view `debug` into the float target of [`render_hits`], the
+/// shader's output as it is (`shadow`: the first light's visibility in every channel).
+pub fn render_floats(
+    gpu: &Gpu,
+    scene: &Scene,
+    debug: DebugView,
+    width: u32,
+    height: u32,
+) -> Result<HitImage> {
     let texture = crate::offscreen::readable_target(gpu, width, height, HIT_FORMAT);
     let view = texture.create_view(&Default::default());
     let mut renderer = Renderer::new(gpu, HIT_FORMAT, 1);
     let mut shading = scene.shading;
-    shading.debug = DebugView::Hit;
+    shading.debug = debug;
     let hit_scene = Scene {
         objects: scene.objects,
         camera: scene.camera,

@@ -20,6 +20,6 @@ pub use offscreen::{
 pub use renderer::{Globals, Renderer, MAX_LIGHTS, MESH_WGSL};
 pub use resources::{GpuMaterial, GpuMesh, Vertex};
 pub use scene::{
-    Camera, DebugView, Light, Object, ParseError, Scene, Shading, Technique, DEFAULT_EYE,
+    Camera, DebugView, Light, Object, ParseError, Scene, Shading, Shadows, Technique, DEFAULT_EYE,
     DEFAULT_FOV, DEFAULT_LIGHT, DEFAULT_TARGET,
 };

@@ -27,8 +27,8 @@ const TECH_EXACT: u32 = 6u;
 // tracer's loop) and costs every technique occupancy.
 override TECHNIQUE: u32 = TECH_EXACT;
 override DEBUG_VIEW: u32 = DEBUG_NONE;
-// --shadows: soft self-shadowing toward each light.
-override SHADOWS: bool = false;
+// --shadows: self-shadowing toward each light, SHADOW_* (`Shadows` in scene.rs).
+override SHADOWS: u32 = SHADOW_OFF;
 // --offset-limit (Welsh 2004), for `parallax`.
 override OFFSET_LIMIT: bool = false;
 // --silhouette: discard where the traced UV leaves [0, 1].
@@ -54,6 +54,19 @@ const DEBUG_DEPTH: u32 = 7u;
 const DEBUG_HIT: u32 = 8u;
 // Composed on the CPU from DEBUG_HIT and the reference tracer; the shader draws it lit.
 const DEBUG_ERROR: u32 = 9u;
+// The first light's visibility through the height field (white lit).
+const DEBUG_SHADOW: u32 = 10u;
+
+// Keep in sync with `Shadows` in scene.rs.
+const SHADOW_OFF: u32 = 0u;
+const SHADOW_SOFT: u32 = 1u;
+const SHADOW_EXACT: u32 = 2u;
+
+// How near the hit (texels, along the light ray) an exact shadow ray's first hit must be for the
+// hit to count as lit: the f32 hit lies within about 1e-3 texel of the surface, and a point a
+// hair below a surface the light grazes would otherwise shadow itself. Equal to
+// relief_core::trace::SHADOW_TOLERANCE (a CPU test checks).
+const SHADOW_TOLERANCE: f32 = 0.1;
 
 // Levels the exact tracer descends at once when the ray enters a cell's bound. One level is the
 // textbook step; three measured fewest reads on relief's bench scenes (the finer bound is still a
@@ -472,6 +485,41 @@ fn self_shadow(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: vec2<
     return 1.0 - clamp(occlusion * globals.shadow_sharpness, 0.0, 1.0);
 }
 
+// Exact self-shadowing: whether the light, from tangent-space direction l (l.z > 0), reaches the
+// hit at `uv`, `depth` (on the surface). The ray from the light enters the height field's box
+// where the ray from the hit toward the light leaves it, at depth 0; trace_exact follows it
+// down, and the hit is lit when that ray's first hit is the hit itself. So the shadow is exact
+// for the same field as the view ray, with the same guarantee: no occluder is stepped over,
+// however thin. relief_core::trace::lit is the f64 reference it is tested against.
+fn exact_shadow(uv: vec2<f32>, depth: f32, l: vec3<f32>) -> f32 {
+    let scale = globals.params.x;
+    // Toward the light, rising by Δ moves Δ·climb in texture coordinates (as in self_shadow).
+    let climb = vec2<f32>(l.x, -l.y) / max(l.z, 1e-3) * scale;
+    let top = uv + climb * depth;
+    // The map tiles: starting in the first tile keeps texel coordinates small.
+    let start = top - floor(top);
+    let s = trace_exact(start, -climb);
+    // The light ray's length per unit depth in texels: its run across the map and its drop.
+    let size = globals.material.zw;
+    let per_depth = length(vec3<f32>(climb * size, scale * size.x));
+    return select(0.0, 1.0, (depth - s.depth) * per_depth <= SHADOW_TOLERANCE);
+}
+
+// How much of a light from tangent-space direction l reaches the traced point, by the shadow
+// mode drawn: 1 without shadows, and 0 from behind the polygon.
+fn light_visibility(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> f32 {
+    if l.z <= 0.0 {
+        return 0.0;
+    }
+    if TECHNIQUE < TECH_PARALLAX || SHADOWS == SHADOW_OFF {
+        return 1.0;
+    }
+    if SHADOWS == SHADOW_EXACT && TECHNIQUE == TECH_EXACT {
+        return exact_shadow(uv, depth, l);
+    }
+    return self_shadow(uv, depth, l, dx, dy);
+}
+
 // Heat colour for a count: blue (few) → green → yellow → red (64 or more).
 fn heat(x: f32) -> vec3<f32> {
     let t = clamp(x, 0.0, 1.0);
@@ -602,6 +650,16 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
             out.color = vec4<f32>(uv, tr.depth, f32(tr.samples));
             return out;
         }
+        case DEBUG_SHADOW: {
+            var vis = 1.0;
+            if globals.light_count > 0u {
+                let light = globals.lights[0];
+                let l = normalize(view_to_tangent * (light.position.xyz - in.view_pos * light.position.w));
+                vis = light_visibility(uv, tr.depth, l, dx, dy);
+            }
+            out.color = vec4<f32>(srgb_to_linear(vec3<f32>(vis)), 1.0);
+            return out;
+        }
         default: {}
     }
 
@@ -656,8 +714,8 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         // Intensity over (1 + d²): inverse-square fall-off without the singularity at d = 0
         // (d = 0 for a directional light).
         var attenuation = light.color.w / (1.0 + d2);
-        if SHADOWS && TECHNIQUE >= TECH_PARALLAX {
-            attenuation *= self_shadow(uv, tr.depth, l, dx, dy);
+        if SHADOWS != SHADOW_OFF && TECHNIQUE >= TECH_PARALLAX {
+            attenuation *= light_visibility(uv, tr.depth, l, dx, dy);
         }
         color += light.color.rgb * attenuation * (albedo * diffuse + spec_strength * specular);
     }

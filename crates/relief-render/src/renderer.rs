@@ -3,7 +3,7 @@
 
 use crate::gpu::Gpu;
 use crate::resources::Vertex;
-use crate::scene::{DebugView, Object, Scene, Technique};
+use crate::scene::{DebugView, Object, Scene, Shadows, Technique};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Mat4, Vec4};
 use wgpu::util::DeviceExt;
@@ -97,7 +97,7 @@ impl Globals {
 struct PipelineKey {
     technique: Technique,
     debug: DebugView,
-    shadows: bool,
+    shadows: Shadows,
     offset_limit: bool,
     silhouette: bool,
     toksvig: bool,
@@ -115,7 +115,7 @@ impl PipelineKey {
         PipelineKey {
             technique: s.technique,
             debug: s.debug,
-            shadows: s.shadows,
+            shadows: s.shadows.for_technique(s.technique),
             offset_limit: s.offset_limit,
             silhouette: s.silhouette,
             toksvig: s.toksvig,
@@ -134,7 +134,7 @@ impl PipelineKey {
         [
             ("TECHNIQUE", self.technique.shader_id() as f64),
             ("DEBUG_VIEW", self.debug.shader_id() as f64),
-            ("SHADOWS", b(self.shadows)),
+            ("SHADOWS", self.shadows.shader_id() as f64),
             ("OFFSET_LIMIT", b(self.offset_limit)),
             ("SILHOUETTE", b(self.silhouette)),
             ("TOKSVIG", b(self.toksvig)),

@@ -88,8 +88,41 @@ named_enum!(
         /// Hit error against the CPU reference tracer, in texels. Not drawn by the shader: the
         /// caller traces the reference and composes the heatmap (quad only).
         Error = "error",
+        /// The first light's visibility through the height field as the shadow mode sees it:
+        /// white lit, black shadowed (white everywhere with shadows off).
+        Shadow = "shadow",
     }
 );
+
+named_enum!(
+    /// Self-shadowing by the height field. The numeric order is the shader's (`SHADOW_*`).
+    Shadows, "shadow mode", {
+        /// No self-shadowing.
+        Off = "off",
+        /// A 16-step march toward each light; the light is dimmed by the highest occluder above
+        /// the ray, weighted toward the hit (Tatarchuk 2006): a soft penumbra, but occluders
+        /// thinner than a step can be stepped over.
+        Soft = "soft",
+        /// The exact tracer run from the light down to the hit: lit exactly when nothing of the
+        /// bilinear field lies between them. Hard-edged, misses no occluder however thin. Needs
+        /// [`Technique::Exact`] (another technique's traced point lies off the surface and would
+        /// shadow itself); other techniques draw [`Shadows::Soft`] instead.
+        Exact = "exact",
+    }
+);
+
+impl Shadows {
+    pub fn shader_id(self) -> u32 {
+        self as u32
+    }
+    /// The mode `technique` draws: [`Shadows::Exact`] only with [`Technique::Exact`].
+    pub fn for_technique(self, technique: Technique) -> Shadows {
+        match self {
+            Shadows::Exact if technique != Technique::Exact => Shadows::Soft,
+            s => s,
+        }
+    }
+}
 
 impl Technique {
     pub fn shader_id(self) -> u32 {
@@ -218,8 +251,8 @@ pub struct Shading {
     pub refine: u32,
     /// Discard fragments whose traced UV leaves `[0, 1]` (for non-tiling materials).
     pub silhouette: bool,
-    /// Soft self-shadowing by the height field toward each light.
-    pub shadows: bool,
+    /// Self-shadowing by the height field toward each light.
+    pub shadows: Shadows,
     /// Write the depth of the traced point rather than the polygon's.
     pub depth_offset: bool,
     /// Toksvig's specular correction from the normal map's mip length (Toksvig 2005).
@@ -241,7 +274,7 @@ impl Default for Shading {
             layers: (8, 32),
             refine: 5,
             silhouette: false,
-            shadows: false,
+            shadows: Shadows::Off,
             depth_offset: false,
             toksvig: true,
             shadow_sharpness: 12.0,

@@ -6,7 +6,7 @@ use common::{Image, TestScene};
 use glam::{Mat4, Quat, Vec3};
 use relief_core::material::{linear_to_srgb, srgb_to_linear};
 use relief_core::{tangent, Material, Mesh, TangentMethod};
-use relief_render::{Backend, Camera, Gpu, Light, Shading, Technique};
+use relief_render::{Backend, Camera, Gpu, Light, Shading, Shadows, Technique};
 
 #[test]
 fn renders_something_lit_on_a_dark_background() {
@@ -314,9 +314,24 @@ fn grazing_angles_and_zero_height_have_no_holes_or_nans() {
             covered > 100,
             "eye {eye}: the quad covers only {covered} pixels"
         );
-        for t in Technique::ALL.iter().copied() {
+        // Every technique, and exact with both shadow modes under the default light and under
+        // a sun 0.3° above the surface (its shadow rays cross hundreds of texels).
+        let runs = Technique::ALL
+            .iter()
+            .map(|&t| (t, Shadows::Off, None))
+            .chain([Shadows::Soft, Shadows::Exact].into_iter().flat_map(|m| {
+                let sun = Light::directional(Vec3::new(1.0, 0.005, 0.3), Vec3::ONE, 1.0);
+                [
+                    (Technique::Exact, m, None),
+                    (Technique::Exact, m, Some(sun)),
+                ]
+            }));
+        for (t, shadows, sun) in runs {
             s.shading.technique = t;
+            s.shading.shadows = shadows;
+            s.lights = sun.map_or_else(|| vec![Light::default_light()], |l| vec![l]);
             let img = s.render();
+            let t = format!("{t} shadows {shadows} sun {}", sun.is_some());
             for (i, (m, p)) in mask
                 .rgba
                 .chunks_exact(4)

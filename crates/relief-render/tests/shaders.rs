@@ -120,6 +120,20 @@ fn shader_constants_match_rust_enums() {
         );
         assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
     }
+    for m in relief_render::Shadows::ALL {
+        let name = format!(
+            "const SHADOW_{}: u32 = {}u;",
+            m.name().to_uppercase(),
+            m.shader_id()
+        );
+        assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
+    }
+    // The exact shadows' tolerance is the CPU reference's.
+    let name = format!(
+        "const SHADOW_TOLERANCE: f32 = {:?};",
+        relief_core::trace::SHADOW_TOLERANCE
+    );
+    assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
 }
 
 /// Every pipeline is the shader specialised by its overrides (the renderer makes one per
@@ -127,17 +141,11 @@ fn shader_constants_match_rust_enums() {
 /// and an unknown override name must be refused, so that a renamed override cannot slip by.
 #[test]
 fn every_technique_specialisation_compiles() {
-    use relief_render::{DebugView, Technique};
+    use relief_render::{DebugView, Shadows, Technique};
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/mesh.wgsl");
     let (module, info) = parse(&path);
-    const FLAGS: [&str; 5] = [
-        "SHADOWS",
-        "OFFSET_LIMIT",
-        "SILHOUETTE",
-        "TOKSVIG",
-        "ALBEDO_UV1",
-    ];
-    for name in ["TECHNIQUE", "DEBUG_VIEW", "TILE_POW2"]
+    const FLAGS: [&str; 4] = ["OFFSET_LIMIT", "SILHOUETTE", "TOKSVIG", "ALBEDO_UV1"];
+    for name in ["TECHNIQUE", "DEBUG_VIEW", "TILE_POW2", "SHADOWS"]
         .iter()
         .chain(&FLAGS)
     {
@@ -149,29 +157,40 @@ fn every_technique_specialisation_compiles() {
             "mesh.wgsl has no `override {name}`"
         );
     }
-    // Every technique × debug view × entry point × combination of the five flags, and for
-    // `exact` (the only technique the renderer sets it for) with and without TILE_POW2.
+    // Every technique × debug view × entry point × shadow mode × combination of the four
+    // flags, and for `exact` (the only technique the renderer sets them for) with and without
+    // TILE_POW2 and with exact shadows.
     for t in Technique::ALL {
         let pow2s: &[bool] = if *t == Technique::Exact {
             &[false, true]
         } else {
             &[false]
         };
+        let shadows: &[Shadows] = if *t == Technique::Exact {
+            Shadows::ALL
+        } else {
+            &[Shadows::Off, Shadows::Soft]
+        };
         for (d, &pow2) in DebugView::ALL
             .iter()
             .flat_map(|d| pow2s.iter().map(move |p| (d, p)))
         {
-            for fs in ["fs_main", "fs_depth"] {
+            for (fs, shadow) in ["fs_main", "fs_depth"]
+                .into_iter()
+                .flat_map(|fs| shadows.iter().map(move |s| (fs, s)))
+            {
                 for bits in 0..1u32 << FLAGS.len() {
                     let what = format!(
-                        "{} {} {fs} flags {bits:05b} pow2 {pow2}",
+                        "{} {} {fs} shadows {} flags {bits:04b} pow2 {pow2}",
                         t.name(),
-                        d.name()
+                        d.name(),
+                        shadow.name()
                     );
                     let mut constants = naga::back::PipelineConstants::default();
                     constants.insert("TECHNIQUE".into(), t.shader_id() as f64);
                     constants.insert("DEBUG_VIEW".into(), d.shader_id() as f64);
                     constants.insert("TILE_POW2".into(), pow2 as u8 as f64);
+                    constants.insert("SHADOWS".into(), shadow.shader_id() as f64);
                     for (i, name) in FLAGS.iter().enumerate() {
                         constants.insert(name.to_string(), (bits >> i & 1) as f64);
                     }

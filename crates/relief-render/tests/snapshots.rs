@@ -8,8 +8,9 @@
 mod common;
 
 use common::{Image, TestScene};
+use glam::Vec3;
 use relief_core::{Material, Mesh};
-use relief_render::{DebugView, Technique};
+use relief_render::{DebugView, Light, Shadows, Technique};
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
@@ -87,6 +88,12 @@ fn snapshot_debug_views() {
         let mut s = default_scene();
         s.shading.technique = Technique::Relief;
         s.shading.debug = d;
+        if d == DebugView::Shadow {
+            // Exact shadows under a low sun: the view is white without shadows.
+            s.shading.technique = Technique::Exact;
+            s.shading.shadows = Shadows::Exact;
+            s.lights = vec![Light::directional(Vec3::new(1.0, 0.3, 0.5), Vec3::ONE, 1.0)];
+        }
         check(&format!("debug-{d}"), &s.render());
     }
 }

@@ -6,8 +6,8 @@ use glam::{Mat4, Vec3};
 use relief_core::material::{MaterialFiles, NormalAlpha};
 use relief_core::{tangent, Material, Mesh, NormalY, TangentMethod};
 use relief_render::{
-    Backend, Camera, DebugView, Light, Shading, Technique, DEFAULT_EYE, DEFAULT_FOV, DEFAULT_LIGHT,
-    DEFAULT_TARGET,
+    Backend, Camera, DebugView, Light, Shading, Shadows, Technique, DEFAULT_EYE, DEFAULT_FOV,
+    DEFAULT_LIGHT, DEFAULT_TARGET,
 };
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
@@ -230,7 +230,8 @@ pub struct SceneArgs {
     #[arg(long, default_value = "exact", value_name = "NAME")]
     pub technique: Technique,
     /// Debug view instead of lighting: normals, tangents, bitangents, uv, height, steps, depth,
-    /// error (hit error against the CPU reference tracer; quad only)
+    /// error (hit error against the CPU reference tracer; quad only), shadow (the first light's
+    /// visibility under --shadows)
     #[arg(long, default_value = "none", value_name = "VIEW", value_parser = parse_debug)]
     pub debug: DebugView,
     /// Depth of the height field in texture-coordinate units
@@ -245,9 +246,11 @@ pub struct SceneArgs {
     /// Discard pixels whose traced UV leaves [0,1] (silhouettes of non-tiling materials)
     #[arg(long)]
     pub silhouette: bool,
-    /// Soft self-shadowing through the height field toward each light
-    #[arg(long)]
-    pub shadows: bool,
+    /// Self-shadowing through the height field toward each light: soft (a march, the default
+    /// when no mode is given) or exact (the exact tracer from the light down to the hit: hard
+    /// edges, no occluder missed; --technique exact only)
+    #[arg(long, num_args = 0..=1, default_missing_value = "soft", default_value = "off", value_name = "off|soft|exact")]
+    pub shadows: Shadows,
     /// Write the traced point's depth, so relief intersects other geometry correctly
     #[arg(long)]
     pub depth_offset: bool,

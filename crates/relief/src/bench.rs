@@ -6,7 +6,8 @@ use relief_core::heatmap::{error_heatmap, steps_heatmap};
 use relief_core::{procedural, Material, Mesh, TangentMethod};
 use relief_render::accuracy::{angled_camera, compare, reference_hits, render_hits, ErrorStats};
 use relief_render::{
-    Backend, Gpu, GpuMaterial, GpuMesh, Light, Object, Offscreen, Scene, Shading, Technique,
+    Backend, Gpu, GpuMaterial, GpuMesh, Light, Object, Offscreen, Scene, Shading, Shadows,
+    Technique,
 };
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -55,12 +56,28 @@ pub struct BenchArgs {
     /// Layer counts of the marching techniques (steep, pom, relief), facing and grazing
     #[arg(long, default_value = "8,32", value_name = "MIN,MAX")]
     layers: crate::args::Layers,
+    /// Self-shadowing in every render: off, soft or exact (exact for `exact`; the other
+    /// techniques then draw soft shadows, as `render` does)
+    #[arg(long, default_value = "off", value_name = "off|soft|exact")]
+    shadows: Shadows,
     /// Skip the CPU reference (timing and samples only; error columns are empty)
     #[arg(long)]
     no_reference: bool,
     /// wgpu backend: auto, vulkan, gl, metal, dx12
     #[arg(long, default_value = "auto", value_name = "NAME")]
     backend: Backend,
+}
+
+/// What the Markdown table's and the JSON file's headers say of a run.
+struct Header<'a> {
+    adapter: &'a str,
+    method: &'a str,
+    w: u32,
+    h: u32,
+    map: u32,
+    frames: u32,
+    layers: String,
+    shadows: Shadows,
 }
 
 /// The bench's height scale (UV units), as the issue fixes it.
@@ -141,6 +158,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                 shading: Shading {
                     height_scale: HEIGHT_SCALE,
                     layers: (a.layers.0, a.layers.1),
+                    shadows: a.shadows,
                     ..Shading::default()
                 },
                 clear: [0.0, 0.0, 0.0, 1.0],
@@ -228,13 +246,22 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         }
     }
     let method = method.map_or("none", |m| m.name());
-    let layers = format!("{}..{}", a.layers.0, a.layers.1);
-    let md = markdown(&rows, &adapter, method, width, height, map, frames, &layers);
+    let header = Header {
+        adapter: &adapter,
+        method,
+        w: width,
+        h: height,
+        map,
+        frames,
+        layers: format!("{}..{}", a.layers.0, a.layers.1),
+        shadows: a.shadows,
+    };
+    let md = markdown(&rows, &header);
     println!("{md}");
     let md_path = a.out.join("bench.md");
     relief_core::image_io::write_atomic(&md_path, |tmp| std::fs::write(tmp, &md))?;
     let json_path = a.json.clone().unwrap_or_else(|| a.out.join("bench.json"));
-    let json = json(&rows, &adapter, method, width, height, map, frames, &layers);
+    let json = json(&rows, &header);
     relief_core::image_io::write_atomic(&json_path, |tmp| std::fs::write(tmp, &json))?;
     eprintln!(
         "wrote {}, {} and {} heatmaps in {}",
@@ -272,27 +299,33 @@ fn markdown_row(r: &Row) -> String {
     )
 }
 
-#[allow(clippy::too_many_arguments)]
-fn markdown(
-    rows: &[Row],
-    adapter: &str,
-    method: &str,
-    w: u32,
-    h: u32,
-    map: u32,
-    frames: u32,
-    layers: &str,
-) -> String {
+fn markdown(rows: &[Row], hd: &Header) -> String {
+    let Header {
+        adapter,
+        method,
+        w,
+        h,
+        map,
+        frames,
+        ref layers,
+        shadows,
+    } = *hd;
     let mut s = String::new();
     let _ = writeln!(
         s,
         "relief bench: {w}×{h}, {map}² maps, height scale {HEIGHT_SCALE}, marching layers \
-         {layers}, median of {frames} frames interleaved across techniques ({method}); {adapter}. \
+         {layers}, shadows {shadows}, median of {frames} frames interleaved across techniques ({method}); {adapter}. \
          Samples per group: the mean over 8×4 pixel blocks of the block's most samples, what a \
          32-lane SIMD group shading the block together pays (it loops until its last lane is \
          done). Reference cells: the mean number of cells the CPU reference ray crosses before \
          its hit, the reads of a tracer that solves every cell.\n"
     );
+    if shadows == Shadows::Exact {
+        s.insert_str(
+            s.len() - 2,
+            " Exact shadows are drawn by `exact` only; the other techniques draw soft ones.",
+        );
+    }
     s.push_str(
         "| scene | view | technique | ms/frame | samples mean | samples max | samples per group | error mean (texels) | error p99 | > 1 texel | reference cells |\n",
     );
@@ -328,21 +361,22 @@ fn json_num(x: f64) -> String {
     }
 }
 
-#[allow(clippy::too_many_arguments)]
-fn json(
-    rows: &[Row],
-    adapter: &str,
-    method: &str,
-    w: u32,
-    h: u32,
-    map: u32,
-    frames: u32,
-    layers: &str,
-) -> String {
+fn json(rows: &[Row], hd: &Header) -> String {
+    let Header {
+        adapter,
+        method,
+        w,
+        h,
+        map,
+        frames,
+        ref layers,
+        shadows,
+    } = *hd;
     let mut s = String::from("{\n");
     let _ = writeln!(s, "  \"adapter\": {},", json_str(adapter));
     let _ = writeln!(s, "  \"timing\": {},", json_str(method));
     let _ = writeln!(s, "  \"layers\": {},", json_str(layers));
+    let _ = writeln!(s, "  \"shadows\": {},", json_str(shadows.name()));
     let _ = writeln!(
         s,
         "  \"width\": {w},\n  \"height\": {h},\n  \"map_size\": {map},\n  \"height_scale\": {HEIGHT_SCALE},\n  \"frames\": {frames},"

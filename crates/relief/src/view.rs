@@ -8,7 +8,7 @@ use glam::{Mat4, Vec2, Vec3, Vec4};
 use relief_core::material::MaterialFiles;
 use relief_core::{Material, Mesh, NormalY, TangentMethod};
 use relief_render::{
-    Camera, DebugView, Gpu, GpuMaterial, GpuMesh, Light, Object, Renderer, Scene, Shading,
+    Camera, DebugView, Gpu, GpuMaterial, GpuMesh, Light, Object, Renderer, Scene, Shading, Shadows,
     Technique,
 };
 use std::path::{Path, PathBuf};
@@ -570,7 +570,7 @@ fn project(c: &Camera, aspect: f32, p: Vec3, w: f32, h: f32) -> Option<Vec2> {
 }
 
 /// The debug views the `D` key cycles through.
-const CYCLED_VIEWS: [DebugView; 8] = [
+const CYCLED_VIEWS: [DebugView; 9] = [
     DebugView::None,
     DebugView::Normals,
     DebugView::Tangents,
@@ -579,6 +579,7 @@ const CYCLED_VIEWS: [DebugView; 8] = [
     DebugView::Height,
     DebugView::Steps,
     DebugView::Depth,
+    DebugView::Shadow,
 ];
 
 fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading) {
@@ -616,7 +617,16 @@ fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading) {
         ui.checkbox(&mut s.offset_limit, "offset limiting");
     }
     if s.technique.uses_height() {
-        ui.checkbox(&mut s.shadows, "self-shadowing");
+        egui::ComboBox::from_id_salt(format!("{label} shadows"))
+            .selected_text(format!("shadows: {}", s.shadows.name()))
+            .show_ui(ui, |ui| {
+                for m in Shadows::ALL {
+                    ui.selectable_value(&mut s.shadows, *m, m.name());
+                }
+            });
+        if s.shadows.for_technique(s.technique) != s.shadows {
+            ui.label("(drawn soft: exact shadows need the exact technique)");
+        }
         ui.checkbox(&mut s.depth_offset, "depth offset");
         ui.checkbox(&mut s.silhouette, "silhouette");
     }

@@ -546,12 +546,100 @@ fn unknown_option_values_are_refused() {
     );
     must_fail(&dir, &["render", "--light", "dir:1,2"], &["1,2"]);
     must_fail(&dir, &["render", "--height-scale", "nan"], &["nan"]);
+    must_fail(&dir, &["render", "--shadows", "hard"], &["hard", "exact"]);
+    must_fail(
+        &dir,
+        &["render", "--shadows", "exact", "--technique", "pom"],
+        &["--shadows exact", "--technique exact", "pom"],
+    );
     must_fail(
         &dir,
         &["render", "--eye", "0,0,0.15", "--target", "0,0,0.15"],
         &["same point"],
     );
     must_fail(&dir, &["render", "-o", "out.jpg"], &["out.jpg", ".png"]);
+}
+
+#[test]
+fn shadow_modes_show_in_the_shadow_view() {
+    // A raised square on a floor, lit from low on +x: the `shadow` debug view is white where
+    // the light arrives and black in the square's shadow, and white everywhere without shadows.
+    let dir = Dir::new("shadows");
+    image::GrayImage::from_fn(64, 64, |x, y| {
+        image::Luma([if (24..40).contains(&x) && (24..40).contains(&y) {
+            255
+        } else {
+            0
+        }])
+    })
+    .save(dir.path("box.png"))
+    .unwrap();
+    let view = |mode: &[&str], out: &str| {
+        let mut args = vec![
+            "render",
+            "--height",
+            "box.png",
+            "--height-scale",
+            "0.1",
+            "--debug",
+            "shadow",
+            "--light",
+            "dir:1,0.35,0",
+            "--eye",
+            "0,2.2,0.01",
+            "--target",
+            "0,0,0",
+            "--size",
+            "96x96",
+            "--msaa",
+            "1",
+            "-o",
+            out,
+        ];
+        args.extend_from_slice(mode);
+        let o = relief(&dir.0, &args);
+        assert!(o.status.success(), "{args:?}: {}", error_line(&o));
+        let img = image::open(dir.path(out)).unwrap().to_luma8();
+        let black = img.pixels().filter(|p| p.0[0] < 10).count();
+        let white = img.pixels().filter(|p| p.0[0] > 245).count();
+        (black, white)
+    };
+    for mode in [
+        &["--shadows", "exact"][..],
+        &["--shadows"],
+        &["--shadows", "soft"],
+    ] {
+        let (black, white) = view(mode, "s.png");
+        assert!(
+            black > 200 && white > 2000,
+            "{mode:?}: {black} black, {white} white"
+        );
+    }
+    let (black, white) = view(&[], "off.png");
+    assert!(
+        black == 0 && white > 8000,
+        "off: {black} black, {white} white"
+    );
+    // Compared with another technique, exact shadows are drawn soft there, with a note.
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--height",
+            "box.png",
+            "--compare",
+            "pom,exact",
+            "--shadows",
+            "exact",
+            "--size",
+            "64x48",
+            "-o",
+            "c.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("pom drawn with soft shadows"), "{err}");
 }
 
 #[test]
@@ -685,6 +773,10 @@ fn bench_writes_table_json_and_heatmaps() {
     );
     let json = std::fs::read_to_string(dir.path("r.json")).unwrap();
     assert_eq!(json.matches("\"technique\"").count(), 2, "{json}");
+    assert!(
+        json.contains("\"shadows\": \"off\"") && md.contains("shadows off"),
+        "{json}"
+    );
     for f in ["steps-steps-60-pom.png", "error-steps-60-exact.png"] {
         assert!(dir.path("b").join(f).exists(), "{f} missing");
     }
@@ -725,9 +817,12 @@ fn bench_writes_table_json_and_heatmaps() {
         "--out",
         "n",
         "--no-reference",
+        "--shadows",
+        "exact",
     ]);
     assert!(o.status.success(), "{}", error_line(&o));
     let md = std::fs::read_to_string(dir.path("n/bench.md")).unwrap();
+    assert!(md.contains("shadows exact"), "{md}");
     let line = md.lines().find(|l| l.contains("| exact |")).unwrap();
     assert!(
         line.ends_with("|  |  |  |  |") && !line.contains("NaN"),
@@ -738,6 +833,7 @@ fn bench_writes_table_json_and_heatmaps() {
     assert!(json.contains("\"reference_cells_mean\": null"), "{json}");
     must_fail(&dir, &["bench", "--scenes", "moon"], &["moon"]);
     must_fail(&dir, &["bench", "--angles", "95"], &["95"]);
+    must_fail(&dir, &["bench", "--shadows", "hard"], &["hard"]);
 }
 
 /// Runs `relief view ...` under a private Xvfb server (xvfb-run), as CI does.
