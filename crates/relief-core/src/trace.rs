@@ -18,6 +18,8 @@ pub struct Hit {
     pub uv: DVec2,
     /// Depth below the polygon in `[0, 1]` (`1 - h` at the hit).
     pub depth: f64,
+    /// Where the ray entered the polygon (depth 0).
+    pub entry: DVec2,
     /// Cells the ray crossed from the polygon to the hit, the hit's included: what a walk
     /// that solves every cell pays, and about what any exact tracer pays where no coarse bound
     /// excludes the ray (`relief bench` reports its mean).
@@ -100,6 +102,7 @@ pub fn trace(map: &HeightMap, uv0: DVec2, shift: DVec2) -> Hit {
             return Hit {
                 uv: uv0 + shift * th,
                 depth: th,
+                entry: uv0,
                 cells,
             };
         }
@@ -107,6 +110,7 @@ pub fn trace(map: &HeightMap, uv0: DVec2, shift: DVec2) -> Hit {
             return Hit {
                 uv: uv0 + shift,
                 depth: 1.0,
+                entry: uv0,
                 cells,
             };
         }

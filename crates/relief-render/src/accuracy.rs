@@ -87,6 +87,43 @@ pub fn reference_hits(
     )
 }
 
+/// How often the GPU's visibility of `light` (a [`render_floats`] image of the `shadow` debug
+/// view) agrees with the reference's (`relief_core::trace::lit` from each reference hit), over
+/// the pixels where both exist and the light is above the polygon: the share in `[0, 1]`, and
+/// the share the reference has in shadow. The built-in quad with identity model matrix, as
+/// [`reference_hits`]; the light's direction is taken at the polygon point, as the shader does.
+/// A soft shadow counts as lit above one half.
+pub fn shadow_agreement(
+    vis: &HitImage,
+    reference: &[Option<Hit>],
+    map: &HeightMap,
+    light: &crate::scene::Light,
+    height_scale: f64,
+) -> (f64, f64) {
+    let (mut n, mut same, mut dark) = (0u64, 0u64, 0u64);
+    for (v, r) in vis.pixels.iter().zip(reference) {
+        let (Some(v), Some(r)) = (v, r) else { continue };
+        // The quad: u = (x + 1) / 2, v = (z + 1) / 2; tangent frame (T, B, N) = (+X, -Z, +Y).
+        let p = DVec3::new(2.0 * r.entry.x - 1.0, 0.0, 2.0 * r.entry.y - 1.0);
+        let pos = light.position.as_dvec3();
+        let to_light = if light.directional { pos } else { pos - p };
+        let l = to_light.normalize();
+        let l = DVec3::new(l.x, -l.z, l.y);
+        if l.z <= 0.0 {
+            continue;
+        }
+        let climb = DVec2::new(l.x, -l.y) / l.z.max(1e-3) * height_scale;
+        let lit = relief_core::trace::lit(map, r.uv, r.depth, climb, height_scale);
+        n += 1;
+        same += ((v[0] > 0.5) == lit) as u64;
+        dark += !lit as u64;
+    }
+    if n == 0 {
+        return (f64::NAN, f64::NAN);
+    }
+    (same as f64 / n as f64, dark as f64 / n as f64)
+}
+
 /// Error statistics in texels of the height map.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ErrorStats {

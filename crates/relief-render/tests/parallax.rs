@@ -7,7 +7,8 @@ use common::{gpu, Image, TestScene};
 use glam::{Mat4, Vec3, Vec4};
 use relief_core::{procedural, HeightMap, Material, Mesh};
 use relief_render::accuracy::{
-    angled_camera, compare, reference_hits, render_floats, render_hits, ErrorStats,
+    angled_camera, compare, reference_hits, render_floats, render_hits, shadow_agreement,
+    ErrorStats,
 };
 use relief_render::{Camera, DebugView, Light, Shadows, Technique};
 
@@ -310,48 +311,35 @@ fn exact_shadows_match_the_cpu_reference() {
     // A low sun (21° above the surface) from an azimuth off both axes, over every scene and
     // the box's thin-edged shadows: each pixel's visibility as the GPU traced it (the `shadow`
     // debug view) against relief_core::trace::lit from the reference hit, in f64.
-    let toward = Vec3::new(1.0, 0.45, 0.6).normalize();
-    // The quad's tangent frame (T, B, N) = (+X, -Z, +Y).
-    let l = glam::DVec3::new(toward.x as f64, -toward.z as f64, toward.y as f64);
-    let climb = glam::DVec2::new(l.x, -l.y) / l.z * SCALE as f64;
+    let sun = Light::directional(Vec3::new(1.0, 0.45, 0.6), Vec3::ONE, 1.0);
     let g = gpu();
     let mut materials = scenes();
     materials.push(("box", box_material()));
     for (name, m) in materials {
         for angle in [30.0f32, 70.0] {
             let mut s = scene(&m, Technique::Exact, angle);
-            s.lights = vec![Light::directional(toward, Vec3::ONE, 1.0)];
+            s.lights = vec![sun];
             s.shading.shadows = Shadows::Exact;
             let vis = s.draw(g, |scene| {
                 render_floats(g, scene, DebugView::Shadow, SIZE, SIZE).unwrap()
             });
             let reference = s.draw(g, |scene| reference_hits(scene, &m.height, SIZE, SIZE));
-            let (mut n, mut same, mut dark) = (0usize, 0usize, 0usize);
-            for (v, r) in vis.pixels.iter().zip(&reference) {
-                if let (Some(v), Some(r)) = (v, r) {
-                    let cpu =
-                        relief_core::trace::lit(&m.height, r.uv, r.depth, climb, SCALE as f64);
-                    let gpu_lit = v[0] > 0.5;
-                    n += 1;
-                    same += (gpu_lit == cpu) as usize;
-                    dark += !cpu as usize;
-                }
-            }
-            let (agree, dark) = (same as f64 / n as f64, dark as f64 / n as f64);
+            let n = reference.iter().flatten().count();
+            let (agree, dark) = shadow_agreement(&vis, &reference, &m.height, &sun, SCALE as f64);
             assert!(n > 3000, "{name} {angle}°: only {n} pixels");
             // Shadows there are (so that agreement is not all-lit against all-lit)...
             assert!(
                 dark > 0.03 && dark < 0.97,
                 "{name} {angle}°: {dark} in shadow"
             );
-            // ...and the GPU's match the reference but for pixels on their edges.
+            // ...and the GPU's match the reference but for pixels on their edges (measured: all
+            // but one pixel of the ten views).
             assert!(
                 agree >= 0.99,
                 "{name} {angle}°: {:.2}% of pixels disagree ({:.1}% in shadow)",
                 (1.0 - agree) * 100.0,
                 dark * 100.0
             );
-            eprintln!("{name} {angle}: agree {agree:.5} dark {dark:.3}");
         }
     }
 }

@@ -4,10 +4,13 @@
 use anyhow::{bail, Context, Result};
 use relief_core::heatmap::{error_heatmap, steps_heatmap};
 use relief_core::{procedural, Material, Mesh, TangentMethod};
-use relief_render::accuracy::{angled_camera, compare, reference_hits, render_hits, ErrorStats};
+use relief_render::accuracy::{
+    angled_camera, compare, reference_hits, render_floats, render_hits, shadow_agreement,
+    ErrorStats,
+};
 use relief_render::{
-    Backend, Gpu, GpuMaterial, GpuMesh, Light, Object, Offscreen, Scene, Shading, Shadows,
-    Technique,
+    Backend, DebugView, Gpu, GpuMaterial, GpuMesh, Light, Object, Offscreen, Scene, Shading,
+    Shadows, Technique,
 };
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -91,6 +94,9 @@ struct Row {
     stats: ErrorStats,
     /// Mean cells the reference ray crosses before its hit (NaN without the reference).
     reference_cells: f64,
+    /// With shadows on: the share of pixels whose visibility of the light agrees with the
+    /// reference's (NaN without the reference).
+    shadow_agreement: Option<f64>,
 }
 
 const SCENES: [&str; 4] = ["bricks", "steps", "dunes", "noise"];
@@ -232,6 +238,21 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     &a.out.join(format!("error-{stem}.png")),
                     &error_heatmap(&errors, width, height),
                 )?;
+                // The shadow rays against the reference's, from the reference hits.
+                let shadow_agreement = (a.shadows != Shadows::Off).then(|| {
+                    if a.no_reference {
+                        return Ok(f64::NAN);
+                    }
+                    let vis = render_floats(&gpu, &scene, DebugView::Shadow, width, height)?;
+                    let (agree, _) = shadow_agreement(
+                        &vis,
+                        &reference,
+                        &material.height,
+                        &lights[0],
+                        HEIGHT_SCALE as f64,
+                    );
+                    anyhow::Ok(agree)
+                });
                 let row = Row {
                     scene: scene_name,
                     angle,
@@ -239,6 +260,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     ms: timing.median_ms(),
                     stats,
                     reference_cells,
+                    shadow_agreement: shadow_agreement.transpose()?,
                 };
                 eprintln!("{}", markdown_row(&row));
                 rows.push(row);
@@ -296,7 +318,9 @@ fn markdown_row(r: &Row) -> String {
         err(s.p99, format!("{:.3}", s.p99)),
         err(s.over_one, format!("{:.1}%", s.over_one * 100.0)),
         err(r.reference_cells, format!("{:.1}", r.reference_cells))
-    )
+    ) + &r.shadow_agreement.map_or(String::new(), |x| {
+        format!(" {} |", err(x, format!("{:.2}%", x * 100.0)))
+    })
 }
 
 fn markdown(rows: &[Row], hd: &Header) -> String {
@@ -329,7 +353,16 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
     s.push_str(
         "| scene | view | technique | ms/frame | samples mean | samples max | samples per group | error mean (texels) | error p99 | > 1 texel | reference cells |\n",
     );
-    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
+    if shadows != Shadows::Off {
+        // The header's last "|\n".
+        s.insert_str(s.len() - 1, " shadow agreement |");
+    }
+    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|");
+    s.push_str(if shadows != Shadows::Off {
+        "---|\n"
+    } else {
+        "\n"
+    });
     for r in rows {
         s.push_str(&markdown_row(r));
         s.push('\n');
@@ -390,7 +423,7 @@ fn json(rows: &[Row], hd: &Header) -> String {
              \"samples_mean\": {}, \"samples_max\": {}, \"samples_group_max_mean\": {}, \
              \"pixels\": {}, \"error_mean_texels\": {}, \
              \"error_p99_texels\": {}, \"error_max_texels\": {}, \"share_over_one_texel\": {}, \
-             \"reference_cells_mean\": {}}}",
+             \"reference_cells_mean\": {}, \"shadow_agreement\": {}}}",
             json_str(r.scene),
             r.angle,
             json_str(r.technique.name()),
@@ -403,7 +436,8 @@ fn json(rows: &[Row], hd: &Header) -> String {
             json_num(st.p99),
             json_num(st.max),
             json_num(st.over_one),
-            json_num(r.reference_cells)
+            json_num(r.reference_cells),
+            r.shadow_agreement.map_or("null".into(), json_num)
         );
         s.push_str(if i + 1 < rows.len() { ",\n" } else { "\n" });
     }

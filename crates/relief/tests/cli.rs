@@ -833,6 +833,36 @@ fn bench_writes_table_json_and_heatmaps() {
     assert!(json.contains("\"reference_cells_mean\": null"), "{json}");
     must_fail(&dir, &["bench", "--scenes", "moon"], &["moon"]);
     must_fail(&dir, &["bench", "--angles", "95"], &["95"]);
+    // With shadows, a last column: how often each pixel's light visibility matches the
+    // reference's; exact shadows from exact hits match it.
+    let o = bench(&[
+        "--techniques",
+        "exact",
+        "--size",
+        "64x48",
+        "--out",
+        "s",
+        "--shadows",
+        "exact",
+    ]);
+    assert!(o.status.success(), "{}", error_line(&o));
+    let md = std::fs::read_to_string(dir.path("s/bench.md")).unwrap();
+    assert!(
+        md.contains("| reference cells | shadow agreement |"),
+        "{md}"
+    );
+    let line = md.lines().find(|l| l.contains("| exact |")).unwrap();
+    let agree: f64 = line
+        .split('|')
+        .nth(12)
+        .unwrap()
+        .trim()
+        .trim_end_matches('%')
+        .parse()
+        .unwrap();
+    assert!(agree >= 99.0, "{line}");
+    let json = std::fs::read_to_string(dir.path("s/bench.json")).unwrap();
+    assert!(json.contains("\"shadow_agreement\": "), "{json}");
     must_fail(&dir, &["bench", "--shadows", "hard"], &["hard"]);
 }
 
