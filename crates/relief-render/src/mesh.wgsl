@@ -208,7 +208,7 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
     }
     let shift = dir / vz * scale;
     if tech == TECH_EXACT {
-        return trace_exact(uv0, shift);
+        return trace_exact(uv0, shift, 0.0);
     }
     // Steep parallax (McGuire & McGuire 2005): march equal depth layers, more when grazing.
     let n_layers = mix(f32(globals.layers_max), f32(globals.layers_min), clamp(v.z, 0.0, 1.0));
@@ -280,7 +280,8 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
 // or grazing the view, since every cell the ray passes is either proven empty by its bound or
 // solved exactly. relief_core::trace finds the same intersection in f64, cell by cell: the
 // reference this is tested against.
-fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
+// The ray starts at depth t_min (0 for a view ray).
+fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32) -> Trace {
     var r: Trace;
     let size = globals.material.zw;
     let isize = vec2<i32>(size);
@@ -299,7 +300,7 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>) -> Trace {
     // Two shortcuts before the traversal: nothing lies above the map's highest point (known when
     // the material loads), so the ray starts there; and no cell coarser than the ray's whole
     // extent can help, so the traversal starts at the level whose cells are about that long.
-    var t = max(1.0 - globals.material.x, 0.0);
+    var t = max(1.0 - globals.material.x, t_min);
     var samples = 0u;
     let span = max(abs(d.x), abs(d.y));
     var level = clamp(i32(ceil(log2(max(span, 1.0)))), 0, top);
@@ -479,7 +480,12 @@ fn self_shadow(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: vec2<
     for (var i = 1.0; i <= n; i += 1.0) {
         let up = depth * i / n;
         let ray_depth = depth - up;
-        let surface_depth = 1.0 - height_at(uv + climb * up, dx, dy);
+        let at = uv + climb * up;
+        if SILHOUETTE && (any(at < vec2<f32>(0.0)) || any(at > vec2<f32>(1.0))) {
+            // A non-tiling material ends at [0, 1]; the ray never comes back into it.
+            break;
+        }
+        let surface_depth = 1.0 - height_at(at, dx, dy);
         occlusion = max(occlusion, (ray_depth - surface_depth) * (1.0 - i / n));
     }
     return 1.0 - clamp(occlusion * globals.shadow_sharpness, 0.0, 1.0);
@@ -496,13 +502,35 @@ fn exact_shadow(uv: vec2<f32>, depth: f32, l: vec3<f32>) -> f32 {
     // Toward the light, rising by Δ moves Δ·climb in texture coordinates (as in self_shadow).
     let climb = vec2<f32>(l.x, -l.y) / max(l.z, 1e-3) * scale;
     let top = uv + climb * depth;
-    // The map tiles: starting in the first tile keeps texel coordinates small.
-    let start = top - floor(top);
-    let s = trace_exact(start, -climb);
+    var s: Trace;
+    if SILHOUETTE {
+        // A non-tiling material has nothing outside [0, 1]: the light's ray starts where it
+        // enters that square (the hit is inside it, or the pixel was discarded), inset by half
+        // a texel, since the bilinear field's outer half-texel blends in the far edge's texels.
+        let inset = 0.5 / globals.material.zw;
+        s = trace_exact(top, -climb, square_entry(top, -climb, inset, depth));
+    } else {
+        // The map tiles: starting in the first tile keeps texel coordinates small.
+        s = trace_exact(top - floor(top), -climb, 0.0);
+    }
     // The light ray's length per unit depth in texels: its run across the map and its drop.
     let size = globals.material.zw;
     let per_depth = length(vec3<f32>(climb * size, scale * size.x));
     return select(0.0, 1.0, (depth - s.depth) * per_depth <= SHADOW_TOLERANCE);
+}
+
+// The first t in [0, t_max] at which uv0 + shift·t lies in [inset, 1 - inset] (t_max if it
+// never does before): the slabs' entry, per axis.
+fn square_entry(uv0: vec2<f32>, shift: vec2<f32>, inset: vec2<f32>, t_max: f32) -> f32 {
+    var t = 0.0;
+    for (var i = 0; i < 2; i++) {
+        if abs(shift[i]) > 1e-20 {
+            let a = (inset[i] - uv0[i]) / shift[i];
+            let b = (1.0 - inset[i] - uv0[i]) / shift[i];
+            t = max(t, min(a, b));
+        }
+    }
+    return min(t, t_max);
 }
 
 // How much of a light from tangent-space direction l reaches the traced point, by the shadow

@@ -345,6 +345,50 @@ fn exact_shadows_match_the_cpu_reference() {
 }
 
 #[test]
+fn silhouettes_take_no_shadow_from_the_next_tile() {
+    // A wall along the map's right edge (texels 124..128 of 128), a sun low from -x. Tiled, the
+    // wall's copy left of u = 0 shadows the floor along the left edge (12.8 texels high at
+    // scale 0.1, a shadow about 43 texels long); a non-tiling material (--silhouette) has
+    // nothing there, so the same floor is lit, in both shadow modes.
+    let map = HeightMap::new(128, 128, |x, _| if x >= 124 { 1.0 } else { 0.0 });
+    let m = procedural::material_from_height("edge wall", map, SCALE);
+    let mut s = TestScene::new(Mesh::quad(), m);
+    s.size = (160, 160);
+    s.camera = Camera::new(Vec3::new(0.0, 2.6, 0.001), Vec3::ZERO, 60.0);
+    s.lights = vec![Light::directional(
+        Vec3::new(-1.0, 0.3, 0.0),
+        Vec3::ONE,
+        1.0,
+    )];
+    s.shading.technique = Technique::Exact;
+    s.shading.height_scale = SCALE;
+    s.shading.debug = DebugView::Shadow;
+    // Texel 16 from the left edge, mid-height; and the middle of the floor (lit either way).
+    let near_edge = project(&s, Vec3::new(2.0 * 16.5 / 128.0 - 1.0, 0.0, 0.0));
+    let middle = project(&s, Vec3::new(0.0, 0.0, 0.3));
+    for mode in [Shadows::Soft, Shadows::Exact] {
+        s.shading.shadows = mode;
+        for silhouette in [false, true] {
+            s.shading.silhouette = silhouette;
+            let img = s.render();
+            let (edge, mid) = (luma_around(&img, near_edge), luma_around(&img, middle));
+            assert!(mid > 240.0, "{mode} silhouette {silhouette}: middle {mid}");
+            if silhouette {
+                assert!(
+                    edge > 240.0,
+                    "{mode}: a silhouette's edge is shadowed ({edge})"
+                );
+            } else {
+                assert!(
+                    edge < 60.0,
+                    "{mode}: the tiled wall casts no shadow ({edge})"
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn depth_offset_moves_the_intersection_with_a_cube() {
     // A floor whose whole surface lies at half depth, and a red cube pushed halfway into it.
     let mut floor =
