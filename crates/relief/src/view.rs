@@ -849,7 +849,7 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
         ui.colored_label(egui::Color32::from_rgb(255, 200, 120), msg);
     }
     ui.small("drag: orbit · shift/middle-drag: pan · wheel: zoom · right-drag: move light");
-    ui.small("F frame · R reset · 1-7 technique · D debug view · P/F12 screenshot · Esc quit");
+    ui.small("F frame · R reset · 1-7 technique · D debug view · S shadows · P/F12 screenshot · Esc quit");
 }
 
 /// Everything that needs the window and the GPU.
@@ -1143,6 +1143,10 @@ impl App {
                             .position(|v| *v == m.a.debug)
                             .unwrap_or(0);
                         m.a.debug = CYCLED_VIEWS[(at + 1) % CYCLED_VIEWS.len()];
+                    }
+                    if i.key_pressed(Key::S) {
+                        let at = Shadows::ALL.iter().position(|v| *v == m.a.shadows);
+                        m.a.shadows = Shadows::ALL[(at.unwrap_or(0) + 1) % Shadows::ALL.len()];
                     }
                     if i.key_pressed(Key::F) {
                         m.frame_mesh();
