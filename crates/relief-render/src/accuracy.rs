@@ -88,23 +88,28 @@ pub fn reference_hits(
 }
 
 /// How often the GPU's visibility of `light` (a [`render_floats`] image of the `shadow` debug
-/// view) agrees with the reference's (`relief_core::trace::lit` from each reference hit), over
-/// the pixels where both exist and the light is above the polygon: the share in `[0, 1]`, and
-/// the share the reference has in shadow. The built-in quad with identity model matrix, as
-/// [`reference_hits`]; the light's direction is taken at the polygon point, as the shader does.
-/// A soft shadow counts as lit above one half.
+/// view) agrees with the reference's, `relief_core::trace::lit` from the surface point shaded
+/// at each pixel: per pixel, where its view ray entered the quad and the UV shaded there (`None`
+/// where nothing is drawn). The reference's point is the bilinear field's at that UV, as the
+/// shader's is. Returns the share of the pixels (those where the light is above the polygon)
+/// that agree, and the share that the reference has in shadow. The built-in quad with identity
+/// model matrix, as [`reference_hits`]; the light's direction is taken at the polygon point, as
+/// the shader does. A soft shadow counts as lit above one half.
 pub fn shadow_agreement(
     vis: &HitImage,
-    reference: &[Option<Hit>],
+    points: &[Option<(DVec2, DVec2)>],
     map: &HeightMap,
     light: &crate::scene::Light,
     height_scale: f64,
 ) -> (f64, f64) {
+    let size = DVec2::new(map.width as f64, map.height as f64);
     let (mut n, mut same, mut dark) = (0u64, 0u64, 0u64);
-    for (v, r) in vis.pixels.iter().zip(reference) {
-        let (Some(v), Some(r)) = (v, r) else { continue };
+    for (v, at) in vis.pixels.iter().zip(points) {
+        let (Some(v), Some((entry, uv))) = (v, at) else {
+            continue;
+        };
         // The quad: u = (x + 1) / 2, v = (z + 1) / 2; tangent frame (T, B, N) = (+X, -Z, +Y).
-        let p = DVec3::new(2.0 * r.entry.x - 1.0, 0.0, 2.0 * r.entry.y - 1.0);
+        let p = DVec3::new(2.0 * entry.x - 1.0, 0.0, 2.0 * entry.y - 1.0);
         let pos = light.position.as_dvec3();
         let to_light = if light.directional { pos } else { pos - p };
         let l = to_light.normalize();
@@ -113,7 +118,8 @@ pub fn shadow_agreement(
             continue;
         }
         let climb = DVec2::new(l.x, -l.y) / l.z.max(1e-3) * height_scale;
-        let lit = relief_core::trace::lit(map, r.uv, r.depth, climb, height_scale);
+        let depth = 1.0 - relief_core::trace::bilinear(map, *uv * size - 0.5);
+        let lit = relief_core::trace::lit(map, *uv, depth, climb, height_scale);
         n += 1;
         same += ((v[0] > 0.5) == lit) as u64;
         dark += !lit as u64;
@@ -122,6 +128,15 @@ pub fn shadow_agreement(
         return (f64::NAN, f64::NAN);
     }
     (same as f64 / n as f64, dark as f64 / n as f64)
+}
+
+/// The points [`shadow_agreement`] checks: each reference hit's entry and UV, the end-to-end
+/// comparison (a technique's hit error moves its shaded point).
+pub fn reference_points(reference: &[Option<Hit>]) -> Vec<Option<(DVec2, DVec2)>> {
+    reference
+        .iter()
+        .map(|r| r.map(|r| (r.entry, r.uv)))
+        .collect()
 }
 
 /// Error statistics in texels of the height map.

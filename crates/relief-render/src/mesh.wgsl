@@ -492,12 +492,16 @@ fn self_shadow(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: vec2<
 }
 
 // Exact self-shadowing: whether the light, from tangent-space direction l (l.z > 0), reaches the
-// hit at `uv`, `depth` (on the surface). The ray from the light enters the height field's box
-// where the ray from the hit toward the light leaves it, at depth 0; trace_exact follows it
-// down, and the hit is lit when that ray's first hit is the hit itself. So the shadow is exact
-// for the same field as the view ray, with the same guarantee: no occluder is stepped over,
-// however thin. relief_core::trace::lit is the f64 reference it is tested against.
-fn exact_shadow(uv: vec2<f32>, depth: f32, l: vec3<f32>) -> f32 {
+// surface point shaded at `uv`: the bilinear field's point there (for `exact` its hit; for the
+// marching techniques, whose traced point lies off the surface by up to a layer and would
+// shadow itself, the surface point whose texels they shade). The ray from the light enters the
+// height field's box where the point's ray toward the light leaves it, at depth 0; trace_exact
+// follows it down, and the point is lit when that ray's first hit is the point itself. So the
+// shadow is exact for the same field as the view ray, with the same guarantee: no occluder is
+// stepped over, however thin. relief_core::trace::lit is the f64 reference it is tested
+// against.
+fn exact_shadow(uv: vec2<f32>, l: vec3<f32>) -> f32 {
+    let depth = 1.0 - field_at(uv);
     let scale = globals.params.x;
     // Toward the light, rising by Δ moves Δ·climb in texture coordinates (as in self_shadow).
     let climb = vec2<f32>(l.x, -l.y) / max(l.z, 1e-3) * scale;
@@ -517,6 +521,18 @@ fn exact_shadow(uv: vec2<f32>, depth: f32, l: vec3<f32>) -> f32 {
     let size = globals.material.zw;
     let per_depth = length(vec3<f32>(climb * size, scale * size.x));
     return select(0.0, 1.0, (depth - s.depth) * per_depth <= SHADOW_TOLERANCE);
+}
+
+// The bilinearly interpolated height at uv from the exact pyramid's level 0 (the field the exact
+// tracer intersects, in f32; the material tiles).
+fn field_at(uv: vec2<f32>) -> f32 {
+    let size = globals.material.zw;
+    let p = uv * size - 0.5;
+    let c = floor(p);
+    let f = p - c;
+    let n = vec2<i32>(size);
+    let corners = textureLoad(exact_pyramid, ((vec2<i32>(c) % n) + n) % n, 0);
+    return mix(mix(corners.r, corners.g, f.x), mix(corners.b, corners.a, f.x), f.y);
 }
 
 // The first t in [0, t_max] at which uv0 + shift·t lies in [inset, 1 - inset] (t_max if it
@@ -542,8 +558,8 @@ fn light_visibility(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: 
     if TECHNIQUE < TECH_PARALLAX || SHADOWS == SHADOW_OFF {
         return 1.0;
     }
-    if SHADOWS == SHADOW_EXACT && TECHNIQUE == TECH_EXACT {
-        return exact_shadow(uv, depth, l);
+    if SHADOWS == SHADOW_EXACT {
+        return exact_shadow(uv, l);
     }
     return self_shadow(uv, depth, l, dx, dy);
 }

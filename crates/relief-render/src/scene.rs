@@ -103,10 +103,10 @@ named_enum!(
         /// the ray, weighted toward the hit (Tatarchuk 2006): a soft penumbra, but occluders
         /// thinner than a step can be stepped over.
         Soft = "soft",
-        /// The exact tracer run from the light down to the hit: lit exactly when nothing of the
-        /// bilinear field lies between them. Hard-edged, misses no occluder however thin. Needs
-        /// [`Technique::Exact`] (another technique's traced point lies off the surface and would
-        /// shadow itself); other techniques draw [`Shadows::Soft`] instead.
+        /// The exact tracer run from the light down to the shaded surface point (for `exact`
+        /// its hit, for the marches the field's point at the UV they shade, since their traced
+        /// point lies off the surface and would shadow itself): lit exactly when nothing of the
+        /// bilinear field lies between them. Hard-edged, misses no occluder however thin.
         Exact = "exact",
     }
 );
@@ -115,11 +115,13 @@ impl Shadows {
     pub fn shader_id(self) -> u32 {
         self as u32
     }
-    /// The mode `technique` draws: [`Shadows::Exact`] only with [`Technique::Exact`].
+    /// The mode `technique` draws: none for `flat` and `normal`, which have no relief to
+    /// shadow (so that they share one pipeline whatever the mode).
     pub fn for_technique(self, technique: Technique) -> Shadows {
-        match self {
-            Shadows::Exact if technique != Technique::Exact => Shadows::Soft,
-            s => s,
+        if technique.uses_height() {
+            self
+        } else {
+            Shadows::Off
         }
     }
 }

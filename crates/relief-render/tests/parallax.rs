@@ -310,33 +310,47 @@ fn self_shadowing_darkens_the_far_side_of_a_box_only() {
 fn exact_shadows_match_the_cpu_reference() {
     // A low sun (21° above the surface) from an azimuth off both axes, over every scene and
     // the box's thin-edged shadows: each pixel's visibility as the GPU traced it (the `shadow`
-    // debug view) against relief_core::trace::lit from the reference hit, in f64.
+    // debug view) against relief_core::trace::lit, in f64, from the surface point at the UV
+    // the GPU shades (for `exact` its hit; for POM and steep, whose traced points lie off the
+    // surface, the field's point there).
     let sun = Light::directional(Vec3::new(1.0, 0.45, 0.6), Vec3::ONE, 1.0);
     let g = gpu();
     let mut materials = scenes();
     materials.push(("box", box_material()));
     for (name, m) in materials {
-        for angle in [30.0f32, 70.0] {
-            let mut s = scene(&m, Technique::Exact, angle);
+        for (technique, angle) in [
+            (Technique::Exact, 30.0f32),
+            (Technique::Exact, 70.0),
+            (Technique::Pom, 70.0),
+            (Technique::Steep, 30.0),
+        ] {
+            let mut s = scene(&m, technique, angle);
             s.lights = vec![sun];
             s.shading.shadows = Shadows::Exact;
             let vis = s.draw(g, |scene| {
                 render_floats(g, scene, DebugView::Shadow, SIZE, SIZE).unwrap()
             });
+            let shaded = hits(&s);
             let reference = s.draw(g, |scene| reference_hits(scene, &m.height, SIZE, SIZE));
-            let n = reference.iter().flatten().count();
-            let (agree, dark) = shadow_agreement(&vis, &reference, &m.height, &sun, SCALE as f64);
-            assert!(n > 3000, "{name} {angle}°: only {n} pixels");
+            let points: Vec<_> = reference
+                .iter()
+                .zip(&shaded.pixels)
+                .map(|(r, h)| {
+                    let (r, h) = (r.as_ref()?, h.as_ref()?);
+                    Some((r.entry, glam::DVec2::new(h[0] as f64, h[1] as f64)))
+                })
+                .collect();
+            let n = points.iter().flatten().count();
+            let (agree, dark) = shadow_agreement(&vis, &points, &m.height, &sun, SCALE as f64);
+            let what = format!("{name} {technique} {angle}°");
+            assert!(n > 3000, "{what}: only {n} pixels");
             // Shadows there are (so that agreement is not all-lit against all-lit)...
-            assert!(
-                dark > 0.03 && dark < 0.97,
-                "{name} {angle}°: {dark} in shadow"
-            );
-            // ...and the GPU's match the reference but for pixels on their edges (measured: all
-            // but one pixel of the ten views).
+            assert!(dark > 0.03 && dark < 0.97, "{what}: {dark} in shadow");
+            // ...and the GPU's match the reference but for pixels on their edges (measured:
+            // every pixel of the twenty views).
             assert!(
                 agree >= 0.99,
-                "{name} {angle}°: {:.2}% of pixels disagree ({:.1}% in shadow)",
+                "{what}: {:.2}% of pixels disagree ({:.1}% in shadow)",
                 (1.0 - agree) * 100.0,
                 dark * 100.0
             );

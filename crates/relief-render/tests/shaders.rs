@@ -157,19 +157,19 @@ fn every_technique_specialisation_compiles() {
             "mesh.wgsl has no `override {name}`"
         );
     }
-    // Every technique × debug view × entry point × shadow mode × combination of the four
-    // flags, and for `exact` (the only technique the renderer sets them for) with and without
-    // TILE_POW2 and with exact shadows.
+    // Every technique × debug view × entry point × shadow mode (none for `flat` and `normal`,
+    // as the renderer draws them) × combination of the four flags, and for `exact` (the only
+    // technique the renderer sets it for) with and without TILE_POW2.
     for t in Technique::ALL {
         let pow2s: &[bool] = if *t == Technique::Exact {
             &[false, true]
         } else {
             &[false]
         };
-        let shadows: &[Shadows] = if *t == Technique::Exact {
+        let shadows: &[Shadows] = if t.uses_height() {
             Shadows::ALL
         } else {
-            &[Shadows::Off, Shadows::Soft]
+            &[Shadows::Off]
         };
         for (d, &pow2) in DebugView::ALL
             .iter()

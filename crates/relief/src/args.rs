@@ -247,8 +247,8 @@ pub struct SceneArgs {
     #[arg(long)]
     pub silhouette: bool,
     /// Self-shadowing through the height field toward each light: soft (a march, the default
-    /// when no mode is given) or exact (the exact tracer from the light down to the hit: hard
-    /// edges, no occluder missed; --technique exact only)
+    /// when no mode is given) or exact (the exact tracer from the light down to the shaded
+    /// surface point: hard edges, no occluder missed)
     #[arg(long, num_args = 0..=1, default_missing_value = "soft", default_value = "off", value_name = "off|soft|exact")]
     pub shadows: Shadows,
     /// Write the traced point's depth, so relief intersects other geometry correctly

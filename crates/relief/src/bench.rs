@@ -5,8 +5,8 @@ use anyhow::{bail, Context, Result};
 use relief_core::heatmap::{error_heatmap, steps_heatmap};
 use relief_core::{procedural, Material, Mesh, TangentMethod};
 use relief_render::accuracy::{
-    angled_camera, compare, reference_hits, render_floats, render_hits, shadow_agreement,
-    ErrorStats,
+    angled_camera, compare, reference_hits, reference_points, render_floats, render_hits,
+    shadow_agreement, ErrorStats,
 };
 use relief_render::{
     Backend, DebugView, Gpu, GpuMaterial, GpuMesh, Light, Object, Offscreen, Scene, Shading,
@@ -59,8 +59,7 @@ pub struct BenchArgs {
     /// Layer counts of the marching techniques (steep, pom, relief), facing and grazing
     #[arg(long, default_value = "8,32", value_name = "MIN,MAX")]
     layers: crate::args::Layers,
-    /// Self-shadowing in every render: off, soft or exact (exact for `exact`; the other
-    /// techniques then draw soft shadows, as `render` does)
+    /// Self-shadowing in every render: off, soft or exact
     #[arg(long, default_value = "off", value_name = "off|soft|exact")]
     shadows: Shadows,
     /// Skip the CPU reference (timing and samples only; error columns are empty)
@@ -246,7 +245,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     let vis = render_floats(&gpu, &scene, DebugView::Shadow, width, height)?;
                     let (agree, _) = shadow_agreement(
                         &vis,
-                        &reference,
+                        &reference_points(&reference),
                         &material.height,
                         &lights[0],
                         HEIGHT_SCALE as f64,
@@ -344,12 +343,6 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
          done). Reference cells: the mean number of cells the CPU reference ray crosses before \
          its hit, the reads of a tracer that solves every cell.\n"
     );
-    if shadows == Shadows::Exact {
-        s.insert_str(
-            s.len() - 2,
-            " Exact shadows are drawn by `exact` only; the other techniques draw soft ones.",
-        );
-    }
     s.push_str(
         "| scene | view | technique | ms/frame | samples mean | samples max | samples per group | error mean (texels) | error p99 | > 1 texel | reference cells |\n",
     );

@@ -94,26 +94,6 @@ fn render(a: &RenderArgs) -> Result<()> {
     } else {
         a.compare.clone()
     };
-    if cpu.shading.shadows == relief_render::Shadows::Exact {
-        let others: Vec<&str> = techniques
-            .iter()
-            .filter(|&&t| t != relief_render::Technique::Exact)
-            .map(|t| t.name())
-            .collect();
-        if a.compare.is_empty() && !others.is_empty() {
-            anyhow::bail!(
-                "--shadows exact needs --technique exact: it traces from the exact hit, and \
-                 {}'s traced point lies off the surface, so it would shadow itself; use \
-                 --shadows soft",
-                others[0]
-            );
-        } else if !others.is_empty() {
-            eprintln!(
-                "note: --shadows exact needs the exact hit: {} drawn with soft shadows",
-                others.join(", ")
-            );
-        }
-    }
     if let Some(note) = techniques
         .iter()
         .find_map(|&t| args::no_relief_note(&cpu.material, t))

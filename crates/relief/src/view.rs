@@ -624,9 +624,6 @@ fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading) {
                     ui.selectable_value(&mut s.shadows, *m, m.name());
                 }
             });
-        if s.shadows.for_technique(s.technique) != s.shadows {
-            ui.label("(drawn soft: exact shadows need the exact technique)");
-        }
         ui.checkbox(&mut s.depth_offset, "depth offset");
         ui.checkbox(&mut s.silhouette, "silhouette");
     }

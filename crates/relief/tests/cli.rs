@@ -547,11 +547,7 @@ fn unknown_option_values_are_refused() {
     must_fail(&dir, &["render", "--light", "dir:1,2"], &["1,2"]);
     must_fail(&dir, &["render", "--height-scale", "nan"], &["nan"]);
     must_fail(&dir, &["render", "--shadows", "hard"], &["hard", "exact"]);
-    must_fail(
-        &dir,
-        &["render", "--shadows", "exact", "--technique", "pom"],
-        &["--shadows exact", "--technique exact", "pom"],
-    );
+
     must_fail(
         &dir,
         &["render", "--eye", "0,0,0.15", "--target", "0,0,0.15"],
@@ -620,7 +616,14 @@ fn shadow_modes_show_in_the_shadow_view() {
         black == 0 && white > 8000,
         "off: {black} black, {white} white"
     );
-    // Compared with another technique, exact shadows are drawn soft there, with a note.
+    // Exact shadows serve the marching techniques too (from the surface point they shade).
+    for t in ["pom", "steep"] {
+        let (black, white) = view(&["--shadows", "exact", "--technique", t], "m.png");
+        assert!(
+            black > 200 && white > 2000,
+            "{t}: {black} black, {white} white"
+        );
+    }
     let o = relief(
         &dir.0,
         &[
@@ -638,8 +641,6 @@ fn shadow_modes_show_in_the_shadow_view() {
         ],
     );
     assert!(o.status.success(), "{}", error_line(&o));
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(err.contains("pom drawn with soft shadows"), "{err}");
 }
 
 #[test]
