@@ -62,9 +62,9 @@ const SHADOW_OFF: u32 = 0u;
 const SHADOW_SOFT: u32 = 1u;
 const SHADOW_EXACT: u32 = 2u;
 
-// How near the hit (texels, along the light ray) an exact shadow ray's first hit must be for the
-// hit to count as lit: the f32 hit lies within about 1e-3 texel of the surface, and a point a
-// hair below a surface the light grazes would otherwise shadow itself. Equal to
+// How near the shaded point (texels, along the light ray) an exact shadow ray's first hit must be
+// for the point to count as lit: f32 puts the point within about 1e-3 texel of the surface, and
+// a point a hair below a surface the light grazes would otherwise shadow itself. Equal to
 // relief_core::trace::SHADOW_TOLERANCE (a CPU test checks).
 const SHADOW_TOLERANCE: f32 = 0.1;
 
@@ -493,8 +493,8 @@ fn self_shadow(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: vec2<
 
 // Exact self-shadowing: whether the light, from tangent-space direction l (l.z > 0), reaches the
 // surface point shaded at `uv`: the bilinear field's point there (for `exact` its hit; for the
-// marching techniques, whose traced point lies off the surface by up to a layer and would
-// shadow itself, the surface point whose texels they shade). The ray from the light enters the
+// other techniques, whose traced point lies off the surface by up to a layer and would shadow
+// itself, the surface point whose texels they shade). The ray from the light enters the
 // height field's box where the point's ray toward the light leaves it, at depth 0; trace_exact
 // follows it down, and the point is lit when that ray's first hit is the point itself. So the
 // shadow is exact for the same field as the view ray, with the same guarantee: no occluder is
@@ -509,7 +509,7 @@ fn exact_shadow(uv: vec2<f32>, l: vec3<f32>) -> f32 {
     var s: Trace;
     if SILHOUETTE {
         // A non-tiling material has nothing outside [0, 1]: the light's ray starts where it
-        // enters that square (the hit is inside it, or the pixel was discarded), inset by half
+        // enters that square (the point is inside it, or the pixel was discarded), inset by half
         // a texel, since the bilinear field's outer half-texel blends in the far edge's texels.
         let inset = 0.5 / globals.material.zw;
         s = trace_exact(top, -climb, square_entry(top, -climb, inset, depth));
