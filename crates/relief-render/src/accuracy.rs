@@ -35,6 +35,19 @@ pub fn render_floats(
     width: u32,
     height: u32,
 ) -> Result<HitImage> {
+    // wgpu's GL backend (a downlevel adapter) cannot render into RGBA32F: say so rather than
+    // fail validation.
+    let usages = gpu
+        .adapter
+        .get_texture_format_features(HIT_FORMAT)
+        .allowed_usages;
+    if !usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT) {
+        return Err(crate::error::RenderError::NoFloatTarget {
+            backend: format!("{:?}", gpu.backend()),
+            format: HIT_FORMAT,
+            what: "the accuracy harness (relief bench, --debug error)",
+        });
+    }
     let texture = crate::offscreen::readable_target(gpu, width, height, HIT_FORMAT);
     let view = texture.create_view(&Default::default());
     let mut renderer = Renderer::new(gpu, HIT_FORMAT, 1);

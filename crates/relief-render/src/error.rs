@@ -33,6 +33,15 @@ pub enum RenderError {
     },
     #[error("GPU readback failed: {0}")]
     Readback(String),
+    #[error(
+        "the {backend} adapter cannot render into {format:?} targets, which {what} reads back; \
+         use --backend vulkan"
+    )]
+    NoFloatTarget {
+        backend: String,
+        format: wgpu::TextureFormat,
+        what: &'static str,
+    },
 }
 
 pub type Result<T, E = RenderError> = std::result::Result<T, E>;

@@ -125,7 +125,10 @@ impl Gpu {
             },
         })?;
         // Timestamp queries are optional: `relief bench` uses them where the adapter has them.
-        let wanted = wgpu::Features::TIMESTAMP_QUERY;
+        // Adapter-specific format features let a downlevel adapter (wgpu's GL backend) render
+        // into the RGBA32F hit targets of the accuracy harness where its driver can.
+        let wanted = wgpu::Features::TIMESTAMP_QUERY
+            | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES;
         let required_features = adapter.features() & wanted;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("relief"),

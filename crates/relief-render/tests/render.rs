@@ -6,7 +6,8 @@ use common::{Image, TestScene};
 use glam::{Mat4, Quat, Vec3};
 use relief_core::material::{linear_to_srgb, srgb_to_linear};
 use relief_core::{tangent, Material, Mesh, TangentMethod};
-use relief_render::{Backend, Camera, Gpu, Light, Shading, Shadows, Technique};
+use relief_render::accuracy::{reference_hits, reference_points, shadow_agreement, HitImage};
+use relief_render::{Backend, Camera, DebugView, Gpu, Light, Shading, Shadows, Technique};
 
 #[test]
 fn renders_something_lit_on_a_dark_background() {
@@ -269,15 +270,55 @@ fn gl_and_vulkan_agree() {
         Gpu::new(Backend::Gl).expect("the GL backend (llvmpipe through EGL) must be available");
     let mut s = TestScene::new(Mesh::quad(), Material::bricks(256));
     s.size = (192, 108);
-    for t in [Technique::Normal, Technique::Relief, Technique::Exact] {
+    for (t, shadows) in [
+        (Technique::Normal, Shadows::Off),
+        (Technique::Relief, Shadows::Off),
+        (Technique::Exact, Shadows::Off),
+        (Technique::Pom, Shadows::Soft),
+    ] {
         s.shading.technique = t;
+        s.shading.shadows = shadows;
         let vk = s.render();
         let g = s.render_on(&gl);
         let flip = g.flip_mean(&vk);
         let (_, mean) = g.diff(&vk);
         assert!(
             flip < 0.02 && mean < 1.0,
-            "{t}: flip {flip}, mean abs {mean}"
+            "{t} shadows {shadows}: flip {flip}, mean abs {mean}"
+        );
+    }
+    // Exact shadows are a yes/no per pixel, which a FLIP bound on the lit image does not suit
+    // (a pixel tipped on a shadow's edge flips all the way): each backend's visibility (the
+    // shadow view) against the CPU reference's, from the reference hits.
+    s.shading.technique = Technique::Exact;
+    s.shading.shadows = Shadows::Exact;
+    s.shading.debug = DebugView::Shadow;
+    let (w, h) = s.size;
+    let reference = s.draw(common::gpu(), |scene| {
+        reference_hits(scene, &s.material.height, w, h)
+    });
+    let scale = s.shading.height_scale as f64;
+    for (name, g) in [("vulkan", common::gpu()), ("gl", &gl)] {
+        let img = s.render_on(g);
+        let vis = HitImage {
+            width: w,
+            height: h,
+            pixels: img
+                .rgba
+                .chunks_exact(4)
+                .map(|p| Some([p[0] as f32 / 255.0; 4]))
+                .collect(),
+        };
+        let points = reference_points(&reference);
+        let (agree, dark) =
+            shadow_agreement(&vis, &points, &s.material.height, &s.lights[0], scale);
+        // Measured: Vulkan agrees on 99.98 % of the pixels, GL on 98.3 % (its shadow edges on
+        // the bricks' grain tip otherwise more often; not a pixel offset: shifting its image
+        // by one pixel any way agrees less).
+        let bound = if name == "gl" { 0.975 } else { 0.995 };
+        assert!(
+            dark > 0.02 && agree >= bound,
+            "{name}: exact shadows agree with the reference on {agree}, {dark} in shadow"
         );
     }
 }

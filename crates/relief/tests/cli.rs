@@ -547,6 +547,20 @@ fn unknown_option_values_are_refused() {
     must_fail(&dir, &["render", "--light", "dir:1,2"], &["1,2"]);
     must_fail(&dir, &["render", "--height-scale", "nan"], &["nan"]);
     must_fail(&dir, &["render", "--shadows", "hard"], &["hard", "exact"]);
+    // wgpu's GL backend cannot render the float targets the accuracy harness reads back.
+    must_fail(
+        &dir,
+        &[
+            "render",
+            "--backend",
+            "gl",
+            "--debug",
+            "error",
+            "--size",
+            "32x24",
+        ],
+        &["Gl adapter", "Rgba32Float", "--backend vulkan"],
+    );
 
     must_fail(
         &dir,
