@@ -388,24 +388,15 @@ fn json_num(x: f64) -> String {
 }
 
 fn json(rows: &[Row], hd: &Header) -> String {
-    let Header {
-        adapter,
-        method,
-        w,
-        h,
-        map,
-        frames,
-        ref layers,
-        shadows,
-    } = *hd;
     let mut s = String::from("{\n");
-    let _ = writeln!(s, "  \"adapter\": {},", json_str(adapter));
-    let _ = writeln!(s, "  \"timing\": {},", json_str(method));
-    let _ = writeln!(s, "  \"layers\": {},", json_str(layers));
-    let _ = writeln!(s, "  \"shadows\": {},", json_str(shadows.name()));
+    let _ = writeln!(s, "  \"adapter\": {},", json_str(hd.adapter));
+    let _ = writeln!(s, "  \"timing\": {},", json_str(hd.method));
+    let _ = writeln!(s, "  \"layers\": {},", json_str(&hd.layers));
+    let _ = writeln!(s, "  \"shadows\": {},", json_str(hd.shadows.name()));
     let _ = writeln!(
         s,
-        "  \"width\": {w},\n  \"height\": {h},\n  \"map_size\": {map},\n  \"height_scale\": {HEIGHT_SCALE},\n  \"frames\": {frames},"
+        "  \"width\": {},\n  \"height\": {},\n  \"map_size\": {},\n  \"height_scale\": {HEIGHT_SCALE},\n  \"frames\": {},",
+        hd.w, hd.h, hd.map, hd.frames
     );
     s.push_str("  \"results\": [\n");
     for (i, r) in rows.iter().enumerate() {
