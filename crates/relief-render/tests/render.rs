@@ -312,9 +312,10 @@ fn gl_and_vulkan_agree() {
         let points = reference_points(&reference);
         let (agree, dark) =
             shadow_agreement(&vis, &points, &s.material.height, &s.lights[0], scale);
-        // Measured: Vulkan agrees on 99.98 % of the pixels, GL on 98.3 % (its shadow edges on
-        // the bricks' grain tip otherwise more often; not a pixel offset: shifting its image
-        // by one pixel any way agrees less).
+        // Measured: Vulkan agrees on 99.98 % of the pixels, GL on 98.3 %. GL's differences from
+        // Vulkan lie on the shadows' edges along the bricks' walls, where a hit a hair to either
+        // side tips the pixel (not a pixel offset: shifting its image by one pixel any way
+        // agrees less).
         let bound = if name == "gl" { 0.975 } else { 0.995 };
         assert!(
             dark > 0.02 && agree >= bound,
