@@ -125,8 +125,10 @@ impl Gpu {
             },
         })?;
         // Timestamp queries are optional: `relief bench` uses them where the adapter has them.
-        // Adapter-specific format features let a downlevel adapter (wgpu's GL backend) render
-        // into the RGBA32F hit targets of the accuracy harness where its driver can.
+        // With adapter-specific format features the device validates a format's usages by what
+        // the adapter reports, which is what the accuracy harness checks before it renders into
+        // RGBA32F (`accuracy::render_floats`; wgpu's GL backend on llvmpipe reports no
+        // rendering into it, and gets a clear error instead of a validation panic).
         let wanted = wgpu::Features::TIMESTAMP_QUERY
             | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES;
         let required_features = adapter.features() & wanted;
