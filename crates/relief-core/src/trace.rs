@@ -55,9 +55,18 @@ pub fn first_root(a: f64, b: f64, c: f64, tmax: f64) -> Option<f64> {
     ok(lo).or_else(|| ok(hi))
 }
 
-/// Traces one ray. `shift` is the UV displacement per unit depth (`scale · (-V.x, V.y) / V.z` for
-/// a tangent-space eye vector `V`). Always hits by depth 1, since every height is `>= 0`.
-pub fn trace(map: &HeightMap, uv0: DVec2, shift: DVec2) -> Hit {
+/// Walks the cells a ray crosses from depth 0 down to `t_end`, in order (a 2D DDA). For each,
+/// `visit(t, tmax, [a, b, c])` gets the depth where the ray enters it, the extent of depth it
+/// spends inside and the quadratic `f(τ) = a τ² + b τ + c`, the ray's depth minus the surface's
+/// at depth `t + τ` (`f > 0`: below the surface); it returns `true` to stop there. Returns the
+/// cells visited.
+fn walk(
+    map: &HeightMap,
+    uv0: DVec2,
+    shift: DVec2,
+    t_end: f64,
+    mut visit: impl FnMut(f64, f64, [f64; 3]) -> bool,
+) -> u32 {
     let size = DVec2::new(map.width as f64, map.height as f64);
     let p0 = uv0 * size - 0.5;
     let d = shift * size;
@@ -81,7 +90,7 @@ pub fn trace(map: &HeightMap, uv0: DVec2, shift: DVec2) -> Hit {
         };
         let t_exit = exit_axis(c.x, d.x, p0.x)
             .min(exit_axis(c.y, d.y, p0.y))
-            .min(1.0)
+            .min(t_end)
             .max(t);
         let (ix, iy) = (c.x as i64, c.y as i64);
         let h00 = at(ix, iy);
@@ -93,28 +102,33 @@ pub fn trace(map: &HeightMap, uv0: DVec2, shift: DVec2) -> Hit {
         let a = e3 * d.x * d.y;
         let b = 1.0 + e1 * d.x + e2 * d.y + e3 * (q.x * d.y + q.y * d.x);
         let c0 = t - 1.0 + h00 + e1 * q.x + e2 * q.y + e3 * q.x * q.y;
-        let hit_t = if c0 >= 0.0 {
-            Some(t)
-        } else {
-            first_root(a, b, c0, t_exit - t).map(|tau| t + tau)
-        };
-        if let Some(th) = hit_t {
-            return Hit {
-                uv: uv0 + shift * th,
-                depth: th,
-                entry: uv0,
-                cells,
-            };
-        }
-        if t_exit >= 1.0 {
-            return Hit {
-                uv: uv0 + shift,
-                depth: 1.0,
-                entry: uv0,
-                cells,
-            };
+        if visit(t, t_exit - t, [a, b, c0]) || t_exit >= t_end {
+            return cells;
         }
         t = t_exit;
+    }
+}
+
+/// Traces one ray. `shift` is the UV displacement per unit depth (`scale · (-V.x, V.y) / V.z` for
+/// a tangent-space eye vector `V`). Always hits by depth 1, since every height is `>= 0`.
+pub fn trace(map: &HeightMap, uv0: DVec2, shift: DVec2) -> Hit {
+    let mut depth = 1.0;
+    let cells = walk(map, uv0, shift, 1.0, |t, tmax, [a, b, c]| {
+        let hit = if c >= 0.0 {
+            Some(0.0)
+        } else {
+            first_root(a, b, c, tmax)
+        };
+        if let Some(tau) = hit {
+            depth = t + tau;
+        }
+        hit.is_some()
+    });
+    Hit {
+        uv: uv0 + shift * depth,
+        depth,
+        entry: uv0,
+        cells,
     }
 }
 
@@ -135,6 +149,86 @@ pub fn lit(map: &HeightMap, uv: DVec2, depth: f64, climb: DVec2, height_scale: f
     let size = DVec2::new(map.width as f64, map.height as f64);
     let per_depth = (climb * size).extend(height_scale * size.x).length();
     (depth - hit.depth) * per_depth <= SHADOW_TOLERANCE
+}
+
+/// Texels of run before the shaded point that a penumbra's horizon walk leaves out (the
+/// shader's `HORIZON_GAP`): there the ratio it maximises is 0 / 0 in f32, and the point's own
+/// slope is still seen from the texels beyond.
+pub const HORIZON_GAP: f64 = 0.5;
+
+/// The lowest elevation, in radians (1°), at which a light disc's lower edge is taken (the
+/// shader's `MIN_HORIZON`), so that a horizon walk ends: the part of a disc below it counts as
+/// hidden.
+pub const MIN_HORIZON: f64 = 0.017453292519943295;
+
+/// The share of a disc light visible from the surface point at `uv`, `depth` through the height
+/// field: the reference of `--shadows exact` with a `--light-angle`. `light` is the tangent-space
+/// direction toward the disc's centre (`z > 0`), `radius` its angular radius in radians (> 0).
+///
+/// The disc is cut by the point's *horizon* toward the light's azimuth (Max 1988, "Horizon
+/// mapping"): the highest elevation at which the field is seen from the point within the
+/// vertical plane through the light, the share above that chord being lit. Only the field above
+/// the ray at the disc's lower edge can reach the disc, so that ray is walked from depth 0 down
+/// to the point, and in every cell the elevation ratio is maximised in closed form along it.
+pub fn light_fraction(
+    map: &HeightMap,
+    uv: DVec2,
+    depth: f64,
+    light: DVec3,
+    height_scale: f64,
+    radius: f64,
+) -> f64 {
+    if light.z <= 0.0 {
+        return 0.0;
+    }
+    let run = light.truncate().length();
+    let e = light.z.atan2(run);
+    let e_lo = (e - radius).max(MIN_HORIZON);
+    let k = e_lo.tan();
+    let azimuth = if run > 1e-12 {
+        DVec2::new(light.x, -light.y) / run
+    } else {
+        DVec2::X
+    };
+    // UV per unit of depth risen along the lower edge's ray.
+    let climb = azimuth * (height_scale / k);
+    let size = DVec2::new(map.width as f64, map.height as f64);
+    let end = depth - HORIZON_GAP / (climb * size).length();
+    // The largest f / u met: f the ray's depth below the surface, u its height above the point.
+    // A point seen at elevation ε has f / u = tan ε / k - 1 (0: on the lower edge's ray).
+    let mut ratio = 0.0f64;
+    if end > 0.0 {
+        walk(map, uv + climb * depth, -climb, end, |t, tmax, abc| {
+            ratio = ratio.max(max_ratio(abc, depth - t, tmax));
+            false
+        });
+    }
+    disc_share_above(((k * (1.0 + ratio)).atan() - e) / radius)
+}
+
+/// The largest `f(τ) / (u - τ)` for `τ` in `[0, tmax]` (`tmax < u`), `f = a τ² + b τ + c`: at
+/// an end, or where the derivative vanishes, `a τ² - 2 a u τ - (b u + c) = 0`, whose root below
+/// `u` is `u - sqrt(f(u) / a)`.
+fn max_ratio([a, b, c]: [f64; 3], u: f64, tmax: f64) -> f64 {
+    let f = |tau: f64| (a * tau + b) * tau + c;
+    let mut best = (c / u).max(f(tmax) / (u - tmax));
+    if a != 0.0 {
+        let s2 = f(u) / a;
+        if s2 > 0.0 {
+            let tau = u - s2.sqrt();
+            if tau > 0.0 && tau < tmax {
+                best = best.max(f(tau) / (u - tau));
+            }
+        }
+    }
+    best
+}
+
+/// The share of a unit disc above a horizontal chord at height `x` (clamped to `[-1, 1]`): 1 for
+/// a chord at its bottom, ½ through its centre, 0 at its top.
+pub fn disc_share_above(x: f64) -> f64 {
+    let x = x.clamp(-1.0, 1.0);
+    0.5 - (x * (1.0 - x * x).sqrt() + x.asin()) / std::f64::consts::PI
 }
 
 /// Per-pixel reference hits for the built-in quad (`Mesh::quad`: XZ plane, `-1..1`, facing +Y,
@@ -238,6 +332,89 @@ mod tests {
         assert!(!lit(&map, at(19.5), 0.5, climb, scale));
         let plane = HeightMap::constant(16, 16, 0.4);
         assert!(lit(&plane, DVec2::new(0.3, 0.7), 0.6, climb, scale));
+    }
+
+    #[test]
+    fn a_wall_casts_the_penumbra_of_its_top_edge() {
+        // Columns 8..16 of a 64-wide map are a plateau at height 1, the rest a floor at 0; the
+        // bilinear field ramps down between texel centres 15 and 16. The light shines from -u
+        // at 30° with an angular radius of 5°. From a floor point at texel x > 16 the highest
+        // point seen toward the light is the plateau's edge at x = 15, 0.1 · 64 = 6.4 texels
+        // up: the horizon is atan(6.4 / (x - 15)), and the light's visible share is the disc's
+        // above that chord (the plateau's farther points and the ramp are seen lower).
+        let map = HeightMap::new(64, 64, |x, _| if (8..16).contains(&x) { 1.0 } else { 0.0 });
+        let (scale, e, radius) = (0.1, 30f64.to_radians(), 5f64.to_radians());
+        let light = DVec3::new(-e.cos(), 0.0, e.sin());
+        let mut shares = Vec::new();
+        for x in [17.0, 22.0, 24.0, 25.5, 26.1, 27.0, 28.0, 29.0, 31.0, 40.0] {
+            let uv = DVec2::new((x + 0.5) / 64.0, 0.5);
+            let got = light_fraction(&map, uv, 1.0, light, scale, radius);
+            let want = disc_share_above(((6.4 / (x - 15.0)).atan() - e) / radius);
+            assert!(close(got, want, 1e-9), "x {x}: {got} against {want}");
+            shares.push(got);
+        }
+        // From the wall's foot (umbra) through the penumbra to full light, monotonically.
+        assert_eq!(shares[0], 0.0);
+        assert!(shares.windows(2).all(|w| w[0] <= w[1]), "{shares:?}");
+        assert!(shares.iter().any(|s| *s > 0.05 && *s < 0.95));
+        assert_eq!(*shares.last().unwrap(), 1.0);
+        // The plateau is lit, a flat field is lit, and its horizon hides the share of a disc
+        // straddling it that lies below MIN_HORIZON.
+        let on_top = DVec2::new(12.5 / 64.0, 0.5);
+        assert_eq!(light_fraction(&map, on_top, 0.0, light, scale, radius), 1.0);
+        let flat = HeightMap::constant(16, 16, 0.3);
+        let low = DVec3::new(1.0, 0.0, 0.02);
+        let share = light_fraction(&flat, DVec2::new(0.5, 0.5), 0.7, low, scale, radius);
+        let want = disc_share_above((MIN_HORIZON - 0.02f64.atan()) / radius);
+        assert!(close(share, want, 1e-9), "{share} against {want}");
+    }
+
+    #[test]
+    fn a_small_light_shadows_as_the_exact_hard_shadow_does() {
+        // The ridge of the test above, lit at 14° (4 texels of run per unit of depth): a disc
+        // of 0.01° matches `lit` wherever the point is not within a hair of the shadow's edge.
+        let map = HeightMap::new(64, 64, |x, _| if x == 20 { 1.0 } else { 0.0 });
+        let scale = 0.1;
+        let light = DVec3::new(4.0 / 64.0, 0.0, scale).normalize();
+        let climb = DVec2::new(light.x, -light.y) / light.z * scale;
+        for x in [14.0, 15.5, 16.5, 17.0, 18.0, 18.9, 22.0, 30.0] {
+            let uv = DVec2::new((x + 0.5) / 64.0, 0.5);
+            let share = light_fraction(&map, uv, 1.0, light, scale, 1e-4f64.to_radians());
+            let hard = if lit(&map, uv, 1.0, climb, scale) {
+                1.0
+            } else {
+                0.0
+            };
+            assert_eq!(share, hard, "x {x}");
+        }
+    }
+
+    #[test]
+    fn the_ratio_maximum_is_the_densely_sampled_one() {
+        // Random quadratics (the bilinear patch along a line) over random spans below u.
+        let mut seed = 7u64;
+        let mut rand = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for _ in 0..2000 {
+            let abc = [rand() * 3.0, rand() * 2.0, rand() * 0.5];
+            let u = 0.2 + rand().abs();
+            let tmax = (u - 0.05) * rand().abs();
+            let dense = (0..=4000)
+                .map(|i| {
+                    let tau = tmax * i as f64 / 4000.0;
+                    ((abc[0] * tau + abc[1]) * tau + abc[2]) / (u - tau)
+                })
+                .fold(f64::MIN, f64::max);
+            let got = max_ratio(abc, u, tmax);
+            assert!(
+                got >= dense - 1e-12 && got <= dense + 1e-6,
+                "{abc:?} {u} {tmax}: {got} {dense}"
+            );
+        }
     }
 
     #[test]

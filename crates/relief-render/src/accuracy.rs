@@ -115,11 +115,87 @@ pub fn shadow_agreement(
     light: &crate::scene::Light,
     height_scale: f64,
 ) -> (f64, f64) {
-    let size = DVec2::new(map.width as f64, map.height as f64);
     let (mut n, mut same, mut dark) = (0u64, 0u64, 0u64);
-    for (v, at) in vis.pixels.iter().zip(points) {
+    for (v, uv, depth, l) in shadow_pixels(vis, points, map, light) {
+        let climb = DVec2::new(l.x, -l.y) / l.z.max(1e-3) * height_scale;
+        let lit = relief_core::trace::lit(map, uv, depth, climb, height_scale);
+        n += 1;
+        same += ((v > 0.5) == lit) as u64;
+        dark += !lit as u64;
+    }
+    if n == 0 {
+        return (f64::NAN, f64::NAN);
+    }
+    (same as f64 / n as f64, dark as f64 / n as f64)
+}
+
+/// How far the GPU's penumbrae (a [`render_floats`] image of the `shadow` debug view under
+/// exact shadows with a light angle) are from the reference, relief_core::trace::light_fraction
+/// for a disc of angular radius `radius` (radians), at the points of [`shadow_agreement`].
+pub fn penumbra_error(
+    vis: &HitImage,
+    points: &[Option<(DVec2, DVec2)>],
+    map: &HeightMap,
+    light: &crate::scene::Light,
+    height_scale: f64,
+    radius: f64,
+) -> PenumbraError {
+    let mut errors = Vec::new();
+    let mut partial = 0usize;
+    for (v, uv, depth, l) in shadow_pixels(vis, points, map, light) {
+        let want = relief_core::trace::light_fraction(map, uv, depth, l, height_scale, radius);
+        // The debug view writes the value for display, pre-decoded for an sRGB target: encode
+        // it back.
+        let got = relief_core::material::linear_to_srgb(v as f32) as f64;
+        errors.push((got - want).abs());
+        partial += (want > 0.02 && want < 0.98) as usize;
+    }
+    let within = errors.iter().filter(|e| **e <= PENUMBRA_TOLERANCE).count();
+    let n = errors.len().max(1) as f64;
+    errors.sort_by(f64::total_cmp);
+    PenumbraError {
+        pixels: errors.len(),
+        mean: errors.iter().sum::<f64>() / n,
+        p99: errors
+            .get((errors.len() as f64 * 0.99) as usize)
+            .copied()
+            .unwrap_or(0.0),
+        partial: partial as f64 / n,
+        within: within as f64 / n,
+    }
+}
+
+/// The difference in visible share up to which [`PenumbraError::within`] counts a pixel as
+/// agreeing with the reference.
+pub const PENUMBRA_TOLERANCE: f64 = 0.02;
+
+/// [`penumbra_error`]'s result: the visible share of the light, GPU against reference.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PenumbraError {
+    pub pixels: usize,
+    /// Mean and 99th percentile of the absolute difference.
+    pub mean: f64,
+    pub p99: f64,
+    /// Share of the pixels the reference has in penumbra (between 2 % and 98 % lit).
+    pub partial: f64,
+    /// Share of the pixels within [`PENUMBRA_TOLERANCE`] of the reference.
+    pub within: f64,
+}
+
+/// Per drawn pixel with the light above the polygon: the GPU's visibility, the shaded UV, the
+/// bilinear field's depth there and the tangent-space direction toward the light. The built-in
+/// quad with identity model matrix, as [`reference_hits`]; the light's direction is taken at the
+/// polygon point, as the shader does.
+fn shadow_pixels<'a>(
+    vis: &'a HitImage,
+    points: &'a [Option<(DVec2, DVec2)>],
+    map: &'a HeightMap,
+    light: &'a crate::scene::Light,
+) -> impl Iterator<Item = (f64, DVec2, f64, DVec3)> + 'a {
+    let size = DVec2::new(map.width as f64, map.height as f64);
+    vis.pixels.iter().zip(points).filter_map(move |(v, at)| {
         let (Some(v), Some((entry, uv))) = (v, at) else {
-            continue;
+            return None;
         };
         // The quad: u = (x + 1) / 2, v = (z + 1) / 2; tangent frame (T, B, N) = (+X, -Z, +Y).
         let p = DVec3::new(2.0 * entry.x - 1.0, 0.0, 2.0 * entry.y - 1.0);
@@ -127,20 +203,9 @@ pub fn shadow_agreement(
         let to_light = if light.directional { pos } else { pos - p };
         let l = to_light.normalize();
         let l = DVec3::new(l.x, -l.z, l.y);
-        if l.z <= 0.0 {
-            continue;
-        }
-        let climb = DVec2::new(l.x, -l.y) / l.z.max(1e-3) * height_scale;
         let depth = 1.0 - relief_core::trace::bilinear(map, *uv * size - 0.5);
-        let lit = relief_core::trace::lit(map, *uv, depth, climb, height_scale);
-        n += 1;
-        same += ((v[0] > 0.5) == lit) as u64;
-        dark += !lit as u64;
-    }
-    if n == 0 {
-        return (f64::NAN, f64::NAN);
-    }
-    (same as f64 / n as f64, dark as f64 / n as f64)
+        (l.z > 0.0).then_some((v[0] as f64, *uv, depth, l))
+    })
 }
 
 /// The points [`shadow_agreement`] checks: each reference hit's entry and UV, the end-to-end

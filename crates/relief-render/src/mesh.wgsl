@@ -33,6 +33,8 @@ override SHADOWS: u32 = SHADOW_OFF;
 override OFFSET_LIMIT: bool = false;
 // --silhouette: discard where the traced UV leaves [0, 1].
 override SILHOUETTE: bool = false;
+// --light-angle > 0 under --shadows exact: penumbrae, lights as discs (exact_shadow).
+override PENUMBRA: bool = false;
 // Toksvig specular correction from the normal map's mips (--toksvig, on by default).
 override TOKSVIG: bool = true;
 // The albedo has its own texture coordinates (a glTF base colour on another TEXCOORD set).
@@ -67,6 +69,15 @@ const SHADOW_EXACT: u32 = 2u;
 // a point a hair below a surface the light grazes would otherwise shadow itself. Equal to
 // relief_core::trace::SHADOW_TOLERANCE (a CPU test checks).
 const SHADOW_TOLERANCE: f32 = 0.1;
+
+// Penumbrae (PENUMBRA): the horizon walk ignores the last HORIZON_GAP texels of run before the
+// shaded point, where f / u is 0 / 0 in f32 (the point's own slope is seen from the next texel
+// on); and a light disc's lower edge is taken no lower than MIN_HORIZON (radians, 1°) above the
+// horizon, so that the walk has an end. Equal to relief_core::trace's HORIZON_GAP and
+// MIN_HORIZON (a CPU test checks).
+const HORIZON_GAP: f32 = 0.5;
+const MIN_HORIZON: f32 = 0.017453292;
+const PI: f32 = 3.14159265;
 
 // Levels the exact tracer descends at once when the ray enters a cell's bound. One level is the
 // textbook step; three measured fewest reads on relief's bench scenes (the finer bound is still a
@@ -104,6 +115,9 @@ struct Globals {
     refine_steps: u32,
     // Soft-shadow penumbra sharpness (Tatarchuk 2006's scale on the occluder height).
     shadow_sharpness: f32,
+    // Angular radius of every light as seen from the surface, radians (half of --light-angle):
+    // the penumbrae of exact shadows. 0: a point-like light, hard shadows.
+    light_radius: f32,
 }
 
 @group(0) @binding(0) var<uniform> globals: Globals;
@@ -176,6 +190,25 @@ struct Trace {
     // Depth of the hit below the polygon, in [0, 1] (multiply by the height scale for UV units).
     depth: f32,
     samples: u32,
+    // A horizon walk's result (trace_exact with `Horizon.on`): the largest f / u met, 0 if none.
+    ratio: f32,
+}
+
+// What trace_exact needs for a horizon walk, the penumbra of an exact shadow (exact_shadow).
+// With `on` false it finds the first hit, down to depth 1.
+struct Horizon {
+    on: bool,
+    // The shaded point's depth on the ray: the walk covers the ray above it.
+    end: f32,
+    // How far above the point the walk stops (depth units; the last half texel of run, where
+    // f / u is 0 / 0 in f32).
+    gap: f32,
+    // The ratio at which the light is wholly hidden: the walk stops there.
+    stop: f32,
+}
+
+fn no_horizon() -> Horizon {
+    return Horizon(false, 1.0, 0.0, 0.0);
 }
 
 // Parallax along the tangent-space eye vector `v` (unit, v.z > 0). In tangent space +x is +u and
@@ -208,7 +241,7 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
     }
     let shift = dir / vz * scale;
     if tech == TECH_EXACT {
-        return trace_exact(uv0, shift, 0.0);
+        return trace_exact(uv0, shift, 0.0, no_horizon());
     }
     // Steep parallax (McGuire & McGuire 2005): march equal depth layers, more when grazing.
     let n_layers = mix(f32(globals.layers_max), f32(globals.layers_min), clamp(v.z, 0.0, 1.0));
@@ -281,8 +314,18 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
 // solved exactly. relief_core::trace finds the same intersection in f64, cell by cell: the
 // reference this is tested against.
 // The ray starts at depth t_min (0 for a view ray).
-fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32) -> Trace {
+//
+// With `hz.on` it is a horizon walk instead (exact_shadow's penumbrae): it does not stop at the
+// first hit but follows the ray down to `hz.end - hz.gap`, and in every level-0 cell whose
+// patch may rise above it takes the maximum over the ray's segment of f / u, with f the ray's
+// depth below the surface (f > 0: the surface is above the ray) and u its height above the end
+// point; the traversal is unchanged, since a cell whose bound stays below the ray has f < 0
+// throughout.
+fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32, hz: Horizon) -> Trace {
     var r: Trace;
+    r.ratio = 0.0;
+    // Where the ray stops: depth 1 (the floor) for a first hit, above the point for a horizon.
+    let t_end = select(1.0, hz.end - hz.gap, hz.on);
     let size = globals.material.zw;
     let isize = vec2<i32>(size);
     let inv_size = 1.0 / size;
@@ -307,7 +350,11 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32) -> Trace {
     // A bound on the reads (a guard against float stalls, not a quality knob): a grazing ray
     // skimming a plateau may visit every level-0 cell it crosses, up to a few per texel of its
     // path.
-    let max_iter = 4u * u32(ceil(span)) + 64u;
+    var max_iter = 4u * u32(ceil(span)) + 64u;
+    if hz.on && t >= t_end {
+        // Nothing above the field's highest point: an empty walk.
+        max_iter = 0u;
+    }
     // The quadratic (a, b, c) and the extent of the level-0 cell where the ray meets its patch.
     var quad = vec4<f32>(0.0);
     var solve = false;
@@ -344,10 +391,10 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32) -> Trace {
             hi = min(lo + f32(1 << lv.x), tile + size);
             origin = vec2<f32>(ci) + tile;
         }
-        // Where the ray leaves this cell's box (the nearer of the two axes), capped at depth 1.
+        // Where the ray leaves this cell's box (the nearer of the two axes), capped at its end.
         let face = select(lo, hi, forward);
         let te = (face - p0) * inv_d;
-        let t_exit = max(min(min(te.x, te.y), 1.0), t);
+        let t_exit = max(min(min(te.x, te.y), t_end), t);
         var advance = false;
         // One read per step, whatever the level: a software rasteriser runs both sides of the
         // branch below for a whole SIMD group, so a second texture read there would cost every
@@ -366,7 +413,7 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32) -> Trace {
             } else {
                 // On to where the ray meets the upper plane (g0 < 0 <= g1 says rate > 0).
                 t = min(t + select(-g0 / rate, 0.0, g0 >= 0.0), t_exit);
-                if texel.a == 0.0 {
+                if texel.a == 0.0 && !hz.on {
                     // The field over the cell is that plane (a terrace, a straight ramp): the
                     // ray meets it here. Exact in one read, without descending.
                     break;
@@ -395,18 +442,39 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32) -> Trace {
             // group runs the loop body for every lane at every step, so a square root and two
             // divisions here would be paid for every cell visited, not once per ray.
             let f_end = (a * tmax + b) * tmax + c;
-            let apex_inside = a < 0.0 && b > 0.0 && b < -2.0 * a * tmax && b * b >= 4.0 * a * c;
-            if c >= 0.0 || f_end >= 0.0 || apex_inside {
-                quad = vec4<f32>(a, b, c, tmax);
-                solve = true;
-                break;
+            if hz.on {
+                // max f / u over the segment, u = uu - τ (> 0: t_exit <= t_end): at its ends or
+                // where (f / u)' = 0, i.e. a τ² - 2 a uu τ - (b uu + c) = 0, whose root below uu
+                // is uu - sqrt(f(uu) / a) (f(uu) is f continued to the end point's depth).
+                let uu = hz.end - t;
+                var g = max(c / uu, f_end / (uu - tmax));
+                let s2 = ((a * uu + b) * uu + c) / a;
+                if abs(a) > 1e-12 && s2 > 0.0 {
+                    let s = sqrt(s2);
+                    let ts = uu - s;
+                    if ts > 0.0 && ts < tmax {
+                        g = max(g, ((a * ts + b) * ts + c) / s);
+                    }
+                }
+                r.ratio = max(r.ratio, g);
+                if r.ratio >= hz.stop {
+                    break;
+                }
+            } else {
+                let apex_inside = a < 0.0 && b > 0.0 && b < -2.0 * a * tmax && b * b >= 4.0 * a * c;
+                if c >= 0.0 || f_end >= 0.0 || apex_inside {
+                    quad = vec4<f32>(a, b, c, tmax);
+                    solve = true;
+                    break;
+                }
             }
             advance = true;
         }
         if advance {
-            if t_exit >= 1.0 {
-                // Every height is >= 0: the ray meets the floor by depth 1.
-                t = 1.0;
+            if t_exit >= t_end {
+                // Every height is >= 0: the ray meets the floor by depth 1 (or the horizon walk
+                // has reached its point).
+                t = t_end;
                 break;
             }
             // Always progress, even where rounding put the exit on the entry.
@@ -500,25 +568,57 @@ fn self_shadow(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: vec2<
 // shadow is exact for the same field as the view ray, with the same guarantee: no occluder is
 // stepped over, however thin. relief_core::trace::lit is the f64 reference it is tested
 // against.
+//
+// Under PENUMBRA the light is a disc of angular radius `globals.light_radius` and the result is
+// the share of it above the point's horizon toward the light, the highest elevation at which
+// the field is seen from the point along the light's azimuth (horizon mapping, Max 1988, taken
+// exactly from the bilinear field instead of from a precomputed table). Only the field above
+// the disc's lower edge can hide any of it, so trace_exact walks the ray at that elevation
+// (Horizon) and stops early once the horizon passes the upper edge. Its reference is
+// relief_core::trace::light_fraction.
 fn exact_shadow(uv: vec2<f32>, l: vec3<f32>) -> f32 {
     let depth = 1.0 - field_at(uv);
     let scale = globals.params.x;
+    let size = globals.material.zw;
     // Toward the light, rising by Δ moves Δ·climb in texture coordinates (as in self_shadow).
-    let climb = vec2<f32>(l.x, -l.y) / max(l.z, 1e-3) * scale;
+    var climb = vec2<f32>(l.x, -l.y) / max(l.z, 1e-3) * scale;
+    var hz = no_horizon();
+    // The light's elevation, its disc's lower edge (kept above the horizon, where a walk
+    // would never end) and the ray's rise per run there.
+    let run = length(l.xy);
+    let e = atan2(l.z, run);
+    let e_lo = max(e - globals.light_radius, MIN_HORIZON);
+    let k = tan(e_lo);
+    if PENUMBRA {
+        let azimuth = select(vec2<f32>(1.0, 0.0), vec2<f32>(l.x, -l.y) / run, run > 1e-6);
+        climb = azimuth * (scale / k);
+        // f / u = tan(ε) / k - 1 for a point seen at elevation ε (trace_exact's ratio).
+        var stop = 3e38;
+        let e_hi = e + globals.light_radius;
+        if e_hi < 1.5697963 {
+            stop = tan(e_hi) / k - 1.0;
+        }
+        hz = Horizon(true, depth, HORIZON_GAP / length(climb * size), stop);
+    }
     let top = uv + climb * depth;
     var s: Trace;
     if SILHOUETTE {
         // A non-tiling material has nothing outside [0, 1]: the light's ray starts where it
         // enters that square (the point is inside it, or the pixel was discarded), inset by half
         // a texel, since the bilinear field's outer half-texel blends in the far edge's texels.
-        let inset = 0.5 / globals.material.zw;
-        s = trace_exact(top, -climb, square_entry(top, -climb, inset, depth));
+        let inset = 0.5 / size;
+        s = trace_exact(top, -climb, square_entry(top, -climb, inset, depth), hz);
     } else {
         // The map tiles: starting in the first tile keeps texel coordinates small.
-        s = trace_exact(top - floor(top), -climb, 0.0);
+        s = trace_exact(top - floor(top), -climb, 0.0, hz);
+    }
+    if PENUMBRA {
+        // The horizon's elevation against the disc's, in disc radii, and the share of a disc
+        // above a chord that far from its centre (x = -1: all of it).
+        let x = clamp((atan(k * (1.0 + s.ratio)) - e) / globals.light_radius, -1.0, 1.0);
+        return 0.5 - (x * sqrt(1.0 - x * x) + asin(x)) / PI;
     }
     // The light ray's length per unit depth in texels: its run across the map and its drop.
-    let size = globals.material.zw;
     let per_depth = length(vec3<f32>(climb * size, scale * size.x));
     return select(0.0, 1.0, (depth - s.depth) * per_depth <= SHADOW_TOLERANCE);
 }

@@ -14,6 +14,10 @@ pub const MAX_LIGHTS: usize = 8;
 /// The WGSL source of the surface shader.
 pub const MESH_WGSL: &str = include_str!("mesh.wgsl");
 
+/// The largest light angle (degrees, the lights' angular diameter) that penumbrae are drawn for:
+/// a larger one is clamped to it.
+pub const MAX_LIGHT_ANGLE: f32 = 45.0;
+
 /// Depth buffer format.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
@@ -41,8 +45,10 @@ pub struct Globals {
     pub layers_max: u32,
     pub refine_steps: u32,
     pub shadow_sharpness: f32,
+    /// The lights' angular radius in radians (half of [`Shading::light_angle`]).
+    pub light_radius: f32,
     /// WGSL rounds the struct up to its 16-byte alignment.
-    pub _pad: [u32; 3],
+    pub _pad: [u32; 2],
 }
 const _: () = assert!(std::mem::size_of::<Globals>() == 592);
 
@@ -86,7 +92,8 @@ impl Globals {
             layers_max: s.layers.1.clamp(s.layers.0.clamp(1, 256), 256),
             refine_steps: s.refine.min(32),
             shadow_sharpness: s.shadow_sharpness,
-            _pad: [0; 3],
+            light_radius: 0.5 * s.light_angle.clamp(0.0, MAX_LIGHT_ANGLE).to_radians(),
+            _pad: [0; 2],
         }
     }
 }
@@ -98,6 +105,8 @@ struct PipelineKey {
     technique: Technique,
     debug: DebugView,
     shadows: Shadows,
+    /// Exact shadows with penumbrae (a light angle above 0).
+    penumbra: bool,
     offset_limit: bool,
     silhouette: bool,
     toksvig: bool,
@@ -116,6 +125,7 @@ impl PipelineKey {
             technique: s.technique,
             debug: s.debug,
             shadows: s.shadows.for_technique(s.technique),
+            penumbra: s.shadows.for_technique(s.technique) == Shadows::Exact && s.light_angle > 0.0,
             offset_limit: s.offset_limit,
             silhouette: s.silhouette,
             toksvig: s.toksvig,
@@ -129,12 +139,13 @@ impl PipelineKey {
     }
 
     /// The values of the shader's overrides.
-    fn constants(&self) -> [(&'static str, f64); 8] {
+    fn constants(&self) -> [(&'static str, f64); 9] {
         let b = |on: bool| if on { 1.0 } else { 0.0 };
         [
             ("TECHNIQUE", self.technique.shader_id() as f64),
             ("DEBUG_VIEW", self.debug.shader_id() as f64),
             ("SHADOWS", self.shadows.shader_id() as f64),
+            ("PENUMBRA", b(self.penumbra)),
             ("OFFSET_LIMIT", b(self.offset_limit)),
             ("SILHOUETTE", b(self.silhouette)),
             ("TOKSVIG", b(self.toksvig)),

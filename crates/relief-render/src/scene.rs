@@ -259,8 +259,12 @@ pub struct Shading {
     pub depth_offset: bool,
     /// Toksvig's specular correction from the normal map's mip length (Toksvig 2005).
     pub toksvig: bool,
-    /// Penumbra sharpness of the self-shadows.
+    /// Penumbra sharpness of the soft self-shadows.
     pub shadow_sharpness: f32,
+    /// Angular diameter of every light as seen from the surface, in degrees (the sun's is
+    /// 0.53): with [`Shadows::Exact`], shadows get the penumbra of a disc that size; 0 gives
+    /// hard shadows. Clamped to [`crate::renderer::MAX_LIGHT_ANGLE`].
+    pub light_angle: f32,
     pub ambient: Vec3,
     pub shininess: f32,
     pub specular: f32,
@@ -280,6 +284,7 @@ impl Default for Shading {
             depth_offset: false,
             toksvig: true,
             shadow_sharpness: 12.0,
+            light_angle: 0.0,
             ambient: Vec3::splat(0.06),
             shininess: 48.0,
             specular: 0.5,

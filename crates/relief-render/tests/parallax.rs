@@ -7,8 +7,8 @@ use common::{gpu, Image, TestScene};
 use glam::{Mat4, Vec3, Vec4};
 use relief_core::{procedural, HeightMap, Material, Mesh};
 use relief_render::accuracy::{
-    angled_camera, compare, reference_hits, render_floats, render_hits, shadow_agreement,
-    ErrorStats,
+    angled_camera, compare, penumbra_error, reference_hits, reference_points, render_floats,
+    render_hits, shadow_agreement, ErrorStats,
 };
 use relief_render::{Camera, DebugView, Light, Shadows, Technique};
 
@@ -354,6 +354,39 @@ fn exact_shadows_match_the_cpu_reference() {
                 (1.0 - agree) * 100.0,
                 dark * 100.0
             );
+        }
+    }
+}
+
+#[test]
+fn exact_penumbrae_match_the_cpu_reference() {
+    // The sun of the test above as a disc 6° across: each pixel's visible share of it as the
+    // GPU found it (the `shadow` debug view) against relief_core::trace::light_fraction in f64,
+    // from the same surface points.
+    let sun = Light::directional(Vec3::new(1.0, 0.45, 0.6), Vec3::ONE, 1.0);
+    let angle = 6.0f32;
+    let g = gpu();
+    let mut materials = scenes();
+    materials.push(("box", box_material()));
+    for (name, m) in materials {
+        for (technique, view) in [(Technique::Exact, 30.0f32), (Technique::Exact, 70.0)] {
+            let mut s = scene(&m, technique, view);
+            s.lights = vec![sun];
+            s.shading.shadows = Shadows::Exact;
+            s.shading.light_angle = angle;
+            let vis = s.draw(g, |scene| {
+                render_floats(g, scene, DebugView::Shadow, SIZE, SIZE).unwrap()
+            });
+            let reference = s.draw(g, |scene| reference_hits(scene, &m.height, SIZE, SIZE));
+            let points = reference_points(&reference);
+            let radius = 0.5 * (angle as f64).to_radians();
+            let e = penumbra_error(&vis, &points, &m.height, &sun, SCALE as f64, radius);
+            let what = format!("{name} {technique} {view}°: {e:?}");
+            assert!(e.pixels > 3000, "{what}");
+            // Penumbrae there are (1.7-12 % of the pixels), and the GPU's shares match the
+            // reference's (measured: mean 1e-4 or less, p99 2e-4 or less: f32 against f64).
+            assert!(e.partial > 0.01, "{what}");
+            assert!(e.mean < 1e-3 && e.p99 < 5e-3, "{what}");
         }
     }
 }

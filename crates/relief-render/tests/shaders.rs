@@ -90,6 +90,7 @@ fn globals_match_naga_layout() {
         ("layers_max", offset_of!(Globals, layers_max)),
         ("refine_steps", offset_of!(Globals, refine_steps)),
         ("shadow_sharpness", offset_of!(Globals, shadow_sharpness)),
+        ("light_radius", offset_of!(Globals, light_radius)),
     ];
     assert_eq!(members.len(), rust.len(), "member count");
     for ((wn, wo), (rn, ro)) in members.iter().zip(&rust) {
@@ -134,6 +135,14 @@ fn shader_constants_match_rust_enums() {
         relief_core::trace::SHADOW_TOLERANCE
     );
     assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
+    // So are the penumbrae's horizon walk's (as the shader's f32).
+    for (what, value) in [
+        ("HORIZON_GAP", relief_core::trace::HORIZON_GAP),
+        ("MIN_HORIZON", relief_core::trace::MIN_HORIZON),
+    ] {
+        let name = format!("const {what}: f32 = {:?};", value as f32);
+        assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
+    }
 }
 
 /// Every pipeline is the shader specialised by its overrides (the renderer makes one per
@@ -145,9 +154,15 @@ fn every_technique_specialisation_compiles() {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/mesh.wgsl");
     let (module, info) = parse(&path);
     const FLAGS: [&str; 4] = ["OFFSET_LIMIT", "SILHOUETTE", "TOKSVIG", "ALBEDO_UV1"];
-    for name in ["TECHNIQUE", "DEBUG_VIEW", "TILE_POW2", "SHADOWS"]
-        .iter()
-        .chain(&FLAGS)
+    for name in [
+        "TECHNIQUE",
+        "DEBUG_VIEW",
+        "TILE_POW2",
+        "SHADOWS",
+        "PENUMBRA",
+    ]
+    .iter()
+    .chain(&FLAGS)
     {
         assert!(
             module
@@ -158,7 +173,7 @@ fn every_technique_specialisation_compiles() {
         );
     }
     // Every technique × debug view × entry point × shadow mode (none for `flat` and `normal`,
-    // as the renderer draws them) × combination of the four flags, and for `exact` (the only
+    // as the renderer draws them; exact ones with and without penumbrae) × combination of the four flags, and for `exact` (the only
     // technique the renderer sets it for) with and without TILE_POW2.
     for t in Technique::ALL {
         let pow2s: &[bool] = if *t == Technique::Exact {
@@ -166,22 +181,27 @@ fn every_technique_specialisation_compiles() {
         } else {
             &[false]
         };
-        let shadows: &[Shadows] = if t.uses_height() {
-            Shadows::ALL
+        let shadows: &[(Shadows, bool)] = if t.uses_height() {
+            &[
+                (Shadows::Off, false),
+                (Shadows::Soft, false),
+                (Shadows::Exact, false),
+                (Shadows::Exact, true),
+            ]
         } else {
-            &[Shadows::Off]
+            &[(Shadows::Off, false)]
         };
         for (d, &pow2) in DebugView::ALL
             .iter()
             .flat_map(|d| pow2s.iter().map(move |p| (d, p)))
         {
-            for (fs, shadow) in ["fs_main", "fs_depth"]
+            for (fs, (shadow, penumbra)) in ["fs_main", "fs_depth"]
                 .into_iter()
                 .flat_map(|fs| shadows.iter().map(move |s| (fs, s)))
             {
                 for bits in 0..1u32 << FLAGS.len() {
                     let what = format!(
-                        "{} {} {fs} shadows {} flags {bits:04b} pow2 {pow2}",
+                        "{} {} {fs} shadows {} penumbra {penumbra} flags {bits:04b} pow2 {pow2}",
                         t.name(),
                         d.name(),
                         shadow.name()
@@ -191,6 +211,7 @@ fn every_technique_specialisation_compiles() {
                     constants.insert("DEBUG_VIEW".into(), d.shader_id() as f64);
                     constants.insert("TILE_POW2".into(), pow2 as u8 as f64);
                     constants.insert("SHADOWS".into(), shadow.shader_id() as f64);
+                    constants.insert("PENUMBRA".into(), *penumbra as u8 as f64);
                     for (i, name) in FLAGS.iter().enumerate() {
                         constants.insert(name.to_string(), (bits >> i & 1) as f64);
                     }

@@ -178,6 +178,24 @@ fn parse_debug(s: &str) -> Result<DebugView, String> {
     }
 }
 
+fn parse_light_angle(s: &str) -> Result<f32, String> {
+    let max = relief_render::MAX_LIGHT_ANGLE;
+    s.parse::<f32>()
+        .ok()
+        .filter(|x| x.is_finite() && (0.0..=max).contains(x))
+        .ok_or_else(|| format!("light angle `{s}` is not a number of degrees in 0..={max}"))
+}
+
+/// What `--light-angle` does not do under `shadows`: it only shapes exact shadows.
+pub fn light_angle_note(light_angle: f32, shadows: Shadows) -> Option<String> {
+    (light_angle > 0.0 && shadows != Shadows::Exact).then(|| {
+        format!(
+            "--light-angle {light_angle} has no effect under --shadows {}: only exact shadows have penumbrae from it",
+            shadows.name()
+        )
+    })
+}
+
 fn parse_height_scale(s: &str) -> Result<f32, String> {
     s.parse::<f32>()
         .ok()
@@ -251,6 +269,12 @@ pub struct SceneArgs {
     /// surface point: hard edges, no occluder missed)
     #[arg(long, num_args = 0..=1, default_missing_value = "soft", default_value = "off", value_name = "off|soft|exact")]
     pub shadows: Shadows,
+    /// Angular diameter of the lights as seen from the surface, in degrees (the sun: 0.53):
+    /// --shadows exact then draws the penumbra of a disc that size, from the point's exact
+    /// horizon toward each light (soft near the occluder's far side, wider further away). 0:
+    /// hard shadows
+    #[arg(long, default_value_t = 0.0, value_parser = parse_light_angle, value_name = "DEG")]
+    pub light_angle: f32,
     /// Write the traced point's depth, so relief intersects other geometry correctly
     #[arg(long)]
     pub depth_offset: bool,
@@ -338,6 +362,7 @@ impl SceneArgs {
             refine: self.refine,
             silhouette: self.silhouette,
             shadows: self.shadows,
+            light_angle: self.light_angle,
             depth_offset: self.depth_offset,
             toksvig: self.toksvig,
             ..Shading::default()

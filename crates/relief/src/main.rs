@@ -103,6 +103,9 @@ fn render(a: &RenderArgs) -> Result<()> {
     if let Some(note) = args::alpha_height_note(&cpu.material) {
         eprintln!("note: {note}");
     }
+    if let Some(note) = args::light_angle_note(a.scene.light_angle, a.scene.shadows) {
+        eprintln!("note: {note}");
+    }
     // Each material's height map against its normal map (a glTF's materials each have one).
     let materials = std::iter::once(&cpu.material).chain(cpu.extra.iter().map(|(_, m)| m));
     for check in materials.filter_map(args::MapCheck::of) {
