@@ -178,7 +178,7 @@ fn parse_debug(s: &str) -> Result<DebugView, String> {
     }
 }
 
-fn parse_light_angle(s: &str) -> Result<f32, String> {
+pub fn parse_light_angle(s: &str) -> Result<f32, String> {
     let max = relief_render::MAX_LIGHT_ANGLE;
     s.parse::<f32>()
         .ok()

@@ -5,8 +5,8 @@ use anyhow::{bail, Context, Result};
 use relief_core::heatmap::{error_heatmap, steps_heatmap};
 use relief_core::{procedural, Material, Mesh, TangentMethod};
 use relief_render::accuracy::{
-    angled_camera, compare, reference_hits, reference_points, render_floats, render_hits,
-    shadow_agreement, ErrorStats,
+    angled_camera, compare, penumbra_error, reference_hits, reference_points, render_floats,
+    render_hits, shadow_agreement, ErrorStats, PENUMBRA_TOLERANCE,
 };
 use relief_render::{
     Backend, DebugView, Gpu, GpuMaterial, GpuMesh, Light, Object, Offscreen, Scene, Shading,
@@ -62,6 +62,10 @@ pub struct BenchArgs {
     /// Self-shadowing in every render: off, soft or exact
     #[arg(long, default_value = "off", value_name = "off|soft|exact")]
     shadows: Shadows,
+    /// The lights' angular diameter in degrees: with --shadows exact, penumbrae (and the
+    /// shadow agreement column compares each pixel's visible share of the light)
+    #[arg(long, default_value = "0", value_name = "DEG", value_parser = crate::args::parse_light_angle)]
+    light_angle: f32,
     /// Skip the CPU reference (timing and samples only; error columns are empty)
     #[arg(long)]
     no_reference: bool,
@@ -80,6 +84,8 @@ struct Header<'a> {
     frames: u32,
     layers: String,
     shadows: Shadows,
+    /// Degrees; above 0 only with exact shadows.
+    light_angle: f32,
 }
 
 /// The bench's height scale (UV units), as the issue fixes it.
@@ -145,6 +151,14 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     let mesh = GpuMesh::new(&gpu, &quad, "quad")?;
     let mut target = Offscreen::new(&gpu, width, height, 1)?;
     let lights = [Light::default_light()];
+    let light_angle = if a.shadows == Shadows::Exact {
+        a.light_angle
+    } else {
+        if let Some(note) = crate::args::light_angle_note(a.light_angle, a.shadows) {
+            eprintln!("note: {note}");
+        }
+        0.0
+    };
     let mut rows = Vec::new();
     let mut method = None;
     for (scene_name, material) in a.scenes.iter().map(|s| scene(s, map)) {
@@ -164,6 +178,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     height_scale: HEIGHT_SCALE,
                     layers: (a.layers.0, a.layers.1),
                     shadows: a.shadows,
+                    light_angle,
                     ..Shading::default()
                 },
                 clear: [0.0, 0.0, 0.0, 1.0],
@@ -243,13 +258,15 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                         return Ok(f64::NAN);
                     }
                     let vis = render_floats(&gpu, &scene, DebugView::Shadow, width, height)?;
-                    let (agree, _) = shadow_agreement(
-                        &vis,
-                        &reference_points(&reference),
-                        &material.height,
-                        &lights[0],
-                        HEIGHT_SCALE as f64,
-                    );
+                    let points = reference_points(&reference);
+                    let agree = if light_angle > 0.0 {
+                        let radius = 0.5 * (light_angle as f64).to_radians();
+                        let (map, scale) = (&material.height, HEIGHT_SCALE as f64);
+                        penumbra_error(&vis, &points, map, &lights[0], scale, radius).within
+                    } else {
+                        let scale = HEIGHT_SCALE as f64;
+                        shadow_agreement(&vis, &points, &material.height, &lights[0], scale).0
+                    };
                     anyhow::Ok(agree)
                 });
                 let row = Row {
@@ -276,6 +293,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         frames,
         layers: format!("{}..{}", a.layers.0, a.layers.1),
         shadows: a.shadows,
+        light_angle,
     };
     let md = markdown(&rows, &header);
     println!("{md}");
@@ -332,7 +350,16 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
         frames,
         ref layers,
         shadows,
+        light_angle,
     } = *hd;
+    let shadows = if light_angle > 0.0 {
+        format!(
+            "{shadows} with a {light_angle}° light (shadow agreement: the share of pixels whose \
+             visible share of the light is within {PENUMBRA_TOLERANCE} of the reference's)"
+        )
+    } else {
+        shadows.to_string()
+    };
     let mut s = String::new();
     let _ = writeln!(
         s,
@@ -346,12 +373,12 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
     s.push_str(
         "| scene | view | technique | ms/frame | samples mean | samples max | samples per group | error mean (texels) | error p99 | > 1 texel | reference cells |\n",
     );
-    if shadows != Shadows::Off {
+    if hd.shadows != Shadows::Off {
         // The header's last "|\n".
         s.insert_str(s.len() - 1, " shadow agreement |");
     }
     s.push_str("|---|---|---|---|---|---|---|---|---|---|---|");
-    s.push_str(if shadows != Shadows::Off {
+    s.push_str(if hd.shadows != Shadows::Off {
         "---|\n"
     } else {
         "\n"
@@ -393,6 +420,7 @@ fn json(rows: &[Row], hd: &Header) -> String {
     let _ = writeln!(s, "  \"timing\": {},", json_str(hd.method));
     let _ = writeln!(s, "  \"layers\": {},", json_str(&hd.layers));
     let _ = writeln!(s, "  \"shadows\": {},", json_str(hd.shadows.name()));
+    let _ = writeln!(s, "  \"light_angle_deg\": {},", hd.light_angle);
     let _ = writeln!(
         s,
         "  \"width\": {},\n  \"height\": {},\n  \"map_size\": {},\n  \"height_scale\": {HEIGHT_SCALE},\n  \"frames\": {},",

@@ -624,6 +624,11 @@ fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading) {
                     ui.selectable_value(&mut s.shadows, *m, m.name());
                 }
             });
+        if s.shadows == Shadows::Exact {
+            // The lights' angular diameter: the penumbrae of exact shadows (0: hard).
+            let max = relief_render::MAX_LIGHT_ANGLE;
+            ui.add(egui::Slider::new(&mut s.light_angle, 0.0..=max).text("light angle °"));
+        }
         ui.checkbox(&mut s.depth_offset, "depth offset");
         ui.checkbox(&mut s.silhouette, "silhouette");
     }

@@ -547,6 +547,12 @@ fn unknown_option_values_are_refused() {
     must_fail(&dir, &["render", "--light", "dir:1,2"], &["1,2"]);
     must_fail(&dir, &["render", "--height-scale", "nan"], &["nan"]);
     must_fail(&dir, &["render", "--shadows", "hard"], &["hard", "exact"]);
+    must_fail(&dir, &["render", "--light-angle", "60"], &["60", "0..=45"]);
+    must_fail(
+        &dir,
+        &["render", "--light-angle", "nan"],
+        &["nan", "degrees"],
+    );
     // wgpu's GL backend cannot render the float targets the accuracy harness reads back.
     must_fail(
         &dir,
@@ -612,32 +618,47 @@ fn shadow_modes_show_in_the_shadow_view() {
         let img = image::open(dir.path(out)).unwrap().to_luma8();
         let black = img.pixels().filter(|p| p.0[0] < 10).count();
         let white = img.pixels().filter(|p| p.0[0] > 245).count();
-        (black, white)
+        (black, white, img.len() - black - white, o)
     };
     for mode in [
         &["--shadows", "exact"][..],
         &["--shadows"],
         &["--shadows", "soft"],
     ] {
-        let (black, white) = view(mode, "s.png");
+        let (black, white, _, _) = view(mode, "s.png");
         assert!(
             black > 200 && white > 2000,
             "{mode:?}: {black} black, {white} white"
         );
     }
-    let (black, white) = view(&[], "off.png");
+    let (black, white, _, _) = view(&[], "off.png");
     assert!(
         black == 0 && white > 8000,
         "off: {black} black, {white} white"
     );
     // Exact shadows serve the marching techniques too (from the surface point they shade).
     for t in ["pom", "steep"] {
-        let (black, white) = view(&["--shadows", "exact", "--technique", t], "m.png");
+        let (black, white, _, _) = view(&["--shadows", "exact", "--technique", t], "m.png");
         assert!(
             black > 200 && white > 2000,
             "{t}: {black} black, {white} white"
         );
     }
+    // A light 20° across gives exact shadows penumbrae: greys between the umbra and the light,
+    // where hard shadows have an edge a pixel wide.
+    let (_, _, hard_grey, _) = view(&["--shadows", "exact"], "h.png");
+    let (black, white, grey, _) = view(&["--shadows", "exact", "--light-angle", "20"], "p.png");
+    assert!(
+        grey > 4 * hard_grey.max(50) && black > 50 && white > 2000,
+        "{grey} grey (hard: {hard_grey}), {black} black, {white} white"
+    );
+    // Soft shadows have their own penumbrae: the angle is said to do nothing there.
+    let (_, _, _, o) = view(&["--shadows", "soft", "--light-angle", "20"], "q.png");
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("--light-angle 20 has no effect"),
+        "{stderr}"
+    );
     let o = relief(
         &dir.0,
         &[
@@ -878,6 +899,34 @@ fn bench_writes_table_json_and_heatmaps() {
     assert!(agree >= 99.0, "{line}");
     let json = std::fs::read_to_string(dir.path("s/bench.json")).unwrap();
     assert!(json.contains("\"shadow_agreement\": "), "{json}");
+    // With a light angle the column compares each pixel's visible share of the light.
+    let o = bench(&[
+        "--techniques",
+        "exact",
+        "--size",
+        "64x48",
+        "--out",
+        "p",
+        "--shadows",
+        "exact",
+        "--light-angle",
+        "4",
+    ]);
+    assert!(o.status.success(), "{}", error_line(&o));
+    let md = std::fs::read_to_string(dir.path("p/bench.md")).unwrap();
+    assert!(md.contains("shadows exact with a 4° light"), "{md}");
+    let line = md.lines().find(|l| l.contains("| exact |")).unwrap();
+    let agree: f64 = line
+        .split('|')
+        .nth(12)
+        .unwrap()
+        .trim()
+        .trim_end_matches('%')
+        .parse()
+        .unwrap();
+    assert!(agree >= 99.0, "{line}");
+    let json = std::fs::read_to_string(dir.path("p/bench.json")).unwrap();
+    assert!(json.contains("\"light_angle_deg\": 4,"), "{json}");
     must_fail(&dir, &["bench", "--shadows", "hard"], &["hard"]);
 }
 
