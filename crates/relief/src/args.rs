@@ -271,8 +271,8 @@ pub struct SceneArgs {
     pub shadows: Shadows,
     /// Angular diameter of the lights as seen from the surface, in degrees (the sun: 0.53):
     /// --shadows exact then draws the penumbra of a disc that size, from the point's exact
-    /// horizon toward each light (soft near the occluder's far side, wider further away). 0:
-    /// hard shadows
+    /// horizon toward each light (sharp near the occluder, wider further from it). 0: hard
+    /// shadows
     #[arg(long, default_value_t = 0.0, value_parser = parse_light_angle, value_name = "DEG")]
     pub light_angle: f32,
     /// Write the traced point's depth, so relief intersects other geometry correctly
