@@ -535,9 +535,9 @@ fn first_root(a: f32, b: f32, c: f32, tmax: f32) -> f32 {
 
 // Soft self-shadowing (Tatarchuk 2006): march from the hit toward the light through the height
 // field; the light is attenuated by the highest occluder above the ray, weighted toward the hit.
-fn self_shadow(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> f32 {
+fn self_shadow(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Visibility {
     if depth <= 0.0 || l.z <= 0.0 {
-        return 1.0;
+        return Visibility(1.0, 0u);
     }
     let scale = globals.params.x;
     // Climbing by depth Δ toward the light moves Δ·scale·(l.x, l.y)/l.z in tangent space,
@@ -545,6 +545,7 @@ fn self_shadow(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: vec2<
     let climb = vec2<f32>(l.x, -l.y) / max(l.z, 0.05) * scale;
     let n = 16.0;
     var occlusion = 0.0;
+    var reads = 0u;
     for (var i = 1.0; i <= n; i += 1.0) {
         let up = depth * i / n;
         let ray_depth = depth - up;
@@ -554,9 +555,10 @@ fn self_shadow(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: vec2<
             break;
         }
         let surface_depth = 1.0 - height_at(at, dx, dy);
+        reads++;
         occlusion = max(occlusion, (ray_depth - surface_depth) * (1.0 - i / n));
     }
-    return 1.0 - clamp(occlusion * globals.shadow_sharpness, 0.0, 1.0);
+    return Visibility(1.0 - clamp(occlusion * globals.shadow_sharpness, 0.0, 1.0), reads);
 }
 
 // Exact self-shadowing: whether the light, from tangent-space direction l (l.z > 0), reaches the
@@ -576,7 +578,7 @@ fn self_shadow(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: vec2<
 // the disc's lower edge can hide any of it, so trace_exact walks the ray at that elevation
 // (Horizon) and stops early once the horizon passes the upper edge. Its reference is
 // relief_core::trace::light_fraction.
-fn exact_shadow(uv: vec2<f32>, l: vec3<f32>) -> f32 {
+fn exact_shadow(uv: vec2<f32>, l: vec3<f32>) -> Visibility {
     let depth = 1.0 - field_at(uv);
     let scale = globals.params.x;
     let size = globals.material.zw;
@@ -616,11 +618,13 @@ fn exact_shadow(uv: vec2<f32>, l: vec3<f32>) -> f32 {
         // The horizon's elevation against the disc's, in disc radii, and the share of a disc
         // above a chord that far from its centre (x = -1: all of it).
         let x = clamp((atan(k * (1.0 + s.ratio)) - e) / globals.light_radius, -1.0, 1.0);
-        return 0.5 - (x * sqrt(1.0 - x * x) + asin(x)) / PI;
+        return Visibility(0.5 - (x * sqrt(1.0 - x * x) + asin(x)) / PI, s.samples + 1u);
     }
     // The light ray's length per unit depth in texels: its run across the map and its drop.
     let per_depth = length(vec3<f32>(climb * size, scale * size.x));
-    return select(0.0, 1.0, (depth - s.depth) * per_depth <= SHADOW_TOLERANCE);
+    let lit = (depth - s.depth) * per_depth <= SHADOW_TOLERANCE;
+    // The reads: the walk's, and field_at's.
+    return Visibility(select(0.0, 1.0, lit), s.samples + 1u);
 }
 
 // The bilinearly interpolated height at uv from the exact pyramid's level 0 (the field the exact
@@ -649,19 +653,42 @@ fn square_entry(uv0: vec2<f32>, shift: vec2<f32>, inset: vec2<f32>, t_max: f32) 
     return min(t, t_max);
 }
 
+// How much of a light reaches a point, and the height reads it took to find out (what the
+// `steps` view and `relief bench` count besides the view ray's).
+struct Visibility {
+    light: f32,
+    reads: u32,
+}
+
 // How much of a light from tangent-space direction l reaches the traced point, by the shadow
 // mode drawn: 1 without shadows, and 0 from behind the polygon.
-fn light_visibility(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> f32 {
+fn light_visibility(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Visibility {
     if l.z <= 0.0 {
-        return 0.0;
+        return Visibility(0.0, 0u);
     }
     if TECHNIQUE < TECH_PARALLAX || SHADOWS == SHADOW_OFF {
-        return 1.0;
+        return Visibility(1.0, 0u);
     }
     if SHADOWS == SHADOW_EXACT {
         return exact_shadow(uv, l);
     }
     return self_shadow(uv, depth, l, dx, dy);
+}
+
+// The height reads the shadow rays of every light take at this point, as the lit shading would
+// take them (0 with shadows off): the `steps` view and `relief bench` count them with the view
+// ray's, since they are as much of the cost.
+fn shadow_reads(uv: vec2<f32>, depth: f32, view_to_tangent: mat3x3<f32>, view_pos: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> u32 {
+    var reads = 0u;
+    if SHADOWS == SHADOW_OFF || TECHNIQUE < TECH_PARALLAX {
+        return reads;
+    }
+    for (var i = 0u; i < min(globals.light_count, MAX_LIGHTS); i++) {
+        let light = globals.lights[i];
+        let l = normalize(view_to_tangent * (light.position.xyz - view_pos * light.position.w));
+        reads += light_visibility(uv, depth, l, dx, dy).reads;
+    }
+    return reads;
 }
 
 // Heat colour for a count: blue (few) → green → yellow → red (64 or more).
@@ -783,7 +810,8 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
             return out;
         }
         case DEBUG_STEPS: {
-            out.color = vec4<f32>(srgb_to_linear(heat(f32(tr.samples) / 64.0)), 1.0);
+            let reads = tr.samples + shadow_reads(uv, tr.depth, view_to_tangent, in.view_pos, dx, dy);
+            out.color = vec4<f32>(srgb_to_linear(heat(f32(reads) / 64.0)), 1.0);
             return out;
         }
         case DEBUG_DEPTH: {
@@ -791,7 +819,8 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
             return out;
         }
         case DEBUG_HIT: {
-            out.color = vec4<f32>(uv, tr.depth, f32(tr.samples));
+            let reads = tr.samples + shadow_reads(uv, tr.depth, view_to_tangent, in.view_pos, dx, dy);
+            out.color = vec4<f32>(uv, tr.depth, f32(reads));
             return out;
         }
         case DEBUG_SHADOW: {
@@ -799,7 +828,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
             if globals.light_count > 0u {
                 let light = globals.lights[0];
                 let l = normalize(view_to_tangent * (light.position.xyz - in.view_pos * light.position.w));
-                vis = light_visibility(uv, tr.depth, l, dx, dy);
+                vis = light_visibility(uv, tr.depth, l, dx, dy).light;
             }
             out.color = vec4<f32>(srgb_to_linear(vec3<f32>(vis)), 1.0);
             return out;
@@ -859,7 +888,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         // (d = 0 for a directional light).
         var attenuation = light.color.w / (1.0 + d2);
         if SHADOWS != SHADOW_OFF && TECHNIQUE >= TECH_PARALLAX {
-            attenuation *= light_visibility(uv, tr.depth, l, dx, dy);
+            attenuation *= light_visibility(uv, tr.depth, l, dx, dy).light;
         }
         color += light.color.rgb * attenuation * (albedo * diffuse + spec_strength * specular);
     }

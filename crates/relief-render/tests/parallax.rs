@@ -392,6 +392,45 @@ fn exact_penumbrae_match_the_cpu_reference() {
 }
 
 #[test]
+fn sample_counts_include_the_shadow_rays() {
+    // The `steps` view and the bench count every height read: with soft shadows each pixel
+    // below the polygon (depth > 0) adds the march's 16 per light toward it; exact ones add
+    // the shadow walk's reads and one to find the point's depth; a penumbra's walk reads more.
+    let sun = Light::directional(Vec3::new(1.0, 0.45, 0.6), Vec3::ONE, 1.0);
+    let m = Material::bricks(256);
+    let count = |shadows: Shadows, angle: f32| {
+        let mut s = scene(&m, Technique::Exact, 60.0);
+        s.lights = vec![sun, sun];
+        s.shading.shadows = shadows;
+        s.shading.light_angle = angle;
+        hits(&s).pixels
+    };
+    let off = count(Shadows::Off, 0.0);
+    let soft = count(Shadows::Soft, 0.0);
+    let exact = count(Shadows::Exact, 0.0);
+    let penumbra = count(Shadows::Exact, 6.0);
+    let (mut n, mut extra_exact, mut extra_penumbra) = (0, 0.0, 0.0);
+    for i in 0..off.len() {
+        let (Some(o), Some(s), Some(e), Some(p)) = (off[i], soft[i], exact[i], penumbra[i]) else {
+            continue;
+        };
+        // The same view ray in all four.
+        assert_eq!((o[0], o[1], o[2]), (s[0], s[1], s[2]));
+        let want = if o[2] > 0.0 { 32.0 } else { 0.0 };
+        assert_eq!(s[3] - o[3], want, "pixel {i}: {o:?} {s:?}");
+        assert!(e[3] - o[3] >= 2.0, "pixel {i}: {o:?} {e:?}");
+        n += 1;
+        extra_exact += (e[3] - o[3]) as f64;
+        extra_penumbra += (p[3] - o[3]) as f64;
+    }
+    assert!(n > 3000);
+    assert!(
+        extra_penumbra > extra_exact,
+        "{extra_penumbra} <= {extra_exact}"
+    );
+}
+
+#[test]
 fn silhouettes_take_no_shadow_from_the_next_tile() {
     // A wall along the map's right edge (texels 124..128 of 128), a sun low from -x. Tiled, the
     // wall's copy left of u = 0 shadows the floor along the left edge (12.8 texels high at

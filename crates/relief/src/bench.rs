@@ -352,6 +352,11 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
         shadows,
         light_angle,
     } = *hd;
+    let reads = if hd.shadows != Shadows::Off {
+        ", the view ray's and the shadow ray's"
+    } else {
+        ""
+    };
     let shadows = if light_angle > 0.0 {
         format!(
             "{shadows} with a {light_angle}° light (shadow agreement: the share of pixels whose \
@@ -365,7 +370,7 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
         s,
         "relief bench: {w}×{h}, {map}² maps, height scale {HEIGHT_SCALE}, marching layers \
          {layers}, shadows {shadows}, median of {frames} frames interleaved across techniques ({method}); {adapter}. \
-         Samples per group: the mean over 8×4 pixel blocks of the block's most samples, what a \
+         Samples: height reads per pixel{reads}. Samples per group: the mean over 8×4 pixel blocks of the block's most samples, what a \
          32-lane SIMD group shading the block together pays (it loops until its last lane is \
          done). Reference cells: the mean number of cells the CPU reference ray crosses before \
          its hit, the reads of a tracer that solves every cell.\n"

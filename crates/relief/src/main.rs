@@ -201,7 +201,12 @@ fn render(a: &RenderArgs) -> Result<()> {
                 let last = t == relief_core::heatmap::STEPS_FULL_SCALE;
                 (t / 64.0, format!("{t:.0}{}", if last { "+" } else { "" }))
             });
-            let out = relief_core::heatmap::with_legend(&img, "height samples", &ticks);
+            // With shadows, the shadow rays' reads are counted too (they cost as much).
+            let title = match cpu.shading.shadows.for_technique(cpu.shading.technique) {
+                relief_render::Shadows::Off => "height samples",
+                _ => "height samples, view + shadow rays",
+            };
+            let out = relief_core::heatmap::with_legend(&img, title, &ticks);
             let (w, h) = out.dimensions();
             pixels = out.into_raw();
             (pixels, w, h)
