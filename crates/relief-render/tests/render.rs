@@ -6,7 +6,9 @@ use common::{Image, TestScene};
 use glam::{Mat4, Quat, Vec3};
 use relief_core::material::{linear_to_srgb, srgb_to_linear};
 use relief_core::{tangent, Material, Mesh, TangentMethod};
-use relief_render::accuracy::{reference_hits, reference_points, shadow_agreement, HitImage};
+use relief_render::accuracy::{
+    penumbra_error, reference_hits, reference_points, shadow_agreement, HitImage,
+};
 use relief_render::{Backend, Camera, DebugView, Gpu, Light, Shading, Shadows, Technique};
 
 #[test]
@@ -320,6 +322,37 @@ fn gl_and_vulkan_agree() {
         assert!(
             dark > 0.02 && agree >= bound,
             "{name}: exact shadows agree with the reference on {agree}, {dark} in shadow"
+        );
+        // And so do the penumbrae of a 6° light: the visible share of it within 0.02 of the
+        // reference's (the 8-bit view, decoded as penumbra_error expects the float target's
+        // values). Measured: Vulkan on 99.98 % of the pixels, GL on 96.1 %, its differences from
+        // Vulkan again along the walls' shadow edges (the same hits, and a penumbra widens the
+        // edge that a hit a hair off tips).
+        s.shading.light_angle = 6.0;
+        let img = s.render_on(g);
+        s.shading.light_angle = 0.0;
+        let vis = HitImage {
+            width: w,
+            height: h,
+            pixels: img
+                .rgba
+                .chunks_exact(4)
+                .map(|p| Some([relief_core::material::srgb_to_linear(p[0] as f32 / 255.0); 4]))
+                .collect(),
+        };
+        let radius = 3f64.to_radians();
+        let e = penumbra_error(
+            &vis,
+            &points,
+            &s.material.height,
+            &s.lights[0],
+            scale,
+            radius,
+        );
+        let bound = if name == "gl" { 0.95 } else { 0.995 };
+        assert!(
+            e.partial > 0.01 && e.within >= bound,
+            "{name}: penumbrae against the reference: {e:?}"
         );
     }
 }
