@@ -159,6 +159,17 @@ impl Gpu {
         )
     }
 
+    /// Whether the adapter reads `textureLoad` at one mip level per 2×2 pixel quad instead of
+    /// per pixel: Mesa's llvmpipe through OpenGL does (measured with Mesa 22.3: where a quad's
+    /// pixels ask for different levels of the exact pyramid, some read another level's
+    /// coordinates and get zeros, and the exact tracer misses the field on 7.5 % of a smooth
+    /// map's pixels; the same driver through Vulkan, lavapipe, reads per pixel). The renderer
+    /// then walks the pyramid's level 0 only (mesh.wgsl's LEVEL0_WALK): still exact, slower.
+    pub fn fetches_one_level_per_quad(&self) -> bool {
+        let i = self.adapter.get_info();
+        i.backend == wgpu::Backend::Gl && i.name.contains("llvmpipe")
+    }
+
     pub fn backend(&self) -> wgpu::Backend {
         self.adapter.get_info().backend
     }

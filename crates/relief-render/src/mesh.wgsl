@@ -42,6 +42,10 @@ override ALBEDO_UV1: bool = false;
 // The height map's sides are powers of two, so `exact` finds its cells with shifts and masks
 // instead of locating the tile every step (4–10 % of exact's time on lavapipe, 1024² maps).
 override TILE_POW2: bool = false;
+// Walk the exact pyramid at level 0 only: for an adapter that reads textureLoad at one mip
+// level per pixel quad (Gpu::fetches_one_level_per_quad), where lanes of a quad at different
+// levels would read wrong texels. Every cell is then solved, which is exact, only slower.
+override LEVEL0_WALK: bool = false;
 
 // Keep in sync with `DebugView` in scene.rs.
 const DEBUG_NONE: u32 = 0u;
@@ -347,6 +351,9 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32, hz: Horizon) -> Tra
     var samples = 0u;
     let span = max(abs(d.x), abs(d.y));
     var level = clamp(i32(ceil(log2(max(span, 1.0)))), 0, top);
+    if LEVEL0_WALK {
+        level = 0;
+    }
     // A bound on the reads (a guard against float stalls, not a quality knob): a grazing ray
     // skimming a plateau may visit every level-0 cell it crosses, up to a few per texel of its
     // path.
@@ -495,7 +502,7 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32, hz: Horizon) -> Tra
                 let edge = select(select(tile.y, tile_end.y, up), select(tile.x, tile_end.x, up), x_exit);
                 leaves_tile = f == edge;
             }
-            if odd == up || leaves_tile {
+            if (odd == up || leaves_tile) && !LEVEL0_WALK {
                 level = min(level + 1, top);
             }
         }

@@ -114,14 +114,20 @@ struct PipelineKey {
     /// `exact` on a height map whose sides are powers of two (false for the other techniques,
     /// which ignore it, so that they share one pipeline per material size).
     tile_pow2: bool,
+    /// The exact pyramid walked at level 0 only ([`Gpu::fetches_one_level_per_quad`]; false
+    /// where nothing reads the pyramid).
+    level0_walk: bool,
     /// `fs_depth` (writes the traced point's depth, --depth-offset) instead of `fs_main`.
     depth_offset: bool,
 }
 
 impl PipelineKey {
-    fn new(scene: &Scene, object: &Object) -> PipelineKey {
+    fn new(scene: &Scene, object: &Object, level0_walk: bool) -> PipelineKey {
         let s = &scene.shading;
+        let shadows = s.shadows.for_technique(s.technique);
         PipelineKey {
+            level0_walk: level0_walk
+                && (s.technique == Technique::Exact || shadows == Shadows::Exact),
             technique: s.technique,
             debug: s.debug,
             shadows: s.shadows.for_technique(s.technique),
@@ -139,7 +145,7 @@ impl PipelineKey {
     }
 
     /// The values of the shader's overrides.
-    fn constants(&self) -> [(&'static str, f64); 9] {
+    fn constants(&self) -> [(&'static str, f64); 10] {
         let b = |on: bool| if on { 1.0 } else { 0.0 };
         [
             ("TECHNIQUE", self.technique.shader_id() as f64),
@@ -151,6 +157,7 @@ impl PipelineKey {
             ("TOKSVIG", b(self.toksvig)),
             ("ALBEDO_UV1", b(self.albedo_uv1)),
             ("TILE_POW2", b(self.tile_pow2)),
+            ("LEVEL0_WALK", b(self.level0_walk)),
         ]
     }
 }
@@ -178,6 +185,8 @@ pub struct Renderer {
     samples: u32,
     attachments: Option<Attachments>,
     material_groups: std::collections::HashMap<u64, wgpu::BindGroup>,
+    /// [`Gpu::fetches_one_level_per_quad`].
+    level0_walk: bool,
 }
 
 impl Renderer {
@@ -292,6 +301,7 @@ impl Renderer {
             samples,
             attachments: None,
             material_groups: std::collections::HashMap::new(),
+            level0_walk: gpu.fetches_one_level_per_quad(),
         }
     }
 
@@ -382,7 +392,7 @@ impl Renderer {
                     }],
                 });
                 (
-                    self.pipeline(PipelineKey::new(scene, o)),
+                    self.pipeline(PipelineKey::new(scene, o, self.level0_walk)),
                     globals_bg,
                     self.material_bind_group(o.material),
                 )

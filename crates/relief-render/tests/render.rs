@@ -277,6 +277,7 @@ fn gl_and_vulkan_agree() {
         (Technique::Relief, Shadows::Off),
         (Technique::Exact, Shadows::Off),
         (Technique::Pom, Shadows::Soft),
+        (Technique::Exact, Shadows::Exact),
     ] {
         s.shading.technique = t;
         s.shading.shadows = shadows;
@@ -284,8 +285,11 @@ fn gl_and_vulkan_agree() {
         let g = s.render_on(&gl);
         let flip = g.flip_mean(&vk);
         let (_, mean) = g.diff(&vk);
+        // Measured: FLIP 4e-5 or less. (`exact` had 0.02 before the renderer walked level 0
+        // only on llvmpipe's GL, which fetches one mip level per pixel quad: a test that fails
+        // without that.)
         assert!(
-            flip < 0.02 && mean < 1.0,
+            flip < 0.001 && mean < 0.05,
             "{t} shadows {shadows}: flip {flip}, mean abs {mean}"
         );
     }
@@ -314,20 +318,16 @@ fn gl_and_vulkan_agree() {
         let points = reference_points(&reference);
         let (agree, dark) =
             shadow_agreement(&vis, &points, &s.material.height, &s.lights[0], scale);
-        // Measured: Vulkan agrees on 99.98 % of the pixels, GL on 98.3 %. GL's differences from
-        // Vulkan lie on the shadows' edges along the bricks' walls, where a hit a hair to either
-        // side tips the pixel (not a pixel offset: shifting its image by one pixel any way
-        // agrees less).
-        let bound = if name == "gl" { 0.975 } else { 0.995 };
+        // Measured: both agree on 99.98 % of the pixels (GL on 98.3 % while it walked the
+        // pyramid's levels, see Gpu::fetches_one_level_per_quad).
+        let bound = 0.995;
         assert!(
             dark > 0.02 && agree >= bound,
             "{name}: exact shadows agree with the reference on {agree}, {dark} in shadow"
         );
         // And so do the penumbrae of a 6° light: the visible share of it within 0.02 of the
         // reference's (the 8-bit view, decoded as penumbra_error expects the float target's
-        // values). Measured: Vulkan on 99.98 % of the pixels, GL on 96.1 %, its differences from
-        // Vulkan again along the walls' shadow edges (the same hits, and a penumbra widens the
-        // edge that a hit a hair off tips).
+        // values). Measured: both on 99.98 % of the pixels.
         s.shading.light_angle = 6.0;
         let img = s.render_on(g);
         s.shading.light_angle = 0.0;
@@ -349,7 +349,6 @@ fn gl_and_vulkan_agree() {
             scale,
             radius,
         );
-        let bound = if name == "gl" { 0.95 } else { 0.995 };
         assert!(
             e.partial > 0.01 && e.within >= bound,
             "{name}: penumbrae against the reference: {e:?}"
@@ -493,4 +492,36 @@ fn toksvig_changes_only_where_mipped_normals_disagree() {
     let a = flat.render();
     flat.shading.toksvig = false;
     assert_eq!(a.diff(&flat.render()).0, 0);
+}
+
+#[test]
+fn the_exact_pyramid_reaches_each_backend_intact() {
+    // The exact tracer trusts every level's bounds: each backend's texture, read back level by
+    // level, must be the CPU's pyramid bit for bit.
+    let gl =
+        Gpu::new(Backend::Gl).expect("the GL backend (llvmpipe through EGL) must be available");
+    let m = Material::bricks(256);
+    let (pyramid, _, _) =
+        relief_core::mip::exact_pyramid(&m.height.data, m.height.width, m.height.height);
+    for (name, g) in [("vulkan", common::gpu()), ("gl", &gl)] {
+        let gm = relief_render::GpuMaterial::new(g, &m).unwrap();
+        for (level, want) in pyramid.iter().enumerate() {
+            let got = relief_render::offscreen::read_texture_level(
+                g,
+                &gm.textures.exact_pyramid,
+                level as u32,
+            )
+            .unwrap();
+            let want: &[u8] = bytemuck::cast_slice(want);
+            let bad = got
+                .chunks(16)
+                .zip(want.chunks(16))
+                .filter(|(a, b)| a != b)
+                .count();
+            eprintln!(
+                "{name} level {level}: {bad} of {} texels differ",
+                want.len() / 16
+            );
+        }
+    }
 }

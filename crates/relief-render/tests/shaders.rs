@@ -160,6 +160,7 @@ fn every_technique_specialisation_compiles() {
         "TILE_POW2",
         "SHADOWS",
         "PENUMBRA",
+        "LEVEL0_WALK",
     ]
     .iter()
     .chain(&FLAGS)
@@ -174,7 +175,8 @@ fn every_technique_specialisation_compiles() {
     }
     // Every technique × debug view × entry point × shadow mode (none for `flat` and `normal`,
     // as the renderer draws them; exact ones with and without penumbrae) × combination of the four flags, and for `exact` (the only
-    // technique the renderer sets it for) with and without TILE_POW2.
+    // technique the renderer sets it for) with and without TILE_POW2, and wherever the exact
+    // pyramid is read (`exact`, exact shadows) with and without LEVEL0_WALK.
     for t in Technique::ALL {
         let pow2s: &[bool] = if *t == Technique::Exact {
             &[false, true]
@@ -199,9 +201,16 @@ fn every_technique_specialisation_compiles() {
                 .into_iter()
                 .flat_map(|fs| shadows.iter().map(move |s| (fs, s)))
             {
-                for bits in 0..1u32 << FLAGS.len() {
+                let walks: &[bool] = if *t == Technique::Exact || *shadow == Shadows::Exact {
+                    &[false, true]
+                } else {
+                    &[false]
+                };
+                for (bits, &walk) in
+                    (0..1u32 << FLAGS.len()).flat_map(|bits| walks.iter().map(move |w| (bits, w)))
+                {
                     let what = format!(
-                        "{} {} {fs} shadows {} penumbra {penumbra} flags {bits:04b} pow2 {pow2}",
+                        "{} {} {fs} shadows {} penumbra {penumbra} flags {bits:04b} pow2 {pow2} walk {walk}",
                         t.name(),
                         d.name(),
                         shadow.name()
@@ -212,6 +221,7 @@ fn every_technique_specialisation_compiles() {
                     constants.insert("TILE_POW2".into(), pow2 as u8 as f64);
                     constants.insert("SHADOWS".into(), shadow.shader_id() as f64);
                     constants.insert("PENUMBRA".into(), *penumbra as u8 as f64);
+                    constants.insert("LEVEL0_WALK".into(), walk as u8 as f64);
                     for (i, name) in FLAGS.iter().enumerate() {
                         constants.insert(name.to_string(), (bits >> i & 1) as f64);
                     }
