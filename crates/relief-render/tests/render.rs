@@ -518,8 +518,10 @@ fn the_exact_pyramid_reaches_each_backend_intact() {
                 .zip(want.chunks(16))
                 .filter(|(a, b)| a != b)
                 .count();
-            eprintln!(
-                "{name} level {level}: {bad} of {} texels differ",
+            assert_eq!(
+                bad,
+                0,
+                "{name}: level {level}: {bad} of {} texels differ",
                 want.len() / 16
             );
         }
