@@ -305,16 +305,17 @@ fn gl_and_vulkan_agree() {
     });
     let scale = s.shading.height_scale as f64;
     for (name, g) in [("vulkan", common::gpu()), ("gl", &gl)] {
-        let img = s.render_on(g);
-        let vis = HitImage {
+        // The 8-bit shadow view as values, decoded by `decode`.
+        let shadow_view = |img: Image, decode: fn(f32) -> f32| HitImage {
             width: w,
             height: h,
             pixels: img
                 .rgba
                 .chunks_exact(4)
-                .map(|p| Some([p[0] as f32 / 255.0; 4]))
+                .map(|p| Some([decode(p[0] as f32 / 255.0); 4]))
                 .collect(),
         };
+        let vis = shadow_view(s.render_on(g), |v| v);
         let points = reference_points(&reference);
         let (agree, dark) =
             shadow_agreement(&vis, &points, &s.material.height, &s.lights[0], scale);
@@ -329,17 +330,8 @@ fn gl_and_vulkan_agree() {
         // reference's (the 8-bit view, decoded as penumbra_error expects the float target's
         // values). Measured: both on 99.98 % of the pixels.
         s.shading.light_angle = 6.0;
-        let img = s.render_on(g);
+        let vis = shadow_view(s.render_on(g), relief_core::material::srgb_to_linear);
         s.shading.light_angle = 0.0;
-        let vis = HitImage {
-            width: w,
-            height: h,
-            pixels: img
-                .rgba
-                .chunks_exact(4)
-                .map(|p| Some([relief_core::material::srgb_to_linear(p[0] as f32 / 255.0); 4]))
-                .collect(),
-        };
         let radius = 3f64.to_radians();
         let e = penumbra_error(
             &vis,

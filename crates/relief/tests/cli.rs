@@ -888,15 +888,7 @@ fn bench_writes_table_json_and_heatmaps() {
         "{md}"
     );
     let line = md.lines().find(|l| l.contains("| exact |")).unwrap();
-    let agree: f64 = line
-        .split('|')
-        .nth(12)
-        .unwrap()
-        .trim()
-        .trim_end_matches('%')
-        .parse()
-        .unwrap();
-    assert!(agree >= 99.0, "{line}");
+    assert!(shadow_agreement_column(line) >= 99.0, "{line}");
     let json = std::fs::read_to_string(dir.path("s/bench.json")).unwrap();
     assert!(json.contains("\"shadow_agreement\": "), "{json}");
     // With a light angle the column compares each pixel's visible share of the light.
@@ -916,18 +908,21 @@ fn bench_writes_table_json_and_heatmaps() {
     let md = std::fs::read_to_string(dir.path("p/bench.md")).unwrap();
     assert!(md.contains("shadows exact with a 4° light"), "{md}");
     let line = md.lines().find(|l| l.contains("| exact |")).unwrap();
-    let agree: f64 = line
-        .split('|')
+    assert!(shadow_agreement_column(line) >= 99.0, "{line}");
+    let json = std::fs::read_to_string(dir.path("p/bench.json")).unwrap();
+    assert!(json.contains("\"light_angle_deg\": 4,"), "{json}");
+    must_fail(&dir, &["bench", "--shadows", "hard"], &["hard"]);
+}
+
+/// The last column of a bench table row with shadows, in percent.
+fn shadow_agreement_column(line: &str) -> f64 {
+    line.split('|')
         .nth(12)
         .unwrap()
         .trim()
         .trim_end_matches('%')
         .parse()
-        .unwrap();
-    assert!(agree >= 99.0, "{line}");
-    let json = std::fs::read_to_string(dir.path("p/bench.json")).unwrap();
-    assert!(json.contains("\"light_angle_deg\": 4,"), "{json}");
-    must_fail(&dir, &["bench", "--shadows", "hard"], &["hard"]);
+        .unwrap()
 }
 
 /// Runs `relief view ...` under a private Xvfb server (xvfb-run), as CI does.
