@@ -94,6 +94,9 @@ struct Light {
     position: vec4<f32>,
     // Linear RGB colour; w = intensity.
     color: vec4<f32>,
+    // x = angular radius as seen from the surface, radians (half its --light-angle): the
+    // penumbrae of exact shadows.
+    params: vec4<f32>,
 }
 
 // Mirrors `Globals` in renderer.rs; a CPU test checks size and offsets against naga's layout.
@@ -119,9 +122,6 @@ struct Globals {
     refine_steps: u32,
     // Soft-shadow penumbra sharpness (Tatarchuk 2006's scale on the occluder height).
     shadow_sharpness: f32,
-    // Angular radius of every light as seen from the surface, radians (half of --light-angle):
-    // the penumbrae of exact shadows. 0: a point-like light, hard shadows.
-    light_radius: f32,
 }
 
 @group(0) @binding(0) var<uniform> globals: Globals;
@@ -578,14 +578,17 @@ fn self_shadow(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: vec2<
 // stepped over, however thin. relief_core::trace::lit is the f64 reference it is tested
 // against.
 //
-// Under PENUMBRA the light is a disc of angular radius `globals.light_radius` and the result is
+// Under PENUMBRA the light is a disc of angular radius `radius` (radians) and the result is
 // the share of it above the point's horizon toward the light, the highest elevation at which
 // the field is seen from the point along the light's azimuth (horizon mapping, Max 1988, taken
 // exactly from the bilinear field instead of from a precomputed table). Only the field above
 // the disc's lower edge can hide any of it, so trace_exact walks the ray at that elevation
 // (Horizon) and stops early once the horizon passes the upper edge. Its reference is
 // relief_core::trace::light_fraction.
-fn exact_shadow(uv: vec2<f32>, l: vec3<f32>) -> Visibility {
+fn exact_shadow(uv: vec2<f32>, l: vec3<f32>, light_radius: f32) -> Visibility {
+    // A light of no size in a pipeline drawing penumbrae (for another light): a disc too small
+    // to matter, 1e-5 rad, whose penumbra is the hard shadow's edge.
+    let radius = max(light_radius, 1e-5);
     let depth = 1.0 - field_at(uv);
     let scale = globals.params.x;
     let size = globals.material.zw;
@@ -596,14 +599,14 @@ fn exact_shadow(uv: vec2<f32>, l: vec3<f32>) -> Visibility {
     // would never end) and the ray's rise per run there.
     let run = length(l.xy);
     let e = atan2(l.z, run);
-    let e_lo = max(e - globals.light_radius, MIN_HORIZON);
+    let e_lo = max(e - radius, MIN_HORIZON);
     let k = tan(e_lo);
     if PENUMBRA {
         let azimuth = select(vec2<f32>(1.0, 0.0), vec2<f32>(l.x, -l.y) / run, run > 1e-6);
         climb = azimuth * (scale / k);
         // f / u = tan(ε) / k - 1 for a point seen at elevation ε (trace_exact's ratio).
         var stop = 3e38;
-        let e_hi = e + globals.light_radius;
+        let e_hi = e + radius;
         if e_hi < 1.5697963 {
             stop = tan(e_hi) / k - 1.0;
         }
@@ -624,7 +627,7 @@ fn exact_shadow(uv: vec2<f32>, l: vec3<f32>) -> Visibility {
     if PENUMBRA {
         // The horizon's elevation against the disc's, in disc radii, and the share of a disc
         // above a chord that far from its centre (x = -1: all of it).
-        let x = clamp((atan(k * (1.0 + s.ratio)) - e) / globals.light_radius, -1.0, 1.0);
+        let x = clamp((atan(k * (1.0 + s.ratio)) - e) / radius, -1.0, 1.0);
         return Visibility(0.5 - (x * sqrt(1.0 - x * x) + asin(x)) / PI, s.samples + 1u);
     }
     // The light ray's length per unit depth in texels: its run across the map and its drop.
@@ -669,7 +672,7 @@ struct Visibility {
 
 // How much of a light from tangent-space direction l reaches the traced point, by the shadow
 // mode drawn: 1 without shadows, and 0 from behind the polygon.
-fn light_visibility(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Visibility {
+fn light_visibility(uv: vec2<f32>, depth: f32, l: vec3<f32>, radius: f32, dx: vec2<f32>, dy: vec2<f32>) -> Visibility {
     if l.z <= 0.0 {
         return Visibility(0.0, 0u);
     }
@@ -677,7 +680,7 @@ fn light_visibility(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: 
         return Visibility(1.0, 0u);
     }
     if SHADOWS == SHADOW_EXACT {
-        return exact_shadow(uv, l);
+        return exact_shadow(uv, l, radius);
     }
     return self_shadow(uv, depth, l, dx, dy);
 }
@@ -693,7 +696,7 @@ fn shadow_reads(uv: vec2<f32>, depth: f32, view_to_tangent: mat3x3<f32>, view_po
     for (var i = 0u; i < min(globals.light_count, MAX_LIGHTS); i++) {
         let light = globals.lights[i];
         let l = normalize(view_to_tangent * (light.position.xyz - view_pos * light.position.w));
-        reads += light_visibility(uv, depth, l, dx, dy).reads;
+        reads += light_visibility(uv, depth, l, light.params.x, dx, dy).reads;
     }
     return reads;
 }
@@ -835,7 +838,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
             if globals.light_count > 0u {
                 let light = globals.lights[0];
                 let l = normalize(view_to_tangent * (light.position.xyz - in.view_pos * light.position.w));
-                vis = light_visibility(uv, tr.depth, l, dx, dy).light;
+                vis = light_visibility(uv, tr.depth, l, light.params.x, dx, dy).light;
             }
             out.color = vec4<f32>(srgb_to_linear(vec3<f32>(vis)), 1.0);
             return out;
@@ -895,7 +898,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         // (d = 0 for a directional light).
         var attenuation = light.color.w / (1.0 + d2);
         if SHADOWS != SHADOW_OFF && TECHNIQUE >= TECH_PARALLAX {
-            attenuation *= light_visibility(uv, tr.depth, l, dx, dy).light;
+            attenuation *= light_visibility(uv, tr.depth, l, light.params.x, dx, dy).light;
         }
         color += light.color.rgb * attenuation * (albedo * diffuse + spec_strength * specular);
     }

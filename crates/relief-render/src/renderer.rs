@@ -26,6 +26,8 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 pub struct GpuLight {
     pub position: [f32; 4],
     pub color: [f32; 4],
+    /// x = angular radius in radians (half the light's angle), yzw unused.
+    pub params: [f32; 4],
 }
 
 /// Mirrors `Globals` in mesh.wgsl (a test checks size and offsets against naga's reflection).
@@ -45,12 +47,10 @@ pub struct Globals {
     pub layers_max: u32,
     pub refine_steps: u32,
     pub shadow_sharpness: f32,
-    /// The lights' angular radius in radians (half of [`Shading::light_angle`]).
-    pub light_radius: f32,
     /// WGSL rounds the struct up to its 16-byte alignment.
-    pub _pad: [u32; 2],
+    pub _pad: [u32; 3],
 }
-const _: () = assert!(std::mem::size_of::<Globals>() == 592);
+const _: () = assert!(std::mem::size_of::<Globals>() == 720);
 
 impl Globals {
     /// Computes the uniforms of one object of `scene` drawn at `aspect` (width / height).
@@ -71,6 +71,12 @@ impl Globals {
             let w = if l.directional { 0.0 } else { 1.0 };
             g.position = (view * l.position.extend(w)).to_array();
             g.color = l.color.extend(l.intensity).to_array();
+            g.params = [
+                0.5 * l.angle_under(&scene.shading).to_radians(),
+                0.0,
+                0.0,
+                0.0,
+            ];
         }
         let s = &scene.shading;
         Globals {
@@ -92,8 +98,7 @@ impl Globals {
             layers_max: s.layers.1.clamp(s.layers.0.clamp(1, 256), 256),
             refine_steps: s.refine.min(32),
             shadow_sharpness: s.shadow_sharpness,
-            light_radius: 0.5 * s.light_angle.clamp(0.0, MAX_LIGHT_ANGLE).to_radians(),
-            _pad: [0; 2],
+            _pad: [0; 3],
         }
     }
 }
@@ -131,7 +136,12 @@ impl PipelineKey {
             technique: s.technique,
             debug: s.debug,
             shadows: s.shadows.for_technique(s.technique),
-            penumbra: s.shadows.for_technique(s.technique) == Shadows::Exact && s.light_angle > 0.0,
+            penumbra: shadows == Shadows::Exact
+                && scene
+                    .lights
+                    .iter()
+                    .take(MAX_LIGHTS)
+                    .any(|l| l.angle_under(s) > 0.0),
             offset_limit: s.offset_limit,
             silhouette: s.silhouette,
             toksvig: s.toksvig,

@@ -155,6 +155,9 @@ pub struct Light {
     pub intensity: f32,
     /// Directional: the same direction and intensity at every point.
     pub directional: bool,
+    /// Its own angular diameter as seen from the surface, in degrees (the penumbrae of exact
+    /// shadows); `None`: [`Shading::light_angle`].
+    pub angle: Option<f32>,
 }
 
 impl Light {
@@ -169,6 +172,7 @@ impl Light {
             color,
             intensity,
             directional: false,
+            angle: None,
         }
     }
 
@@ -178,7 +182,24 @@ impl Light {
             color,
             intensity,
             directional: true,
+            angle: None,
         }
+    }
+
+    /// The same light with its own angular diameter (degrees).
+    pub fn with_angle(self, degrees: f32) -> Light {
+        Light {
+            angle: Some(degrees),
+            ..self
+        }
+    }
+
+    /// Its angular diameter in degrees under `shading`: its own, else the scene's, clamped to
+    /// [`crate::renderer::MAX_LIGHT_ANGLE`].
+    pub fn angle_under(&self, shading: &Shading) -> f32 {
+        self.angle
+            .unwrap_or(shading.light_angle)
+            .clamp(0.0, crate::renderer::MAX_LIGHT_ANGLE)
     }
 
     /// The default scene's light: low over the quad's right side, so that its specular highlight
@@ -261,9 +282,10 @@ pub struct Shading {
     pub toksvig: bool,
     /// Penumbra sharpness of the soft self-shadows.
     pub shadow_sharpness: f32,
-    /// Angular diameter of every light as seen from the surface, in degrees (the sun's is
-    /// 0.53): with [`Shadows::Exact`], shadows get the penumbra of a disc that size; 0 gives
-    /// hard shadows. Clamped to [`crate::renderer::MAX_LIGHT_ANGLE`].
+    /// Angular diameter of the lights as seen from the surface, in degrees (the sun's is 0.53),
+    /// for those without their own ([`Light::angle`]): with [`Shadows::Exact`], shadows get the
+    /// penumbra of a disc that size; 0 gives hard shadows. Clamped to
+    /// [`crate::renderer::MAX_LIGHT_ANGLE`].
     pub light_angle: f32,
     pub ambient: Vec3,
     pub shininess: f32,

@@ -392,6 +392,49 @@ fn exact_penumbrae_match_the_cpu_reference() {
 }
 
 #[test]
+fn each_light_has_its_own_angle() {
+    // A light's own angle draws what the scene's light angle does, and a light without one,
+    // drawn in the same pipeline as a light with one, keeps its hard shadow.
+    let sun = Light::directional(Vec3::new(1.0, 0.45, 0.6), Vec3::ONE, 1.0);
+    let other = Light::directional(Vec3::new(-1.0, 0.3, 0.5), Vec3::ONE, 1.0);
+    let g = gpu();
+    let m = Material::bricks(256);
+    let shadow_view = |lights: Vec<Light>, angle: f32| {
+        let mut s = scene(&m, Technique::Exact, 60.0);
+        s.lights = lights;
+        s.shading.shadows = Shadows::Exact;
+        s.shading.light_angle = angle;
+        let vis = s.draw(g, |scene| {
+            render_floats(g, scene, DebugView::Shadow, SIZE, SIZE).unwrap()
+        });
+        (s, vis)
+    };
+    let (_, global) = shadow_view(vec![sun], 6.0);
+    let (_, own) = shadow_view(vec![sun.with_angle(6.0)], 0.0);
+    assert!(
+        global.pixels == own.pixels,
+        "a light's own 6° differs from the scene's"
+    );
+    let (s, mixed) = shadow_view(vec![sun, other.with_angle(6.0)], 0.0);
+    let reference = s.draw(g, |scene| reference_hits(scene, &m.height, SIZE, SIZE));
+    let (agree, dark) = shadow_agreement(
+        &mixed,
+        &reference_points(&reference),
+        &m.height,
+        &sun,
+        SCALE as f64,
+    );
+    assert!(agree >= 0.99 && dark > 0.03, "{agree} agree, {dark} dark");
+    let greys = mixed
+        .pixels
+        .iter()
+        .flatten()
+        .filter(|p| p[0] > 0.05 && p[0] < 0.95)
+        .count();
+    assert!(greys < 20, "{greys} grey pixels in a hard shadow");
+}
+
+#[test]
 fn sample_counts_include_the_shadow_rays() {
     // The `steps` view and the bench count every height read: with soft shadows each pixel
     // below the polygon (depth > 0) adds the march's 16 per light toward it; exact ones add

@@ -90,7 +90,6 @@ fn globals_match_naga_layout() {
         ("layers_max", offset_of!(Globals, layers_max)),
         ("refine_steps", offset_of!(Globals, refine_steps)),
         ("shadow_sharpness", offset_of!(Globals, shadow_sharpness)),
-        ("light_radius", offset_of!(Globals, light_radius)),
     ];
     assert_eq!(members.len(), rust.len(), "member count");
     for ((wn, wo), (rn, ro)) in members.iter().zip(&rust) {
@@ -99,6 +98,7 @@ fn globals_match_naga_layout() {
     let (lsize, lmembers) = layout_of(&module, "Light");
     assert_eq!(lsize as usize, size_of::<GpuLight>());
     assert_eq!(lmembers[1].1 as usize, offset_of!(GpuLight, color));
+    assert_eq!(lmembers[2].1 as usize, offset_of!(GpuLight, params));
 }
 
 #[test]

@@ -74,48 +74,61 @@ impl FromStr for V3 {
     }
 }
 
-/// `[dir:]X,Y,Z[:RRGGBB][@INTENSITY]`: a point light at X,Y,Z, or with `dir:` a directional
-/// one shining from direction X,Y,Z.
+/// `[dir:]X,Y,Z[:RRGGBB][@INTENSITY][~DEG]`: a point light at X,Y,Z, or with `dir:` a
+/// directional one shining from direction X,Y,Z; `~DEG` is its own angular diameter (the
+/// penumbrae of exact shadows) instead of --light-angle's.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LightSpec(pub Light);
 
 impl FromStr for LightSpec {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let (directional, s) = match s.strip_prefix("dir:") {
-            Some(rest) => (true, rest),
-            None => (false, s),
+        let (s, angle) = match s.rsplit_once('~') {
+            Some((rest, a)) => (rest, Some(parse_light_angle(a)?)),
+            None => (s, None),
         };
-        let default_intensity = if directional {
-            Light::DEFAULT_DIRECTIONAL_INTENSITY
-        } else {
-            Light::DEFAULT_INTENSITY
-        };
-        let (rest, intensity) = match s.split_once('@') {
-            Some((r, i)) => (
-                r,
-                i.parse::<f32>()
-                    .ok()
-                    .filter(|x| x.is_finite() && *x >= 0.0)
-                    .ok_or_else(|| format!("light intensity `{i}` is not a number >= 0"))?,
-            ),
-            None => (s, default_intensity),
-        };
-        let (pos, color) = match rest.split_once(':') {
-            Some((p, c)) => (p, parse_hex_color(c)?),
-            None => (rest, Vec3::ONE),
-        };
-        let V3(position) = pos.parse()?;
-        if !directional {
-            return Ok(LightSpec(Light::point(position, color, intensity)));
-        }
-        if position.length() < 1e-6 {
-            return Err(format!(
-                "directional light `dir:{pos}` has no direction (X,Y,Z must not be 0,0,0)"
-            ));
-        }
-        Ok(LightSpec(Light::directional(position, color, intensity)))
+        Ok(LightSpec(Light {
+            angle,
+            ..parse_light(s)?
+        }))
     }
+}
+
+/// A light without its `~DEG` (see [`LightSpec`]).
+fn parse_light(s: &str) -> Result<Light, String> {
+    let (directional, s) = match s.strip_prefix("dir:") {
+        Some(rest) => (true, rest),
+        None => (false, s),
+    };
+    let default_intensity = if directional {
+        Light::DEFAULT_DIRECTIONAL_INTENSITY
+    } else {
+        Light::DEFAULT_INTENSITY
+    };
+    let (rest, intensity) = match s.split_once('@') {
+        Some((r, i)) => (
+            r,
+            i.parse::<f32>()
+                .ok()
+                .filter(|x| x.is_finite() && *x >= 0.0)
+                .ok_or_else(|| format!("light intensity `{i}` is not a number >= 0"))?,
+        ),
+        None => (s, default_intensity),
+    };
+    let (pos, color) = match rest.split_once(':') {
+        Some((p, c)) => (p, parse_hex_color(c)?),
+        None => (rest, Vec3::ONE),
+    };
+    let V3(position) = pos.parse()?;
+    if !directional {
+        return Ok(Light::point(position, color, intensity));
+    }
+    if position.length() < 1e-6 {
+        return Err(format!(
+            "directional light `dir:{pos}` has no direction (X,Y,Z must not be 0,0,0)"
+        ));
+    }
+    Ok(Light::directional(position, color, intensity))
 }
 
 /// `RRGGBB` (sRGB hex, as colour pickers give it) to linear RGB.
@@ -186,14 +199,26 @@ pub fn parse_light_angle(s: &str) -> Result<f32, String> {
         .ok_or_else(|| format!("light angle `{s}` is not a number of degrees in 0..={max}"))
 }
 
-/// What `--light-angle` does not do under `shadows`: it only shapes exact shadows.
-pub fn light_angle_note(light_angle: f32, shadows: Shadows) -> Option<String> {
-    (light_angle > 0.0 && shadows != Shadows::Exact).then(|| {
-        format!(
-            "--light-angle {light_angle} has no effect under --shadows {}: only exact shadows have penumbrae from it",
-            shadows.name()
-        )
-    })
+/// What a light angle (`--light-angle`, or a light's `~DEG`) does not do under `shadows`: it
+/// only shapes exact shadows.
+pub fn light_angle_note(
+    light_angle: f32,
+    lights: &[LightSpec],
+    shadows: Shadows,
+) -> Option<String> {
+    if shadows == Shadows::Exact {
+        return None;
+    }
+    let what = if light_angle > 0.0 {
+        format!("--light-angle {light_angle}")
+    } else {
+        let angle = lights.iter().find_map(|l| l.0.angle.filter(|a| *a > 0.0))?;
+        format!("a light's ~{angle}")
+    };
+    Some(format!(
+        "{what} has no effect under --shadows {}: only exact shadows have penumbrae from it",
+        shadows.name()
+    ))
 }
 
 fn parse_height_scale(s: &str) -> Result<f32, String> {
@@ -286,7 +311,8 @@ pub struct SceneArgs {
     pub refine: u32,
     /// A light: point X,Y,Z[:RRGGBB][@INTENSITY] (intensity default 2, falling off as
     /// I / (1 + d²)), or directional dir:X,Y,Z[:RRGGBB][@INTENSITY], shining from direction
-    /// X,Y,Z (intensity default 1, no fall-off). Repeatable, up to 8
+    /// X,Y,Z (intensity default 1, no fall-off); a trailing ~DEG gives it its own angular
+    /// diameter (see --light-angle). Repeatable, up to 8
     #[arg(long = "light", value_name = "SPEC")]
     pub lights: Vec<LightSpec>,
     /// Camera position

@@ -154,7 +154,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     let light_angle = if a.shadows == Shadows::Exact {
         a.light_angle
     } else {
-        if let Some(note) = crate::args::light_angle_note(a.light_angle, a.shadows) {
+        if let Some(note) = crate::args::light_angle_note(a.light_angle, &[], a.shadows) {
             eprintln!("note: {note}");
         }
         0.0

@@ -103,7 +103,8 @@ fn render(a: &RenderArgs) -> Result<()> {
     if let Some(note) = args::alpha_height_note(&cpu.material) {
         eprintln!("note: {note}");
     }
-    if let Some(note) = args::light_angle_note(a.scene.light_angle, a.scene.shadows) {
+    let (angle, lights) = (a.scene.light_angle, &a.scene.lights);
+    if let Some(note) = args::light_angle_note(angle, lights, a.scene.shadows) {
         eprintln!("note: {note}");
     }
     // Each material's height map against its normal map (a glTF's materials each have one).

@@ -833,6 +833,24 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
             for v in [&mut l.position.x, &mut l.position.y, &mut l.position.z] {
                 ui.add(egui::DragValue::new(v).speed(0.01));
             }
+            // Its own angular diameter (exact shadows' penumbrae), or the panel's light angle.
+            let mut own = l.angle.is_some();
+            if ui
+                .checkbox(&mut own, "own angle")
+                .on_hover_text("this light's angular diameter instead of the light angle above")
+                .changed()
+            {
+                l.angle = own.then_some(l.angle.unwrap_or(1.0));
+            }
+            if let Some(a) = &mut l.angle {
+                let max = relief_render::MAX_LIGHT_ANGLE;
+                ui.add(
+                    egui::DragValue::new(a)
+                        .range(0.0..=max)
+                        .speed(0.05)
+                        .suffix("°"),
+                );
+            }
         });
     }
     if let Some((i, sun)) = make_directional {

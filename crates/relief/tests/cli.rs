@@ -590,7 +590,7 @@ fn shadow_modes_show_in_the_shadow_view() {
     })
     .save(dir.path("box.png"))
     .unwrap();
-    let view = |mode: &[&str], out: &str| {
+    let view_lit = |light: &str, mode: &[&str], out: &str| {
         let mut args = vec![
             "render",
             "--height",
@@ -600,7 +600,7 @@ fn shadow_modes_show_in_the_shadow_view() {
             "--debug",
             "shadow",
             "--light",
-            "dir:1,0.35,0",
+            light,
             "--eye",
             "0,2.2,0.01",
             "--target",
@@ -620,6 +620,7 @@ fn shadow_modes_show_in_the_shadow_view() {
         let white = img.pixels().filter(|p| p.0[0] > 245).count();
         (black, white, img.len() - black - white, o)
     };
+    let view = |mode: &[&str], out: &str| view_lit("dir:1,0.35,0", mode, out);
     for mode in [
         &["--shadows", "exact"][..],
         &["--shadows"],
@@ -652,6 +653,12 @@ fn shadow_modes_show_in_the_shadow_view() {
         grey > 4 * hard_grey.max(50) && black > 50 && white > 2000,
         "{grey} grey (hard: {hard_grey}), {black} black, {white} white"
     );
+    // A light's own angle (~DEG) gives the same, and overrides --light-angle.
+    let (_, _, own, _) = view_lit("dir:1,0.35,0~20", &["--shadows", "exact"], "o.png");
+    assert_eq!(own, grey);
+    let exact_20 = ["--shadows", "exact", "--light-angle", "20"];
+    let (_, _, hard, _) = view_lit("dir:1,0.35,0~0", &exact_20, "z.png");
+    assert_eq!(hard, hard_grey);
     // Soft shadows have their own penumbrae: the angle is said to do nothing there.
     let (_, _, _, o) = view(&["--shadows", "soft", "--light-angle", "20"], "q.png");
     let stderr = String::from_utf8_lossy(&o.stderr);
