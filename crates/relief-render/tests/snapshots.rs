@@ -95,6 +95,11 @@ fn snapshot_debug_views() {
             s.lights = vec![Light::directional(Vec3::new(1.0, 0.3, 0.5), Vec3::ONE, 1.0)];
         }
         check(&format!("debug-{d}"), &s.render());
+        if d == DebugView::Shadow {
+            // And their penumbrae from a 4° sun.
+            s.shading.light_angle = 4.0;
+            check("debug-shadow-penumbra", &s.render());
+        }
     }
 }
 
