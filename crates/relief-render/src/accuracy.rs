@@ -116,7 +116,7 @@ pub fn shadow_agreement(
     height_scale: f64,
 ) -> (f64, f64) {
     let (mut n, mut same, mut dark) = (0u64, 0u64, 0u64);
-    for (v, uv, depth, l) in shadow_pixels(vis, points, map, light) {
+    for (v, uv, depth, l, _) in shadow_pixels(vis, points, map, light) {
         let climb = DVec2::new(l.x, -l.y) / l.z.max(1e-3) * height_scale;
         let lit = relief_core::trace::lit(map, uv, depth, climb, height_scale);
         n += 1;
@@ -130,19 +130,29 @@ pub fn shadow_agreement(
 }
 
 /// How far the GPU's penumbrae (a [`render_floats`] image of the `shadow` debug view under
-/// exact shadows with a light angle) are from the reference, relief_core::trace::light_fraction
-/// for a disc of angular radius `radius` (radians), at the points of [`shadow_agreement`].
+/// exact shadows with a light size) are from the reference, relief_core::trace::light_fraction,
+/// at the points of [`shadow_agreement`]. The light's disc is as the shader takes it: a sphere
+/// light's angular radius `asin(r / d)` from the polygon point, else half its angle (its own,
+/// or `light_angle`, the scene's, in degrees).
 pub fn penumbra_error(
     vis: &HitImage,
     points: &[Option<(DVec2, DVec2)>],
     map: &HeightMap,
     light: &crate::scene::Light,
     height_scale: f64,
-    radius: f64,
+    light_angle: f32,
 ) -> PenumbraError {
     let mut errors = Vec::new();
     let mut partial = 0usize;
-    for (v, uv, depth, l) in shadow_pixels(vis, points, map, light) {
+    let angle = light.angle.unwrap_or(light_angle);
+    let angle = angle.clamp(0.0, crate::renderer::MAX_LIGHT_ANGLE) as f64;
+    for (v, uv, depth, l, distance) in shadow_pixels(vis, points, map, light) {
+        let sphere = light.sphere_radius() as f64;
+        let radius = if sphere > 0.0 {
+            (sphere / distance).min(1.0).asin()
+        } else {
+            0.5 * angle.to_radians()
+        };
         let want = relief_core::trace::light_fraction(map, uv, depth, l, height_scale, radius);
         // The debug view writes the value for display, pre-decoded for an sRGB target: encode
         // it back.
@@ -183,7 +193,8 @@ pub struct PenumbraError {
 }
 
 /// Per drawn pixel with the light above the polygon: the GPU's visibility, the shaded UV, the
-/// bilinear field's depth there and the tangent-space direction toward the light. The built-in
+/// bilinear field's depth there, the tangent-space direction toward the light and the distance
+/// to it from the polygon point (infinite for a directional light). The built-in
 /// quad with identity model matrix, as [`reference_hits`]; the light's direction is taken at the
 /// polygon point, as the shader does.
 fn shadow_pixels<'a>(
@@ -191,7 +202,7 @@ fn shadow_pixels<'a>(
     points: &'a [Option<(DVec2, DVec2)>],
     map: &'a HeightMap,
     light: &'a crate::scene::Light,
-) -> impl Iterator<Item = (f64, DVec2, f64, DVec3)> + 'a {
+) -> impl Iterator<Item = (f64, DVec2, f64, DVec3, f64)> + 'a {
     let size = DVec2::new(map.width as f64, map.height as f64);
     vis.pixels.iter().zip(points).filter_map(move |(v, at)| {
         let (Some(v), Some((entry, uv))) = (v, at) else {
@@ -201,10 +212,15 @@ fn shadow_pixels<'a>(
         let p = DVec3::new(2.0 * entry.x - 1.0, 0.0, 2.0 * entry.y - 1.0);
         let pos = light.position.as_dvec3();
         let to_light = if light.directional { pos } else { pos - p };
+        let distance = if light.directional {
+            f64::INFINITY
+        } else {
+            to_light.length()
+        };
         let l = to_light.normalize();
         let l = DVec3::new(l.x, -l.z, l.y);
         let depth = 1.0 - relief_core::trace::bilinear(map, *uv * size - 0.5);
-        (l.z > 0.0).then_some((v[0] as f64, *uv, depth, l))
+        (l.z > 0.0).then_some((v[0] as f64, *uv, depth, l, distance))
     })
 }
 

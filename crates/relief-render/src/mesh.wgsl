@@ -95,8 +95,18 @@ struct Light {
     // Linear RGB colour; w = intensity.
     color: vec4<f32>,
     // x = angular radius as seen from the surface, radians (half its --light-angle): the
-    // penumbrae of exact shadows.
+    // penumbrae of exact shadows; y = a point light's sphere radius in world units, which the rigid view keeps (0: none),
+    // which decides the angle per point instead (light_radius).
     params: vec4<f32>,
+}
+
+// A light's angular radius as seen from a point `to_light` away from it (view space): a
+// sphere light's, asin(r / d), else its fixed one.
+fn light_radius(light: Light, to_light: vec3<f32>) -> f32 {
+    if light.params.y > 0.0 {
+        return asin(min(light.params.y / max(length(to_light), 1e-6), 1.0));
+    }
+    return light.params.x;
 }
 
 // Mirrors `Globals` in renderer.rs; a CPU test checks size and offsets against naga's layout.
@@ -695,8 +705,9 @@ fn shadow_reads(uv: vec2<f32>, depth: f32, view_to_tangent: mat3x3<f32>, view_po
     }
     for (var i = 0u; i < min(globals.light_count, MAX_LIGHTS); i++) {
         let light = globals.lights[i];
-        let l = normalize(view_to_tangent * (light.position.xyz - view_pos * light.position.w));
-        reads += light_visibility(uv, depth, l, light.params.x, dx, dy).reads;
+        let to_light = light.position.xyz - view_pos * light.position.w;
+        let l = normalize(view_to_tangent * to_light);
+        reads += light_visibility(uv, depth, l, light_radius(light, to_light), dx, dy).reads;
     }
     return reads;
 }
@@ -837,8 +848,9 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
             var vis = 1.0;
             if globals.light_count > 0u {
                 let light = globals.lights[0];
-                let l = normalize(view_to_tangent * (light.position.xyz - in.view_pos * light.position.w));
-                vis = light_visibility(uv, tr.depth, l, light.params.x, dx, dy).light;
+                let to_light = light.position.xyz - in.view_pos * light.position.w;
+                let l = normalize(view_to_tangent * to_light);
+                vis = light_visibility(uv, tr.depth, l, light_radius(light, to_light), dx, dy).light;
             }
             out.color = vec4<f32>(srgb_to_linear(vec3<f32>(vis)), 1.0);
             return out;
@@ -898,7 +910,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         // (d = 0 for a directional light).
         var attenuation = light.color.w / (1.0 + d2);
         if SHADOWS != SHADOW_OFF && TECHNIQUE >= TECH_PARALLAX {
-            attenuation *= light_visibility(uv, tr.depth, l, light.params.x, dx, dy).light;
+            attenuation *= light_visibility(uv, tr.depth, l, light_radius(light, to_light), dx, dy).light;
         }
         color += light.color.rgb * attenuation * (albedo * diffuse + spec_strength * specular);
     }

@@ -26,7 +26,8 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 pub struct GpuLight {
     pub position: [f32; 4],
     pub color: [f32; 4],
-    /// x = angular radius in radians (half the light's angle), yzw unused.
+    /// x = angular radius in radians (half the light's angle), y = a point light's sphere
+    /// radius in world units (0: none; it then decides the angle per point), zw unused.
     pub params: [f32; 4],
 }
 
@@ -73,7 +74,7 @@ impl Globals {
             g.color = l.color.extend(l.intensity).to_array();
             g.params = [
                 0.5 * l.angle_under(&scene.shading).to_radians(),
-                0.0,
+                l.sphere_radius(),
                 0.0,
                 0.0,
             ];
@@ -137,11 +138,7 @@ impl PipelineKey {
             debug: s.debug,
             shadows: s.shadows.for_technique(s.technique),
             penumbra: shadows == Shadows::Exact
-                && scene
-                    .lights
-                    .iter()
-                    .take(MAX_LIGHTS)
-                    .any(|l| l.angle_under(s) > 0.0),
+                && scene.lights.iter().take(MAX_LIGHTS).any(|l| l.has_size(s)),
             offset_limit: s.offset_limit,
             silhouette: s.silhouette,
             toksvig: s.toksvig,

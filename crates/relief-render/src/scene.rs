@@ -158,6 +158,10 @@ pub struct Light {
     /// Its own angular diameter as seen from the surface, in degrees (the penumbrae of exact
     /// shadows); `None`: [`Shading::light_angle`].
     pub angle: Option<f32>,
+    /// A point light's sphere radius in world units: its angle then follows its distance from
+    /// each shaded point, `2 asin(r / d)` (a nearer light casts wider penumbrae); overrides
+    /// `angle`. Ignored for a directional light.
+    pub radius: Option<f32>,
 }
 
 impl Light {
@@ -173,6 +177,7 @@ impl Light {
             intensity,
             directional: false,
             angle: None,
+            radius: None,
         }
     }
 
@@ -183,6 +188,7 @@ impl Light {
             intensity,
             directional: true,
             angle: None,
+            radius: None,
         }
     }
 
@@ -194,8 +200,31 @@ impl Light {
         }
     }
 
+    /// The same point light as a sphere of `radius` world units.
+    pub fn with_radius(self, radius: f32) -> Light {
+        Light {
+            radius: Some(radius),
+            ..self
+        }
+    }
+
+    /// A point light's sphere radius (0 for none, and for a directional light).
+    pub fn sphere_radius(&self) -> f32 {
+        if self.directional {
+            0.0
+        } else {
+            self.radius.unwrap_or(0.0).max(0.0)
+        }
+    }
+
+    /// Whether it has a size under `shading` (an angle or a sphere radius): its exact shadows
+    /// have penumbrae.
+    pub fn has_size(&self, shading: &Shading) -> bool {
+        self.sphere_radius() > 0.0 || self.angle_under(shading) > 0.0
+    }
+
     /// Its angular diameter in degrees under `shading`: its own, else the scene's, clamped to
-    /// [`crate::renderer::MAX_LIGHT_ANGLE`].
+    /// [`crate::renderer::MAX_LIGHT_ANGLE`] (a sphere light's follows its distance instead).
     pub fn angle_under(&self, shading: &Shading) -> f32 {
         self.angle
             .unwrap_or(shading.light_angle)

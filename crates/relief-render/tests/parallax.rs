@@ -379,8 +379,7 @@ fn exact_penumbrae_match_the_cpu_reference() {
             });
             let reference = s.draw(g, |scene| reference_hits(scene, &m.height, SIZE, SIZE));
             let points = reference_points(&reference);
-            let radius = 0.5 * (angle as f64).to_radians();
-            let e = penumbra_error(&vis, &points, &m.height, &sun, SCALE as f64, radius);
+            let e = penumbra_error(&vis, &points, &m.height, &sun, SCALE as f64, angle);
             let what = format!("{name} {technique} {view}°: {e:?}");
             assert!(e.pixels > 3000, "{what}");
             // Penumbrae there are (1.7-12 % of the pixels), and the GPU's shares match the
@@ -432,6 +431,48 @@ fn each_light_has_its_own_angle() {
         .filter(|p| p[0] > 0.05 && p[0] < 0.95)
         .count();
     assert!(greys < 20, "{greys} grey pixels in a hard shadow");
+}
+
+#[test]
+fn sphere_lights_widen_their_penumbrae_near_them() {
+    // A point light as a sphere of radius 0.1 half a unit above the quad: each point sees it
+    // 2 asin(0.1 / d) across, as light_fraction takes it, and nearer points see wider discs.
+    let light = Light::point(Vec3::new(0.3, 0.5, 0.2), Vec3::ONE, 2.0).with_radius(0.1);
+    let g = gpu();
+    for (name, m) in [("bricks", Material::bricks(256)), ("box", box_material())] {
+        let mut s = scene(&m, Technique::Exact, 50.0);
+        s.lights = vec![light];
+        s.shading.shadows = Shadows::Exact;
+        let vis = s.draw(g, |scene| {
+            render_floats(g, scene, DebugView::Shadow, SIZE, SIZE).unwrap()
+        });
+        let reference = s.draw(g, |scene| reference_hits(scene, &m.height, SIZE, SIZE));
+        let points = reference_points(&reference);
+        let e = penumbra_error(&vis, &points, &m.height, &light, SCALE as f64, 0.0);
+        assert!(e.pixels > 3000 && e.partial > 0.01, "{name}: {e:?}");
+        assert!(e.mean < 1e-3 && e.p99 < 5e-3, "{name}: {e:?}");
+        // Against a fixed disc of the angle seen from the quad's far corner, the nearest
+        // points' penumbrae are wider: more of the pixels are partly lit.
+        let far = 2.0
+            * (0.1f64 / (light.position.as_dvec3() - glam::DVec3::new(-1.0, 0.0, -1.0)).length())
+                .asin();
+        let mut fixed = s.lights[0];
+        fixed.radius = None;
+        let narrow = penumbra_error(
+            &vis,
+            &points,
+            &m.height,
+            &fixed,
+            SCALE as f64,
+            far.to_degrees() as f32,
+        );
+        assert!(
+            narrow.partial < e.partial,
+            "{name}: {} >= {}",
+            narrow.partial,
+            e.partial
+        );
+    }
 }
 
 #[test]

@@ -332,15 +332,7 @@ fn gl_and_vulkan_agree() {
         s.shading.light_angle = 6.0;
         let vis = shadow_view(s.render_on(g), relief_core::material::srgb_to_linear);
         s.shading.light_angle = 0.0;
-        let radius = 3f64.to_radians();
-        let e = penumbra_error(
-            &vis,
-            &points,
-            &s.material.height,
-            &s.lights[0],
-            scale,
-            radius,
-        );
+        let e = penumbra_error(&vis, &points, &s.material.height, &s.lights[0], scale, 6.0);
         assert!(
             e.partial > 0.01 && e.within >= bound,
             "{name}: penumbrae against the reference: {e:?}"

@@ -74,23 +74,34 @@ impl FromStr for V3 {
     }
 }
 
-/// `[dir:]X,Y,Z[:RRGGBB][@INTENSITY][~DEG]`: a point light at X,Y,Z, or with `dir:` a
+/// `[dir:]X,Y,Z[:RRGGBB][@INTENSITY][~DEG|~rRADIUS]`: a point light at X,Y,Z, or with `dir:` a
 /// directional one shining from direction X,Y,Z; `~DEG` is its own angular diameter (the
-/// penumbrae of exact shadows) instead of --light-angle's.
+/// penumbrae of exact shadows) instead of --light-angle's, `~rRADIUS` a point light's sphere
+/// radius (its angle then follows its distance).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LightSpec(pub Light);
 
 impl FromStr for LightSpec {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        let (s, angle) = match s.rsplit_once('~') {
-            Some((rest, a)) => (rest, Some(parse_light_angle(a)?)),
-            None => (s, None),
+        let Some((rest, size)) = s.rsplit_once('~') else {
+            return Ok(LightSpec(parse_light(s)?));
         };
-        Ok(LightSpec(Light {
-            angle,
-            ..parse_light(s)?
-        }))
+        let light = parse_light(rest)?;
+        let Some(r) = size.strip_prefix('r') else {
+            return Ok(LightSpec(light.with_angle(parse_light_angle(size)?)));
+        };
+        if light.directional {
+            return Err(format!(
+                "`~{size}`: a directional light has no radius (give its angle as ~DEG)"
+            ));
+        }
+        let radius = r
+            .parse::<f32>()
+            .ok()
+            .filter(|x| x.is_finite() && *x > 0.0 && *x <= 1000.0)
+            .ok_or_else(|| format!("light radius `{r}` is not a number in (0, 1000]"))?;
+        Ok(LightSpec(light.with_radius(radius)))
     }
 }
 
@@ -212,8 +223,13 @@ pub fn light_angle_note(
     let what = if light_angle > 0.0 {
         format!("--light-angle {light_angle}")
     } else {
-        let angle = lights.iter().find_map(|l| l.0.angle.filter(|a| *a > 0.0))?;
-        format!("a light's ~{angle}")
+        let sized = lights.iter().find(|l| {
+            l.0.angle.is_some_and(|a| a > 0.0) || (l.0.radius.is_some() && !l.0.directional)
+        })?;
+        match sized.0.radius {
+            Some(r) => format!("a light's ~r{r}"),
+            None => format!("a light's ~{}", sized.0.angle.unwrap_or(0.0)),
+        }
     };
     Some(format!(
         "{what} has no effect under --shadows {}: only exact shadows have penumbrae from it",
@@ -312,7 +328,8 @@ pub struct SceneArgs {
     /// A light: point X,Y,Z[:RRGGBB][@INTENSITY] (intensity default 2, falling off as
     /// I / (1 + d²)), or directional dir:X,Y,Z[:RRGGBB][@INTENSITY], shining from direction
     /// X,Y,Z (intensity default 1, no fall-off); a trailing ~DEG gives it its own angular
-    /// diameter (see --light-angle). Repeatable, up to 8
+    /// diameter (see --light-angle), ~rRADIUS a point light a sphere's radius, whose angle
+    /// follows its distance (wider penumbrae near it). Repeatable, up to 8
     #[arg(long = "light", value_name = "SPEC")]
     pub lights: Vec<LightSpec>,
     /// Camera position

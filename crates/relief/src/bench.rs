@@ -260,9 +260,8 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     let vis = render_floats(&gpu, &scene, DebugView::Shadow, width, height)?;
                     let points = reference_points(&reference);
                     let agree = if light_angle > 0.0 {
-                        let radius = 0.5 * (light_angle as f64).to_radians();
                         let (map, scale) = (&material.height, HEIGHT_SCALE as f64);
-                        penumbra_error(&vis, &points, map, &lights[0], scale, radius).within
+                        penumbra_error(&vis, &points, map, &lights[0], scale, light_angle).within
                     } else {
                         let scale = HEIGHT_SCALE as f64;
                         shadow_agreement(&vis, &points, &material.height, &lights[0], scale).0

@@ -851,6 +851,20 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
                         .suffix("°"),
                 );
             }
+            if !l.directional {
+                // A sphere light: its angle follows its distance (overrides the angle).
+                let mut sphere = l.radius.is_some();
+                if ui
+                    .checkbox(&mut sphere, "sphere")
+                    .on_hover_text("a sphere of this radius: nearer points see it wider")
+                    .changed()
+                {
+                    l.radius = sphere.then_some(l.radius.unwrap_or(0.05));
+                }
+                if let Some(r) = &mut l.radius {
+                    ui.add(egui::DragValue::new(r).range(0.001..=10.0).speed(0.002));
+                }
+            }
         });
     }
     if let Some((i, sun)) = make_directional {

@@ -553,6 +553,22 @@ fn unknown_option_values_are_refused() {
         &["render", "--light-angle", "nan"],
         &["nan", "degrees"],
     );
+    must_fail(
+        &dir,
+        &["render", "--light", "dir:1,1,1~90"],
+        &["90", "0..=45"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--light", "1,2,3~wide"],
+        &["wide", "degrees"],
+    );
+    must_fail(&dir, &["render", "--light", "1,2,3~r-1"], &["-1", "radius"]);
+    must_fail(
+        &dir,
+        &["render", "--light", "dir:1,2,3~r0.1"],
+        &["~r0.1", "directional light has no radius"],
+    );
     // wgpu's GL backend cannot render the float targets the accuracy harness reads back.
     must_fail(
         &dir,
@@ -659,6 +675,10 @@ fn shadow_modes_show_in_the_shadow_view() {
     let exact_20 = ["--shadows", "exact", "--light-angle", "20"];
     let (_, _, hard, _) = view_lit("dir:1,0.35,0~0", &exact_20, "z.png");
     assert_eq!(hard, hard_grey);
+    // A sphere light (~rRADIUS) has penumbrae too, a point light's hard shadows none.
+    let (_, _, sphere, _) = view_lit("1.5,0.5,0~r0.1", &["--shadows", "exact"], "r.png");
+    let (_, _, point, _) = view_lit("1.5,0.5,0", &["--shadows", "exact"], "t.png");
+    assert!(sphere > 100 && point < sphere / 4, "{sphere} grey (point: {point})");
     // Soft shadows have their own penumbrae: the angle is said to do nothing there.
     let (_, _, _, o) = view(&["--shadows", "soft", "--light-angle", "20"], "q.png");
     let stderr = String::from_utf8_lossy(&o.stderr);
