@@ -678,7 +678,10 @@ fn shadow_modes_show_in_the_shadow_view() {
     // A sphere light (~rRADIUS) has penumbrae too, a point light's hard shadows none.
     let (_, _, sphere, _) = view_lit("1.5,0.5,0~r0.1", &["--shadows", "exact"], "r.png");
     let (_, _, point, _) = view_lit("1.5,0.5,0", &["--shadows", "exact"], "t.png");
-    assert!(sphere > 100 && point < sphere / 4, "{sphere} grey (point: {point})");
+    assert!(
+        sphere > 100 && point < sphere / 4,
+        "{sphere} grey (point: {point})"
+    );
     // Soft shadows have their own penumbrae: the angle is said to do nothing there.
     let (_, _, _, o) = view(&["--shadows", "soft", "--light-angle", "20"], "q.png");
     let stderr = String::from_utf8_lossy(&o.stderr);
