@@ -111,7 +111,7 @@ struct PipelineKey {
     technique: Technique,
     debug: DebugView,
     shadows: Shadows,
-    /// Exact shadows with penumbrae (a light angle above 0).
+    /// Exact shadows with penumbrae (a light with an angle or a sphere radius).
     penumbra: bool,
     offset_limit: bool,
     silhouette: bool,
@@ -136,7 +136,7 @@ impl PipelineKey {
                 && (s.technique == Technique::Exact || shadows == Shadows::Exact),
             technique: s.technique,
             debug: s.debug,
-            shadows: s.shadows.for_technique(s.technique),
+            shadows,
             penumbra: shadows == Shadows::Exact
                 && scene.lights.iter().take(MAX_LIGHTS).any(|l| l.has_size(s)),
             offset_limit: s.offset_limit,
