@@ -105,7 +105,7 @@ impl FromStr for LightSpec {
     }
 }
 
-/// A light without its `~DEG` (see [`LightSpec`]).
+/// A light without its size, `~DEG` or `~rRADIUS` (see [`LightSpec`]).
 fn parse_light(s: &str) -> Result<Light, String> {
     let (directional, s) = match s.strip_prefix("dir:") {
         Some(rest) => (true, rest),
