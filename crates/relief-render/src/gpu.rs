@@ -164,7 +164,7 @@ impl Gpu {
     /// pixels ask for different levels of the exact pyramid, some read another level's
     /// coordinates and get zeros, and the exact tracer misses the field on 7.5 % of a smooth
     /// map's pixels; the same driver through Vulkan, lavapipe, reads per pixel). The renderer
-    /// then walks the pyramid's level 0 only (mesh.wgsl's LEVEL0_WALK): still exact, slower.
+    /// then walks the pyramid's level 0 only (mesh.wgsl's LEVEL0_WALK): still exact, with more reads.
     pub fn fetches_one_level_per_quad(&self) -> bool {
         let i = self.adapter.get_info();
         i.backend == wgpu::Backend::Gl && i.name.contains("llvmpipe")

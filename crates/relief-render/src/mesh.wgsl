@@ -44,7 +44,7 @@ override ALBEDO_UV1: bool = false;
 override TILE_POW2: bool = false;
 // Walk the exact pyramid at level 0 only: for an adapter that reads textureLoad at one mip
 // level per pixel quad (Gpu::fetches_one_level_per_quad), where lanes of a quad at different
-// levels would read wrong texels. Every cell is then solved, which is exact, only slower.
+// levels would read wrong texels. Every cell is then solved: exact, with more reads.
 override LEVEL0_WALK: bool = false;
 
 // Keep in sync with `DebugView` in scene.rs.
