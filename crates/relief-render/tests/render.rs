@@ -373,23 +373,31 @@ fn grazing_angles_and_zero_height_have_no_holes_or_nans() {
             "eye {eye}: the quad covers only {covered} pixels"
         );
         // Every technique, and exact with both shadow modes under the default light and under
-        // a sun 0.3° above the surface (its shadow rays cross hundreds of texels).
+        // a sun 0.3° above the surface (its shadow rays cross hundreds of texels); and the
+        // penumbrae of that sun 45° across (a disc half below the horizon) and of a sphere
+        // light reaching into the surface (asin(r / d) at its limit).
+        let sun = Light::directional(Vec3::new(1.0, 0.005, 0.3), Vec3::ONE, 1.0);
+        let sphere = Light::point(Vec3::new(0.2, 0.05, 0.1), Vec3::ONE, 2.0).with_radius(0.2);
         let runs = Technique::ALL
             .iter()
             .map(|&t| (t, Shadows::Off, None))
             .chain([Shadows::Soft, Shadows::Exact].into_iter().flat_map(|m| {
-                let sun = Light::directional(Vec3::new(1.0, 0.005, 0.3), Vec3::ONE, 1.0);
                 [
                     (Technique::Exact, m, None),
                     (Technique::Exact, m, Some(sun)),
                 ]
-            }));
+            }))
+            .chain([
+                (Technique::Exact, Shadows::Exact, Some(sun.with_angle(45.0))),
+                (Technique::Pom, Shadows::Exact, Some(sun.with_angle(45.0))),
+                (Technique::Exact, Shadows::Exact, Some(sphere)),
+            ]);
         for (t, shadows, sun) in runs {
             s.shading.technique = t;
             s.shading.shadows = shadows;
             s.lights = sun.map_or_else(|| vec![Light::default_light()], |l| vec![l]);
             let img = s.render();
-            let t = format!("{t} shadows {shadows} sun {}", sun.is_some());
+            let t = format!("{t} shadows {shadows} light {sun:?}");
             for (i, (m, p)) in mask
                 .rgba
                 .chunks_exact(4)
