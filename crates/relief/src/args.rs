@@ -307,7 +307,7 @@ pub struct SceneArgs {
     pub silhouette: bool,
     /// Self-shadowing through the height field toward each light: soft (a march, the default
     /// when no mode is given) or exact (the exact tracer from the light down to the shaded
-    /// surface point: hard edges, no occluder missed)
+    /// surface point: no occluder missed; hard edges, or penumbrae with --light-angle)
     #[arg(long, num_args = 0..=1, default_missing_value = "soft", default_value = "off", value_name = "off|soft|exact")]
     pub shadows: Shadows,
     /// Angular diameter of the lights as seen from the surface, in degrees (the sun: 0.53):
