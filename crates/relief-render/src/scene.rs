@@ -106,7 +106,9 @@ named_enum!(
         /// The exact tracer run from the light down to the shaded surface point (for `exact`
         /// its hit, for the marches the field's point at the UV they shade, since their traced
         /// point lies off the surface and would shadow itself): lit exactly when nothing of the
-        /// bilinear field lies between them. Hard-edged, misses no occluder however thin.
+        /// bilinear field lies between them. Hard-edged, or with a light size (an angle or a
+        /// sphere radius) the share of the light's disc above the point's exact horizon; misses
+        /// no occluder however thin.
         Exact = "exact",
     }
 );
