@@ -376,12 +376,25 @@ impl Material {
                 texels,
             };
         }
+        // The height map's exact pyramid must fit too: padded, and stored twice as wide
+        // (mip::exact_pyramid_texture_size).
+        let height_fits = |w: u32, h: u32| {
+            let (pw, ph, levels) = crate::mip::exact_pyramid_size(w, h);
+            let (sw, sh) = crate::mip::exact_pyramid_texture_size(pw, ph, levels);
+            fits(w, h) && fits(sw, sh)
+        };
         let (w, h) = (self.height.width, self.height.height);
-        if !fits(w, h) {
-            let chain = crate::mip::height_chain(&self.height.data, w, h);
-            let (data, nw, nh) = chain.into_iter().find(|(_, w, h)| fits(*w, *h)).unwrap();
+        if !height_fits(w, h) {
+            let mut chain = crate::mip::height_chain(&self.height.data, w, h);
+            // Down to 1×1 (stored 2×1), which fits any device.
+            let i = chain
+                .iter()
+                .position(|(_, w, h)| height_fits(*w, *h))
+                .unwrap_or(chain.len() - 1);
+            let (data, nw, nh) = chain.swap_remove(i);
             notes.push(format!(
-                "{} {w}×{h} downscaled to {nw}×{nh} (device limit {max})",
+                "{} {w}×{h} downscaled to {nw}×{nh} (device limit {max}; its exact pyramid is \
+                 stored twice as wide)",
                 self.describe("height map")
             ));
             self.height = HeightMap {
@@ -649,7 +662,13 @@ mod tests {
         assert_eq!(notes.len(), 3, "{notes:?}");
         assert!(notes[0].contains("64×64 downscaled to 16×16"), "{notes:?}");
         assert_eq!(m.albedo.dimensions(), (16, 16));
-        assert_eq!((m.normal.width, m.height.width), (16, 16));
+        assert_eq!(m.normal.width, 16);
+        // The height map's exact pyramid is stored twice as wide: 8×8 is what fits 16.
+        assert_eq!((m.height.width, m.height.height), (8, 8));
+        assert!(
+            notes[2].contains("64×64 downscaled to 8×8") && notes[2].contains("exact pyramid"),
+            "{notes:?}"
+        );
         assert!(m.fit_within(16).is_empty());
     }
 

@@ -380,13 +380,11 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32, hz: Horizon) -> Tra
         let pc = p + nudge;
         let lv = vec2<u32>(u32(level));
         // This level's cell as the pyramid stores it (cc), its box in unwrapped texel space
-        // (lo..hi), the level-0 cell's lower corner there (origin) and an index whose parity
-        // says which half of its parent the cell is (cell).
+        // (lo..hi) and an index whose parity says which half of its parent the cell is (cell).
         var cc: vec2<i32>;
         var cell: vec2<i32>;
         var lo: vec2<f32>;
         var hi: vec2<f32>;
-        var origin: vec2<f32>;
         var tile = vec2<f32>(0.0);
         if TILE_POW2 {
             // Tile edges are then edges of every level's cells (of those finer than the map;
@@ -397,7 +395,6 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32, hz: Horizon) -> Tra
             cc = cell & (max(isize >> lv, vec2<i32>(1)) - 1);
             lo = vec2<f32>(cell << lv);
             hi = lo + f32(1 << lv.x);
-            origin = vec2<f32>(ip);
         } else {
             tile = floor(pc * inv_size) * size;
             // pc - tile is in [0, size) up to rounding, so truncation is the floor.
@@ -406,30 +403,70 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32, hz: Horizon) -> Tra
             cell = cc;
             lo = vec2<f32>(cc << lv) + tile;
             hi = min(lo + f32(1 << lv.x), tile + size);
-            origin = vec2<f32>(ci) + tile;
         }
         // Where the ray leaves this cell's box (the nearer of the two axes), capped at its end.
         let face = select(lo, hi, forward);
         let te = (face - p0) * inv_d;
         let t_exit = max(min(min(te.x, te.y), t_end), t);
         var advance = false;
-        // One read per step, whatever the level: a software rasteriser runs both sides of the
-        // branch below for a whole SIMD group, so a second texture read there would cost every
-        // step.
-        let texel = textureLoad(exact_pyramid, cc, level);
+        // One read per step, whatever the level: a software rasteriser runs both sides of a
+        // branch for a whole SIMD group, so a second texture read there would cost every step.
+        let texel = pyramid_texel(cc, level);
         samples++;
-        if level > 0 {
-            // texel = (c, sx, sy, thickness): the upper plane is c + thickness + s·(x − lo).
-            // g(τ) = ray depth − upper plane's depth, linear along the ray; g < 0 above it.
-            let g0 = t - 1.0 + texel.r + texel.a + dot(texel.gb, p - lo);
-            let rate = 1.0 + dot(texel.gb, d);
-            let g1 = g0 + (t_exit - t) * rate;
-            if g0 < 0.0 && g1 < 0.0 {
-                // Above the bound from entry to exit: skip the cell whole.
-                advance = true;
-            } else {
-                // On to where the ray meets the upper plane (g0 < 0 <= g1 says rate > 0).
-                t = min(t + select(-g0 / rate, 0.0, g0 >= 0.0), t_exit);
+        // Level 0 holds a cell's patch corners (h00, h10, h01, h11); a coarser level its bound
+        // (c, sx, sy, thickness), the upper plane c + thickness + s·(x − lo). Both are one
+        // bilinear form h00 + e1 x + e2 y + e3 x y over x = p − lo (a plane: e3 = 0), so one
+        // test serves every level, and a SIMD group whose lanes are at different levels pays
+        // one body per step, not both.
+        let coarse = level > 0;
+        let h00 = texel.r + select(0.0, texel.a, coarse);
+        let e1 = texel.g - select(texel.r, 0.0, coarse);
+        let e2 = texel.b - select(texel.r, 0.0, coarse);
+        let e3 = select(texel.r - texel.g - texel.b + texel.a, 0.0, coarse);
+        let q = p - lo;
+        // f(τ) = ray depth − surface depth = (t + τ) − (1 − h(q + d τ)), a quadratic in τ
+        // (linear against a plane); f < 0 above the surface.
+        let a = e3 * d.x * d.y;
+        let b = 1.0 + e1 * d.x + e2 * d.y + e3 * (q.x * d.y + q.y * d.x);
+        let c = t - 1.0 + h00 + e1 * q.x + e2 * q.y + e3 * q.x * q.y;
+        let tmax = t_exit - t;
+        let f_end = (a * tmax + b) * tmax + c;
+        if hz.on && !coarse {
+            // max f / u over the segment, u = uu - τ (> 0: t_exit <= t_end): at its ends or
+            // where (f / u)' = 0, i.e. a τ² - 2 a uu τ - (b uu + c) = 0, whose root below uu
+            // is uu - sqrt(f(uu) / a) (f(uu) is f continued to the end point's depth).
+            let uu = hz.end - t;
+            var g = max(c / uu, f_end / (uu - tmax));
+            let s2 = ((a * uu + b) * uu + c) / a;
+            if abs(a) > 1e-12 && s2 > 0.0 {
+                let s = sqrt(s2);
+                let ts = uu - s;
+                if ts > 0.0 && ts < tmax {
+                    g = max(g, ((a * ts + b) * ts + c) / s);
+                }
+            }
+            r.ratio = max(r.ratio, g);
+            if r.ratio >= hz.stop {
+                break;
+            }
+            advance = true;
+        } else {
+            // Whether f reaches 0 on [0, tmax], without solving for where: f(0) = c >= 0 (the
+            // ray entered below), or f(tmax) >= 0 (one root between), or f is concave with its
+            // apex inside and at or above 0 (two roots between; a convex f below 0 at both
+            // ends stays below; a plane has no apex). The patch's root itself is solved once,
+            // after the loop: a square root and two divisions here would be paid by the SIMD
+            // group for every cell visited, not once per ray.
+            let apex_inside = a < 0.0 && b > 0.0 && b < -2.0 * a * tmax && b * b >= 4.0 * a * c;
+            if c >= 0.0 || f_end >= 0.0 || apex_inside {
+                if !coarse {
+                    quad = vec4<f32>(a, b, c, tmax);
+                    solve = true;
+                    break;
+                }
+                // The ray enters the bound: on to where it meets the upper plane (c < 0 <=
+                // f_end says b > 0), then down to finer bounds.
+                t = min(t + select(-c / b, 0.0, c >= 0.0), t_exit);
                 if texel.a == 0.0 && !hz.on {
                     // The field over the cell is that plane (a terrace, a straight ramp): the
                     // ray meets it here. Exact in one read, without descending.
@@ -438,53 +475,7 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32, hz: Horizon) -> Tra
                 level = max(level - DESCENT, 0);
                 continue;
             }
-        } else {
-            // Level 0: ray against the bilinear patch over [t, t_exit], from the cell's four
-            // corners (wrapped when the pyramid was built: the material tiles), the texels a
-            // bilinear sample reads: (h00, h10, h01, h11).
-            let h00 = texel.r;
-            let e1 = texel.g - h00;
-            let e2 = texel.b - h00;
-            let e3 = h00 - texel.g - texel.b + texel.a;
-            let q = p - origin;
-            // f(τ) = ray depth − surface depth = (t + τ) − (1 − h(q + d τ)), a quadratic in τ.
-            let a = e3 * d.x * d.y;
-            let b = 1.0 + e1 * d.x + e2 * d.y + e3 * (q.x * d.y + q.y * d.x);
-            let c = t - 1.0 + h00 + e1 * q.x + e2 * q.y + e3 * q.x * q.y;
-            let tmax = t_exit - t;
-            // Whether f reaches 0 on [0, tmax], without solving for where: f(0) = c >= 0 (the
-            // ray entered below the patch), or f(tmax) >= 0 (one root between), or f is concave
-            // with its apex inside and at or above 0 (two roots between; a convex f below 0 at
-            // both ends stays below). The root itself is solved once, after the loop: a SIMD
-            // group runs the loop body for every lane at every step, so a square root and two
-            // divisions here would be paid for every cell visited, not once per ray.
-            let f_end = (a * tmax + b) * tmax + c;
-            if hz.on {
-                // max f / u over the segment, u = uu - τ (> 0: t_exit <= t_end): at its ends or
-                // where (f / u)' = 0, i.e. a τ² - 2 a uu τ - (b uu + c) = 0, whose root below uu
-                // is uu - sqrt(f(uu) / a) (f(uu) is f continued to the end point's depth).
-                let uu = hz.end - t;
-                var g = max(c / uu, f_end / (uu - tmax));
-                let s2 = ((a * uu + b) * uu + c) / a;
-                if abs(a) > 1e-12 && s2 > 0.0 {
-                    let s = sqrt(s2);
-                    let ts = uu - s;
-                    if ts > 0.0 && ts < tmax {
-                        g = max(g, ((a * ts + b) * ts + c) / s);
-                    }
-                }
-                r.ratio = max(r.ratio, g);
-                if r.ratio >= hz.stop {
-                    break;
-                }
-            } else {
-                let apex_inside = a < 0.0 && b > 0.0 && b < -2.0 * a * tmax && b * b >= 4.0 * a * c;
-                if c >= 0.0 || f_end >= 0.0 || apex_inside {
-                    quad = vec4<f32>(a, b, c, tmax);
-                    solve = true;
-                    break;
-                }
-            }
+            // Above the bound or the patch from entry to exit: skip the cell whole.
             advance = true;
         }
         if advance {
@@ -524,6 +515,16 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32, hz: Horizon) -> Tra
     r.depth = t;
     r.samples = samples;
     return r;
+}
+
+// The exact pyramid's entry for cell cc of `level`. Each pair of a level's rows is stored as one
+// row, the pair's two entries of a column side by side (relief_core::mip::exact_pyramid_position), so
+// that a 64-byte cache line of RGBA32F holds a 2×2 block of cells and the cell beyond either face
+// of the one just read is often in the same line: in plain rows the cell below is a whole row
+// away (16 KiB at 1024 wide: another line, another page). Measured on lavapipe: 1–6 % less time
+// for the exact tracer.
+fn pyramid_texel(cc: vec2<i32>, level: i32) -> vec4<f32> {
+    return textureLoad(exact_pyramid, vec2<i32>((cc.x << 1u) | (cc.y & 1), cc.y >> 1u), level);
 }
 
 // The first τ in [0, tmax] where aτ² + bτ + c reaches 0, given that it does (trace_exact's
@@ -655,7 +656,7 @@ fn field_at(uv: vec2<f32>) -> f32 {
     let c = floor(p);
     let f = p - c;
     let n = vec2<i32>(size);
-    let corners = textureLoad(exact_pyramid, ((vec2<i32>(c) % n) + n) % n, 0);
+    let corners = pyramid_texel(((vec2<i32>(c) % n) + n) % n, 0);
     return mix(mix(corners.r, corners.g, f.x), mix(corners.b, corners.a, f.x), f.y);
 }
 

@@ -148,17 +148,19 @@ impl MaterialTextures {
 
 /// GPU memory a material's textures take, from its map sizes alone (before anything is
 /// created): albedo RGBA8, normals RGBA16F and heights R16F with full mip chains, and the exact
-/// pyramid, RGBA32F, padded as [`mip::exact_pyramid_size`] says.
+/// pyramid, RGBA32F, padded as [`mip::exact_pyramid_size`] says and stored as
+/// [`mip::exact_pyramid_texture_size`] says.
 pub fn material_bytes(material: &Material) -> u64 {
     let (aw, ah) = material.albedo.dimensions();
     let (nw, nh) = (material.normal.width, material.normal.height);
     let (hw, hh) = (material.height.width, material.height.height);
     let (pw, ph, pyramid_levels) = mip::exact_pyramid_size(hw, hh);
+    let (sw, sh) = mip::exact_pyramid_texture_size(pw, ph, pyramid_levels);
     let levels = mip::level_count;
     chain_bytes(aw, ah, levels(aw, ah), 4)
         + chain_bytes(nw, nh, levels(nw, nh), 8)
         + chain_bytes(hw, hh, levels(hw, hh), 2)
-        + chain_bytes(pw, ph, pyramid_levels, 16)
+        + chain_bytes(sw, sh, pyramid_levels, 16)
 }
 
 /// Format of the normal map: xyz = unit direction, w = length of the mean normal.
@@ -242,6 +244,65 @@ fn upload<B: AsRef<[u8]>>(
                 depth_or_array_layers: 1,
             },
         );
+    }
+    texture
+}
+
+/// Uploads the exact pyramid (`mip::exact_pyramid`'s levels of a `pw`×`ph` padded map) in
+/// [`mip::exact_pyramid_position`]'s layout, a few rows at a time (the whole of it is 341 MiB at
+/// 4096², so no second copy is made).
+fn upload_pyramid(gpu: &Gpu, levels: &[Vec<[f32; 4]>], pw: u32, ph: u32) -> wgpu::Texture {
+    let (sw, sh) = mip::exact_pyramid_texture_size(pw, ph, levels.len() as u32);
+    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("relief exact pyramid"),
+        size: wgpu::Extent3d {
+            width: sw,
+            height: sh,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: levels.len() as u32,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba32Float,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_DST
+            | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    for (k, level) in levels.iter().enumerate() {
+        let (w, h) = ((pw >> k).max(1), (ph >> k).max(1));
+        let lw = (sw >> k).max(1);
+        // Texture rows per write: about 1 MiB.
+        let chunk = ((1 << 16) / lw).max(1);
+        for r0 in (0..h.div_ceil(2)).step_by(chunk as usize) {
+            let rows = chunk.min(h.div_ceil(2) - r0);
+            let mut out = vec![[0.0f32; 4]; (lw * rows) as usize];
+            for y in 2 * r0..(2 * (r0 + rows)).min(h) {
+                for x in 0..w {
+                    let (sx, sy) = mip::exact_pyramid_position(x, y);
+                    out[((sy - r0) * lw + sx) as usize] = level[(y * w + x) as usize];
+                }
+            }
+            gpu.queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &texture,
+                    mip_level: k as u32,
+                    origin: wgpu::Origin3d { x: 0, y: r0, z: 0 },
+                    aspect: wgpu::TextureAspect::All,
+                },
+                bytemuck::cast_slice(&out),
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(lw * 16),
+                    rows_per_image: Some(rows),
+                },
+                wgpu::Extent3d {
+                    width: lw,
+                    height: rows,
+                    depth_or_array_layers: 1,
+                },
+            );
+        }
     }
     texture
 }
@@ -409,8 +470,14 @@ impl GpuMaterial {
                 .collect();
             upload(gpu, "relief height map", F::R16Float, &chain, 1)
         };
-        let (pw, ph, _) = mip::exact_pyramid_size(hw, hh);
-        check_size(gpu, &material.describe("height map"), pw, ph)?;
+        let (pw, ph, pyramid_levels) = mip::exact_pyramid_size(hw, hh);
+        let (sw, sh) = mip::exact_pyramid_texture_size(pw, ph, pyramid_levels);
+        check_size(
+            gpu,
+            &format!("{}'s exact pyramid", material.describe("height map")),
+            sw,
+            sh,
+        )?;
         // The exact tracer's pyramid (relief_core::mip::exact_pyramid), built on the CPU: each
         // coarse entry's bound is a plane fitted over all of its texels, which is no 2×2 mip
         // filter. RGBA32F, because its level 0 holds the four f32 corner heights of each cell
@@ -418,13 +485,7 @@ impl GpuMaterial {
         let start = std::time::Instant::now();
         let exact_pyramid = {
             let (pyramid, pw, ph) = mip::exact_pyramid(&material.height.data, hw, hh);
-            // Uploaded from the levels themselves, without a byte copy (341 MiB at 4096²).
-            let chain: Vec<(&[u8], u32, u32)> = pyramid
-                .iter()
-                .enumerate()
-                .map(|(k, l)| (bytemuck::cast_slice(l), (pw >> k).max(1), (ph >> k).max(1)))
-                .collect();
-            upload(gpu, "relief exact pyramid", F::Rgba32Float, &chain, 1)
+            upload_pyramid(gpu, &pyramid, pw, ph)
         };
         let pyramid_ms = start.elapsed().as_secs_f64() * 1e3;
         for (t, f) in [

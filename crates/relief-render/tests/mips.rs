@@ -5,6 +5,7 @@ mod common;
 
 use common::gpu;
 use glam::Vec3;
+use relief_core::mip::exact_pyramid_position;
 use relief_core::{mip, HeightMap, Material, NormalMap};
 use relief_render::resources::f16_to_f32;
 use relief_render::{read_texture_level, GpuMaterial};
@@ -116,12 +117,25 @@ fn gpu_mips_match_the_cpu_reference() {
         gm.textures.exact_pyramid.mip_level_count() as usize,
         levels.len()
     );
+    // Stored with row pairs side by side (mip::exact_pyramid_position): 96×16.
+    let tex = &gm.textures.exact_pyramid;
+    assert_eq!((tex.width(), tex.height()), (96, 16));
     for (k, want) in levels.iter().enumerate() {
-        let got = read_texture_level(g, &gm.textures.exact_pyramid, k as u32).unwrap();
+        let got = read_texture_level(g, tex, k as u32).unwrap();
         let got: &[[f32; 4]] = bytemuck::cast_slice(&got);
-        assert_eq!(got.len(), want.len(), "exact pyramid level {k}");
-        for (i, (a, b)) in got.iter().zip(want).enumerate() {
-            assert_eq!(a, b, "exact pyramid level {k} entry {i}");
+        let (lw, lh) = ((96 >> k).max(1), (16 >> k).max(1));
+        assert_eq!(got.len(), lw * lh, "exact pyramid level {k}");
+        let (w, h) = ((48 >> k).max(1), (32 >> k).max(1));
+        assert_eq!(want.len(), w * h, "exact pyramid level {k}");
+        for y in 0..h {
+            for x in 0..w {
+                let (sx, sy) = exact_pyramid_position(x as u32, y as u32);
+                assert_eq!(
+                    got[sy as usize * lw + sx as usize],
+                    want[y * w + x],
+                    "exact pyramid level {k} entry ({x}, {y})"
+                );
+            }
         }
     }
 }
@@ -143,14 +157,16 @@ fn black_and_white_average_to_linear_half_on_the_gpu() {
 #[test]
 fn texture_memory_is_what_the_map_sizes_predict() {
     // Square powers of two: every chain has (4^(n+1) - 1) / 3 texels; 4 + 8 + 2 + 16 bytes per
-    // texel for albedo, normals, heights and the exact pyramid.
+    // texel for albedo, normals, heights and the exact pyramid, whose texture has one texel
+    // more (row pairs side by side: its 1×1 top level is stored 2×1).
     let m = Material::bricks(256);
     let texels = (4u64.pow(9) - 1) / 3;
-    assert_eq!(relief_render::resources::material_bytes(&m), texels * 30);
+    let want = texels * 30 + 16;
+    assert_eq!(relief_render::resources::material_bytes(&m), want);
     let g = GpuMaterial::new(gpu(), &m).unwrap();
-    assert_eq!(g.textures.bytes(), texels * 30);
+    assert_eq!(g.textures.bytes(), want);
     // Odd sizes, different per map: the prediction from sizes alone matches what was created
-    // (the pyramid padded to 112×64, not the 128×64 of powers of two).
+    // (the pyramid padded to 112×64, not the 128×64 of powers of two, and stored 224×32).
     let mut odd = random_material(37, 23);
     odd.height = HeightMap::new(100, 60, |x, y| rnd(x * 7 + y * 131));
     odd.normal = NormalMap::constant(50, 31, Vec3::Z);
@@ -164,6 +180,6 @@ fn texture_memory_is_what_the_map_sizes_predict() {
             g.textures.exact_pyramid.width(),
             g.textures.exact_pyramid.height()
         ),
-        (112, 64)
+        (224, 32)
     );
 }

@@ -493,28 +493,30 @@ fn the_exact_pyramid_reaches_each_backend_intact() {
     let gl =
         Gpu::new(Backend::Gl).expect("the GL backend (llvmpipe through EGL) must be available");
     let m = Material::bricks(256);
-    let (pyramid, _, _) =
+    let (pyramid, pw, ph) =
         relief_core::mip::exact_pyramid(&m.height.data, m.height.width, m.height.height);
     for (name, g) in [("vulkan", common::gpu()), ("gl", &gl)] {
         let gm = relief_render::GpuMaterial::new(g, &m).unwrap();
+        let tex = &gm.textures.exact_pyramid;
         for (level, want) in pyramid.iter().enumerate() {
-            let got = relief_render::offscreen::read_texture_level(
-                g,
-                &gm.textures.exact_pyramid,
-                level as u32,
-            )
-            .unwrap();
-            let want: &[u8] = bytemuck::cast_slice(want);
-            let bad = got
-                .chunks(16)
-                .zip(want.chunks(16))
-                .filter(|(a, b)| a != b)
+            let got = relief_render::offscreen::read_texture_level(g, tex, level as u32).unwrap();
+            let got: &[[u32; 4]] = bytemuck::cast_slice(&got);
+            let want: &[[u32; 4]] = bytemuck::cast_slice(want);
+            // Each entry where relief_core::mip::exact_pyramid_position stores it.
+            let (w, h) = ((pw >> level).max(1), (ph >> level).max(1));
+            let lw = (tex.width() >> level).max(1);
+            let bad = (0..h)
+                .flat_map(|y| (0..w).map(move |x| (x, y)))
+                .filter(|&(x, y)| {
+                    let (sx, sy) = relief_core::mip::exact_pyramid_position(x, y);
+                    got[(sy * lw + sx) as usize] != want[(y * w + x) as usize]
+                })
                 .count();
             assert_eq!(
                 bad,
                 0,
-                "{name}: level {level}: {bad} of {} texels differ",
-                want.len() / 16
+                "{name}: level {level}: {bad} of {} entries differ",
+                want.len()
             );
         }
     }
