@@ -106,7 +106,7 @@ pub fn reference_hits(
 /// where nothing is drawn). The reference's point is the bilinear field's at that UV, as the
 /// shader's is. Returns the share of the pixels (those where the light is above the polygon)
 /// that agree, and the share that the reference has in shadow. The built-in quad with identity
-/// model matrix, as [`reference_hits`]; the light's direction is taken at the polygon point, as
+/// model matrix, as [`reference_hits`]; the light's direction is taken at the shaded point, as
 /// the shader does. A soft shadow counts as lit above one half.
 pub fn shadow_agreement(
     vis: &HitImage,
@@ -116,7 +116,7 @@ pub fn shadow_agreement(
     height_scale: f64,
 ) -> (f64, f64) {
     let (mut n, mut same, mut dark) = (0u64, 0u64, 0u64);
-    for (v, uv, depth, l, _) in shadow_pixels(vis, points, map, light) {
+    for (v, uv, depth, l, _) in shadow_pixels(vis, points, map, light, height_scale) {
         let climb = DVec2::new(l.x, -l.y) / l.z.max(1e-3) * height_scale;
         let lit = relief_core::trace::lit(map, uv, depth, climb, height_scale);
         n += 1;
@@ -132,7 +132,7 @@ pub fn shadow_agreement(
 /// How far the GPU's penumbrae (a [`render_floats`] image of the `shadow` debug view under
 /// exact shadows with a light size) are from the reference, relief_core::trace::light_fraction,
 /// at the points of [`shadow_agreement`]. The light's disc is as the shader takes it: a sphere
-/// light's angular radius `asin(r / d)` from the polygon point, else half its angle (its own,
+/// light's angular radius `asin(r / d)` from the shaded point, else half its angle (its own,
 /// or `light_angle`, the scene's, in degrees).
 pub fn penumbra_error(
     vis: &HitImage,
@@ -146,7 +146,7 @@ pub fn penumbra_error(
     let mut partial = 0usize;
     let angle = light.angle.unwrap_or(light_angle);
     let angle = angle.clamp(0.0, crate::renderer::MAX_LIGHT_ANGLE) as f64;
-    for (v, uv, depth, l, distance) in shadow_pixels(vis, points, map, light) {
+    for (v, uv, depth, l, distance) in shadow_pixels(vis, points, map, light, height_scale) {
         let sphere = light.sphere_radius() as f64;
         let radius = if sphere > 0.0 {
             (sphere / distance).min(1.0).asin()
@@ -194,22 +194,30 @@ pub struct PenumbraError {
 
 /// Per drawn pixel with the light above the polygon: the GPU's visibility, the shaded UV, the
 /// bilinear field's depth there, the tangent-space direction toward the light and the distance
-/// to it from the polygon point (infinite for a directional light). The built-in
-/// quad with identity model matrix, as [`reference_hits`]; the light's direction is taken at the
-/// polygon point, as the shader does.
+/// to it from the shaded point (infinite for a directional light), which lies `depth` of the
+/// height scale below the polygon at that UV. The built-in quad with identity model matrix, as
+/// [`reference_hits`].
 fn shadow_pixels<'a>(
     vis: &'a HitImage,
     points: &'a [Option<(DVec2, DVec2)>],
     map: &'a HeightMap,
     light: &'a crate::scene::Light,
+    height_scale: f64,
 ) -> impl Iterator<Item = (f64, DVec2, f64, DVec3, f64)> + 'a {
     let size = DVec2::new(map.width as f64, map.height as f64);
     vis.pixels.iter().zip(points).filter_map(move |(v, at)| {
-        let (Some(v), Some((entry, uv))) = (v, at) else {
+        let (Some(v), Some((_, uv))) = (v, at) else {
             return None;
         };
-        // The quad: u = (x + 1) / 2, v = (z + 1) / 2; tangent frame (T, B, N) = (+X, -Z, +Y).
-        let p = DVec3::new(2.0 * entry.x - 1.0, 0.0, 2.0 * entry.y - 1.0);
+        // The quad: u = (x + 1) / 2, v = (z + 1) / 2; tangent frame (T, B, N) = (+X, -Z, +Y),
+        // two world units per UV unit. The light is seen from the shaded point, `depth` of the
+        // height scale below the polygon at `uv`, as the shader sees it.
+        let depth = 1.0 - relief_core::trace::bilinear(map, *uv * size - 0.5);
+        let p = DVec3::new(
+            2.0 * uv.x - 1.0,
+            -2.0 * depth * height_scale,
+            2.0 * uv.y - 1.0,
+        );
         let pos = light.position.as_dvec3();
         let to_light = if light.directional { pos } else { pos - p };
         let distance = if light.directional {
@@ -219,7 +227,6 @@ fn shadow_pixels<'a>(
         };
         let l = to_light.normalize();
         let l = DVec3::new(l.x, -l.z, l.y);
-        let depth = 1.0 - relief_core::trace::bilinear(map, *uv * size - 0.5);
         (l.z > 0.0).then_some((v[0] as f64, *uv, depth, l, distance))
     })
 }

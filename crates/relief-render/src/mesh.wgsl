@@ -832,7 +832,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
             return out;
         }
         case DEBUG_STEPS: {
-            let reads = tr.samples + shadow_reads(uv, tr.depth, view_to_tangent, in.view_pos, dx, dy);
+            let reads = tr.samples + shadow_reads(uv, tr.depth, view_to_tangent, hit_view, dx, dy);
             out.color = vec4<f32>(srgb_to_linear(heat(f32(reads) / 64.0)), 1.0);
             return out;
         }
@@ -841,7 +841,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
             return out;
         }
         case DEBUG_HIT: {
-            let reads = tr.samples + shadow_reads(uv, tr.depth, view_to_tangent, in.view_pos, dx, dy);
+            let reads = tr.samples + shadow_reads(uv, tr.depth, view_to_tangent, hit_view, dx, dy);
             out.color = vec4<f32>(uv, tr.depth, f32(reads));
             return out;
         }
@@ -849,7 +849,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
             var vis = 1.0;
             if globals.light_count > 0u {
                 let light = globals.lights[0];
-                let to_light = light.position.xyz - in.view_pos * light.position.w;
+                let to_light = light.position.xyz - hit_view * light.position.w;
                 let l = normalize(view_to_tangent * to_light);
                 vis = light_visibility(uv, tr.depth, l, light_radius(light, to_light), dx, dy).light;
             }
@@ -892,8 +892,10 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     for (var i = 0u; i < min(globals.light_count, MAX_LIGHTS); i++) {
         let light = globals.lights[i];
         // Homogeneous, so one expression serves both kinds: w = 0 leaves the direction alone
-        // and removes the fall-off below.
-        let to_light = light.position.xyz - in.view_pos * light.position.w;
+        // and removes the fall-off below. From the traced point, not the polygon's: a point
+        // light near deep relief is seen from the point shaded (direction, fall-off, a sphere
+        // light's angle and the shadow ray's start all agree there).
+        let to_light = light.position.xyz - hit_view * light.position.w;
         let d2 = dot(to_light, to_light) * light.position.w;
         let l = normalize(view_to_tangent * to_light);
         if l.z <= 0.0 {

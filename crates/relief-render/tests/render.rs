@@ -5,7 +5,7 @@ mod common;
 use common::{Image, TestScene};
 use glam::{Mat4, Quat, Vec3};
 use relief_core::material::{linear_to_srgb, srgb_to_linear};
-use relief_core::{tangent, Material, Mesh, TangentMethod};
+use relief_core::{tangent, HeightMap, Material, Mesh, TangentMethod};
 use relief_render::accuracy::{
     penumbra_error, reference_hits, reference_points, shadow_agreement, HitImage,
 };
@@ -155,6 +155,40 @@ fn tilted_normal_map_gives_the_blinn_phong_value_at_the_centre() {
         let flat = blinn_phong(albedo, Vec3::Y, Vec3::ZERO, eye, &s.lights[0], &sh);
         assert!((0..3).any(|c| (flat[c] - want[c]).abs() > 6.0));
     }
+}
+
+#[test]
+fn a_point_light_is_seen_from_the_traced_point() {
+    // A height map at 0 everywhere: the exact tracer's surface is the floor, 2 · scale below the
+    // quad (two world units per UV unit). The centre pixel's view ray meets it below the origin,
+    // and a point light close above must light it as seen from there (direction and fall-off),
+    // not as seen from the polygon's point, which would be several levels brighter.
+    let albedo = [180u8, 140, 90];
+    let mut m = Material::constant([albedo[0], albedo[1], albedo[2], 255], Vec3::Z);
+    m.height = HeightMap::constant(1, 1, 0.0);
+    let mut s = TestScene::new(Mesh::quad(), m);
+    let eye = Vec3::new(0.3, 1.4, 1.1);
+    s.size = (101, 101);
+    s.camera = Camera::new(eye, Vec3::ZERO, 40.0);
+    s.lights[0].position = Vec3::new(-0.2, 0.35, 0.1);
+    s.shading.technique = Technique::Exact;
+    s.shading.height_scale = 0.1;
+    let got = s.render().px(50, 50);
+    let dir = (-eye).normalize();
+    let floor = dir * (2.0 * 0.1 / -dir.y);
+    let sh = s.shading;
+    let want = blinn_phong(albedo, Vec3::Y, floor, eye, &s.lights[0], &sh);
+    for c in 0..3 {
+        assert!(
+            (got[c] as f32 - want[c]).abs() <= 2.0,
+            "channel {c}: got {got:?}, want {want:?} (the floor at {floor})"
+        );
+    }
+    let polygon = blinn_phong(albedo, Vec3::Y, Vec3::ZERO, eye, &s.lights[0], &sh);
+    assert!(
+        (0..3).any(|c| (polygon[c] - want[c]).abs() > 6.0),
+        "{polygon:?} vs {want:?}: the test cannot tell the points apart"
+    );
 }
 
 #[test]
