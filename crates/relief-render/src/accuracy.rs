@@ -102,15 +102,14 @@ pub fn reference_hits(
 
 /// How often the GPU's visibility of `light` (a [`render_floats`] image of the `shadow` debug
 /// view) agrees with the reference's, `relief_core::trace::lit` from the surface point shaded
-/// at each pixel: per pixel, where its view ray entered the quad and the UV shaded there (`None`
-/// where nothing is drawn). The reference's point is the bilinear field's at that UV, as the
+/// at each pixel: per pixel, the UV shaded there (`None` where nothing is drawn). The reference's point is the bilinear field's at that UV, as the
 /// shader's is. Returns the share of the pixels (those where the light is above the polygon)
 /// that agree, and the share that the reference has in shadow. The built-in quad with identity
 /// model matrix, as [`reference_hits`]; the light's direction is taken at the shaded point, as
 /// the shader does. A soft shadow counts as lit above one half.
 pub fn shadow_agreement(
     vis: &HitImage,
-    points: &[Option<(DVec2, DVec2)>],
+    points: &[Option<DVec2>],
     map: &HeightMap,
     light: &crate::scene::Light,
     height_scale: f64,
@@ -136,7 +135,7 @@ pub fn shadow_agreement(
 /// or `light_angle`, the scene's, in degrees).
 pub fn penumbra_error(
     vis: &HitImage,
-    points: &[Option<(DVec2, DVec2)>],
+    points: &[Option<DVec2>],
     map: &HeightMap,
     light: &crate::scene::Light,
     height_scale: f64,
@@ -199,14 +198,14 @@ pub struct PenumbraError {
 /// [`reference_hits`].
 fn shadow_pixels<'a>(
     vis: &'a HitImage,
-    points: &'a [Option<(DVec2, DVec2)>],
+    points: &'a [Option<DVec2>],
     map: &'a HeightMap,
     light: &'a crate::scene::Light,
     height_scale: f64,
 ) -> impl Iterator<Item = (f64, DVec2, f64, DVec3, f64)> + 'a {
     let size = DVec2::new(map.width as f64, map.height as f64);
     vis.pixels.iter().zip(points).filter_map(move |(v, at)| {
-        let (Some(v), Some((_, uv))) = (v, at) else {
+        let (Some(v), Some(uv)) = (v, at) else {
             return None;
         };
         // The quad: u = (x + 1) / 2, v = (z + 1) / 2; tangent frame (T, B, N) = (+X, -Z, +Y),
@@ -231,13 +230,10 @@ fn shadow_pixels<'a>(
     })
 }
 
-/// The points [`shadow_agreement`] checks: each reference hit's entry and UV, the end-to-end
-/// comparison (a technique's hit error moves its shaded point).
-pub fn reference_points(reference: &[Option<Hit>]) -> Vec<Option<(DVec2, DVec2)>> {
-    reference
-        .iter()
-        .map(|r| r.map(|r| (r.entry, r.uv)))
-        .collect()
+/// The points [`shadow_agreement`] checks: each reference hit's UV, the end-to-end comparison
+/// (a technique's hit error moves its shaded point).
+pub fn reference_points(reference: &[Option<Hit>]) -> Vec<Option<DVec2>> {
+    reference.iter().map(|r| r.map(|r| r.uv)).collect()
 }
 
 /// Error statistics in texels of the height map.

@@ -336,8 +336,9 @@ fn exact_shadows_match_the_cpu_reference() {
                 .iter()
                 .zip(&shaded.pixels)
                 .map(|(r, h)| {
-                    let (r, h) = (r.as_ref()?, h.as_ref()?);
-                    Some((r.entry, glam::DVec2::new(h[0] as f64, h[1] as f64)))
+                    r.as_ref()?;
+                    let h = h.as_ref()?;
+                    Some(glam::DVec2::new(h[0] as f64, h[1] as f64))
                 })
                 .collect();
             let n = points.iter().flatten().count();
