@@ -138,7 +138,7 @@ pub fn height_chain(data: &[f32], w: u32, h: u32) -> Vec<(Vec<f32>, u32, u32)> {
 /// of two, if that is smaller) wastes at most 12.5 % or 16 texels of it; the top level then has
 /// several cells, which the tracer walks like any other level. Nor is the top level narrower
 /// than one cell (a map taller than wide stops where its levels are one cell wide). Powers of
-/// two are unchanged, but for such tall ones.
+/// two are unchanged, except such tall ones.
 /// Returns `(padded width, padded height, levels = K + 1)`.
 pub fn exact_pyramid_size(w: u32, h: u32) -> (u32, u32, u32) {
     let full = level_count(w.next_power_of_two(), h.next_power_of_two());
@@ -154,8 +154,8 @@ pub fn exact_pyramid_size(w: u32, h: u32) -> (u32, u32, u32) {
     (0..full)
         .rev()
         .map(|k| (pad(w, k), pad(h, k), k + 1))
-        // A level at least one cell wide at the top, for the GPU's layout (relief-render's
-        // GPU layout, exact_pyramid_texture_size, stores row pairs side by side, which needs two texels a row).
+        // A top level at least one cell wide: the GPU's layout (exact_pyramid_texture_size)
+        // stores row pairs side by side, which needs two texels per entry in every level.
         .find(|&(pw, ph, levels)| small(w, pw) && small(h, ph) && pw >= 1 << (levels - 1))
         // k = 0 pads nothing, so the search always ends.
         .unwrap_or((w, h, 1))

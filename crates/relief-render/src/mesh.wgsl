@@ -416,8 +416,8 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32, hz: Horizon) -> Tra
         // Level 0 holds a cell's patch corners (h00, h10, h01, h11); a coarser level its bound
         // (c, sx, sy, thickness), the upper plane c + thickness + s·(x − lo). Both are one
         // bilinear form h00 + e1 x + e2 y + e3 x y over x = p − lo (a plane: e3 = 0), so one
-        // test serves every level, and a SIMD group whose lanes are at different levels pays
-        // one body per step, not both.
+        // test serves every level (on lavapipe no faster than a test per kind of level, and
+        // simpler).
         let coarse = level > 0;
         let h00 = texel.r + select(0.0, texel.a, coarse);
         let e1 = texel.g - select(texel.r, 0.0, coarse);
