@@ -141,18 +141,76 @@ pub fn penumbra_error(
     height_scale: f64,
     light_angle: f32,
 ) -> PenumbraError {
+    let reference = |uv, depth, l, radius| {
+        relief_core::trace::light_fraction(map, uv, depth, l, height_scale, radius)
+    };
+    penumbra_against(
+        vis,
+        points,
+        map,
+        light,
+        height_scale,
+        light_angle,
+        1,
+        reference,
+    )
+}
+
+/// As [`penumbra_error`], against the ground truth of a disc light rather than the horizon
+/// approximation the shader and light_fraction share: relief_core::trace::disc_light_fraction
+/// with `rays` exact shadow rays per point, on every `stride`-th of the points (it costs
+/// `rays` traces each). Its error is that of the approximation (one vertical plane through the
+/// light: an occluder's corner casts the penumbra of an edge), plus the rays' sampling.
+#[allow(clippy::too_many_arguments)]
+pub fn penumbra_disc_error(
+    vis: &HitImage,
+    points: &[Option<DVec2>],
+    map: &HeightMap,
+    light: &crate::scene::Light,
+    height_scale: f64,
+    light_angle: f32,
+    stride: usize,
+    rays: u32,
+) -> PenumbraError {
+    let reference = |uv, depth, l, radius| {
+        relief_core::trace::disc_light_fraction(map, uv, depth, l, height_scale, radius, rays)
+    };
+    penumbra_against(
+        vis,
+        points,
+        map,
+        light,
+        height_scale,
+        light_angle,
+        stride,
+        reference,
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn penumbra_against(
+    vis: &HitImage,
+    points: &[Option<DVec2>],
+    map: &HeightMap,
+    light: &crate::scene::Light,
+    height_scale: f64,
+    light_angle: f32,
+    stride: usize,
+    reference: impl Fn(DVec2, f64, DVec3, f64) -> f64,
+) -> PenumbraError {
     let mut errors = Vec::new();
     let mut partial = 0usize;
     let angle = light.angle.unwrap_or(light_angle);
     let angle = angle.clamp(0.0, crate::renderer::MAX_LIGHT_ANGLE) as f64;
-    for (v, uv, depth, l, distance) in shadow_pixels(vis, points, map, light, height_scale) {
+    let pixels = shadow_pixels(vis, points, map, light, height_scale);
+    for (v, uv, depth, l, distance) in pixels.step_by(stride.max(1)) {
         let sphere = light.sphere_radius() as f64;
         let radius = if sphere > 0.0 {
             (sphere / distance).min(1.0).asin()
         } else {
             0.5 * angle.to_radians()
         };
-        let want = relief_core::trace::light_fraction(map, uv, depth, l, height_scale, radius);
+        let want = reference(uv, depth, l, radius);
         // The debug view writes the value for display, pre-decoded for an sRGB target: encode
         // it back.
         let got = relief_core::material::linear_to_srgb(v as f32) as f64;

@@ -74,12 +74,9 @@ const SHADOW_EXACT: u32 = 2u;
 // relief_core::trace::SHADOW_TOLERANCE (a CPU test checks).
 const SHADOW_TOLERANCE: f32 = 0.1;
 
-// Penumbrae (PENUMBRA): the horizon walk ignores the last HORIZON_GAP texels of run before the
-// shaded point, where f / u is 0 / 0 in f32 (the point's own slope is seen from the next texel
-// on); and a light disc's lower edge is taken no lower than MIN_HORIZON (radians, 1°) above the
-// horizon, so that the walk has an end. Equal to relief_core::trace's HORIZON_GAP and
-// MIN_HORIZON (a CPU test checks).
-const HORIZON_GAP: f32 = 0.5;
+// Penumbrae (PENUMBRA): a light disc's lower edge is taken no lower than MIN_HORIZON (radians,
+// 1°) above the horizon, so that the walk has an end. Equal to relief_core::trace's MIN_HORIZON
+// (a CPU test checks).
 const MIN_HORIZON: f32 = 0.017453292;
 const PI: f32 = 3.14159265;
 
@@ -214,8 +211,7 @@ struct Horizon {
     on: bool,
     // The shaded point's depth on the ray: the walk covers the ray above it.
     end: f32,
-    // How far above the point the walk stops (depth units; the last half texel of run, where
-    // f / u is 0 / 0 in f32).
+    // How far above the point the walk stops (depth units: horizon_gap).
     gap: f32,
     // The ratio at which the light is wholly hidden: the walk stops there.
     stop: f32,
@@ -621,7 +617,7 @@ fn exact_shadow(uv: vec2<f32>, l: vec3<f32>, light_radius: f32) -> Visibility {
         if e_hi < 1.5697963 {
             stop = tan(e_hi) / k - 1.0;
         }
-        hz = Horizon(true, depth, HORIZON_GAP / length(climb * size), stop);
+        hz = Horizon(true, depth, horizon_gap(climb * size, scale * size.x), stop);
     }
     let top = uv + climb * depth;
     var s: Trace;
@@ -646,6 +642,17 @@ fn exact_shadow(uv: vec2<f32>, l: vec3<f32>, light_radius: f32) -> Visibility {
     let lit = (depth - s.depth) * per_depth <= SHADOW_TOLERANCE;
     // The reads: the walk's, and field_at's.
     return Visibility(select(0.0, 1.0, lit), s.samples + 1u);
+}
+
+// How much depth before the shaded point the horizon walk leaves out, for a walk whose ray runs
+// `run` texels per unit of depth, a unit of depth being `depth_texels` texels: the stretch
+// within SHADOW_TOLERANCE of the point along the ray. At the point f / u is 0 / 0 (unbounded in
+// f32 a hair before it), and past the tolerance the hard shadow does not look either, so the
+// penumbra and the hard shadow judge the point's own surface alike (a sliver of slope just
+// behind a crest is lit in both). relief_core::trace::horizon_gap, whose comment has the
+// measurements behind it.
+fn horizon_gap(run: vec2<f32>, depth_texels: f32) -> f32 {
+    return SHADOW_TOLERANCE / length(vec3<f32>(run, depth_texels));
 }
 
 // The bilinearly interpolated height at uv from the exact pyramid's level 0 (the field the exact

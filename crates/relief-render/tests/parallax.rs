@@ -7,8 +7,8 @@ use common::{gpu, Image, TestScene};
 use glam::{Mat4, Vec3, Vec4};
 use relief_core::{procedural, HeightMap, Material, Mesh};
 use relief_render::accuracy::{
-    angled_camera, compare, penumbra_error, reference_hits, reference_points, render_floats,
-    render_hits, shadow_agreement, ErrorStats,
+    angled_camera, compare, penumbra_disc_error, penumbra_error, reference_hits, reference_points,
+    render_floats, render_hits, shadow_agreement, ErrorStats,
 };
 use relief_render::{Camera, DebugView, Light, Shadows, Technique};
 
@@ -387,6 +387,20 @@ fn exact_penumbrae_match_the_cpu_reference() {
             // reference's (measured: mean 1e-4 or less, p99 2e-4 or less: f32 against f64).
             assert!(e.partial > 0.01, "{what}");
             assert!(e.mean < 1e-3 && e.p99 < 5e-3, "{what}");
+            // And against the disc itself, 256 exact shadow rays per point on every 7th
+            // point: what the one-plane horizon costs. Measured: mean 0.0005-0.004 and 97-100 %
+            // within 0.02 on the smooth, stepped and bricked maps; on the noise, whose peaks
+            // are corners everywhere, mean 0.022-0.025 and 86-88 % within 0.02.
+            let d =
+                penumbra_disc_error(&vis, &points, &m.height, &sun, SCALE as f64, angle, 7, 256);
+            let what = format!("{name} {technique} {view}° against the disc: {d:?}");
+            let (mean, within) = if name == "noise" {
+                (0.04, 0.8)
+            } else {
+                (0.008, 0.95)
+            };
+            assert!(d.pixels > 1000 && d.partial > 0.01, "{what}");
+            assert!(d.mean < mean && d.within > within, "{what}");
         }
     }
 }

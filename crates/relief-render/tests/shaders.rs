@@ -135,14 +135,13 @@ fn shader_constants_match_rust_enums() {
         relief_core::trace::SHADOW_TOLERANCE
     );
     assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
-    // So are the penumbrae's horizon walk's (as the shader's f32).
-    for (what, value) in [
-        ("HORIZON_GAP", relief_core::trace::HORIZON_GAP),
-        ("MIN_HORIZON", relief_core::trace::MIN_HORIZON),
-    ] {
-        let name = format!("const {what}: f32 = {:?};", value as f32);
-        assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
-    }
+    // So is the penumbrae's horizon walk's lowest elevation (as the shader's f32); its gap is
+    // derived from the tolerance on both sides.
+    let name = format!(
+        "const MIN_HORIZON: f32 = {:?};",
+        relief_core::trace::MIN_HORIZON as f32
+    );
+    assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
 }
 
 /// Every pipeline is the shader specialised by its overrides (the renderer makes one per

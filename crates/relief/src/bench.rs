@@ -5,8 +5,8 @@ use anyhow::{bail, Context, Result};
 use relief_core::heatmap::{error_heatmap, steps_heatmap};
 use relief_core::{procedural, Material, Mesh, TangentMethod};
 use relief_render::accuracy::{
-    angled_camera, compare, penumbra_error, reference_hits, reference_points, render_floats,
-    render_hits, shadow_agreement, ErrorStats, PENUMBRA_TOLERANCE,
+    angled_camera, compare, penumbra_disc_error, penumbra_error, reference_hits, reference_points,
+    render_floats, render_hits, shadow_agreement, ErrorStats, PENUMBRA_TOLERANCE,
 };
 use relief_render::{
     Backend, DebugView, Gpu, GpuMaterial, GpuMesh, Light, Object, Offscreen, Scene, Shading,
@@ -62,8 +62,9 @@ pub struct BenchArgs {
     /// Self-shadowing in every render: off, soft or exact
     #[arg(long, default_value = "off", value_name = "off|soft|exact")]
     shadows: Shadows,
-    /// The lights' angular diameter in degrees: with --shadows exact, penumbrae (and the
-    /// shadow agreement column compares each pixel's visible share of the light)
+    /// The lights' angular diameter in degrees: with --shadows exact, penumbrae (the shadow
+    /// agreement column compares each pixel's visible share of the light, and one more column
+    /// its error against the disc's brute-force truth)
     #[arg(long, default_value = "0", value_name = "DEG", value_parser = crate::args::parse_light_angle)]
     light_angle: f32,
     /// Skip the CPU reference (timing and samples only; error columns are empty)
@@ -102,9 +103,18 @@ struct Row {
     /// With shadows on: the share of pixels whose visibility of the light agrees with the
     /// reference's (NaN without the reference).
     shadow_agreement: Option<f64>,
+    /// With penumbrae: the mean difference in visible share from the brute-force disc
+    /// (relief_core::trace::disc_light_fraction) on a subsample of the pixels, and the share
+    /// of them within PENUMBRA_TOLERANCE of it (NaN without the reference).
+    disc: Option<(f64, f64)>,
 }
 
 const SCENES: [&str; 4] = ["bricks", "steps", "dunes", "noise"];
+
+/// About how many pixels of a view the penumbrae are checked at against the brute-force disc,
+/// and with how many exact shadow rays each (the disc's sampling error is about 1 / DISC_RAYS).
+const DISC_POINTS: usize = 10_000;
+const DISC_RAYS: u32 = 256;
 
 fn scene(name: &str, map: u32) -> (&'static str, Material) {
     let m = |h| procedural::material_from_height(name, h, HEIGHT_SCALE);
@@ -252,19 +262,32 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     &a.out.join(format!("error-{stem}.png")),
                     &error_heatmap(&errors, width, height),
                 )?;
-                // The shadow rays against the reference's, from the reference hits.
+                // The shadow rays against the reference's, from the reference hits; penumbrae
+                // also against the brute-force disc, on about DISC_POINTS of the pixels.
+                let mut disc = (light_angle > 0.0).then_some((f64::NAN, f64::NAN));
                 let shadow_agreement = (a.shadows != Shadows::Off).then(|| {
                     if a.no_reference {
                         return Ok(f64::NAN);
                     }
                     let vis = render_floats(&gpu, &scene, DebugView::Shadow, width, height)?;
                     let points = reference_points(&reference);
+                    let (map, scale) = (&material.height, HEIGHT_SCALE as f64);
                     let agree = if light_angle > 0.0 {
-                        let (map, scale) = (&material.height, HEIGHT_SCALE as f64);
+                        let stride = (points.iter().flatten().count() / DISC_POINTS).max(1);
+                        let d = penumbra_disc_error(
+                            &vis,
+                            &points,
+                            map,
+                            &lights[0],
+                            scale,
+                            light_angle,
+                            stride,
+                            DISC_RAYS,
+                        );
+                        disc = Some((d.mean, d.within));
                         penumbra_error(&vis, &points, map, &lights[0], scale, light_angle).within
                     } else {
-                        let scale = HEIGHT_SCALE as f64;
-                        shadow_agreement(&vis, &points, &material.height, &lights[0], scale).0
+                        shadow_agreement(&vis, &points, map, &lights[0], scale).0
                     };
                     anyhow::Ok(agree)
                 });
@@ -276,6 +299,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     stats,
                     reference_cells,
                     shadow_agreement: shadow_agreement.transpose()?,
+                    disc,
                 };
                 eprintln!("{}", markdown_row(&row));
                 rows.push(row);
@@ -336,6 +360,11 @@ fn markdown_row(r: &Row) -> String {
         err(r.reference_cells, format!("{:.1}", r.reference_cells))
     ) + &r.shadow_agreement.map_or(String::new(), |x| {
         format!(" {} |", err(x, format!("{:.2}%", x * 100.0)))
+    }) + &r.disc.map_or(String::new(), |(mean, within)| {
+        format!(
+            " {} |",
+            err(mean, format!("{mean:.4} / {:.1}%", within * 100.0))
+        )
     })
 }
 
@@ -359,7 +388,11 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
     let shadows = if light_angle > 0.0 {
         format!(
             "{shadows} with a {light_angle}° light (shadow agreement: the share of pixels whose \
-             visible share of the light is within {PENUMBRA_TOLERANCE} of the reference's)"
+             visible share of the light is within {PENUMBRA_TOLERANCE} of the reference's, the \
+             horizon in the light's vertical plane that the shader takes too; against the disc: \
+             the mean difference from the disc's true visible share, {DISC_RAYS} exact shadow \
+             rays across it, at about {DISC_POINTS} of the pixels, and the share of those within \
+             {PENUMBRA_TOLERANCE})"
         )
     } else {
         shadows.to_string()
@@ -381,12 +414,18 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
         // The header's last "|\n".
         s.insert_str(s.len() - 1, " shadow agreement |");
     }
+    let disc = hd.shadows == Shadows::Exact && light_angle > 0.0;
+    if disc {
+        s.insert_str(s.len() - 1, " against the disc (mean / within) |");
+    }
     s.push_str("|---|---|---|---|---|---|---|---|---|---|---|");
-    s.push_str(if hd.shadows != Shadows::Off {
-        "---|\n"
-    } else {
-        "\n"
-    });
+    if hd.shadows != Shadows::Off {
+        s.push_str("---|");
+    }
+    if disc {
+        s.push_str("---|");
+    }
+    s.push('\n');
     for r in rows {
         s.push_str(&markdown_row(r));
         s.push('\n');
@@ -439,7 +478,8 @@ fn json(rows: &[Row], hd: &Header) -> String {
              \"samples_mean\": {}, \"samples_max\": {}, \"samples_group_max_mean\": {}, \
              \"pixels\": {}, \"error_mean_texels\": {}, \
              \"error_p99_texels\": {}, \"error_max_texels\": {}, \"share_over_one_texel\": {}, \
-             \"reference_cells_mean\": {}, \"shadow_agreement\": {}}}",
+             \"reference_cells_mean\": {}, \"shadow_agreement\": {}, \
+             \"disc_error_mean\": {}, \"disc_within\": {}}}",
             json_str(r.scene),
             r.angle,
             json_str(r.technique.name()),
@@ -453,7 +493,9 @@ fn json(rows: &[Row], hd: &Header) -> String {
             json_num(st.max),
             json_num(st.over_one),
             json_num(r.reference_cells),
-            r.shadow_agreement.map_or("null".into(), json_num)
+            r.shadow_agreement.map_or("null".into(), json_num),
+            r.disc.map_or("null".into(), |d| json_num(d.0)),
+            r.disc.map_or("null".into(), |d| json_num(d.1))
         );
         s.push_str(if i + 1 < rows.len() { ",\n" } else { "\n" });
     }
