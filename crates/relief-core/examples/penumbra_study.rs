@@ -1,13 +1,13 @@
-//! How far the penumbrae's horizon approximation (relief_core::trace::light_fraction, the
-//! light's vertical plane only, as the shader takes it) is from a disc light's true visible
-//! share (disc_light_fraction: exact shadow rays spread over the disc), at random surface
-//! points of the bench's height maps. CPU only, f64; the figures in `horizon_gap`'s comment
-//! come from it.
+//! How far the penumbrae's horizon approximation (relief_core::trace::light_fraction_planes:
+//! the disc cut into PLANES vertical strips, each behind the horizon in its own plane, as the
+//! shader takes it; 1 by default) is from a disc light's true visible share
+//! (disc_light_fraction: exact shadow rays spread over the disc), at random surface points of
+//! the bench's height maps. CPU only, f64; the figures in `horizon_gap`'s comment come from it.
 //!
-//! cargo run --release -p relief-core --example penumbra_study
+//! PLANES=3 cargo run --release -p relief-core --example penumbra_study
 
 use glam::{DVec2, DVec3};
-use relief_core::trace::{bilinear, disc_light_fraction, light_fraction};
+use relief_core::trace::{bilinear, disc_light_fraction, light_fraction_planes};
 
 fn main() {
     let size = 256;
@@ -18,9 +18,13 @@ fn main() {
         ("bricks", relief_core::Material::bricks(size).height),
     ];
     let (scale, points, rays) = (0.1, 3000, 256);
+    let planes: u32 = match std::env::var("PLANES") {
+        Ok(p) => p.parse().expect("PLANES is a whole number"),
+        Err(_) => 1,
+    };
     println!(
         "{points} random points per row, {size}² maps, height scale {scale}, light azimuth 30°, \
-         {rays} rays per disc; |horizon - disc|:"
+         {rays} rays per disc, {planes} plane(s); |horizon - disc|:"
     );
     for (name, map) in &maps {
         for elevation in [20.0f64, 45.0] {
@@ -41,7 +45,8 @@ fn main() {
                 for _ in 0..points {
                     let uv = DVec2::new(random(), random());
                     let depth = 1.0 - bilinear(map, uv * size as f64 - 0.5);
-                    let horizon = light_fraction(map, uv, depth, light, scale, radius);
+                    let horizon =
+                        light_fraction_planes(map, uv, depth, light, scale, radius, planes);
                     let disc = disc_light_fraction(map, uv, depth, light, scale, radius, rays);
                     partial += (disc > 0.0 && disc < 1.0) as usize;
                     errors.push((horizon - disc).abs());

@@ -193,32 +193,119 @@ pub fn light_fraction(
     height_scale: f64,
     radius: f64,
 ) -> f64 {
+    light_fraction_planes(map, uv, depth, light, height_scale, radius, 1)
+}
+
+/// [`light_fraction`] with the disc cut into `planes` vertical strips of equal width, each
+/// behind the horizon in its own vertical plane (through the strip's middle): an occluder's
+/// corner then hides the strips it stands in front of, not the whole width. One plane is
+/// [`light_fraction`]. Each strip's walk follows the ray at its own lowest point, and its
+/// visible share is the part of the strip above its horizon, in closed form.
+pub fn light_fraction_planes(
+    map: &HeightMap,
+    uv: DVec2,
+    depth: f64,
+    light: DVec3,
+    height_scale: f64,
+    radius: f64,
+    planes: u32,
+) -> f64 {
     if light.z <= 0.0 {
         return 0.0;
     }
-    let run = light.truncate().length();
-    let e = light.z.atan2(run);
-    let e_lo = (e - radius).max(MIN_HORIZON);
-    let k = e_lo.tan();
-    let azimuth = if run > 1e-12 {
-        DVec2::new(light.x, -light.y) / run
+    let l = light.normalize();
+    let across = if l.truncate().length() > 1e-12 {
+        DVec3::Z.cross(l).normalize()
     } else {
-        DVec2::X
+        DVec3::X
     };
-    // UV per unit of depth risen along the lower edge's ray.
-    let climb = azimuth * (height_scale / k);
+    let n = planes.max(1);
     let size = DVec2::new(map.width as f64, map.height as f64);
-    let end = depth - horizon_gap(climb * size, height_scale * size.x);
-    // The largest f / u met: f the ray's depth below the surface, u its height above the point.
-    // A point seen at elevation ε has f / u = tan ε / k - 1 (0: on the lower edge's ray).
-    let mut ratio = 0.0f64;
-    if end > 0.0 {
-        walk(map, uv + climb * depth, -climb, end, |t, tmax, abc| {
-            ratio = ratio.max(max_ratio(abc, depth - t, tmax));
-            false
-        });
+    let mut horizons = Vec::with_capacity(n as usize);
+    for i in 0..n {
+        // The strip's extent across the disc, in disc radii, and its middle's direction.
+        let x0 = -1.0 + 2.0 * i as f64 / n as f64;
+        let x1 = -1.0 + 2.0 * (i + 1) as f64 / n as f64;
+        let d = (l + across * (0.5 * (x0 + x1) * radius).tan()).normalize();
+        let run = d.truncate().length();
+        let e = d.z.atan2(run);
+        // The strip's lowest point: at its edge nearest the disc's centre line.
+        let nearest = if x0 < 0.0 && x1 > 0.0 {
+            0.0
+        } else {
+            x0.abs().min(x1.abs())
+        };
+        let half_height = (1.0 - nearest * nearest).sqrt();
+        // How far the lowest point lies below the middle: differenced as an angle, as the
+        // shader does (in f32 elevations near 1 rad would drown a tiny disc in rounding).
+        let drop = (radius * half_height).min(e - MIN_HORIZON);
+        let e_lo = e - drop;
+        let k = e_lo.tan();
+        let azimuth = if run > 1e-12 {
+            DVec2::new(d.x, -d.y) / run
+        } else {
+            DVec2::X
+        };
+        // UV per unit of depth risen along the lower edge's ray.
+        let climb = azimuth * (height_scale / k);
+        let end = depth - horizon_gap(climb * size, height_scale * size.x);
+        // The largest f / u met: f the ray's depth below the surface, u its height above the
+        // point. A point seen at elevation ε has f / u = tan ε / k - 1 (0: on the lower edge's
+        // ray).
+        let mut ratio = 0.0f64;
+        if end > 0.0 {
+            walk(map, uv + climb * depth, -climb, end, |t, tmax, abc| {
+                ratio = ratio.max(max_ratio(abc, depth - t, tmax));
+                false
+            });
+        }
+        // The horizon above the lowest point, atan(k (1 + ratio)) - atan(k), less the drop.
+        let rise = (k * ratio / (1.0 + k * k * (1.0 + ratio))).atan();
+        horizons.push((rise - drop) / radius);
     }
-    disc_share_above(((k * (1.0 + ratio)).atan() - e) / radius)
+    if n == 1 {
+        return disc_share_above(horizons[0]);
+    }
+    // Each strip behind its own horizon (with few strips a wide disc's side penumbra comes in
+    // steps; a linear blend of the horizons between the planes' middles would smooth them,
+    // but measured slightly further from the disc: 0.0012 against 0.0008 mean on the bricks
+    // at 45° under a 6° disc with three planes, in the penumbra study).
+    (0..n as usize)
+        .map(|i| {
+            let x0 = -1.0 + 2.0 * i as f64 / n as f64;
+            strip_share_above(horizons[i], x0, x0 + 2.0 / n as f64)
+        })
+        .sum()
+}
+
+/// The share of a unit disc's area that lies in the vertical strip `x0 <= x <= x1` and above
+/// the chord at height `h`: with `S(x) = ∫₀ˣ √(1 − s²) ds = (x √(1 − x²) + asin x) / 2`, the
+/// strip's part above a chord at `h >= 0` is `S(b) − S(a) − h (b − a)` over the chord's extent
+/// `|x| < √(1 − h²)`, and a chord below the centre leaves the strip's area less its mirror image.
+pub fn strip_share_above(h: f64, x0: f64, x1: f64) -> f64 {
+    let s = |x: f64| {
+        let x = x.clamp(-1.0, 1.0);
+        0.5 * (x * (1.0 - x * x).sqrt() + x.asin())
+    };
+    let above = |h: f64| {
+        if h >= 1.0 {
+            return 0.0;
+        }
+        let w = (1.0 - h * h).sqrt();
+        let (a, b) = (x0.max(-w), x1.min(w));
+        if b <= a {
+            0.0
+        } else {
+            s(b) - s(a) - h * (b - a)
+        }
+    };
+    let h = h.clamp(-1.0, 1.0);
+    let area = if h >= 0.0 {
+        above(h)
+    } else {
+        2.0 * (s(x1) - s(x0)) - above(-h)
+    };
+    area / std::f64::consts::PI
 }
 
 /// The share of a disc light visible from the surface point at `uv`, `depth`, by brute force:
@@ -469,6 +556,93 @@ mod tests {
         let truth = disc_light_fraction(&flat, uv, 0.7, low, scale, radius, 1024);
         let want = disc_share_above((MIN_HORIZON - 0.02f64.atan()) / radius);
         assert!(close(truth, want, 0.02), "{truth} against {want}");
+    }
+
+    #[test]
+    fn strips_add_up_to_the_disc() {
+        // However the disc is cut, its strips' shares above a chord add up to the disc's, and
+        // each lies between 0 and the strip's own area.
+        for n in 1..=8u32 {
+            for k in 0..=48 {
+                let h = -1.2 + 2.4 * k as f64 / 48.0;
+                let mut sum = 0.0;
+                for i in 0..n {
+                    let x0 = -1.0 + 2.0 * i as f64 / n as f64;
+                    let x1 = -1.0 + 2.0 * (i + 1) as f64 / n as f64;
+                    let part = strip_share_above(h, x0, x1);
+                    let whole = strip_share_above(-1.0, x0, x1);
+                    assert!(
+                        (-1e-12..=whole + 1e-12).contains(&part),
+                        "{n} {h}: {part} {whole}"
+                    );
+                    sum += part;
+                }
+                assert!(
+                    close(sum, disc_share_above(h), 1e-12),
+                    "{n} strips at {h}: {sum}"
+                );
+            }
+        }
+        // One plane is light_fraction itself.
+        let map = procedural_noise(32);
+        let light = DVec3::new(0.6, 0.3, 0.5);
+        for i in 0..20 {
+            let uv = DVec2::new(0.05 * i as f64, 0.37);
+            let depth = 1.0 - bilinear(&map, uv * 32.0 - 0.5);
+            let one = light_fraction_planes(&map, uv, depth, light, 0.1, 0.05, 1);
+            assert_eq!(one, light_fraction(&map, uv, depth, light, 0.1, 0.05));
+        }
+    }
+
+    /// White noise per texel, for tests that want a field with corners everywhere.
+    fn procedural_noise(size: u32) -> HeightMap {
+        HeightMap::new(size, size, |x, y| {
+            let h = (x.wrapping_mul(0x9E37_79B1) ^ y.wrapping_mul(0x85EB_CA77))
+                .wrapping_mul(0x2C1B_3C6D);
+            (h >> 8) as f32 / (1u32 << 24) as f32
+        })
+    }
+
+    #[test]
+    fn more_planes_see_an_occluders_corner() {
+        // A wall along v (texel columns 8..16, height 1) that ends at row 32 of a 64² map, lit
+        // from -u at 30° by a 6° disc: floor points behind the wall near its end see the
+        // corner. One plane takes the horizon at the light's azimuth only, so a point just
+        // past the end sees all or nothing of the corner; strips behind their own horizons
+        // follow it. Against 1024 exact shadow rays over the disc, three planes are nearer
+        // than one where the corner matters, and five nearer still.
+        let map = HeightMap::new(64, 64, |x, y| {
+            if (8..16).contains(&x) && y < 32 {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        let (scale, e, radius) = (0.1, 30f64.to_radians(), 3f64.to_radians());
+        let light = DVec3::new(-e.cos(), 0.0, e.sin());
+        let mut error = [0.0f64; 3];
+        let mut corner = 0;
+        for i in 0..150 {
+            // Points 6 to 11 texels behind the wall (whose shadow at 30° is 11 texels long),
+            // across the line of its end (the bilinear field's edge of it is row 31.5).
+            let (x, y) = (22.0 + (i % 6) as f64, 30.0 + 0.125 * (i / 6) as f64);
+            let uv = DVec2::new((x + 0.5) / 64.0, (y + 0.5) / 64.0);
+            let truth = disc_light_fraction(&map, uv, 1.0, light, scale, radius, 1024);
+            if truth <= 0.02 || truth >= 0.98 {
+                continue;
+            }
+            corner += 1;
+            for (k, planes) in [1, 3, 5].into_iter().enumerate() {
+                let got = light_fraction_planes(&map, uv, 1.0, light, scale, radius, planes);
+                error[k] += (got - truth).abs();
+            }
+        }
+        assert!(corner >= 10, "{corner} points in the corner's penumbra");
+        // Measured: 60 points, mean errors 0.12, 0.032 and 0.011.
+        assert!(
+            error[1] < 0.5 * error[0] && error[2] < 0.6 * error[1],
+            "summed error with 1, 3, 5 planes over {corner} points: {error:?}"
+        );
     }
 
     #[test]

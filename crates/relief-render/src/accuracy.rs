@@ -129,10 +129,11 @@ pub fn shadow_agreement(
 }
 
 /// How far the GPU's penumbrae (a [`render_floats`] image of the `shadow` debug view under
-/// exact shadows with a light size) are from the reference, relief_core::trace::light_fraction,
-/// at the points of [`shadow_agreement`]. The light's disc is as the shader takes it: a sphere
-/// light's angular radius `asin(r / d)` from the shaded point, else half its angle (its own,
-/// or `light_angle`, the scene's, in degrees).
+/// exact shadows with a light size) are from the reference,
+/// relief_core::trace::light_fraction_planes with the scene's `planes`, at the points of
+/// [`shadow_agreement`]. The light's disc is as the shader takes it: a sphere light's angular
+/// radius `asin(r / d)` from the shaded point, else half its angle (its own, or `light_angle`,
+/// the scene's, in degrees).
 pub fn penumbra_error(
     vis: &HitImage,
     points: &[Option<DVec2>],
@@ -140,9 +141,11 @@ pub fn penumbra_error(
     light: &crate::scene::Light,
     height_scale: f64,
     light_angle: f32,
+    planes: u32,
 ) -> PenumbraError {
+    let planes = planes.clamp(1, crate::renderer::MAX_PENUMBRA_PLANES);
     let reference = |uv, depth, l, radius| {
-        relief_core::trace::light_fraction(map, uv, depth, l, height_scale, radius)
+        relief_core::trace::light_fraction_planes(map, uv, depth, l, height_scale, radius, planes)
     };
     penumbra_against(
         vis,
@@ -157,10 +160,10 @@ pub fn penumbra_error(
 }
 
 /// As [`penumbra_error`], against the ground truth of a disc light rather than the horizon
-/// approximation the shader and light_fraction share: relief_core::trace::disc_light_fraction
+/// approximation the shader and light_fraction_planes share: relief_core::trace::disc_light_fraction
 /// with `rays` exact shadow rays per point, on every `stride`-th of the points (it costs
-/// `rays` traces each). Its error is that of the approximation (one vertical plane through the
-/// light: an occluder's corner casts the penumbra of an edge), plus the rays' sampling.
+/// `rays` traces each). Its error is that of the approximation (a few vertical planes across
+/// the disc: an occluder's corner casts the penumbra of a few edges), plus the rays' sampling.
 #[allow(clippy::too_many_arguments)]
 pub fn penumbra_disc_error(
     vis: &HitImage,

@@ -17,7 +17,10 @@ pub use gpu::{Backend, Gpu};
 pub use offscreen::{
     read_texture, read_texture_level, Offscreen, Timing, TimingMethod, OFFSCREEN_FORMAT,
 };
-pub use renderer::{Globals, Renderer, MAX_LIGHTS, MAX_LIGHT_ANGLE, MESH_WGSL};
+pub use renderer::{
+    Globals, Renderer, DEFAULT_PENUMBRA_PLANES, MAX_LIGHTS, MAX_LIGHT_ANGLE, MAX_PENUMBRA_PLANES,
+    MESH_WGSL,
+};
 pub use resources::{GpuMaterial, GpuMesh, Vertex};
 pub use scene::{
     Camera, DebugView, Light, Object, ParseError, Scene, Shading, Shadows, Technique, DEFAULT_EYE,

@@ -33,7 +33,7 @@ override SHADOWS: u32 = SHADOW_OFF;
 override OFFSET_LIMIT: bool = false;
 // --silhouette: discard where the traced UV leaves [0, 1].
 override SILHOUETTE: bool = false;
-// --light-angle > 0 under --shadows exact: penumbrae, lights as discs (exact_shadow).
+// --light-angle > 0 under --shadows exact: penumbrae, lights as discs (penumbra_share).
 override PENUMBRA: bool = false;
 // Toksvig specular correction from the normal map's mips (--toksvig, on by default).
 override TOKSVIG: bool = true;
@@ -78,6 +78,8 @@ const SHADOW_TOLERANCE: f32 = 0.1;
 // 1°) above the horizon, so that the walk has an end. Equal to relief_core::trace's MIN_HORIZON
 // (a CPU test checks).
 const MIN_HORIZON: f32 = 0.017453292;
+// The most strips a penumbra's disc is cut into (renderer.rs's MAX_PENUMBRA_PLANES).
+const MAX_PENUMBRA_PLANES: u32 = 8u;
 const PI: f32 = 3.14159265;
 
 // Levels the exact tracer descends at once when the ray enters a cell's bound. One level is the
@@ -129,6 +131,9 @@ struct Globals {
     refine_steps: u32,
     // Soft-shadow penumbra sharpness (Tatarchuk 2006's scale on the occluder height).
     shadow_sharpness: f32,
+    // Vertical strips a light's disc is cut into for its penumbra, each behind its own
+    // horizon (penumbra_share), 1..=MAX_PENUMBRA_PLANES.
+    penumbra_planes: u32,
 }
 
 @group(0) @binding(0) var<uniform> globals: Globals;
@@ -205,7 +210,7 @@ struct Trace {
     ratio: f32,
 }
 
-// What trace_exact needs for a horizon walk, the penumbra of an exact shadow (exact_shadow).
+// What trace_exact needs for a horizon walk, the penumbra of an exact shadow (penumbra_share).
 // With `on` false it finds the first hit, down to depth 1.
 struct Horizon {
     on: bool,
@@ -325,7 +330,7 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
 // reference this is tested against.
 // The ray starts at depth t_min (0 for a view ray).
 //
-// With `hz.on` it is a horizon walk instead (exact_shadow's penumbrae): it does not stop at the
+// With `hz.on` it is a horizon walk instead (penumbra_share): it does not stop at the
 // first hit but follows the ray down to `hz.end - hz.gap`, and in every level-0 cell whose
 // patch may rise above it takes the maximum over the ray's segment of f / u, with f the ray's
 // depth below the surface (f > 0: the surface is above the ray) and u its height above the end
@@ -588,60 +593,133 @@ fn self_shadow(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: vec2<
 // Under PENUMBRA the light is a disc of angular radius `radius` (radians) and the result is
 // the share of it above the point's horizon toward the light, the highest elevation at which
 // the field is seen from the point along the light's azimuth (horizon mapping, Max 1988, taken
-// exactly from the bilinear field instead of from a precomputed table). Only the field above
-// the disc's lower edge can hide any of it, so trace_exact walks the ray at that elevation
-// (Horizon) and stops early once the horizon passes the upper edge. Its reference is
-// relief_core::trace::light_fraction.
+// exactly from the bilinear field instead of from a precomputed table): `penumbra_share`.
 fn exact_shadow(uv: vec2<f32>, l: vec3<f32>, light_radius: f32) -> Visibility {
-    // A light of no size in a pipeline drawing penumbrae (for another light): a disc too small
-    // to matter, 1e-5 rad, whose penumbra is the hard shadow's edge.
-    let radius = max(light_radius, 1e-5);
     let depth = 1.0 - field_at(uv);
+    if PENUMBRA {
+        return penumbra_share(uv, depth, l, light_radius);
+    }
     let scale = globals.params.x;
     let size = globals.material.zw;
     // Toward the light, rising by Δ moves Δ·climb in texture coordinates (as in self_shadow).
-    var climb = vec2<f32>(l.x, -l.y) / max(l.z, 1e-3) * scale;
-    var hz = no_horizon();
-    // The light's elevation, its disc's lower edge (kept above the horizon, where a walk
-    // would never end) and the ray's rise per run there.
-    let run = length(l.xy);
-    let e = atan2(l.z, run);
-    let e_lo = max(e - radius, MIN_HORIZON);
-    let k = tan(e_lo);
-    if PENUMBRA {
-        let azimuth = select(vec2<f32>(1.0, 0.0), vec2<f32>(l.x, -l.y) / run, run > 1e-6);
-        climb = azimuth * (scale / k);
-        // f / u = tan(ε) / k - 1 for a point seen at elevation ε (trace_exact's ratio).
-        var stop = 3e38;
-        let e_hi = e + radius;
-        if e_hi < 1.5697963 {
-            stop = tan(e_hi) / k - 1.0;
-        }
-        hz = Horizon(true, depth, horizon_gap(climb * size, scale * size.x), stop);
-    }
-    let top = uv + climb * depth;
-    var s: Trace;
-    if SILHOUETTE {
-        // A non-tiling material has nothing outside [0, 1]: the light's ray starts where it
-        // enters that square (the point is inside it, or the pixel was discarded), inset by half
-        // a texel, since the bilinear field's outer half-texel blends in the far edge's texels.
-        let inset = 0.5 / size;
-        s = trace_exact(top, -climb, square_entry(top, -climb, inset, depth), hz);
-    } else {
-        // The map tiles: starting in the first tile keeps texel coordinates small.
-        s = trace_exact(top - floor(top), -climb, 0.0, hz);
-    }
-    if PENUMBRA {
-        // The horizon's elevation against the disc's, in disc radii, and the share of a disc
-        // above a chord that far from its centre (x = -1: all of it).
-        let x = clamp((atan(k * (1.0 + s.ratio)) - e) / radius, -1.0, 1.0);
-        return Visibility(0.5 - (x * sqrt(1.0 - x * x) + asin(x)) / PI, s.samples + 1u);
-    }
+    let climb = vec2<f32>(l.x, -l.y) / max(l.z, 1e-3) * scale;
+    let s = light_ray(uv, depth, climb, no_horizon());
     // The light ray's length per unit depth in texels: its run across the map and its drop.
     let per_depth = length(vec3<f32>(climb * size, scale * size.x));
     let lit = (depth - s.depth) * per_depth <= SHADOW_TOLERANCE;
     // The reads: the walk's, and field_at's.
     return Visibility(select(0.0, 1.0, lit), s.samples + 1u);
+}
+
+// The trace from where the point's ray toward the light (`climb` per unit of depth risen)
+// leaves the height field's box down to the point at `depth`: a first hit, or with `hz.on` a
+// horizon walk.
+fn light_ray(uv: vec2<f32>, depth: f32, climb: vec2<f32>, hz: Horizon) -> Trace {
+    let top = uv + climb * depth;
+    if SILHOUETTE {
+        // A non-tiling material has nothing outside [0, 1]: the light's ray starts where it
+        // enters that square (the point is inside it, or the pixel was discarded), inset by half
+        // a texel, since the bilinear field's outer half-texel blends in the far edge's texels.
+        let inset = 0.5 / globals.material.zw;
+        return trace_exact(top, -climb, square_entry(top, -climb, inset, depth), hz);
+    }
+    // The map tiles: starting in the first tile keeps texel coordinates small.
+    return trace_exact(top - floor(top), -climb, 0.0, hz);
+}
+
+// The visible share of a disc light of angular radius `light_radius` centred on tangent-space
+// direction l, from the surface point at uv, depth. The disc is cut into
+// `globals.penumbra_planes` vertical strips of equal width; each is seen past the horizon in
+// the vertical plane through its middle, and its visible share is its part above that horizon
+// (with one strip: the share of the disc above a chord). Only the field above the ray through
+// a strip's lowest point can hide any of it, so trace_exact walks that ray (Horizon) and stops
+// early once the horizon passes the strip's top. Its reference is
+// relief_core::trace::light_fraction_planes; one plane alone is horizon mapping's usual
+// approximation, which lets an occluder's corner cast the penumbra of an edge.
+fn penumbra_share(uv: vec2<f32>, depth: f32, l: vec3<f32>, light_radius: f32) -> Visibility {
+    // A light of no size in a pipeline drawing penumbrae (for another light): a disc too small
+    // to matter, 1e-5 rad, whose penumbra is the hard shadow's edge.
+    let radius = max(light_radius, 1e-5);
+    let scale = globals.params.x;
+    let size = globals.material.zw;
+    let ln = normalize(l);
+    // The disc's horizontal axis (toward increasing azimuth); any for a light at the zenith.
+    var across = vec3<f32>(1.0, 0.0, 0.0);
+    if length(ln.xy) > 1e-6 {
+        across = normalize(vec3<f32>(-ln.y, ln.x, 0.0));
+    }
+    let n = clamp(globals.penumbra_planes, 1u, MAX_PENUMBRA_PLANES);
+    var share = 0.0;
+    var reads = 1u;
+    for (var i = 0u; i < n; i++) {
+        // The strip's extent in disc radii, and the direction of its middle.
+        let x0 = -1.0 + 2.0 * f32(i) / f32(n);
+        let x1 = -1.0 + 2.0 * f32(i + 1u) / f32(n);
+        let d = normalize(ln + across * tan(0.5 * (x0 + x1) * radius));
+        let run = length(d.xy);
+        let e = atan2(d.z, run);
+        // Its lowest point, at its edge nearest the disc's centre line, kept above the
+        // horizon, where a walk would never end; and the ray's rise per run there.
+        let nearest = select(min(abs(x0), abs(x1)), 0.0, x0 < 0.0 && x1 > 0.0);
+        let half_height = sqrt(1.0 - nearest * nearest);
+        // How far the lowest point lies below the middle (angles are differenced as such, not
+        // as elevations near 1 rad: a disc of 1e-5 rad would drown in their rounding).
+        let drop = min(radius * half_height, e - MIN_HORIZON);
+        let e_lo = e - drop;
+        let k = tan(e_lo);
+        let azimuth = select(vec2<f32>(1.0, 0.0), vec2<f32>(d.x, -d.y) / run, run > 1e-6);
+        let climb = azimuth * (scale / k);
+        // f / u = tan(ε) / k - 1 for a point seen at elevation ε (trace_exact's ratio): at the
+        // top, tan(e_hi) / tan(e_lo) - 1 = sin(e_hi - e_lo) / (cos(e_hi) sin(e_lo)).
+        var stop = 3e38;
+        let e_hi = e + radius * half_height;
+        if e_hi < 1.5697963 {
+            stop = sin(radius * half_height + drop) / (cos(e_hi) * sin(e_lo));
+        }
+        let hz = Horizon(true, depth, horizon_gap(climb * size, scale * size.x), stop);
+        let s = light_ray(uv, depth, climb, hz);
+        reads += s.samples;
+        // The horizon's elevation against the strip's middle, in disc radii: its height above
+        // the lowest point, atan(k (1 + ratio)) - atan(k), less the drop.
+        let rise = atan(k * s.ratio / (1.0 + k * k * (1.0 + s.ratio)));
+        let h = (rise - drop) / radius;
+        if n == 1u {
+            // The share of a disc above a chord that far from its centre (h = -1: all of it).
+            let x = clamp(h, -1.0, 1.0);
+            share += 0.5 - (x * sqrt(1.0 - x * x) + asin(x)) / PI;
+        } else {
+            share += strip_share_above(h, x0, x1);
+        }
+    }
+    return Visibility(share, reads);
+}
+
+// ∫₀ˣ √(1 − s²) ds: the area under a unit circle's upper half from 0 to x.
+fn circle_area_to(x: f32) -> f32 {
+    let c = clamp(x, -1.0, 1.0);
+    return 0.5 * (c * sqrt(max(1.0 - c * c, 0.0)) + asin(c));
+}
+
+// The share of a unit disc's area in the strip x0 <= x <= x1 above the chord at height h:
+// above a chord at h >= 0, the strip's part of the cap over |x| < √(1 − h²); below the centre,
+// the strip's area less its mirror image's part above −h. relief_core::trace::strip_share_above.
+fn strip_share_above(h_in: f32, x0: f32, x1: f32) -> f32 {
+    let h = clamp(h_in, -1.0, 1.0);
+    let g = abs(h);
+    var above = 0.0;
+    if g < 1.0 {
+        let w = sqrt(1.0 - g * g);
+        let a = max(x0, -w);
+        let b = min(x1, w);
+        if b > a {
+            above = circle_area_to(b) - circle_area_to(a) - g * (b - a);
+        }
+    }
+    var area = above;
+    if h < 0.0 {
+        area = 2.0 * (circle_area_to(x1) - circle_area_to(x0)) - above;
+    }
+    return area / PI;
 }
 
 // How much depth before the shaded point the horizon walk leaves out, for a walk whose ray runs

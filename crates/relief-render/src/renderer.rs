@@ -18,6 +18,18 @@ pub const MESH_WGSL: &str = include_str!("mesh.wgsl");
 /// a larger one is clamped to it.
 pub const MAX_LIGHT_ANGLE: f32 = 45.0;
 
+/// The most vertical strips a penumbra's disc is cut into ([`crate::Shading::penumbra_planes`];
+/// mesh.wgsl's MAX_PENUMBRA_PLANES), and the default. One plane is the cheapest, and close
+/// behind edges across the light (mean error against the brute-force disc 0.0005-0.004 on
+/// the bricks, steps and dunes in the GPU tests), but it has no side penumbrae: beside a
+/// pillar's shadow the light's plane meets the pillar or misses it, so the shadow's long sides
+/// stay hard whatever the disc. Three planes give them (in three steps: more planes, finer),
+/// cut the mean error 2-5 times, and 3-4 times on fine noise, whose corners one plane gets
+/// wrong (0.022-0.025 mean), for 1.4-1.9 times the penumbra frame's time on lavapipe
+/// (`cargo run --release -p relief-core --example penumbra_study` for more maps and angles).
+pub const MAX_PENUMBRA_PLANES: u32 = 8;
+pub const DEFAULT_PENUMBRA_PLANES: u32 = 3;
+
 /// Depth buffer format.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
@@ -48,8 +60,9 @@ pub struct Globals {
     pub layers_max: u32,
     pub refine_steps: u32,
     pub shadow_sharpness: f32,
+    pub penumbra_planes: u32,
     /// WGSL rounds the struct up to its 16-byte alignment.
-    pub _pad: [u32; 3],
+    pub _pad: [u32; 2],
 }
 const _: () = assert!(std::mem::size_of::<Globals>() == 720);
 
@@ -99,7 +112,8 @@ impl Globals {
             layers_max: s.layers.1.clamp(s.layers.0.clamp(1, 256), 256),
             refine_steps: s.refine.min(32),
             shadow_sharpness: s.shadow_sharpness,
-            _pad: [0; 3],
+            penumbra_planes: s.penumbra_planes.clamp(1, MAX_PENUMBRA_PLANES),
+            _pad: [0; 2],
         }
     }
 }

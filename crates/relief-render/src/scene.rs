@@ -318,6 +318,12 @@ pub struct Shading {
     /// penumbra of a disc that size; 0 gives hard shadows. Clamped to
     /// [`crate::renderer::MAX_LIGHT_ANGLE`].
     pub light_angle: f32,
+    /// Vertical strips a light's disc is cut into for its penumbra, each seen past the horizon
+    /// in its own vertical plane (1: the light's plane alone, horizon mapping's usual
+    /// approximation, under which an occluder's corner casts the penumbra of an edge; each
+    /// more costs one more horizon walk per light and pixel in penumbra pipelines). Clamped to
+    /// `1..=`[`crate::renderer::MAX_PENUMBRA_PLANES`].
+    pub penumbra_planes: u32,
     pub ambient: Vec3,
     pub shininess: f32,
     pub specular: f32,
@@ -338,6 +344,7 @@ impl Default for Shading {
             toksvig: true,
             shadow_sharpness: 12.0,
             light_angle: 0.0,
+            penumbra_planes: crate::renderer::DEFAULT_PENUMBRA_PLANES,
             ambient: Vec3::splat(0.06),
             shininess: 48.0,
             specular: 0.5,

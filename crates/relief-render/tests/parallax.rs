@@ -361,46 +361,63 @@ fn exact_shadows_match_the_cpu_reference() {
 
 #[test]
 fn exact_penumbrae_match_the_cpu_reference() {
-    // The sun of the test above as a disc 6° across: each pixel's visible share of it as the
-    // GPU found it (the `shadow` debug view) against relief_core::trace::light_fraction in f64,
-    // from the same surface points.
+    // The sun of the test above as a disc 6° across, its penumbra seen past one horizon and
+    // past three (the default): each pixel's visible share of it as the GPU found it (the
+    // `shadow` debug view) against relief_core::trace::light_fraction_planes in f64, from the
+    // same surface points.
     let sun = Light::directional(Vec3::new(1.0, 0.45, 0.6), Vec3::ONE, 1.0);
     let angle = 6.0f32;
     let g = gpu();
     let mut materials = scenes();
     materials.push(("box", box_material()));
     for (name, m) in materials {
-        for (technique, view) in [(Technique::Exact, 30.0f32), (Technique::Exact, 70.0)] {
-            let mut s = scene(&m, technique, view);
-            s.lights = vec![sun];
-            s.shading.shadows = Shadows::Exact;
-            s.shading.light_angle = angle;
-            let vis = s.draw(g, |scene| {
-                render_floats(g, scene, DebugView::Shadow, SIZE, SIZE).unwrap()
-            });
-            let reference = s.draw(g, |scene| reference_hits(scene, &m.height, SIZE, SIZE));
-            let points = reference_points(&reference);
-            let e = penumbra_error(&vis, &points, &m.height, &sun, SCALE as f64, angle);
-            let what = format!("{name} {technique} {view}°: {e:?}");
-            assert!(e.pixels > 3000, "{what}");
-            // Penumbrae there are (1.7-12 % of the pixels), and the GPU's shares match the
-            // reference's (measured: mean 1e-4 or less, p99 2e-4 or less: f32 against f64).
-            assert!(e.partial > 0.01, "{what}");
-            assert!(e.mean < 1e-3 && e.p99 < 5e-3, "{what}");
-            // And against the disc itself, 256 exact shadow rays per point on every 7th
-            // point: what the one-plane horizon costs. Measured: mean 0.0005-0.004 and 97-100 %
-            // within 0.02 on the smooth, stepped and bricked maps; on the noise, whose peaks
-            // are corners everywhere, mean 0.022-0.025 and 86-88 % within 0.02.
-            let d =
-                penumbra_disc_error(&vis, &points, &m.height, &sun, SCALE as f64, angle, 7, 256);
-            let what = format!("{name} {technique} {view}° against the disc: {d:?}");
-            let (mean, within) = if name == "noise" {
-                (0.04, 0.8)
-            } else {
-                (0.008, 0.95)
-            };
-            assert!(d.pixels > 1000 && d.partial > 0.01, "{what}");
-            assert!(d.mean < mean && d.within > within, "{what}");
+        for view in [30.0f32, 70.0] {
+            let mut disc_means = Vec::new();
+            for planes in [1, 3] {
+                let mut s = scene(&m, Technique::Exact, view);
+                s.lights = vec![sun];
+                s.shading.shadows = Shadows::Exact;
+                s.shading.light_angle = angle;
+                s.shading.penumbra_planes = planes;
+                let vis = s.draw(g, |scene| {
+                    render_floats(g, scene, DebugView::Shadow, SIZE, SIZE).unwrap()
+                });
+                let reference = s.draw(g, |scene| reference_hits(scene, &m.height, SIZE, SIZE));
+                let points = reference_points(&reference);
+                let (map, scale) = (&m.height, SCALE as f64);
+                let e = penumbra_error(&vis, &points, map, &sun, scale, angle, planes);
+                let what = format!("{name} {view}°, {planes} planes: {e:?}");
+                assert!(e.pixels > 3000, "{what}");
+                // Penumbrae there are (1.7-12 % of the pixels), and the GPU's shares match the
+                // reference's (measured: mean 1e-4 or less, p99 2e-4 or less: f32 against f64).
+                assert!(e.partial > 0.01, "{what}");
+                assert!(e.mean < 1e-3 && e.p99 < 5e-3, "{what}");
+                // And against the disc itself, 256 exact shadow rays per point on every 7th
+                // point: what the horizon approximation costs. Measured with one plane: mean
+                // 0.0005-0.004 and 97-100 % within 0.02 on the smooth, stepped and bricked maps;
+                // on the noise, whose peaks are corners everywhere, mean 0.022-0.025 and 86-88 %
+                // within 0.02. With three: 0.0003-0.0019 and 98-100 %, the noise 0.006-0.007
+                // and 90-91 %.
+                let d = penumbra_disc_error(&vis, &points, map, &sun, scale, angle, 7, 256);
+                let what = format!("{name} {view}°, {planes} planes, against the disc: {d:?}");
+                let (mean, within) = match (name == "noise", planes) {
+                    (true, 1) => (0.04, 0.8),
+                    (true, _) => (0.012, 0.85),
+                    (false, 1) => (0.008, 0.95),
+                    (false, _) => (0.003, 0.975),
+                };
+                assert!(d.pixels > 1000 && d.partial > 0.01, "{what}");
+                assert!(d.mean < mean && d.within > within, "{what}");
+                disc_means.push(d.mean);
+            }
+            // Where the one plane is off (the dunes' smooth crests are edges already: there
+            // both are at the rays' own resolution), three planes are nearer the disc.
+            if disc_means[0] > 0.002 {
+                assert!(
+                    disc_means[1] < 0.7 * disc_means[0],
+                    "{name} {view}°: the disc's mean error {disc_means:?} with 1 and 3 planes"
+                );
+            }
         }
     }
 }
@@ -430,6 +447,7 @@ fn each_light_has_its_own_angle() {
         "a light's own 6° differs from the scene's"
     );
     let (s, mixed) = shadow_view(vec![sun, other.with_angle(6.0)], 0.0);
+
     let reference = s.draw(g, |scene| reference_hits(scene, &m.height, SIZE, SIZE));
     let (agree, dark) = shadow_agreement(
         &mixed,
@@ -449,6 +467,35 @@ fn each_light_has_its_own_angle() {
 }
 
 #[test]
+fn a_flat_floor_sees_the_whole_disc_however_small() {
+    // Nothing rises above a flat field, so every pixel sees all of the light, whatever its
+    // size and however many planes cut it. A disc of 1e-6 rad (a light of no size drawn in a
+    // penumbra pipeline is one of 1e-5) once read 95 % lit here: its horizon was differenced
+    // as elevations near 1 rad, whose f32 rounding is a tenth of such a disc.
+    let sun = Light::directional(Vec3::new(1.0, 0.45, 0.6), Vec3::ONE, 1.0);
+    let g = gpu();
+    let flat = procedural::material_from_height("flat", HeightMap::constant(64, 64, 0.5), SCALE);
+    for planes in [1, 3, 8] {
+        for angle in [0.0001f32, 0.01, 1.0, 10.0] {
+            let mut s = scene(&flat, Technique::Exact, 60.0);
+            s.lights = vec![sun];
+            s.shading.shadows = Shadows::Exact;
+            s.shading.light_angle = angle;
+            s.shading.penumbra_planes = planes;
+            let vis = s.draw(g, |scene| {
+                render_floats(g, scene, DebugView::Shadow, SIZE, SIZE).unwrap()
+            });
+            let lit = vis.pixels.iter().flatten().map(|p| p[0]);
+            let least = lit.fold(f32::MAX, f32::min);
+            assert!(
+                least > 0.999,
+                "{planes} planes, {angle}°: a pixel {least} lit"
+            );
+        }
+    }
+}
+
+#[test]
 fn sphere_lights_widen_their_penumbrae_near_them() {
     // A point light as a sphere of radius 0.1 half a unit above the quad: each point sees it
     // 2 asin(0.1 / d) across, as light_fraction takes it, and nearer points see wider discs.
@@ -463,7 +510,15 @@ fn sphere_lights_widen_their_penumbrae_near_them() {
         });
         let reference = s.draw(g, |scene| reference_hits(scene, &m.height, SIZE, SIZE));
         let points = reference_points(&reference);
-        let e = penumbra_error(&vis, &points, &m.height, &light, SCALE as f64, 0.0);
+        let e = penumbra_error(
+            &vis,
+            &points,
+            &m.height,
+            &light,
+            SCALE as f64,
+            0.0,
+            s.shading.penumbra_planes,
+        );
         assert!(e.pixels > 3000 && e.partial > 0.01, "{name}: {e:?}");
         assert!(e.mean < 1e-3 && e.p99 < 5e-3, "{name}: {e:?}");
         // Against a fixed disc of the angle seen from the quad's far corner, the nearest
@@ -480,6 +535,7 @@ fn sphere_lights_widen_their_penumbrae_near_them() {
             &fixed,
             SCALE as f64,
             far.to_degrees() as f32,
+            s.shading.penumbra_planes,
         );
         assert!(
             narrow.partial < e.partial,

@@ -366,7 +366,9 @@ fn gl_and_vulkan_agree() {
         s.shading.light_angle = 6.0;
         let vis = shadow_view(s.render_on(g), relief_core::material::srgb_to_linear);
         s.shading.light_angle = 0.0;
-        let e = penumbra_error(&vis, &points, &s.material.height, &s.lights[0], scale, 6.0);
+        let planes = s.shading.penumbra_planes;
+        let map = &s.material.height;
+        let e = penumbra_error(&vis, &points, map, &s.lights[0], scale, 6.0, planes);
         assert!(
             e.partial > 0.01 && e.within >= bound,
             "{name}: penumbrae against the reference: {e:?}"

@@ -90,6 +90,7 @@ fn globals_match_naga_layout() {
         ("layers_max", offset_of!(Globals, layers_max)),
         ("refine_steps", offset_of!(Globals, refine_steps)),
         ("shadow_sharpness", offset_of!(Globals, shadow_sharpness)),
+        ("penumbra_planes", offset_of!(Globals, penumbra_planes)),
     ];
     assert_eq!(members.len(), rust.len(), "member count");
     for ((wn, wo), (rn, ro)) in members.iter().zip(&rust) {
@@ -133,6 +134,12 @@ fn shader_constants_match_rust_enums() {
     let name = format!(
         "const SHADOW_TOLERANCE: f32 = {:?};",
         relief_core::trace::SHADOW_TOLERANCE
+    );
+    assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
+    // The penumbrae's most strips is the renderer's clamp.
+    let name = format!(
+        "const MAX_PENUMBRA_PLANES: u32 = {}u;",
+        relief_render::MAX_PENUMBRA_PLANES
     );
     assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
     // So is the penumbrae's horizon walk's lowest elevation (as the shader's f32); its gap is

@@ -210,6 +210,14 @@ pub fn parse_light_angle(s: &str) -> Result<f32, String> {
         .ok_or_else(|| format!("light angle `{s}` is not a number of degrees in 0..={max}"))
 }
 
+pub fn parse_penumbra_planes(s: &str) -> Result<u32, String> {
+    let max = relief_render::MAX_PENUMBRA_PLANES;
+    s.parse::<u32>()
+        .ok()
+        .filter(|n| (1..=max).contains(n))
+        .ok_or_else(|| format!("penumbra planes `{s}` is not a whole number in 1..={max}"))
+}
+
 /// What a light angle (`--light-angle`, or a light's `~DEG`) does not do under `shadows`: it
 /// only shapes exact shadows.
 pub fn light_angle_note(
@@ -316,6 +324,11 @@ pub struct SceneArgs {
     /// shadows
     #[arg(long, default_value_t = 0.0, value_parser = parse_light_angle, value_name = "DEG")]
     pub light_angle: f32,
+    /// Vertical strips each light's disc is cut into for its penumbra, each seen past the
+    /// horizon in its own plane: 1 (the light's plane alone: an occluder's corner casts the
+    /// penumbra of an edge) to 8; each more costs a horizon walk per light and pixel
+    #[arg(long, default_value_t = relief_render::DEFAULT_PENUMBRA_PLANES, value_parser = parse_penumbra_planes, value_name = "N")]
+    pub penumbra_planes: u32,
     /// Write the traced point's depth, so relief intersects other geometry correctly
     #[arg(long)]
     pub depth_offset: bool,
@@ -406,6 +419,7 @@ impl SceneArgs {
             silhouette: self.silhouette,
             shadows: self.shadows,
             light_angle: self.light_angle,
+            penumbra_planes: self.penumbra_planes,
             depth_offset: self.depth_offset,
             toksvig: self.toksvig,
             ..Shading::default()

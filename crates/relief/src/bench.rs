@@ -67,6 +67,10 @@ pub struct BenchArgs {
     /// its error against the disc's brute-force truth)
     #[arg(long, default_value = "0", value_name = "DEG", value_parser = crate::args::parse_light_angle)]
     light_angle: f32,
+    /// Vertical strips each light's disc is cut into for its penumbra (see `relief render
+    /// --help`), 1 to 8
+    #[arg(long, default_value_t = relief_render::DEFAULT_PENUMBRA_PLANES, value_parser = crate::args::parse_penumbra_planes, value_name = "N")]
+    penumbra_planes: u32,
     /// Skip the CPU reference (timing and samples only; error columns are empty)
     #[arg(long)]
     no_reference: bool,
@@ -189,6 +193,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     layers: (a.layers.0, a.layers.1),
                     shadows: a.shadows,
                     light_angle,
+                    penumbra_planes: a.penumbra_planes,
                     ..Shading::default()
                 },
                 clear: [0.0, 0.0, 0.0, 1.0],
@@ -285,7 +290,9 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                             DISC_RAYS,
                         );
                         disc = Some((d.mean, d.within));
-                        penumbra_error(&vis, &points, map, &lights[0], scale, light_angle).within
+                        let planes = a.penumbra_planes;
+                        penumbra_error(&vis, &points, map, &lights[0], scale, light_angle, planes)
+                            .within
                     } else {
                         shadow_agreement(&vis, &points, map, &lights[0], scale).0
                     };

@@ -628,6 +628,9 @@ fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading) {
             // The lights' angular diameter: the penumbrae of exact shadows (0: hard).
             let max = relief_render::MAX_LIGHT_ANGLE;
             ui.add(egui::Slider::new(&mut s.light_angle, 0.0..=max).text("light angle °"));
+            // The strips a disc is cut into, each behind its own horizon (1: one plane).
+            let planes = 1..=relief_render::MAX_PENUMBRA_PLANES;
+            ui.add(egui::Slider::new(&mut s.penumbra_planes, planes).text("penumbra planes"));
         }
         ui.checkbox(&mut s.depth_offset, "depth offset");
         ui.checkbox(&mut s.silhouette, "silhouette");
