@@ -35,22 +35,58 @@ pub fn render_floats(
     width: u32,
     height: u32,
 ) -> Result<HitImage> {
-    // wgpu's GL backend (a downlevel adapter) cannot render into RGBA32F: say so rather than
-    // fail validation.
-    let usages = gpu
-        .adapter
-        .get_texture_format_features(HIT_FORMAT)
-        .allowed_usages;
-    if !usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT) {
+    if !renders_into(gpu, HIT_FORMAT) {
         return Err(crate::error::RenderError::NoFloatTarget {
             backend: format!("{:?}", gpu.backend()),
             format: HIT_FORMAT,
             what: "the accuracy harness (relief bench, --debug error)",
         });
     }
-    let texture = crate::offscreen::readable_target(gpu, width, height, HIT_FORMAT);
+    render_floats_as(gpu, scene, debug, width, height, HIT_FORMAT)
+}
+
+/// The half-float target [`render_samples`] falls back to.
+pub const SAMPLES_FALLBACK_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
+/// As [`render_hits`] for the height reads per pixel alone (`relief bench --no-reference`): on
+/// an adapter that cannot render into RGBA32F (wgpu's GL backend, a downlevel one) it renders
+/// into [`SAMPLES_FALLBACK_FORMAT`], whose half floats hold every count up to 2048 exactly but
+/// UVs only to about 1/2048 of the map, too coarse for hit errors: those need [`render_hits`].
+pub fn render_samples(gpu: &Gpu, scene: &Scene, width: u32, height: u32) -> Result<HitImage> {
+    if renders_into(gpu, HIT_FORMAT) || !renders_into(gpu, SAMPLES_FALLBACK_FORMAT) {
+        return render_hits(gpu, scene, width, height);
+    }
+    render_floats_as(
+        gpu,
+        scene,
+        DebugView::Hit,
+        width,
+        height,
+        SAMPLES_FALLBACK_FORMAT,
+    )
+}
+
+/// Whether the adapter can render into `format`: wgpu's GL backend cannot into RGBA32F, and
+/// would fail validation rather than say so.
+pub fn renders_into(gpu: &Gpu, format: wgpu::TextureFormat) -> bool {
+    let usages = gpu
+        .adapter
+        .get_texture_format_features(format)
+        .allowed_usages;
+    usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
+}
+
+fn render_floats_as(
+    gpu: &Gpu,
+    scene: &Scene,
+    debug: DebugView,
+    width: u32,
+    height: u32,
+    format: wgpu::TextureFormat,
+) -> Result<HitImage> {
+    let texture = crate::offscreen::readable_target(gpu, width, height, format);
     let view = texture.create_view(&Default::default());
-    let mut renderer = Renderer::new(gpu, HIT_FORMAT, 1);
+    let mut renderer = Renderer::new(gpu, format, 1);
     let mut shading = scene.shading;
     shading.debug = debug;
     let hit_scene = Scene {
@@ -69,7 +105,14 @@ pub fn render_floats(
     renderer.render(&mut encoder, &view, &hit_scene);
     gpu.queue.submit([encoder.finish()]);
     let bytes = read_texture(gpu, &texture)?;
-    let floats: &[f32] = bytemuck::cast_slice(&bytes);
+    let floats: Vec<f32> = if format == wgpu::TextureFormat::Rgba16Float {
+        bytes
+            .chunks_exact(2)
+            .map(|h| f16_to_f32(u16::from_le_bytes([h[0], h[1]])))
+            .collect()
+    } else {
+        bytemuck::cast_slice::<u8, f32>(&bytes).to_vec()
+    };
     let pixels = floats
         .chunks_exact(4)
         .map(|p| (p[3] >= 0.0).then(|| [p[0], p[1], p[2], p[3]]))
@@ -79,6 +122,19 @@ pub fn render_floats(
         height,
         pixels,
     })
+}
+
+/// An IEEE 754 binary16 value as f32 (exact: every half is a float).
+fn f16_to_f32(h: u16) -> f32 {
+    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
+    let exponent = ((h >> 10) & 0x1f) as i32;
+    let mantissa = (h & 0x3ff) as f32;
+    sign * match exponent {
+        0 => mantissa * (-24f32).exp2(),
+        31 if mantissa == 0.0 => f32::INFINITY,
+        31 => f32::NAN,
+        e => (1.0 + mantissa / 1024.0) * ((e - 15) as f32).exp2(),
+    }
 }
 
 /// The CPU reference hits for the built-in quad drawn with identity model matrix by `scene`.
@@ -421,6 +477,27 @@ pub fn angled_camera(angle_deg: f32, distance: f32, fov_deg: f32) -> crate::scen
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn half_floats_decode_exactly() {
+        // Normal numbers, the largest, the smallest subnormal, zero, signs, the specials, and
+        // a count (the samples the fallback target holds).
+        for (bits, want) in [
+            (0x3c00u16, 1.0f32),
+            (0xc000, -2.0),
+            (0x3800, 0.5),
+            (0x7bff, 65504.0),
+            (0x0001, 2f32.powi(-24)),
+            (0x0000, 0.0),
+            (0x6800, 2048.0),
+            (0x5a40, 200.0),
+            (0x7c00, f32::INFINITY),
+            (0xfc00, f32::NEG_INFINITY),
+        ] {
+            assert_eq!(f16_to_f32(bits), want, "{bits:#06x}");
+        }
+        assert!(f16_to_f32(0x7e00).is_nan());
+    }
 
     #[test]
     fn a_group_pays_for_its_slowest_pixel() {

@@ -6,7 +6,8 @@ use relief_core::heatmap::{error_heatmap, steps_heatmap};
 use relief_core::{procedural, Material, Mesh, TangentMethod};
 use relief_render::accuracy::{
     angled_camera, compare, penumbra_disc_error, penumbra_error, reference_hits, reference_points,
-    render_floats, render_hits, shadow_agreement, ErrorStats, PENUMBRA_TOLERANCE,
+    render_floats, render_hits, render_samples, renders_into, shadow_agreement, ErrorStats,
+    HIT_FORMAT, PENUMBRA_TOLERANCE,
 };
 use relief_render::{
     Backend, DebugView, Gpu, GpuMaterial, GpuMesh, Light, Object, Offscreen, Scene, Shading,
@@ -156,10 +157,19 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     if a.techniques.is_empty() {
         bail!("--techniques is empty");
     }
-    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let gpu = Gpu::new(a.backend)?;
     let adapter = gpu.describe();
     eprintln!("{adapter}");
+    if !a.no_reference && !renders_into(&gpu, HIT_FORMAT) {
+        // Before minutes of CPU reference: the hit UVs it is compared with need RGBA32F.
+        bail!(
+            "the {:?} adapter cannot render into {HIT_FORMAT:?} targets, which the hit errors \
+             are read back from: use --backend vulkan, or --no-reference for timings and \
+             samples only",
+            gpu.backend()
+        );
+    }
+    std::fs::create_dir_all(&a.out).with_context(|| format!("creating {}", a.out.display()))?;
     let mut quad = Mesh::quad();
     relief_core::tangent::generate(&mut quad, TangentMethod::MikkTSpace);
     let mesh = GpuMesh::new(&gpu, &quad, "quad")?;
@@ -247,7 +257,11 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     frames_ms,
                 };
                 let scene = *scene;
-                let hits = render_hits(&gpu, &scene, width, height)?;
+                let hits = if a.no_reference {
+                    render_samples(&gpu, &scene, width, height)?
+                } else {
+                    render_hits(&gpu, &scene, width, height)?
+                };
                 let (stats, errors) = compare(
                     &hits,
                     &reference,

@@ -941,7 +941,47 @@ fn bench_writes_table_json_and_heatmaps() {
     assert!(shadow_agreement_column(line) >= 99.0, "{line}");
     let json = std::fs::read_to_string(dir.path("p/bench.json")).unwrap();
     assert!(json.contains("\"light_angle_deg\": 4,"), "{json}");
+    // And one more against the disc's brute-force truth: "mean / share within", small and
+    // mostly within.
+    assert!(md.contains("| shadow agreement | against the disc"), "{md}");
+    let disc = line.split('|').nth(13).unwrap().trim().to_string();
+    let (mean, within) = disc.split_once(" / ").unwrap();
+    let mean: f64 = mean.parse().unwrap();
+    let within: f64 = within.trim_end_matches('%').parse().unwrap();
+    assert!(mean < 0.05 && within > 80.0, "{line}");
+    assert!(json.contains("\"disc_error_mean\": 0."), "{json}");
     must_fail(&dir, &["bench", "--shadows", "hard"], &["hard"]);
+    must_fail(
+        &dir,
+        &["bench", "--penumbra-planes", "9"],
+        &["penumbra planes", "9"],
+    );
+    // On wgpu's GL backend, which cannot render into RGBA32F: hit errors are refused up front
+    // (naming the way out), and timings with samples work, read from a half-float target.
+    must_fail(
+        &dir,
+        &["bench", "--backend", "gl"],
+        &["Rgba32Float", "--no-reference"],
+    );
+    let o = bench(&[
+        "--backend",
+        "gl",
+        "--techniques",
+        "pom,exact",
+        "--size",
+        "64x48",
+        "--out",
+        "gl",
+        "--no-reference",
+    ]);
+    assert!(o.status.success(), "{}", error_line(&o));
+    let md = std::fs::read_to_string(dir.path("gl/bench.md")).unwrap();
+    assert!(md.contains("backend Gl"), "{md}");
+    for technique in ["| pom |", "| exact |"] {
+        let line = md.lines().find(|l| l.contains(technique)).unwrap();
+        let samples: f64 = line.split('|').nth(5).unwrap().trim().parse().unwrap();
+        assert!(samples >= 1.0, "{line}");
+    }
 }
 
 /// The last column of a bench table row with shadows, in percent.
