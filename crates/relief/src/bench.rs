@@ -92,6 +92,7 @@ struct Header<'a> {
     shadows: Shadows,
     /// Degrees; above 0 only with exact shadows.
     light_angle: f32,
+    penumbra_planes: u32,
 }
 
 /// The bench's height scale (UV units), as the issue fixes it.
@@ -338,6 +339,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         layers: format!("{}..{}", a.layers.0, a.layers.1),
         shadows: a.shadows,
         light_angle,
+        penumbra_planes: a.penumbra_planes,
     };
     let md = markdown(&rows, &header);
     println!("{md}");
@@ -400,6 +402,7 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
         ref layers,
         shadows,
         light_angle,
+        penumbra_planes,
     } = *hd;
     let reads = if hd.shadows != Shadows::Off {
         ", the view ray's and the shadow ray's"
@@ -408,9 +411,10 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
     };
     let shadows = if light_angle > 0.0 {
         format!(
-            "{shadows} with a {light_angle}° light (shadow agreement: the share of pixels whose \
-             visible share of the light is within {PENUMBRA_TOLERANCE} of the reference's, the \
-             horizon in the light's vertical plane that the shader takes too; against the disc: \
+            "{shadows} with a {light_angle}° light, {penumbra_planes} penumbra plane(s) (shadow \
+             agreement: the share of pixels whose visible share of the light is within \
+             {PENUMBRA_TOLERANCE} of the reference's, the horizon model the shader takes too; \
+             against the disc: \
              the mean difference from the disc's true visible share, {DISC_RAYS} exact shadow \
              rays across it, at about {DISC_POINTS} of the pixels, and the share of those within \
              {PENUMBRA_TOLERANCE})"
@@ -485,6 +489,7 @@ fn json(rows: &[Row], hd: &Header) -> String {
     let _ = writeln!(s, "  \"layers\": {},", json_str(&hd.layers));
     let _ = writeln!(s, "  \"shadows\": {},", json_str(hd.shadows.name()));
     let _ = writeln!(s, "  \"light_angle_deg\": {},", hd.light_angle);
+    let _ = writeln!(s, "  \"penumbra_planes\": {},", hd.penumbra_planes);
     let _ = writeln!(
         s,
         "  \"width\": {},\n  \"height\": {},\n  \"map_size\": {},\n  \"height_scale\": {HEIGHT_SCALE},\n  \"frames\": {},",
