@@ -162,9 +162,9 @@ pub fn lit(map: &HeightMap, uv: DVec2, depth: f64, climb: DVec2, height_scale: f
 /// the field within the tolerance of the point as reaching it, so a point on a sliver of slope
 /// just behind a crest is lit; a horizon taken from there would hide the light. A gap of half
 /// a texel instead (the first version) let crests within it leak light onto the points behind
-/// them: against [`disc_light_fraction`] on the noise map at 45°, a 2° disc's mean error was
-/// 0.029 with that gap and 0.005 with this one (256² maps, 3000 points; the same study on the
-/// bricks: 0.008 and 0.003).
+/// them: against [`disc_light_fraction`] on the noise map at 45°, a 2° disc's mean error with
+/// one plane was 0.029 with that gap and 0.005 with this one (256² maps, 3000 points, the
+/// penumbra study example; the same on the bricks: 0.008 and 0.003).
 pub fn horizon_gap(run: DVec2, depth_texels: f64) -> f64 {
     SHADOW_TOLERANCE / run.extend(depth_texels).length()
 }
@@ -311,8 +311,8 @@ pub fn strip_share_above(h: f64, x0: f64, x1: f64) -> f64 {
 /// The share of a disc light visible from the surface point at `uv`, `depth`, by brute force:
 /// `samples` directions spread evenly over the disc, each tested with [`lit`] (exact for the
 /// bilinear field, within [`SHADOW_TOLERANCE`]). It is the ground truth for a disc light, and
-/// the yardstick of [`light_fraction`]'s horizon approximation (one vertical plane, which the
-/// shader's penumbrae share); arguments as there. Directions below [`MIN_HORIZON`] count as hidden, as
+/// the yardstick of [`light_fraction_planes`]' horizon approximation, which the shader's
+/// penumbrae share; arguments as there. Directions below [`MIN_HORIZON`] count as hidden, as
 /// in the horizon walk, so the two differ only by how they see the field.
 ///
 /// The directions are a Vogel spiral (golden-angle steps, radius `sqrt((i + ½) / n)`): equal
