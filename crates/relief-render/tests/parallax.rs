@@ -389,7 +389,8 @@ fn exact_penumbrae_match_the_cpu_reference() {
                 let what = format!("{name} {view}°, {planes} planes: {e:?}");
                 assert!(e.pixels > 3000, "{what}");
                 // Penumbrae there are (1.7-12 % of the pixels), and the GPU's shares match the
-                // reference's (measured: mean 1e-4 or less, p99 2e-4 or less: f32 against f64).
+                // reference's (measured: mean 1.1e-4 or less, p99 2.2e-4 or less: f32 against
+                // f64).
                 assert!(e.partial > 0.01, "{what}");
                 assert!(e.mean < 1e-3 && e.p99 < 5e-3, "{what}");
                 // And against the disc itself, 256 exact shadow rays per point on every 7th
