@@ -263,10 +263,8 @@ pub fn light_fraction_planes(
         let rise = (k * ratio / (1.0 + k * k * (1.0 + ratio))).atan();
         horizons.push((rise - drop) / radius);
     }
-    if n == 1 {
-        return disc_share_above(horizons[0]);
-    }
-    // Each strip behind its own horizon (with few strips a wide disc's side penumbra comes in
+    // Each strip behind its own horizon (one strip is the whole disc above a chord,
+    // disc_share_above; with few strips a wide disc's side penumbra comes in
     // steps; a linear blend of the horizons between the planes' middles would smooth them,
     // but measured slightly further from the disc: 0.0012 against 0.0008 mean on the bricks
     // at 45° under a 6° disc with three planes, in the penumbra study).
@@ -583,14 +581,14 @@ mod tests {
                 );
             }
         }
-        // One plane is light_fraction itself.
+        // No planes asked for is one plane (light_fraction), not an empty sum.
         let map = procedural_noise(32);
         let light = DVec3::new(0.6, 0.3, 0.5);
         for i in 0..20 {
             let uv = DVec2::new(0.05 * i as f64, 0.37);
             let depth = 1.0 - bilinear(&map, uv * 32.0 - 0.5);
-            let one = light_fraction_planes(&map, uv, depth, light, 0.1, 0.05, 1);
-            assert_eq!(one, light_fraction(&map, uv, depth, light, 0.1, 0.05));
+            let none = light_fraction_planes(&map, uv, depth, light, 0.1, 0.05, 0);
+            assert_eq!(none, light_fraction(&map, uv, depth, light, 0.1, 0.05));
         }
     }
 

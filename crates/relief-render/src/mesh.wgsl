@@ -682,14 +682,8 @@ fn penumbra_share(uv: vec2<f32>, depth: f32, l: vec3<f32>, light_radius: f32) ->
         // The horizon's elevation against the strip's middle, in disc radii: its height above
         // the lowest point, atan(k (1 + ratio)) - atan(k), less the drop.
         let rise = atan(k * s.ratio / (1.0 + k * k * (1.0 + s.ratio)));
-        let h = (rise - drop) / radius;
-        if n == 1u {
-            // The share of a disc above a chord that far from its centre (h = -1: all of it).
-            let x = clamp(h, -1.0, 1.0);
-            share += 0.5 - (x * sqrt(1.0 - x * x) + asin(x)) / PI;
-        } else {
-            share += strip_share_above(h, x0, x1);
-        }
+        // Its part above that horizon (one strip: the disc above a chord; h = -1: all of it).
+        share += strip_share_above((rise - drop) / radius, x0, x1);
     }
     return Visibility(share, reads);
 }
