@@ -377,10 +377,10 @@ impl Material {
             };
         }
         // The height map's exact pyramid must fit too: padded, and stored twice as wide
-        // (mip::exact_pyramid_texture_size).
+        // in one atlas (mip::exact_pyramid_atlas_size).
         let height_fits = |w: u32, h: u32| {
             let (pw, ph, levels) = crate::mip::exact_pyramid_size(w, h);
-            let (sw, sh) = crate::mip::exact_pyramid_texture_size(pw, ph, levels);
+            let (sw, sh) = crate::mip::exact_pyramid_atlas_size(pw, ph, levels);
             fits(w, h) && fits(sw, sh)
         };
         let (w, h) = (self.height.width, self.height.height);

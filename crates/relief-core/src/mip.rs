@@ -154,8 +154,9 @@ pub fn exact_pyramid_size(w: u32, h: u32) -> (u32, u32, u32) {
     (0..full)
         .rev()
         .map(|k| (pad(w, k), pad(h, k), k + 1))
-        // A top level at least one cell wide: the GPU's layout (exact_pyramid_texture_size)
-        // stores row pairs side by side, which needs two texels per entry in every level.
+        // A top level at least one cell wide: the GPU's layouts (exact_pyramid_texture_size,
+        // exact_pyramid_atlas_size) store row pairs side by side, which needs two texels per
+        // entry in every level.
         .find(|&(pw, ph, levels)| small(w, pw) && small(h, ph) && pw >= 1 << (levels - 1))
         // k = 0 pads nothing, so the search always ends.
         .unwrap_or((w, h, 1))
@@ -172,8 +173,9 @@ pub fn exact_pyramid_position(x: u32, y: u32) -> (u32, u32) {
     ((x << 1) | (y & 1), y >> 1)
 }
 
-/// The size of the texture that holds an exact pyramid of `levels` levels padded to `pw`×`ph`
-/// ([`exact_pyramid_size`]) in [`exact_pyramid_position`]'s layout: twice as wide, half as
+/// The size of the mipmapped texture that holds an exact pyramid of `levels` levels padded to
+/// `pw`×`ph` ([`exact_pyramid_size`]), level `k` as mip level `k`, in
+/// [`exact_pyramid_position`]'s layout: twice as wide, half as
 /// tall, and taller where a level's row count is odd (a mip level of the texture is then
 /// `max(1, h >> k)` rows, which must still hold that level's row pairs). The levels are at least
 /// one cell wide (`pw >= 2^(levels - 1)`), so each texture level is wide enough.
@@ -187,6 +189,39 @@ pub fn exact_pyramid_texture_size(pw: u32, ph: u32, levels: u32) -> (u32, u32) {
         }
     }
     (2 * pw, sh)
+}
+
+/// The size of the one-level texture (an atlas) that holds an exact pyramid of `levels` levels
+/// padded to `pw`×`ph` ([`exact_pyramid_size`]), each level in [`exact_pyramid_position`]'s
+/// layout at [`exact_pyramid_atlas_origin`]: level 0's row pairs on top (twice as wide as the
+/// padded map, half as tall), every coarser level side by side in one band below, as tall as
+/// level 1. Every read is then a read of mip level 0, the level picked by arithmetic on the
+/// coordinates, for an adapter that fetches one mip level per 2×2 pixel quad (llvmpipe's
+/// OpenGL: lanes of a quad at different levels of the mipmapped layout read wrong texels).
+/// 1.5 times the padded map's area against [`exact_pyramid_texture_size`]'s 1.33, and 5–10 %
+/// slower than it for the exact tracer on lavapipe (every level's rows as far apart as level
+/// 0's), so it is used only where needed.
+pub fn exact_pyramid_atlas_size(pw: u32, ph: u32, levels: u32) -> (u32, u32) {
+    debug_assert!(pw >= 1 << (levels - 1), "{pw}×{ph} in {levels} levels");
+    let band = if levels > 1 {
+        (ph >> 1).max(1).div_ceil(2)
+    } else {
+        0
+    };
+    (2 * pw, ph.div_ceil(2) + band)
+}
+
+/// Where level `k` of a `pw`×`ph` exact pyramid starts in its atlas
+/// ([`exact_pyramid_atlas_size`]): level 0 at the origin; level `k >= 1` below it, after levels
+/// `1..k`, which take `2·(pw >> j)` texels of width each, `2·pw - 4·(pw >> k)` in all (`pw` is a
+/// multiple of the top cell, so every shift is exact). mesh.wgsl's `pyramid_texel` computes the
+/// same.
+pub fn exact_pyramid_atlas_origin(pw: u32, ph: u32, k: u32) -> (u32, u32) {
+    if k == 0 {
+        (0, 0)
+    } else {
+        (2 * pw - 4 * (pw >> k), ph.div_ceil(2))
+    }
 }
 
 /// The exact tracer's pyramid (its levels in plain rows here; the GPU stores them as
@@ -480,6 +515,49 @@ mod tests {
                 sh <= ph.div_ceil(2) + (1 << (levels - 1)),
                 "{w}×{h}: {sh} rows for {ph}"
             );
+        }
+    }
+
+    #[test]
+    fn the_atlas_holds_every_entry_once() {
+        // Every level's entries land inside the atlas, each at its own texel (no two levels
+        // overlap), whatever the map's shape.
+        for (w, h) in [
+            (1024, 1024),
+            (1024, 4),
+            (4, 1024),
+            (5, 3),
+            (37, 23),
+            (200, 120),
+            (1920, 1080),
+            (48, 1),
+            (1, 1),
+            (3, 97),
+        ] {
+            let (pw, ph, levels) = exact_pyramid_size(w, h);
+            let (sw, sh) = exact_pyramid_atlas_size(pw, ph, levels);
+            let mut seen = std::collections::HashSet::new();
+            for k in 0..levels {
+                let (lw, lh) = ((pw >> k).max(1), (ph >> k).max(1));
+                let (ox, oy) = exact_pyramid_atlas_origin(pw, ph, k);
+                for y in 0..lh {
+                    for x in 0..lw {
+                        let (lx, ly) = exact_pyramid_position(x, y);
+                        let (sx, sy) = (ox + lx, oy + ly);
+                        assert!(
+                            sx < sw && sy < sh,
+                            "{w}×{h} level {k}: ({x}, {y}) → ({sx}, {sy}) outside {sw}×{sh}"
+                        );
+                        assert!(
+                            seen.insert((sx, sy)),
+                            "{w}×{h} level {k}: ({sx}, {sy}) twice"
+                        );
+                    }
+                }
+            }
+            // Twice as wide, and no taller than three quarters plus a row per band.
+            assert_eq!(sw, 2 * pw);
+            assert!(sh <= 3 * ph / 4 + 2, "{w}×{h}: {sh} rows for {ph}");
         }
     }
 

@@ -42,10 +42,11 @@ override ALBEDO_UV1: bool = false;
 // The height map's sides are powers of two, so `exact` finds its cells with shifts and masks
 // instead of locating the tile every step (4–10 % of exact's time on lavapipe, 1024² maps).
 override TILE_POW2: bool = false;
-// Walk the exact pyramid at level 0 only: for an adapter that reads textureLoad at one mip
+// The exact pyramid is one texture level holding every level side by side (an atlas,
+// relief_core::mip::exact_pyramid_atlas_size), for an adapter that reads textureLoad at one mip
 // level per pixel quad (Gpu::fetches_one_level_per_quad), where lanes of a quad at different
-// levels would read wrong texels. Every cell is then solved: exact, with more reads.
-override LEVEL0_WALK: bool = false;
+// levels would read wrong texels; otherwise level k is mip level k.
+override PYRAMID_ATLAS: bool = false;
 
 // Keep in sync with `DebugView` in scene.rs.
 const DEBUG_NONE: u32 = 0u;
@@ -134,6 +135,12 @@ struct Globals {
     // Vertical strips a light's disc is cut into for its penumbra, each behind its own
     // horizon (penumbra_share), 1..=MAX_PENUMBRA_PLANES.
     penumbra_planes: u32,
+    // The exact pyramid's atlas (relief_core::mip::exact_pyramid_atlas_size): its width (twice
+    // the padded map's), the rows of its level 0 (where the band of coarser levels starts), and
+    // its top level.
+    pyramid_width: u32,
+    pyramid_rows: u32,
+    pyramid_top: u32,
 }
 
 @group(0) @binding(0) var<uniform> globals: Globals;
@@ -344,7 +351,7 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32, hz: Horizon) -> Tra
     let size = globals.material.zw;
     let isize = vec2<i32>(size);
     let inv_size = 1.0 / size;
-    let top = i32(textureNumLevels(exact_pyramid)) - 1;
+    let top = i32(globals.pyramid_top);
     let p0 = uv0 * size - 0.5;
     let d = shift * size;
     // Per axis: which face of a cell the ray leaves by (+1: the high one), and 1/d (a huge value
@@ -362,9 +369,6 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32, hz: Horizon) -> Tra
     var samples = 0u;
     let span = max(abs(d.x), abs(d.y));
     var level = clamp(i32(ceil(log2(max(span, 1.0)))), 0, top);
-    if LEVEL0_WALK {
-        level = 0;
-    }
     // A bound on the reads (a guard against float stalls, not a quality knob): a grazing ray
     // skimming a plateau may visit every level-0 cell it crosses, up to a few per texel of its
     // path.
@@ -504,7 +508,7 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32, hz: Horizon) -> Tra
                 let edge = select(select(tile.y, tile_end.y, up), select(tile.x, tile_end.x, up), x_exit);
                 leaves_tile = f == edge;
             }
-            if (odd == up || leaves_tile) && !LEVEL0_WALK {
+            if odd == up || leaves_tile {
                 level = min(level + 1, top);
             }
         }
@@ -518,14 +522,22 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32, hz: Horizon) -> Tra
     return r;
 }
 
-// The exact pyramid's entry for cell cc of `level`. Each pair of a level's rows is stored as one
-// row, the pair's two entries of a column side by side (relief_core::mip::exact_pyramid_position), so
-// that a 64-byte cache line of RGBA32F holds a 2×2 block of cells and the cell beyond either face
-// of the one just read is often in the same line: in plain rows the cell below is a whole row
-// away (16 KiB at 1024 wide: another line, another page). Measured on lavapipe: 1–6 % less time
-// for the exact tracer.
+// The exact pyramid's entry for cell cc of `level`. Within its level, each pair of rows is stored
+// as one row, the pair's two entries of a column side by side
+// (relief_core::mip::exact_pyramid_position), so that a 64-byte cache line of RGBA32F holds a
+// 2×2 block of cells and the cell beyond either face of the one just read is often in the same
+// line: in plain rows the cell below is a whole row away (16 KiB at 1024 wide: another line,
+// another page). Measured on lavapipe: 1–6 % less time for the exact tracer. In an atlas
+// (PYRAMID_ATLAS), level k >= 1 lies in the band below level 0, after levels 1..k, at
+// x = width - 2 (width >> k) (relief_core::mip::exact_pyramid_atlas_origin).
 fn pyramid_texel(cc: vec2<i32>, level: i32) -> vec4<f32> {
-    return textureLoad(exact_pyramid, vec2<i32>((cc.x << 1u) | (cc.y & 1), cc.y >> 1u), level);
+    let local = vec2<i32>((cc.x << 1u) | (cc.y & 1), cc.y >> 1u);
+    if PYRAMID_ATLAS {
+        let width = i32(globals.pyramid_width);
+        let origin = vec2<i32>(width - 2 * (width >> u32(level)), i32(globals.pyramid_rows));
+        return textureLoad(exact_pyramid, local + select(vec2<i32>(0), origin, level > 0), 0);
+    }
+    return textureLoad(exact_pyramid, local, level);
 }
 
 // The first τ in [0, tmax] where aτ² + bτ + c reaches 0, given that it does (trace_exact's

@@ -2,7 +2,7 @@
 //! viewer and the tests.
 
 use crate::gpu::Gpu;
-use crate::resources::Vertex;
+use crate::resources::{PyramidLayout, Vertex};
 use crate::scene::{DebugView, Object, Scene, Shadows, Technique};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Mat4, Vec4};
@@ -61,10 +61,15 @@ pub struct Globals {
     pub refine_steps: u32,
     pub shadow_sharpness: f32,
     pub penumbra_planes: u32,
+    /// The exact pyramid's top level, and for an atlas ([`PyramidLayout::Atlas`]) its width and
+    /// its level 0's rows ([`GpuMaterial::pyramid`](crate::GpuMaterial)).
+    pub pyramid_width: u32,
+    pub pyramid_rows: u32,
+    pub pyramid_top: u32,
     /// WGSL rounds the struct up to its 16-byte alignment.
-    pub _pad: [u32; 2],
+    pub _pad: [u32; 3],
 }
-const _: () = assert!(std::mem::size_of::<Globals>() == 720);
+const _: () = assert!(std::mem::size_of::<Globals>() == 736);
 
 impl Globals {
     /// Computes the uniforms of one object of `scene` drawn at `aspect` (width / height).
@@ -113,7 +118,10 @@ impl Globals {
             refine_steps: s.refine.min(32),
             shadow_sharpness: s.shadow_sharpness,
             penumbra_planes: s.penumbra_planes.clamp(1, MAX_PENUMBRA_PLANES),
-            _pad: [0; 2],
+            pyramid_width: 2 * object.material.pyramid.0,
+            pyramid_rows: object.material.pyramid.1.div_ceil(2),
+            pyramid_top: object.material.pyramid.2 - 1,
+            _pad: [0; 3],
         }
     }
 }
@@ -134,20 +142,18 @@ struct PipelineKey {
     /// `exact` on a height map whose sides are powers of two (false for the other techniques,
     /// which ignore it, so that they share one pipeline per material size).
     tile_pow2: bool,
-    /// The exact pyramid walked at level 0 only ([`Gpu::fetches_one_level_per_quad`]; false
-    /// where nothing reads the pyramid).
-    level0_walk: bool,
+    /// The exact pyramid is stored as an atlas ([`PyramidLayout::Atlas`]; false where nothing
+    /// reads it).
+    pyramid_atlas: bool,
     /// `fs_depth` (writes the traced point's depth, --depth-offset) instead of `fs_main`.
     depth_offset: bool,
 }
 
 impl PipelineKey {
-    fn new(scene: &Scene, object: &Object, level0_walk: bool) -> PipelineKey {
+    fn new(scene: &Scene, object: &Object) -> PipelineKey {
         let s = &scene.shading;
         let shadows = s.shadows.for_technique(s.technique);
         PipelineKey {
-            level0_walk: level0_walk
-                && (s.technique == Technique::Exact || shadows == Shadows::Exact),
             technique: s.technique,
             debug: s.debug,
             shadows,
@@ -161,6 +167,8 @@ impl PipelineKey {
                 let (w, h) = object.material.height_size;
                 w.is_power_of_two() && h.is_power_of_two()
             },
+            pyramid_atlas: object.material.pyramid_layout == PyramidLayout::Atlas
+                && (s.technique == Technique::Exact || shadows == Shadows::Exact),
             depth_offset: s.depth_offset,
         }
     }
@@ -178,7 +186,7 @@ impl PipelineKey {
             ("TOKSVIG", b(self.toksvig)),
             ("ALBEDO_UV1", b(self.albedo_uv1)),
             ("TILE_POW2", b(self.tile_pow2)),
-            ("LEVEL0_WALK", b(self.level0_walk)),
+            ("PYRAMID_ATLAS", b(self.pyramid_atlas)),
         ]
     }
 }
@@ -206,8 +214,6 @@ pub struct Renderer {
     samples: u32,
     attachments: Option<Attachments>,
     material_groups: std::collections::HashMap<u64, wgpu::BindGroup>,
-    /// [`Gpu::fetches_one_level_per_quad`].
-    level0_walk: bool,
 }
 
 impl Renderer {
@@ -322,7 +328,6 @@ impl Renderer {
             samples,
             attachments: None,
             material_groups: std::collections::HashMap::new(),
-            level0_walk: gpu.fetches_one_level_per_quad(),
         }
     }
 
@@ -413,7 +418,7 @@ impl Renderer {
                     }],
                 });
                 (
-                    self.pipeline(PipelineKey::new(scene, o, self.level0_walk)),
+                    self.pipeline(PipelineKey::new(scene, o)),
                     globals_bg,
                     self.material_bind_group(o.material),
                 )

@@ -97,6 +97,11 @@ pub struct GpuMaterial {
     /// The height map's size (the exact pyramid is padded:
     /// `relief_core::mip::exact_pyramid_size`).
     pub height_size: (u32, u32),
+    /// The exact pyramid's padded width and height and its level count
+    /// (`relief_core::mip::exact_pyramid_size`), which say where its levels lie in an atlas.
+    pub pyramid: (u32, u32, u32),
+    /// How the exact pyramid is stored (the shader reads it accordingly).
+    pub pyramid_layout: PyramidLayout,
     /// Wall time of building the mip chains on the GPU, in milliseconds (submit to
     /// completion).
     pub mip_ms: f64,
@@ -146,21 +151,65 @@ impl MaterialTextures {
     }
 }
 
+/// How a material's exact pyramid is stored ([`GpuMaterial::pyramid_layout`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum PyramidLayout {
+    /// Level `k` as mip level `k` ([`mip::exact_pyramid_texture_size`]), read at a per-pixel
+    /// level: the faster of the two on lavapipe, and the default.
+    Mipmapped,
+    /// Every level in one mip level ([`mip::exact_pyramid_atlas_size`]), for adapters that
+    /// fetch one mip level per 2×2 pixel quad, where lanes of a quad at different levels of a
+    /// mipmapped pyramid read wrong texels.
+    Atlas,
+}
+
+impl PyramidLayout {
+    /// The layout `gpu` reads correctly and fastest.
+    pub fn for_gpu(gpu: &Gpu) -> PyramidLayout {
+        if gpu.fetches_one_level_per_quad() {
+            PyramidLayout::Atlas
+        } else {
+            PyramidLayout::Mipmapped
+        }
+    }
+
+    /// The texture's size and mip level count for a `pw`×`ph` pyramid of `levels` levels.
+    pub fn texture_size(self, pw: u32, ph: u32, levels: u32) -> (u32, u32, u32) {
+        match self {
+            PyramidLayout::Mipmapped => {
+                let (w, h) = mip::exact_pyramid_texture_size(pw, ph, levels);
+                (w, h, levels)
+            }
+            PyramidLayout::Atlas => {
+                let (w, h) = mip::exact_pyramid_atlas_size(pw, ph, levels);
+                (w, h, 1)
+            }
+        }
+    }
+
+    /// Where level `k` is stored: its mip level and its origin there.
+    pub fn level_origin(self, pw: u32, ph: u32, k: u32) -> (u32, (u32, u32)) {
+        match self {
+            PyramidLayout::Mipmapped => (k, (0, 0)),
+            PyramidLayout::Atlas => (0, mip::exact_pyramid_atlas_origin(pw, ph, k)),
+        }
+    }
+}
+
 /// GPU memory a material's textures take, from its map sizes alone (before anything is
 /// created): albedo RGBA8, normals RGBA16F and heights R16F with full mip chains, and the exact
-/// pyramid, RGBA32F, padded as [`mip::exact_pyramid_size`] says and stored as
-/// [`mip::exact_pyramid_texture_size`] says.
-pub fn material_bytes(material: &Material) -> u64 {
+/// pyramid, RGBA32F, padded as [`mip::exact_pyramid_size`] says and stored in `layout`.
+pub fn material_bytes(material: &Material, layout: PyramidLayout) -> u64 {
     let (aw, ah) = material.albedo.dimensions();
     let (nw, nh) = (material.normal.width, material.normal.height);
     let (hw, hh) = (material.height.width, material.height.height);
     let (pw, ph, pyramid_levels) = mip::exact_pyramid_size(hw, hh);
-    let (sw, sh) = mip::exact_pyramid_texture_size(pw, ph, pyramid_levels);
+    let (sw, sh, sl) = layout.texture_size(pw, ph, pyramid_levels);
     let levels = mip::level_count;
     chain_bytes(aw, ah, levels(aw, ah), 4)
         + chain_bytes(nw, nh, levels(nw, nh), 8)
         + chain_bytes(hw, hh, levels(hw, hh), 2)
-        + chain_bytes(sw, sh, pyramid_levels, 16)
+        + chain_bytes(sw, sh, sl, 16)
 }
 
 /// Format of the normal map: xyz = unit direction, w = length of the mean normal.
@@ -249,10 +298,16 @@ fn upload<B: AsRef<[u8]>>(
 }
 
 /// Uploads the exact pyramid (`mip::exact_pyramid`'s levels of a `pw`×`ph` padded map) in
-/// [`mip::exact_pyramid_position`]'s layout, a few rows at a time (the whole of it is 341 MiB at
-/// 4096², so no second copy is made).
-fn upload_pyramid(gpu: &Gpu, levels: &[Vec<[f32; 4]>], pw: u32, ph: u32) -> wgpu::Texture {
-    let (sw, sh) = mip::exact_pyramid_texture_size(pw, ph, levels.len() as u32);
+/// `layout`, each level in [`mip::exact_pyramid_position`]'s layout, a few rows at a time (the
+/// whole of it is 341 MiB at 4096², so no second copy is made).
+fn upload_pyramid(
+    gpu: &Gpu,
+    levels: &[Vec<[f32; 4]>],
+    pw: u32,
+    ph: u32,
+    layout: PyramidLayout,
+) -> wgpu::Texture {
+    let (sw, sh, mip_levels) = layout.texture_size(pw, ph, levels.len() as u32);
     let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
         label: Some("relief exact pyramid"),
         size: wgpu::Extent3d {
@@ -260,7 +315,7 @@ fn upload_pyramid(gpu: &Gpu, levels: &[Vec<[f32; 4]>], pw: u32, ph: u32) -> wgpu
             height: sh,
             depth_or_array_layers: 1,
         },
-        mip_level_count: levels.len() as u32,
+        mip_level_count: mip_levels,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
         format: wgpu::TextureFormat::Rgba32Float,
@@ -271,7 +326,9 @@ fn upload_pyramid(gpu: &Gpu, levels: &[Vec<[f32; 4]>], pw: u32, ph: u32) -> wgpu
     });
     for (k, level) in levels.iter().enumerate() {
         let (w, h) = ((pw >> k).max(1), (ph >> k).max(1));
-        let lw = (sw >> k).max(1);
+        let (mip_level, (ox, oy)) = layout.level_origin(pw, ph, k as u32);
+        // The level's extent in the atlas: two texels per entry, a row per pair of rows.
+        let lw = 2 * w;
         // Texture rows per write: about 1 MiB.
         let chunk = ((1 << 16) / lw).max(1);
         for r0 in (0..h.div_ceil(2)).step_by(chunk as usize) {
@@ -286,8 +343,12 @@ fn upload_pyramid(gpu: &Gpu, levels: &[Vec<[f32; 4]>], pw: u32, ph: u32) -> wgpu
             gpu.queue.write_texture(
                 wgpu::TexelCopyTextureInfo {
                     texture: &texture,
-                    mip_level: k as u32,
-                    origin: wgpu::Origin3d { x: 0, y: r0, z: 0 },
+                    mip_level,
+                    origin: wgpu::Origin3d {
+                        x: ox,
+                        y: oy + r0,
+                        z: 0,
+                    },
                     aspect: wgpu::TextureAspect::All,
                 },
                 bytemuck::cast_slice(&out),
@@ -372,7 +433,8 @@ impl GpuMaterial {
         if let Some(e) = pollster::block_on(scope.pop()) {
             return Err(RenderError::OutOfMemory {
                 what: format!("material {}", material.name),
-                mib: material_bytes(material) as f64 / (1024.0 * 1024.0),
+                mib: material_bytes(material, PyramidLayout::for_gpu(gpu)) as f64
+                    / (1024.0 * 1024.0),
                 detail: e.to_string(),
             });
         }
@@ -471,7 +533,8 @@ impl GpuMaterial {
             upload(gpu, "relief height map", F::R16Float, &chain, 1)
         };
         let (pw, ph, pyramid_levels) = mip::exact_pyramid_size(hw, hh);
-        let (sw, sh) = mip::exact_pyramid_texture_size(pw, ph, pyramid_levels);
+        let pyramid_layout = PyramidLayout::for_gpu(gpu);
+        let (sw, sh, _) = pyramid_layout.texture_size(pw, ph, pyramid_levels);
         check_size(
             gpu,
             &format!("{}'s exact pyramid", material.describe("height map")),
@@ -485,7 +548,7 @@ impl GpuMaterial {
         let start = std::time::Instant::now();
         let exact_pyramid = {
             let (pyramid, pw, ph) = mip::exact_pyramid(&material.height.data, hw, hh);
-            upload_pyramid(gpu, &pyramid, pw, ph)
+            upload_pyramid(gpu, &pyramid, pw, ph, pyramid_layout)
         };
         let pyramid_ms = start.elapsed().as_secs_f64() * 1e3;
         for (t, f) in [
@@ -540,6 +603,8 @@ impl GpuMaterial {
                 }),
             size: (aw, ah),
             height_size: (hw, hh),
+            pyramid: (pw, ph, pyramid_levels),
+            pyramid_layout,
             mip_ms,
             pyramid_ms,
             cpu_chains,

@@ -7,7 +7,7 @@ use common::gpu;
 use glam::Vec3;
 use relief_core::mip::exact_pyramid_position;
 use relief_core::{mip, HeightMap, Material, NormalMap};
-use relief_render::resources::f16_to_f32;
+use relief_render::resources::{f16_to_f32, PyramidLayout};
 use relief_render::{read_texture_level, GpuMaterial};
 
 /// A deterministic pseudo-random value in [0, 1).
@@ -162,7 +162,10 @@ fn texture_memory_is_what_the_map_sizes_predict() {
     let m = Material::bricks(256);
     let texels = (4u64.pow(9) - 1) / 3;
     let want = texels * 30 + 16;
-    assert_eq!(relief_render::resources::material_bytes(&m), want);
+    assert_eq!(
+        relief_render::resources::material_bytes(&m, PyramidLayout::Mipmapped),
+        want
+    );
     let g = GpuMaterial::new(gpu(), &m).unwrap();
     assert_eq!(g.textures.bytes(), want);
     // Odd sizes, different per map: the prediction from sizes alone matches what was created
@@ -173,7 +176,7 @@ fn texture_memory_is_what_the_map_sizes_predict() {
     let g = GpuMaterial::new(gpu(), &odd).unwrap();
     assert_eq!(
         g.textures.bytes(),
-        relief_render::resources::material_bytes(&odd)
+        relief_render::resources::material_bytes(&odd, PyramidLayout::Mipmapped)
     );
     assert_eq!(
         (

@@ -319,9 +319,9 @@ fn gl_and_vulkan_agree() {
         let g = s.render_on(&gl);
         let flip = g.flip_mean(&vk);
         let (_, mean) = g.diff(&vk);
-        // Measured: FLIP 4e-5 or less. (`exact` had 0.02 before the renderer walked level 0
-        // only on llvmpipe's GL, which fetches one mip level per pixel quad: a test that fails
-        // without that.)
+        // Measured: FLIP 4e-5 or less. (`exact` has 0.02 where llvmpipe's GL, which fetches
+        // one mip level per pixel quad, reads the mipmapped pyramid instead of the atlas,
+        // PyramidLayout::Atlas: a test that fails without it.)
         assert!(
             flip < 0.001 && mean < 0.05,
             "{t} shadows {shadows}: flip {flip}, mean abs {mean}"
@@ -353,8 +353,8 @@ fn gl_and_vulkan_agree() {
         let points = reference_points(&reference);
         let (agree, dark) =
             shadow_agreement(&vis, &points, &s.material.height, &s.lights[0], scale);
-        // Measured: both agree on 99.98 % of the pixels (GL on 98.3 % while it walked the
-        // pyramid's levels, see Gpu::fetches_one_level_per_quad).
+        // Measured: both agree on 99.98 % of the pixels (GL on 98.3 % when it read a mipmapped
+        // pyramid, see Gpu::fetches_one_level_per_quad).
         let bound = 0.995;
         assert!(
             dark > 0.02 && agree >= bound,
@@ -524,28 +524,40 @@ fn toksvig_changes_only_where_mipped_normals_disagree() {
 
 #[test]
 fn the_exact_pyramid_reaches_each_backend_intact() {
-    // The exact tracer trusts every level's bounds: each backend's texture, read back level by
-    // level, must be the CPU's pyramid bit for bit.
+    // The exact tracer trusts every level's bounds: each backend's pyramid texture, read back,
+    // must hold the CPU's pyramid bit for bit, each level where the shader looks for it:
+    // mipmapped on Vulkan, an atlas on llvmpipe's GL (Gpu::fetches_one_level_per_quad).
     let gl =
         Gpu::new(Backend::Gl).expect("the GL backend (llvmpipe through EGL) must be available");
     let m = Material::bricks(256);
     let (pyramid, pw, ph) =
         relief_core::mip::exact_pyramid(&m.height.data, m.height.width, m.height.height);
-    for (name, g) in [("vulkan", common::gpu()), ("gl", &gl)] {
+    use relief_render::resources::{material_bytes, PyramidLayout};
+    for (name, g, layout) in [
+        ("vulkan", common::gpu(), PyramidLayout::Mipmapped),
+        ("gl", &gl, PyramidLayout::Atlas),
+    ] {
         let gm = relief_render::GpuMaterial::new(g, &m).unwrap();
+        assert_eq!(gm.pyramid_layout, layout, "{name}");
+        assert_eq!(
+            gm.textures.bytes(),
+            material_bytes(&m, layout),
+            "{name}: memory"
+        );
         let tex = &gm.textures.exact_pyramid;
         for (level, want) in pyramid.iter().enumerate() {
-            let got = relief_render::offscreen::read_texture_level(g, tex, level as u32).unwrap();
-            let got: &[[u32; 4]] = bytemuck::cast_slice(&got);
             let want: &[[u32; 4]] = bytemuck::cast_slice(want);
-            // Each entry where relief_core::mip::exact_pyramid_position stores it.
+            let (mip, (ox, oy)) = layout.level_origin(pw, ph, level as u32);
+            let got = relief_render::offscreen::read_texture_level(g, tex, mip).unwrap();
+            let got: &[[u32; 4]] = bytemuck::cast_slice(&got);
+            let tw = (tex.width() >> mip).max(1);
+            // Each entry where relief_core::mip::exact_pyramid_position puts it in its level.
             let (w, h) = ((pw >> level).max(1), (ph >> level).max(1));
-            let lw = (tex.width() >> level).max(1);
             let bad = (0..h)
                 .flat_map(|y| (0..w).map(move |x| (x, y)))
                 .filter(|&(x, y)| {
                     let (sx, sy) = relief_core::mip::exact_pyramid_position(x, y);
-                    got[(sy * lw + sx) as usize] != want[(y * w + x) as usize]
+                    got[((oy + sy) * tw + ox + sx) as usize] != want[(y * w + x) as usize]
                 })
                 .count();
             assert_eq!(

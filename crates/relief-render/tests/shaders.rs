@@ -91,6 +91,9 @@ fn globals_match_naga_layout() {
         ("refine_steps", offset_of!(Globals, refine_steps)),
         ("shadow_sharpness", offset_of!(Globals, shadow_sharpness)),
         ("penumbra_planes", offset_of!(Globals, penumbra_planes)),
+        ("pyramid_width", offset_of!(Globals, pyramid_width)),
+        ("pyramid_rows", offset_of!(Globals, pyramid_rows)),
+        ("pyramid_top", offset_of!(Globals, pyramid_top)),
     ];
     assert_eq!(members.len(), rust.len(), "member count");
     for ((wn, wo), (rn, ro)) in members.iter().zip(&rust) {
@@ -166,7 +169,7 @@ fn every_technique_specialisation_compiles() {
         "TILE_POW2",
         "SHADOWS",
         "PENUMBRA",
-        "LEVEL0_WALK",
+        "PYRAMID_ATLAS",
     ]
     .iter()
     .chain(&FLAGS)
@@ -182,7 +185,7 @@ fn every_technique_specialisation_compiles() {
     // Every technique × debug view × entry point × shadow mode (none for `flat` and `normal`,
     // as the renderer draws them; exact ones with and without penumbrae) × combination of the four flags, and for `exact` (the only
     // technique the renderer sets it for) with and without TILE_POW2, and wherever the exact
-    // pyramid is read (`exact`, exact shadows) with and without LEVEL0_WALK.
+    // pyramid is read (`exact`, exact shadows) with and without PYRAMID_ATLAS.
     for t in Technique::ALL {
         let pow2s: &[bool] = if *t == Technique::Exact {
             &[false, true]
@@ -207,16 +210,16 @@ fn every_technique_specialisation_compiles() {
                 .into_iter()
                 .flat_map(|fs| shadows.iter().map(move |s| (fs, s)))
             {
-                let walks: &[bool] = if *t == Technique::Exact || *shadow == Shadows::Exact {
+                let atlases: &[bool] = if *t == Technique::Exact || *shadow == Shadows::Exact {
                     &[false, true]
                 } else {
                     &[false]
                 };
-                for (bits, &walk) in
-                    (0..1u32 << FLAGS.len()).flat_map(|bits| walks.iter().map(move |w| (bits, w)))
+                for (bits, &atlas) in
+                    (0..1u32 << FLAGS.len()).flat_map(|bits| atlases.iter().map(move |a| (bits, a)))
                 {
                     let what = format!(
-                        "{} {} {fs} shadows {} penumbra {penumbra} flags {bits:04b} pow2 {pow2} walk {walk}",
+                        "{} {} {fs} shadows {} penumbra {penumbra} flags {bits:04b} pow2 {pow2} atlas {atlas}",
                         t.name(),
                         d.name(),
                         shadow.name()
@@ -227,7 +230,7 @@ fn every_technique_specialisation_compiles() {
                     constants.insert("TILE_POW2".into(), pow2 as u8 as f64);
                     constants.insert("SHADOWS".into(), shadow.shader_id() as f64);
                     constants.insert("PENUMBRA".into(), *penumbra as u8 as f64);
-                    constants.insert("LEVEL0_WALK".into(), walk as u8 as f64);
+                    constants.insert("PYRAMID_ATLAS".into(), atlas as u8 as f64);
                     for (i, name) in FLAGS.iter().enumerate() {
                         constants.insert(name.to_string(), (bits >> i & 1) as f64);
                     }

@@ -92,7 +92,7 @@ fn headless_runs_without_xdg_runtime_dir_print_no_driver_error() {
 fn verbose_render_says_where_mip_chains_and_the_pyramid_were_built() {
     // Lavapipe's Vulkan renders every format relief's mip chains use: -v says they were all
     // drawn on the GPU; where an adapter cannot render a chain's format, -v names it. The exact
-    // pyramid is always built on the CPU, and -v says so with its time.
+    // pyramid is always built on the CPU, and -v says so with its time, and how it is stored.
     let dir = Dir::new("verbose");
     for (name, backend) in [
         ("vulkan", relief_render::Backend::Vulkan),
@@ -130,6 +130,12 @@ fn verbose_render_says_where_mip_chains_and_the_pyramid_were_built() {
         );
         assert!(
             line.contains("exact pyramid built in") && line.contains("ms on the CPU"),
+            "{name}: {line}"
+        );
+        // llvmpipe's GL reads the pyramid from an atlas (Gpu::fetches_one_level_per_quad).
+        assert_eq!(
+            line.contains("stored as an atlas"),
+            gpu.fetches_one_level_per_quad(),
             "{name}: {line}"
         );
         // What follows "render into: " lists the chains built on the CPU.
