@@ -302,13 +302,18 @@ pub struct SceneArgs {
     #[arg(long, default_value = "none", value_name = "VIEW", value_parser = parse_debug)]
     pub debug: DebugView,
     /// Depth of the height field in texture-coordinate units
-    #[arg(long, default_value_t = relief_core::material::DEFAULT_HEIGHT_SCALE, value_parser = parse_height_scale, value_name = "F")]
+    #[arg(long, allow_hyphen_values = true, default_value_t = relief_core::material::DEFAULT_HEIGHT_SCALE, value_parser = parse_height_scale, value_name = "F")]
     pub height_scale: f32,
     /// Parallax offset limiting (Welsh 2004) for --technique parallax
     #[arg(long)]
     pub offset_limit: bool,
     /// Layer counts of the marching techniques, facing and grazing
-    #[arg(long, default_value = "8,32", value_name = "MIN,MAX")]
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        default_value = "8,32",
+        value_name = "MIN,MAX"
+    )]
     pub layers: Layers,
     /// Discard pixels whose traced UV leaves [0,1] (silhouettes of non-tiling materials)
     #[arg(long)]
@@ -322,12 +327,12 @@ pub struct SceneArgs {
     /// --shadows exact then draws the penumbra of a disc that size, from the point's exact
     /// horizon toward each light (sharp near the occluder, wider further from it). 0: hard
     /// shadows
-    #[arg(long, default_value_t = 0.0, value_parser = parse_light_angle, value_name = "DEG")]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0.0, value_parser = parse_light_angle, value_name = "DEG")]
     pub light_angle: f32,
     /// Vertical strips each light's disc is cut into for its penumbra, each seen past the
     /// horizon in its own plane: 1 (the light's plane alone: an occluder's corner casts the
     /// penumbra of an edge) to 8; each more costs a horizon walk per light and pixel
-    #[arg(long, default_value_t = relief_render::DEFAULT_PENUMBRA_PLANES, value_parser = parse_penumbra_planes, value_name = "N")]
+    #[arg(long, allow_hyphen_values = true, default_value_t = relief_render::DEFAULT_PENUMBRA_PLANES, value_parser = parse_penumbra_planes, value_name = "N")]
     pub penumbra_planes: u32,
     /// Write the traced point's depth, so relief intersects other geometry correctly
     #[arg(long)]
@@ -336,23 +341,23 @@ pub struct SceneArgs {
     #[arg(long, default_value = "on", value_parser = parse_on_off, action = clap::ArgAction::Set, value_name = "on|off")]
     pub toksvig: bool,
     /// Binary-search steps of --technique relief
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(0..=32), value_name = "N")]
+    #[arg(long, allow_hyphen_values = true, default_value_t = 5, value_parser = clap::value_parser!(u32).range(0..=32), value_name = "N")]
     pub refine: u32,
     /// A light: point X,Y,Z[:RRGGBB][@INTENSITY] (intensity default 2, falling off as
     /// I / (1 + d²)), or directional dir:X,Y,Z[:RRGGBB][@INTENSITY], shining from direction
     /// X,Y,Z (intensity default 1, no fall-off); a trailing ~DEG gives it its own angular
     /// diameter (see --light-angle), ~rRADIUS a point light a sphere's radius, whose angle
     /// follows its distance (wider penumbrae near it). Repeatable, up to 8
-    #[arg(long = "light", value_name = "SPEC")]
+    #[arg(long = "light", allow_hyphen_values = true, value_name = "SPEC")]
     pub lights: Vec<LightSpec>,
     /// Camera position
-    #[arg(long, value_name = "X,Y,Z")]
+    #[arg(long, allow_hyphen_values = true, value_name = "X,Y,Z")]
     pub eye: Option<V3>,
     /// Point the camera looks at
-    #[arg(long, value_name = "X,Y,Z")]
+    #[arg(long, allow_hyphen_values = true, value_name = "X,Y,Z")]
     pub target: Option<V3>,
     /// Vertical field of view in degrees
-    #[arg(long, default_value_t = DEFAULT_FOV, value_name = "DEG")]
+    #[arg(long, allow_hyphen_values = true, default_value_t = DEFAULT_FOV, value_name = "DEG")]
     pub fov: f32,
     /// wgpu backend: auto, vulkan, gl, metal, dx12
     #[arg(long, default_value = "auto", value_name = "NAME")]

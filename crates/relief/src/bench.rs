@@ -36,7 +36,7 @@ pub struct BenchArgs {
     )]
     techniques: Vec<Technique>,
     /// Timed frames per measurement (after 3 warm-up frames); default 20, or 5 with --quick
-    #[arg(long, value_name = "N")]
+    #[arg(long, allow_hyphen_values = true, value_parser = clap::value_parser!(u32).range(1..=10_000), value_name = "N")]
     frames: Option<u32>,
     /// Scenes to run, comma-separated (bricks, steps, dunes, noise)
     #[arg(
@@ -51,6 +51,7 @@ pub struct BenchArgs {
         long,
         value_delimiter = ',',
         default_value = "30,60,80",
+        allow_hyphen_values = true,
         value_name = "LIST"
     )]
     angles: Vec<f32>,
@@ -58,7 +59,12 @@ pub struct BenchArgs {
     #[arg(long, value_name = "WxH")]
     size: Option<crate::args::Size>,
     /// Layer counts of the marching techniques (steep, pom, relief), facing and grazing
-    #[arg(long, default_value = "8,32", value_name = "MIN,MAX")]
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        default_value = "8,32",
+        value_name = "MIN,MAX"
+    )]
     layers: crate::args::Layers,
     /// Self-shadowing in every render: off, soft or exact
     #[arg(long, default_value = "off", value_name = "off|soft|exact")]
@@ -66,11 +72,11 @@ pub struct BenchArgs {
     /// The lights' angular diameter in degrees: with --shadows exact, penumbrae (the shadow
     /// agreement column compares each pixel's visible share of the light, and one more column
     /// its error against the disc's brute-force truth)
-    #[arg(long, default_value = "0", value_name = "DEG", value_parser = crate::args::parse_light_angle)]
+    #[arg(long, allow_hyphen_values = true, default_value = "0", value_name = "DEG", value_parser = crate::args::parse_light_angle)]
     light_angle: f32,
     /// Vertical strips each light's disc is cut into for its penumbra (see `relief render
     /// --help`), 1 to 8
-    #[arg(long, default_value_t = relief_render::DEFAULT_PENUMBRA_PLANES, value_parser = crate::args::parse_penumbra_planes, value_name = "N")]
+    #[arg(long, allow_hyphen_values = true, default_value_t = relief_render::DEFAULT_PENUMBRA_PLANES, value_parser = crate::args::parse_penumbra_planes, value_name = "N")]
     penumbra_planes: u32,
     /// Skip the CPU reference (timing and samples only; error columns are empty)
     #[arg(long)]
@@ -154,7 +160,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             bail!("bench angle {angle} is outside 0..89.5 degrees");
         }
     }
-    let frames = a.frames.unwrap_or(if a.quick { 5 } else { 20 }).max(1);
+    let frames = a.frames.unwrap_or(if a.quick { 5 } else { 20 });
     if a.techniques.is_empty() {
         bail!("--techniques is empty");
     }

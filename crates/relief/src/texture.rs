@@ -29,7 +29,7 @@ pub enum Tool {
         #[arg(short, long, value_name = "PATH")]
         output: PathBuf,
         /// Depth of the height field in texture-coordinate units (as render's --height-scale)
-        #[arg(long, default_value_t = relief_core::material::DEFAULT_HEIGHT_SCALE, value_name = "F")]
+        #[arg(long, allow_hyphen_values = true, default_value_t = relief_core::material::DEFAULT_HEIGHT_SCALE, value_name = "F")]
         height_scale: f32,
         /// Outside the map: wrap (tiling textures) or clamp (edge texels repeat)
         #[arg(long, default_value = "wrap", value_name = "wrap|clamp", value_parser = parse_border)]

@@ -552,6 +552,22 @@ fn unknown_option_values_are_refused() {
     );
     must_fail(&dir, &["render", "--light", "dir:1,2"], &["1,2"]);
     must_fail(&dir, &["render", "--height-scale", "nan"], &["nan"]);
+    // Values that start with a minus sign are values, refused with the option's own range.
+    must_fail(
+        &dir,
+        &["render", "--height-scale", "-0.1"],
+        &["-0.1", "0..=1"],
+    );
+    must_fail(&dir, &["render", "--light-angle", "-2"], &["-2", "0..=45"]);
+    must_fail(&dir, &["render", "--fov", "-5"], &["-5", "1..=170"]);
+    must_fail(&dir, &["render", "--layers", "-1,8"], &["-1,8", "MIN,MAX"]);
+    must_fail(
+        &dir,
+        &["render", "--penumbra-planes", "-1"],
+        &["-1", "1..=8"],
+    );
+    must_fail(&dir, &["bench", "--angles", "-30"], &["-30", "0..89.5"]);
+    must_fail(&dir, &["bench", "--frames", "0"], &["0", "1..=10000"]);
     must_fail(&dir, &["render", "--shadows", "hard"], &["hard", "exact"]);
     must_fail(&dir, &["render", "--light-angle", "60"], &["60", "0..=45"]);
     must_fail(
@@ -596,6 +612,47 @@ fn unknown_option_values_are_refused() {
         &["same point"],
     );
     must_fail(&dir, &["render", "-o", "out.jpg"], &["out.jpg", ".png"]);
+}
+
+#[test]
+fn negative_coordinates_are_values() {
+    // `--light -1,1,0` is a light on the quad's -x side, not an unknown option `-1`: one half
+    // of the image is then the brighter, and with `1,1,0` the other (a camera above the quad,
+    // at a negative z, sees both the same way round).
+    let dir = Dir::new("negative");
+    let mut contrast = Vec::new();
+    for (light, out) in [("-1,1,0", "minus.png"), ("1,1,0", "plus.png")] {
+        let o = relief(
+            &dir.0,
+            &[
+                "render",
+                "--technique",
+                "normal",
+                "--light",
+                light,
+                "--eye",
+                "0,2,-0.5",
+                "--size",
+                "64x64",
+                "-o",
+                out,
+            ],
+        );
+        assert!(o.status.success(), "{light}: {}", error_line(&o));
+        let img = image::open(dir.path(out)).unwrap().to_luma8();
+        let mean = |x0: u32, x1: u32| {
+            let px: Vec<f64> = (0..64)
+                .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+                .map(|(x, y)| img.get_pixel(x, y)[0] as f64)
+                .collect();
+            px.iter().sum::<f64>() / px.len() as f64
+        };
+        contrast.push(mean(0, 32) - mean(32, 64));
+    }
+    assert!(
+        contrast[0].abs() > 5.0 && contrast[1].abs() > 5.0 && contrast[0] * contrast[1] < 0.0,
+        "left minus right half, light at -x and at +x: {contrast:?}"
+    );
 }
 
 #[test]
