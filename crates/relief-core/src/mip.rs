@@ -474,9 +474,10 @@ mod tests {
     }
 
     #[test]
-    fn the_gpu_layout_holds_every_entry_once() {
-        // Every level's entries land inside that level of the texture (a mip chain of the
-        // texture's size), each at its own texel, whatever the map's shape.
+    fn both_gpu_layouts_hold_every_entry_once() {
+        // Every level's entries land inside the texture, each at its own texel, whatever the
+        // map's shape: mipmapped, inside that level of a mip chain of the texture's size; as an
+        // atlas, inside its one level, where no two levels overlap.
         for (w, h) in [
             (1024, 1024),
             (1024, 4),
@@ -491,73 +492,31 @@ mod tests {
         ] {
             let (pw, ph, levels) = exact_pyramid_size(w, h);
             let (sw, sh) = exact_pyramid_texture_size(pw, ph, levels);
+            let (aw, ah) = exact_pyramid_atlas_size(pw, ph, levels);
+            let mut in_atlas = std::collections::HashSet::new();
             for k in 0..levels {
+                let mut in_level = std::collections::HashSet::new();
                 let (lw, lh) = ((pw >> k).max(1), (ph >> k).max(1));
                 let (tw, th) = ((sw >> k).max(1), (sh >> k).max(1));
-                let mut seen = std::collections::HashSet::new();
-                for y in 0..lh {
-                    for x in 0..lw {
-                        let (sx, sy) = exact_pyramid_position(x, y);
-                        assert!(
-                            sx < tw && sy < th,
-                            "{w}×{h} level {k}: ({x}, {y}) → ({sx}, {sy}) outside {tw}×{th}"
-                        );
-                        assert!(
-                            seen.insert((sx, sy)),
-                            "{w}×{h} level {k}: ({sx}, {sy}) twice"
-                        );
-                    }
+                let (ox, oy) = exact_pyramid_atlas_origin(pw, ph, k);
+                for (x, y) in (0..lh).flat_map(|y| (0..lw).map(move |x| (x, y))) {
+                    let (sx, sy) = exact_pyramid_position(x, y);
+                    let (ax, ay) = (ox + sx, oy + sy);
+                    let at = format!("{w}×{h} level {k} ({x}, {y})");
+                    assert!(sx < tw && sy < th, "{at} → ({sx}, {sy}) outside {tw}×{th}");
+                    assert!(ax < aw && ay < ah, "{at} → ({ax}, {ay}) outside the atlas");
+                    assert!(in_level.insert((sx, sy)), "{at}: ({sx}, {sy}) twice");
+                    assert!(in_atlas.insert((ax, ay)), "{at}: atlas ({ax}, {ay}) twice");
                 }
             }
-            // Twice as wide, and no taller than half plus one top cell.
-            assert_eq!(sw, 2 * pw);
+            // Twice as wide; no taller than half plus one top cell, or as an atlas three
+            // quarters plus a row per band.
+            assert_eq!((sw, aw), (2 * pw, 2 * pw));
             assert!(
                 sh <= ph.div_ceil(2) + (1 << (levels - 1)),
                 "{w}×{h}: {sh} rows for {ph}"
             );
-        }
-    }
-
-    #[test]
-    fn the_atlas_holds_every_entry_once() {
-        // Every level's entries land inside the atlas, each at its own texel (no two levels
-        // overlap), whatever the map's shape.
-        for (w, h) in [
-            (1024, 1024),
-            (1024, 4),
-            (4, 1024),
-            (5, 3),
-            (37, 23),
-            (200, 120),
-            (1920, 1080),
-            (48, 1),
-            (1, 1),
-            (3, 97),
-        ] {
-            let (pw, ph, levels) = exact_pyramid_size(w, h);
-            let (sw, sh) = exact_pyramid_atlas_size(pw, ph, levels);
-            let mut seen = std::collections::HashSet::new();
-            for k in 0..levels {
-                let (lw, lh) = ((pw >> k).max(1), (ph >> k).max(1));
-                let (ox, oy) = exact_pyramid_atlas_origin(pw, ph, k);
-                for y in 0..lh {
-                    for x in 0..lw {
-                        let (lx, ly) = exact_pyramid_position(x, y);
-                        let (sx, sy) = (ox + lx, oy + ly);
-                        assert!(
-                            sx < sw && sy < sh,
-                            "{w}×{h} level {k}: ({x}, {y}) → ({sx}, {sy}) outside {sw}×{sh}"
-                        );
-                        assert!(
-                            seen.insert((sx, sy)),
-                            "{w}×{h} level {k}: ({sx}, {sy}) twice"
-                        );
-                    }
-                }
-            }
-            // Twice as wide, and no taller than three quarters plus a row per band.
-            assert_eq!(sw, 2 * pw);
-            assert!(sh <= 3 * ph / 4 + 2, "{w}×{h}: {sh} rows for {ph}");
+            assert!(ah <= 3 * ph / 4 + 2, "{w}×{h}: {ah} atlas rows for {ph}");
         }
     }
 
