@@ -743,11 +743,16 @@ fn horizon_gap(run: vec2<f32>, depth_texels: f32) -> f32 {
 // tracer intersects, in f32; the material tiles).
 fn field_at(uv: vec2<f32>) -> f32 {
     let size = globals.material.zw;
-    let p = uv * size - 0.5;
+    // uv is first brought into the first tile, so that the cell index is at least -1 and wraps
+    // with non-negative operands: a signed `%` of a negative number is undefined in GLSL, which
+    // naga emits as is (llvmpipe's GL returns (-1 as u32) % n: right for a power of two, a
+    // wrong cell otherwise, and wrong shadows along a 300×200 map's u = 0 and v = 0 edges), and
+    // without VK_KHR_maintenance8 it is poison in Vulkan's SPIR-V (gfx-rs/wgpu#9674, #9687).
+    let p = (uv - floor(uv)) * size - 0.5;
     let c = floor(p);
     let f = p - c;
     let n = vec2<i32>(size);
-    let corners = pyramid_texel(((vec2<i32>(c) % n) + n) % n, 0);
+    let corners = pyramid_texel((vec2<i32>(c) + n) % n, 0);
     return mix(mix(corners.r, corners.g, f.x), mix(corners.b, corners.a, f.x), f.y);
 }
 

@@ -333,46 +333,54 @@ fn gl_and_vulkan_agree() {
     s.shading.technique = Technique::Exact;
     s.shading.shadows = Shadows::Exact;
     s.shading.debug = DebugView::Shadow;
-    let (w, h) = s.size;
-    let reference = s.draw(common::gpu(), |scene| {
-        reference_hits(scene, &s.material.height, w, h)
-    });
-    let scale = s.shading.height_scale as f64;
-    for (name, g) in [("vulkan", common::gpu()), ("gl", &gl)] {
-        // The 8-bit shadow view as values, decoded by `decode`.
-        let shadow_view = |img: Image, decode: fn(f32) -> f32| HitImage {
-            width: w,
-            height: h,
-            pixels: img
-                .rgba
-                .chunks_exact(4)
-                .map(|p| Some([decode(p[0] as f32 / 255.0); 4]))
-                .collect(),
-        };
-        let vis = shadow_view(s.render_on(g), |v| v);
-        let points = reference_points(&reference);
-        let (agree, dark) =
-            shadow_agreement(&vis, &points, &s.material.height, &s.lights[0], scale);
-        // Measured: both agree on 99.98 % of the pixels (GL on 98.3 % when it read a mipmapped
-        // pyramid, see Gpu::fetches_one_level_per_quad).
-        let bound = 0.995;
-        assert!(
-            dark > 0.02 && agree >= bound,
-            "{name}: exact shadows agree with the reference on {agree}, {dark} in shadow"
-        );
-        // And so do the penumbrae of a 6° light: the visible share of it within 0.02 of the
-        // reference's (the 8-bit view, decoded as penumbra_error expects the float target's
-        // values). Measured: both on 99.98 % of the pixels.
-        s.shading.light_angle = 6.0;
-        let vis = shadow_view(s.render_on(g), relief_core::material::srgb_to_linear);
-        s.shading.light_angle = 0.0;
-        let planes = s.shading.penumbra_planes;
-        let map = &s.material.height;
-        let e = penumbra_error(&vis, &points, map, &s.lights[0], scale, 6.0, planes);
-        assert!(
-            e.partial > 0.01 && e.within >= bound,
-            "{name}: penumbrae against the reference: {e:?}"
-        );
+    // On a power-of-two map and on one that is not: the shadows' wrap of the point's cell
+    // (field_at) once used a signed `%` of a negative index, which llvmpipe's GL computes as
+    // unsigned, right only for powers of two (GL agreed on 98.3 % of the 300² map's pixels).
+    for material in [Material::bricks(256), Material::bricks(300)] {
+        s.material = material;
+        let (w, h) = s.size;
+        let reference = s.draw(common::gpu(), |scene| {
+            reference_hits(scene, &s.material.height, w, h)
+        });
+        let scale = s.shading.height_scale as f64;
+        for (name, g) in [("vulkan", common::gpu()), ("gl", &gl)] {
+            // The 8-bit shadow view as values, decoded by `decode`.
+            let shadow_view = |img: Image, decode: fn(f32) -> f32| HitImage {
+                width: w,
+                height: h,
+                pixels: img
+                    .rgba
+                    .chunks_exact(4)
+                    .map(|p| Some([decode(p[0] as f32 / 255.0); 4]))
+                    .collect(),
+            };
+            let vis = shadow_view(s.render_on(g), |v| v);
+            let points = reference_points(&reference);
+            let (agree, dark) =
+                shadow_agreement(&vis, &points, &s.material.height, &s.lights[0], scale);
+            // Measured: both agree on 99.98 % of the pixels or more (GL on 98.3 % when it read a
+            // mipmapped pyramid, see Gpu::fetches_one_level_per_quad).
+            let bound = 0.995;
+            assert!(
+                dark > 0.02 && agree >= bound,
+                "{name} {}²: exact shadows agree with the reference on {agree}, {dark} in shadow",
+                s.material.height.width
+            );
+            // And so do the penumbrae of a 6° light: the visible share of it within 0.02 of the
+            // reference's (the 8-bit view, decoded as penumbra_error expects the float target's
+            // values). Measured: both on 99.98 % of the pixels.
+            s.shading.light_angle = 6.0;
+            let vis = shadow_view(s.render_on(g), relief_core::material::srgb_to_linear);
+            s.shading.light_angle = 0.0;
+            let planes = s.shading.penumbra_planes;
+            let map = &s.material.height;
+            let e = penumbra_error(&vis, &points, map, &s.lights[0], scale, 6.0, planes);
+            assert!(
+                e.partial > 0.01 && e.within >= bound,
+                "{name} {}²: penumbrae against the reference: {e:?}",
+                s.material.height.width
+            );
+        }
     }
 }
 
