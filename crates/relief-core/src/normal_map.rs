@@ -81,6 +81,25 @@ impl NormalMap {
     pub fn from_image(img: &DynamicImage, y: NormalY, what: &Path) -> Result<NormalMap> {
         let channels = img.color().channel_count() as usize;
         let (width, height) = (img.width(), img.height());
+        // A grayscale picture saved as RGB (R = G = B in every texel) decodes to normals along
+        // (1, 1, 1), of every length: no tangent-space map looks like that, a height map does.
+        let gray = channels >= 3
+            && match img {
+                DynamicImage::ImageRgb8(_) | DynamicImage::ImageRgba8(_) => {
+                    img.to_rgb8().pixels().all(|p| p[0] == p[1] && p[1] == p[2])
+                }
+                _ => img
+                    .to_rgb16()
+                    .pixels()
+                    .all(|p| p[0] == p[1] && p[1] == p[2]),
+            };
+        if gray {
+            return Err(CoreError::invalid(
+                what.display().to_string(),
+                "normal map is grayscale (R = G = B in every texel) — is this a height map? \
+                 pass it with --height",
+            ));
+        }
         let texels = match channels {
             // 16-bit sources keep their precision: decode from u16 directly.
             2..=4 if img.color().bytes_per_pixel() as usize / channels == 2 => {
@@ -268,6 +287,31 @@ mod tests {
     fn unit(x: f32, y: f32) -> Option<Vec3> {
         let z2 = 1.0 - x * x - y * y;
         (z2 > 0.0).then(|| Vec3::new(x, y, z2.sqrt()))
+    }
+
+    #[test]
+    fn a_grayscale_rgb_image_is_no_normal_map() {
+        // 8- and 16-bit, RGB and RGBA: R = G = B everywhere is refused as a likely height map;
+        // one texel of colour (a flat normal, 128 128 255) is enough to be read as normals.
+        let path = Path::new("h.png");
+        let ramp = |x: u32, y: u32| (x * 20 + y * 3) as u8;
+        let rgb8 = image::RgbImage::from_fn(8, 8, |x, y| image::Rgb([ramp(x, y); 3]));
+        let rgba16 = image::ImageBuffer::<image::Rgba<u16>, _>::from_fn(8, 8, |x, y| {
+            let v = ramp(x, y) as u16 * 257;
+            image::Rgba([v, v, v, 65535])
+        });
+        for img in [
+            DynamicImage::ImageRgb8(rgb8.clone()),
+            DynamicImage::ImageRgba16(rgba16),
+        ] {
+            let e = NormalMap::from_image(&img, NormalY::Up, path)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("grayscale") && e.contains("--height"), "{e}");
+        }
+        let mut one = rgb8;
+        one.put_pixel(3, 3, image::Rgb([128, 128, 255]));
+        assert!(NormalMap::from_image(&DynamicImage::ImageRgb8(one), NormalY::Up, path).is_ok());
     }
 
     proptest! {

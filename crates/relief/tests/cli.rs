@@ -247,6 +247,14 @@ fn wrong_channel_counts_are_refused() {
         &["gray.png", "channel"],
     );
     must_fail(&dir, &["render", "--height", "colour.png"], &["colour.png"]);
+    // A height map saved as RGB, given as the normal map: refused, pointing to --height.
+    let ramp = image::RgbImage::from_fn(8, 8, |x, y| image::Rgb([(x * 30 + y) as u8; 3]));
+    ramp.save(dir.path("gray_rgb.png")).unwrap();
+    must_fail(
+        &dir,
+        &["render", "--normal", "gray_rgb.png"],
+        &["gray_rgb.png", "grayscale", "--height"],
+    );
 }
 
 #[test]
