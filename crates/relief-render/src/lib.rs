@@ -11,6 +11,7 @@ pub mod offscreen;
 pub mod renderer;
 pub mod resources;
 pub mod scene;
+pub mod upscale;
 
 pub use error::{RenderError, Result};
 pub use gpu::{Backend, Gpu};
@@ -26,3 +27,4 @@ pub use scene::{
     Camera, DebugView, Light, Object, ParseError, Scene, Shading, Shadows, Technique, DEFAULT_EYE,
     DEFAULT_FOV, DEFAULT_LIGHT, DEFAULT_TARGET,
 };
+pub use upscale::Upscaler;

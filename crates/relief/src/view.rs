@@ -37,9 +37,50 @@ pub struct ViewArgs {
     /// Show the side panel: on or off
     #[arg(long, default_value = "on", value_parser = crate::args::parse_on_off, action = clap::ArgAction::Set, value_name = "on|off")]
     panel: bool,
+    /// The scene's resolution as a fraction of its area on screen, 0.25 to 1 (fewer pixels to
+    /// shade, for software rasterisers and heavy settings), stretched to it bilinearly
+    #[arg(long, default_value_t = 1.0, value_parser = parse_render_scale, allow_hyphen_values = true, value_name = "F")]
+    render_scale: f32,
+    /// Halve the resolution while the camera or a light moves, when frames at the full one take
+    /// over 40 ms: on|off
+    #[arg(long, default_value = "on", value_parser = crate::args::parse_on_off, action = clap::ArgAction::Set, value_name = "on|off")]
+    adaptive_resolution: bool,
     /// Print the adapter and backend
     #[arg(short, long)]
     verbose: bool,
+}
+
+/// The smallest render scale (`--render-scale`, the panel's slider).
+pub const MIN_RENDER_SCALE: f32 = 0.25;
+
+/// Frames slower than this at the chosen resolution are drawn at half of it while the view
+/// moves (`--adaptive-resolution`): below about 25 frames a second, orbiting feels sticky.
+const ADAPTIVE_FRAME_MS: f32 = 40.0;
+
+fn parse_render_scale(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if (MIN_RENDER_SCALE..=1.0).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "render scale `{s}` is not a number in {MIN_RENDER_SCALE}..=1 (a fraction of the \
+             scene's size on screen)"
+        )),
+    }
+}
+
+/// The render scale a frame is drawn at: the `chosen` one, or with `adaptive` half of it (not
+/// below MIN_RENDER_SCALE) while the view is `moving`, if frames at the chosen one were `slow`.
+pub fn frame_scale(chosen: f32, adaptive: bool, moving: bool, slow: bool) -> f32 {
+    if adaptive && moving && slow {
+        (chosen * 0.5).max(MIN_RENDER_SCALE)
+    } else {
+        chosen
+    }
+}
+
+/// The scene's size in pixels drawn at `scale` of a `w`×`h` viewport (at least 1×1).
+pub fn scaled_size(w: u32, h: u32, scale: f32) -> (u32, u32) {
+    let s = |n: u32| ((n as f32 * scale).round() as u32).clamp(1, n.max(1));
+    (s(w), s(h))
 }
 
 /// What a dropped file is used as.
@@ -191,6 +232,10 @@ pub struct Model {
     /// Set when the mesh or material changed and must be uploaded again.
     pub mesh_dirty: bool,
     pub material_dirty: bool,
+    /// The scene's resolution as a fraction of its area on screen (MIN_RENDER_SCALE..=1).
+    pub render_scale: f32,
+    /// Halve it while the view moves, when frames at the chosen one are slow.
+    pub adaptive_resolution: bool,
 }
 
 impl Model {
@@ -235,6 +280,8 @@ impl Model {
             last_drop: None,
             mesh_dirty: true,
             material_dirty: true,
+            render_scale: 1.0,
+            adaptive_resolution: true,
         };
         m.remember_mtimes();
         m.message = crate::args::no_relief_note(&m.material, m.a.technique);
@@ -647,6 +694,9 @@ struct Stats {
     render_ms: f32,
     /// GPU time of the scene passes, from timestamp queries (`None`: the adapter has none).
     gpu_ms: Option<f32>,
+    /// The scene's size in pixels as drawn, and on screen (they differ below render scale 1).
+    drawn: (u32, u32),
+    shown: (u32, u32),
 }
 
 /// Timestamp queries around the scene passes, read back without stalling: a frame's result is
@@ -726,6 +776,22 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
         Some(ms) => format!("GPU: scene {ms:.2} ms (timestamp queries)"),
         None => "GPU time: no timestamp queries on this adapter".to_string(),
     });
+    ui.add(
+        egui::Slider::new(&mut m.render_scale, MIN_RENDER_SCALE..=1.0)
+            .step_by(0.05)
+            .text("resolution"),
+    );
+    ui.checkbox(&mut m.adaptive_resolution, "halve it while moving if slow")
+        .on_hover_text(format!(
+            "while the camera or a light moves, draw at half the resolution when frames at the \
+             chosen one take over {ADAPTIVE_FRAME_MS} ms"
+        ));
+    if stats.drawn != stats.shown {
+        ui.label(format!(
+            "drawn at {}×{}, shown at {}×{}",
+            stats.drawn.0, stats.drawn.1, stats.shown.0, stats.shown.1
+        ));
+    }
     ui.separator();
     let mut split = m.split.is_some();
     ui.checkbox(&mut split, "A/B split");
@@ -900,6 +966,16 @@ struct Running {
     egui_renderer: egui_wgpu::Renderer,
     /// The frame is drawn here, then copied to the window: a screenshot reads the same pixels.
     frame: Option<(wgpu::Texture, wgpu::TextureView)>,
+    /// Below render scale 1, the scene is drawn here, then stretched onto the frame.
+    scaled: Option<(wgpu::Texture, wgpu::TextureView)>,
+    upscaler: relief_render::Upscaler,
+    /// The camera and lights of the last frame, and when they last changed.
+    last_view: (Orbit, Vec<Vec3>),
+    moved_at: Instant,
+    /// Whether the last frame drawn at the chosen render scale took over ADAPTIVE_FRAME_MS.
+    slow: bool,
+    /// Whether the last frame was drawn at the chosen render scale.
+    at_chosen_scale: bool,
     mesh: Option<GpuMesh>,
     material: Option<GpuMaterial>,
     /// The uploads of [`Model::extra`].
@@ -975,6 +1051,7 @@ impl App {
         let egui_renderer =
             egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
         let timer = GpuTimer::new(&gpu);
+        let upscaler = relief_render::Upscaler::new(&gpu.device, format);
         self.running = Some(Running {
             window,
             surface,
@@ -984,6 +1061,12 @@ impl App {
             egui_state,
             egui_renderer,
             frame: None,
+            scaled: None,
+            upscaler,
+            last_view: (self.model.orbit, Vec::new()),
+            moved_at: Instant::now(),
+            slow: false,
+            at_chosen_scale: true,
             mesh: None,
             material: None,
             extra: Vec::new(),
@@ -1242,6 +1325,55 @@ impl App {
                     model: Mat4::IDENTITY,
                 })
                 .collect();
+            // The scene fills the area left of the panel.
+            let viewport = [
+                (scene_rect.left() * ppp).round() as u32,
+                (scene_rect.top() * ppp).round() as u32,
+                ((scene_rect.width() * ppp).round() as u32).max(1),
+                ((scene_rect.height() * ppp).round() as u32).max(1),
+            ];
+            // Its resolution: the chosen one, or half of it while the camera or a light moves
+            // (and for a quarter of a second after) if frames at the chosen one are slow.
+            let view_now = (m.orbit, m.lights.iter().map(|l| l.position).collect());
+            if view_now != r.last_view {
+                r.moved_at = now;
+                r.last_view = view_now;
+            }
+            if r.at_chosen_scale {
+                r.slow = r.stats.frame_ms > ADAPTIVE_FRAME_MS;
+            }
+            let moving = now.duration_since(r.moved_at).as_secs_f32() < 0.25;
+            let scale = frame_scale(m.render_scale, m.adaptive_resolution, moving, r.slow);
+            r.at_chosen_scale = scale == m.render_scale;
+            let (dw, dh) = scaled_size(viewport[2], viewport[3], scale);
+            r.stats.drawn = (dw, dh);
+            r.stats.shown = (viewport[2], viewport[3]);
+            let scaled = (dw, dh) != (viewport[2], viewport[3]);
+            if scaled && r.scaled.as_ref().map(|(t, _)| (t.width(), t.height())) != Some((dw, dh)) {
+                let t = r.gpu.device.create_texture(&wgpu::TextureDescriptor {
+                    label: Some("relief view scaled scene"),
+                    size: wgpu::Extent3d {
+                        width: dw,
+                        height: dh,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: r.config.format,
+                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                        | wgpu::TextureUsages::TEXTURE_BINDING,
+                    view_formats: &[],
+                });
+                let v = t.create_view(&Default::default());
+                r.scaled = Some((t, v));
+            }
+            // Where the scene is drawn: into the frame over the viewport, or into the scaled
+            // texture whole (then stretched over the viewport).
+            let (target, target_size, scene_viewport) = match (&r.scaled, scaled) {
+                (Some((_, v)), true) => (v, (dw, dh), [0, 0, dw, dh]),
+                _ => (frame_view, (w, h), viewport),
+            };
             let base = Scene {
                 objects: &objects,
                 camera: m.orbit.camera(),
@@ -1249,13 +1381,7 @@ impl App {
                 shading: m.a,
                 clear: [0.02, 0.02, 0.025, 1.0],
                 scissor: None,
-                // The scene fills the area left of the panel.
-                viewport: Some([
-                    (scene_rect.left() * ppp).round() as u32,
-                    (scene_rect.top() * ppp).round() as u32,
-                    ((scene_rect.width() * ppp).round() as u32).max(1),
-                    ((scene_rect.height() * ppp).round() as u32).max(1),
-                ]),
+                viewport: Some(scene_viewport),
             };
             // Timestamps: the start of the first scene pass and the end of the last one.
             let timer = r.timer.as_ref().filter(|t| !t.in_flight);
@@ -1267,21 +1393,29 @@ impl App {
                 })
             };
             let split = m.split;
-            r.renderer.render_timed(
-                &mut encoder,
-                frame_view,
-                &base,
-                stamp(true, split.is_none()),
-            );
+            r.renderer
+                .render_timed(&mut encoder, target, &base, stamp(true, split.is_none()));
             if let Some(f) = split {
-                let x = ((scene_rect.left() + f * scene_rect.width()) * ppp).round() as u32;
+                let [vx, _, vw, _] = scene_viewport;
+                let x = vx + (f * vw as f32).round() as u32;
+                let (tw, th) = target_size;
                 let b = Scene {
                     shading: m.b,
-                    scissor: Some([x.min(w), 0, w.saturating_sub(x), h]),
+                    scissor: Some([x.min(tw), 0, tw.saturating_sub(x), th]),
                     ..base
                 };
                 r.renderer
-                    .render_timed(&mut encoder, frame_view, &b, stamp(false, true));
+                    .render_timed(&mut encoder, target, &b, stamp(false, true));
+            }
+            if scaled {
+                r.upscaler.draw(
+                    &r.gpu.device,
+                    &mut encoder,
+                    target,
+                    frame_view,
+                    viewport,
+                    base.clear,
+                );
             }
             if let Some(t) = timer {
                 encoder.resolve_query_set(&t.set, 0..2, &t.resolve, 0);
@@ -1460,6 +1594,8 @@ pub fn run(args: ViewArgs) -> Result<()> {
         crate::args::check_output_is_not_input(p, &args.scene.input_paths())?;
     }
     let mut model = Model::new(&args.scene)?;
+    model.render_scale = args.render_scale;
+    model.adaptive_resolution = args.adaptive_resolution;
     if let [a, b] = args.split[..] {
         model.a.technique = a;
         model.b.technique = b;
@@ -1499,6 +1635,23 @@ mod tests {
 
     fn model() -> Model {
         Model::new(&crate::args::default_scene_args()).unwrap()
+    }
+
+    #[test]
+    fn the_resolution_halves_only_while_a_slow_view_moves() {
+        for (adaptive, moving, slow, want) in [
+            (true, true, true, 0.4),
+            (true, true, false, 0.8),
+            (true, false, true, 0.8),
+            (false, true, true, 0.8),
+        ] {
+            assert_eq!(frame_scale(0.8, adaptive, moving, slow), want);
+        }
+        // Never below the smallest scale, and the drawn size rounds, at least 1×1.
+        assert_eq!(frame_scale(0.3, true, true, true), MIN_RENDER_SCALE);
+        assert_eq!(scaled_size(972, 720, 0.25), (243, 180));
+        assert_eq!(scaled_size(972, 720, 1.0), (972, 720));
+        assert_eq!(scaled_size(1, 1, 0.25), (1, 1));
     }
 
     #[test]

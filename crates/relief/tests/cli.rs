@@ -1155,32 +1155,74 @@ fn viewer_screenshot_shows_panel_and_a_lit_surface() {
 }
 
 #[test]
-fn viewer_split_differs_as_the_techniques_do() {
-    let dir = Dir::new("split");
-    let o = view_under_xvfb(
-        &dir.0,
-        &[
-            "--frames",
-            "4",
-            "--screenshot",
-            "split.png",
-            "--size",
-            "640x400",
-            "--split",
-            "flat,normal",
-            "--panel",
-            "off",
-            "--msaa",
-            "1",
-        ],
+fn viewer_split_differs_as_the_techniques_do_at_any_render_scale() {
+    // Left of the divider flat shading (smooth), right of it normal mapping (bevels, noise):
+    // more detail. At render scale 0.5 the scene is drawn at half its size and stretched: the
+    // same picture, softer, split where the divider is on screen.
+    let dir = Dir::new("scale");
+    let mut shots = Vec::new();
+    for scale in ["1", "0.5"] {
+        let out = format!("scale{scale}.png");
+        let o = view_under_xvfb(
+            &dir.0,
+            &[
+                "--frames",
+                "4",
+                "--screenshot",
+                &out,
+                "--size",
+                "640x400",
+                "--split",
+                "flat,normal",
+                "--panel",
+                "off",
+                "--msaa",
+                "1",
+                "--render-scale",
+                scale,
+            ],
+        );
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let img = image::open(dir.path(&out)).unwrap().to_rgb8();
+        assert_eq!((img.width(), img.height()), (640, 400));
+        shots.push(img);
+    }
+    let mean = |img: &image::RgbImage, x0: u32, x1: u32| {
+        let mut s = 0.0;
+        for y in 250..390 {
+            for x in x0..x1 {
+                s += img.get_pixel(x, y).0.iter().map(|&c| c as f64).sum::<f64>() / 3.0;
+            }
+        }
+        s / ((x1 - x0) * 140) as f64
+    };
+    let (full, half) = (&shots[0], &shots[1]);
+    for (x0, x1) in [(120, 300), (340, 520)] {
+        let (a, b) = (mean(full, x0, x1), mean(half, x0, x1));
+        // Measured: 0.9 % apart on the flat half, 2.3 % on the normal-mapped one (whose
+        // coarser mip levels at half the size are a little brighter).
+        assert!(
+            (a - b).abs() < 0.05 * a,
+            "x {x0}..{x1}: mean {a} at 1, {b} at 0.5"
+        );
+    }
+    let (sharp, soft) = (
+        detail(full, 340, 520, 250, 390),
+        detail(half, 340, 520, 250, 390),
     );
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let img = image::open(dir.path("split.png")).unwrap().to_rgb8();
-    assert_eq!((img.width(), img.height()), (640, 400));
-    // Left: flat shading (smooth); right: normal mapping (bevels, noise): more detail.
-    let left = detail(&img, 120, 300, 250, 390);
-    let right = detail(&img, 340, 520, 250, 390);
-    assert!(right > left * 1.5, "flat {left} vs normal {right}");
+    // Measured: 0.68 of the detail.
+    assert!(
+        soft < 0.8 * sharp,
+        "normal-mapped detail {sharp} at 1, {soft} at 0.5"
+    );
+    for (img, scale) in [(full, 1.0), (half, 0.5)] {
+        let left = detail(img, 120, 300, 250, 390);
+        let right = detail(img, 340, 520, 250, 390);
+        assert!(
+            right > left * 1.5,
+            "at {scale}: flat {left} vs normal {right}"
+        );
+    }
 }
 
 #[test]
@@ -1193,6 +1235,11 @@ fn viewer_bad_texture_on_the_command_line_exits_2() {
     );
     must_fail(&dir, &["view", "--split", "pom"], &["two techniques"]);
     must_fail(&dir, &["view", "--screenshot", "x.png"], &["--frames"]);
+    must_fail(
+        &dir,
+        &["view", "--render-scale", "0.1"],
+        &["0.1", "0.25..=1"],
+    );
 }
 
 fn b64(data: &[u8]) -> String {
