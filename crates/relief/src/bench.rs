@@ -461,6 +461,117 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
         s.push_str(&markdown_row(r));
         s.push('\n');
     }
+    s.push_str(&summary_markdown(rows));
+    s
+}
+
+/// Per technique, its frame time against a baseline's over the views both were run on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Ratios {
+    min: f64,
+    median: f64,
+    max: f64,
+    /// Views where it was faster than the baseline, and views compared.
+    cheaper: usize,
+    views: usize,
+}
+
+/// One technique's line of the summary: its time against `normal` and `pom` (where they ran,
+/// and it is neither), and its worst p99 hit error over the views.
+struct Summary {
+    technique: Technique,
+    vs_normal: Option<Ratios>,
+    vs_pom: Option<Ratios>,
+    worst_p99: f64,
+}
+
+/// `technique`'s ms / `baseline`'s, per view (scene and angle) both have a row for.
+fn ratios(rows: &[Row], technique: Technique, baseline: Technique) -> Option<Ratios> {
+    if technique == baseline {
+        return None;
+    }
+    let mut r: Vec<f64> = rows
+        .iter()
+        .filter(|a| a.technique == technique)
+        .filter_map(|a| {
+            rows.iter()
+                .find(|b| b.technique == baseline && b.scene == a.scene && b.angle == a.angle)
+                .map(|b| a.ms / b.ms)
+        })
+        .collect();
+    if r.is_empty() {
+        return None;
+    }
+    r.sort_by(f64::total_cmp);
+    let n = r.len();
+    Some(Ratios {
+        min: r[0],
+        median: if n % 2 == 1 {
+            r[n / 2]
+        } else {
+            0.5 * (r[n / 2 - 1] + r[n / 2])
+        },
+        max: r[n - 1],
+        cheaper: r.iter().filter(|&&x| x < 1.0).count(),
+        views: n,
+    })
+}
+
+/// The summary, in the order the techniques ran.
+fn summary(rows: &[Row]) -> Vec<Summary> {
+    let mut techniques: Vec<Technique> = Vec::new();
+    for r in rows {
+        if !techniques.contains(&r.technique) {
+            techniques.push(r.technique);
+        }
+    }
+    techniques
+        .into_iter()
+        .map(|t| Summary {
+            technique: t,
+            vs_normal: ratios(rows, t, Technique::Normal),
+            vs_pom: ratios(rows, t, Technique::Pom),
+            // NaN (no reference) where any view has none: max ignores NaN, so check first.
+            worst_p99: rows
+                .iter()
+                .filter(|r| r.technique == t)
+                .map(|r| r.stats.p99)
+                .try_fold(0.0f64, |m, x| x.is_finite().then_some(m.max(x)))
+                .unwrap_or(f64::NAN),
+        })
+        .collect()
+}
+
+fn summary_markdown(rows: &[Row]) -> String {
+    let cell = |r: Option<Ratios>| {
+        r.map_or("—".to_string(), |r| {
+            format!("{:.2}–{:.2}× (median {:.2}×)", r.min, r.max, r.median)
+        })
+    };
+    let mut s = String::from(
+        "\nSummary: each technique's frame time as a multiple of `normal`'s and `pom`'s on the \
+         same view (lowest–highest over the views, and the median), on how many views it is \
+         cheaper than `pom`, and its worst p99 hit error.\n\n\
+         | technique | × normal | × pom | cheaper than pom | worst p99 error (texels) |\n\
+         |---|---|---|---|---|\n",
+    );
+    for t in summary(rows) {
+        let cheaper = t.vs_pom.map_or("—".to_string(), |r| {
+            format!("{} of {} views", r.cheaper, r.views)
+        });
+        let p99 = if t.worst_p99.is_finite() {
+            format!("{:.3}", t.worst_p99)
+        } else {
+            String::new()
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {cheaper} | {p99} |",
+            t.technique,
+            cell(t.vs_normal),
+            cell(t.vs_pom)
+        );
+    }
     s
 }
 
@@ -530,6 +641,31 @@ fn json(rows: &[Row], hd: &Header) -> String {
             r.disc.map_or("null".into(), |d| json_num(d.1))
         );
         s.push_str(if i + 1 < rows.len() { ",\n" } else { "\n" });
+    }
+    s.push_str("  ],\n  \"summary\": [\n");
+    let ratios = |r: Option<Ratios>| {
+        r.map_or("null".to_string(), |r| {
+            format!(
+                "{{\"min\": {}, \"median\": {}, \"max\": {}, \"cheaper_views\": {}, \"views\": {}}}",
+                json_num(r.min),
+                json_num(r.median),
+                json_num(r.max),
+                r.cheaper,
+                r.views
+            )
+        })
+    };
+    let lines = summary(rows);
+    for (i, t) in lines.iter().enumerate() {
+        let _ = write!(
+            s,
+            "    {{\"of\": {}, \"vs_normal\": {}, \"vs_pom\": {}, \"worst_p99_texels\": {}}}",
+            json_str(t.technique.name()),
+            ratios(t.vs_normal),
+            ratios(t.vs_pom),
+            json_num(t.worst_p99)
+        );
+        s.push_str(if i + 1 < lines.len() { ",\n" } else { "\n" });
     }
     s.push_str("  ]\n}\n");
     s

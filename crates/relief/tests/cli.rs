@@ -945,6 +945,40 @@ fn bench_writes_table_json_and_heatmaps() {
         assert!(mean - 0.05 <= group && group <= max + 0.5, "{line}");
     }
     assert!(json.contains("\"samples_group_max_mean\": "), "{json}");
+    // The summary: exact's time as a multiple of POM's, from the table's two rows (one view:
+    // lowest, highest and median alike), whether that is cheaper, and its worst p99 error.
+    let ms = |technique: &str| -> f64 {
+        let line = md.lines().find(|l| l.contains(technique)).unwrap();
+        line.split('|').nth(4).unwrap().trim().parse().unwrap()
+    };
+    let ratio = ms("| steps | 60° | exact |") / ms("| steps | 60° | pom |");
+    let line = md
+        .lines()
+        .find(|l| l.starts_with("| exact | — |"))
+        .unwrap_or_else(|| panic!("no summary line for exact: {md}"));
+    // "| exact | — | LO–HI× (median MED×) | K of 1 views | P99 |" (the table's ms are rounded
+    // to 0.001, so the ratio from them may differ in its last digit).
+    let cells: Vec<&str> = line.split('|').map(str::trim).collect();
+    let numbers: Vec<f64> = cells[3]
+        .split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .filter(|t| !t.is_empty())
+        .map(|t| t.parse().unwrap())
+        .collect();
+    assert_eq!(numbers.len(), 3, "{line}");
+    for x in numbers {
+        assert!((x - ratio).abs() <= 0.006, "{line} (ratio {ratio})");
+    }
+    if (ratio - 1.0).abs() > 0.01 {
+        let cheaper = if ratio < 1.0 { 1 } else { 0 };
+        assert_eq!(cells[4], format!("{cheaper} of 1 views"), "{line}");
+    }
+    let p99_cell: f64 = cells[5].parse().unwrap();
+    assert!((p99_cell - p99).abs() <= 0.001, "{line}: p99 {p99}");
+    assert!(md.contains("| pom | — | — | — |"), "{md}");
+    assert!(
+        json.contains("\"summary\": [") && json.contains("\"of\": \"exact\""),
+        "{json}"
+    );
     // Without the reference the error cells are empty and the JSON says null.
     let o = bench(&[
         "--techniques",
