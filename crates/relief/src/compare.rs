@@ -2,7 +2,7 @@
 
 use anyhow::Result;
 use relief_core::label::{draw_text, fill_rect, text_height};
-use relief_render::accuracy::render_hits;
+use relief_render::accuracy::render_samples;
 use relief_render::{Gpu, Offscreen, Scene, Shading, Technique};
 
 /// Renders `scene` once per technique and tiles the results (up to three per row), each labelled
@@ -30,7 +30,8 @@ pub fn tiles(
         };
         let pixels = target.render(gpu, &s)?;
         let timing = target.time(gpu, &s, 1, 5)?;
-        let hits = render_hits(gpu, &s, w, h)?;
+        // Counted from a half-float target where the adapter cannot render RGBA32F (GL).
+        let hits = render_samples(gpu, &s, w, h)?;
         let drawn: Vec<f32> = hits.pixels.iter().flatten().map(|p| p[3]).collect();
         let samples = drawn.iter().sum::<f32>() / drawn.len().max(1) as f32;
         let mut tile = image::RgbaImage::from_raw(w, h, pixels).expect("tile size");

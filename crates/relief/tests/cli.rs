@@ -831,6 +831,35 @@ fn compare_tiles_the_techniques() {
     let rgb = img.to_rgb8();
     assert!(rgb.pixels().any(|p| p.0 == [255, 255, 255]));
     must_fail(&dir, &["render", "--compare", "pom,nope"], &["nope"]);
+    // On GL too, whose adapter cannot render the RGBA32F target the sample counts were read
+    // from (they come from a half-float one there): below the labels, the tiles are Vulkan's.
+    let mut halves = Vec::new();
+    for backend in ["vulkan", "gl"] {
+        let out = format!("{backend}.png");
+        let o = relief(
+            &dir.0,
+            &[
+                "render",
+                "--compare",
+                "normal,exact",
+                "--size",
+                "80x48",
+                "--backend",
+                backend,
+                "-o",
+                &out,
+            ],
+        );
+        assert!(o.status.success(), "{backend}: {}", error_line(&o));
+        let img = image::open(dir.path(&out)).unwrap().to_rgb8();
+        assert_eq!((img.width(), img.height()), (160, 48), "{backend}");
+        halves.push(image::imageops::crop_imm(&img, 0, 24, 160, 24).to_image());
+    }
+    let diff = mean_diff(&halves[0], &halves[1]);
+    assert!(
+        diff < 1.0,
+        "GL's tiles differ from Vulkan's by {diff} on average"
+    );
 }
 
 #[test]
