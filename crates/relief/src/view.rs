@@ -1006,6 +1006,9 @@ impl App {
         let window = Arc::new(el.create_window(attrs).context("cannot open a window")?);
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
         desc.backends = self.args.scene.backend.backends();
+        // GL presents through the window system's EGL display: without the window's display
+        // handle its adapter is surfaceless and cannot present to the window (no adapter found).
+        desc.display = Some(Box::new(el.owned_display_handle()));
         let instance = wgpu::Instance::new(desc);
         let surface = instance
             .create_surface(window.clone())
@@ -1023,11 +1026,15 @@ impl App {
             .find(|f| f.is_srgb())
             .or_else(|| caps.formats.first().copied())
             .ok_or_else(|| anyhow!("the window surface offers no format"))?;
-        if !caps.usages.contains(wgpu::TextureUsages::COPY_DST) {
-            bail!("the window surface cannot be copied to (no COPY_DST usage)");
-        }
+        // The frame is copied to the window where its surface allows (Vulkan), else drawn onto
+        // it (GL's surface takes no copies).
+        let copy_to_surface = caps.usages.contains(wgpu::TextureUsages::COPY_DST);
         let config = wgpu::SurfaceConfiguration {
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_DST,
+            usage: if copy_to_surface {
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_DST
+            } else {
+                wgpu::TextureUsages::RENDER_ATTACHMENT
+            },
             format,
             width: size.width.max(1),
             height: size.height.max(1),
@@ -1304,7 +1311,9 @@ impl App {
                 sample_count: 1,
                 dimension: wgpu::TextureDimension::D2,
                 format: r.config.format,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::COPY_SRC
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
                 view_formats: &[],
             });
             let v = t.create_view(&Default::default());
@@ -1472,15 +1481,28 @@ impl App {
         };
         if let Some(st) = &surface_tex {
             if (st.texture.width(), st.texture.height()) == (w, h) {
-                encoder.copy_texture_to_texture(
-                    frame_tex.as_image_copy(),
-                    st.texture.as_image_copy(),
-                    wgpu::Extent3d {
-                        width: w,
-                        height: h,
-                        depth_or_array_layers: 1,
-                    },
-                );
+                if r.config.usage.contains(wgpu::TextureUsages::COPY_DST) {
+                    encoder.copy_texture_to_texture(
+                        frame_tex.as_image_copy(),
+                        st.texture.as_image_copy(),
+                        wgpu::Extent3d {
+                            width: w,
+                            height: h,
+                            depth_or_array_layers: 1,
+                        },
+                    );
+                } else {
+                    // Texel for texel: each pixel centre samples its texel's centre.
+                    let view = st.texture.create_view(&Default::default());
+                    r.upscaler.draw(
+                        &r.gpu.device,
+                        &mut encoder,
+                        frame_view,
+                        &view,
+                        [0, 0, w, h],
+                        [0.0, 0.0, 0.0, 1.0],
+                    );
+                }
             }
         }
         r.gpu.queue.submit([encoder.finish()]);

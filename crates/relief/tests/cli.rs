@@ -1289,6 +1289,51 @@ fn viewer_split_differs_as_the_techniques_do_at_any_render_scale() {
 }
 
 #[test]
+fn the_viewer_runs_on_gl_as_on_vulkan() {
+    // GL presents through the window's EGL display (the instance is given the display handle)
+    // and its surface takes no copies (the frame is drawn onto it): the scene is Vulkan's.
+    let dir = Dir::new("viewgl");
+    let mut scenes = Vec::new();
+    for backend in ["vulkan", "gl"] {
+        let out = format!("{backend}.png");
+        let o = view_under_xvfb(
+            &dir.0,
+            &[
+                "--backend",
+                backend,
+                "--frames",
+                "3",
+                "--screenshot",
+                &out,
+                "--size",
+                "480x300",
+                "--panel",
+                "off",
+                "--msaa",
+                "1",
+            ],
+        );
+        assert!(
+            o.status.success(),
+            "{backend}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let img = image::open(dir.path(&out)).unwrap().to_rgb8();
+        assert_eq!((img.width(), img.height()), (480, 300), "{backend}");
+        scenes.push(img);
+    }
+    let diff = mean_diff(&scenes[0], &scenes[1]);
+    assert!(
+        diff < 0.5,
+        "GL's view differs from Vulkan's by {diff} on average"
+    );
+    assert!(
+        detail(&scenes[1], 100, 380, 150, 290) > 2.0,
+        "GL's view is not textured"
+    );
+}
+
+#[test]
 fn viewer_bad_texture_on_the_command_line_exits_2() {
     let dir = Dir::new("viewbad");
     must_fail(
