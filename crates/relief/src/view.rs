@@ -28,6 +28,10 @@ pub struct ViewArgs {
     /// Run this many frames of the window loop, then exit (for tests and screenshots)
     #[arg(long, value_name = "N")]
     frames: Option<u32>,
+    /// Run the window loop this many seconds, then exit (with -v: say how many frames it drew;
+    /// an idle viewer draws only when something changes)
+    #[arg(long, value_name = "S", value_parser = parse_seconds)]
+    seconds: Option<f32>,
     /// With --frames: write the window's contents (scene and panel) here before exiting
     #[arg(long, value_name = "PATH")]
     screenshot: Option<PathBuf>,
@@ -56,6 +60,13 @@ pub const MIN_RENDER_SCALE: f32 = 0.25;
 /// Frames slower than this at the chosen resolution are drawn at half of it while the view
 /// moves (`--adaptive-resolution`): below about 25 frames a second, orbiting feels sticky.
 const ADAPTIVE_FRAME_MS: f32 = 40.0;
+
+fn parse_seconds(s: &str) -> Result<f32, String> {
+    match s.parse::<f32>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        _ => Err(format!("`{s}` is not a positive number of seconds")),
+    }
+}
 
 fn parse_render_scale(s: &str) -> Result<f32, String> {
     match s.parse::<f32>() {
@@ -982,6 +993,13 @@ struct Running {
     extra: Vec<(GpuMesh, GpuMaterial)>,
     last: Instant,
     last_reload_check: Instant,
+    /// When the window loop started (for --seconds).
+    started: Instant,
+    /// A frame is wanted now (input, a resize, an animation, egui), or at `repaint_at`
+    /// (egui's delayed repaints, the return to full resolution after motion). Otherwise the
+    /// viewer sleeps: a software rasteriser would spend every core redrawing an unchanged scene.
+    dirty: bool,
+    repaint_at: Option<Instant>,
     stats: Stats,
     timer: Option<GpuTimer>,
     frames: u32,
@@ -1070,7 +1088,10 @@ impl App {
             frame: None,
             scaled: None,
             upscaler,
-            last_view: (self.model.orbit, Vec::new()),
+            last_view: (
+                self.model.orbit,
+                self.model.lights.iter().map(|l| l.position).collect(),
+            ),
             moved_at: Instant::now(),
             slow: false,
             at_chosen_scale: true,
@@ -1079,6 +1100,9 @@ impl App {
             extra: Vec::new(),
             last: Instant::now(),
             last_reload_check: Instant::now(),
+            started: Instant::now(),
+            dirty: true,
+            repaint_at: None,
             stats: Stats::default(),
             timer,
             frames: 0,
@@ -1093,14 +1117,13 @@ impl App {
         let r = self.running.as_mut().unwrap();
         let m = &mut self.model;
         let now = Instant::now();
-        let dt = now.duration_since(r.last).as_secs_f32();
-        r.stats.frame_ms = dt * 1e3;
+        // Frames are drawn on demand, so the time since the last one may be an idle gap: an
+        // animation advances by at most a tenth of a second per frame.
+        let dt = now.duration_since(r.last).as_secs_f32().min(0.1);
         r.last = now;
+        r.dirty = false;
         m.animate(dt);
-        if now.duration_since(r.last_reload_check).as_secs_f32() > 0.5 {
-            r.last_reload_check = now;
-            m.reload_changed();
-        }
+        m.reload_changed();
         // Uploads after loads. A material over the device limit is an error in the panel.
         if m.mesh_dirty || r.mesh.is_none() {
             match GpuMesh::new(&r.gpu, &m.mesh, &m.mesh_name) {
@@ -1349,7 +1372,7 @@ impl App {
                 r.last_view = view_now;
             }
             if r.at_chosen_scale {
-                r.slow = r.stats.frame_ms > ADAPTIVE_FRAME_MS;
+                r.slow = r.stats.frame_ms.max(r.stats.gpu_ms.unwrap_or(0.0)) > ADAPTIVE_FRAME_MS;
             }
             let moving = now.duration_since(r.moved_at).as_secs_f32() < 0.25;
             let scale = frame_scale(m.render_scale, m.adaptive_resolution, moving, r.slow);
@@ -1526,7 +1549,28 @@ impl App {
             r.gpu.queue.present(st);
         }
         r.stats.render_ms = t_render.elapsed().as_secs_f32() * 1e3;
+        r.stats.frame_ms = now.elapsed().as_secs_f32() * 1e3;
         r.frames += 1;
+        // What asks for the next frame: egui (at once, or after a delay), animated lights, and
+        // the return to the chosen resolution once the view has stopped moving.
+        let egui_delay = full
+            .viewport_output
+            .get(&egui::ViewportId::ROOT)
+            .map(|v| v.repaint_delay);
+        let mut later = |at: Instant| {
+            r.repaint_at = Some(r.repaint_at.map_or(at, |t| t.min(at)));
+        };
+        match egui_delay {
+            Some(d) if d.is_zero() => r.dirty = true,
+            Some(d) if d < std::time::Duration::from_secs(3600) => later(now + d),
+            _ => {}
+        }
+        if !r.at_chosen_scale {
+            later(r.moved_at + std::time::Duration::from_millis(300));
+        }
+        if m.orbit_lights {
+            r.dirty = true;
+        }
 
         let done = self.args.frames.is_some_and(|n| r.frames >= n);
         if screenshot || (done && self.args.screenshot.is_some()) {
@@ -1574,10 +1618,13 @@ impl winit::application::ApplicationHandler for App {
         let Some(r) = self.running.as_mut() else {
             return;
         };
-        let _ = r.egui_state.on_window_event(&r.window, &event);
+        if r.egui_state.on_window_event(&r.window, &event).repaint {
+            r.dirty = true;
+        }
         match event {
             winit::event::WindowEvent::CloseRequested => el.exit(),
             winit::event::WindowEvent::Resized(size) => {
+                r.dirty = true;
                 r.config.width = size.width.max(1);
                 r.config.height = size.height.max(1);
                 r.surface.configure(&r.gpu.device, &r.config);
@@ -1595,9 +1642,45 @@ impl winit::application::ApplicationHandler for App {
         }
     }
 
-    fn about_to_wait(&mut self, _el: &winit::event_loop::ActiveEventLoop) {
-        if let Some(r) = &self.running {
+    fn about_to_wait(&mut self, el: &winit::event_loop::ActiveEventLoop) {
+        let Some(r) = self.running.as_mut() else {
+            return;
+        };
+        let now = Instant::now();
+        if let Some(s) = self.args.seconds {
+            if now.duration_since(r.started).as_secs_f32() >= s {
+                if self.args.verbose {
+                    eprintln!("drew {} frames in {s} s", r.frames);
+                }
+                el.exit();
+                return;
+            }
+        }
+        // Files on disk are looked at twice a second (a few `stat`s); a change wants a frame.
+        let reload_every = std::time::Duration::from_millis(500);
+        if now.duration_since(r.last_reload_check) >= reload_every {
+            r.last_reload_check = now;
+            if self.model.changed_on_disk() {
+                r.dirty = true;
+            }
+        }
+        if r.repaint_at.is_some_and(|t| now >= t) {
+            r.repaint_at = None;
+            r.dirty = true;
+        }
+        if self.args.frames.is_some() || r.dirty {
+            // --frames runs the loop flat out (tests, screenshots).
             r.window.request_redraw();
+            el.set_control_flow(winit::event_loop::ControlFlow::Poll);
+        } else {
+            let mut wake = r.last_reload_check + reload_every;
+            if let Some(t) = r.repaint_at {
+                wake = wake.min(t);
+            }
+            if let Some(s) = self.args.seconds {
+                wake = wake.min(r.started + std::time::Duration::from_secs_f32(s));
+            }
+            el.set_control_flow(winit::event_loop::ControlFlow::WaitUntil(wake));
         }
     }
 }

@@ -1334,6 +1334,25 @@ fn the_viewer_runs_on_gl_as_on_vulkan() {
 }
 
 #[test]
+fn an_idle_viewer_sleeps() {
+    // Nothing moves and no input comes: after its first frames (egui lays the panel out over a
+    // couple of passes) the viewer draws nothing more; it used to redraw flat out, spending
+    // every core of a software rasteriser on an unchanged scene.
+    let dir = Dir::new("idle");
+    let o = view_under_xvfb(&dir.0, &["--seconds", "2", "-v", "--size", "320x200"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    let frames: u32 = err
+        .lines()
+        .find_map(|l| l.strip_prefix("drew ")?.split(' ').next()?.parse().ok())
+        .unwrap_or_else(|| panic!("no frame count in: {err}"));
+    assert!(
+        (1..=10).contains(&frames),
+        "{frames} frames in 2 s while idle"
+    );
+}
+
+#[test]
 fn viewer_bad_texture_on_the_command_line_exits_2() {
     let dir = Dir::new("viewbad");
     must_fail(
@@ -1348,6 +1367,7 @@ fn viewer_bad_texture_on_the_command_line_exits_2() {
         &["view", "--render-scale", "0.1"],
         &["0.1", "0.25..=1"],
     );
+    must_fail(&dir, &["view", "--seconds", "0"], &["0", "seconds"]);
 }
 
 fn b64(data: &[u8]) -> String {
