@@ -966,6 +966,19 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
     ui.small("F frame · R reset · 1-7 technique · D debug view · S shadows · P/F12 screenshot · Esc quit");
 }
 
+/// What the scene drawn into the viewer's scene texture shows: when it is the same, the texture is
+/// shown again without drawing.
+#[derive(Clone, PartialEq)]
+struct SceneKey {
+    orbit: Orbit,
+    lights: Vec<Light>,
+    a: Shading,
+    b: Shading,
+    split: Option<f32>,
+    size: (u32, u32),
+    uploads: u64,
+}
+
 /// Everything that needs the window and the GPU.
 struct Running {
     window: Arc<winit::window::Window>,
@@ -977,8 +990,14 @@ struct Running {
     egui_renderer: egui_wgpu::Renderer,
     /// The frame is drawn here, then copied to the window: a screenshot reads the same pixels.
     frame: Option<(wgpu::Texture, wgpu::TextureView)>,
-    /// Below render scale 1, the scene is drawn here, then stretched onto the frame.
+    /// The scene is drawn here (at the render scale), then onto the frame; it is kept, and
+    /// drawn again only when `scene_key` changes.
     scaled: Option<(wgpu::Texture, wgpu::TextureView)>,
+    scene_key: Option<SceneKey>,
+    /// Whether this frame drew the scene (not only the panel).
+    scene_fresh: bool,
+    /// Counts the mesh and material uploads (a new upload is a new scene).
+    uploads: u64,
     upscaler: relief_render::Upscaler,
     /// The camera and lights of the last frame, and when they last changed.
     last_view: (Orbit, Vec<Vec3>),
@@ -1087,6 +1106,9 @@ impl App {
             egui_renderer,
             frame: None,
             scaled: None,
+            scene_key: None,
+            scene_fresh: true,
+            uploads: 0,
             upscaler,
             last_view: (
                 self.model.orbit,
@@ -1126,6 +1148,7 @@ impl App {
         m.reload_changed();
         // Uploads after loads. A material over the device limit is an error in the panel.
         if m.mesh_dirty || r.mesh.is_none() {
+            r.uploads += 1;
             match GpuMesh::new(&r.gpu, &m.mesh, &m.mesh_name) {
                 Ok(g) => r.mesh = Some(g),
                 Err(e) => m.message = Some(e.to_string()),
@@ -1146,6 +1169,7 @@ impl App {
             m.mesh_dirty = false;
         }
         if m.material_dirty || r.material.is_none() {
+            r.uploads += 1;
             let notes = if strict {
                 Vec::new()
             } else {
@@ -1371,7 +1395,8 @@ impl App {
                 r.moved_at = now;
                 r.last_view = view_now;
             }
-            if r.at_chosen_scale {
+            if r.at_chosen_scale && r.scene_fresh {
+                // The last frame drew the scene at the chosen resolution: was that slow?
                 r.slow = r.stats.frame_ms.max(r.stats.gpu_ms.unwrap_or(0.0)) > ADAPTIVE_FRAME_MS;
             }
             let moving = now.duration_since(r.moved_at).as_secs_f32() < 0.25;
@@ -1380,10 +1405,9 @@ impl App {
             let (dw, dh) = scaled_size(viewport[2], viewport[3], scale);
             r.stats.drawn = (dw, dh);
             r.stats.shown = (viewport[2], viewport[3]);
-            let scaled = (dw, dh) != (viewport[2], viewport[3]);
-            if scaled && r.scaled.as_ref().map(|(t, _)| (t.width(), t.height())) != Some((dw, dh)) {
+            if r.scaled.as_ref().map(|(t, _)| (t.width(), t.height())) != Some((dw, dh)) {
                 let t = r.gpu.device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some("relief view scaled scene"),
+                    label: Some("relief view scene"),
                     size: wgpu::Extent3d {
                         width: dw,
                         height: dh,
@@ -1399,13 +1423,21 @@ impl App {
                 });
                 let v = t.create_view(&Default::default());
                 r.scaled = Some((t, v));
+                r.scene_key = None;
             }
-            // Where the scene is drawn: into the frame over the viewport, or into the scaled
-            // texture whole (then stretched over the viewport).
-            let (target, target_size, scene_viewport) = match (&r.scaled, scaled) {
-                (Some((_, v)), true) => (v, (dw, dh), [0, 0, dw, dh]),
-                _ => (frame_view, (w, h), viewport),
+            let (_, target) = r.scaled.as_ref().unwrap();
+            // The scene is drawn again only when something it shows changed: hovering over the
+            // panel or typing into it repaints the panel alone.
+            let key = SceneKey {
+                orbit: m.orbit,
+                lights: m.lights.clone(),
+                a: m.a,
+                b: m.b,
+                split: m.split,
+                size: (dw, dh),
+                uploads: r.uploads,
             };
+            r.scene_fresh = r.scene_key.as_ref() != Some(&key);
             let base = Scene {
                 objects: &objects,
                 camera: m.orbit.camera(),
@@ -1413,48 +1445,53 @@ impl App {
                 shading: m.a,
                 clear: [0.02, 0.02, 0.025, 1.0],
                 scissor: None,
-                viewport: Some(scene_viewport),
+                viewport: None,
             };
             // Timestamps: the start of the first scene pass and the end of the last one.
-            let timer = r.timer.as_ref().filter(|t| !t.in_flight);
-            let stamp = |begin: bool, end: bool| {
-                timer.map(|t| wgpu::RenderPassTimestampWrites {
-                    query_set: &t.set,
-                    beginning_of_pass_write_index: begin.then_some(0),
-                    end_of_pass_write_index: end.then_some(1),
-                })
-            };
-            let split = m.split;
-            r.renderer
-                .render_timed(&mut encoder, target, &base, stamp(true, split.is_none()));
-            if let Some(f) = split {
-                let [vx, _, vw, _] = scene_viewport;
-                let x = vx + (f * vw as f32).round() as u32;
-                let (tw, th) = target_size;
-                let b = Scene {
-                    shading: m.b,
-                    scissor: Some([x.min(tw), 0, tw.saturating_sub(x), th]),
-                    ..base
+            let timer = r
+                .timer
+                .as_ref()
+                .filter(|t| !t.in_flight && r.scene_fresh);
+            if r.scene_fresh {
+                let stamp = |begin: bool, end: bool| {
+                    timer.map(|t| wgpu::RenderPassTimestampWrites {
+                        query_set: &t.set,
+                        beginning_of_pass_write_index: begin.then_some(0),
+                        end_of_pass_write_index: end.then_some(1),
+                    })
                 };
+                let split = m.split;
                 r.renderer
-                    .render_timed(&mut encoder, target, &b, stamp(false, true));
+                    .render_timed(&mut encoder, target, &base, stamp(true, split.is_none()));
+                if let Some(f) = split {
+                    let x = (f * dw as f32).round() as u32;
+                    let b = Scene {
+                        shading: m.b,
+                        scissor: Some([x.min(dw), 0, dw.saturating_sub(x), dh]),
+                        ..base
+                    };
+                    r.renderer
+                        .render_timed(&mut encoder, target, &b, stamp(false, true));
+                }
+                r.scene_key = Some(key);
             }
-            if scaled {
-                r.upscaler.draw(
-                    &r.gpu.device,
-                    &mut encoder,
-                    target,
-                    frame_view,
-                    viewport,
-                    base.clear,
-                );
-            }
+            // Onto the frame over the scene's area, stretched if drawn smaller (at render scale
+            // 1, texel for texel).
+            r.upscaler.draw(
+                &r.gpu.device,
+                &mut encoder,
+                target,
+                frame_view,
+                viewport,
+                base.clear,
+            );
             if let Some(t) = timer {
                 encoder.resolve_query_set(&t.set, 0..2, &t.resolve, 0);
                 encoder.copy_buffer_to_buffer(&t.resolve, 0, &t.read, 0, 16);
             }
         }
-        let timed = r.timer.as_ref().is_some_and(|t| !t.in_flight) && r.mesh.is_some();
+        let timed =
+            r.timer.as_ref().is_some_and(|t| !t.in_flight) && r.mesh.is_some() && r.scene_fresh;
         let screen = egui_wgpu::ScreenDescriptor {
             size_in_pixels: [w, h],
             pixels_per_point: full.pixels_per_point,
