@@ -41,8 +41,8 @@ pub struct ViewArgs {
     /// Show the side panel: on or off
     #[arg(long, default_value = "on", value_parser = crate::args::parse_on_off, action = clap::ArgAction::Set, value_name = "on|off")]
     panel: bool,
-    /// The scene's resolution as a fraction of its area on screen, 0.25 to 1 (fewer pixels to
-    /// shade, for software rasterisers and heavy settings), stretched to it bilinearly
+    /// The scene's resolution as a fraction of its size on screen (each side), 0.25 to 1 (fewer
+    /// pixels to shade, for software rasterisers and heavy settings), stretched to it bilinearly
     #[arg(long, default_value_t = 1.0, value_parser = parse_render_scale, allow_hyphen_values = true, value_name = "F")]
     render_scale: f32,
     /// Halve the resolution while the camera or a light moves, when frames at the full one take
@@ -243,7 +243,8 @@ pub struct Model {
     /// Set when the mesh or material changed and must be uploaded again.
     pub mesh_dirty: bool,
     pub material_dirty: bool,
-    /// The scene's resolution as a fraction of its area on screen (MIN_RENDER_SCALE..=1).
+    /// The scene's resolution as a fraction of its size on screen, per side
+    /// (MIN_RENDER_SCALE..=1).
     pub render_scale: f32,
     /// Halve it while the view moves, when frames at the chosen one are slow.
     pub adaptive_resolution: bool,
@@ -1448,10 +1449,7 @@ impl App {
                 viewport: None,
             };
             // Timestamps: the start of the first scene pass and the end of the last one.
-            let timer = r
-                .timer
-                .as_ref()
-                .filter(|t| !t.in_flight && r.scene_fresh);
+            let timer = r.timer.as_ref().filter(|t| !t.in_flight && r.scene_fresh);
             if r.scene_fresh {
                 let stamp = |begin: bool, end: bool| {
                     timer.map(|t| wgpu::RenderPassTimestampWrites {
