@@ -967,6 +967,38 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
     ui.small("F frame · R reset · 1-7 technique · D debug view · S shadows · P/F12 screenshot · Esc quit");
 }
 
+/// Makes `slot` hold a `size` texture of `format` and `usage` (and its view), creating it where
+/// it is missing or of another size; returns whether it did.
+fn keep_sized(
+    slot: &mut Option<(wgpu::Texture, wgpu::TextureView)>,
+    device: &wgpu::Device,
+    label: &str,
+    (width, height): (u32, u32),
+    format: wgpu::TextureFormat,
+    usage: wgpu::TextureUsages,
+) -> bool {
+    if slot.as_ref().map(|(t, _)| (t.width(), t.height())) == Some((width, height)) {
+        return false;
+    }
+    let t = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    });
+    let v = t.create_view(&Default::default());
+    *slot = Some((t, v));
+    true
+}
+
 /// What the scene drawn into the viewer's scene texture shows: when it is the same, the texture is
 /// shown again without drawing.
 #[derive(Clone, PartialEq)]
@@ -1347,26 +1379,16 @@ impl App {
             .tessellate(shapes, full.pixels_per_point);
 
         // --- the frame texture ---
-        if r.frame.as_ref().map(|(t, _)| (t.width(), t.height())) != Some((w, h)) {
-            let t = r.gpu.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some("relief view frame"),
-                size: wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format: r.config.format,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                    | wgpu::TextureUsages::COPY_SRC
-                    | wgpu::TextureUsages::TEXTURE_BINDING,
-                view_formats: &[],
-            });
-            let v = t.create_view(&Default::default());
-            r.frame = Some((t, v));
-        }
+        keep_sized(
+            &mut r.frame,
+            &r.gpu.device,
+            "relief view frame",
+            (w, h),
+            r.config.format,
+            wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::COPY_SRC
+                | wgpu::TextureUsages::TEXTURE_BINDING,
+        );
         let (frame_tex, frame_view) = r.frame.as_ref().unwrap();
         let t_render = Instant::now();
         let mut encoder = r
@@ -1406,24 +1428,14 @@ impl App {
             let (dw, dh) = scaled_size(viewport[2], viewport[3], scale);
             r.stats.drawn = (dw, dh);
             r.stats.shown = (viewport[2], viewport[3]);
-            if r.scaled.as_ref().map(|(t, _)| (t.width(), t.height())) != Some((dw, dh)) {
-                let t = r.gpu.device.create_texture(&wgpu::TextureDescriptor {
-                    label: Some("relief view scene"),
-                    size: wgpu::Extent3d {
-                        width: dw,
-                        height: dh,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format: r.config.format,
-                    usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                        | wgpu::TextureUsages::TEXTURE_BINDING,
-                    view_formats: &[],
-                });
-                let v = t.create_view(&Default::default());
-                r.scaled = Some((t, v));
+            if keep_sized(
+                &mut r.scaled,
+                &r.gpu.device,
+                "relief view scene",
+                (dw, dh),
+                r.config.format,
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            ) {
                 r.scene_key = None;
             }
             let (_, target) = r.scaled.as_ref().unwrap();
