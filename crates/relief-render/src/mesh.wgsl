@@ -135,9 +135,9 @@ struct Globals {
     // Vertical strips a light's disc is cut into for its penumbra, each behind its own
     // horizon (penumbra_share), 1..=MAX_PENUMBRA_PLANES.
     penumbra_planes: u32,
-    // The exact pyramid's atlas (relief_core::mip::exact_pyramid_atlas_size): its width (twice
-    // the padded map's), the rows of its level 0 (where the band of coarser levels starts), and
-    // its top level.
+    // The exact pyramid: as an atlas (PYRAMID_ATLAS, relief_core::mip::exact_pyramid_atlas_size)
+    // its width (twice the padded map's) and the rows of its level 0 (where the band of coarser
+    // levels starts); in either layout its top level.
     pyramid_width: u32,
     pyramid_rows: u32,
     pyramid_top: u32,
