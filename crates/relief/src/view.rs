@@ -32,7 +32,8 @@ pub struct ViewArgs {
     /// an idle viewer draws only when something changes)
     #[arg(long, value_name = "S", value_parser = parse_seconds)]
     seconds: Option<f32>,
-    /// With --frames: write the window's contents (scene and panel) here before exiting
+    /// With --frames or --seconds: write the window's contents (scene and panel) here before
+    /// exiting
     #[arg(long, value_name = "PATH")]
     screenshot: Option<PathBuf>,
     /// Start in A/B split view: technique A left of the divider, B right of it
@@ -1052,6 +1053,8 @@ struct Running {
     /// viewer sleeps: a software rasteriser would spend every core redrawing an unchanged scene.
     dirty: bool,
     repaint_at: Option<Instant>,
+    /// --seconds is up and a screenshot is wanted: one last frame writes it.
+    finishing: bool,
     stats: Stats,
     timer: Option<GpuTimer>,
     frames: u32,
@@ -1158,6 +1161,7 @@ impl App {
             started: Instant::now(),
             dirty: true,
             repaint_at: None,
+            finishing: false,
             stats: Stats::default(),
             timer,
             frames: 0,
@@ -1619,7 +1623,7 @@ impl App {
             r.dirty = true;
         }
 
-        let done = self.args.frames.is_some_and(|n| r.frames >= n);
+        let done = self.args.frames.is_some_and(|n| r.frames >= n) || r.finishing;
         if screenshot || (done && self.args.screenshot.is_some()) {
             let path = match (&self.args.screenshot, done) {
                 (Some(p), true) => p.clone(),
@@ -1695,11 +1699,17 @@ impl winit::application::ApplicationHandler for App {
         };
         let now = Instant::now();
         if let Some(s) = self.args.seconds {
-            if now.duration_since(r.started).as_secs_f32() >= s {
-                if self.args.verbose {
+            if r.finishing || now.duration_since(r.started).as_secs_f32() >= s {
+                if !r.finishing && self.args.verbose {
                     eprintln!("drew {} frames in {s} s", r.frames);
                 }
-                el.exit();
+                if self.args.screenshot.is_some() {
+                    // The last frame writes it, then the loop ends.
+                    r.finishing = true;
+                    r.window.request_redraw();
+                } else {
+                    el.exit();
+                }
                 return;
             }
         }
@@ -1739,8 +1749,11 @@ pub fn run(args: ViewArgs) -> Result<()> {
             args.split.len()
         );
     }
-    if args.screenshot.is_some() && args.frames.is_none() {
-        bail!("--screenshot needs --frames N (the screenshot is taken after N frames)");
+    if args.screenshot.is_some() && args.frames.is_none() && args.seconds.is_none() {
+        bail!(
+            "--screenshot needs --frames N or --seconds S (the screenshot is taken after N \
+             frames or S seconds)"
+        );
     }
     if let Some(p) = &args.screenshot {
         crate::args::check_output_is_not_input(p, &args.scene.input_paths())?;

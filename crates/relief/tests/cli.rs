@@ -1130,9 +1130,10 @@ fn shadow_agreement_column(line: &str) -> f64 {
 }
 
 /// Runs `relief view ...` under a private Xvfb server (xvfb-run), as CI does.
+/// One Xvfb at a time: concurrent `xvfb-run -a` can race for the same display number.
+static XVFB: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 fn view_under_xvfb(dir: &Path, args: &[&str]) -> Output {
-    // One at a time: concurrent `xvfb-run -a` can race for the same display number.
-    static XVFB: std::sync::Mutex<()> = std::sync::Mutex::new(());
     let _one = XVFB.lock().unwrap_or_else(|e| e.into_inner());
     let which = Command::new("sh")
         .args(["-c", "command -v xvfb-run"])
@@ -1349,6 +1350,94 @@ fn an_idle_viewer_sleeps() {
     assert!(
         (1..=10).contains(&frames),
         "{frames} frames in 2 s while idle"
+    );
+}
+
+/// `relief view ARGS` under Xvfb while xdotool, once the window shows, holds the left button
+/// down over the scene and drags it 160 pixels to the right over a second (an orbit).
+fn view_with_a_drag(dir: &Path, args: &[&str]) -> Output {
+    let _one = XVFB.lock().unwrap_or_else(|e| e.into_inner());
+    let which = Command::new("sh")
+        .args(["-c", "command -v xdotool"])
+        .output()
+        .unwrap();
+    assert!(
+        which.status.success(),
+        "xdotool is needed for the viewer's input test (apt-get install xdotool)"
+    );
+    let script = r#"bin=$1; shift
+"$bin" view "$@" & pid=$!
+xdotool search --sync --onlyvisible --name '^relief$' >/dev/null
+sleep 1
+xdotool mousemove 120 150 mousedown 1
+i=0
+while [ $i -lt 20 ]; do i=$((i + 1)); xdotool mousemove $((120 + i * 8)) 150; sleep 0.05; done
+xdotool mouseup 1
+wait $pid"#;
+    Command::new("xvfb-run")
+        .args([
+            "-a",
+            "-s",
+            "-screen 0 1600x1000x24",
+            "sh",
+            "-c",
+            script,
+            "sh",
+        ])
+        .arg(env!("CARGO_BIN_EXE_relief"))
+        .args(args)
+        .current_dir(dir)
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn the_viewer_redraws_when_dragged() {
+    // Drawing on demand must still answer input: a left-drag over the scene orbits the camera,
+    // so the frame written at the end shows another view than an untouched viewer's, and far
+    // more frames are drawn than while idle.
+    let dir = Dir::new("drag");
+    let frames = |o: &Output| -> u32 {
+        let err = String::from_utf8_lossy(&o.stderr);
+        err.lines()
+            .find_map(|l| l.strip_prefix("drew ")?.split(' ').next()?.parse().ok())
+            .unwrap_or_else(|| panic!("no frame count in: {err}"))
+    };
+    let args = |out: &'static str| {
+        [
+            "--seconds",
+            "8",
+            "-v",
+            "--size",
+            "480x300",
+            "--panel",
+            "off",
+            "--msaa",
+            "1",
+            "--screenshot",
+            out,
+        ]
+    };
+    let idle = view_under_xvfb(&dir.0, &args("idle.png"));
+    assert!(
+        idle.status.success(),
+        "{}",
+        String::from_utf8_lossy(&idle.stderr)
+    );
+    let dragged = view_with_a_drag(&dir.0, &args("dragged.png"));
+    assert!(
+        dragged.status.success(),
+        "{}",
+        String::from_utf8_lossy(&dragged.stderr)
+    );
+    let (a, b) = (frames(&idle), frames(&dragged));
+    assert!(b > a + 5, "{b} frames with a drag, {a} idle");
+    let img = |f: &str| image::open(dir.path(f)).unwrap().to_rgb8();
+    let diff = mean_diff(&img("idle.png"), &img("dragged.png"));
+    assert!(
+        diff > 5.0,
+        "the dragged view differs by only {diff} on average"
     );
 }
 
