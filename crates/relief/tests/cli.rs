@@ -1129,11 +1129,11 @@ fn shadow_agreement_column(line: &str) -> f64 {
         .unwrap()
 }
 
-/// Runs `relief view ...` under a private Xvfb server (xvfb-run), as CI does.
 /// One Xvfb at a time: concurrent `xvfb-run -a` can race for the same display number.
 static XVFB: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-fn view_under_xvfb(dir: &Path, args: &[&str]) -> Output {
+/// Runs `program args...` under a private Xvfb server (xvfb-run), as CI does.
+fn under_xvfb(dir: &Path, program: &str, args: &[&str]) -> Output {
     let _one = XVFB.lock().unwrap_or_else(|e| e.into_inner());
     let which = Command::new("sh")
         .args(["-c", "command -v xvfb-run"])
@@ -1143,18 +1143,48 @@ fn view_under_xvfb(dir: &Path, args: &[&str]) -> Output {
         which.status.success(),
         "xvfb-run is needed for the viewer tests (apt-get install xvfb)"
     );
-    let mut cmd = Command::new("xvfb-run");
-    cmd.args([
-        "-a",
-        "-s",
-        "-screen 0 1600x1000x24",
+    Command::new("xvfb-run")
+        .args(["-a", "-s", "-screen 0 1600x1000x24", program])
+        .args(args)
+        .current_dir(dir)
+        .env_remove("WAYLAND_DISPLAY")
+        .output()
+        .unwrap()
+}
+
+/// Runs `relief view args...` under Xvfb.
+fn view_under_xvfb(dir: &Path, args: &[&str]) -> Output {
+    under_xvfb(
+        dir,
         env!("CARGO_BIN_EXE_relief"),
-        "view",
-    ])
-    .args(args)
-    .current_dir(dir)
-    .env_remove("WAYLAND_DISPLAY");
-    cmd.output().unwrap()
+        &[&["view"], args].concat(),
+    )
+}
+
+/// `relief view args... --size WxH --screenshot out` under Xvfb, which must succeed: the
+/// screenshot, of the window's size.
+fn viewer_shot(dir: &Dir, out: &str, (w, h): (u32, u32), args: &[&str]) -> image::RgbImage {
+    let size = format!("{w}x{h}");
+    let o = view_under_xvfb(
+        &dir.0,
+        &[args, &["--size", &size, "--screenshot", out]].concat(),
+    );
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let img = image::open(dir.path(out)).unwrap().to_rgb8();
+    assert_eq!(img.dimensions(), (w, h), "{args:?}");
+    img
+}
+
+/// The frame count `relief view --seconds S -v` prints as it exits.
+fn frames_drawn(o: &Output) -> u32 {
+    let err = String::from_utf8_lossy(&o.stderr);
+    err.lines()
+        .find_map(|l| l.strip_prefix("drew ")?.split(' ').next()?.parse().ok())
+        .unwrap_or_else(|| panic!("no frame count in: {err}"))
 }
 
 /// Mean absolute difference between horizontally adjacent pixels: how much detail a region has.
@@ -1224,18 +1254,12 @@ fn viewer_split_differs_as_the_techniques_do_at_any_render_scale() {
     // more detail. At render scale 0.5 the scene is drawn at half its size and stretched: the
     // same picture, softer, split where the divider is on screen.
     let dir = Dir::new("scale");
-    let mut shots = Vec::new();
-    for scale in ["1", "0.5"] {
-        let out = format!("scale{scale}.png");
-        let o = view_under_xvfb(
-            &dir.0,
-            &[
+    let shots: Vec<image::RgbImage> = ["1", "0.5"]
+        .into_iter()
+        .map(|scale| {
+            let args = [
                 "--frames",
                 "4",
-                "--screenshot",
-                &out,
-                "--size",
-                "640x400",
                 "--split",
                 "flat,normal",
                 "--panel",
@@ -1244,13 +1268,10 @@ fn viewer_split_differs_as_the_techniques_do_at_any_render_scale() {
                 "1",
                 "--render-scale",
                 scale,
-            ],
-        );
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let img = image::open(dir.path(&out)).unwrap().to_rgb8();
-        assert_eq!((img.width(), img.height()), (640, 400));
-        shots.push(img);
-    }
+            ];
+            viewer_shot(&dir, &format!("scale{scale}.png"), (640, 400), &args)
+        })
+        .collect();
     let mean = |img: &image::RgbImage, x0: u32, x1: u32| {
         let mut s = 0.0;
         for y in 250..390 {
@@ -1294,35 +1315,22 @@ fn the_viewer_runs_on_gl_as_on_vulkan() {
     // GL presents through the window's EGL display (the instance is given the display handle)
     // and its surface takes no copies (the frame is drawn onto it): the scene is Vulkan's.
     let dir = Dir::new("viewgl");
-    let mut scenes = Vec::new();
-    for backend in ["vulkan", "gl"] {
-        let out = format!("{backend}.png");
-        let o = view_under_xvfb(
-            &dir.0,
-            &[
+    let scenes: Vec<image::RgbImage> = ["vulkan", "gl"]
+        .into_iter()
+        .map(|backend| {
+            let args = [
                 "--backend",
                 backend,
                 "--frames",
                 "3",
-                "--screenshot",
-                &out,
-                "--size",
-                "480x300",
                 "--panel",
                 "off",
                 "--msaa",
                 "1",
-            ],
-        );
-        assert!(
-            o.status.success(),
-            "{backend}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        let img = image::open(dir.path(&out)).unwrap().to_rgb8();
-        assert_eq!((img.width(), img.height()), (480, 300), "{backend}");
-        scenes.push(img);
-    }
+            ];
+            viewer_shot(&dir, &format!("{backend}.png"), (480, 300), &args)
+        })
+        .collect();
     let diff = mean_diff(&scenes[0], &scenes[1]);
     assert!(
         diff < 0.5,
@@ -1342,11 +1350,7 @@ fn an_idle_viewer_sleeps() {
     let dir = Dir::new("idle");
     let o = view_under_xvfb(&dir.0, &["--seconds", "2", "-v", "--size", "320x200"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let err = String::from_utf8_lossy(&o.stderr);
-    let frames: u32 = err
-        .lines()
-        .find_map(|l| l.strip_prefix("drew ")?.split(' ').next()?.parse().ok())
-        .unwrap_or_else(|| panic!("no frame count in: {err}"));
+    let frames = frames_drawn(&o);
     assert!(
         (1..=10).contains(&frames),
         "{frames} frames in 2 s while idle"
@@ -1356,7 +1360,6 @@ fn an_idle_viewer_sleeps() {
 /// `relief view ARGS` under Xvfb while xdotool, once the window shows, holds the left button
 /// down over the scene and drags it 160 pixels to the right over a second (an orbit).
 fn view_with_a_drag(dir: &Path, args: &[&str]) -> Output {
-    let _one = XVFB.lock().unwrap_or_else(|e| e.into_inner());
     let which = Command::new("sh")
         .args(["-c", "command -v xdotool"])
         .output()
@@ -1374,22 +1377,8 @@ i=0
 while [ $i -lt 20 ]; do i=$((i + 1)); xdotool mousemove $((120 + i * 8)) 150; sleep 0.05; done
 xdotool mouseup 1
 wait $pid"#;
-    Command::new("xvfb-run")
-        .args([
-            "-a",
-            "-s",
-            "-screen 0 1600x1000x24",
-            "sh",
-            "-c",
-            script,
-            "sh",
-        ])
-        .arg(env!("CARGO_BIN_EXE_relief"))
-        .args(args)
-        .current_dir(dir)
-        .env_remove("WAYLAND_DISPLAY")
-        .output()
-        .unwrap()
+    let bin = env!("CARGO_BIN_EXE_relief");
+    under_xvfb(dir, "sh", &[&["-c", script, "sh", bin], args].concat())
 }
 
 #[test]
@@ -1398,12 +1387,6 @@ fn the_viewer_redraws_when_dragged() {
     // so the frame written at the end shows another view than an untouched viewer's, and far
     // more frames are drawn than while idle.
     let dir = Dir::new("drag");
-    let frames = |o: &Output| -> u32 {
-        let err = String::from_utf8_lossy(&o.stderr);
-        err.lines()
-            .find_map(|l| l.strip_prefix("drew ")?.split(' ').next()?.parse().ok())
-            .unwrap_or_else(|| panic!("no frame count in: {err}"))
-    };
     let args = |out: &'static str| {
         [
             "--seconds",
@@ -1431,7 +1414,7 @@ fn the_viewer_redraws_when_dragged() {
         "{}",
         String::from_utf8_lossy(&dragged.stderr)
     );
-    let (a, b) = (frames(&idle), frames(&dragged));
+    let (a, b) = (frames_drawn(&idle), frames_drawn(&dragged));
     assert!(b > a + 5, "{b} frames with a drag, {a} idle");
     let img = |f: &str| image::open(dir.path(f)).unwrap().to_rgb8();
     let diff = mean_diff(&img("idle.png"), &img("dragged.png"));
