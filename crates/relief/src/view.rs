@@ -46,7 +46,7 @@ pub struct ViewArgs {
     /// pixels to shade, for software rasterisers and heavy settings), stretched to it bilinearly
     #[arg(long, default_value_t = 1.0, value_parser = parse_render_scale, allow_hyphen_values = true, value_name = "F")]
     render_scale: f32,
-    /// Halve the resolution while the camera or a light moves, when frames at the full one take
+    /// Halve the resolution while the camera or a light moves, when frames at the chosen one take
     /// over 40 ms: on|off
     #[arg(long, default_value = "on", value_parser = crate::args::parse_on_off, action = clap::ArgAction::Set, value_name = "on|off")]
     adaptive_resolution: bool,
@@ -981,20 +981,7 @@ fn keep_sized(
     if slot.as_ref().map(|(t, _)| (t.width(), t.height())) == Some((width, height)) {
         return false;
     }
-    let t = device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage,
-        view_formats: &[],
-    });
+    let t = relief_render::offscreen::target_texture(device, label, (width, height), format, usage);
     let v = t.create_view(&Default::default());
     *slot = Some((t, v));
     true
