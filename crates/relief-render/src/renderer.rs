@@ -62,7 +62,7 @@ pub struct Globals {
     pub shadow_sharpness: f32,
     pub penumbra_planes: u32,
     /// The exact pyramid's top level, and for an atlas ([`PyramidLayout::Atlas`]) its width and
-    /// its level 0's rows ([`GpuMaterial::pyramid`](crate::GpuMaterial)).
+    /// its level 0's rows (`relief_core::mip::exact_pyramid_atlas_size`).
     pub pyramid_width: u32,
     pub pyramid_rows: u32,
     pub pyramid_top: u32,
@@ -98,6 +98,9 @@ impl Globals {
             ];
         }
         let s = &scene.shading;
+        // Where the exact pyramid's levels lie (the padding is a function of the map's size).
+        let (hw, hh) = object.material.height_size;
+        let (pw, ph, levels) = relief_core::mip::exact_pyramid_size(hw, hh);
         Globals {
             model_view: mv.to_cols_array_2d(),
             clip_from_model: (proj * mv).to_cols_array_2d(),
@@ -118,9 +121,9 @@ impl Globals {
             refine_steps: s.refine.min(32),
             shadow_sharpness: s.shadow_sharpness,
             penumbra_planes: s.penumbra_planes.clamp(1, MAX_PENUMBRA_PLANES),
-            pyramid_width: 2 * object.material.pyramid.0,
-            pyramid_rows: object.material.pyramid.1.div_ceil(2),
-            pyramid_top: object.material.pyramid.2 - 1,
+            pyramid_width: 2 * pw,
+            pyramid_rows: ph.div_ceil(2),
+            pyramid_top: levels - 1,
             _pad: [0; 3],
         }
     }

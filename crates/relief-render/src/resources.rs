@@ -97,9 +97,6 @@ pub struct GpuMaterial {
     /// The height map's size (the exact pyramid is padded:
     /// `relief_core::mip::exact_pyramid_size`).
     pub height_size: (u32, u32),
-    /// The exact pyramid's padded width and height and its level count
-    /// (`relief_core::mip::exact_pyramid_size`), which say where its levels lie in an atlas.
-    pub pyramid: (u32, u32, u32),
     /// How the exact pyramid is stored (the shader reads it accordingly).
     pub pyramid_layout: PyramidLayout,
     /// Wall time of building the mip chains on the GPU, in milliseconds (submit to
@@ -327,7 +324,7 @@ fn upload_pyramid(
     for (k, level) in levels.iter().enumerate() {
         let (w, h) = ((pw >> k).max(1), (ph >> k).max(1));
         let (mip_level, (ox, oy)) = layout.level_origin(pw, ph, k as u32);
-        // The level's extent in the atlas: two texels per entry, a row per pair of rows.
+        // The level's extent: two texels per entry, a row per pair of rows.
         let lw = 2 * w;
         // Texture rows per write: about 1 MiB.
         let chunk = ((1 << 16) / lw).max(1);
@@ -603,7 +600,6 @@ impl GpuMaterial {
                 }),
             size: (aw, ah),
             height_size: (hw, hh),
-            pyramid: (pw, ph, pyramid_levels),
             pyramid_layout,
             mip_ms,
             pyramid_ms,
