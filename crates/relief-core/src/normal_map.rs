@@ -81,31 +81,16 @@ impl NormalMap {
     pub fn from_image(img: &DynamicImage, y: NormalY, what: &Path) -> Result<NormalMap> {
         let channels = img.color().channel_count() as usize;
         let (width, height) = (img.width(), img.height());
-        // A grayscale picture saved as RGB (R = G = B in every texel) decodes to normals along
-        // (1, 1, 1), of every length: no tangent-space map looks like that, a height map does.
-        let gray = channels >= 3
-            && match img {
-                DynamicImage::ImageRgb8(_) | DynamicImage::ImageRgba8(_) => {
-                    img.to_rgb8().pixels().all(|p| p[0] == p[1] && p[1] == p[2])
-                }
-                _ => img
-                    .to_rgb16()
-                    .pixels()
-                    .all(|p| p[0] == p[1] && p[1] == p[2]),
-            };
-        if gray {
-            return Err(CoreError::invalid(
-                what.display().to_string(),
-                "normal map is grayscale (R = G = B in every texel) — is this a height map? \
-                 pass it with --height",
-            ));
-        }
+        // Whether every texel has R = G = B, found while decoding (3 and 4 channels).
+        let mut gray = channels >= 3;
+        let mut see = |rgb: [u16; 3]| gray &= rgb[0] == rgb[1] && rgb[1] == rgb[2];
         let texels = match channels {
             // 16-bit sources keep their precision: decode from u16 directly.
             2..=4 if img.color().bytes_per_pixel() as usize / channels == 2 => {
                 let buf = img.to_rgba16();
                 buf.pixels()
                     .map(|p| {
+                        see([p[0], p[1], p[2]]);
                         let c = [p[0], p[1], p[2]].map(|v| v as f32 / 65535.0);
                         decode_texel(c, channels, y)
                     })
@@ -123,7 +108,10 @@ impl NormalMap {
                     buf.pixels().map(|p| [p[0], p[1], p[2]]).collect()
                 };
                 raw.into_iter()
-                    .map(|p| decode_texel(p.map(|v| v as f32 / 255.0), channels, y))
+                    .map(|p| {
+                        see(p.map(u16::from));
+                        decode_texel(p.map(|v| v as f32 / 255.0), channels, y)
+                    })
                     .collect()
             }
             n => {
@@ -136,6 +124,15 @@ impl NormalMap {
                 ))
             }
         };
+        // A grayscale picture saved as RGB decodes to normals along (1, 1, 1), of every length:
+        // no tangent-space map looks like that, a height map does.
+        if gray {
+            return Err(CoreError::invalid(
+                what.display().to_string(),
+                "normal map is grayscale (R = G = B in every texel) — is this a height map? \
+                 pass it with --height",
+            ));
+        }
         Ok(NormalMap {
             width,
             height,
