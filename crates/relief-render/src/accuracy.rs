@@ -4,7 +4,6 @@
 use crate::error::Result;
 use crate::gpu::Gpu;
 use crate::offscreen::read_texture;
-use crate::renderer::Renderer;
 use crate::scene::{DebugView, Scene};
 use glam::{DMat4, DVec2, DVec3};
 use relief_core::trace::{quad_reference, Hit};
@@ -84,9 +83,9 @@ fn render_floats_as(
     height: u32,
     format: wgpu::TextureFormat,
 ) -> Result<HitImage> {
-    let texture = crate::offscreen::readable_target(gpu, width, height, format);
+    let (texture, mut renderer) =
+        crate::offscreen::prepared_target(gpu, "float debug target", (width, height), format, 1)?;
     let view = texture.create_view(&Default::default());
-    let mut renderer = Renderer::new(gpu, format, 1);
     let mut shading = scene.shading;
     shading.debug = debug;
     let hit_scene = Scene {

@@ -31,6 +31,20 @@ pub enum RenderError {
         mib: f64,
         detail: String,
     },
+    #[error(
+        "{what} of {width}×{height}{}: the device ran out of memory for it ({mib:.0} MiB; \
+         {detail}); render a smaller size{}",
+        if *.samples > 1 { format!(" with {}× MSAA", .samples) } else { String::new() },
+        if *.samples > 1 { " or without MSAA" } else { "" }
+    )]
+    TargetOutOfMemory {
+        what: String,
+        width: u32,
+        height: u32,
+        samples: u32,
+        mib: f64,
+        detail: String,
+    },
     #[error("GPU readback failed: {0}")]
     Readback(String),
     #[error(

@@ -178,6 +178,23 @@ impl Gpu {
     pub fn max_texture_size(&self) -> u32 {
         self.device.limits().max_texture_dimension_2d
     }
+
+    /// Runs `allocate` (texture and buffer creation) inside an out-of-memory error scope and
+    /// returns wgpu's message if the device ran out on the way. Without the scope wgpu's
+    /// default handler panics (WebGPU reports allocation failure only through error scopes),
+    /// so every large allocation goes through this and the caller names what did not fit.
+    /// A validation scope inside it takes what follows from a failed allocation (a view of
+    /// the texture that could not be made is invalid), which would panic as well.
+    pub fn catch_out_of_memory<T>(&self, allocate: impl FnOnce() -> T) -> Result<T, String> {
+        let memory = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let validation = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let value = allocate();
+        let invalid = pollster::block_on(validation.pop());
+        match (pollster::block_on(memory.pop()), invalid) {
+            (Some(e), _) | (None, Some(e)) => Err(e.to_string()),
+            (None, None) => Ok(value),
+        }
+    }
 }
 
 /// A bind group layout entry for a 2D float texture read by the fragment stage (`filterable`:

@@ -30,10 +30,16 @@ impl Offscreen {
         if width == 0 || height == 0 || width > max || height > max {
             return Err(RenderError::BadSize { width, height, max });
         }
-        let texture = readable_target(gpu, width, height, OFFSCREEN_FORMAT);
+        let (texture, renderer) = prepared_target(
+            gpu,
+            "render target",
+            (width, height),
+            OFFSCREEN_FORMAT,
+            samples,
+        )?;
         let view = texture.create_view(&Default::default());
         Ok(Offscreen {
-            renderer: Renderer::new(gpu, OFFSCREEN_FORMAT, samples),
+            renderer,
             texture,
             view,
             width,
@@ -77,6 +83,40 @@ fn map_blocking<'a>(gpu: &Gpu, slice: wgpu::BufferSlice<'a>) -> Result<wgpu::Buf
     slice
         .get_mapped_range()
         .map_err(|e| RenderError::Readback(format!("{e:?}")))
+}
+
+/// A readable target of `format` and a renderer with its attachments made for it, allocated
+/// under an out-of-memory scope: a size the device cannot hold (lavapipe fails at 16384² with
+/// 4× MSAA) is an error naming `what`, its size and the memory it needed, not wgpu's panic.
+pub(crate) fn prepared_target(
+    gpu: &Gpu,
+    what: &str,
+    size: (u32, u32),
+    format: wgpu::TextureFormat,
+    samples: u32,
+) -> Result<(wgpu::Texture, Renderer)> {
+    let mut renderer = Renderer::new(gpu, format, samples);
+    let texture = gpu
+        .catch_out_of_memory(|| {
+            renderer.prepare(size);
+            readable_target(gpu, size.0, size.1, format)
+        })
+        .map_err(|detail| {
+            let bpp = format.block_copy_size(None).unwrap_or(4);
+            // The target, its attachments and the readback buffer read_texture makes.
+            let bytes = size.0 as u64 * size.1 as u64 * bpp as u64
+                + renderer.attachment_bytes(size)
+                + padded_bytes_per_row(size.0, bpp) as u64 * size.1 as u64;
+            RenderError::TargetOutOfMemory {
+                what: what.to_string(),
+                width: size.0,
+                height: size.1,
+                samples,
+                mib: bytes as f64 / (1024.0 * 1024.0),
+                detail,
+            }
+        })?;
+    Ok((texture, renderer))
 }
 
 /// A render target of `format` that can be read back.
@@ -133,12 +173,24 @@ pub fn read_texture_level(gpu: &Gpu, texture: &wgpu::Texture, level: u32) -> Res
     );
     let bpp = texture.format().block_copy_size(None).unwrap_or(4);
     let padded = padded_bytes_per_row(w, bpp);
-    let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("relief readback"),
-        size: padded as u64 * h as u64,
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
+    let bytes = padded as u64 * h as u64;
+    let buffer = gpu
+        .catch_out_of_memory(|| {
+            gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("relief readback"),
+                size: bytes,
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            })
+        })
+        .map_err(|detail| RenderError::TargetOutOfMemory {
+            what: "readback buffer".to_string(),
+            width: w,
+            height: h,
+            samples: 1,
+            mib: bytes as f64 / (1024.0 * 1024.0),
+            detail,
+        })?;
     let mut encoder = gpu
         .device
         .create_command_encoder(&wgpu::CommandEncoderDescriptor {

@@ -324,6 +324,27 @@ impl Renderer {
         self.samples
     }
 
+    /// Creates the depth (and MSAA colour) attachments for targets of `size` now rather than
+    /// at the first [`Renderer::render`] into such a target, so that a caller can catch the
+    /// allocation failing ([`Gpu::catch_out_of_memory`]); `render` itself returns nothing.
+    pub fn prepare(&mut self, size: (u32, u32)) {
+        self.attachments(size);
+    }
+
+    /// Bytes of the attachments [`Renderer::prepare`] creates for targets of `size`.
+    pub fn attachment_bytes(&self, size: (u32, u32)) -> u64 {
+        let pixels = size.0 as u64 * size.1 as u64 * self.samples as u64;
+        let colour = if self.samples > 1 {
+            self.format.block_copy_size(None).unwrap_or(4) as u64
+        } else {
+            0
+        };
+        let depth = DEPTH_FORMAT
+            .block_copy_size(Some(wgpu::TextureAspect::DepthOnly))
+            .unwrap_or(4) as u64;
+        pixels * (colour + depth)
+    }
+
     fn attachments(&mut self, size: (u32, u32)) -> &Attachments {
         if self.attachments.as_ref().map(|a| a.size) != Some(size) {
             let make = |label, format, samples| {

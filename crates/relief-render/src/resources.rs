@@ -425,17 +425,13 @@ impl GpuMaterial {
     /// wgpu's default of a panic.
     pub fn new(gpu: &Gpu, material: &Material) -> Result<GpuMaterial> {
         material.validate()?;
-        let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
-        let result = Self::build(gpu, material);
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            return Err(RenderError::OutOfMemory {
+        gpu.catch_out_of_memory(|| Self::build(gpu, material))
+            .map_err(|detail| RenderError::OutOfMemory {
                 what: format!("material {}", material.name),
                 mib: material_bytes(material, PyramidLayout::for_gpu(gpu)) as f64
                     / (1024.0 * 1024.0),
-                detail: e.to_string(),
-            });
-        }
-        result
+                detail,
+            })?
     }
 
     fn build(gpu: &Gpu, material: &Material) -> Result<GpuMaterial> {

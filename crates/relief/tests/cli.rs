@@ -338,6 +338,33 @@ fn textures_over_the_device_limit_are_refused() {
     );
 }
 
+#[test]
+fn a_target_the_device_cannot_hold_is_an_error_not_a_panic() {
+    // The largest size --size accepts, with 4× MSAA: 10 GiB of target, attachments and
+    // readback. lavapipe cannot allocate it (wgpu's default handler panicked with exit 101);
+    // a device that can must render it.
+    let dir = Dir::new("target-memory");
+    let args = [
+        "render",
+        "--size",
+        "16384x16384",
+        "--msaa",
+        "4",
+        "-o",
+        "big.png",
+    ];
+    let o = relief(&dir.0, &args);
+    if o.status.success() {
+        assert!(dir.path("big.png").exists());
+        return;
+    }
+    let line = error_line(&o);
+    assert_eq!(o.status.code(), Some(2), "{line}");
+    for needle in ["16384×16384", "4× MSAA", "ran out of memory", "MiB"] {
+        assert!(line.contains(needle), "`{line}` lacks `{needle}`");
+    }
+    assert!(dir.files().is_empty(), "{:?}", dir.files());
+}
 /// A tilted-normal test pattern in the OpenGL (green = up) or DirectX (green = down) convention;
 /// the DirectX one is the OpenGL one with green inverted byte for byte, as converters make it.
 fn write_normal_map(path: &Path, directx: bool) {
