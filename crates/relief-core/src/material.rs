@@ -220,7 +220,13 @@ impl Material {
     /// The built-in default: red bricks in running bond with recessed mortar, bevelled edges and
     /// surface noise. Deterministic (integer hashing, no RNG state) and tileable.
     pub fn bricks(size: u32) -> Material {
-        bricks(size)
+        bricks(size, DEFAULT_HEIGHT_SCALE)
+    }
+
+    /// [`Material::bricks`] with its normal map derived for `height_scale`, so that lighting
+    /// shows the relief as deep as parallax traces it (`relief render --builtin bricks`).
+    pub fn bricks_at(size: u32, height_scale: f32) -> Material {
+        bricks(size, height_scale)
     }
 
     /// Checks that every map has a non-zero size.
@@ -434,7 +440,7 @@ fn value_noise(x: u32, y: u32, size: u32, cells: u32, seed: u32) -> f32 {
     top + (bot - top) * s(ty)
 }
 
-fn bricks(size: u32) -> Material {
+fn bricks(size: u32, height_scale: f32) -> Material {
     let size = size.max(16);
     let (cols, rows) = (4u32, 8u32);
     let bw = size as f32 / cols as f32;
@@ -492,7 +498,7 @@ fn bricks(size: u32) -> Material {
         height: size,
         data: height,
     };
-    let normal = height.normals_at(DEFAULT_HEIGHT_SCALE, Border::Wrap);
+    let normal = height.normals_at(height_scale, Border::Wrap);
     Material {
         name: "bricks".into(),
         albedo,

@@ -1,4 +1,5 @@
-//! Procedural height fields for tests and `relief bench`: each stresses a tracer differently.
+//! Procedural height fields for tests, `relief bench` and `relief render --builtin`: each
+//! stresses a tracer differently.
 
 use crate::height::{Border, HeightMap};
 use crate::material::Material;
@@ -57,5 +58,100 @@ pub fn material_from_height(name: &str, height: HeightMap, height_scale: f32) ->
         normal,
         height,
         sources: Default::default(),
+    }
+}
+
+/// The built-in materials: the bench's four scenes, which `relief render` and `relief view`
+/// draw with `--builtin NAME[:SIZE]`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Builtin {
+    /// [`Material::bricks`], the default scene.
+    Bricks,
+    /// [`steps`].
+    Steps,
+    /// [`dunes`].
+    Dunes,
+    /// [`noise`].
+    Noise,
+}
+
+impl Builtin {
+    pub const ALL: [Builtin; 4] = [
+        Builtin::Bricks,
+        Builtin::Steps,
+        Builtin::Dunes,
+        Builtin::Noise,
+    ];
+
+    /// The map sizes a built-in material can be made at (the steps need eight cells of at
+    /// least two texels; 4096² already needs 341 MiB for the exact pyramid alone).
+    pub const SIZES: std::ops::RangeInclusive<u32> = 16..=4096;
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Builtin::Bricks => "bricks",
+            Builtin::Steps => "steps",
+            Builtin::Dunes => "dunes",
+            Builtin::Noise => "noise",
+        }
+    }
+
+    /// The material at `size`² texels, its normal map derived for `height_scale` (Sobel, as
+    /// for a height map given alone) so lighting and parallax show the same depth.
+    pub fn material(self, size: u32, height_scale: f32) -> Material {
+        let from = |h| material_from_height(self.name(), h, height_scale);
+        match self {
+            Builtin::Bricks => Material::bricks_at(size, height_scale),
+            Builtin::Steps => from(steps(size)),
+            Builtin::Dunes => from(dunes(size)),
+            Builtin::Noise => from(noise(size)),
+        }
+    }
+}
+
+impl std::str::FromStr for Builtin {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Builtin, String> {
+        Builtin::ALL
+            .into_iter()
+            .find(|b| b.name() == s)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Builtin::ALL.iter().map(|b| b.name()).collect();
+                format!("no built-in material `{s}` (one of {})", names.join(", "))
+            })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtins_parse_by_name_and_light_at_their_height_scale() {
+        for b in Builtin::ALL {
+            assert_eq!(b.name().parse::<Builtin>(), Ok(b));
+            let m = b.material(64, 0.1);
+            assert_eq!(m.name, b.name());
+            assert_eq!((m.height.width, m.height.height), (64, 64));
+            // The normal map is the one a height map given alone would get at that scale.
+            assert_eq!(
+                m.normal,
+                m.height.normals_at(0.1, Border::Wrap),
+                "{}",
+                b.name()
+            );
+        }
+        assert!("marble".parse::<Builtin>().unwrap_err().contains("noise"));
+        // The bricks' depth follows the scale: deeper relief, steeper normals.
+        let tilt = |s: f32| {
+            let n = Builtin::Bricks.material(64, s).normal;
+            n.texels.iter().map(|v| 1.0 - v.z).sum::<f32>()
+        };
+        assert!(tilt(0.1) > 1.5 * tilt(0.05));
+        assert_eq!(
+            Material::bricks(64).normal,
+            Material::bricks_at(64, 0.05).normal
+        );
     }
 }

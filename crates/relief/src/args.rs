@@ -4,6 +4,7 @@ use anyhow::{bail, Result};
 use clap::Args;
 use glam::{Mat4, Vec3};
 use relief_core::material::{MaterialFiles, NormalAlpha};
+use relief_core::procedural::Builtin;
 use relief_core::{tangent, Material, Mesh, NormalY, TangentMethod};
 use relief_render::{
     Backend, Camera, DebugView, Light, Shading, Shadows, Technique, DEFAULT_EYE, DEFAULT_FOV,
@@ -169,6 +170,52 @@ impl FromStr for Size {
     }
 }
 
+/// `NAME[:SIZE]`: a built-in material and its map size.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BuiltinSpec(pub Builtin, pub u32);
+
+/// The map size of a built-in material when `--builtin` gives none (the bench's full size).
+pub const BUILTIN_SIZE: u32 = 1024;
+
+impl Default for BuiltinSpec {
+    /// The default scene's material.
+    fn default() -> Self {
+        BuiltinSpec(Builtin::Bricks, BUILTIN_SIZE)
+    }
+}
+
+impl FromStr for BuiltinSpec {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (name, size) = match s.split_once(':') {
+            Some((name, size)) => {
+                let sizes = Builtin::SIZES;
+                let size = size
+                    .parse()
+                    .ok()
+                    .filter(|n| sizes.contains(n))
+                    .ok_or_else(|| {
+                        format!(
+                            "built-in map size `{size}` is not a whole number in {}..={}",
+                            sizes.start(),
+                            sizes.end()
+                        )
+                    })?;
+                (name, size)
+            }
+            None => (s, BUILTIN_SIZE),
+        };
+        Ok(BuiltinSpec(name.parse()?, size))
+    }
+}
+
+impl BuiltinSpec {
+    /// The material, its normals derived for `height_scale`.
+    pub fn material(self, height_scale: f32) -> Material {
+        self.0.material(self.1, height_scale)
+    }
+}
+
 /// `MIN,MAX`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Layers(pub u32, pub u32);
@@ -274,6 +321,11 @@ pub struct SceneArgs {
     /// --height override it; -v says which file took which role
     #[arg(long, value_name = "DIR")]
     pub material: Option<PathBuf>,
+    /// A built-in material: bricks (the default scene), steps, dunes or noise (the scenes of
+    /// `relief bench`), at SIZE² texels (16..=4096, default 1024), its normals derived for
+    /// --height-scale. It replaces a mesh file's own materials
+    #[arg(long, value_name = "NAME[:SIZE]", conflicts_with_all = ["albedo", "normal", "height", "material"])]
+    pub builtin: Option<BuiltinSpec>,
     /// Refuse textures beyond the device's size limit instead of downscaling them with a warning
     #[arg(long)]
     pub strict: bool,
@@ -431,13 +483,14 @@ impl SceneArgs {
         }
     }
 
-    /// Whether a glTF mesh keeps its own materials: unless --albedo, --normal or --material
-    /// give maps for the whole mesh (--height only adds a height map to them).
+    /// Whether a glTF mesh keeps its own materials: unless --albedo, --normal, --material or
+    /// --builtin give maps for the whole mesh (--height only adds a height map to them).
     pub fn keeps_gltf_materials(&self) -> bool {
         matches!(self.mesh, MeshSpec::Gltf(_))
             && self.albedo.is_none()
             && self.normal.is_none()
             && self.material.is_none()
+            && self.builtin.is_none()
     }
 
     /// The tangent method in effect (MikkTSpace unless --tangents says otherwise).
@@ -565,6 +618,10 @@ impl SceneArgs {
             files.height = files.height.or(folder.height.as_deref());
             report = lines;
         }
+        if let Some(builtin) = self.builtin {
+            // Before the OBJ's MTL textures: --builtin replaces a mesh file's materials.
+            return Ok((builtin.material(self.height_scale), report));
+        }
         let mtl;
         if let (MeshSpec::Obj(obj), None) = (&self.mesh, &self.material) {
             // An OBJ's own MTL textures, for each role no map was given for (a --height adds
@@ -582,7 +639,7 @@ impl SceneArgs {
             }
         }
         if files.albedo.is_none() && files.normal.is_none() && files.height.is_none() {
-            return Ok((Material::bricks(1024), report));
+            return Ok((BuiltinSpec::default().material(self.height_scale), report));
         }
         Ok((Material::from_files(&files, self.height_scale)?, report))
     }

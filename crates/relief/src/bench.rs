@@ -3,7 +3,8 @@
 
 use anyhow::{bail, Context, Result};
 use relief_core::heatmap::{error_heatmap, steps_heatmap};
-use relief_core::{procedural, Material, Mesh, TangentMethod};
+use relief_core::procedural::Builtin;
+use relief_core::{Mesh, TangentMethod};
 use relief_render::accuracy::{
     angled_camera, compare, penumbra_disc_error, penumbra_error, reference_hits, reference_points,
     render_floats, render_hits, render_samples, renders_into, shadow_agreement, ErrorStats,
@@ -38,14 +39,15 @@ pub struct BenchArgs {
     /// Timed frames per measurement (after 3 warm-up frames); default 20, or 5 with --quick
     #[arg(long, allow_hyphen_values = true, value_parser = clap::value_parser!(u32).range(1..=10_000), value_name = "N")]
     frames: Option<u32>,
-    /// Scenes to run, comma-separated (bricks, steps, dunes, noise)
+    /// Scenes to run, comma-separated: built-in materials (bricks, steps, dunes, noise), each
+    /// as `relief render --builtin NAME` draws it
     #[arg(
         long,
         value_delimiter = ',',
         default_value = "bricks,steps,dunes,noise",
         value_name = "LIST"
     )]
-    scenes: Vec<String>,
+    scenes: Vec<Builtin>,
     /// View angles from the normal, degrees, comma-separated
     #[arg(
         long,
@@ -121,22 +123,10 @@ struct Row {
     disc: Option<(f64, f64)>,
 }
 
-const SCENES: [&str; 4] = ["bricks", "steps", "dunes", "noise"];
-
 /// About how many pixels of a view the penumbrae are checked at against the brute-force disc,
 /// and with how many exact shadow rays each (the disc's sampling error is about 1 / DISC_RAYS).
 const DISC_POINTS: usize = 10_000;
 const DISC_RAYS: u32 = 256;
-
-fn scene(name: &str, map: u32) -> (&'static str, Material) {
-    let m = |h| procedural::material_from_height(name, h, HEIGHT_SCALE);
-    match name {
-        "bricks" => ("bricks", Material::bricks(map)),
-        "steps" => ("steps", m(procedural::steps(map))),
-        "dunes" => ("dunes", m(procedural::dunes(map))),
-        _ => ("noise", m(procedural::noise(map))),
-    }
-}
 
 pub fn run(a: &BenchArgs) -> Result<()> {
     let (mut width, mut height, map) = if a.quick {
@@ -146,14 +136,6 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     };
     if let Some(crate::args::Size(w, h)) = a.size {
         (width, height) = (w, h);
-    }
-    for s in &a.scenes {
-        if !SCENES.contains(&s.as_str()) {
-            bail!(
-                "unknown bench scene `{s}` (expected one of: {})",
-                SCENES.join(", ")
-            );
-        }
     }
     for &angle in &a.angles {
         if !(0.0..89.5).contains(&angle) {
@@ -192,7 +174,8 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     };
     let mut rows = Vec::new();
     let mut method = None;
-    for (scene_name, material) in a.scenes.iter().map(|s| scene(s, map)) {
+    for &builtin in &a.scenes {
+        let (scene_name, material) = (builtin.name(), builtin.material(map, HEIGHT_SCALE));
         let gmat = GpuMaterial::new(&gpu, &material)?;
         let objects = [Object {
             mesh: &mesh,

@@ -2,7 +2,7 @@
 //! `relief render`. Everything the panel edits lives in [`Model`], which needs no window, so the
 //! loading and error paths are tested without one.
 
-use crate::args::{MeshSpec, SceneArgs, Size};
+use crate::args::{BuiltinSpec, MeshSpec, SceneArgs, Size};
 use anyhow::{anyhow, bail, Context, Result};
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use relief_core::material::MaterialFiles;
@@ -228,6 +228,8 @@ pub struct Model {
     /// warnings and the panel's height-scale button.
     check: Option<crate::args::MapCheck>,
     files: Files,
+    /// The material drawn when no maps are loaded (`--builtin`, or the panel's choice).
+    pub builtin: BuiltinSpec,
     pub lights: Vec<Light>,
     pub selected_light: usize,
     pub orbit_lights: bool,
@@ -277,6 +279,7 @@ impl Model {
             material_from_mesh: args.keeps_gltf_materials(),
             gltf_height: args.height.clone().filter(|_| args.keeps_gltf_materials()),
             files,
+            builtin: args.builtin.unwrap_or_default(),
             check: None,
             lights: cpu.lights,
             selected_light: 0,
@@ -351,7 +354,7 @@ impl Model {
         }
         let f = &self.files;
         let result = if f.albedo.is_none() && f.normal.is_none() && f.height.is_none() {
-            Ok(Material::bricks(1024))
+            Ok(self.builtin.material(self.a.height_scale))
         } else {
             Material::from_files(
                 &MaterialFiles {
@@ -424,6 +427,45 @@ impl Model {
                 Err(e)
             }
         }
+    }
+
+    /// Whether the material is [`Model::builtin`]: no maps loaded, not the mesh's own.
+    pub fn builtin_in_use(&self) -> bool {
+        let f = &self.files;
+        !self.material_from_mesh && f.albedo.is_none() && f.normal.is_none() && f.height.is_none()
+    }
+
+    /// Draws a built-in material instead of the maps in use (the panel's choice): the mesh's
+    /// own materials and any dropped maps give way to it, as with `--builtin`.
+    pub fn use_builtin(&mut self, builtin: BuiltinSpec) -> Result<()> {
+        let old = (
+            self.builtin,
+            self.files.clone(),
+            self.material_from_mesh,
+            self.gltf_height.take(),
+        );
+        self.builtin = builtin;
+        self.files.albedo = None;
+        self.files.normal = None;
+        self.files.height = None;
+        self.material_from_mesh = false;
+        let merged = if self.extra.is_empty() {
+            Ok(())
+        } else {
+            // A multi-material glTF is drawn as one mesh under one material.
+            self.extra.clear();
+            self.reload_mesh(false)
+        };
+        let result = merged.and_then(|()| self.reload_material());
+        if result.is_err() {
+            (
+                self.builtin,
+                self.files,
+                self.material_from_mesh,
+                self.gltf_height,
+            ) = old;
+        }
+        result
     }
 
     /// Loads a dropped file in the role its name suggests (or `role` when given). A bad file
@@ -866,9 +908,29 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
         let source = match (p, from_alpha) {
             (_, true) => m.material.sources.height_label().unwrap_or_default(),
             (Some(p), _) => p.display().to_string(),
-            (None, _) => "built-in".to_string(),
+            (None, _) if m.material_from_mesh => "the mesh's".to_string(),
+            (None, _) => format!("built-in {}", m.builtin.0.name()),
         };
         ui.label(format!("{role}: {source}"));
+    }
+    // The built-in in use, if no maps are: choosing the one shown while maps are loaded
+    // must bring it back, so it is shown only while in use.
+    let in_use = m.builtin_in_use().then_some(m.builtin.0);
+    let mut choice = in_use;
+    egui::ComboBox::from_id_salt("builtin")
+        .selected_text(match choice {
+            Some(b) => format!("built-in: {}", b.name()),
+            None => "built-in: (maps in use)".to_string(),
+        })
+        .show_ui(ui, |ui| {
+            for b in relief_core::procedural::Builtin::ALL {
+                ui.selectable_value(&mut choice, Some(b), b.name());
+            }
+        })
+        .response
+        .on_hover_text("draw a built-in material (the bench's scenes) instead of the maps");
+    if let (Some(b), true) = (choice, choice != in_use) {
+        let _ = m.use_builtin(BuiltinSpec(b, m.builtin.1));
     }
     if let Some((path, role)) = m.last_drop.clone() {
         let mut r = role;
@@ -1804,6 +1866,39 @@ mod tests {
         assert_eq!(scaled_size(972, 720, 0.25), (243, 180));
         assert_eq!(scaled_size(972, 720, 1.0), (972, 720));
         assert_eq!(scaled_size(1, 1, 0.25), (1, 1));
+    }
+
+    #[test]
+    fn the_panel_swaps_built_in_materials_and_brings_one_back_over_dropped_maps() {
+        use relief_core::procedural::Builtin;
+        let dir = std::env::temp_dir().join(format!("relief-view-builtin-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut m = model();
+        assert!(m.builtin_in_use());
+        assert_eq!(m.material.name, "bricks");
+        m.use_builtin(BuiltinSpec(Builtin::Noise, 64)).unwrap();
+        assert_eq!(m.material.name, "noise");
+        assert_eq!(m.material.height.width, 64);
+        assert!(m.material_dirty);
+        // Its normals are derived for the height scale in use.
+        assert_eq!(
+            m.material.normal,
+            m.material
+                .height
+                .normals_at(m.a.height_scale, relief_core::height::Border::Wrap)
+        );
+        // A dropped map takes over; choosing a built-in again drops it.
+        let albedo = dir.join("moss_albedo.png");
+        image::RgbImage::from_pixel(8, 8, image::Rgb([40, 160, 60]))
+            .save(&albedo)
+            .unwrap();
+        m.load_dropped(&albedo, None).unwrap();
+        assert!(!m.builtin_in_use());
+        assert_eq!(m.material.albedo.dimensions(), (8, 8));
+        m.use_builtin(BuiltinSpec(Builtin::Noise, 64)).unwrap();
+        assert!(m.builtin_in_use());
+        assert_eq!(m.material.albedo.dimensions(), (64, 64));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 
     #[test]

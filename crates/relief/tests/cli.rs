@@ -219,6 +219,98 @@ fn user_textures_and_meshes_render() {
 }
 
 #[test]
+fn built_in_materials_render_and_their_normals_follow_the_height_scale() {
+    let dir = Dir::new("builtin");
+    let render = |args: &[&str]| {
+        let mut all = vec!["render", "--size", "96x64", "-o", "b.png"];
+        all.extend_from_slice(args);
+        let o = relief(&dir.0, &all);
+        assert!(o.status.success(), "{all:?}: {}", error_line(&o));
+        let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
+        (image::open(dir.path("b.png")).unwrap().to_rgb8(), stdout)
+    };
+    let mean_difference = |a: &image::RgbImage, b: &image::RgbImage| {
+        let d: u64 = a
+            .as_raw()
+            .iter()
+            .zip(b.as_raw())
+            .map(|(&x, &y)| (x as i64 - y as i64).unsigned_abs())
+            .sum();
+        d as f64 / a.as_raw().len() as f64
+    };
+    let (bricks, _) = render(&[]);
+    let mut seen = vec![bricks.clone()];
+    for name in ["bricks", "steps", "dunes", "noise:64"] {
+        let (img, stdout) = render(&["--builtin", name]);
+        let base = name.split(':').next().unwrap();
+        assert!(stdout.contains(&format!(", {base})")), "{stdout}");
+        if name == "bricks" {
+            // The default scene is the built-in bricks.
+            assert_eq!(mean_difference(&img, &bricks), 0.0);
+        } else {
+            for other in &seen {
+                assert!(
+                    mean_difference(&img, other) > 1.0,
+                    "{name} draws as another"
+                );
+            }
+            seen.push(img);
+        }
+    }
+    // Normal mapping alone (no parallax) lights the dunes' slopes as deep as --height-scale
+    // says: near scale 0 it is the vertex lighting, and it departs from it as the relief
+    // deepens.
+    let off_flat = |scale: &str| {
+        let look = |technique| {
+            render(&[
+                "--builtin",
+                "dunes:64",
+                "--technique",
+                technique,
+                "--height-scale",
+                scale,
+            ])
+            .0
+        };
+        mean_difference(&look("normal"), &look("flat"))
+    };
+    let (shallow, deep) = (off_flat("0.001"), off_flat("0.2"));
+    assert!(
+        shallow < 0.5 && deep > 3.0,
+        "off flat lighting by {shallow} at 0.001, {deep} at 0.2"
+    );
+    // A mesh file's materials give way to it.
+    std::fs::write(
+        dir.path("tri.obj"),
+        "v -1 0 -1\nv 1 0 -1\nv 0 0 1\nvt 0 1\nvt 1 1\nvt 0.5 0\nf 1/1 3/3 2/2\n",
+    )
+    .unwrap();
+    let (_, stdout) = render(&["--mesh", "tri.obj", "--builtin", "steps:32"]);
+    assert!(stdout.contains("tri.obj, steps)"), "{stdout}");
+    std::fs::remove_file(dir.path("b.png")).unwrap();
+    must_fail(
+        &dir,
+        &["render", "--builtin", "marble"],
+        &["marble", "noise"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--builtin", "noise:7"],
+        &["7", "16..=4096"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--builtin", "noise:big"],
+        &["big", "16..=4096"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--builtin", "steps", "--height", "h.png"],
+        &["--builtin", "--height"],
+    );
+}
+
+#[test]
 fn missing_and_corrupt_images_are_named() {
     let dir = Dir::new("images");
     must_fail(
