@@ -230,6 +230,10 @@ pub struct Model {
     files: Files,
     /// The material drawn when no maps are loaded (`--builtin`, or the panel's choice).
     pub builtin: BuiltinSpec,
+    /// The height scale the normal map was derived for, where it is derived from the height
+    /// map (a built-in material, or a height map without a normal map); it follows A's
+    /// height scale ([`Model::follow_height_scale`]). `None`: the normal map is its own.
+    normals_scale: Option<f32>,
     pub lights: Vec<Light>,
     pub selected_light: usize,
     pub orbit_lights: bool,
@@ -280,6 +284,7 @@ impl Model {
             gltf_height: args.height.clone().filter(|_| args.keeps_gltf_materials()),
             files,
             builtin: args.builtin.unwrap_or_default(),
+            normals_scale: None,
             check: None,
             lights: cpu.lights,
             selected_light: 0,
@@ -300,6 +305,7 @@ impl Model {
             adaptive_resolution: true,
         };
         m.remember_mtimes();
+        m.normals_scale = m.derived_normals_scale();
         m.message = crate::args::no_relief_note(&m.material, m.a.technique);
         m.check = crate::args::MapCheck::of(&m.material);
         if let Some(w) = m.maps_disagree() {
@@ -373,6 +379,7 @@ impl Model {
             Ok(m) => {
                 self.material = m;
                 self.material_dirty = true;
+                self.normals_scale = self.derived_normals_scale();
                 self.remember_mtimes();
                 self.check = crate::args::MapCheck::of(&self.material);
                 // A successful load makes an earlier error stale; a disagreement replaces it.
@@ -415,6 +422,7 @@ impl Model {
                     self.material = material;
                     self.material_dirty = true;
                     self.material_from_mesh = true;
+                    self.normals_scale = None;
                     self.check = crate::args::MapCheck::of(&self.material);
                     self.message = self.maps_disagree();
                 }
@@ -426,6 +434,29 @@ impl Model {
                 self.message = Some(format!("{e:#}"));
                 Err(e)
             }
+        }
+    }
+
+    /// A's height scale, if the normal map was just derived from the height map for it: not
+    /// a mesh's own materials (a glTF's maps, its other objects), and no normal map file.
+    fn derived_normals_scale(&self) -> Option<f32> {
+        (!self.material_from_mesh && self.material.sources.normal.is_none())
+            .then_some(self.a.height_scale)
+    }
+
+    /// Derives a derived normal map again when A's height scale has changed, so that lighting
+    /// shows the relief as deep as parallax traces it, as `relief render` does at its
+    /// `--height-scale`. The viewer calls it once the slider is let go: each change uploads
+    /// the material again.
+    pub fn follow_height_scale(&mut self) {
+        let scale = self.a.height_scale;
+        if self.normals_scale.is_some_and(|s| s != scale) {
+            self.material.normal = self
+                .material
+                .height
+                .normals_at(scale, relief_core::Border::Wrap);
+            self.normals_scale = Some(scale);
+            self.material_dirty = true;
         }
     }
 
@@ -1232,6 +1263,11 @@ impl App {
         r.dirty = false;
         m.animate(dt);
         m.reload_changed();
+        // Not while a button is held: dragging the height-scale slider would upload the
+        // material at every step.
+        if !r.egui_state.egui_ctx().input(|i| i.pointer.any_down()) {
+            m.follow_height_scale();
+        }
         // Uploads after loads. A material over the device limit is an error in the panel.
         if m.mesh_dirty || r.mesh.is_none() {
             r.uploads += 1;
@@ -1898,6 +1934,39 @@ mod tests {
         m.use_builtin(BuiltinSpec(Builtin::Noise, 64)).unwrap();
         assert!(m.builtin_in_use());
         assert_eq!(m.material.albedo.dimensions(), (64, 64));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn derived_normals_follow_the_height_scale_and_a_normal_maps_own_do_not() {
+        use relief_core::procedural::Builtin;
+        let derived = |m: &Model, scale| {
+            m.material
+                .height
+                .normals_at(scale, relief_core::Border::Wrap)
+        };
+        let mut m = model();
+        m.use_builtin(BuiltinSpec(Builtin::Dunes, 64)).unwrap();
+        m.material_dirty = false;
+        m.follow_height_scale();
+        assert!(!m.material_dirty, "nothing changed, nothing to upload");
+        m.a.height_scale = 0.12;
+        m.follow_height_scale();
+        assert!(m.material_dirty);
+        assert_eq!(m.material.normal, derived(&m, 0.12));
+        assert_ne!(m.material.normal, derived(&m, 0.05));
+        // A normal map from a file is the file's at any scale.
+        let dir = std::env::temp_dir().join(format!("relief-view-follow-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let normal = dir.join("wall_normal.png");
+        save_rgb_normals(&normal, &derived(&m, 0.3));
+        m.load_dropped(&normal, None).unwrap();
+        let own = m.material.normal.clone();
+        m.material_dirty = false;
+        m.a.height_scale = 0.02;
+        m.follow_height_scale();
+        assert!(!m.material_dirty);
+        assert_eq!(m.material.normal, own);
         let _ = std::fs::remove_dir_all(&dir);
     }
 
