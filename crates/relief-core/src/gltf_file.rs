@@ -191,8 +191,41 @@ pub fn load_gltf(path: &Path) -> Result<GltfScene> {
             path: path.to_owned(),
         });
     }
-    let (doc, buffers, images) =
-        gltf::import(path).map_err(|e| bad(path, format!("not a readable glTF 2.0 file ({e})")))?;
+    let gltf::Gltf {
+        document: doc,
+        mut blob,
+    } = gltf::Gltf::open(path)
+        .map_err(|e| bad(path, format!("not a readable glTF 2.0 file ({e})")))?;
+    let base = path.parent().unwrap_or_else(|| Path::new("."));
+    // Buffers one by one, and images only when a material reads them (below), rather than
+    // gltf::import, whose errors name neither the file that is missing nor the image that
+    // cannot be decoded, and which fails on images no material uses.
+    let mut buffers = Vec::new();
+    for buffer in doc.buffers() {
+        let what = match buffer.source() {
+            gltf::buffer::Source::Uri(uri) if !uri.starts_with("data:") => {
+                format!("buffer {} ({uri})", buffer.index())
+            }
+            _ => format!("buffer {}", buffer.index()),
+        };
+        let data = gltf::buffer::Data::from_source_and_blob(buffer.source(), Some(base), &mut blob)
+            .map_err(|e| bad(path, format!("{what}: {}", resource_error(&e))))?;
+        if data.len() < buffer.length() {
+            return Err(bad(
+                path,
+                format!(
+                    "{what}: {} bytes where the file says {}",
+                    data.len(),
+                    buffer.length()
+                ),
+            ));
+        }
+        buffers.push(data);
+    }
+    let images = Images {
+        base,
+        buffers: &buffers,
+    };
     let scene = doc
         .default_scene()
         .or_else(|| doc.scenes().next())
@@ -475,21 +508,68 @@ fn append(dst: &mut Mesh, tangents: &mut Option<Vec<Vec4>>, part: &Mesh) {
     dst.indices.extend(part.indices.iter().map(|i| i + base));
 }
 
+/// What a glTF's external file or embedded image failed with, in words.
+fn resource_error(e: &gltf::Error) -> String {
+    match e {
+        gltf::Error::Io(e) => format!("cannot read it ({e})"),
+        gltf::Error::UnsupportedImageEncoding => "its encoding is not PNG or JPEG, the two glTF \
+             2.0 allows (KTX2 and WebP images need extensions relief does not read)"
+            .to_string(),
+        gltf::Error::Image(e) => format!("cannot decode it ({e})"),
+        gltf::Error::MissingBlob => "it is the GLB's binary chunk, which is missing".to_string(),
+        e => e.to_string(),
+    }
+}
+
+/// Where a glTF's images are read from: the folder its relative URIs start in, and its
+/// buffers (for images in buffer views).
+struct Images<'a> {
+    base: &'a Path,
+    buffers: &'a [gltf::buffer::Data],
+}
+
+impl Images<'_> {
+    /// Decodes `image` (the texture of `what` in `material`), naming it on failure.
+    fn load(
+        &self,
+        path: &Path,
+        image: gltf::Image,
+        what: &str,
+        material: &str,
+    ) -> Result<DynamicImage> {
+        let source = match image.source() {
+            gltf::image::Source::Uri { uri, .. } if !uri.starts_with("data:") => uri.to_string(),
+            gltf::image::Source::Uri { .. } => "a data URI".to_string(),
+            gltf::image::Source::View { view, mime_type } => {
+                format!("buffer view {}, {mime_type}", view.index())
+            }
+        };
+        let what = format!(
+            "image {} ({source}), the {what} of {material}",
+            image.index()
+        );
+        let data = gltf::image::Data::from_source(image.source(), Some(self.base), self.buffers)
+            .map_err(|e| bad(path, format!("{what}: {}", resource_error(&e))))?;
+        to_dynamic(path, &what, &data)
+    }
+}
+
 fn material(
     path: &Path,
     mat: &gltf::Material,
-    images: &[gltf::image::Data],
+    images: &Images,
     report: &mut Vec<String>,
 ) -> Result<Material> {
     let name = mat.name().unwrap_or("gltf material").to_string();
     let pbr = mat.pbr_metallic_roughness();
     let factor = Vec4::from_array(pbr.base_color_factor());
+    let label = match (mat.index(), mat.name()) {
+        (Some(i), Some(n)) => format!("material {i} ({n})"),
+        (Some(i), None) => format!("material {i}"),
+        (None, _) => "the default material".to_string(),
+    };
     let image_of = |tex: gltf::Texture, what: &str| -> Result<DynamicImage> {
-        let i = tex.source().index();
-        let d = images
-            .get(i)
-            .ok_or_else(|| bad(path, format!("{what}: image {i} is missing")))?;
-        to_dynamic(path, what, d)
+        images.load(path, tex.source(), what, &label)
     };
     // Base colour: texture (sRGB) times factor (linear), multiplied in linear light.
     let mut albedo = match pbr.base_color_texture() {

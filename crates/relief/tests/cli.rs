@@ -1830,13 +1830,65 @@ fn bad_gltf_files_exit_2_naming_the_file() {
     must_fail(&dir, &["render", "--mesh", "t.glb"], &["t.glb"]);
     std::fs::write(dir.path("j.gltf"), br#"{"not": "gltf"}"#).unwrap();
     must_fail(&dir, &["render", "--mesh", "j.gltf"], &["j.gltf", "glTF"]);
-    let missing_tex = mirror_gltf(false).replace("data:image/png;base64,", "gone.png#");
-    std::fs::write(dir.path("tex.gltf"), missing_tex).unwrap();
-    must_fail(&dir, &["render", "--mesh", "tex.gltf"], &["tex.gltf"]);
+    // A missing or undecodable image, or a missing buffer, is named with the file.
+    let image = r#""images": [{"uri": "data:image/png;base64,"#;
+    let with_image = |uri: &str| {
+        let g = mirror_gltf(false);
+        let start = g.find(image).unwrap() + r#""images": ["#.len();
+        let end = start + g[start..].find('}').unwrap() + 1;
+        format!("{}{{\"uri\": \"{uri}\"}}{}", &g[..start], &g[end..])
+    };
+    std::fs::write(dir.path("tex.gltf"), with_image("gone.png")).unwrap();
+    must_fail(
+        &dir,
+        &["render", "--mesh", "tex.gltf"],
+        &[
+            "tex.gltf",
+            "image 0 (gone.png)",
+            "normalTexture of material 0 (mirror)",
+            "cannot read",
+        ],
+    );
+    std::fs::write(dir.path("pic.webp"), b"RIFF\x10\0\0\0WEBPVP8 \0\0\0\0").unwrap();
+    std::fs::write(dir.path("webp.gltf"), with_image("pic.webp")).unwrap();
+    must_fail(
+        &dir,
+        &["render", "--mesh", "webp.gltf"],
+        &["webp.gltf", "image 0 (pic.webp)", "not PNG or JPEG"],
+    );
+    // An image no material reads is not loaded (as a KTX2 variant beside a PNG would be).
+    let unused = mirror_gltf(false)
+        .replace(
+            image,
+            r#""images": [{"uri": "pic.webp"}, {"uri": "data:image/png;base64,"#,
+        )
+        .replace(
+            r#""textures": [{"source": 0}]"#,
+            r#""textures": [{"source": 1}]"#,
+        );
+    std::fs::write(dir.path("unused.gltf"), unused).unwrap();
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--mesh",
+            "unused.gltf",
+            "--size",
+            "32x32",
+            "-o",
+            "u.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    std::fs::remove_file(dir.path("u.png")).unwrap();
     let missing_buf =
         mirror_gltf(false).replace("data:application/octet-stream;base64,", "gone.bin#");
     std::fs::write(dir.path("buf.gltf"), missing_buf).unwrap();
-    must_fail(&dir, &["render", "--mesh", "buf.gltf"], &["buf.gltf"]);
+    must_fail(
+        &dir,
+        &["render", "--mesh", "buf.gltf"],
+        &["buf.gltf", "buffer 0 (gone.bin#", "cannot read"],
+    );
     must_fail(
         &dir,
         &["render", "--mesh", "nothere.glb"],
