@@ -46,10 +46,17 @@ pub fn mtl_textures(path: &Path) -> Result<MaterialSources> {
         .map(str::trim)
     {
         let mtl = obj_dir.join(lib);
-        let (materials, _) = tobj::load_mtl(&mtl).map_err(|e| CoreError::BadMesh {
-            path: mtl.clone(),
-            reason: format!("cannot read the material library ({e})"),
-        })?;
+        // tobj says only "open file failed": the OS's reason comes from opening it here.
+        let unreadable = |reason: String| CoreError::BadMesh {
+            path: path.to_owned(),
+            reason: format!(
+                "its material library {} cannot be read ({reason}); fix the mtllib line, or \
+                 give every map with --albedo, --normal and --height",
+                mtl.display()
+            ),
+        };
+        std::fs::File::open(&mtl).map_err(|e| unreadable(e.to_string()))?;
+        let (materials, _) = tobj::load_mtl(&mtl).map_err(|e| unreadable(e.to_string()))?;
         let mtl_dir = mtl.parent().unwrap_or(obj_dir).to_path_buf();
         // Options such as `-bm 1.0` come before the file name, which is the last word.
         let file = |v: &Option<String>| -> Result<Option<PathBuf>> {
@@ -189,6 +196,13 @@ mod tests {
         std::fs::remove_file(dir.join("mat/tex/n.png")).unwrap();
         let e = mtl_textures(&obj).unwrap_err().to_string();
         assert!(e.contains("m.mtl") && e.contains("n.png"), "{e}");
+        // A missing library names the OBJ, the library and why (tobj alone says neither).
+        std::fs::remove_file(dir.join("mat/m.mtl")).unwrap();
+        let e = mtl_textures(&obj).unwrap_err().to_string();
+        assert!(
+            e.contains("o.obj") && e.contains("m.mtl") && e.contains("No such file"),
+            "{e}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -623,7 +623,8 @@ impl SceneArgs {
             return Ok((builtin.material(self.height_scale), report));
         }
         let mtl;
-        if let (MeshSpec::Obj(obj), None) = (&self.mesh, &self.material) {
+        let every_map = files.albedo.is_some() && files.normal.is_some() && files.height.is_some();
+        if let (MeshSpec::Obj(obj), None, false) = (&self.mesh, &self.material, every_map) {
             // An OBJ's own MTL textures, for each role no map was given for (a --height adds
             // relief to the MTL's albedo and normal map).
             mtl = relief_core::obj::mtl_textures(obj)?;

@@ -659,6 +659,33 @@ fn obj_with_mtl_uses_its_textures() {
         &["render", "--mesh", "quad.obj"],
         &["m.mtl", "gone.png"],
     );
+    // A missing MTL: exit 2, naming the OBJ, the MTL and why; with every map given, the MTL is
+    // not needed and the OBJ renders.
+    std::fs::remove_file(dir.path("m.mtl")).unwrap();
+    must_fail(
+        &dir,
+        &["render", "--mesh", "quad.obj"],
+        &["quad.obj", "m.mtl", "No such file", "--albedo"],
+    );
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--mesh",
+            "quad.obj",
+            "--albedo",
+            "tex/green.png",
+            "--normal",
+            "tex/green.png",
+            "--height",
+            "ramp.png",
+            "--size",
+            "32x32",
+            "-o",
+            "all.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
 }
 
 #[test]
