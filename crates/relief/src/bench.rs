@@ -146,6 +146,17 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     if a.techniques.is_empty() {
         bail!("--techniques is empty");
     }
+    // Before minutes of rendering: a --json folder that does not exist would fail only at the
+    // end. (--out is created below.)
+    if let Some(dir) = a.json.as_deref().and_then(Path::parent) {
+        if !dir.as_os_str().is_empty() && !dir.is_dir() {
+            bail!(
+                "{}: cannot write: the folder {} does not exist",
+                a.json.as_deref().unwrap().display(),
+                dir.display()
+            );
+        }
+    }
     let gpu = Gpu::new(a.backend)?;
     let adapter = gpu.describe();
     eprintln!("{adapter}");

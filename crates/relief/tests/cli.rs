@@ -1179,6 +1179,12 @@ fn bench_writes_table_json_and_heatmaps() {
     assert!(json.contains("\"reference_cells_mean\": null"), "{json}");
     must_fail(&dir, &["bench", "--scenes", "moon"], &["moon"]);
     must_fail(&dir, &["bench", "--angles", "95"], &["95"]);
+    // Refused before anything runs (it was found only when the results were written).
+    must_fail(
+        &dir,
+        &["bench", "--json", "nowhere/b.json"],
+        &["nowhere/b.json", "does not exist"],
+    );
     // With shadows, a last column: how often each pixel's light visibility matches the
     // reference's; exact shadows from exact hits match it.
     let o = bench(&[
