@@ -5,7 +5,16 @@ use relief_core::label::{draw_text, fill_rect, text_height};
 use relief_render::accuracy::render_samples;
 use relief_render::{Gpu, Offscreen, Scene, Shading, Technique};
 
-/// Renders `scene` once per technique and tiles the results (up to three per row), each labelled
+/// Tiles per row: up to three, two for four (2 × 2 rather than a row of three and one alone).
+fn tile_columns(n: u32) -> u32 {
+    if n == 4 {
+        2
+    } else {
+        n.clamp(1, 3)
+    }
+}
+
+/// Renders `scene` once per technique and tiles the results (see [`tile_columns`]), each labelled
 /// with its name, median GPU (or wall) time over a few frames and mean height samples per pixel.
 /// Returns RGBA8 pixels and the tiled size.
 pub fn tiles(
@@ -16,9 +25,15 @@ pub fn tiles(
     w: u32,
     h: u32,
 ) -> Result<(Vec<u8>, u32, u32)> {
-    let cols = (techniques.len() as u32).min(3);
+    let cols = tile_columns(techniques.len() as u32);
     let rows = (techniques.len() as u32).div_ceil(cols);
-    let mut out = image::RgbaImage::new(w * cols, h * rows);
+    // Tiles left empty in the last row show the scene's background, not transparency.
+    let srgb = |c: f64| {
+        (relief_core::material::linear_to_srgb(c.clamp(0.0, 1.0) as f32) * 255.0).round() as u8
+    };
+    let [r, g, b, _] = scene.clear;
+    let background = image::Rgba([srgb(r), srgb(g), srgb(b), 255]);
+    let mut out = image::RgbaImage::from_pixel(w * cols, h * rows, background);
     let scale = (w / 320).clamp(1, 4);
     for (i, &t) in techniques.iter().enumerate() {
         let s = Scene {

@@ -971,11 +971,35 @@ fn compare_tiles_the_techniques() {
     );
     assert!(o.status.success(), "{}", error_line(&o));
     let img = image::open(dir.path("c.png")).unwrap();
-    // Three per row: 3 × 2 tiles.
-    assert_eq!((img.width(), img.height()), (240, 96));
+    // Four tiles: 2 × 2.
+    assert_eq!((img.width(), img.height()), (160, 96));
     // Each tile differs from the others (different techniques), and the labels are drawn (white).
     let rgb = img.to_rgb8();
     assert!(rgb.pixels().any(|p| p.0 == [255, 255, 255]));
+    // Five: three per row, the empty sixth tile opaque and the background's colour (the first
+    // tile's corner below its label).
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--compare",
+            "flat,normal,pom,exact,relief",
+            "--size",
+            "80x48",
+            "-o",
+            "c5.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let img = image::open(dir.path("c5.png")).unwrap().to_rgba8();
+    assert_eq!(img.dimensions(), (240, 96));
+    let background = *img.get_pixel(1, 46);
+    assert_eq!(background.0[3], 255);
+    for y in 48..96 {
+        for x in 160..240 {
+            assert_eq!(*img.get_pixel(x, y), background, "({x}, {y})");
+        }
+    }
     must_fail(&dir, &["render", "--compare", "pom,nope"], &["nope"]);
     // On GL too, whose adapter cannot render the RGBA32F target the sample counts were read
     // from (they come from a half-float one there): below the labels, the tiles are Vulkan's.
