@@ -7,6 +7,15 @@ pub enum RenderError {
          software Vulkan driver (lavapipe) with `apt-get install mesa-vulkan-drivers`"
     )]
     NoAdapter { backend: String, detail: String },
+    #[error(
+        "backend {backend} exists on {only_on} only, not on {os}; use --backend vulkan or gl \
+         (or auto)"
+    )]
+    BackendUnavailable {
+        backend: &'static str,
+        only_on: &'static str,
+        os: &'static str,
+    },
     #[error("cannot open the GPU device ({0})")]
     Device(String),
     #[error("{what}: {width}×{height} exceeds this device's texture limit of {max}×{max}")]

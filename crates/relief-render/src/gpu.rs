@@ -19,6 +19,21 @@ pub enum Backend {
 }
 
 impl Backend {
+    /// Metal and DX12 exist on their vendors' systems only; asked for elsewhere, wgpu finds no
+    /// adapter, and the advice to install a driver would be wrong.
+    pub fn check_platform(self) -> Result<()> {
+        let only_on = match self {
+            Backend::Metal if !cfg!(target_vendor = "apple") => "macOS and iOS",
+            Backend::Dx12 if !cfg!(windows) => "Windows",
+            _ => return Ok(()),
+        };
+        Err(RenderError::BackendUnavailable {
+            backend: self.name(),
+            only_on,
+            os: std::env::consts::OS,
+        })
+    }
+
     pub const ALL: &'static [Backend] = &[
         Backend::Auto,
         Backend::Vulkan,
@@ -90,6 +105,7 @@ impl Gpu {
     /// `auto` tries the native APIs (Vulkan, Metal, DX12) first and GL only when none has an
     /// adapter: probing GL opens EGL/Wayland connections that print noise on headless machines.
     pub fn new(backend: Backend) -> Result<Gpu> {
+        backend.check_platform()?;
         let instance = |backends| {
             let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
             desc.backends = backends;

@@ -1843,6 +1843,7 @@ pub fn run(args: ViewArgs) -> Result<()> {
     if let Some(p) = &args.screenshot {
         crate::args::check_output_is_not_input(p, &args.scene.input_paths())?;
     }
+    args.scene.backend.check_platform()?;
     let mut model = Model::new(&args.scene)?;
     model.render_scale = args.render_scale;
     model.adaptive_resolution = args.adaptive_resolution;

@@ -942,6 +942,21 @@ fn no_adapter_says_how_to_get_one() {
 }
 
 #[test]
+#[cfg(target_os = "linux")]
+fn a_backend_of_another_platform_is_named_as_such() {
+    let dir = Dir::new("platform");
+    for (backend, only_on) in [("metal", "macOS"), ("dx12", "Windows")] {
+        for command in ["render", "view", "bench"] {
+            must_fail(
+                &dir,
+                &[command, "--backend", backend],
+                &[backend, only_on, "not on linux", "--backend vulkan"],
+            );
+        }
+    }
+}
+
+#[test]
 fn output_equal_to_an_input_is_refused() {
     let dir = Dir::new("overwrite");
     write_png(&dir.path("albedo.png"), 8, 8, image::ColorType::Rgb8);
