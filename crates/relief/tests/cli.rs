@@ -928,17 +928,21 @@ fn shadow_modes_show_in_the_shadow_view() {
 #[test]
 fn no_adapter_says_how_to_get_one() {
     let dir = Dir::new("adapter");
-    // No Metal on Linux (and no DX12), so this backend has no adapter here.
-    let backend = if cfg!(target_os = "macos") {
-        "dx12"
-    } else {
-        "metal"
-    };
-    must_fail(
-        &dir,
-        &["render", "--backend", backend],
-        &["no usable GPU adapter", "mesa-vulkan-drivers"],
-    );
+    // The Vulkan loader pointed at a driver list that does not exist finds no adapter.
+    let before = dir.files();
+    let o = Command::new(env!("CARGO_BIN_EXE_relief"))
+        .args(["render", "--backend", "vulkan", "--size", "8x8"])
+        .current_dir(&dir.0)
+        .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+        .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+        .output()
+        .unwrap();
+    let line = error_line(&o);
+    assert_eq!(o.status.code(), Some(2), "{line}");
+    for needle in ["no usable GPU adapter", "vulkan", "mesa-vulkan-drivers"] {
+        assert!(line.contains(needle), "`{line}` lacks `{needle}`");
+    }
+    assert_eq!(dir.files(), before);
 }
 
 #[test]
