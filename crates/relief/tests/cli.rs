@@ -240,7 +240,7 @@ fn built_in_materials_render_and_their_normals_follow_the_height_scale() {
     };
     let (bricks, _) = render(&[]);
     let mut seen = vec![bricks.clone()];
-    for name in ["bricks", "steps", "dunes", "noise:64"] {
+    for name in ["bricks", "steps:256", "dunes:256", "noise:64"] {
         let (img, stdout) = render(&["--builtin", name]);
         let base = name.split(':').next().unwrap();
         assert!(stdout.contains(&format!(", {base})")), "{stdout}");
