@@ -255,7 +255,15 @@ pub struct Model {
     pub render_scale: f32,
     /// Halve it while the view moves, when frames at the chosen one are slow.
     pub adaptive_resolution: bool,
+    /// The panel asked for the hit error of the current view against the CPU reference.
+    pub measure: bool,
+    /// The last such measurement: what it measured (the view and shadings then) and one line
+    /// per technique.
+    pub accuracy: Option<(AccuracyKey, Vec<String>)>,
 }
+
+/// What an accuracy measurement depends on: when it changes, the lines are stale.
+pub type AccuracyKey = (Orbit, Shading, Option<Shading>);
 
 impl Model {
     pub fn new(args: &SceneArgs) -> Result<Model> {
@@ -303,6 +311,8 @@ impl Model {
             material_dirty: true,
             render_scale: 1.0,
             adaptive_resolution: true,
+            measure: false,
+            accuracy: None,
         };
         m.remember_mtimes();
         m.normals_scale = m.derived_normals_scale();
@@ -458,6 +468,21 @@ impl Model {
             self.normals_scale = Some(scale);
             self.material_dirty = true;
         }
+    }
+
+    /// Why the view's accuracy cannot be measured, if it cannot: the CPU reference traces the
+    /// built-in quad, under one material.
+    pub fn accuracy_unavailable(&self) -> Option<&'static str> {
+        if self.mesh_spec != MeshSpec::Quad || !self.extra.is_empty() {
+            Some("the CPU reference traces the built-in quad (--mesh quad)")
+        } else {
+            None
+        }
+    }
+
+    /// What a measurement now would measure: the view, A, and B when split.
+    pub fn accuracy_key(&self) -> AccuracyKey {
+        (self.orbit, self.a, self.split.map(|_| self.b))
     }
 
     /// Whether the material is [`Model::builtin`]: no maps loaded, not the mesh's own.
@@ -715,6 +740,103 @@ const CYCLED_VIEWS: [DebugView; 9] = [
     DebugView::Shadow,
 ];
 
+/// The button that measures the view's hit error against the CPU reference, and its result.
+fn accuracy_ui(ui: &mut egui::Ui, m: &mut Model) {
+    let unavailable = m.accuracy_unavailable();
+    let button = ui
+        .add_enabled(
+            unavailable.is_none(),
+            egui::Button::new("measure against the CPU reference"),
+        )
+        .on_hover_text(
+            "trace this view's rays in f64 on the CPU (relief_core::trace) and report each \
+             technique's hit error in texels and its height samples per pixel",
+        )
+        .on_disabled_hover_text(unavailable.unwrap_or_default());
+    if button.clicked() {
+        m.measure = true;
+    }
+    if let Some((key, lines)) = &m.accuracy {
+        let stale = *key != m.accuracy_key();
+        for line in lines {
+            let text = egui::RichText::new(line).small();
+            ui.label(if stale { text.weak() } else { text });
+        }
+        if stale {
+            ui.label(
+                egui::RichText::new("(of an earlier view or setting)")
+                    .small()
+                    .weak(),
+            );
+        }
+    }
+}
+
+/// The size the accuracy is measured at: the scene's aspect, at most 480×270 rays, so that
+/// the f64 reference takes about a second on two cores.
+pub fn accuracy_size(width: u32, height: u32) -> (u32, u32) {
+    let k = (480.0 / width.max(1) as f32)
+        .min(270.0 / height.max(1) as f32)
+        .min(1.0);
+    (
+        ((width as f32 * k).round() as u32).max(1),
+        ((height as f32 * k).round() as u32).max(1),
+    )
+}
+
+/// Each shading's hit error against the CPU reference (one reference per height scale) at
+/// `size`, as lines for the panel: the figures `relief bench` reports, for this view.
+pub fn measure_accuracy(
+    gpu: &Gpu,
+    scene: &Scene,
+    shadings: &[(&str, Shading)],
+    height: &relief_core::HeightMap,
+    size: (u32, u32),
+) -> Result<Vec<String>> {
+    use relief_render::accuracy::{compare, reference_hits, render_hits};
+    let mut references: Vec<(f32, Vec<Option<relief_core::trace::Hit>>)> = Vec::new();
+    let mut lines = Vec::new();
+    for (label, shading) in shadings {
+        let s = Scene {
+            shading: *shading,
+            scissor: None,
+            viewport: None,
+            ..*scene
+        };
+        let hits = render_hits(gpu, &s, size.0, size.1)?;
+        let reference = match references
+            .iter()
+            .position(|(k, _)| *k == shading.height_scale)
+        {
+            Some(i) => &references[i].1,
+            None => {
+                references.push((
+                    shading.height_scale,
+                    reference_hits(&s, height, size.0, size.1),
+                ));
+                &references.last().unwrap().1
+            }
+        };
+        let (st, _) = compare(&hits, reference, (height.width, height.height));
+        let prefix = format!("{label}{}", shading.technique.name());
+        lines.push(if st.pixels == 0 {
+            format!("{prefix}: no pixel of the quad in view")
+        } else {
+            format!(
+                "{prefix}: hit error p99 {:.3}, mean {:.3} texels, {:.1}% over one; {:.1} \
+                 samples/px (max {:.0})",
+                st.p99,
+                st.mean,
+                st.over_one * 100.0,
+                st.mean_samples,
+                st.max_samples
+            )
+        });
+    }
+    lines.push(format!("(at {}×{} rays)", size.0, size.1));
+    Ok(lines)
+}
+
 fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading) {
     ui.label(egui::RichText::new(label).strong());
     egui::ComboBox::from_id_salt(format!("{label} technique"))
@@ -889,6 +1011,7 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
         ui.separator();
         shading_ui(ui, "B (right)", &mut m.b);
     }
+    accuracy_ui(ui, m);
     ui.separator();
     ui.label(egui::RichText::new("Mesh and maps").strong());
     ui.label(format!("mesh: {}", m.mesh_name));
@@ -1549,6 +1672,19 @@ impl App {
                 scissor: None,
                 viewport: None,
             };
+            if std::mem::take(&mut m.measure) {
+                let shadings: Vec<(&str, Shading)> = match m.split {
+                    Some(_) => vec![("A ", m.a), ("B ", m.b)],
+                    None => vec![("", m.a)],
+                };
+                let size = accuracy_size(viewport[2], viewport[3]);
+                match measure_accuracy(&r.gpu, &base, &shadings, &m.material.height, size) {
+                    Ok(lines) => m.accuracy = Some((m.accuracy_key(), lines)),
+                    Err(e) => m.message = Some(format!("{e:#}")),
+                }
+                // The panel shows the result in the next frame.
+                r.dirty = true;
+            }
             // Timestamps: the start of the first scene pass and the end of the last one.
             let timer = r.timer.as_ref().filter(|t| !t.in_flight && r.scene_fresh);
             if r.scene_fresh {
@@ -1969,6 +2105,65 @@ mod tests {
         assert!(!m.material_dirty);
         assert_eq!(m.material.normal, own);
         let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// The number after `what` in an accuracy line.
+    fn figure(line: &str, what: &str) -> f64 {
+        let rest = &line[line.find(what).unwrap_or_else(|| panic!("{line}")) + what.len()..];
+        rest.split([' ', ',']).next().unwrap().parse().unwrap()
+    }
+
+    #[test]
+    fn the_panel_measures_each_sides_hit_error_against_the_cpu_reference() {
+        use relief_core::procedural::Builtin;
+        let mut m = model();
+        m.use_builtin(BuiltinSpec(Builtin::Steps, 128)).unwrap();
+        assert_eq!(m.accuracy_unavailable(), None);
+        m.a.height_scale = 0.1;
+        m.b = Shading {
+            technique: Technique::Pom,
+            ..m.a
+        };
+        let gpu = Gpu::new(relief_render::Backend::Vulkan).unwrap();
+        let mesh = GpuMesh::new(&gpu, &m.mesh, "quad").unwrap();
+        let material = GpuMaterial::new(&gpu, &m.material).unwrap();
+        let objects = [Object {
+            mesh: &mesh,
+            material: &material,
+            model: Mat4::IDENTITY,
+        }];
+        let scene = Scene {
+            objects: &objects,
+            camera: m.orbit.camera(),
+            lights: &m.lights,
+            shading: m.a,
+            clear: [0.0; 4],
+            scissor: None,
+            viewport: None,
+        };
+        let size = accuracy_size(972, 720);
+        assert_eq!(size, (365, 270));
+        let lines = measure_accuracy(
+            &gpu,
+            &scene,
+            &[("A ", m.a), ("B ", m.b)],
+            &m.material.height,
+            size,
+        )
+        .unwrap();
+        assert!(
+            lines[0].starts_with("A exact:") && lines[1].starts_with("B pom:"),
+            "{lines:?}"
+        );
+        // exact is the reference's hit within its bound; POM cuts the steps' corners.
+        let (exact, pom) = (figure(&lines[0], "p99 "), figure(&lines[1], "p99 "));
+        assert!(exact <= 0.5, "{lines:?}");
+        assert!(pom > 2.0 * exact.max(0.5), "{lines:?}");
+        assert!(figure(&lines[0], "over one; ") > 0.0);
+        assert!(lines[2].contains("365×270"));
+        // Other meshes are not measured.
+        m.mesh_spec = MeshSpec::Torus;
+        assert!(m.accuracy_unavailable().is_some());
     }
 
     #[test]
