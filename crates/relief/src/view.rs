@@ -257,9 +257,18 @@ pub struct Model {
     pub adaptive_resolution: bool,
     /// The panel asked for the hit error of the current view against the CPU reference.
     pub measure: bool,
-    /// The last such measurement: what it measured (the view and shadings then) and one line
-    /// per technique.
-    pub accuracy: Option<(AccuracyKey, Vec<String>)>,
+    /// The last such measurement: what it measured (the view and shadings then), one line
+    /// per technique and its error heatmap.
+    pub accuracy: Option<(AccuracyKey, Accuracy)>,
+    /// The heatmaps as the panel's textures (made from [`Model::accuracy`] when it changes).
+    heatmap_textures: Vec<egui::TextureHandle>,
+}
+
+/// A measurement of the view's accuracy ([`measure_accuracy`]).
+pub struct Accuracy {
+    pub lines: Vec<String>,
+    /// Per technique, the hit error per pixel as `relief render --debug error` draws it.
+    pub heatmaps: Vec<image::RgbaImage>,
 }
 
 /// What an accuracy measurement depends on: when it changes, the lines are stale.
@@ -313,6 +322,7 @@ impl Model {
             adaptive_resolution: true,
             measure: false,
             accuracy: None,
+            heatmap_textures: Vec::new(),
         };
         m.remember_mtimes();
         m.normals_scale = m.derived_normals_scale();
@@ -756,20 +766,47 @@ fn accuracy_ui(ui: &mut egui::Ui, m: &mut Model) {
     if button.clicked() {
         m.measure = true;
     }
-    if let Some((key, lines)) = &m.accuracy {
-        let stale = *key != m.accuracy_key();
-        for line in lines {
-            let text = egui::RichText::new(line).small();
-            ui.label(if stale { text.weak() } else { text });
-        }
-        if stale {
-            ui.label(
-                egui::RichText::new("(of an earlier view or setting)")
-                    .small()
-                    .weak(),
-            );
-        }
+    let Some((key, accuracy)) = &m.accuracy else {
+        return;
+    };
+    let stale = *key != m.accuracy_key();
+    for line in &accuracy.lines {
+        let text = egui::RichText::new(line).small();
+        ui.label(if stale { text.weak() } else { text });
     }
+    if stale {
+        ui.label(
+            egui::RichText::new("(of an earlier view or setting)")
+                .small()
+                .weak(),
+        );
+    }
+    if m.heatmap_textures.len() != accuracy.heatmaps.len() {
+        m.heatmap_textures = accuracy
+            .heatmaps
+            .iter()
+            .enumerate()
+            .map(|(i, img)| {
+                let size = [img.width() as usize, img.height() as usize];
+                let pixels = egui::ColorImage::from_rgba_unmultiplied(size, img.as_raw());
+                ui.ctx().load_texture(
+                    format!("relief hit error {i}"),
+                    pixels,
+                    egui::TextureOptions::LINEAR,
+                )
+            })
+            .collect();
+    }
+    // Side by side when split (A left, B right), as the view.
+    ui.horizontal(|ui| {
+        let n = m.heatmap_textures.len().max(1) as f32;
+        let width = (ui.available_width() - 4.0 * (n - 1.0)) / n;
+        for t in &m.heatmap_textures {
+            let [w, h] = t.size();
+            let size = egui::vec2(width, width * h as f32 / w.max(1) as f32);
+            ui.add(egui::Image::new((t.id(), size)));
+        }
+    });
 }
 
 /// The size the accuracy is measured at: the scene's aspect, at most 480×270 rays, so that
@@ -792,10 +829,11 @@ pub fn measure_accuracy(
     shadings: &[(&str, Shading)],
     height: &relief_core::HeightMap,
     size: (u32, u32),
-) -> Result<Vec<String>> {
+) -> Result<Accuracy> {
     use relief_render::accuracy::{compare, reference_hits, render_hits};
     let mut references: Vec<(f32, Vec<Option<relief_core::trace::Hit>>)> = Vec::new();
     let mut lines = Vec::new();
+    let mut heatmaps = Vec::new();
     for (label, shading) in shadings {
         let s = Scene {
             shading: *shading,
@@ -817,7 +855,8 @@ pub fn measure_accuracy(
                 &references.last().unwrap().1
             }
         };
-        let (st, _) = compare(&hits, reference, (height.width, height.height));
+        let (st, errors) = compare(&hits, reference, (height.width, height.height));
+        heatmaps.push(relief_core::heatmap::error_heatmap(&errors, size.0, size.1));
         let prefix = format!("{label}{}", shading.technique.name());
         lines.push(if st.pixels == 0 {
             format!("{prefix}: no pixel of the quad in view")
@@ -834,7 +873,7 @@ pub fn measure_accuracy(
         });
     }
     lines.push(format!("(at {}×{} rays)", size.0, size.1));
-    Ok(lines)
+    Ok(Accuracy { lines, heatmaps })
 }
 
 fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading) {
@@ -1679,7 +1718,10 @@ impl App {
                 };
                 let size = accuracy_size(viewport[2], viewport[3]);
                 match measure_accuracy(&r.gpu, &base, &shadings, &m.material.height, size) {
-                    Ok(lines) => m.accuracy = Some((m.accuracy_key(), lines)),
+                    Ok(accuracy) => {
+                        m.accuracy = Some((m.accuracy_key(), accuracy));
+                        m.heatmap_textures.clear();
+                    }
                     Err(e) => m.message = Some(format!("{e:#}")),
                 }
                 // The panel shows the result in the next frame.
@@ -2143,7 +2185,7 @@ mod tests {
         };
         let size = accuracy_size(972, 720);
         assert_eq!(size, (365, 270));
-        let lines = measure_accuracy(
+        let accuracy = measure_accuracy(
             &gpu,
             &scene,
             &[("A ", m.a), ("B ", m.b)],
@@ -2151,6 +2193,21 @@ mod tests {
             size,
         )
         .unwrap();
+        let lines = &accuracy.lines;
+        // A heatmap per side, the view's size with the legend below it.
+        assert_eq!(accuracy.heatmaps.len(), 2);
+        for h in &accuracy.heatmaps {
+            assert_eq!(h.width(), size.0);
+            assert!(h.height() > size.1);
+        }
+        // POM's is hotter: mean red minus blue over the view.
+        let warmth = |img: &image::RgbaImage| {
+            let view = image::imageops::crop_imm(img, 0, 0, size.0, size.1).to_image();
+            view.pixels()
+                .map(|p| p.0[0] as f64 - p.0[2] as f64)
+                .sum::<f64>()
+        };
+        assert!(warmth(&accuracy.heatmaps[1]) > warmth(&accuracy.heatmaps[0]));
         assert!(
             lines[0].starts_with("A exact:") && lines[1].starts_with("B pom:"),
             "{lines:?}"
