@@ -443,6 +443,77 @@ pub struct CpuScene {
 }
 
 impl SceneArgs {
+    /// Notes for options given that change nothing for the techniques drawn (`techniques`:
+    /// --technique's, or every one of --compare's): they are accepted, as a renderer's settings
+    /// are, but whoever gave one expected it to change the picture.
+    pub fn unused_option_notes(&self, techniques: &[Technique]) -> Vec<String> {
+        let names: Vec<&str> = techniques.iter().map(|t| t.name()).collect();
+        let with = match names[..] {
+            [one] => format!("--technique {one}"),
+            _ => format!("--compare {}", names.join(",")),
+        };
+        let any = |f: &dyn Fn(Technique) -> bool| techniques.iter().any(|&t| f(t));
+        let mut notes = Vec::new();
+        if !any(&|t| t.uses_height()) {
+            let mut given = Vec::new();
+            if self.shadows != Shadows::Off {
+                given.push(format!("--shadows {}", self.shadows.name()));
+            }
+            if self.depth_offset {
+                given.push("--depth-offset".to_string());
+            }
+            if self.silhouette {
+                given.push("--silhouette".to_string());
+            }
+            if !given.is_empty() {
+                let (has, acts) = if given.len() == 1 {
+                    ("has", "it acts")
+                } else {
+                    ("have", "they act")
+                };
+                notes.push(format!(
+                    "{} {has} no effect with {with}: {acts} on the traced height field, which \
+                     only parallax, steep, pom, relief and exact trace",
+                    given.join(" and ")
+                ));
+            }
+        }
+        let marching = [Technique::Steep, Technique::Pom, Technique::Relief];
+        if self.layers != Layers(8, 32) && !any(&|t| marching.contains(&t)) {
+            let Layers(lo, hi) = self.layers;
+            notes.push(format!(
+                "--layers {lo},{hi} has no effect with {with}: only steep, pom and relief march \
+                 in layers"
+            ));
+        }
+        if self.refine != 5 && !any(&|t| t == Technique::Relief) {
+            notes.push(format!(
+                "--refine {} has no effect with {with}: only relief refines its hit",
+                self.refine
+            ));
+        }
+        if self.offset_limit && !any(&|t| t == Technique::Parallax) {
+            notes.push(format!(
+                "--offset-limit has no effect with {with}: it limits the offset of parallax"
+            ));
+        }
+        let sized_light = self.light_angle > 0.0
+            || self.lights.iter().any(|l| {
+                l.0.angle.is_some_and(|a| a > 0.0) || (l.0.radius.is_some() && !l.0.directional)
+            });
+        if self.penumbra_planes != relief_render::DEFAULT_PENUMBRA_PLANES
+            && (self.shadows != Shadows::Exact || !sized_light)
+        {
+            notes.push(format!(
+                "--penumbra-planes {} has no effect without --shadows exact and a light with an \
+                 angle (--light-angle, or a light's ~DEG or ~rRADIUS): only penumbrae are cut \
+                 into planes",
+                self.penumbra_planes
+            ));
+        }
+        notes
+    }
+
     /// Every input file named by these options (to refuse an output that would overwrite one).
     pub fn input_paths(&self) -> Vec<&Path> {
         let mut v: Vec<&Path> = [&self.albedo, &self.normal, &self.height]

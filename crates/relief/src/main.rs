@@ -103,6 +103,9 @@ fn render(a: &RenderArgs) -> Result<()> {
     if let Some(note) = args::alpha_height_note(&cpu.material) {
         eprintln!("note: {note}");
     }
+    for note in a.scene.unused_option_notes(&techniques) {
+        eprintln!("note: {note}");
+    }
     let (angle, lights) = (a.scene.light_angle, &a.scene.lights);
     if let Some(note) = args::light_angle_note(angle, lights, a.scene.shadows) {
         eprintln!("note: {note}");

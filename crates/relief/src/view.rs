@@ -2022,6 +2022,14 @@ pub fn run(args: ViewArgs) -> Result<()> {
         crate::args::check_output_is_not_input(p, &args.scene.input_paths())?;
     }
     args.scene.backend.check_platform()?;
+    let techniques = match args.split[..] {
+        [a, b] => vec![a, b],
+        _ => vec![args.scene.technique],
+    };
+    // The panel can still switch to a technique they act on.
+    for note in args.scene.unused_option_notes(&techniques) {
+        eprintln!("note: {note}");
+    }
     let mut model = Model::new(&args.scene)?;
     model.render_scale = args.render_scale;
     model.adaptive_resolution = args.adaptive_resolution;

@@ -769,6 +769,75 @@ fn unknown_option_values_are_refused() {
 }
 
 #[test]
+fn options_that_change_nothing_for_the_technique_get_a_note() {
+    let dir = Dir::new("unused");
+    let notes = |args: &[&str]| {
+        let mut all = vec!["render", "--size", "16x16", "-o", "n.png"];
+        all.extend_from_slice(args);
+        let o = relief(&dir.0, &all);
+        assert!(o.status.success(), "{all:?}: {}", error_line(&o));
+        String::from_utf8_lossy(&o.stderr)
+            .lines()
+            .filter(|l| l.starts_with("note:"))
+            .map(str::to_string)
+            .collect::<Vec<_>>()
+    };
+    let n = notes(&[
+        "--technique",
+        "normal",
+        "--shadows",
+        "exact",
+        "--depth-offset",
+    ]);
+    assert!(
+        n.len() == 1
+            && n[0].contains("--shadows exact and --depth-offset have no effect")
+            && n[0].contains("--technique normal"),
+        "{n:?}"
+    );
+    let n = notes(&["--layers", "4,8", "--refine", "9", "--offset-limit"]);
+    assert_eq!(n.len(), 3, "{n:?}");
+    assert!(n[0].contains("--layers 4,8") && n[0].contains("steep, pom and relief"));
+    assert!(n[1].contains("--refine 9") && n[2].contains("--offset-limit"));
+    let n = notes(&["--penumbra-planes", "5", "--shadows", "exact"]);
+    assert!(
+        n.len() == 1 && n[0].contains("--penumbra-planes 5"),
+        "{n:?}"
+    );
+    // Where an option acts on a technique drawn, nothing is said.
+    for quiet in [
+        &["--technique", "pom", "--layers", "4,8"][..],
+        &[
+            "--compare",
+            "normal,relief",
+            "--shadows",
+            "--refine",
+            "9",
+            "--layers",
+            "4,8",
+        ],
+        &[
+            "--shadows",
+            "exact",
+            "--light-angle",
+            "2",
+            "--penumbra-planes",
+            "5",
+        ],
+        &[
+            "--shadows",
+            "exact",
+            "--light",
+            "1,1,1~r0.1",
+            "--penumbra-planes",
+            "5",
+        ],
+    ] {
+        assert!(notes(quiet).is_empty(), "{quiet:?}: {:?}", notes(quiet));
+    }
+}
+
+#[test]
 fn negative_coordinates_are_values() {
     // `--light -1,1,0` is a light on the quad's -x side, not an unknown option `-1`: one half
     // of the image is then the brighter, and with `1,1,0` the other (a camera above the quad,
