@@ -1220,7 +1220,7 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
         ui.colored_label(egui::Color32::from_rgb(255, 200, 120), msg);
     }
     ui.small("drag: orbit · shift/middle-drag: pan · wheel: zoom · right-drag: move light");
-    ui.small("F frame · R reset · 1-7 technique · D debug view · S shadows · P/F12 screenshot · Esc quit");
+    ui.small("F frame · R reset · 1-7 technique · D debug view · S shadows · M measure accuracy · P/F12 screenshot · Esc quit");
 }
 
 /// Makes `slot` hold a `size` texture of `format` and `usage` (and its view), creating it where
@@ -1609,6 +1609,9 @@ impl App {
                     if i.key_pressed(Key::F) {
                         m.frame_mesh();
                     }
+                    if i.key_pressed(Key::M) && m.accuracy_unavailable().is_none() {
+                        m.measure = true;
+                    }
                     if i.key_pressed(Key::R) {
                         m.reset_view();
                     }
@@ -1719,6 +1722,11 @@ impl App {
                 let size = accuracy_size(viewport[2], viewport[3]);
                 match measure_accuracy(&r.gpu, &base, &shadings, &m.material.height, size) {
                     Ok(accuracy) => {
+                        if self.args.verbose {
+                            for line in &accuracy.lines {
+                                eprintln!("accuracy: {line}");
+                            }
+                        }
                         m.accuracy = Some((m.accuracy_key(), accuracy));
                         m.heatmap_textures.clear();
                     }

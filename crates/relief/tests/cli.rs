@@ -1624,6 +1624,19 @@ fn an_idle_viewer_sleeps() {
 /// `relief view ARGS` under Xvfb while xdotool, once the window shows, holds the left button
 /// down over the scene and drags it 160 pixels to the right over a second (an orbit).
 fn view_with_a_drag(dir: &Path, args: &[&str]) -> Output {
+    view_with_input(
+        dir,
+        "xdotool mousemove 120 150 mousedown 1
+i=0
+while [ $i -lt 20 ]; do i=$((i + 1)); xdotool mousemove $((120 + i * 8)) 150; sleep 0.05; done
+xdotool mouseup 1",
+        args,
+    )
+}
+
+/// `relief view ARGS` under Xvfb, with `input` (xdotool commands; `$w` is the window) run a
+/// second after its window appears.
+fn view_with_input(dir: &Path, input: &str, args: &[&str]) -> Output {
     let which = Command::new("sh")
         .args(["-c", "command -v xdotool"])
         .output()
@@ -1632,17 +1645,16 @@ fn view_with_a_drag(dir: &Path, args: &[&str]) -> Output {
         which.status.success(),
         "xdotool is needed for the viewer's input test (apt-get install xdotool)"
     );
-    let script = r#"bin=$1; shift
+    let script = format!(
+        r#"bin=$1; shift
 "$bin" view "$@" & pid=$!
-xdotool search --sync --onlyvisible --name '^relief$' >/dev/null
+w=$(xdotool search --sync --onlyvisible --name '^relief$' | head -1)
 sleep 1
-xdotool mousemove 120 150 mousedown 1
-i=0
-while [ $i -lt 20 ]; do i=$((i + 1)); xdotool mousemove $((120 + i * 8)) 150; sleep 0.05; done
-xdotool mouseup 1
-wait $pid"#;
+{input}
+wait $pid"#
+    );
     let bin = env!("CARGO_BIN_EXE_relief");
-    under_xvfb(dir, "sh", &[&["-c", script, "sh", bin], args].concat())
+    under_xvfb(dir, "sh", &[&["-c", &script, "sh", bin], args].concat())
 }
 
 #[test]
@@ -1686,6 +1698,47 @@ fn the_viewer_redraws_when_dragged() {
         diff > 5.0,
         "the dragged view differs by only {diff} on average"
     );
+}
+
+#[test]
+fn the_viewer_measures_its_view_against_the_cpu_reference_on_m() {
+    // The M key (as the panel's button) traces the view's rays on the CPU; -v prints the
+    // panel's lines. Split pom | exact on the steps, where POM cuts corners.
+    let dir = Dir::new("measure");
+    let o = view_with_input(
+        &dir.0,
+        // Without a window manager the keyboard goes to the focused window only.
+        "xdotool windowfocus --sync $w key m",
+        &[
+            "--seconds",
+            "6",
+            "-v",
+            "--size",
+            "480x300",
+            "--builtin",
+            "steps:128",
+            "--height-scale",
+            "0.1",
+            "--split",
+            "pom,exact",
+        ],
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    let line = |side: &str| {
+        stderr
+            .lines()
+            .find(|l| l.starts_with(&format!("accuracy: {side}")))
+            .unwrap_or_else(|| panic!("no accuracy line for {side}: {stderr}"))
+            .to_string()
+    };
+    let p99 = |l: &str| -> f64 {
+        let rest = &l[l.find("p99 ").unwrap() + 4..];
+        rest.split([',', ' ']).next().unwrap().parse().unwrap()
+    };
+    let (pom, exact) = (line("A pom"), line("B exact"));
+    assert!(p99(&exact) <= 0.5, "{exact}");
+    assert!(p99(&pom) > 1.0, "{pom}");
 }
 
 #[test]
