@@ -61,7 +61,10 @@ pub fn with_legend(img: &RgbaImage, title: &str, ticks: &[(f32, String)]) -> Rgb
         s,
         [230, 230, 230, 255],
     );
-    for (t, text) in ticks {
+    // From the right (the full scale and the unit), skipping a tick's text where it would
+    // run into the one already drawn to its right (narrow images).
+    let mut free_until = f32::INFINITY;
+    for (t, text) in ticks.iter().rev() {
         let x = bar_x as f32 + t.clamp(0.0, 1.0) * (bar_w - 1) as f32;
         fill_rect(
             &mut out,
@@ -73,6 +76,10 @@ pub fn with_legend(img: &RgbaImage, title: &str, ticks: &[(f32, String)]) -> Rgb
         );
         let tw = text_width(text, s) as f32;
         let tx = (x - tw / 2.0).clamp(0.0, (w as f32 - tw).max(0.0));
+        if tx + tw + 2.0 * s as f32 > free_until {
+            continue;
+        }
+        free_until = tx;
         draw_text(
             &mut out,
             tx as i64,

@@ -177,54 +177,66 @@ fn render(a: &RenderArgs) -> Result<()> {
         viewport: None,
     };
     let t1 = Instant::now();
-    let (pixels, width, height) = if cpu.shading.debug == relief_render::DebugView::Error {
-        if a.scene.mesh != args::MeshSpec::Quad {
-            anyhow::bail!("--debug error needs --mesh quad (the CPU reference traces the quad)");
+    if cpu.shading.debug == relief_render::DebugView::Error && a.scene.mesh != args::MeshSpec::Quad
+    {
+        anyhow::bail!("--debug error needs --mesh quad (the CPU reference traces the quad)");
+    }
+    // What one technique draws: the view, or its heatmap with the legend below (steps, and
+    // error against the CPU reference, whose figures go to stderr and --compare's labels).
+    let size = a.size;
+    let height_map = &cpu.material.height;
+    let draw = |target: &mut Offscreen,
+                s: &relief_render::Scene|
+     -> Result<(image::RgbaImage, String)> {
+        use relief_render::DebugView;
+        if s.shading.debug == DebugView::Error {
+            let hits = relief_render::accuracy::render_hits(&gpu, s, size.0, size.1)?;
+            let reference = relief_render::accuracy::reference_hits(s, height_map, size.0, size.1);
+            let map = (height_map.width, height_map.height);
+            let (stats, errors) = relief_render::accuracy::compare(&hits, &reference, map);
+            eprintln!(
+                "{}: hit error mean {:.3}, p99 {:.3}, max {:.3} texels; {:.1}% over one texel",
+                s.shading.technique,
+                stats.mean,
+                stats.p99,
+                stats.max,
+                stats.over_one * 100.0
+            );
+            let img = relief_core::heatmap::error_heatmap(&errors, size.0, size.1);
+            return Ok((img, format!("  p99 {:.2} texels", stats.p99)));
         }
-        let hits = relief_render::accuracy::render_hits(&gpu, &scene, a.size.0, a.size.1)?;
-        let reference = relief_render::accuracy::reference_hits(
-            &scene,
-            &cpu.material.height,
-            a.size.0,
-            a.size.1,
-        );
-        let h = &cpu.material.height;
-        let (stats, errors) =
-            relief_render::accuracy::compare(&hits, &reference, (h.width, h.height));
-        eprintln!(
-            "{}: hit error mean {:.3}, p99 {:.3}, max {:.3} texels; {:.1}% over one texel",
-            cpu.shading.technique,
-            stats.mean,
-            stats.p99,
-            stats.max,
-            stats.over_one * 100.0
-        );
-        let img = relief_core::heatmap::error_heatmap(&errors, a.size.0, a.size.1);
+        let img = image::RgbaImage::from_raw(size.0, size.1, target.render(&gpu, s)?)
+            .expect("render size");
+        if s.shading.debug != DebugView::Steps {
+            return Ok((img, String::new()));
+        }
+        let ticks = [0.0, 16.0, 32.0, 48.0, 64.0].map(|t: f32| {
+            let last = t == relief_core::heatmap::STEPS_FULL_SCALE;
+            (t / 64.0, format!("{t:.0}{}", if last { "+" } else { "" }))
+        });
+        // With shadows, the shadow rays' reads are counted too (they cost as much).
+        let title = match s.shading.shadows.for_technique(s.shading.technique) {
+            relief_render::Shadows::Off => "height samples",
+            _ => "height samples, view + shadow rays",
+        };
+        Ok((
+            relief_core::heatmap::with_legend(&img, title, &ticks),
+            String::new(),
+        ))
+    };
+    let (pixels, width, height) = if a.compare.is_empty() {
+        let (img, _) = draw(&mut target, &scene)?;
         let (w, h) = img.dimensions();
         (img.into_raw(), w, h)
-    } else if a.compare.is_empty() {
-        let mut pixels = target.render(&gpu, &scene)?;
-        if matches!(cpu.shading.debug, relief_render::DebugView::Steps) {
-            // The steps view gets its legend under the image.
-            let img = image::RgbaImage::from_raw(a.size.0, a.size.1, pixels).unwrap();
-            let ticks = [0.0, 16.0, 32.0, 48.0, 64.0].map(|t: f32| {
-                let last = t == relief_core::heatmap::STEPS_FULL_SCALE;
-                (t / 64.0, format!("{t:.0}{}", if last { "+" } else { "" }))
-            });
-            // With shadows, the shadow rays' reads are counted too (they cost as much).
-            let title = match cpu.shading.shadows.for_technique(cpu.shading.technique) {
-                relief_render::Shadows::Off => "height samples",
-                _ => "height samples, view + shadow rays",
-            };
-            let out = relief_core::heatmap::with_legend(&img, title, &ticks);
-            let (w, h) = out.dimensions();
-            pixels = out.into_raw();
-            (pixels, w, h)
-        } else {
-            (pixels, a.size.0, a.size.1)
-        }
     } else {
-        compare::tiles(&gpu, &mut target, &scene, &a.compare, a.size.0, a.size.1)?
+        compare::tiles(
+            &gpu,
+            &mut target,
+            &scene,
+            &a.compare,
+            (size.0, size.1),
+            draw,
+        )?
     };
     let t_render = t1.elapsed();
     // The error names the output path itself.

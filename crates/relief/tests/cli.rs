@@ -1079,6 +1079,56 @@ fn compare_tiles_the_techniques() {
         ],
     );
     assert!(o.status.success(), "{}", error_line(&o));
+    // A heatmap view tiles each technique's heatmap: error against the CPU reference, with
+    // each technique's figures on stderr (before, the first technique's alone was drawn).
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--compare",
+            "pom,exact",
+            "--debug",
+            "error",
+            "--size",
+            "160x90",
+            "-o",
+            "ce.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("pom: hit error") && stderr.contains("exact: hit error"),
+        "{stderr}"
+    );
+    let tiled = image::open(dir.path("ce.png")).unwrap().to_rgb8();
+    let single = |t: &str| {
+        let o = relief(
+            &dir.0,
+            &[
+                "render",
+                "--technique",
+                t,
+                "--debug",
+                "error",
+                "--size",
+                "160x90",
+                "-o",
+                "e.png",
+            ],
+        );
+        assert!(o.status.success(), "{}", error_line(&o));
+        image::open(dir.path("e.png")).unwrap().to_rgb8()
+    };
+    let (pom, exact) = (single("pom"), single("exact"));
+    assert_eq!(tiled.dimensions(), (2 * pom.width(), pom.height()));
+    // Below the labels, each tile is that technique's own heatmap.
+    let below = |img: &image::RgbImage, x: u32| {
+        image::imageops::crop_imm(img, x, 40, 160, img.height() - 40).to_image()
+    };
+    assert_eq!(below(&tiled, 0), below(&pom, 0));
+    assert_eq!(below(&tiled, 160), below(&exact, 0));
+    assert_ne!(below(&pom, 0), below(&exact, 0));
     let img = image::open(dir.path("c5.png")).unwrap().to_rgba8();
     assert_eq!(img.dimensions(), (240, 96));
     let background = *img.get_pixel(1, 46);
