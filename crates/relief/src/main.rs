@@ -53,7 +53,8 @@ struct RenderArgs {
     #[arg(short, long, default_value = "relief.png", value_name = "PATH")]
     output: PathBuf,
     /// Render the same view with each named technique and tile them into one labelled image
-    /// (technique, GPU ms per frame, height samples per pixel)
+    /// (technique, GPU ms per frame, height samples per pixel); with --debug error or steps,
+    /// each technique's heatmap (error: its p99 in the label)
     #[arg(long, value_delimiter = ',', value_name = "A,B,..")]
     compare: Vec<relief_render::Technique>,
     /// Print the adapter, backend and timings
