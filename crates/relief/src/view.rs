@@ -262,6 +262,8 @@ pub struct Model {
     pub accuracy: Option<(AccuracyKey, Accuracy)>,
     /// The heatmaps as the panel's textures (made from [`Model::accuracy`] when it changes).
     heatmap_textures: Vec<egui::TextureHandle>,
+    /// Whether the adapter can render the float target the hit UVs are read back from.
+    pub hits_renderable: bool,
 }
 
 /// A measurement of the view's accuracy ([`measure_accuracy`]).
@@ -323,6 +325,7 @@ impl Model {
             measure: false,
             accuracy: None,
             heatmap_textures: Vec::new(),
+            hits_renderable: true,
         };
         m.remember_mtimes();
         m.normals_scale = m.derived_normals_scale();
@@ -485,6 +488,11 @@ impl Model {
     pub fn accuracy_unavailable(&self) -> Option<&'static str> {
         if self.mesh_spec != MeshSpec::Quad || !self.extra.is_empty() {
             Some("the CPU reference traces the built-in quad (--mesh quad)")
+        } else if !self.hits_renderable {
+            Some(
+                "the hit UVs are read back from an RGBA32F target, which this adapter cannot \
+                 render into (wgpu's GL backend): use --backend vulkan",
+            )
         } else {
             None
         }
@@ -1332,6 +1340,8 @@ impl App {
         if self.args.verbose {
             eprintln!("{}", gpu.describe());
         }
+        self.model.hits_renderable =
+            relief_render::accuracy::renders_into(&gpu, relief_render::accuracy::HIT_FORMAT);
         let size = window.inner_size();
         let caps = surface.get_capabilities(&gpu.adapter);
         let format = caps
@@ -1609,8 +1619,11 @@ impl App {
                     if i.key_pressed(Key::F) {
                         m.frame_mesh();
                     }
-                    if i.key_pressed(Key::M) && m.accuracy_unavailable().is_none() {
-                        m.measure = true;
+                    if i.key_pressed(Key::M) {
+                        match m.accuracy_unavailable() {
+                            None => m.measure = true,
+                            Some(why) => m.message = Some(format!("cannot measure: {why}")),
+                        }
                     }
                     if i.key_pressed(Key::R) {
                         m.reset_view();
@@ -2234,9 +2247,12 @@ mod tests {
         assert!(pom > 2.0 * exact.max(0.5), "{lines:?}");
         assert!(figure(&lines[0], "over one; ") > 0.0);
         assert!(lines[2].contains("365×270"));
-        // Other meshes are not measured.
+        // Nor where the float target cannot be rendered (GL), nor other meshes.
+        m.hits_renderable = false;
+        assert!(m.accuracy_unavailable().unwrap().contains("RGBA32F"));
+        m.hits_renderable = true;
         m.mesh_spec = MeshSpec::Torus;
-        assert!(m.accuracy_unavailable().is_some());
+        assert!(m.accuracy_unavailable().unwrap().contains("quad"));
     }
 
     #[test]
