@@ -66,7 +66,12 @@ impl HeightMap {
         if let Some(i) = data.iter().position(|v| !v.is_finite()) {
             return Err(CoreError::invalid(
                 what.display().to_string(),
-                format!("height map has a non-finite value at texel {i}"),
+                format!(
+                    "height map has a non-finite value ({}) at texel ({}, {})",
+                    data[i],
+                    i as u32 % rgb.width(),
+                    i as u32 / rgb.width()
+                ),
             ));
         }
         let (lo, hi) = data
@@ -225,6 +230,30 @@ impl HeightMap {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    #[test]
+    fn float_heights_map_their_range_and_a_non_finite_one_is_named_with_its_texel() {
+        let img = |bad: Option<f32>| {
+            let mut f = image::Rgb32FImage::from_fn(6, 4, |x, _| {
+                let v = x as f32 * 2.0 - 3.0;
+                image::Rgb([v, v, v])
+            });
+            if let Some(b) = bad {
+                f.put_pixel(3, 1, image::Rgb([b, b, b]));
+            }
+            DynamicImage::ImageRgb32F(f)
+        };
+        // -3..7 in scene units, mapped onto 0..1.
+        let h = HeightMap::from_image(&img(None), Path::new("d.exr")).unwrap();
+        assert_eq!((h.data[0], h.data[5]), (0.0, 1.0));
+        assert!((h.data[1] - 0.2).abs() < 1e-6);
+        for bad in [f32::NAN, f32::INFINITY] {
+            let e = HeightMap::from_image(&img(Some(bad)), Path::new("d.exr"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("d.exr") && e.contains("(3, 1)"), "{e}");
+        }
+    }
 
     #[test]
     fn sobel_of_a_plane_is_straight_up() {
