@@ -42,9 +42,16 @@ pub struct NormalMap {
     pub texels: Vec<Vec3>,
 }
 
+/// Shorter than this, a decoded vector carries no direction: an encoded unit normal is off
+/// unit length by quantisation alone (under 0.01 in 8 bits), while mid-grey, (128, 128, 128)
+/// in 8 bits (a mask, or a hole in a baked map), decodes to a vector 0.007 long, which
+/// normalising would turn into a 55° tilt along (1, 1, 1).
+pub const MIN_ENCODED_LENGTH: f32 = 0.25;
+
 /// Decodes one encoded texel: `2c - 1`, Y flipped for DirectX maps, `z` rebuilt for RG maps, then
 /// normalised (quantisation leaves encoded vectors slightly off unit length). A texel that
-/// decodes to zero (e.g. pure (0.5, 0.5, 0.5)) becomes the flat normal, never NaN.
+/// decodes to (nearly) zero, shorter than [`MIN_ENCODED_LENGTH`], becomes the flat normal,
+/// never NaN nor a direction made of rounding.
 pub fn decode_texel(c: [f32; 3], channels: usize, y: NormalY) -> Vec3 {
     let mut n = Vec3::new(c[0], c[1], c[2]) * 2.0 - 1.0;
     if y == NormalY::Down {
@@ -53,7 +60,10 @@ pub fn decode_texel(c: [f32; 3], channels: usize, y: NormalY) -> Vec3 {
     if channels == 2 {
         n.z = (1.0 - n.x * n.x - n.y * n.y).max(0.0).sqrt();
     }
-    n.try_normalize().unwrap_or(Vec3::Z)
+    if n.length() < MIN_ENCODED_LENGTH {
+        return Vec3::Z;
+    }
+    n.normalize()
 }
 
 /// Encodes a unit normal as `n * 0.5 + 0.5` in the given convention, as floats in `[0, 1]`.
@@ -354,6 +364,18 @@ mod tests {
         ));
         let m = NormalMap::from_image(&flat8, NormalY::Up, p).unwrap();
         assert!((m.texels[0] - Vec3::Z).length() < 0.01);
+        // Mid-grey (and near it) has no direction: flat, not (1, 1, 1) normalised; a real
+        // tilt, however quantised, keeps its direction.
+        for grey in [[128u8; 3], [127, 128, 129], [127; 3]] {
+            let c = grey.map(|v| v as f32 / 255.0);
+            assert_eq!(decode_texel(c, 3, NormalY::Up), Vec3::Z, "{grey:?}");
+        }
+        let tilted = decode_texel(
+            [0.9, 0.5, 0.7].map(|v| (v * 255.0f32).round() / 255.0),
+            3,
+            NormalY::Up,
+        );
+        assert!(tilted.x > 0.8 && tilted.length() > 0.999, "{tilted}");
         let tilt = encode_texel(Vec3::new(0.6, 0.0, 0.8), NormalY::Up)
             .map(|v| (v * 65535.0).round() as u16);
         let img16 =
