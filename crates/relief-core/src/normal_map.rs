@@ -167,6 +167,40 @@ impl NormalMap {
     }
 }
 
+impl NormalMap {
+    /// Why this does not look like a tangent-space normal map, if it does not: many texels
+    /// pointing into the surface, or a mean normal leaning far to one side (an object- or
+    /// world-space map read as tangent space: a sphere's faces every way, a wall's all one
+    /// way). Tangent-space normals keep z > 0, and their mean leans little: the slopes of a
+    /// tiling height field sum to zero over the tile, so the normals' x and y average out
+    /// however steep the relief (its mean z may be small).
+    pub fn suspicion(&self) -> Option<String> {
+        let n = self.texels.len().max(1) as f32;
+        let inward = self.texels.iter().filter(|t| t.z < 0.0).count() as f32 / n;
+        let mean = self.texels.iter().copied().sum::<Vec3>() / n;
+        let why = if inward > 0.05 {
+            format!(
+                "{:.0}% of its normals point into the surface",
+                inward * 100.0
+            )
+        } else if mean.truncate().length() > 0.75 {
+            format!(
+                "its mean normal ({:.2}, {:.2}, {:.2}) leans {:.0}° off +Z",
+                mean.x,
+                mean.y,
+                mean.z,
+                mean.angle_between(Vec3::Z).to_degrees()
+            )
+        } else {
+            return None;
+        };
+        Some(format!(
+            "{why}: an object- or world-space normal map, or not a normal map? relief reads \
+             tangent-space maps (`relief texture check` reports on it)"
+        ))
+    }
+}
+
 /// What a normal-map image holds, before decoding normalises it ([`inspect`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct NormalStats {
@@ -294,6 +328,48 @@ mod tests {
     fn unit(x: f32, y: f32) -> Option<Vec3> {
         let z2 = 1.0 - x * x - y * y;
         (z2 > 0.0).then(|| Vec3::new(x, y, z2.sqrt()))
+    }
+
+    #[test]
+    fn object_space_maps_and_inward_normals_are_suspected_and_tangent_space_ones_not() {
+        use crate::{procedural, Border};
+        // Steep tangent-space relief: no suspicion.
+        for h in [procedural::noise(64), procedural::steps(64)] {
+            assert_eq!(h.normals_at(0.3, Border::Wrap).suspicion(), None);
+        }
+        // An object-space map of a sphere: normals facing every way around.
+        let sphere = NormalMap {
+            width: 16,
+            height: 8,
+            texels: (0..128)
+                .map(|i| {
+                    let (u, v) = ((i % 16) as f32 / 16.0, (i / 16) as f32 / 8.0 + 0.0625);
+                    let (t, p) = (u * std::f32::consts::TAU, v * std::f32::consts::PI);
+                    Vec3::new(p.sin() * t.cos(), p.cos(), p.sin() * t.sin())
+                })
+                .collect(),
+        };
+        let why = sphere.suspicion().unwrap();
+        assert!(
+            why.contains("point into") && why.contains("world-space"),
+            "{why}"
+        );
+        // An object-space map of a wall facing +X: every normal the same way.
+        let wall = NormalMap::constant(8, 8, Vec3::new(1.0, 0.1, 0.2));
+        assert!(
+            wall.suspicion().unwrap().contains("leans"),
+            "{:?}",
+            wall.suspicion()
+        );
+        // One texel in ten facing inward.
+        let mut inward = NormalMap::constant(10, 10, Vec3::Z);
+        for t in inward.texels.iter_mut().step_by(10) {
+            *t = -Vec3::Z;
+        }
+        assert!(inward
+            .suspicion()
+            .unwrap()
+            .contains("10% of its normals point into"));
     }
 
     #[test]

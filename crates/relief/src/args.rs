@@ -809,6 +809,18 @@ pub fn no_relief_note(material: &Material, technique: Technique) -> Option<Strin
     })
 }
 
+/// A warning when a normal map file does not look like a tangent-space one
+/// ([`relief_core::NormalMap::suspicion`]).
+pub fn normal_map_warning(material: &Material) -> Option<String> {
+    let s = &material.sources;
+    let name = match (&s.normal, &s.normal_label) {
+        (Some(p), _) => p.display().to_string(),
+        (None, Some(label)) => label.clone(),
+        (None, None) => return None,
+    };
+    Some(format!("{name}: {}", material.normal.suspicion()?))
+}
+
 /// A note when the height map came from the normal map's alpha channel (it changes the picture,
 /// so it is said without -v).
 pub fn alpha_height_note(material: &Material) -> Option<String> {

@@ -113,7 +113,11 @@ fn render(a: &RenderArgs) -> Result<()> {
     }
     // Each material's height map against its normal map (a glTF's materials each have one).
     let materials = std::iter::once(&cpu.material).chain(cpu.extra.iter().map(|(_, m)| m));
-    for check in materials.filter_map(args::MapCheck::of) {
+    let materials: Vec<&relief_core::Material> = materials.collect();
+    for warning in materials.iter().filter_map(|m| args::normal_map_warning(m)) {
+        eprintln!("warning: {warning}");
+    }
+    for check in materials.into_iter().filter_map(args::MapCheck::of) {
         if let Some(note) = check.scale_mismatch(a.scene.height_scale) {
             eprintln!("note: {note}");
         }

@@ -346,7 +346,11 @@ impl Model {
     /// depth map, or the wrong green convention), and a note when the normal map's slopes imply
     /// another height scale than the one set.
     fn maps_disagree(&self) -> Option<String> {
-        let check = self.check.as_ref()?;
+        let suspect =
+            crate::args::normal_map_warning(&self.material).map(|w| format!("warning: {w}"));
+        let Some(check) = self.check.as_ref() else {
+            return suspect;
+        };
         let warning = check
             .disagreement(self.invert_height, self.normal_y)
             .map(|note| {
@@ -357,7 +361,7 @@ impl Model {
         let scale = check
             .scale_mismatch(self.a.height_scale)
             .map(|note| format!("note: {note}"));
-        let lines: Vec<String> = [warning, scale].into_iter().flatten().collect();
+        let lines: Vec<String> = [suspect, warning, scale].into_iter().flatten().collect();
         (!lines.is_empty()).then(|| lines.join("\n"))
     }
 

@@ -1030,6 +1030,62 @@ fn a_backend_of_another_platform_is_named_as_such() {
 }
 
 #[test]
+fn an_object_space_normal_map_is_warned_about() {
+    let dir = Dir::new("objspace");
+    // A wall's object-space map: every normal along +X (red), read as tangent space.
+    image::RgbImage::from_pixel(16, 16, image::Rgb([250, 140, 150]))
+        .save(dir.path("wall_os_normal.png"))
+        .unwrap();
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--normal",
+            "wall_os_normal.png",
+            "--size",
+            "16x16",
+            "-o",
+            "w.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("warning: wall_os_normal.png: its mean normal")
+            && stderr.contains("world-space"),
+        "{stderr}"
+    );
+    // A tangent-space map derived from steep noise is not, though its normals lean far.
+    let noise = relief_core::procedural::noise(64).to_luma16();
+    image::ImageBuffer::<image::Luma<u16>, _>::from_raw(64, 64, noise)
+        .unwrap()
+        .save(dir.path("noise_h.png"))
+        .unwrap();
+    let o = relief(
+        &dir.0,
+        &[
+            "texture",
+            "normal-from-height",
+            "noise_h.png",
+            "-o",
+            "b_n.png",
+            "--height-scale",
+            "0.2",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let o = relief(
+        &dir.0,
+        &[
+            "render", "--normal", "b_n.png", "--size", "16x16", "-o", "b.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!stderr.contains("warning"), "{stderr}");
+}
+
+#[test]
 fn output_equal_to_an_input_is_refused() {
     let dir = Dir::new("overwrite");
     write_png(&dir.path("albedo.png"), 8, 8, image::ColorType::Rgb8);
