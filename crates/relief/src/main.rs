@@ -190,45 +190,48 @@ fn render(a: &RenderArgs) -> Result<()> {
     // error against the CPU reference, whose figures go to stderr and --compare's labels).
     let size = a.size;
     let height_map = &cpu.material.height;
-    let draw = |target: &mut Offscreen,
-                s: &relief_render::Scene|
-     -> Result<(image::RgbaImage, String)> {
-        use relief_render::DebugView;
-        if s.shading.debug == DebugView::Error {
-            let hits = relief_render::accuracy::render_hits(&gpu, s, size.0, size.1)?;
-            let reference = relief_render::accuracy::reference_hits(s, height_map, size.0, size.1);
-            let map = (height_map.width, height_map.height);
-            let (stats, errors) = relief_render::accuracy::compare(&hits, &reference, map);
-            eprintln!(
-                "{}: hit error mean {:.3}, p99 {:.3}, max {:.3} texels; {:.1}% over one texel",
-                s.shading.technique,
-                stats.mean,
-                stats.p99,
-                stats.max,
-                stats.over_one * 100.0
-            );
-            let img = relief_core::heatmap::error_heatmap(&errors, size.0, size.1);
-            return Ok((img, format!("  p99 {:.2} texels", stats.p99)));
-        }
-        let img = image::RgbaImage::from_raw(size.0, size.1, target.render(&gpu, s)?)
-            .expect("render size");
-        if s.shading.debug != DebugView::Steps {
-            return Ok((img, String::new()));
-        }
-        let ticks = [0.0, 16.0, 32.0, 48.0, 64.0].map(|t: f32| {
-            let last = t == relief_core::heatmap::STEPS_FULL_SCALE;
-            (t / 64.0, format!("{t:.0}{}", if last { "+" } else { "" }))
-        });
-        // With shadows, the shadow rays' reads are counted too (they cost as much).
-        let title = match s.shading.shadows.for_technique(s.shading.technique) {
-            relief_render::Shadows::Off => "height samples",
-            _ => "height samples, view + shadow rays",
+    // The reference's hits are the same for every technique of one view: traced once.
+    let mut reference = None;
+    let mut draw =
+        |target: &mut Offscreen, s: &relief_render::Scene| -> Result<(image::RgbaImage, String)> {
+            use relief_render::DebugView;
+            if s.shading.debug == DebugView::Error {
+                let hits = relief_render::accuracy::render_hits(&gpu, s, size.0, size.1)?;
+                let reference = reference.get_or_insert_with(|| {
+                    relief_render::accuracy::reference_hits(s, height_map, size.0, size.1)
+                });
+                let map = (height_map.width, height_map.height);
+                let (stats, errors) = relief_render::accuracy::compare(&hits, reference, map);
+                eprintln!(
+                    "{}: hit error mean {:.3}, p99 {:.3}, max {:.3} texels; {:.1}% over one texel",
+                    s.shading.technique,
+                    stats.mean,
+                    stats.p99,
+                    stats.max,
+                    stats.over_one * 100.0
+                );
+                let img = relief_core::heatmap::error_heatmap(&errors, size.0, size.1);
+                return Ok((img, format!("  p99 {:.2} texels", stats.p99)));
+            }
+            let img = image::RgbaImage::from_raw(size.0, size.1, target.render(&gpu, s)?)
+                .expect("render size");
+            if s.shading.debug != DebugView::Steps {
+                return Ok((img, String::new()));
+            }
+            let ticks = [0.0, 16.0, 32.0, 48.0, 64.0].map(|t: f32| {
+                let last = t == relief_core::heatmap::STEPS_FULL_SCALE;
+                (t / 64.0, format!("{t:.0}{}", if last { "+" } else { "" }))
+            });
+            // With shadows, the shadow rays' reads are counted too (they cost as much).
+            let title = match s.shading.shadows.for_technique(s.shading.technique) {
+                relief_render::Shadows::Off => "height samples",
+                _ => "height samples, view + shadow rays",
+            };
+            Ok((
+                relief_core::heatmap::with_legend(&img, title, &ticks),
+                String::new(),
+            ))
         };
-        Ok((
-            relief_core::heatmap::with_legend(&img, title, &ticks),
-            String::new(),
-        ))
-    };
     let (pixels, width, height) = if a.compare.is_empty() {
         let (img, _) = draw(&mut target, &scene)?;
         let (w, h) = img.dimensions();
