@@ -188,25 +188,23 @@ impl FromStr for BuiltinSpec {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
         let (name, size) = match s.split_once(':') {
-            Some((name, size)) => {
-                let sizes = Builtin::SIZES;
-                let size = size
-                    .parse()
-                    .ok()
-                    .filter(|n| sizes.contains(n))
-                    .ok_or_else(|| {
-                        format!(
-                            "built-in map size `{size}` is not a whole number in {}..={}",
-                            sizes.start(),
-                            sizes.end()
-                        )
-                    })?;
-                (name, size)
-            }
+            Some((name, size)) => (name, parse_map_size(size)?),
             None => (s, BUILTIN_SIZE),
         };
         Ok(BuiltinSpec(name.parse()?, size))
     }
+}
+
+/// A built-in material's map size: a whole number in [`Builtin::SIZES`].
+pub fn parse_map_size(s: &str) -> Result<u32, String> {
+    let sizes = Builtin::SIZES;
+    s.parse().ok().filter(|n| sizes.contains(n)).ok_or_else(|| {
+        format!(
+            "map size `{s}` is not a whole number in {}..={}",
+            sizes.start(),
+            sizes.end()
+        )
+    })
 }
 
 impl BuiltinSpec {

@@ -60,6 +60,9 @@ pub struct BenchArgs {
     /// Render size (default 1920x1080, or 320x180 with --quick)
     #[arg(long, value_name = "WxH")]
     size: Option<crate::args::Size>,
+    /// Height-map size of every scene, N² texels (16..=4096; default 1024, or 256 with --quick)
+    #[arg(long, allow_hyphen_values = true, value_parser = crate::args::parse_map_size, value_name = "N")]
+    map_size: Option<u32>,
     /// Layer counts of the marching techniques (steep, pom, relief), facing and grazing
     #[arg(
         long,
@@ -129,11 +132,12 @@ const DISC_POINTS: usize = 10_000;
 const DISC_RAYS: u32 = 256;
 
 pub fn run(a: &BenchArgs) -> Result<()> {
-    let (mut width, mut height, map) = if a.quick {
+    let (mut width, mut height, mut map) = if a.quick {
         (320, 180, 256)
     } else {
         (1920, 1080, 1024)
     };
+    map = a.map_size.unwrap_or(map);
     if let Some(crate::args::Size(w, h)) = a.size {
         (width, height) = (w, h);
     }

@@ -1397,6 +1397,25 @@ fn bench_writes_table_json_and_heatmaps() {
     assert!(json.contains("\"reference_cells_mean\": null"), "{json}");
     must_fail(&dir, &["bench", "--scenes", "moon"], &["moon"]);
     must_fail(&dir, &["bench", "--angles", "95"], &["95"]);
+    // The maps' size is the user's to choose (the scenes are the built-in materials).
+    let o = bench(&[
+        "--techniques",
+        "exact",
+        "--map-size",
+        "64",
+        "--size",
+        "32x32",
+        "--out",
+        "m",
+    ]);
+    assert!(o.status.success(), "{}", error_line(&o));
+    let md = std::fs::read_to_string(dir.path("m/bench.md")).unwrap();
+    let json = std::fs::read_to_string(dir.path("m/bench.json")).unwrap();
+    assert!(
+        md.contains("64² maps") && json.contains("\"map_size\": 64"),
+        "{md}"
+    );
+    must_fail(&dir, &["bench", "--map-size", "8"], &["8", "16..=4096"]);
     // Refused before anything runs (it was found only when the results were written).
     must_fail(
         &dir,
