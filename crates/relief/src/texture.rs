@@ -79,6 +79,26 @@ pub enum Tool {
         #[arg(short, long, value_name = "PATH")]
         output: PathBuf,
     },
+    /// Write a built-in material's maps (albedo, normal, height) as PNGs named for
+    /// `--material DIR` (NAME_albedo.png, NAME_normal.png, NAME_height.png), to use them
+    /// elsewhere or as a starting point
+    Export {
+        /// bricks, steps, dunes or noise, at SIZE² texels (as render's --builtin)
+        #[arg(value_name = "NAME[:SIZE]")]
+        builtin: crate::args::BuiltinSpec,
+        /// Folder to write into (made if missing; files of the same names are replaced)
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// Height scale the normal map is derived for (as render's --height-scale)
+        #[arg(long, allow_hyphen_values = true, default_value_t = relief_core::material::DEFAULT_HEIGHT_SCALE, value_name = "F")]
+        height_scale: f32,
+        /// Green channel convention of the normal map: up (OpenGL) or down (DirectX)
+        #[arg(long, default_value = "up", value_name = "up|down")]
+        normal_y: NormalY,
+        /// Bits per channel of the normal map: 8 or 16 (the height map is always 16-bit)
+        #[arg(long, default_value = "16", value_name = "8|16", value_parser = parse_bits)]
+        bits: u8,
+    },
     /// Report on a normal map: size, channels, bit depth, texels off unit length or pointing
     /// inward, the mean normal, and which green convention it follows (from integrability);
     /// with --height, whether that height map agrees with it or is inverted (a depth map)
@@ -107,6 +127,26 @@ fn parse_bits(s: &str) -> Result<u8, String> {
     }
 }
 
+/// A normal map as an RGB image of `bits` per channel in the `y` convention.
+fn normal_image(n: &relief_core::NormalMap, y: NormalY, bits: u8) -> image::DynamicImage {
+    let encoded = n.texels.iter().map(|t| encode_texel(*t, y));
+    if bits == 16 {
+        let data: Vec<u16> = encoded
+            .flat_map(|c| c.map(|v| (v * 65535.0).round() as u16))
+            .collect();
+        image::DynamicImage::ImageRgb16(
+            image::ImageBuffer::from_raw(n.width, n.height, data).unwrap(),
+        )
+    } else {
+        let data: Vec<u8> = encoded
+            .flat_map(|c| c.map(|v| (v * 255.0).round() as u8))
+            .collect();
+        image::DynamicImage::ImageRgb8(
+            image::ImageBuffer::from_raw(n.width, n.height, data).unwrap(),
+        )
+    }
+}
+
 fn save(path: &Path, img: &image::DynamicImage) -> Result<()> {
     write_atomic(path, |tmp| {
         img.save_with_format(tmp, image::ImageFormat::Png)
@@ -132,23 +172,7 @@ pub fn run(a: &TextureArgs) -> Result<()> {
             }
             let h = HeightMap::load(input, *invert_height)?;
             let n = h.normals_at(*height_scale, *border);
-            let encoded = n.texels.iter().map(|t| encode_texel(*t, *normal_y));
-            let img = if *bits == 16 {
-                let data: Vec<u16> = encoded
-                    .flat_map(|c| c.map(|v| (v * 65535.0).round() as u16))
-                    .collect();
-                image::DynamicImage::ImageRgb16(
-                    image::ImageBuffer::from_raw(n.width, n.height, data).unwrap(),
-                )
-            } else {
-                let data: Vec<u8> = encoded
-                    .flat_map(|c| c.map(|v| (v * 255.0).round() as u8))
-                    .collect();
-                image::DynamicImage::ImageRgb8(
-                    image::ImageBuffer::from_raw(n.width, n.height, data).unwrap(),
-                )
-            };
-            save(output, &img)?;
+            save(output, &normal_image(&n, *normal_y, *bits))?;
             println!(
                 "wrote {} ({}x{}, {bits}-bit, height scale {height_scale}, Y {})",
                 output.display(),
@@ -158,6 +182,51 @@ pub fn run(a: &TextureArgs) -> Result<()> {
                     "up (OpenGL)"
                 } else {
                     "down (DirectX)"
+                }
+            );
+        }
+        Tool::Export {
+            builtin,
+            out,
+            height_scale,
+            normal_y,
+            bits,
+        } => {
+            if !(height_scale.is_finite() && *height_scale >= 0.0) {
+                bail!("--height-scale {height_scale} is not a number >= 0");
+            }
+            std::fs::create_dir_all(out).map_err(|e| {
+                anyhow::anyhow!("{}: cannot create the folder ({e})", out.display())
+            })?;
+            let m = builtin.material(*height_scale);
+            let name = builtin.0.name();
+            let (w, h) = m.albedo.dimensions();
+            let albedo = image::DynamicImage::ImageRgba8(m.albedo.clone()).to_rgb8();
+            let height = image::DynamicImage::ImageLuma16(
+                image::ImageBuffer::from_raw(w, h, m.height.to_luma16()).unwrap(),
+            );
+            for (role, img) in [
+                ("albedo", image::DynamicImage::ImageRgb8(albedo)),
+                ("normal", normal_image(&m.normal, *normal_y, *bits)),
+                ("height", height),
+            ] {
+                let path = out.join(format!("{name}_{role}.png"));
+                save(&path, &img)?;
+                println!("wrote {}", path.display());
+            }
+            println!(
+                "{name}: {w}x{h}, normals for height scale {height_scale}, Y {}; render it \
+                 with `relief render --material {} --height-scale {height_scale}{}`",
+                if *normal_y == NormalY::Up {
+                    "up"
+                } else {
+                    "down"
+                },
+                out.display(),
+                if *normal_y == NormalY::Up {
+                    ""
+                } else {
+                    " --normal-y down"
                 }
             );
         }

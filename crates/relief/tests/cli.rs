@@ -311,6 +311,65 @@ fn built_in_materials_render_and_their_normals_follow_the_height_scale() {
 }
 
 #[test]
+fn an_exported_built_in_renders_as_the_built_in_itself() {
+    let dir = Dir::new("export");
+    let o = relief(
+        &dir.0,
+        &[
+            "texture",
+            "export",
+            "steps:64",
+            "--out",
+            "set",
+            "--height-scale",
+            "0.1",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let mut files: Vec<String> = std::fs::read_dir(dir.path("set"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    files.sort();
+    assert_eq!(
+        files,
+        ["steps_albedo.png", "steps_height.png", "steps_normal.png"]
+    );
+    // Read back as a texture-set folder, the maps give the built-in's picture: 16-bit height
+    // and normals, 8-bit albedo as the built-in's own.
+    let render = |args: &[&str], out: &str| {
+        let mut all = vec![
+            "render",
+            "--height-scale",
+            "0.1",
+            "--size",
+            "96x64",
+            "-o",
+            out,
+        ];
+        all.extend_from_slice(args);
+        let o = relief(&dir.0, &all);
+        assert!(o.status.success(), "{all:?}: {}", error_line(&o));
+        assert!(!String::from_utf8_lossy(&o.stderr).contains("warning"));
+        image::open(dir.path(out)).unwrap().to_rgb8()
+    };
+    let folder = render(&["--material", "set"], "f.png");
+    let builtin = render(&["--builtin", "steps:64"], "b.png");
+    let diff = mean_diff(&folder, &builtin);
+    assert!(
+        diff < 0.1,
+        "the exported set renders {diff} off the built-in on average"
+    );
+    std::fs::write(dir.path("afile"), b"x").unwrap();
+    must_fail(
+        &dir,
+        &["texture", "export", "noise:16", "--out", "afile"],
+        &["afile", "cannot create"],
+    );
+    must_fail(&dir, &["texture", "export", "marble"], &["marble", "noise"]);
+}
+
+#[test]
 fn missing_and_corrupt_images_are_named() {
     let dir = Dir::new("images");
     must_fail(
