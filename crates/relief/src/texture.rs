@@ -1,8 +1,9 @@
 //! `relief texture`: tools for the maps themselves (no GPU): derive a normal map from a height
 //! map the way the renderer does, integrate a normal map back into a height map, convert a
 //! normal map between the OpenGL and DirectX green conventions, pack a height map into a normal
-//! map's alpha, and check a normal map (channels, unnormalised or inward texels, which
-//! convention it follows, and whether a height map agrees with it).
+//! map's alpha, check a normal map (channels, unnormalised or inward texels, which
+//! convention it follows, and whether a height map agrees with it), and export a built-in
+//! material as a texture set.
 
 use crate::args::check_png_output;
 use anyhow::{bail, Result};
