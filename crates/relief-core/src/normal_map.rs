@@ -218,6 +218,9 @@ pub struct NormalStats {
     pub mean: Vec3,
     /// Which green convention the map follows, from its integrability ([`y_evidence`]).
     pub evidence: YEvidence,
+    /// Why it does not look like a tangent-space map, if it does not
+    /// ([`NormalMap::suspicion`]).
+    pub suspicion: Option<String>,
 }
 
 /// Reads the statistics of a normal-map image (2, 3 or 4 channels, 8 or 16 bits), decoding
@@ -247,6 +250,7 @@ pub fn inspect(img: &DynamicImage, what: &Path) -> Result<NormalStats> {
         inward: inward as f64 / n,
         mean,
         evidence: y_evidence(&map),
+        suspicion: map.suspicion(),
     })
 }
 

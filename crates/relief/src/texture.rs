@@ -349,16 +349,14 @@ pub fn run(a: &TextureArgs) -> Result<()> {
                 s.bits
             );
             println!(
-                "mean normal ({:.3}, {:.3}, {:.3}){}",
-                s.mean.x,
-                s.mean.y,
-                s.mean.z,
-                if s.mean.z < 0.5 {
-                    " — far from +Z: is this an object-space map?"
-                } else {
-                    ""
-                }
+                "mean normal ({:.3}, {:.3}, {:.3})",
+                s.mean.x, s.mean.y, s.mean.z
             );
+            // The test `relief render` warns with (a steep tangent-space map's mean z may be
+            // small; its mean does not lean).
+            if let Some(why) = &s.suspicion {
+                println!("warning: {why}");
+            }
             if s.channels >= 3 {
                 println!("off unit length by > 0.1: {}", pct(s.not_unit));
                 println!("pointing into the surface (z < 0): {}", pct(s.inward));

@@ -1114,6 +1114,17 @@ fn an_object_space_normal_map_is_warned_about() {
             && stderr.contains("world-space"),
         "{stderr}"
     );
+    // `texture check` says the same.
+    let check = |file: &str| {
+        let o = relief(&dir.0, &["texture", "check", file]);
+        assert!(o.status.success(), "{}", error_line(&o));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let report = check("wall_os_normal.png");
+    assert!(
+        report.contains("warning: its mean normal") && report.contains("world-space"),
+        "{report}"
+    );
     // A tangent-space map derived from steep noise is not, though its normals lean far.
     let noise = relief_core::procedural::noise(64).to_luma16();
     image::ImageBuffer::<image::Luma<u16>, _>::from_raw(64, 64, noise)
@@ -1142,6 +1153,8 @@ fn an_object_space_normal_map_is_warned_about() {
     assert!(o.status.success(), "{}", error_line(&o));
     let stderr = String::from_utf8_lossy(&o.stderr);
     assert!(!stderr.contains("warning"), "{stderr}");
+    let report = check("b_n.png");
+    assert!(!report.contains("warning"), "{report}");
 }
 
 #[test]
