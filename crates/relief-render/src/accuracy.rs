@@ -462,6 +462,21 @@ pub fn compare(
     )
 }
 
+/// The hit error of `scene` drawn at `size`: the GPU's hits against the CPU reference's, which
+/// is traced into `reference` when that is `None` (one view and height scale may share it
+/// across techniques). Returns the statistics and the per-pixel error (for heatmaps).
+pub fn hit_error(
+    gpu: &Gpu,
+    scene: &Scene,
+    height: &HeightMap,
+    size: (u32, u32),
+    reference: &mut Option<Vec<Option<Hit>>>,
+) -> Result<(ErrorStats, Vec<f32>)> {
+    let hits = render_hits(gpu, scene, size.0, size.1)?;
+    let reference = reference.get_or_insert_with(|| reference_hits(scene, height, size.0, size.1));
+    Ok(compare(&hits, reference, (height.width, height.height)))
+}
+
 /// A camera on the quad's `x = 0` plane, `angle_deg` from the normal, looking at the centre.
 pub fn angled_camera(angle_deg: f32, distance: f32, fov_deg: f32) -> crate::scene::Camera {
     let a = angle_deg.to_radians();

@@ -82,6 +82,14 @@ impl FromStr for V3 {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LightSpec(pub Light);
 
+impl LightSpec {
+    /// Whether it is given a size of its own (`~DEG`, or a point light's `~rRADIUS`): a disc
+    /// with a penumbra under exact shadows.
+    pub fn has_size(&self) -> bool {
+        self.0.angle.is_some_and(|a| a > 0.0) || (self.0.radius.is_some() && !self.0.directional)
+    }
+}
+
 impl FromStr for LightSpec {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
@@ -276,9 +284,7 @@ pub fn light_angle_note(
     let what = if light_angle > 0.0 {
         format!("--light-angle {light_angle}")
     } else {
-        let sized = lights.iter().find(|l| {
-            l.0.angle.is_some_and(|a| a > 0.0) || (l.0.radius.is_some() && !l.0.directional)
-        })?;
+        let sized = lights.iter().find(|l| l.has_size())?;
         match sized.0.radius {
             Some(r) => format!("a light's ~r{r}"),
             None => format!("a light's ~{}", sized.0.angle.unwrap_or(0.0)),
@@ -495,10 +501,7 @@ impl SceneArgs {
                 "--offset-limit has no effect with {with}: it limits the offset of parallax"
             ));
         }
-        let sized_light = self.light_angle > 0.0
-            || self.lights.iter().any(|l| {
-                l.0.angle.is_some_and(|a| a > 0.0) || (l.0.radius.is_some() && !l.0.directional)
-            });
+        let sized_light = self.light_angle > 0.0 || self.lights.iter().any(LightSpec::has_size);
         if self.penumbra_planes != relief_render::DEFAULT_PENUMBRA_PLANES
             && (self.shadows != Shadows::Exact || !sized_light)
         {

@@ -196,12 +196,13 @@ fn render(a: &RenderArgs) -> Result<()> {
         |target: &mut Offscreen, s: &relief_render::Scene| -> Result<(image::RgbaImage, String)> {
             use relief_render::DebugView;
             if s.shading.debug == DebugView::Error {
-                let hits = relief_render::accuracy::render_hits(&gpu, s, size.0, size.1)?;
-                let reference = reference.get_or_insert_with(|| {
-                    relief_render::accuracy::reference_hits(s, height_map, size.0, size.1)
-                });
-                let map = (height_map.width, height_map.height);
-                let (stats, errors) = relief_render::accuracy::compare(&hits, reference, map);
+                let (stats, errors) = relief_render::accuracy::hit_error(
+                    &gpu,
+                    s,
+                    height_map,
+                    (size.0, size.1),
+                    &mut reference,
+                )?;
                 eprintln!(
                     "{}: hit error mean {:.3}, p99 {:.3}, max {:.3} texels; {:.1}% over one texel",
                     s.shading.technique,

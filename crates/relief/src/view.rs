@@ -842,8 +842,8 @@ pub fn measure_accuracy(
     height: &relief_core::HeightMap,
     size: (u32, u32),
 ) -> Result<Accuracy> {
-    use relief_render::accuracy::{compare, reference_hits, render_hits};
-    let mut references: Vec<(f32, Vec<Option<relief_core::trace::Hit>>)> = Vec::new();
+    // The reference for each height scale, traced once.
+    let mut references: Vec<(f32, Option<Vec<Option<relief_core::trace::Hit>>>)> = Vec::new();
     let mut lines = Vec::new();
     let mut heatmaps = Vec::new();
     for (label, shading) in shadings {
@@ -853,21 +853,18 @@ pub fn measure_accuracy(
             viewport: None,
             ..*scene
         };
-        let hits = render_hits(gpu, &s, size.0, size.1)?;
-        let reference = match references
+        let at = match references
             .iter()
             .position(|(k, _)| *k == shading.height_scale)
         {
-            Some(i) => &references[i].1,
+            Some(i) => i,
             None => {
-                references.push((
-                    shading.height_scale,
-                    reference_hits(&s, height, size.0, size.1),
-                ));
-                &references.last().unwrap().1
+                references.push((shading.height_scale, None));
+                references.len() - 1
             }
         };
-        let (st, errors) = compare(&hits, reference, (height.width, height.height));
+        let (st, errors) =
+            relief_render::accuracy::hit_error(gpu, &s, height, size, &mut references[at].1)?;
         heatmaps.push(relief_core::heatmap::error_heatmap(&errors, size.0, size.1));
         let prefix = format!("{label}{}", shading.technique.name());
         lines.push(if st.pixels == 0 {
