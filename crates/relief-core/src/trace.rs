@@ -381,15 +381,16 @@ pub fn disc_share_above(x: f64) -> f64 {
 
 /// Per-pixel reference hits for the built-in quad (`Mesh::quad`: XZ plane, `-1..1`, facing +Y,
 /// `u = (x + 1) / 2`, `v = (z + 1) / 2`, tangent frame `T = +X`, `B = -Z`, `N = +Y`) seen
-/// through `view_proj` from `eye`, rays through pixel centres of a `width × height` image.
-/// `None` where the pixel's ray misses the quad.
+/// through `view_proj` from `eye`, rays through pixel centres of a `width × height` image, its
+/// texture coordinates multiplied by `uv_scale` (the material tiled that many times: the shift
+/// per unit depth is unchanged, being in UV units). `None` where the pixel's ray misses the quad.
 pub fn quad_reference(
     map: &HeightMap,
     view_proj: DMat4,
     eye: DVec3,
-    width: u32,
-    height: u32,
+    (width, height): (u32, u32),
     height_scale: f64,
+    uv_scale: DVec2,
 ) -> Vec<Option<Hit>> {
     let inv = view_proj.inverse();
     let pixel = |px: u32, py: u32| -> Option<Hit> {
@@ -406,7 +407,7 @@ pub fn quad_reference(
         if p.x.abs() > 1.0 || p.z.abs() > 1.0 {
             return None;
         }
-        let uv0 = DVec2::new((p.x + 1.0) * 0.5, (p.z + 1.0) * 0.5);
+        let uv0 = DVec2::new((p.x + 1.0) * 0.5, (p.z + 1.0) * 0.5) * uv_scale;
         // The eye vector (surface → eye) in tangent space (T, B, N) = (+X, -Z, +Y).
         let v = -dir;
         let v_ts = DVec3::new(v.x, -v.z, v.y);
@@ -819,5 +820,44 @@ mod tests {
         let r = first_root(1.0, 0.0, -0.25, 1.0).unwrap();
         assert!(close(r, 0.5, 1e-12));
         assert_eq!(first_root(1.0, 0.0, -4.0, 1.0), None);
+    }
+
+    #[test]
+    fn a_tiled_quad_is_the_quad_of_the_tiled_map_at_its_depth() {
+        // Tiling a map k times over the quad (uv_scale k) at height scale h is the same relief
+        // as the k × k tiled map drawn once at h / k: one repeat spans 1/k of the UV range, and
+        // the height scale is in UV units of one repeat.
+        let map = crate::procedural::noise(16);
+        let eye = DVec3::new(0.3, 1.2, 1.6);
+        let view = DMat4::look_at_rh(eye, DVec3::ZERO, DVec3::Y);
+        let proj = DMat4::perspective_rh(45f64.to_radians(), 1.0, 0.05, 20.0);
+        let h = 0.1;
+        for k in [2u32, 3] {
+            let tiled = HeightMap::new(16 * k, 16 * k, |x, y| {
+                map.data[((y % 16) * 16 + x % 16) as usize]
+            });
+            let kk = DVec2::splat(k as f64);
+            let scaled = quad_reference(&map, proj * view, eye, (24, 24), h, kk);
+            let once = quad_reference(&tiled, proj * view, eye, (24, 24), h / k as f64, DVec2::ONE);
+            let mut hits = 0;
+            for (s, o) in scaled.iter().zip(&once) {
+                assert_eq!(s.is_some(), o.is_some());
+                if let (Some(s), Some(o)) = (s, o) {
+                    // In texels of the pattern.
+                    let err = ((s.uv / kk - o.uv) * 16.0 * kk).length();
+                    assert!(err < 1e-6, "{k}×: {s:?} against {o:?}");
+                    assert!((s.depth - o.depth).abs() < 1e-9);
+                    hits += 1;
+                }
+            }
+            assert!(hits > 300, "{hits} pixels hit the quad");
+            // And it is not the untiled quad's relief.
+            let plain = quad_reference(&map, proj * view, eye, (24, 24), h, DVec2::ONE);
+            let moved = scaled.iter().zip(&plain).filter(|(s, p)| match (s, p) {
+                (Some(s), Some(p)) => ((s.uv - p.uv * kk) * 16.0).length() > 1.0,
+                _ => false,
+            });
+            assert!(moved.count() > 50);
+        }
     }
 }

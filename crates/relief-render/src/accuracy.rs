@@ -149,9 +149,9 @@ pub fn reference_hits(
         height,
         DMat4::from_cols_array(&vp.to_cols_array().map(|x| x as f64)),
         scene.camera.eye.as_dvec3(),
-        width_px,
-        height_px,
+        (width_px, height_px),
         scene.shading.height_scale as f64,
+        scene.shading.uv_scale.as_dvec2(),
     )
 }
 

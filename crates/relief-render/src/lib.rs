@@ -24,7 +24,8 @@ pub use renderer::{
 };
 pub use resources::{GpuMaterial, GpuMesh, Vertex};
 pub use scene::{
-    Camera, DebugView, Light, Object, ParseError, Scene, Shading, Shadows, Technique, DEFAULT_EYE,
-    DEFAULT_FOV, DEFAULT_LIGHT, DEFAULT_TARGET,
+    Camera, DebugView, Light, Object, ParseError, Scene, Shading, Shadows, Technique,
+    DEFAULT_AMBIENT, DEFAULT_BACKGROUND, DEFAULT_EYE, DEFAULT_FOV, DEFAULT_LIGHT,
+    DEFAULT_SHININESS, DEFAULT_SPECULAR, DEFAULT_TARGET,
 };
 pub use upscale::Upscaler;

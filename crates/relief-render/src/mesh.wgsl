@@ -31,7 +31,7 @@ override DEBUG_VIEW: u32 = DEBUG_NONE;
 override SHADOWS: u32 = SHADOW_OFF;
 // --offset-limit (Welsh 2004), for `parallax`.
 override OFFSET_LIMIT: bool = false;
-// --silhouette: discard where the traced UV leaves [0, 1].
+// --silhouette: discard where the traced UV leaves [0, 1] ([0, uv_scale] tiled).
 override SILHOUETTE: bool = false;
 // --light-angle > 0 under --shadows exact: penumbrae, lights as discs (penumbra_share).
 override PENUMBRA: bool = false;
@@ -141,6 +141,10 @@ struct Globals {
     pyramid_width: u32,
     pyramid_rows: u32,
     pyramid_top: u32,
+    // The material's repeats across the mesh's UVs (--uv-scale): both sets are multiplied by it
+    // here, before anything reads them, so every technique, the exact pyramid's tiling and the
+    // screen-space gradients see the tiled coordinates.
+    uv_scale: vec2<f32>,
 }
 
 @group(0) @binding(0) var<uniform> globals: Globals;
@@ -183,8 +187,8 @@ fn vs_main(v: VertexIn) -> VertexOut {
     let p = globals.model_view * vec4<f32>(v.position, 1.0);
     out.clip = globals.clip_from_model * vec4<f32>(v.position, 1.0);
     out.view_pos = p.xyz;
-    out.uv = v.uv;
-    out.uv1 = v.uv1;
+    out.uv = v.uv * globals.uv_scale;
+    out.uv1 = v.uv1 * globals.uv_scale;
     // MikkTSpace's rule (mikktspace.h, "vertex shader"): normalise N and T per vertex, do not
     // renormalise per fragment, and rebuild B per fragment from the interpolated N and T. That is
     // what makes a baked normal map come out exactly as the baker saw it.
@@ -581,8 +585,9 @@ fn self_shadow(uv: vec2<f32>, depth: f32, l: vec3<f32>, dx: vec2<f32>, dy: vec2<
         let up = depth * i / n;
         let ray_depth = depth - up;
         let at = uv + climb * up;
-        if SILHOUETTE && (any(at < vec2<f32>(0.0)) || any(at > vec2<f32>(1.0))) {
-            // A non-tiling material ends at [0, 1]; the ray never comes back into it.
+        if SILHOUETTE && (any(at < vec2<f32>(0.0)) || any(at > globals.uv_scale)) {
+            // A non-tiling material ends at [0, 1] (tiled: [0, uv_scale]); the ray never comes
+            // back into it.
             break;
         }
         let surface_depth = 1.0 - height_at(at, dx, dy);
@@ -629,8 +634,8 @@ fn exact_shadow(uv: vec2<f32>, l: vec3<f32>, light_radius: f32) -> Visibility {
 fn light_ray(uv: vec2<f32>, depth: f32, climb: vec2<f32>, hz: Horizon) -> Trace {
     let top = uv + climb * depth;
     if SILHOUETTE {
-        // A non-tiling material has nothing outside [0, 1]: the light's ray starts where it
-        // enters that square (the point is inside it, or the pixel was discarded), inset by half
+        // A non-tiling material has nothing outside [0, 1] ([0, uv_scale] tiled): the light's
+        // ray starts where it enters that box (the point is inside it, or the pixel was discarded), inset by half
         // a texel, since the bilinear field's outer half-texel blends in the far edge's texels.
         let inset = 0.5 / globals.material.zw;
         return trace_exact(top, -climb, square_entry(top, -climb, inset, depth), hz);
@@ -756,14 +761,14 @@ fn field_at(uv: vec2<f32>) -> f32 {
     return mix(mix(corners.r, corners.g, f.x), mix(corners.b, corners.a, f.x), f.y);
 }
 
-// The first t in [0, t_max] at which uv0 + shift·t lies in [inset, 1 - inset] (t_max if it
-// never does before): the slabs' entry, per axis.
+// The first t in [0, t_max] at which uv0 + shift·t lies in [inset, uv_scale - inset] (t_max if
+// it never does before): the slabs' entry, per axis.
 fn square_entry(uv0: vec2<f32>, shift: vec2<f32>, inset: vec2<f32>, t_max: f32) -> f32 {
     var t = 0.0;
     for (var i = 0; i < 2; i++) {
         if abs(shift[i]) > 1e-20 {
             let a = (inset[i] - uv0[i]) / shift[i];
-            let b = (1.0 - inset[i] - uv0[i]) / shift[i];
+            let b = (globals.uv_scale[i] - inset[i] - uv0[i]) / shift[i];
             t = max(t, min(a, b));
         }
     }
@@ -874,7 +879,8 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         }
     }
     let uv = tr.uv;
-    if SILHOUETTE && (any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0))) {
+    // The mesh's [0, 1] UV range, tiled: [0, uv_scale].
+    if SILHOUETTE && (any(uv < vec2<f32>(0.0)) || any(uv > globals.uv_scale)) {
         discard;
     }
 

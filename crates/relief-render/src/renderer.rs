@@ -66,8 +66,9 @@ pub struct Globals {
     pub pyramid_width: u32,
     pub pyramid_rows: u32,
     pub pyramid_top: u32,
-    /// WGSL rounds the struct up to its 16-byte alignment.
-    pub _pad: [u32; 3],
+    pub _pad: u32,
+    /// [`crate::Shading::uv_scale`]: both UV sets are multiplied by it in the vertex shader.
+    pub uv_scale: [f32; 2],
 }
 const _: () = assert!(std::mem::size_of::<Globals>() == 736);
 
@@ -124,7 +125,8 @@ impl Globals {
             pyramid_width: 2 * pw,
             pyramid_rows: ph.div_ceil(2),
             pyramid_top: levels - 1,
-            _pad: [0; 3],
+            _pad: 0,
+            uv_scale: s.uv_scale.to_array(),
         }
     }
 }

@@ -1,6 +1,6 @@
 //! What a frame shows: the technique, debug view, camera, lights and shading parameters.
 
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec2, Vec3};
 use std::fmt;
 use std::str::FromStr;
 
@@ -290,6 +290,15 @@ impl Camera {
     }
 }
 
+/// The default ambient radiance (linear, grey).
+pub const DEFAULT_AMBIENT: Vec3 = Vec3::splat(0.06);
+/// The default Blinn-Phong exponent.
+pub const DEFAULT_SHININESS: f32 = 48.0;
+/// The default specular strength.
+pub const DEFAULT_SPECULAR: f32 = 0.5;
+/// The default background: a near-black blue-grey, linear RGBA.
+pub const DEFAULT_BACKGROUND: [f64; 4] = [0.02, 0.02, 0.025, 1.0];
+
 /// Shading parameters shared by every technique.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Shading {
@@ -324,8 +333,16 @@ pub struct Shading {
     /// more costs one more horizon walk per light and pixel in penumbra pipelines). Clamped to
     /// `1..=`[`crate::renderer::MAX_PENUMBRA_PLANES`].
     pub penumbra_planes: u32,
+    /// How many times the material repeats across the mesh's texture coordinates, per axis:
+    /// both UV sets are multiplied by it before anything reads them (tiling). The height scale
+    /// stays in UV units of one repeat, so a material tiled more often is shallower in the world
+    /// by as much as it is smaller: the same relief, scaled. Positive.
+    pub uv_scale: Vec2,
+    /// Linear radiance of the ambient term, multiplied by the albedo.
     pub ambient: Vec3,
+    /// Blinn-Phong exponent (Blinn 1977): larger, a smaller and sharper highlight.
     pub shininess: f32,
+    /// Strength of the specular term against the diffuse one.
     pub specular: f32,
 }
 
@@ -345,9 +362,10 @@ impl Default for Shading {
             shadow_sharpness: 12.0,
             light_angle: 0.0,
             penumbra_planes: crate::renderer::DEFAULT_PENUMBRA_PLANES,
-            ambient: Vec3::splat(0.06),
-            shininess: 48.0,
-            specular: 0.5,
+            uv_scale: Vec2::ONE,
+            ambient: DEFAULT_AMBIENT,
+            shininess: DEFAULT_SHININESS,
+            specular: DEFAULT_SPECULAR,
         }
     }
 }

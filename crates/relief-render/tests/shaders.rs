@@ -94,6 +94,7 @@ fn globals_match_naga_layout() {
         ("pyramid_width", offset_of!(Globals, pyramid_width)),
         ("pyramid_rows", offset_of!(Globals, pyramid_rows)),
         ("pyramid_top", offset_of!(Globals, pyramid_top)),
+        ("uv_scale", offset_of!(Globals, uv_scale)),
     ];
     assert_eq!(members.len(), rust.len(), "member count");
     for ((wn, wo), (rn, ro)) in members.iter().zip(&rust) {

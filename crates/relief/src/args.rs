@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Result};
 use clap::Args;
-use glam::{Mat4, Vec3};
+use glam::{Mat4, Vec2, Vec3};
 use relief_core::material::{MaterialFiles, NormalAlpha};
 use relief_core::procedural::Builtin;
 use relief_core::{tangent, Material, Mesh, NormalY, TangentMethod};
@@ -136,7 +136,7 @@ fn parse_light(s: &str) -> Result<Light, String> {
         None => (s, default_intensity),
     };
     let (pos, color) = match rest.split_once(':') {
-        Some((p, c)) => (p, parse_hex_color(c)?),
+        Some((p, c)) => (p, parse_hex_color(c, "light colour")?),
         None => (rest, Vec3::ONE),
     };
     let V3(position) = pos.parse()?;
@@ -151,14 +151,94 @@ fn parse_light(s: &str) -> Result<Light, String> {
     Ok(Light::directional(position, color, intensity))
 }
 
-/// `RRGGBB` (sRGB hex, as colour pickers give it) to linear RGB.
-fn parse_hex_color(c: &str) -> Result<Vec3, String> {
+/// `RRGGBB` (sRGB hex, as colour pickers give it) to linear RGB; `what` names it in the error.
+fn parse_hex_color(c: &str, what: &str) -> Result<Vec3, String> {
     let c = c.trim_start_matches('#');
     if c.len() != 6 || !c.chars().all(|ch| ch.is_ascii_hexdigit()) {
-        return Err(format!("light colour `{c}` is not RRGGBB hex"));
+        return Err(format!("{what} `{c}` is not RRGGBB hex"));
     }
     let byte = |i: usize| u8::from_str_radix(&c[i..i + 2], 16).unwrap() as f32 / 255.0;
     Ok(Vec3::new(byte(0), byte(2), byte(4)).map(relief_core::material::srgb_to_linear))
+}
+
+/// `U` or `U,V`: how many times the material repeats across the mesh's UVs.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UvScale(pub Vec2);
+
+impl FromStr for UvScale {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let err =
+            || format!("UV scale `{s}` is not U or U,V with each a number in (0, {MAX_UV_SCALE}]");
+        let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+        if parts.is_empty() || parts.len() > 2 {
+            return Err(err());
+        }
+        let mut v = Vec::with_capacity(2);
+        for p in &parts {
+            let x: f32 = p.parse().map_err(|_| err())?;
+            // Negative scales would mirror the normal map against its tangent frame.
+            if !(x.is_finite() && x > 0.0 && x <= MAX_UV_SCALE) {
+                return Err(err());
+            }
+            v.push(x);
+        }
+        Ok(UvScale(Vec2::new(v[0], *v.last().unwrap())))
+    }
+}
+
+/// The most repeats `--uv-scale` takes per axis.
+pub const MAX_UV_SCALE: f32 = 1024.0;
+
+/// `F` (a grey), `RRGGBB`, or `RRGGBB@F`: the ambient light's linear radiance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ambient(pub Vec3);
+
+impl FromStr for Ambient {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let number = |x: &str| {
+            x.parse::<f32>()
+                .ok()
+                .filter(|x| x.is_finite() && (0.0..=10.0).contains(x))
+                .ok_or_else(|| format!("ambient intensity `{x}` is not a number in 0..=10"))
+        };
+        // Six hex digits are a colour even when they are all decimal digits (`101010`).
+        let hex = s.len() == 6 && s.chars().all(|c| c.is_ascii_hexdigit());
+        if !hex && s.parse::<f32>().is_ok() {
+            return Ok(Ambient(Vec3::splat(number(s)?)));
+        }
+        let (c, k) = match s.split_once('@') {
+            Some((c, k)) => (c, number(k)?),
+            None => (s, 1.0),
+        };
+        Ok(Ambient(parse_hex_color(c, "ambient colour")? * k))
+    }
+}
+
+fn parse_shininess(s: &str) -> Result<f32, String> {
+    s.parse::<f32>()
+        .ok()
+        .filter(|x| x.is_finite() && (1.0..=10000.0).contains(x))
+        .ok_or_else(|| format!("shininess `{s}` is not a Blinn-Phong exponent in 1..=10000"))
+}
+
+fn parse_specular(s: &str) -> Result<f32, String> {
+    s.parse::<f32>()
+        .ok()
+        .filter(|x| x.is_finite() && (0.0..=10.0).contains(x))
+        .ok_or_else(|| format!("specular strength `{s}` is not a number in 0..=10"))
+}
+
+/// `RRGGBB`: the background, sRGB.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Background(pub Vec3);
+
+impl FromStr for Background {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        parse_hex_color(s, "background colour").map(Background)
+    }
 }
 
 /// `WxH`.
@@ -396,6 +476,32 @@ pub struct SceneArgs {
     /// Toksvig specular correction from the normal map's mips (removes distant shimmer): on|off
     #[arg(long, default_value = "on", value_parser = parse_on_off, action = clap::ArgAction::Set, value_name = "on|off")]
     pub toksvig: bool,
+    /// How many times the material repeats across the mesh's UVs: U, or U,V per axis (tiling).
+    /// The height scale stays in UV units of one repeat, so the relief shrinks with it
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        default_value = "1",
+        value_name = "U[,V]"
+    )]
+    pub uv_scale: UvScale,
+    /// Ambient light, multiplied by the albedo: a linear grey F, or sRGB RRGGBB[@F]
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        default_value = "0.06",
+        value_name = "F|RRGGBB[@F]"
+    )]
+    pub ambient: Ambient,
+    /// Blinn-Phong specular exponent (larger: a smaller, sharper highlight)
+    #[arg(long, allow_hyphen_values = true, default_value_t = relief_render::DEFAULT_SHININESS, value_parser = parse_shininess, value_name = "F")]
+    pub shininess: f32,
+    /// Strength of the specular highlight (0: diffuse only)
+    #[arg(long, allow_hyphen_values = true, default_value_t = relief_render::DEFAULT_SPECULAR, value_parser = parse_specular, value_name = "F")]
+    pub specular: f32,
+    /// Background colour, sRGB hex [default: a near-black blue-grey]
+    #[arg(long, value_name = "RRGGBB")]
+    pub background: Option<Background>,
     /// Binary-search steps of --technique relief
     #[arg(long, allow_hyphen_values = true, default_value_t = 5, value_parser = clap::value_parser!(u32).range(0..=32), value_name = "N")]
     pub refine: u32,
@@ -551,7 +657,19 @@ impl SceneArgs {
             penumbra_planes: self.penumbra_planes,
             depth_offset: self.depth_offset,
             toksvig: self.toksvig,
+            uv_scale: self.uv_scale.0,
+            ambient: self.ambient.0,
+            shininess: self.shininess,
+            specular: self.specular,
             ..Shading::default()
+        }
+    }
+
+    /// The background as a linear RGBA clear colour.
+    pub fn clear_color(&self) -> [f64; 4] {
+        match self.background {
+            Some(Background(c)) => [c.x as f64, c.y as f64, c.z as f64, 1.0],
+            None => relief_render::DEFAULT_BACKGROUND,
         }
     }
 

@@ -177,7 +177,7 @@ fn render(a: &RenderArgs) -> Result<()> {
         camera: cpu.camera,
         lights: &cpu.lights,
         shading: cpu.shading,
-        clear: [0.02, 0.02, 0.025, 1.0],
+        clear: a.scene.clear_color(),
         scissor: None,
         viewport: None,
     };

@@ -239,6 +239,8 @@ pub struct Model {
     pub orbit_lights: bool,
     pub a: Shading,
     pub b: Shading,
+    /// The linear clear colour (--background).
+    pub background: [f64; 4],
     /// Divider position as a fraction of the scene's width; `None`: no split.
     pub split: Option<f32>,
     pub orbit: Orbit,
@@ -313,6 +315,7 @@ impl Model {
                 technique: Technique::Normal,
                 ..cpu.shading
             },
+            background: args.clear_color(),
             split: None,
             orbit,
             home: orbit,
@@ -833,7 +836,7 @@ pub fn accuracy_size(width: u32, height: u32) -> (u32, u32) {
     )
 }
 
-/// Each shading's hit error against the CPU reference (one reference per height scale) at
+/// Each shading's hit error against the CPU reference (one per height scale and tiling) at
 /// `size`, as lines for the panel: the figures `relief bench` reports, for this view.
 pub fn measure_accuracy(
     gpu: &Gpu,
@@ -842,8 +845,9 @@ pub fn measure_accuracy(
     height: &relief_core::HeightMap,
     size: (u32, u32),
 ) -> Result<Accuracy> {
-    // The reference for each height scale, traced once.
-    let mut references: Vec<(f32, Option<Vec<Option<relief_core::trace::Hit>>>)> = Vec::new();
+    // The reference for each height scale and tiling, traced once.
+    type Key = (f32, glam::Vec2);
+    let mut references: Vec<(Key, Option<Vec<Option<relief_core::trace::Hit>>>)> = Vec::new();
     let mut lines = Vec::new();
     let mut heatmaps = Vec::new();
     for (label, shading) in shadings {
@@ -853,13 +857,11 @@ pub fn measure_accuracy(
             viewport: None,
             ..*scene
         };
-        let at = match references
-            .iter()
-            .position(|(k, _)| *k == shading.height_scale)
-        {
+        let key = (shading.height_scale, shading.uv_scale);
+        let at = match references.iter().position(|(k, _)| *k == key) {
             Some(i) => i,
             None => {
-                references.push((shading.height_scale, None));
+                references.push((key, None));
                 references.len() - 1
             }
         };
@@ -940,6 +942,34 @@ fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading) {
     }
     if s.technique != Technique::Flat {
         ui.checkbox(&mut s.toksvig, "Toksvig specular");
+    }
+    // The material's repeats (--uv-scale): one slider, keeping a U,V ratio given on the
+    // command line.
+    let mut tiling = s.uv_scale.x;
+    ui.add(
+        egui::Slider::new(&mut tiling, 0.25..=16.0)
+            .logarithmic(true)
+            .text("tiling"),
+    );
+    if tiling != s.uv_scale.x {
+        s.uv_scale *= tiling / s.uv_scale.x;
+    }
+    ui.add(
+        egui::Slider::new(&mut s.shininess, 1.0..=1000.0)
+            .logarithmic(true)
+            .text("shininess"),
+    );
+    ui.add(egui::Slider::new(&mut s.specular, 0.0..=2.0).text("specular"));
+    // The ambient's strength, keeping its colour (--ambient RRGGBB@F).
+    let level = s.ambient.max_element();
+    let mut ambient = level;
+    ui.add(egui::Slider::new(&mut ambient, 0.0..=0.5).text("ambient"));
+    if ambient != level {
+        s.ambient = if level > 0.0 {
+            s.ambient * (ambient / level)
+        } else {
+            glam::Vec3::splat(ambient)
+        };
     }
 }
 
@@ -1724,7 +1754,7 @@ impl App {
                 camera: m.orbit.camera(),
                 lights: &m.lights,
                 shading: m.a,
-                clear: [0.02, 0.02, 0.025, 1.0],
+                clear: m.background,
                 scissor: None,
                 viewport: None,
             };
@@ -2248,6 +2278,23 @@ mod tests {
         assert!(pom > 2.0 * exact.max(0.5), "{lines:?}");
         assert!(figure(&lines[0], "over one; ") > 0.0);
         assert!(lines[2].contains("365×270"));
+        // A and B tiled differently: each is measured against a reference of its own tiling.
+        let tiled = Shading {
+            uv_scale: glam::Vec2::splat(2.0),
+            ..m.a
+        };
+        let small = (size.0 / 2, size.1 / 2);
+        let both = measure_accuracy(
+            &gpu,
+            &scene,
+            &[("A ", m.a), ("B ", tiled)],
+            &m.material.height,
+            small,
+        )
+        .unwrap()
+        .lines;
+        let (a, b) = (figure(&both[0], "p99 "), figure(&both[1], "p99 "));
+        assert!(a <= 0.5 && b <= 0.5, "{both:?}");
         // Nor where the float target cannot be rendered (GL), nor other meshes.
         m.hits_renderable = false;
         assert!(m.accuracy_unavailable().unwrap().contains("RGBA32F"));

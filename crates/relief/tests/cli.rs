@@ -3249,3 +3249,228 @@ fn a_gltfs_normal_texture_is_checked_against_an_added_height_map() {
         "{err}"
     );
 }
+
+/// `img` repeated `k` × `k` times.
+fn tiled<P: image::Pixel>(
+    img: &image::ImageBuffer<P, Vec<P::Subpixel>>,
+    k: u32,
+) -> image::ImageBuffer<P, Vec<P::Subpixel>> {
+    let (w, h) = img.dimensions();
+    image::ImageBuffer::from_fn(w * k, h * k, |x, y| *img.get_pixel(x % w, y % h))
+}
+
+#[test]
+fn uv_scale_tiles_the_material_as_a_tiled_texture_set_would() {
+    let dir = Dir::new("uv-scale");
+    let o = relief(
+        &dir.0,
+        &[
+            "texture",
+            "export",
+            "steps:64",
+            "--out",
+            "one",
+            "--height-scale",
+            "0.1",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    // The same maps tiled 2 × 2 into one texture set, each at its own bit depth.
+    std::fs::create_dir_all(dir.path("four")).unwrap();
+    let one = |f: &str| image::open(dir.path("one").join(f)).unwrap();
+    let four = |f: &str| dir.path("four").join(f);
+    tiled(&one("steps_albedo.png").to_rgb8(), 2)
+        .save(four("steps_albedo.png"))
+        .unwrap();
+    tiled(&one("steps_normal.png").to_rgb16(), 2)
+        .save(four("steps_normal.png"))
+        .unwrap();
+    tiled(&one("steps_height.png").to_luma16(), 2)
+        .save(four("steps_height.png"))
+        .unwrap();
+    let render = |args: &[&str], out: &str| {
+        let mut all = vec!["render", "--size", "96x64", "-o", out];
+        all.extend_from_slice(args);
+        let o = relief(&dir.0, &all);
+        assert!(o.status.success(), "{all:?}: {}", error_line(&o));
+        (
+            image::open(dir.path(out)).unwrap().to_rgb8(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    for technique in ["exact", "pom", "normal"] {
+        let t = ["--technique", technique];
+        // Twice over the quad at scale h is the 2 × 2 set once at h / 2 (the height scale is
+        // in UV units of one repeat): the same relief, the same mip levels.
+        let (a, _) = render(
+            &[
+                &t[..],
+                &[
+                    "--material",
+                    "one",
+                    "--uv-scale",
+                    "2",
+                    "--height-scale",
+                    "0.1",
+                ],
+            ]
+            .concat(),
+            "a.png",
+        );
+        let (b, _) = render(
+            &[&t[..], &["--material", "four", "--height-scale", "0.05"]].concat(),
+            "b.png",
+        );
+        let (c, _) = render(
+            &[&t[..], &["--material", "one", "--height-scale", "0.1"]].concat(),
+            "c.png",
+        );
+        let same = mean_diff(&a, &b);
+        let untiled = mean_diff(&a, &c);
+        eprintln!("{technique}: {same:.3} off the tiled set, {untiled:.3} off one repeat");
+        assert!(
+            same < 0.3 && untiled > 5.0,
+            "{technique}: tiled by --uv-scale {same} off the tiled set, {untiled} off one repeat"
+        );
+    }
+    // The CPU reference tiles as the shader does: exact stays exact.
+    let (_, stderr) = render(
+        &[
+            "--builtin",
+            "steps:64",
+            "--uv-scale",
+            "2,3",
+            "--height-scale",
+            "0.1",
+            "--debug",
+            "error",
+        ],
+        "e.png",
+    );
+    let p99 = number_after(&stderr, "p99");
+    assert!(p99 <= 0.5, "exact's p99 at --uv-scale 2,3: {stderr}");
+    // --silhouette keeps the tiled quad whole (its UVs span [0, 2]) and still cuts its rim.
+    let background = |img: &image::RgbImage| img.pixels().filter(|p| p.0 == [255, 0, 255]).count();
+    let sil = |scale: &str| {
+        let args = [
+            "--eye",
+            "0,0.8,2.4",
+            "--background",
+            "ff00ff",
+            "--uv-scale",
+            scale,
+        ];
+        let (plain, _) = render(&args, "p.png");
+        let (cut, _) = render(&[&args[..], &["--silhouette"]].concat(), "s.png");
+        (background(&plain), background(&cut))
+    };
+    let (plain1, cut1) = sil("1");
+    let (plain2, cut2) = sil("2");
+    assert!(
+        cut1 > plain1 && cut2 > plain2,
+        "the rim is cut: {cut1} > {plain1}, {cut2} > {plain2}"
+    );
+    let quad = (96 * 64 - plain1) as f64;
+    assert!(
+        ((cut2 - plain2) as f64) < 2.0 * (cut1 - plain1) as f64
+            && ((cut2 - plain2) as f64) < 0.2 * quad,
+        "tiled, the silhouette cuts {} pixels of {quad}, untiled {}",
+        cut2 - plain2,
+        cut1 - plain1
+    );
+    must_fail(
+        &dir,
+        &["render", "--uv-scale", "0"],
+        &["UV scale", "(0, 1024]"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--uv-scale", "-2,1"],
+        &["UV scale", "-2,1"],
+    );
+    must_fail(&dir, &["render", "--uv-scale", "1,2,3"], &["U,V"]);
+}
+
+#[test]
+fn ambient_specular_shininess_and_background_do_what_they_say() {
+    let dir = Dir::new("lighting-options");
+    let render = |args: &[&str]| {
+        let mut all = vec!["render", "--size", "96x64", "-o", "l.png"];
+        all.extend_from_slice(args);
+        let o = relief(&dir.0, &all);
+        assert!(o.status.success(), "{all:?}: {}", error_line(&o));
+        image::open(dir.path("l.png")).unwrap().to_rgb8()
+    };
+    let linear = |c: u8| {
+        let c = c as f64 / 255.0;
+        if c <= 0.04045 {
+            c / 12.92
+        } else {
+            ((c + 0.055) / 1.055).powf(2.4)
+        }
+    };
+    // The background is the colour given, exactly, where nothing is drawn.
+    let img = render(&["--background", "3366cc"]);
+    assert_eq!(img.get_pixel(0, 0).0, [0x33, 0x66, 0xcc]);
+    // With the only light at intensity 0, what is left is ambient × albedo: linear in the
+    // ambient, and of its colour.
+    let dark = [
+        "--light",
+        "dir:0,1,0@0",
+        "--background",
+        "000000",
+        "--technique",
+        "flat",
+    ];
+    let sum =
+        |img: &image::RgbImage, ch: usize| -> f64 { img.pixels().map(|p| linear(p.0[ch])).sum() };
+    let low = render(&[&dark[..], &["--ambient", "0.1"]].concat());
+    let high = render(&[&dark[..], &["--ambient", "0.2"]].concat());
+    let ratio = sum(&high, 0) / sum(&low, 0);
+    assert!(
+        (ratio - 2.0).abs() < 0.05,
+        "ambient 0.2 is {ratio}× ambient 0.1"
+    );
+    let red = render(&[&dark[..], &["--ambient", "ff0000@0.4"]].concat());
+    assert!(sum(&red, 0) > 1.0 && sum(&red, 1) == 0.0 && sum(&red, 2) == 0.0);
+    let none = render(&[&dark[..], &["--ambient", "0"]].concat());
+    assert_eq!(sum(&none, 0) + sum(&none, 1) + sum(&none, 2), 0.0);
+    // Specular 0 leaves the diffuse picture; the highlight it adds shrinks as the exponent
+    // grows.
+    let lit = ["--technique", "flat", "--light", "0.6,0.8,0.2@3"];
+    let diffuse = render(&[&lit[..], &["--specular", "0"]].concat());
+    let highlight = |shininess: &str| {
+        let img = render(&[&lit[..], &["--specular", "1", "--shininess", shininess]].concat());
+        img.pixels()
+            .zip(diffuse.pixels())
+            .filter(|(s, d)| s.0[1] as i32 - d.0[1] as i32 > 8)
+            .count()
+    };
+    let (wide, mid, narrow) = (highlight("8"), highlight("48"), highlight("1000"));
+    assert!(
+        wide > mid && mid > narrow && narrow > 0,
+        "highlight pixels at exponent 8, 48, 1000: {wide}, {mid}, {narrow}"
+    );
+    assert!(mean_diff(&diffuse, &render(&lit)) > 0.1);
+    must_fail(&dir, &["render", "--ambient", "12"], &["ambient", "0..=10"]);
+    must_fail(
+        &dir,
+        &["render", "--ambient", "red"],
+        &["ambient colour", "RRGGBB"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--shininess", "0"],
+        &["shininess", "1..=10000"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--specular", "-1"],
+        &["specular", "0..=10"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--background", "fff"],
+        &["background colour", "RRGGBB"],
+    );
+}
