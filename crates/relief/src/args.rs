@@ -50,6 +50,113 @@ impl FromStr for MeshSpec {
     }
 }
 
+/// `--add SHAPE[:RRGGBB][@X,Y,Z][*SCALE]`: a plain object placed in the scene beside the mesh
+/// (a cube pushed into the floor shows where `--depth-offset` puts the relief).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PropSpec {
+    pub shape: Shape,
+    /// sRGB albedo.
+    pub color: [u8; 3],
+    pub position: Vec3,
+    pub scale: f32,
+}
+
+/// The built-in shapes a prop can be.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shape {
+    Quad,
+    Cube,
+    Sphere,
+    Torus,
+}
+
+impl Shape {
+    pub fn name(self) -> &'static str {
+        match self {
+            Shape::Quad => "quad",
+            Shape::Cube => "cube",
+            Shape::Sphere => "sphere",
+            Shape::Torus => "torus",
+        }
+    }
+
+    /// Its mesh, as `--mesh` makes it (without tangents).
+    pub fn mesh(self) -> Mesh {
+        match self {
+            Shape::Quad => Mesh::quad(),
+            Shape::Cube => Mesh::cube(),
+            Shape::Sphere => Mesh::sphere(64, 32),
+            Shape::Torus => Mesh::torus(1.0, 0.4, 96, 48),
+        }
+    }
+}
+
+/// A prop's default size: a quarter of its shape's own (a cube 0.5 wide on the 2-wide quad).
+pub const DEFAULT_PROP_SCALE: f32 = 0.25;
+/// The most props `--add` takes.
+pub const MAX_PROPS: usize = 16;
+
+impl PropSpec {
+    /// Model → world: scaled about its centre, then moved to its position.
+    pub fn model(&self) -> Mat4 {
+        Mat4::from_translation(self.position) * Mat4::from_scale(Vec3::splat(self.scale))
+    }
+}
+
+impl FromStr for PropSpec {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (rest, scale) = match s.rsplit_once('*') {
+            Some((r, k)) => (
+                r,
+                k.parse::<f32>()
+                    .ok()
+                    .filter(|k| k.is_finite() && *k > 0.0 && *k <= 1000.0)
+                    .ok_or_else(|| {
+                        format!("prop `{s}`: scale `{k}` is not a number in (0, 1000]")
+                    })?,
+            ),
+            None => (s, DEFAULT_PROP_SCALE),
+        };
+        let (rest, position) = match rest.split_once('@') {
+            Some((r, p)) => (
+                r,
+                p.parse::<V3>().map_err(|e| format!("prop `{s}`: {e}"))?.0,
+            ),
+            None => (rest, Vec3::ZERO),
+        };
+        let (shape, color) = match rest.split_once(':') {
+            Some((shape, c)) => {
+                // Kept as sRGB bytes: the prop's albedo texture is sRGB, as every colour map.
+                let c = c.trim_start_matches('#');
+                if c.len() != 6 || !c.chars().all(|ch| ch.is_ascii_hexdigit()) {
+                    return Err(format!("prop `{s}`: colour `{c}` is not RRGGBB hex"));
+                }
+                let byte = |i: usize| u8::from_str_radix(&c[i..i + 2], 16).unwrap();
+                (shape, [byte(0), byte(2), byte(4)])
+            }
+            None => (rest, [200, 200, 200]),
+        };
+        let shape = match shape {
+            "quad" => Shape::Quad,
+            "cube" => Shape::Cube,
+            "sphere" => Shape::Sphere,
+            "torus" => Shape::Torus,
+            other => {
+                return Err(format!(
+                    "prop `{s}`: unknown shape `{other}` (expected cube, sphere, torus or quad)"
+                ))
+            }
+        };
+        Ok(PropSpec {
+            shape,
+            color,
+            position,
+            scale,
+        })
+    }
+}
+
 /// `X,Y,Z` as a vector.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct V3(pub Vec3);
@@ -502,6 +609,16 @@ pub struct SceneArgs {
     /// Background colour, sRGB hex [default: a near-black blue-grey]
     #[arg(long, value_name = "RRGGBB")]
     pub background: Option<Background>,
+    /// Add a plain object to the scene: SHAPE[:RRGGBB][@X,Y,Z][*SCALE], a cube, sphere, torus or
+    /// quad of that sRGB colour (default grey) centred at X,Y,Z (default the origin), SCALE
+    /// times its shape's size (default 0.25). With --depth-offset, the relief meets it where
+    /// the traced surface lies. Repeatable, up to 16
+    #[arg(
+        long = "add",
+        allow_hyphen_values = true,
+        value_name = "SHAPE[:RRGGBB][@X,Y,Z][*S]"
+    )]
+    pub props: Vec<PropSpec>,
     /// Binary-search steps of --technique relief
     #[arg(long, allow_hyphen_values = true, default_value_t = 5, value_parser = clap::value_parser!(u32).range(0..=32), value_name = "N")]
     pub refine: u32,
@@ -550,6 +667,17 @@ pub struct CpuScene {
     pub material_report: Vec<String>,
     /// More objects (a multi-material glTF's other materials), drawn with the main one.
     pub extra: Vec<(Mesh, Material)>,
+    /// The --add objects: mesh, plain material, model matrix.
+    pub props: Vec<Prop>,
+}
+
+/// One `--add` object, ready to upload.
+#[derive(Clone)]
+pub struct Prop {
+    pub name: String,
+    pub mesh: Mesh,
+    pub material: Material,
+    pub model: Mat4,
 }
 
 impl SceneArgs {
@@ -734,10 +862,10 @@ impl SceneArgs {
             Ok(())
         };
         let (mut mesh, name) = match &self.mesh {
-            MeshSpec::Quad => (Mesh::quad(), "quad".to_string()),
-            MeshSpec::Cube => (Mesh::cube(), "cube".into()),
-            MeshSpec::Sphere => (Mesh::sphere(64, 32), "sphere".into()),
-            MeshSpec::Torus => (Mesh::torus(1.0, 0.4, 96, 48), "torus".into()),
+            MeshSpec::Quad => (Shape::Quad.mesh(), "quad".to_string()),
+            MeshSpec::Cube => (Shape::Cube.mesh(), "cube".into()),
+            MeshSpec::Sphere => (Shape::Sphere.mesh(), "sphere".into()),
+            MeshSpec::Torus => (Shape::Torus.mesh(), "torus".into()),
             MeshSpec::Obj(p) => (relief_core::obj::load_obj(p)?, p.display().to_string()),
             MeshSpec::Gltf(p) => {
                 let mut g = relief_core::gltf_file::load_gltf(p)?;
@@ -909,7 +1037,37 @@ impl SceneArgs {
             shading: self.shading(),
             material_report,
             extra,
+            props: self.props()?,
         })
+    }
+
+    /// The --add objects: each shape with MikkTSpace tangents and a flat material of its colour
+    /// (a constant normal and height, so every technique draws it as the plain polygon).
+    pub fn props(&self) -> Result<Vec<Prop>> {
+        if self.props.len() > MAX_PROPS {
+            bail!(
+                "{} objects given with --add; at most {MAX_PROPS} are",
+                self.props.len()
+            );
+        }
+        Ok(self
+            .props
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let mut mesh = p.shape.mesh();
+                tangent::generate(&mut mesh, TangentMethod::MikkTSpace);
+                let [r, g, b] = p.color;
+                let mut material = Material::constant([r, g, b, 255], Vec3::Z);
+                material.name = format!("--add {} ({})", i + 1, p.shape.name());
+                Prop {
+                    name: material.name.clone(),
+                    mesh,
+                    material,
+                    model: p.model(),
+                }
+            })
+            .collect())
     }
 }
 

@@ -172,6 +172,12 @@ fn render(a: &RenderArgs) -> Result<()> {
         material: mat,
         model: cpu.model,
     }));
+    let props = upload_props(&gpu, &cpu.props)?;
+    objects.extend(props.iter().zip(&cpu.props).map(|((m, mat), p)| Object {
+        mesh: m,
+        material: mat,
+        model: p.model,
+    }));
     let scene = Scene {
         objects: &objects,
         camera: cpu.camera,
@@ -185,6 +191,12 @@ fn render(a: &RenderArgs) -> Result<()> {
     if cpu.shading.debug == relief_render::DebugView::Error && a.scene.mesh != args::MeshSpec::Quad
     {
         anyhow::bail!("--debug error needs --mesh quad (the CPU reference traces the quad)");
+    }
+    if cpu.shading.debug == relief_render::DebugView::Error && !cpu.props.is_empty() {
+        anyhow::bail!(
+            "--debug error measures the quad alone (the CPU reference traces nothing else): \
+             drop --add"
+        );
     }
     // What one technique draws: the view, or its heatmap with the legend below (steps, and
     // error against the CPU reference, whose figures go to stderr and --compare's labels).
@@ -356,4 +368,20 @@ fn main() -> ExitCode {
             ExitCode::from(2)
         }
     }
+}
+
+/// Uploads the --add objects.
+pub fn upload_props(
+    gpu: &relief_render::Gpu,
+    props: &[args::Prop],
+) -> Result<Vec<(GpuMesh, GpuMaterial)>> {
+    props
+        .iter()
+        .map(|p| {
+            Ok((
+                GpuMesh::new(gpu, &p.mesh, &p.name)?,
+                GpuMaterial::new(gpu, &p.material)?,
+            ))
+        })
+        .collect()
 }

@@ -218,6 +218,8 @@ pub struct Model {
     /// A multi-material glTF's other materials: more objects, each with its own material
     /// (uploaded with the mesh).
     pub extra: Vec<(Mesh, Material)>,
+    /// The --add objects, each with its own model matrix (kept through mesh reloads).
+    pub props: Vec<crate::args::Prop>,
     /// Whether [`Model::material`] is the glTF mesh's own (reloaded with it when the file
     /// changes, or when a panel setting changes how its maps are read) rather than maps given
     /// or dropped.
@@ -301,6 +303,7 @@ impl Model {
             normal_alpha: args.normal_alpha,
             material: cpu.material,
             extra: cpu.extra,
+            props: cpu.props,
             material_from_mesh: args.keeps_gltf_materials(),
             gltf_height: args.height.clone().filter(|_| args.keeps_gltf_materials()),
             files,
@@ -495,6 +498,8 @@ impl Model {
     pub fn accuracy_unavailable(&self) -> Option<&'static str> {
         if self.mesh_spec != MeshSpec::Quad || !self.extra.is_empty() {
             Some("the CPU reference traces the built-in quad (--mesh quad)")
+        } else if !self.props.is_empty() {
+            Some("the CPU reference traces the quad alone (the --add objects would hide it)")
         } else if !self.hits_renderable {
             Some(
                 "the hit UVs are read back from an RGBA32F target, which this adapter cannot \
@@ -1325,6 +1330,8 @@ struct Running {
     material: Option<GpuMaterial>,
     /// The uploads of [`Model::extra`].
     extra: Vec<(GpuMesh, GpuMaterial)>,
+    /// The uploads of [`Model::props`] (once: they never change).
+    props: Option<Vec<(GpuMesh, GpuMaterial)>>,
     last: Instant,
     last_reload_check: Instant,
     /// When the window loop started (for --seconds).
@@ -1439,6 +1446,7 @@ impl App {
             mesh: None,
             material: None,
             extra: Vec::new(),
+            props: None,
             last: Instant::now(),
             last_reload_check: Instant::now(),
             started: Instant::now(),
@@ -1492,6 +1500,15 @@ impl App {
                 }
             }
             m.mesh_dirty = false;
+        }
+        if r.props.is_none() {
+            match crate::upload_props(&r.gpu, &m.props) {
+                Ok(p) => r.props = Some(p),
+                Err(e) => {
+                    m.message = Some(e.to_string());
+                    r.props = Some(Vec::new());
+                }
+            }
         }
         if m.material_dirty || r.material.is_none() {
             r.uploads += 1;
@@ -1694,12 +1711,19 @@ impl App {
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
         if let (Some(mesh), Some(material)) = (&r.mesh, &r.material) {
-            let objects: Vec<Object> = std::iter::once((mesh, material))
-                .chain(r.extra.iter().map(|(m, mat)| (m, mat)))
-                .map(|(mesh, material)| Object {
+            let props = r.props.as_deref().unwrap_or_default();
+            let objects: Vec<Object> = std::iter::once((mesh, material, Mat4::IDENTITY))
+                .chain(r.extra.iter().map(|(m, mat)| (m, mat, Mat4::IDENTITY)))
+                .chain(
+                    props
+                        .iter()
+                        .zip(&m.props)
+                        .map(|((g, mat), p)| (g, mat, p.model)),
+                )
+                .map(|(mesh, material, model)| Object {
                     mesh,
                     material,
-                    model: Mat4::IDENTITY,
+                    model,
                 })
                 .collect();
             // The scene fills the area left of the panel.

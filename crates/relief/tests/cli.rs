@@ -3474,3 +3474,109 @@ fn ambient_specular_shininess_and_background_do_what_they_say() {
         &["background colour", "RRGGBB"],
     );
 }
+
+#[test]
+fn added_objects_meet_the_relief_where_depth_offset_puts_it() {
+    let dir = Dir::new("props");
+    let render = |args: &[&str]| {
+        let mut all = vec!["render", "--size", "160x96", "--msaa", "1", "-o", "p.png"];
+        if !args.contains(&"--height-scale") {
+            all.extend(["--height-scale", "0.1"]);
+        }
+        all.extend_from_slice(args);
+        let o = relief(&dir.0, &all);
+        assert!(o.status.success(), "{all:?}: {}", error_line(&o));
+        image::open(dir.path("p.png")).unwrap().to_rgb8()
+    };
+    // The cube's pixels: blue, where the bricks are red and the mortar grey.
+    let blue = |img: &image::RgbImage| {
+        img.pixels()
+            .filter(|p| p.0[2] as i32 > p.0[0] as i32 + 40 && p.0[2] as i32 > p.0[1] as i32 + 40)
+            .collect::<Vec<_>>()
+            .len()
+    };
+    let cube = ["--add", "cube:2040ff@0.1,0,0.2*0.3"];
+    let plain = blue(&render(&cube));
+    // With the traced depth written, the cube shows below the polygon down to the relief
+    // (into the mortar): more of it.
+    let offset = blue(&render(&[&cube[..], &["--depth-offset"]].concat()));
+    eprintln!("cube pixels {plain} without depth offset, {offset} with");
+    assert!(
+        plain > 200 && offset > plain + 20,
+        "cube pixels {plain} without depth offset, {offset} with"
+    );
+    // Without relief there is nothing below the polygon to show.
+    let flat = |o: &[&str]| blue(&render(&[&cube[..], &["--height-scale", "0"], o].concat()));
+    // (Up to the rounding of a depth recomputed in the fragment shader, along the cube's edge;
+    // under MSAA a written depth is one per pixel, not per sample, so more edge pixels differ.)
+    let (a, b) = (flat(&[]), flat(&["--depth-offset"]));
+    assert!(
+        a.abs_diff(b) <= 5,
+        "flat: {a} cube pixels without depth offset, {b} with"
+    );
+    // Where it is put and how big.
+    let centroid_x = |img: &image::RgbImage| {
+        let xs: Vec<u32> = img
+            .enumerate_pixels()
+            .filter(|(_, _, p)| p.0[2] as i32 > p.0[0] as i32 + 40)
+            .map(|(x, _, _)| x)
+            .collect();
+        xs.iter().sum::<u32>() as f64 / xs.len() as f64
+    };
+    let left = centroid_x(&render(&["--add", "cube:2040ff@-0.5,0,0*0.2"]));
+    let right = centroid_x(&render(&["--add", "cube:2040ff@0.5,0,0*0.2"]));
+    assert!(right > left + 30.0, "centroids {left} and {right}");
+    let small = blue(&render(&["--add", "sphere:2040ff@0,0.3,0*0.1"]));
+    let big = blue(&render(&["--add", "sphere:2040ff@0,0.3,0*0.2"]));
+    assert!(
+        big as f64 > 3.0 * small as f64,
+        "a sphere twice as big covers {big} against {small}"
+    );
+    must_fail(
+        &dir,
+        &["render", "--add", "cone"],
+        &["cone", "cube, sphere"],
+    );
+    must_fail(&dir, &["render", "--add", "cube:blue"], &["blue", "RRGGBB"]);
+    must_fail(
+        &dir,
+        &["render", "--add", "cube@1,2"],
+        &["cube@1,2", "X,Y,Z"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--add", "cube*0"],
+        &["scale", "(0, 1000]"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--add", "cube", "--debug", "error"],
+        &["--debug error", "--add"],
+    );
+}
+
+#[test]
+fn the_viewer_draws_added_objects_on_the_background_given() {
+    let dir = Dir::new("view-props");
+    let blue = |img: &image::RgbImage| {
+        img.pixels()
+            .filter(|p| p.0[2] as i32 > p.0[0] as i32 + 40 && p.0[2] as i32 > p.0[1] as i32 + 40)
+            .count()
+    };
+    let args = ["--panel", "off", "--background", "000000", "--frames", "3"];
+    let plain = viewer_shot(&dir, "a.png", (320, 200), &args);
+    let with = viewer_shot(
+        &dir,
+        "b.png",
+        (320, 200),
+        &[&args[..], &["--add", "cube:2040ff*0.3", "--uv-scale", "2"]].concat(),
+    );
+    assert!(
+        blue(&plain) < 10 && blue(&with) > 500,
+        "blue pixels {} and {}",
+        blue(&plain),
+        blue(&with)
+    );
+    // The background is the one given.
+    assert_eq!(plain.get_pixel(0, 0).0, [0, 0, 0]);
+}
