@@ -75,6 +75,38 @@ pub fn save_png_rgba8(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Resu
     })
 }
 
+/// Saves frames of tightly packed RGBA8 pixels, all `width × height`, as an animated PNG
+/// (APNG: the PNG of the first frame, which viewers without animation show, and the others
+/// after it; W3C PNG 3rd edition §4.3), looping forever at `fps` frames a second, atomically.
+pub fn save_apng_rgba8(
+    path: &Path,
+    width: u32,
+    height: u32,
+    frames: &[Vec<u8>],
+    fps: f32,
+) -> Result<()> {
+    assert!(!frames.is_empty());
+    for f in frames {
+        assert_eq!(f.len(), (width * height * 4) as usize);
+    }
+    // The delay as a fraction num / den of a second, den = 1000 (milliseconds), at least 1 ms.
+    let delay_ms = (1000.0 / fps).round().clamp(1.0, u16::MAX as f32) as u16;
+    write_atomic(path, |tmp| {
+        let file = std::io::BufWriter::new(std::fs::File::create(tmp)?);
+        let mut encoder = png::Encoder::new(file, width, height);
+        encoder.set_color(png::ColorType::Rgba);
+        encoder.set_depth(png::BitDepth::Eight);
+        let err = std::io::Error::other;
+        encoder.set_animated(frames.len() as u32, 0).map_err(err)?;
+        encoder.set_frame_delay(delay_ms, 1000).map_err(err)?;
+        let mut writer = encoder.write_header().map_err(err)?;
+        for f in frames {
+            writer.write_image_data(f).map_err(err)?;
+        }
+        writer.finish().map_err(err)
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -97,6 +129,36 @@ mod tests {
         std::fs::write(&text, b"hello").unwrap();
         let e = load_image(&text).unwrap_err().to_string();
         assert!(e.contains("unrecognised format"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn animated_pngs_hold_every_frame_in_order() {
+        let dir = std::env::temp_dir().join(format!("relief-apng-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let out = dir.join("a.png");
+        let frames: Vec<Vec<u8>> = (0..5u8)
+            .map(|k| {
+                (0..3 * 2 * 4)
+                    .map(|i| (i as u8).wrapping_mul(7) ^ (k * 40))
+                    .collect()
+            })
+            .collect();
+        save_apng_rgba8(&out, 3, 2, &frames, 25.0).unwrap();
+        let decoder =
+            png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&out).unwrap()));
+        let mut reader = decoder.read_info().unwrap();
+        let control = reader.info().animation_control.unwrap();
+        assert_eq!((control.num_frames, control.num_plays), (5, 0));
+        let fc = reader.info().frame_control.unwrap();
+        assert_eq!((fc.delay_num, fc.delay_den), (40, 1000));
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        for want in &frames {
+            let info = reader.next_frame(&mut buf).unwrap();
+            assert_eq!(&buf[..info.buffer_size()], &want[..]);
+        }
+        // A plain decoder sees the first frame.
+        assert_eq!(image::open(&out).unwrap().to_rgba8().into_raw(), frames[0]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -157,6 +157,65 @@ impl FromStr for PropSpec {
     }
 }
 
+/// `N[:DEG]`: `relief render --turntable`'s frames and motion.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Turntable {
+    pub frames: u32,
+    /// A swing of this many degrees side to side; `None`: a whole turn.
+    pub swing: Option<f32>,
+}
+
+/// The most frames `--turntable` takes.
+pub const MAX_TURNTABLE_FRAMES: u32 = 720;
+
+impl Turntable {
+    /// The camera of frame `k`: `camera` turned about the vertical through its target by a
+    /// whole turn's `k / N`, or by `DEG / 2 · sin(2π k / N)` for a swing (so that either loops:
+    /// frame N would be frame 0). Positive angles turn counter-clockwise seen from above
+    /// (right-handed about +Y).
+    pub fn camera(&self, camera: Camera, k: u32) -> Camera {
+        let phase = k as f32 / self.frames as f32;
+        let degrees = match self.swing {
+            None => 360.0 * phase,
+            Some(d) => 0.5 * d * (std::f32::consts::TAU * phase).sin(),
+        };
+        let turn = glam::Quat::from_rotation_y(degrees.to_radians());
+        Camera {
+            eye: camera.target + turn * (camera.eye - camera.target),
+            ..camera
+        }
+    }
+}
+
+impl FromStr for Turntable {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        let (n, deg) = match s.split_once(':') {
+            Some((n, d)) => (n, Some(d)),
+            None => (s, None),
+        };
+        let frames = n
+            .parse::<u32>()
+            .ok()
+            .filter(|n| (2..=MAX_TURNTABLE_FRAMES).contains(n))
+            .ok_or_else(|| {
+                format!("turntable `{s}`: `{n}` is not a frame count in 2..={MAX_TURNTABLE_FRAMES}")
+            })?;
+        let swing = match deg {
+            None => None,
+            Some(d) => Some(
+                d.parse::<f32>()
+                    .ok()
+                    .filter(|d| d.is_finite() && *d > 0.0 && *d <= 360.0)
+                    .ok_or_else(|| {
+                        format!("turntable `{s}`: `{d}` is not a swing in (0, 360] degrees")
+                    })?,
+            ),
+        };
+        Ok(Turntable { frames, swing })
+    }
+}
+
 /// `X,Y,Z` as a vector.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct V3(pub Vec3);

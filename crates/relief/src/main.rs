@@ -57,9 +57,27 @@ struct RenderArgs {
     /// each technique's heatmap (error: its p99 in the label)
     #[arg(long, value_delimiter = ',', value_name = "A,B,..")]
     compare: Vec<relief_render::Technique>,
+    /// Write an animated PNG of N frames with the camera turning about the vertical through
+    /// --target: a whole turn, or with :DEG a swing of DEG degrees side to side (parallax shows
+    /// in motion); it loops seamlessly
+    #[arg(long, value_name = "N[:DEG]")]
+    turntable: Option<args::Turntable>,
+    /// Frames a second of --turntable's animation
+    #[arg(long, default_value_t = DEFAULT_FPS, value_parser = parse_fps, value_name = "F")]
+    fps: f32,
     /// Print the adapter, backend and timings
     #[arg(short, long)]
     verbose: bool,
+}
+
+/// --turntable's default frame rate.
+const DEFAULT_FPS: f32 = 24.0;
+
+fn parse_fps(s: &str) -> Result<f32, String> {
+    s.parse::<f32>()
+        .ok()
+        .filter(|x| x.is_finite() && (1.0..=100.0).contains(x))
+        .ok_or_else(|| format!("fps `{s}` is not a number in 1..=100"))
 }
 
 fn parse_msaa(s: &str) -> Result<u32, String> {
@@ -106,6 +124,9 @@ fn render(a: &RenderArgs) -> Result<()> {
     }
     for note in a.scene.unused_option_notes(&techniques) {
         eprintln!("note: {note}");
+    }
+    if a.turntable.is_none() && a.fps != DEFAULT_FPS {
+        eprintln!("note: --fps {} has no effect without --turntable", a.fps);
     }
     let (angle, lights) = (a.scene.light_angle, &a.scene.lights);
     if let Some(note) = args::light_angle_note(angle, lights, a.scene.shadows) {
@@ -202,12 +223,18 @@ fn render(a: &RenderArgs) -> Result<()> {
     // error against the CPU reference, whose figures go to stderr and --compare's labels).
     let size = a.size;
     let height_map = &cpu.material.height;
-    // The reference's hits are the same for every technique of one view: traced once.
+    // The reference's hits are the same for every technique of one view: traced once per view
+    // (a turntable's frames are views of their own).
     let mut reference = None;
+    let mut reference_view = None;
     let mut draw =
         |target: &mut Offscreen, s: &relief_render::Scene| -> Result<(image::RgbaImage, String)> {
             use relief_render::DebugView;
             if s.shading.debug == DebugView::Error {
+                if reference_view != Some(s.camera) {
+                    reference = None;
+                    reference_view = Some(s.camera);
+                }
                 let (stats, errors) = relief_render::accuracy::hit_error(
                     &gpu,
                     s,
@@ -245,23 +272,40 @@ fn render(a: &RenderArgs) -> Result<()> {
                 String::new(),
             ))
         };
-    let (pixels, width, height) = if a.compare.is_empty() {
-        let (img, _) = draw(&mut target, &scene)?;
-        let (w, h) = img.dimensions();
-        (img.into_raw(), w, h)
-    } else {
-        compare::tiles(
-            &gpu,
-            &mut target,
-            &scene,
-            &a.compare,
-            (size.0, size.1),
-            draw,
-        )?
-    };
+    // One frame, or a turntable's.
+    let mut frames = Vec::new();
+    let (mut width, mut height) = (0, 0);
+    for k in 0..a.turntable.map_or(1, |t| t.frames) {
+        let scene = relief_render::Scene {
+            camera: a
+                .turntable
+                .map_or(scene.camera, |t| t.camera(scene.camera, k)),
+            ..scene
+        };
+        let (pixels, w, h) = if a.compare.is_empty() {
+            let (img, _) = draw(&mut target, &scene)?;
+            let (w, h) = img.dimensions();
+            (img.into_raw(), w, h)
+        } else {
+            compare::tiles(
+                &gpu,
+                &mut target,
+                &scene,
+                &a.compare,
+                (size.0, size.1),
+                &mut draw,
+            )?
+        };
+        (width, height) = (w, h);
+        frames.push(pixels);
+    }
     let t_render = t1.elapsed();
     // The error names the output path itself.
-    relief_core::image_io::save_png_rgba8(&a.output, width, height, &pixels)?;
+    if a.turntable.is_some() {
+        relief_core::image_io::save_apng_rgba8(&a.output, width, height, &frames, a.fps)?;
+    } else {
+        relief_core::image_io::save_png_rgba8(&a.output, width, height, &frames[0])?;
+    }
     if a.verbose {
         eprintln!(
             "scene built in {:.1} ms, rendered and read back in {:.1} ms ({} {}, {} triangles)",
@@ -272,8 +316,12 @@ fn render(a: &RenderArgs) -> Result<()> {
             cpu.mesh.triangle_count()
         );
     }
+    let animation = match a.turntable {
+        Some(t) => format!(", {} frames at {} fps", t.frames, a.fps),
+        None => String::new(),
+    };
     println!(
-        "wrote {} ({}x{}, {} on {}, {})",
+        "wrote {} ({}x{}{animation}, {} on {}, {})",
         a.output.display(),
         width,
         height,

@@ -3580,3 +3580,122 @@ fn the_viewer_draws_added_objects_on_the_background_given() {
     // The background is the one given.
     assert_eq!(plain.get_pixel(0, 0).0, [0, 0, 0]);
 }
+
+/// The frames of an animated PNG as RGB images, and its delay in seconds.
+fn apng_frames(path: &Path) -> (Vec<image::RgbImage>, f64) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let n = reader
+        .info()
+        .animation_control
+        .expect("an animated PNG")
+        .num_frames;
+    let fc = reader.info().frame_control.unwrap();
+    let delay = fc.delay_num as f64 / fc.delay_den as f64;
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let frames = (0..n)
+        .map(|_| {
+            let info = reader.next_frame(&mut buf).unwrap();
+            let rgba = image::RgbaImage::from_raw(
+                info.width,
+                info.height,
+                buf[..info.buffer_size()].to_vec(),
+            );
+            image::DynamicImage::ImageRgba8(rgba.unwrap()).to_rgb8()
+        })
+        .collect();
+    (frames, delay)
+}
+
+#[test]
+fn a_turntable_is_an_animated_png_of_the_turning_view() {
+    let dir = Dir::new("turntable");
+    let base = [
+        "render", "--size", "64x48", "--msaa", "1", "--target", "0,0,0",
+    ];
+    let run = |args: &[&str]| {
+        let o = relief(&dir.0, &[&base[..], args].concat());
+        assert!(o.status.success(), "{args:?}: {}", error_line(&o));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let still = |eye: glam::DVec3| {
+        let eye = format!("{:.6},{:.6},{:.6}", eye.x, eye.y, eye.z);
+        run(&["--eye", &eye, "-o", "still.png"]);
+        image::open(dir.path("still.png")).unwrap().to_rgb8()
+    };
+    // A whole turn in four frames: the camera at 0°, 90°, 180° and 270° about +Y.
+    let stdout = run(&["--eye", "0,1,2", "--turntable", "4", "-o", "t.png"]);
+    assert!(stdout.contains("4 frames at 24 fps"), "{stdout}");
+    let (frames, delay) = apng_frames(&dir.path("t.png"));
+    assert_eq!(frames.len(), 4);
+    assert!((delay - 1.0 / 24.0).abs() < 1e-3, "delay {delay}");
+    assert_eq!(
+        mean_diff(&frames[0], &still(glam::DVec3::new(0.0, 1.0, 2.0))),
+        0.0
+    );
+    // Right-handed about +Y, (0, 0, 2) turns to (2, 0, 0).
+    let quarter = mean_diff(&frames[1], &still(glam::DVec3::new(2.0, 1.0, 0.0)));
+    assert!(quarter < 0.2, "frame 1 is {quarter} off the view from +x");
+    for i in 0..4 {
+        for j in i + 1..4 {
+            assert!(
+                mean_diff(&frames[i], &frames[j]) > 1.0,
+                "frames {i} and {j} are alike"
+            );
+        }
+    }
+    // A 40° swing: +20° a quarter through, back through 0 at half way, -20° at three quarters.
+    run(&[
+        "--eye",
+        "0,1,2",
+        "--turntable",
+        "4:40",
+        "--fps",
+        "10",
+        "-o",
+        "s.png",
+    ]);
+    let (swing, delay) = apng_frames(&dir.path("s.png"));
+    assert!((delay - 0.1).abs() < 1e-3, "delay {delay}");
+    assert_eq!(mean_diff(&swing[0], &swing[2]), 0.0);
+    let a = 20f64.to_radians();
+    let plus = mean_diff(
+        &swing[1],
+        &still(glam::DVec3::new(2.0 * a.sin(), 1.0, 2.0 * a.cos())),
+    );
+    let minus = mean_diff(
+        &swing[3],
+        &still(glam::DVec3::new(-2.0 * a.sin(), 1.0, 2.0 * a.cos())),
+    );
+    assert!(
+        plus < 0.2 && minus < 0.2,
+        "swing frames {plus} and {minus} off their stills"
+    );
+    // A plain PNG reader shows the first frame.
+    assert_eq!(image::open(dir.path("s.png")).unwrap().to_rgb8(), swing[0]);
+    must_fail(
+        &dir,
+        &["render", "--turntable", "1"],
+        &["turntable", "2..=720"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--turntable", "8:0"],
+        &["turntable", "(0, 360]"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--turntable", "8:400"],
+        &["400", "(0, 360]"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--turntable", "many"],
+        &["many", "frame count"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--turntable", "8", "--fps", "0"],
+        &["fps", "1..=100"],
+    );
+}
