@@ -414,18 +414,32 @@ pub fn quad_reference(
         let shift = DVec2::new(-v_ts.x, v_ts.y) / v_ts.z.max(1e-3) * height_scale;
         Some(trace(map, uv0, shift))
     };
-    // Rows in parallel: the reference visits every cell, so full-HD grazing views are costly.
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get()) as u32;
-    let mut out = vec![None; (width * height) as usize];
-    let rows_per = height.div_ceil(threads.max(1)).max(1);
+    in_parallel((width * height) as usize, |i| {
+        pixel(i as u32 % width, i as u32 / width)
+    })
+}
+
+/// Reference hits for rays as a renderer traced them: per pixel its entry UV and UV shift per
+/// unit depth (`None`: nothing drawn there), whatever the mesh. Unlike [`quad_reference`],
+/// whose rays come from the camera and the quad's geometry, this checks the tracing alone.
+pub fn rays_reference(map: &HeightMap, rays: &[Option<(DVec2, DVec2)>]) -> Vec<Option<Hit>> {
+    in_parallel(rays.len(), |i| {
+        rays[i].map(|(uv0, shift)| trace(map, uv0, shift))
+    })
+}
+
+/// `f(0..n)` on every core, in contiguous runs: the reference visits every cell it crosses,
+/// so full-HD grazing views are costly.
+fn in_parallel<T: Send + Clone>(n: usize, f: impl Fn(usize) -> Option<T> + Sync) -> Vec<Option<T>> {
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut out = vec![None; n];
+    let per = n.div_ceil(threads.max(1)).max(1);
     std::thread::scope(|scope| {
-        for (chunk_index, chunk) in out.chunks_mut((rows_per * width) as usize).enumerate() {
-            let pixel = &pixel;
+        for (chunk_index, chunk) in out.chunks_mut(per).enumerate() {
+            let f = &f;
             scope.spawn(move || {
-                let y0 = chunk_index as u32 * rows_per;
                 for (i, slot) in chunk.iter_mut().enumerate() {
-                    let i = i as u32;
-                    *slot = pixel(i % width, y0 + i / width);
+                    *slot = f(chunk_index * per + i);
                 }
             });
         }

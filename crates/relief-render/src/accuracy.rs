@@ -93,8 +93,7 @@ fn render_floats_as(
         camera: scene.camera,
         lights: scene.lights,
         shading,
-        // Samples are never negative: -1 marks the background.
-        clear: [-1.0, -1.0, -1.0, -1.0],
+        clear: [BACKGROUND; 4],
         scissor: None,
         viewport: None,
     };
@@ -114,7 +113,7 @@ fn render_floats_as(
     };
     let pixels = floats
         .chunks_exact(4)
-        .map(|p| (p[3] >= 0.0).then(|| [p[0], p[1], p[2], p[3]]))
+        .map(|p| (p[0] != BACKGROUND as f32).then(|| [p[0], p[1], p[2], p[3]]))
         .collect();
     Ok(HitImage {
         width,
@@ -122,6 +121,10 @@ fn render_floats_as(
         pixels,
     })
 }
+
+/// What the float target is cleared to: no channel of a drawn pixel is ever this (a UV, a
+/// depth, a count, a visibility), and binary16 holds it exactly (its most negative finite).
+const BACKGROUND: f64 = -65504.0;
 
 /// An IEEE 754 binary16 value as f32 (exact: every half is a float).
 fn f16_to_f32(h: u16) -> f32 {
@@ -462,18 +465,64 @@ pub fn compare(
     )
 }
 
+/// Which rays the CPU reference traces.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ReferenceRays {
+    /// The built-in quad with identity model matrix ([`reference_hits`]): rays from the camera
+    /// through pixel centres, met with the quad in f64. It checks the whole chain (geometry,
+    /// interpolation, tangent frame, eye vector, tracing).
+    Quad,
+    /// Any mesh: the rays the shader traced, read back ([`shader_rays`]) and traced again in
+    /// f64. It checks the tracing alone, for the height field of the scene's first object.
+    Shader,
+}
+
+/// The ray each pixel of `scene` traces (entry UV, UV shift per unit depth), read back from
+/// the `ray` debug view at `size`; `None` where nothing is drawn. Drawn without
+/// `--silhouette`, whose discards depend on each technique's hit: every pixel gets its ray.
+pub fn shader_rays(
+    gpu: &Gpu,
+    scene: &Scene,
+    size: (u32, u32),
+) -> Result<Vec<Option<(DVec2, DVec2)>>> {
+    let s = Scene {
+        shading: crate::scene::Shading {
+            silhouette: false,
+            ..scene.shading
+        },
+        ..*scene
+    };
+    let img = render_floats(gpu, &s, DebugView::Ray, size.0, size.1)?;
+    let d = |x: f32| x as f64;
+    Ok(img
+        .pixels
+        .iter()
+        .map(|p| p.map(|p| (DVec2::new(d(p[0]), d(p[1])), DVec2::new(d(p[2]), d(p[3])))))
+        .collect())
+}
+
 /// The hit error of `scene` drawn at `size`: the GPU's hits against the CPU reference's, which
 /// is traced into `reference` when that is `None` (one view and height scale may share it
-/// across techniques). Returns the statistics and the per-pixel error (for heatmaps).
+/// across techniques), from the `rays` given. Returns the statistics and the per-pixel error
+/// (for heatmaps).
 pub fn hit_error(
     gpu: &Gpu,
     scene: &Scene,
     height: &HeightMap,
     size: (u32, u32),
+    rays: ReferenceRays,
     reference: &mut Option<Vec<Option<Hit>>>,
 ) -> Result<(ErrorStats, Vec<f32>)> {
     let hits = render_hits(gpu, scene, size.0, size.1)?;
-    let reference = reference.get_or_insert_with(|| reference_hits(scene, height, size.0, size.1));
+    if reference.is_none() {
+        *reference = Some(match rays {
+            ReferenceRays::Quad => reference_hits(scene, height, size.0, size.1),
+            ReferenceRays::Shader => {
+                relief_core::trace::rays_reference(height, &shader_rays(gpu, scene, size)?)
+            }
+        });
+    }
+    let reference = reference.as_ref().expect("traced above");
     Ok(compare(&hits, reference, (height.width, height.height)))
 }
 

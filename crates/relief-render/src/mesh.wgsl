@@ -63,6 +63,8 @@ const DEBUG_HIT: u32 = 8u;
 const DEBUG_ERROR: u32 = 9u;
 // The first light's visibility through the height field (white lit).
 const DEBUG_SHADOW: u32 = 10u;
+// Raw (u, v, shift) for a float target: the ray traced, for the CPU reference off the quad.
+const DEBUG_RAY: u32 = 11u;
 
 // Keep in sync with `Shadows` in scene.rs.
 const SHADOW_OFF: u32 = 0u;
@@ -945,6 +947,12 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         case DEBUG_HIT: {
             let reads = tr.samples + shadow_reads(uv, tr.depth, view_to_tangent, hit_view, dx, dy);
             out.color = vec4<f32>(uv, tr.depth, f32(reads));
+            return out;
+        }
+        case DEBUG_RAY: {
+            // trace()'s ray: the entry UV and the displacement per unit of depth.
+            let ray_shift = vec2<f32>(-eye_ts.x, eye_ts.y) / max(eye_ts.z, 1e-3) * globals.params.x;
+            out.color = vec4<f32>(in.uv, ray_shift);
             return out;
         }
         case DEBUG_SHADOW: {

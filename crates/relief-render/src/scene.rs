@@ -86,11 +86,15 @@ named_enum!(
         /// Raw `(u, v, depth, samples)` for a float target (what `relief bench` reads back).
         Hit = "hit",
         /// Hit error against the CPU reference tracer, in texels. Not drawn by the shader: the
-        /// caller traces the reference and composes the heatmap (quad only).
+        /// caller traces the reference and composes the heatmap (`accuracy::hit_error`).
         Error = "error",
         /// The first light's visibility through the height field as the shadow mode sees it:
         /// white lit, black shadowed (white everywhere with shadows off).
         Shadow = "shadow",
+        /// Raw `(u, v, shift.x, shift.y)` for a float target: the ray each pixel traces, its
+        /// entry UV and UV displacement per unit depth, as the shader computed them (the CPU
+        /// reference of meshes other than the built-in quad traces these).
+        Ray = "ray",
     }
 );
 

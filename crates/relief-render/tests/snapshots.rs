@@ -80,11 +80,12 @@ fn snapshot_each_technique() {
 
 #[test]
 fn snapshot_debug_views() {
-    for d in DebugView::ALL
-        .iter()
-        .copied()
-        .filter(|d| !matches!(d, DebugView::None | DebugView::Hit | DebugView::Error))
-    {
+    for d in DebugView::ALL.iter().copied().filter(|d| {
+        !matches!(
+            d,
+            DebugView::None | DebugView::Hit | DebugView::Error | DebugView::Ray
+        )
+    }) {
         let mut s = default_scene();
         s.shading.technique = Technique::Relief;
         s.shading.debug = d;

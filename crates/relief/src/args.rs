@@ -497,6 +497,7 @@ fn parse_debug(s: &str) -> Result<DebugView, String> {
     match s.parse::<DebugView>().map_err(|e| e.to_string())? {
         // Raw floats: only meaningful on the float target `relief bench` reads back.
         DebugView::Hit => Err("debug view `hit` is internal to `relief bench`".into()),
+        DebugView::Ray => Err("debug view `ray` is internal to `--debug error`".into()),
         d => Ok(d),
     }
 }
@@ -599,7 +600,7 @@ pub struct SceneArgs {
     #[arg(long, default_value = "exact", value_name = "NAME")]
     pub technique: Technique,
     /// Debug view instead of lighting: normals, tangents, bitangents, uv, height, steps, depth,
-    /// error (hit error against the CPU reference tracer; quad only), shadow (the first light's
+    /// error (hit error against the CPU reference tracer; one material), shadow (the first light's
     /// visibility under --shadows)
     #[arg(long, default_value = "none", value_name = "VIEW", value_parser = parse_debug)]
     pub debug: DebugView,

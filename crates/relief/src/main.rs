@@ -209,11 +209,16 @@ fn render(a: &RenderArgs) -> Result<()> {
         viewport: None,
     };
     let t1 = Instant::now();
-    if cpu.shading.debug == relief_render::DebugView::Error && a.scene.mesh != args::MeshSpec::Quad
-    {
-        anyhow::bail!("--debug error needs --mesh quad (the CPU reference traces the quad)");
+    let error_view = cpu.shading.debug == relief_render::DebugView::Error;
+    if error_view && !cpu.extra.is_empty() {
+        anyhow::bail!(
+            "--debug error traces one height map, and {} has {} materials: give the maps for the \
+             whole mesh (--height with --albedo/--normal, or --material)",
+            cpu.mesh_name,
+            cpu.extra.len() + 1
+        );
     }
-    if cpu.shading.debug == relief_render::DebugView::Error && !cpu.props.is_empty() {
+    if error_view && !cpu.props.is_empty() {
         anyhow::bail!(
             "--debug error measures the quad alone (the CPU reference traces nothing else): \
              drop --add"
@@ -223,6 +228,13 @@ fn render(a: &RenderArgs) -> Result<()> {
     // error against the CPU reference, whose figures go to stderr and --compare's labels).
     let size = a.size;
     let height_map = &cpu.material.height;
+    // On the built-in quad the reference's rays come from the camera and the quad itself;
+    // elsewhere they are the shader's own, read back (the tracing alone is checked).
+    let rays = if a.scene.mesh == args::MeshSpec::Quad {
+        relief_render::accuracy::ReferenceRays::Quad
+    } else {
+        relief_render::accuracy::ReferenceRays::Shader
+    };
     // The reference's hits are the same for every technique of one view: traced once per view
     // (a turntable's frames are views of their own).
     let mut reference = None;
@@ -240,6 +252,7 @@ fn render(a: &RenderArgs) -> Result<()> {
                     s,
                     height_map,
                     (size.0, size.1),
+                    rays,
                     &mut reference,
                 )?;
                 eprintln!(

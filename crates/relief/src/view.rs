@@ -493,13 +493,13 @@ impl Model {
         }
     }
 
-    /// Why the view's accuracy cannot be measured, if it cannot: the CPU reference traces the
-    /// built-in quad, under one material.
+    /// Why the view's accuracy cannot be measured, if it cannot: the CPU reference traces one
+    /// height map, on the mesh alone.
     pub fn accuracy_unavailable(&self) -> Option<&'static str> {
-        if self.mesh_spec != MeshSpec::Quad || !self.extra.is_empty() {
-            Some("the CPU reference traces the built-in quad (--mesh quad)")
+        if !self.extra.is_empty() {
+            Some("the CPU reference traces one height map, and this mesh has several materials")
         } else if !self.props.is_empty() {
-            Some("the CPU reference traces the quad alone (the --add objects would hide it)")
+            Some("the CPU reference traces the mesh alone (the --add objects would hide it)")
         } else if !self.hits_renderable {
             Some(
                 "the hit UVs are read back from an RGBA32F target, which this adapter cannot \
@@ -507,6 +507,15 @@ impl Model {
             )
         } else {
             None
+        }
+    }
+
+    /// The rays the reference traces: the built-in quad's own, or elsewhere the shader's.
+    pub fn reference_rays(&self) -> relief_render::accuracy::ReferenceRays {
+        if self.mesh_spec == MeshSpec::Quad {
+            relief_render::accuracy::ReferenceRays::Quad
+        } else {
+            relief_render::accuracy::ReferenceRays::Shader
         }
     }
 
@@ -849,9 +858,11 @@ pub fn measure_accuracy(
     shadings: &[(&str, Shading)],
     height: &relief_core::HeightMap,
     size: (u32, u32),
+    rays: relief_render::accuracy::ReferenceRays,
 ) -> Result<Accuracy> {
-    // The reference for each height scale and tiling, traced once.
-    type Key = (f32, glam::Vec2);
+    // The reference for each height scale, tiling and depth offset (which of a mesh's
+    // fragments are seen, for the shader's rays), traced once.
+    type Key = (f32, glam::Vec2, bool);
     let mut references: Vec<(Key, Option<Vec<Option<relief_core::trace::Hit>>>)> = Vec::new();
     let mut lines = Vec::new();
     let mut heatmaps = Vec::new();
@@ -862,7 +873,7 @@ pub fn measure_accuracy(
             viewport: None,
             ..*scene
         };
-        let key = (shading.height_scale, shading.uv_scale);
+        let key = (shading.height_scale, shading.uv_scale, shading.depth_offset);
         let at = match references.iter().position(|(k, _)| *k == key) {
             Some(i) => i,
             None => {
@@ -871,7 +882,7 @@ pub fn measure_accuracy(
             }
         };
         let (st, errors) =
-            relief_render::accuracy::hit_error(gpu, &s, height, size, &mut references[at].1)?;
+            relief_render::accuracy::hit_error(gpu, &s, height, size, rays, &mut references[at].1)?;
         heatmaps.push(relief_core::heatmap::error_heatmap(&errors, size.0, size.1));
         let prefix = format!("{label}{}", shading.technique.name());
         lines.push(if st.pixels == 0 {
@@ -1788,7 +1799,8 @@ impl App {
                     None => vec![("", m.a)],
                 };
                 let size = accuracy_size(viewport[2], viewport[3]);
-                match measure_accuracy(&r.gpu, &base, &shadings, &m.material.height, size) {
+                let rays = m.reference_rays();
+                match measure_accuracy(&r.gpu, &base, &shadings, &m.material.height, size, rays) {
                     Ok(accuracy) => {
                         if self.args.verbose {
                             for line in &accuracy.lines {
@@ -2132,6 +2144,7 @@ pub fn run(args: ViewArgs) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use relief_render::accuracy::ReferenceRays;
 
     /// Writes a normal map as an 8-bit RGB PNG (Y up), as a tool would.
     fn save_rgb_normals(path: &Path, n: &relief_core::NormalMap) {
@@ -2275,6 +2288,7 @@ mod tests {
             &[("A ", m.a), ("B ", m.b)],
             &m.material.height,
             size,
+            ReferenceRays::Quad,
         )
         .unwrap();
         let lines = &accuracy.lines;
@@ -2314,17 +2328,42 @@ mod tests {
             &[("A ", m.a), ("B ", tiled)],
             &m.material.height,
             small,
+            ReferenceRays::Quad,
         )
         .unwrap()
         .lines;
         let (a, b) = (figure(&both[0], "p99 "), figure(&both[1], "p99 "));
         assert!(a <= 0.5 && b <= 0.5, "{both:?}");
-        // Nor where the float target cannot be rendered (GL), nor other meshes.
+        // The shader's own rays, read back, give the quad's reference: the same figures.
+        let shader = measure_accuracy(
+            &gpu,
+            &scene,
+            &[("A ", m.a), ("B ", m.b)],
+            &m.material.height,
+            size,
+            ReferenceRays::Shader,
+        )
+        .unwrap()
+        .lines;
+        let (exact_s, pom_s) = (figure(&shader[0], "p99 "), figure(&shader[1], "p99 "));
+        assert!(exact_s <= 0.5, "{shader:?}");
+        assert!(
+            (pom_s - pom).abs() <= 0.05 * pom + 0.1,
+            "{shader:?} against {lines:?}"
+        );
+        // Nor where the float target cannot be rendered (GL), nor under several materials;
+        // other meshes are measured along the shader's rays.
         m.hits_renderable = false;
         assert!(m.accuracy_unavailable().unwrap().contains("RGBA32F"));
         m.hits_renderable = true;
         m.mesh_spec = MeshSpec::Torus;
-        assert!(m.accuracy_unavailable().unwrap().contains("quad"));
+        assert_eq!(m.accuracy_unavailable(), None);
+        assert_eq!(m.reference_rays(), ReferenceRays::Shader);
+        m.extra.push((Mesh::quad(), m.material.clone()));
+        assert!(m
+            .accuracy_unavailable()
+            .unwrap()
+            .contains("several materials"));
     }
 
     #[test]

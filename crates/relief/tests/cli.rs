@@ -1320,6 +1320,7 @@ fn steps_view_has_a_legend() {
     assert_eq!(img.width(), 160);
     assert!(img.height() > 90, "no legend strip");
     must_fail(&dir, &["render", "--debug", "hit"], &["hit"]);
+    must_fail(&dir, &["render", "--debug", "ray"], &["ray", "internal"]);
     // The error view: exact is exact, so the heatmap is all "0" (blue) where the quad is.
     let o = relief(
         &dir.0,
@@ -1340,11 +1341,40 @@ fn steps_view_has_a_legend() {
     assert!(stderr.contains("hit error mean"), "{stderr}");
     let img = image::open(dir.path("e.png")).unwrap().to_rgb8();
     assert_eq!(img.get_pixel(48, 40).0, [0, 0, 255]);
-    must_fail(
-        &dir,
-        &["render", "--debug", "error", "--mesh", "cube"],
-        &["quad"],
-    );
+    // Off the quad the reference traces the shader's own rays, read back: exact is exact on
+    // curved meshes too, tiled or not, and POM is not.
+    let p99 = |args: &[&str]| {
+        let mut all = vec![
+            "render", "--debug", "error", "--size", "96x64", "-o", "e.png",
+        ];
+        all.extend_from_slice(args);
+        let o = relief(&dir.0, &all);
+        assert!(o.status.success(), "{all:?}: {}", error_line(&o));
+        number_after(&String::from_utf8_lossy(&o.stderr), "p99")
+    };
+    for mesh in ["sphere", "torus"] {
+        let exact = p99(&["--mesh", mesh, "--height-scale", "0.06"]);
+        let tiled = p99(&[
+            "--mesh",
+            mesh,
+            "--height-scale",
+            "0.06",
+            "--uv-scale",
+            "4,2",
+        ]);
+        let pom = p99(&[
+            "--mesh",
+            mesh,
+            "--height-scale",
+            "0.06",
+            "--technique",
+            "pom",
+        ]);
+        assert!(
+            exact <= 0.5 && tiled <= 0.5 && pom > 2.0,
+            "{mesh}: p99 exact {exact}, tiled {tiled}, pom {pom}"
+        );
+    }
 }
 
 #[test]
