@@ -220,7 +220,7 @@ fn render(a: &RenderArgs) -> Result<()> {
     }
     if error_view && !cpu.props.is_empty() {
         anyhow::bail!(
-            "--debug error measures the quad alone (the CPU reference traces nothing else): \
+            "--debug error measures the mesh alone (the CPU reference traces nothing else): \
              drop --add"
         );
     }
