@@ -75,6 +75,17 @@ pub fn save_png_rgba8(path: &Path, width: u32, height: u32, rgba: &[u8]) -> Resu
     })
 }
 
+/// Saves linear RGBA as 32-bit float OpenEXR (four floats a pixel, top row first), atomically:
+/// radiance as rendered, unclamped and not sRGB-encoded.
+pub fn save_exr_rgba32f(path: &Path, width: u32, height: u32, rgba: &[f32]) -> Result<()> {
+    assert_eq!(rgba.len(), (width * height * 4) as usize);
+    let img = image::Rgba32FImage::from_raw(width, height, rgba.to_vec()).expect("sized above");
+    write_atomic(path, |tmp| {
+        img.save_with_format(tmp, image::ImageFormat::OpenExr)
+            .map_err(std::io::Error::other)
+    })
+}
+
 /// Saves frames of tightly packed RGBA8 pixels, all `width × height`, as an animated PNG
 /// (APNG: the PNG of the first frame, which viewers without animation show, and the others
 /// after it; W3C PNG 3rd edition §4.3), looping forever at `fps` frames a second, atomically.

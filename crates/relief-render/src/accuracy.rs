@@ -127,7 +127,7 @@ fn render_floats_as(
 const BACKGROUND: f64 = -65504.0;
 
 /// An IEEE 754 binary16 value as f32 (exact: every half is a float).
-fn f16_to_f32(h: u16) -> f32 {
+pub(crate) fn f16_to_f32(h: u16) -> f32 {
     let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
     let exponent = ((h >> 10) & 0x1f) as i32;
     let mantissa = (h & 0x3ff) as f32;

@@ -16,7 +16,8 @@ pub mod upscale;
 pub use error::{RenderError, Result};
 pub use gpu::{Backend, Gpu};
 pub use offscreen::{
-    read_texture, read_texture_level, Offscreen, Timing, TimingMethod, OFFSCREEN_FORMAT,
+    read_texture, read_texture_level, Offscreen, Timing, TimingMethod, LINEAR_FORMAT,
+    OFFSCREEN_FORMAT,
 };
 pub use renderer::{
     Globals, Renderer, DEFAULT_PENUMBRA_PLANES, MAX_LIGHTS, MAX_LIGHT_ANGLE, MAX_PENUMBRA_PLANES,

@@ -8,6 +8,11 @@ use crate::scene::Scene;
 /// The colour format of offscreen targets: sRGB, so the lit linear colour is encoded on store.
 pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
 
+/// The linear target of [`Offscreen::linear`] (HDR output: radiance unclamped, as EXR keeps
+/// it). Half floats, since WebGPU guarantees multisampling and resolve for them and not for
+/// RGBA32F.
+pub const LINEAR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+
 /// Bytes per row padded to wgpu's 256-byte copy alignment (`COPY_BYTES_PER_ROW_ALIGNMENT`).
 pub fn padded_bytes_per_row(width: u32, bytes_per_pixel: u32) -> u32 {
     let unpadded = width * bytes_per_pixel;
@@ -26,17 +31,28 @@ pub struct Offscreen {
 
 impl Offscreen {
     pub fn new(gpu: &Gpu, width: u32, height: u32, samples: u32) -> Result<Offscreen> {
+        Offscreen::with_format(gpu, width, height, samples, OFFSCREEN_FORMAT)
+    }
+
+    /// A target of linear half floats ([`LINEAR_FORMAT`]): [`Offscreen::render_linear`] reads
+    /// back the radiance itself, above 1 where it is, for HDR output.
+    pub fn linear(gpu: &Gpu, width: u32, height: u32, samples: u32) -> Result<Offscreen> {
+        Offscreen::with_format(gpu, width, height, samples, LINEAR_FORMAT)
+    }
+
+    fn with_format(
+        gpu: &Gpu,
+        width: u32,
+        height: u32,
+        samples: u32,
+        format: wgpu::TextureFormat,
+    ) -> Result<Offscreen> {
         let max = gpu.max_texture_size();
         if width == 0 || height == 0 || width > max || height > max {
             return Err(RenderError::BadSize { width, height, max });
         }
-        let (texture, renderer) = prepared_target(
-            gpu,
-            "render target",
-            (width, height),
-            OFFSCREEN_FORMAT,
-            samples,
-        )?;
+        let (texture, renderer) =
+            prepared_target(gpu, "render target", (width, height), format, samples)?;
         let view = texture.create_view(&Default::default());
         Ok(Offscreen {
             renderer,
@@ -50,6 +66,17 @@ impl Offscreen {
     /// Renders `scene` and returns tightly packed RGBA8 (sRGB-encoded) rows, top row first.
     pub fn render(&mut self, gpu: &Gpu, scene: &Scene) -> Result<Vec<u8>> {
         self.render_layers(gpu, &[*scene])
+    }
+
+    /// Renders `scene` into a [`Offscreen::linear`] target and returns its linear RGBA as f32,
+    /// four per pixel, top row first.
+    pub fn render_linear(&mut self, gpu: &Gpu, scene: &Scene) -> Result<Vec<f32>> {
+        assert_eq!(self.texture.format(), LINEAR_FORMAT, "not a linear target");
+        let bytes = self.render_layers(gpu, &[*scene])?;
+        Ok(bytes
+            .chunks_exact(2)
+            .map(|h| crate::accuracy::f16_to_f32(u16::from_le_bytes([h[0], h[1]])))
+            .collect())
     }
 
     /// Renders several scenes in order into the same target (later ones usually with a

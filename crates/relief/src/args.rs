@@ -1293,6 +1293,13 @@ pub fn check_png_output(out: &Path, inputs: &[&Path]) -> Result<()> {
     Ok(())
 }
 
+/// Whether `out` names an OpenEXR file (`relief render`'s linear HDR output).
+pub fn is_exr(out: &Path) -> bool {
+    out.extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("exr"))
+}
+
 /// The scene options with every default, as `relief render` with no arguments has them.
 pub fn default_scene_args() -> SceneArgs {
     #[derive(clap::Parser)]

@@ -49,7 +49,8 @@ struct RenderArgs {
     /// Multisample anti-aliasing: 1 or 4
     #[arg(long, default_value = "4", value_parser = parse_msaa, value_name = "1|4")]
     msaa: u32,
-    /// Output PNG (written to a temp file, then renamed)
+    /// Output PNG, or with .exr linear float OpenEXR (HDR: radiance unclamped); written to a
+    /// temp file, then renamed
     #[arg(short, long, default_value = "relief.png", value_name = "PATH")]
     output: PathBuf,
     /// Render the same view with each named technique and tile them into one labelled image
@@ -92,7 +93,36 @@ fn render(a: &RenderArgs) -> Result<()> {
     let folder = a.scene.folder_files();
     let mut inputs = a.scene.input_paths();
     inputs.extend(folder.iter().map(|p| p.as_path()));
-    args::check_png_output(&a.output, &inputs)?;
+    args::check_output_is_not_input(&a.output, &inputs)?;
+    let exr = args::is_exr(&a.output);
+    if exr {
+        use relief_render::DebugView;
+        let what = if !a.compare.is_empty() {
+            Some("--compare (its labels)")
+        } else if a.turntable.is_some() {
+            Some("--turntable (an animated PNG)")
+        } else if matches!(a.scene.debug, DebugView::Steps | DebugView::Error) {
+            Some("a heatmap view (its legend)")
+        } else {
+            None
+        };
+        if let Some(what) = what {
+            anyhow::bail!(
+                "{what} is drawn as 8-bit sRGB: give a .png output, or drop it to write {}",
+                a.output.display()
+            );
+        }
+    } else if !a
+        .output
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        anyhow::bail!(
+            "output {} must end in .png (or .exr, for linear float)",
+            a.output.display()
+        );
+    }
     let t0 = Instant::now();
     let mut cpu = a.scene.build()?;
     let t_load = t0.elapsed();
@@ -175,7 +205,11 @@ fn render(a: &RenderArgs) -> Result<()> {
             material.textures.bytes() as f64 / (1024.0 * 1024.0)
         );
     }
-    let mut target = Offscreen::new(&gpu, a.size.0, a.size.1, a.msaa)?;
+    let mut target = if exr {
+        Offscreen::linear(&gpu, a.size.0, a.size.1, a.msaa)?
+    } else {
+        Offscreen::new(&gpu, a.size.0, a.size.1, a.msaa)?
+    };
     let mut extra = Vec::new();
     for (i, (m, mat)) in cpu.extra.iter().enumerate() {
         extra.push((
@@ -285,6 +319,20 @@ fn render(a: &RenderArgs) -> Result<()> {
                 String::new(),
             ))
         };
+    if exr {
+        let rgba = target.render_linear(&gpu, &scene)?;
+        relief_core::image_io::save_exr_rgba32f(&a.output, size.0, size.1, &rgba)?;
+        println!(
+            "wrote {} ({}x{}, linear RGBA float, {} on {}, {})",
+            a.output.display(),
+            size.0,
+            size.1,
+            cpu.shading.technique,
+            cpu.mesh_name,
+            cpu.material.name
+        );
+        return Ok(());
+    }
     // One frame, or a turntable's.
     let mut frames = Vec::new();
     let (mut width, mut height) = (0, 0);

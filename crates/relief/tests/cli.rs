@@ -3729,3 +3729,64 @@ fn a_turntable_is_an_animated_png_of_the_turning_view() {
         &["fps", "1..=100"],
     );
 }
+
+#[test]
+fn an_exr_output_holds_the_linear_radiance_unclamped() {
+    let dir = Dir::new("exr");
+    let render = |out: &str, args: &[&str]| {
+        let mut all = vec!["render", "--size", "96x64", "-o", out];
+        all.extend_from_slice(args);
+        let o = relief(&dir.0, &all);
+        assert!(o.status.success(), "{all:?}: {}", error_line(&o));
+    };
+    let encode = |c: f32| {
+        let c = c.clamp(0.0, 1.0);
+        let s = if c <= 0.0031308 {
+            12.92 * c
+        } else {
+            1.055 * c.powf(1.0 / 2.4) - 0.055
+        };
+        (s * 255.0).round() as u8
+    };
+    // The same picture as the PNG, before encoding (half floats: within a level of it).
+    render("a.png", &[]);
+    render("a.exr", &[]);
+    let png = image::open(dir.path("a.png")).unwrap().to_rgb8();
+    let exr = image::open(dir.path("a.exr")).unwrap().into_rgba32f();
+    let encoded = image::RgbImage::from_fn(96, 64, |x, y| {
+        let p = exr.get_pixel(x, y).0;
+        image::Rgb([encode(p[0]), encode(p[1]), encode(p[2])])
+    });
+    let d = mean_diff(&png, &encoded);
+    assert!(d < 0.5, "the EXR, encoded, is {d} off the PNG");
+    // A light too bright for 8 bits: the PNG clips at 255, the EXR keeps the radiance.
+    let bright = ["--light", "0.6,0.8,0.2@40"];
+    render("b.png", &bright);
+    render("b.exr", &bright);
+    let png_max = image::open(dir.path("b.png"))
+        .unwrap()
+        .to_rgb8()
+        .pixels()
+        .map(|p| p.0[0])
+        .max();
+    let exr = image::open(dir.path("b.exr")).unwrap().into_rgba32f();
+    let exr_max = exr.pixels().map(|p| p.0[0]).fold(0.0f32, f32::max);
+    assert_eq!(png_max, Some(255));
+    assert!(exr_max > 2.0, "brightest red in the EXR: {exr_max}");
+    must_fail(
+        &dir,
+        &["render", "-o", "c.exr", "--compare", "pom,exact"],
+        &["--compare", ".png"],
+    );
+    must_fail(
+        &dir,
+        &["render", "-o", "c.exr", "--turntable", "4"],
+        &["--turntable", ".png"],
+    );
+    must_fail(
+        &dir,
+        &["render", "-o", "c.exr", "--debug", "error"],
+        &["heatmap", ".png"],
+    );
+    must_fail(&dir, &["render", "-o", "c.jpg"], &["c.jpg", ".png", ".exr"]);
+}
