@@ -29,6 +29,7 @@ pub mod normal_map;
 pub mod obj;
 pub mod procedural;
 pub mod tangent;
+pub mod tiling;
 pub mod trace;
 
 pub use error::{CoreError, Result};

@@ -1158,6 +1158,48 @@ pub fn normal_map_warning(material: &Material) -> Option<String> {
     Some(format!("{name}: {}", material.normal.suspicion()?))
 }
 
+/// Each map of `material` that does not tile ([`relief_core::tiling`]), named, with how its
+/// seams step: what `--uv-scale` (or the viewer's tiling) would show as lines. Maps without a
+/// file of their own (built-in, derived, a glTF's embedded ones) are left out (a normal map
+/// derived from a height map that does not tile has the height map's seam, named).
+pub fn seam_warnings(material: &Material) -> Vec<String> {
+    use relief_core::tiling;
+    let s = &material.sources;
+    let mut out = Vec::new();
+    let mut check =
+        |file: &Option<PathBuf>, what: &str, seams: &dyn Fn() -> tiling::Seams, floor| {
+            if let Some(p) = file {
+                if let Some(d) = seams().describe(floor) {
+                    out.push(format!(
+                        "{what} {} does not tile ({d}): tiled, its seams show as lines",
+                        p.display()
+                    ));
+                }
+            }
+        };
+    check(
+        &s.albedo,
+        "albedo",
+        &|| tiling::color_seams(&material.albedo),
+        tiling::COLOR_FLOOR,
+    );
+    check(
+        &s.normal,
+        "normal map",
+        &|| tiling::normal_seams(&material.normal),
+        tiling::NORMAL_FLOOR,
+    );
+    if !s.height_in_normal_alpha {
+        check(
+            &s.height,
+            "height map",
+            &|| tiling::height_seams(&material.height),
+            tiling::HEIGHT_FLOOR,
+        );
+    }
+    out
+}
+
 /// A note when the height map came from the normal map's alpha channel (it changes the picture,
 /// so it is said without -v).
 pub fn alpha_height_note(material: &Material) -> Option<String> {

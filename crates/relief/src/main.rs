@@ -168,6 +168,13 @@ fn render(a: &RenderArgs) -> Result<()> {
     for warning in materials.iter().filter_map(|m| args::normal_map_warning(m)) {
         eprintln!("warning: {warning}");
     }
+    if cpu.shading.uv_scale != glam::Vec2::ONE {
+        for m in &materials {
+            for w in args::seam_warnings(m) {
+                eprintln!("warning: {w}");
+            }
+        }
+    }
     for check in materials.into_iter().filter_map(args::MapCheck::of) {
         if let Some(note) = check.scale_mismatch(a.scene.height_scale) {
             eprintln!("note: {note}");

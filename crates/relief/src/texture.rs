@@ -375,12 +375,41 @@ pub fn run(a: &TextureArgs) -> Result<()> {
                 "green convention: {verdict} (integrability residual: up {:.3e}, down {:.3e})",
                 e.residual_up, e.residual_down
             );
+            let normals = relief_core::NormalMap::from_image(&img, NormalY::Up, input)?;
+            print_tiling(
+                relief_core::tiling::normal_seams(&normals),
+                relief_core::tiling::NORMAL_FLOOR,
+                "",
+            );
             if let Some(hp) = height {
                 check_against_height(&img, input, hp)?;
+                let h = HeightMap::load(hp, false)?;
+                let what = format!("height map {}: ", hp.display());
+                print_tiling(
+                    relief_core::tiling::height_seams(&h),
+                    relief_core::tiling::HEIGHT_FLOOR,
+                    &what,
+                );
             }
         }
     }
     Ok(())
+}
+
+/// The tiling line of `check`: whether a map's right edge follows on its left and its bottom on
+/// its top as its neighbouring texels do (`relief_core::tiling`).
+fn print_tiling(seams: relief_core::tiling::Seams, floor: f64, what: &str) {
+    match seams.describe(floor) {
+        None => println!(
+            "{what}tiling: seamless (its edges step as its neighbouring texels do: {:.1}× and \
+             {:.1}× their largest step, across x and y)",
+            seams.x.ratio(),
+            seams.y.ratio()
+        ),
+        Some(d) => println!(
+            "{what}tiling: it does not tile ({d}): tiled (--uv-scale) its seams show as lines"
+        ),
+    }
 }
 
 /// The `check --height` lines: the normal map (read as OpenGL, Y up) against the height map's

@@ -243,6 +243,8 @@ pub struct Model {
     pub b: Shading,
     /// The linear clear colour (--background).
     pub background: [f64; 4],
+    /// The maps that do not tile ([`crate::args::seam_warnings`]): shown while A or B tiles.
+    pub seams: Vec<String>,
     /// Divider position as a fraction of the scene's width; `None`: no split.
     pub split: Option<f32>,
     pub orbit: Orbit,
@@ -319,6 +321,7 @@ impl Model {
                 ..cpu.shading
             },
             background: args.clear_color(),
+            seams: Vec::new(),
             split: None,
             orbit,
             home: orbit,
@@ -337,6 +340,7 @@ impl Model {
         m.normals_scale = m.derived_normals_scale();
         m.message = crate::args::no_relief_note(&m.material, m.a.technique);
         m.check = crate::args::MapCheck::of(&m.material);
+        m.seams = crate::args::seam_warnings(&m.material);
         if let Some(w) = m.maps_disagree() {
             m.message = Some(w);
         }
@@ -415,6 +419,7 @@ impl Model {
                 self.normals_scale = self.derived_normals_scale();
                 self.remember_mtimes();
                 self.check = crate::args::MapCheck::of(&self.material);
+                self.seams = crate::args::seam_warnings(&self.material);
                 // A successful load makes an earlier error stale; a disagreement replaces it.
                 self.message = self.maps_disagree();
                 Ok(())
@@ -457,6 +462,7 @@ impl Model {
                     self.material_from_mesh = true;
                     self.normals_scale = None;
                     self.check = crate::args::MapCheck::of(&self.material);
+                    self.seams = crate::args::seam_warnings(&self.material);
                     self.message = self.maps_disagree();
                 }
                 self.mesh_dirty = true;
@@ -1273,6 +1279,14 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
     ui.separator();
     if let Some(msg) = &m.message {
         ui.colored_label(egui::Color32::from_rgb(255, 200, 120), msg);
+    }
+    if m.a.uv_scale != glam::Vec2::ONE || (m.split.is_some() && m.b.uv_scale != glam::Vec2::ONE) {
+        for w in &m.seams {
+            ui.colored_label(
+                egui::Color32::from_rgb(255, 200, 120),
+                format!("warning: {w}"),
+            );
+        }
     }
     ui.small("drag: orbit · shift/middle-drag: pan · wheel: zoom · right-drag: move light");
     ui.small("F frame · R reset · 1-7 technique · D debug view · S shadows · M measure accuracy · P/F12 screenshot · Esc quit");

@@ -3790,3 +3790,85 @@ fn an_exr_output_holds_the_linear_radiance_unclamped() {
     );
     must_fail(&dir, &["render", "-o", "c.jpg"], &["c.jpg", ".png", ".exr"]);
 }
+
+#[test]
+fn maps_that_do_not_tile_are_warned_about_when_tiled() {
+    let dir = Dir::new("seams");
+    // A smooth relief with 1.3 waves across x: its left and right edges do not meet.
+    let tau = std::f32::consts::TAU;
+    let field = |x: u32| 0.5 + 0.4 * (tau * 1.3 * x as f32 / 64.0).sin();
+    image::ImageBuffer::<image::Luma<u16>, _>::from_fn(64, 64, |x, _| {
+        image::Luma([(field(x) * 65535.0) as u16])
+    })
+    .save(dir.path("h.png"))
+    .unwrap();
+    image::RgbImage::from_fn(64, 64, |x, y| {
+        image::Rgb([(x * 4) as u8, 90, (y * 2) as u8])
+    })
+    .save(dir.path("a.png"))
+    .unwrap();
+    let warnings = |args: &[&str]| {
+        let mut all = vec![
+            "render", "--size", "32x32", "-o", "o.png", "--albedo", "a.png", "--height", "h.png",
+        ];
+        all.extend_from_slice(args);
+        let o = relief(&dir.0, &all);
+        assert!(o.status.success(), "{all:?}: {}", error_line(&o));
+        String::from_utf8_lossy(&o.stderr)
+            .lines()
+            .filter(|l| l.contains("does not tile"))
+            .map(str::to_string)
+            .collect::<Vec<_>>()
+    };
+    assert!(
+        warnings(&[]).is_empty(),
+        "untiled, a seam is not shown: {:?}",
+        warnings(&[])
+    );
+    let tiled = warnings(&["--uv-scale", "3"]);
+    assert_eq!(tiled.len(), 2, "{tiled:?}");
+    assert!(
+        tiled[0].contains("albedo a.png")
+            && tiled[0].contains("left and right")
+            && tiled[0].contains("top and bottom")
+    );
+    assert!(
+        tiled[1].contains("height map h.png")
+            && tiled[1].contains("left and right")
+            && !tiled[1].contains("top and bottom")
+    );
+    // The built-in materials tile.
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--size",
+            "32x32",
+            "-o",
+            "o.png",
+            "--uv-scale",
+            "3",
+        ],
+    );
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("does not tile"));
+    // `texture check` says so of a normal map and of the height map it is checked against.
+    let o = relief(
+        &dir.0,
+        &[
+            "texture",
+            "normal-from-height",
+            "h.png",
+            "-o",
+            "n.png",
+            "--border",
+            "clamp",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let o = relief(&dir.0, &["texture", "check", "n.png", "--height", "h.png"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("height map h.png: tiling: it does not tile"),
+        "{out}"
+    );
+}
