@@ -167,7 +167,7 @@ impl HeightMap {
     /// Reads a height map from a file ([`HeightMap::from_image`]), inverted when it is a depth
     /// map (`invert`: white = deepest).
     pub fn load(path: &Path, invert: bool) -> Result<HeightMap> {
-        let mut h = HeightMap::from_image(&crate::image_io::load_image(path)?, path)?;
+        let mut h = HeightMap::from_image(&crate::image_io::load_height_image(path)?, path)?;
         if invert {
             h.invert();
         }
@@ -323,6 +323,71 @@ mod tests {
         let p = save("disp.exr", &|i| -2.0 + 8.0 * i as f32 / 31.0);
         let h = HeightMap::from_image(&crate::image_io::load_image(&p).unwrap(), &p).unwrap();
         assert!(h.data[0].abs() < 1e-6 && (h.data[31] - 1.0).abs() < 1e-6);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn tiff_heights_load_in_every_sample_kind() {
+        use tiff::encoder::{colortype, TiffEncoder};
+        let dir = std::env::temp_dir().join(format!("relief-tiff-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = |i: u32| i as f32 / 31.0;
+        let file = |name: &str| std::fs::File::create(dir.join(name)).unwrap();
+        // One float channel (ZBrush's and the terrain tools' kind, which `image` does not read):
+        // in 0..1 as it is, and a displacement range mapped onto 0..1, as EXR's.
+        let unit: Vec<f32> = (0..32).map(f).collect();
+        TiffEncoder::new(file("unit.tif"))
+            .unwrap()
+            .write_image::<colortype::Gray32Float>(8, 4, &unit)
+            .unwrap();
+        let h = HeightMap::load(&dir.join("unit.tif"), false).unwrap();
+        assert_eq!((h.width, h.height), (8, 4));
+        assert!(
+            h.data.iter().zip(&unit).all(|(a, b)| (a - b).abs() < 1e-6),
+            "{:?}",
+            h.data
+        );
+        let disp: Vec<f64> = (0..32).map(|i| -2.0 + 8.0 * i as f64 / 31.0).collect();
+        TiffEncoder::new(file("disp.tif"))
+            .unwrap()
+            .write_image::<colortype::Gray64Float>(8, 4, &disp)
+            .unwrap();
+        let h = HeightMap::load(&dir.join("disp.tif"), false).unwrap();
+        assert!(
+            h.data.iter().zip(&unit).all(|(a, b)| (a - b).abs() < 1e-6),
+            "{:?}",
+            h.data
+        );
+        // 32-bit integers over their range; 16-bit through `image`, as PNG's.
+        let ints: Vec<u32> = (0..32)
+            .map(|i| (f(i) as f64 * u32::MAX as f64) as u32)
+            .collect();
+        TiffEncoder::new(file("u32.tif"))
+            .unwrap()
+            .write_image::<colortype::Gray32>(8, 4, &ints)
+            .unwrap();
+        let h = HeightMap::load(&dir.join("u32.tif"), false).unwrap();
+        assert!(h.data.iter().zip(&unit).all(|(a, b)| (a - b).abs() < 1e-6));
+        let words: Vec<u16> = (0..32).map(|i| (f(i) * 65535.0).round() as u16).collect();
+        TiffEncoder::new(file("u16.tif"))
+            .unwrap()
+            .write_image::<colortype::Gray16>(8, 4, &words)
+            .unwrap();
+        let h = HeightMap::load(&dir.join("u16.tif"), true).unwrap();
+        assert!(h
+            .data
+            .iter()
+            .zip(&unit)
+            .all(|(a, b)| (a - (1.0 - b)).abs() < 1e-4));
+        // Not a TIFF after its magic: named, with both readers' reasons.
+        std::fs::write(dir.join("bad.tif"), b"II*\0garbage").unwrap();
+        let e = HeightMap::load(&dir.join("bad.tif"), false)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("bad.tif") && e.contains("one-channel TIFF"),
+            "{e}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

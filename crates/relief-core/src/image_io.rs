@@ -1,10 +1,10 @@
-//! Image input and atomic PNG output.
+//! Image input and atomic PNG, APNG and EXR output.
 
 use crate::error::{CoreError, Result};
 use image::DynamicImage;
 use std::path::{Path, PathBuf};
 
-/// Opens and decodes an image (PNG, JPEG, TGA; the format is sniffed from the bytes, not trusted
+/// Opens and decodes an image (PNG, JPEG, TGA, TIFF, EXR; the format is sniffed from the bytes, not trusted
 /// from the extension). Missing files and corrupt data get distinct messages naming the path.
 pub fn load_image(path: &Path) -> Result<DynamicImage> {
     if !path.exists() {
@@ -25,13 +25,68 @@ pub fn load_image(path: &Path) -> Result<DynamicImage> {
     if reader.format().is_none() {
         return Err(CoreError::BadImage {
             path: path.to_owned(),
-            reason: "unrecognised format (expected PNG, JPEG, TGA or EXR)".into(),
+            reason: "unrecognised format (expected PNG, JPEG, TGA, TIFF or EXR)".into(),
         });
     }
     reader.decode().map_err(|e| CoreError::BadImage {
         path: path.to_owned(),
         reason: e.to_string(),
     })
+}
+
+/// [`load_image`] for a height map: also one-channel float (32 or 64 bit) and 32-bit integer
+/// TIFFs, as sculpting and terrain tools often write heights and displacement, which `image`
+/// does not decode; they come back as grey RGB32F, for the float path of
+/// [`crate::HeightMap::from_image`] (which maps a range outside 0..1 onto it, as for EXR).
+pub fn load_height_image(path: &Path) -> Result<DynamicImage> {
+    match load_image(path) {
+        Err(CoreError::BadImage { reason, .. }) if is_tiff(path) => {
+            gray_tiff(path).map_err(|e| CoreError::BadImage {
+                path: path.to_owned(),
+                reason: format!("{reason}; as a one-channel TIFF: {e}"),
+            })
+        }
+        other => other,
+    }
+}
+
+fn is_tiff(path: &Path) -> bool {
+    let mut magic = [0u8; 4];
+    std::fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read_exact(&mut f, &mut magic))
+        .is_ok()
+        && (magic == *b"II*\0" || magic == *b"MM\0*")
+}
+
+/// A one-channel TIFF's samples as grey RGB32F: floats as they are, integers over their range.
+fn gray_tiff(path: &Path) -> std::result::Result<DynamicImage, String> {
+    use tiff::decoder::{Decoder, DecodingResult};
+    let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
+    let mut d = Decoder::new(std::io::BufReader::new(file)).map_err(|e| e.to_string())?;
+    let (w, h) = d.dimensions().map_err(|e| e.to_string())?;
+    let ct = d.colortype().map_err(|e| e.to_string())?;
+    if !matches!(ct, tiff::ColorType::Gray(_)) {
+        return Err(format!("its samples are {ct:?}, not one grey channel"));
+    }
+    let values: Vec<f32> = match d.read_image().map_err(|e| e.to_string())? {
+        DecodingResult::F32(v) => v,
+        DecodingResult::F64(v) => v.into_iter().map(|x| x as f32).collect(),
+        DecodingResult::F16(v) => v.into_iter().map(f32::from).collect(),
+        DecodingResult::U32(v) => v.into_iter().map(|x| x as f32 / u32::MAX as f32).collect(),
+        DecodingResult::U16(v) => v.into_iter().map(|x| x as f32 / 65535.0).collect(),
+        DecodingResult::U8(v) => v.into_iter().map(|x| x as f32 / 255.0).collect(),
+        _ => {
+            return Err(format!(
+                "its {ct:?} samples are of a kind relief does not read"
+            ))
+        }
+    };
+    if values.len() != (w * h) as usize {
+        return Err(format!("{} samples for {w}×{h} texels", values.len()));
+    }
+    let rgb: Vec<f32> = values.iter().flat_map(|&v| [v, v, v]).collect();
+    let img = image::Rgb32FImage::from_raw(w, h, rgb).ok_or("size")?;
+    Ok(DynamicImage::ImageRgb32F(img))
 }
 
 /// The temp file used while writing `path`: same folder (so the rename is atomic), hidden, and

@@ -314,7 +314,9 @@ pub fn maps_in_dir(dir: &Path) -> Result<(MaterialSources, Vec<String>)> {
             p.extension()
                 .and_then(|e| e.to_str())
                 .map(|e| e.to_ascii_lowercase())
-                .is_some_and(|e| ["png", "jpg", "jpeg", "tga", "exr"].contains(&e.as_str()))
+                .is_some_and(|e| {
+                    ["png", "jpg", "jpeg", "tga", "tif", "tiff", "exr"].contains(&e.as_str())
+                })
         })
         .collect();
     names.sort();

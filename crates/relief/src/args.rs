@@ -556,13 +556,13 @@ pub struct SceneArgs {
     /// quad, cube, sphere, torus, a PATH.obj (with its MTL) or a glTF 2.0 PATH.gltf / PATH.glb
     #[arg(long, default_value = "quad", value_name = "MESH")]
     pub mesh: MeshSpec,
-    /// Albedo (base colour) map, sRGB: PNG, JPEG or TGA. Default: the built-in bricks
+    /// Albedo (base colour) map, sRGB: PNG, JPEG, TGA or TIFF. Default: the built-in bricks
     #[arg(long, value_name = "PATH")]
     pub albedo: Option<PathBuf>,
     /// Tangent-space normal map (RGB or RG, 8 or 16 bit). Derived from --height when absent
     #[arg(long, value_name = "PATH")]
     pub normal: Option<PathBuf>,
-    /// Height map, grayscale, 1 = top: 8/16-bit PNG, JPEG, TGA, or 32-bit float EXR (a range
+    /// Height map, grayscale, 1 = top: 8/16-bit PNG, JPEG, TGA or TIFF, or float EXR or TIFF (a range
     /// outside 0..1 is mapped onto it). With a glTF or OBJ mesh it is added to the file's own
     /// maps
     #[arg(long, value_name = "PATH")]

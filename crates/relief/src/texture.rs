@@ -24,7 +24,7 @@ pub enum Tool {
     /// Derive a tangent-space normal map from a height map (Sobel), exactly as `relief render`
     /// does when given --height alone, so lighting and parallax agree at the same height scale
     NormalFromHeight {
-        /// Height map: grayscale PNG / JPEG / TGA (8 or 16 bit) or float EXR, 1 = top
+        /// Height map: grayscale PNG / JPEG / TGA / TIFF (8 or 16 bit) or float EXR / TIFF, 1 = top
         input: PathBuf,
         /// Output PNG (written to a temp file, then renamed)
         #[arg(short, long, value_name = "PATH")]
@@ -49,7 +49,7 @@ pub enum Tool {
     /// grid) for parallax with assets that ship only normals; prints the --height-scale that
     /// reproduces the map's slopes
     HeightFromNormal {
-        /// Normal map: PNG / JPEG / TGA, 2 to 4 channels, 8 or 16 bit
+        /// Normal map: PNG / JPEG / TGA / TIFF, 2 to 4 channels, 8 or 16 bit
         input: PathBuf,
         /// Output PNG, 16-bit grayscale, 1 = top (written to a temp file, then renamed)
         #[arg(short, long, value_name = "PATH")]
@@ -61,7 +61,7 @@ pub enum Tool {
     /// Pack a height map into a normal map's alpha channel (the layout of Tatarchuk's POM
     /// samples, which `relief render --normal` reads back as the height); RGB is kept as it is
     PackHeight {
-        /// Normal map: PNG / JPEG / TGA, 3 or 4 channels, 8 or 16 bit
+        /// Normal map: PNG / JPEG / TGA / TIFF, 3 or 4 channels, 8 or 16 bit
         normal: PathBuf,
         /// Height map of the same size: grayscale, 1 = top
         height: PathBuf,
@@ -74,7 +74,7 @@ pub enum Tool {
     },
     /// Invert the green channel of a normal map, losslessly: OpenGL (Y up) <-> DirectX (Y down)
     FlipY {
-        /// Normal map: PNG / JPEG / TGA, 2 to 4 channels, 8 or 16 bit
+        /// Normal map: PNG / JPEG / TGA / TIFF, 2 to 4 channels, 8 or 16 bit
         input: PathBuf,
         /// Output PNG (same channels and bit depth; written to a temp file, then renamed)
         #[arg(short, long, value_name = "PATH")]
@@ -104,7 +104,7 @@ pub enum Tool {
     /// inward, the mean normal, and which green convention it follows (from integrability);
     /// with --height, whether that height map agrees with it or is inverted (a depth map)
     Check {
-        /// Normal map: PNG / JPEG / TGA, 2 to 4 channels, 8 or 16 bit
+        /// Normal map: PNG / JPEG / TGA / TIFF, 2 to 4 channels, 8 or 16 bit
         input: PathBuf,
         /// The material's height map, to compare its relief with the normal map's slopes
         #[arg(long, value_name = "PATH")]

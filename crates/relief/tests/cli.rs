@@ -3872,3 +3872,59 @@ fn maps_that_do_not_tile_are_warned_about_when_tiled() {
         "{out}"
     );
 }
+
+#[test]
+fn tiff_maps_render_as_their_png_twins() {
+    let dir = Dir::new("tiff");
+    let o = relief(&dir.0, &["texture", "export", "dunes:64", "--out", "set"]);
+    assert!(o.status.success(), "{}", error_line(&o));
+    let set = |f: &str| dir.path("set").join(f);
+    for (png, tif) in [
+        ("dunes_height.png", "h.tif"),
+        ("dunes_normal.png", "n.tif"),
+        ("dunes_albedo.png", "a.tif"),
+    ] {
+        image::open(set(png)).unwrap().save(dir.path(tif)).unwrap();
+    }
+    let render = |args: &[&str], out: &str| {
+        let mut all = vec!["render", "--size", "96x64", "-o", out];
+        all.extend_from_slice(args);
+        let o = relief(&dir.0, &all);
+        assert!(o.status.success(), "{all:?}: {}", error_line(&o));
+        image::open(dir.path(out)).unwrap().to_rgb8()
+    };
+    let (h, n, a) = (
+        set("dunes_height.png"),
+        set("dunes_normal.png"),
+        set("dunes_albedo.png"),
+    );
+    let png = render(
+        &[
+            "--height",
+            h.to_str().unwrap(),
+            "--normal",
+            n.to_str().unwrap(),
+            "--albedo",
+            a.to_str().unwrap(),
+        ],
+        "p.png",
+    );
+    let tif = render(
+        &[
+            "--height", "h.tif", "--normal", "n.tif", "--albedo", "a.tif",
+        ],
+        "t.png",
+    );
+    assert_eq!(mean_diff(&png, &tif), 0.0);
+    // A folder of TIFFs is a texture set too.
+    std::fs::create_dir_all(dir.path("tifs")).unwrap();
+    for (from, to) in [
+        ("h.tif", "dunes_height.tif"),
+        ("n.tif", "dunes_normal.tiff"),
+        ("a.tif", "dunes_albedo.tif"),
+    ] {
+        std::fs::copy(dir.path(from), dir.path("tifs").join(to)).unwrap();
+    }
+    let folder = render(&["--material", "tifs"], "f.png");
+    assert_eq!(mean_diff(&png, &folder), 0.0);
+}
