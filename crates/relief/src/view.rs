@@ -50,10 +50,17 @@ pub struct ViewArgs {
     /// over 40 ms: on|off
     #[arg(long, default_value = "on", value_parser = crate::args::parse_on_off, action = clap::ArgAction::Set, value_name = "on|off")]
     adaptive_resolution: bool,
+    /// Start with the camera turning about the vertical through its target (the panel's
+    /// "turntable"), as `relief render --turntable` does
+    #[arg(long)]
+    spin: bool,
     /// Print the adapter and backend
     #[arg(short, long)]
     verbose: bool,
 }
+
+/// How fast the viewer's turntable turns the camera, radians a second (30°/s).
+pub const SPIN_RATE: f32 = 0.5236;
 
 /// The smallest render scale (`--render-scale`, the panel's slider).
 pub const MIN_RENDER_SCALE: f32 = 0.25;
@@ -239,6 +246,8 @@ pub struct Model {
     pub lights: Vec<Light>,
     pub selected_light: usize,
     pub orbit_lights: bool,
+    /// The camera turns about the vertical through its target (a turntable).
+    pub spin: bool,
     pub a: Shading,
     pub b: Shading,
     /// The linear clear colour (--background).
@@ -315,6 +324,7 @@ impl Model {
             lights: cpu.lights,
             selected_light: 0,
             orbit_lights: false,
+            spin: false,
             a: cpu.shading,
             b: Shading {
                 technique: Technique::Normal,
@@ -671,8 +681,13 @@ impl Model {
         self.orbit.distance = self.radius / (self.orbit.fov.to_radians() * 0.5).sin() * 1.1;
     }
 
-    /// Advances the light animation by `dt` seconds (the tutorial's moving light).
+    /// Advances the light animation and the turntable by `dt` seconds (the tutorial's moving
+    /// light; the camera turning as `relief render --turntable` turns it, counter-clockwise
+    /// seen from above).
     pub fn animate(&mut self, dt: f32) {
+        if self.spin {
+            self.orbit.yaw = (self.orbit.yaw + dt * SPIN_RATE) % std::f32::consts::TAU;
+        }
         if self.orbit_lights {
             let r = glam::Quat::from_rotation_y(dt * 0.8);
             for l in &mut self.lights {
@@ -1202,6 +1217,7 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
     ui.separator();
     ui.label(egui::RichText::new("Lights").strong());
     ui.checkbox(&mut m.orbit_lights, "orbit (animate)");
+    ui.checkbox(&mut m.spin, "turntable (turn the camera)");
     let mut remove = None;
     let mut make_directional = None;
     for (i, l) in m.lights.iter_mut().enumerate() {
@@ -1984,7 +2000,7 @@ impl App {
         if !r.at_chosen_scale {
             later(r.moved_at + std::time::Duration::from_millis(300));
         }
-        if m.orbit_lights {
+        if m.orbit_lights || m.spin {
             r.dirty = true;
         }
 
@@ -2134,6 +2150,7 @@ pub fn run(args: ViewArgs) -> Result<()> {
     }
     let mut model = Model::new(&args.scene)?;
     model.render_scale = args.render_scale;
+    model.spin = args.spin;
     model.adaptive_resolution = args.adaptive_resolution;
     if let [a, b] = args.split[..] {
         model.a.technique = a;
@@ -2378,6 +2395,35 @@ mod tests {
             .accuracy_unavailable()
             .unwrap()
             .contains("several materials"));
+    }
+
+    #[test]
+    fn the_turntable_turns_the_camera_as_render_turntable_does() {
+        let mut m = model();
+        let before = m.orbit;
+        m.animate(1.0);
+        assert_eq!(m.orbit, before, "still unless asked");
+        m.spin = true;
+        m.animate(0.5);
+        let turned = (m.orbit.yaw - before.yaw).rem_euclid(std::f32::consts::TAU);
+        assert!((turned - 0.5 * SPIN_RATE).abs() < 1e-5);
+        assert_eq!(
+            (m.orbit.pitch, m.orbit.distance, m.orbit.target),
+            (before.pitch, before.distance, before.target)
+        );
+        // The same way round as --turntable's frames (right-handed about +Y): a quarter turn
+        // of yaw is frame 1 of a four-frame turn.
+        let turntable = crate::args::Turntable {
+            frames: 4,
+            swing: None,
+        };
+        let want = turntable.camera(before.camera(), 1).eye;
+        let quarter = Orbit {
+            yaw: before.yaw + std::f32::consts::FRAC_PI_2,
+            ..before
+        }
+        .eye();
+        assert!((quarter - want).length() < 1e-4, "{quarter} against {want}");
     }
 
     #[test]

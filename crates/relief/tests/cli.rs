@@ -3928,3 +3928,29 @@ fn tiff_maps_render_as_their_png_twins() {
     let folder = render(&["--material", "tifs"], "f.png");
     assert_eq!(mean_diff(&png, &folder), 0.0);
 }
+
+#[test]
+fn the_viewer_turntable_turns_the_view() {
+    let dir = Dir::new("view-spin");
+    let args = [
+        "--panel",
+        "off",
+        "--frames",
+        "8",
+        "--adaptive-resolution",
+        "off",
+    ];
+    let still = viewer_shot(&dir, "a.png", (240, 160), &args);
+    let again = viewer_shot(&dir, "b.png", (240, 160), &args);
+    let spun = viewer_shot(
+        &dir,
+        "c.png",
+        (240, 160),
+        &[&args[..], &["--spin"]].concat(),
+    );
+    let (same, turned) = (mean_diff(&still, &again), mean_diff(&still, &spun));
+    assert!(
+        same < 0.01 && turned > 1.0,
+        "still {same} off itself, spun {turned} off it"
+    );
+}
