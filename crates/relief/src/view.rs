@@ -60,7 +60,7 @@ pub struct ViewArgs {
 }
 
 /// How fast the viewer's turntable turns the camera, radians a second (30°/s).
-pub const SPIN_RATE: f32 = 0.5236;
+pub const SPIN_RATE: f32 = std::f32::consts::FRAC_PI_6;
 
 /// The smallest render scale (`--render-scale`, the panel's slider).
 pub const MIN_RENDER_SCALE: f32 = 0.25;
