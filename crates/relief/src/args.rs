@@ -126,15 +126,8 @@ impl FromStr for PropSpec {
             None => (rest, Vec3::ZERO),
         };
         let (shape, color) = match rest.split_once(':') {
-            Some((shape, c)) => {
-                // Kept as sRGB bytes: the prop's albedo texture is sRGB, as every colour map.
-                let c = c.trim_start_matches('#');
-                if c.len() != 6 || !c.chars().all(|ch| ch.is_ascii_hexdigit()) {
-                    return Err(format!("prop `{s}`: colour `{c}` is not RRGGBB hex"));
-                }
-                let byte = |i: usize| u8::from_str_radix(&c[i..i + 2], 16).unwrap();
-                (shape, [byte(0), byte(2), byte(4)])
-            }
+            // Kept as sRGB bytes: the prop's albedo texture is sRGB, as every colour map.
+            Some((shape, c)) => (shape, parse_hex_bytes(c, &format!("prop `{s}`: colour"))?),
             None => (rest, [200, 200, 200]),
         };
         let shape = match shape {
@@ -317,14 +310,22 @@ fn parse_light(s: &str) -> Result<Light, String> {
     Ok(Light::directional(position, color, intensity))
 }
 
-/// `RRGGBB` (sRGB hex, as colour pickers give it) to linear RGB; `what` names it in the error.
-fn parse_hex_color(c: &str, what: &str) -> Result<Vec3, String> {
+/// `RRGGBB` (sRGB hex, as colour pickers give it, `#` allowed) as its three bytes; `what`
+/// names it in the error.
+fn parse_hex_bytes(c: &str, what: &str) -> Result<[u8; 3], String> {
     let c = c.trim_start_matches('#');
     if c.len() != 6 || !c.chars().all(|ch| ch.is_ascii_hexdigit()) {
         return Err(format!("{what} `{c}` is not RRGGBB hex"));
     }
-    let byte = |i: usize| u8::from_str_radix(&c[i..i + 2], 16).unwrap() as f32 / 255.0;
-    Ok(Vec3::new(byte(0), byte(2), byte(4)).map(relief_core::material::srgb_to_linear))
+    let byte = |i: usize| u8::from_str_radix(&c[i..i + 2], 16).unwrap();
+    Ok([byte(0), byte(2), byte(4)])
+}
+
+/// `RRGGBB` to linear RGB ([`parse_hex_bytes`]).
+fn parse_hex_color(c: &str, what: &str) -> Result<Vec3, String> {
+    let [r, g, b] = parse_hex_bytes(c, what)?;
+    Ok(Vec3::new(r as f32, g as f32, b as f32)
+        .map(|x| relief_core::material::srgb_to_linear(x / 255.0)))
 }
 
 /// `U` or `U,V`: how many times the material repeats across the mesh's UVs.

@@ -3505,6 +3505,14 @@ fn ambient_specular_shininess_and_background_do_what_they_say() {
     );
 }
 
+/// Pixels clearly blue (an added object's colour in the tests; the bricks are red, the mortar
+/// grey).
+fn blue_pixels(img: &image::RgbImage) -> usize {
+    img.pixels()
+        .filter(|p| p.0[2] as i32 > p.0[0] as i32 + 40 && p.0[2] as i32 > p.0[1] as i32 + 40)
+        .count()
+}
+
 #[test]
 fn added_objects_meet_the_relief_where_depth_offset_puts_it() {
     let dir = Dir::new("props");
@@ -3519,12 +3527,7 @@ fn added_objects_meet_the_relief_where_depth_offset_puts_it() {
         image::open(dir.path("p.png")).unwrap().to_rgb8()
     };
     // The cube's pixels: blue, where the bricks are red and the mortar grey.
-    let blue = |img: &image::RgbImage| {
-        img.pixels()
-            .filter(|p| p.0[2] as i32 > p.0[0] as i32 + 40 && p.0[2] as i32 > p.0[1] as i32 + 40)
-            .collect::<Vec<_>>()
-            .len()
-    };
+    let blue = blue_pixels;
     let cube = ["--add", "cube:2040ff@0.1,0,0.2*0.3"];
     let plain = blue(&render(&cube));
     // With the traced depth written, the cube shows below the polygon down to the relief
@@ -3588,11 +3591,7 @@ fn added_objects_meet_the_relief_where_depth_offset_puts_it() {
 #[test]
 fn the_viewer_draws_added_objects_on_the_background_given() {
     let dir = Dir::new("view-props");
-    let blue = |img: &image::RgbImage| {
-        img.pixels()
-            .filter(|p| p.0[2] as i32 > p.0[0] as i32 + 40 && p.0[2] as i32 > p.0[1] as i32 + 40)
-            .count()
-    };
+    let blue = blue_pixels;
     let args = ["--panel", "off", "--background", "000000", "--frames", "3"];
     let plain = viewer_shot(&dir, "a.png", (320, 200), &args);
     let with = viewer_shot(
