@@ -269,7 +269,13 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
     }
     let shift = dir / vz * scale;
     if tech == TECH_EXACT {
-        return trace_exact(uv0, shift, 0.0, no_horizon());
+        // Traced from the first tile, then moved back: trace_exact's boundary nudge is a few
+        // f32 ulps of texel coordinates in the thousands, and tiled UVs (--uv-scale 64 on a
+        // 4096² map: coordinates in the hundreds of thousands) would outgrow it.
+        let base = floor(uv0);
+        var r = trace_exact(uv0 - base, shift, 0.0, no_horizon());
+        r.uv += base;
+        return r;
     }
     // Steep parallax (McGuire & McGuire 2005): march equal depth layers, more when grazing.
     let n_layers = mix(f32(globals.layers_max), f32(globals.layers_min), clamp(v.z, 0.0, 1.0));
@@ -640,7 +646,10 @@ fn light_ray(uv: vec2<f32>, depth: f32, climb: vec2<f32>, hz: Horizon) -> Trace 
         // ray starts where it enters that box (the point is inside it, or the pixel was discarded), inset by half
         // a texel, since the bilinear field's outer half-texel blends in the far edge's texels.
         let inset = 0.5 / globals.material.zw;
-        return trace_exact(top, -climb, square_entry(top, -climb, inset, depth), hz);
+        // The entry into [0, uv_scale] found where it lies, the walk from the first tile (the
+        // shadow needs only its depth; see trace()).
+        let t0 = square_entry(top, -climb, inset, depth);
+        return trace_exact(top - floor(top), -climb, t0, hz);
     }
     // The map tiles: starting in the first tile keeps texel coordinates small.
     return trace_exact(top - floor(top), -climb, 0.0, hz);

@@ -3953,3 +3953,40 @@ fn the_viewer_turntable_turns_the_view() {
         "still {same} off itself, spun {turned} off it"
     );
 }
+
+#[test]
+fn exact_stays_exact_under_any_tiling() {
+    // The built-in quad as an OBJ, so that the reference traces the shader's own rays: at
+    // --uv-scale 1024 the texel coordinates reach 262144, where an f32 ulp (1/32 texel) is far
+    // over the tracer's boundary nudge; the tracer walks from the first tile and stays exact
+    // (before it did, p99 was 17.6 texels here).
+    let dir = Dir::new("big-uv");
+    std::fs::write(
+        dir.path("q.obj"),
+        "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nvn 0 1 0\nvt 0 1\nvt 1 1\nvt 1 0\nvt 0 0\n\
+         f 1/1/1 4/4/1 3/3/1\nf 1/1/1 3/3/1 2/2/1\n",
+    )
+    .unwrap();
+    let args = [
+        "render",
+        "--mesh",
+        "q.obj",
+        "--builtin",
+        "noise:256",
+        "--height-scale",
+        "0.1",
+        "--uv-scale",
+        "1024",
+        "--debug",
+        "error",
+        "--size",
+        "128x96",
+        "-o",
+        "e.png",
+    ];
+    let o = relief(&dir.0, &args);
+    assert!(o.status.success(), "{}", error_line(&o));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    let (p99, max) = (number_after(&stderr, "p99"), number_after(&stderr, "max"));
+    assert!(p99 <= 0.5 && max <= 0.5, "{stderr}");
+}
