@@ -980,34 +980,39 @@ fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading) {
     if s.technique != Technique::Flat {
         ui.checkbox(&mut s.toksvig, "Toksvig specular");
     }
-    // The material's repeats (--uv-scale): one slider, keeping a U,V ratio given on the
-    // command line.
-    let mut tiling = s.uv_scale.x;
-    ui.add(
-        egui::Slider::new(&mut tiling, 0.25..=16.0)
-            .logarithmic(true)
-            .text("tiling"),
-    );
-    if tiling != s.uv_scale.x {
-        s.uv_scale *= tiling / s.uv_scale.x;
-    }
-    ui.add(
-        egui::Slider::new(&mut s.shininess, 1.0..=1000.0)
-            .logarithmic(true)
-            .text("shininess"),
-    );
-    ui.add(egui::Slider::new(&mut s.specular, 0.0..=2.0).text("specular"));
-    // The ambient's strength, keeping its colour (--ambient RRGGBB@F).
-    let level = s.ambient.max_element();
-    let mut ambient = level;
-    ui.add(egui::Slider::new(&mut ambient, 0.0..=0.5).text("ambient"));
-    if ambient != level {
-        s.ambient = if level > 0.0 {
-            s.ambient * (ambient / level)
-        } else {
-            glam::Vec3::splat(ambient)
-        };
-    }
+    // Tiling and the lighting terms, folded away: most comparisons leave them alone.
+    egui::CollapsingHeader::new("surface: tiling, specular, ambient")
+        .id_salt(format!("{label} surface"))
+        .show(ui, |ui| {
+            // The material's repeats (--uv-scale): one slider, keeping a U,V ratio given on the
+            // command line.
+            let mut tiling = s.uv_scale.x;
+            ui.add(
+                egui::Slider::new(&mut tiling, 0.25..=16.0)
+                    .logarithmic(true)
+                    .text("tiling"),
+            );
+            if tiling != s.uv_scale.x {
+                s.uv_scale *= tiling / s.uv_scale.x;
+            }
+            ui.add(
+                egui::Slider::new(&mut s.shininess, 1.0..=1000.0)
+                    .logarithmic(true)
+                    .text("shininess"),
+            );
+            ui.add(egui::Slider::new(&mut s.specular, 0.0..=2.0).text("specular"));
+            // The ambient's strength, keeping its colour (--ambient RRGGBB@F).
+            let level = s.ambient.max_element();
+            let mut ambient = level;
+            ui.add(egui::Slider::new(&mut ambient, 0.0..=0.5).text("ambient"));
+            if ambient != level {
+                s.ambient = if level > 0.0 {
+                    s.ambient * (ambient / level)
+                } else {
+                    glam::Vec3::splat(ambient)
+                };
+            }
+        });
 }
 
 /// Frame timing shown in the panel.
