@@ -52,13 +52,45 @@ impl FromStr for MeshSpec {
 
 /// `--add SHAPE[:RRGGBB][@X,Y,Z][*SCALE]`: a plain object placed in the scene beside the mesh
 /// (a cube pushed into the floor shows where `--depth-offset` puts the relief).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct PropSpec {
-    pub shape: Shape,
+    pub shape: PropShape,
     /// sRGB albedo.
     pub color: [u8; 3],
     pub position: Vec3,
     pub scale: f32,
+}
+
+/// What a prop is: a built-in shape, or a mesh file's geometry (its materials left out).
+#[derive(Clone, Debug, PartialEq)]
+pub enum PropShape {
+    Builtin(Shape),
+    /// An OBJ or glTF file.
+    File(PathBuf),
+}
+
+impl PropShape {
+    pub fn name(&self) -> String {
+        match self {
+            PropShape::Builtin(s) => s.name().to_string(),
+            PropShape::File(p) => p.display().to_string(),
+        }
+    }
+
+    /// Its mesh, validated, with MikkTSpace tangents.
+    pub fn mesh(&self) -> Result<Mesh> {
+        let mut mesh = match self {
+            PropShape::Builtin(s) => s.mesh(),
+            PropShape::File(p) => match MeshSpec::from_str(&p.to_string_lossy()) {
+                Ok(MeshSpec::Obj(p)) => relief_core::obj::load_obj(&p)?,
+                Ok(MeshSpec::Gltf(p)) => relief_core::gltf_file::load_gltf(&p)?.mesh,
+                _ => unreachable!("parsed as a mesh file"),
+            },
+        };
+        mesh.validate(&self.name())?;
+        tangent::generate(&mut mesh, TangentMethod::MikkTSpace);
+        Ok(mesh)
+    }
 }
 
 /// The built-in shapes a prop can be.
@@ -125,19 +157,27 @@ impl FromStr for PropSpec {
             ),
             None => (rest, Vec3::ZERO),
         };
-        let (shape, color) = match rest.split_once(':') {
-            // Kept as sRGB bytes: the prop's albedo texture is sRGB, as every colour map.
-            Some((shape, c)) => (shape, parse_hex_bytes(c, &format!("prop `{s}`: colour"))?),
-            None => (rest, [200, 200, 200]),
+        let builtin = |name: &str| {
+            [Shape::Quad, Shape::Cube, Shape::Sphere, Shape::Torus]
+                .into_iter()
+                .find(|b| b.name() == name)
         };
-        let shape = match shape {
-            "quad" => Shape::Quad,
-            "cube" => Shape::Cube,
-            "sphere" => Shape::Sphere,
-            "torus" => Shape::Torus,
-            other => {
+        // The colour follows the last `:`, unless that is part of a file's path (`C:\…`): after
+        // a built-in shape's name it must be a colour; after a path, only six hex digits are.
+        let (shape, color) = match rest.rsplit_once(':') {
+            Some((shape, c)) if builtin(shape).is_some() || parse_hex_bytes(c, "").is_ok() => {
+                // Kept as sRGB bytes: the prop's albedo texture is sRGB, as every colour map.
+                (shape, parse_hex_bytes(c, &format!("prop `{s}`: colour"))?)
+            }
+            _ => (rest, [200, 200, 200]),
+        };
+        let shape = match (builtin(shape), MeshSpec::from_str(shape)) {
+            (Some(b), _) => PropShape::Builtin(b),
+            (None, Ok(MeshSpec::Obj(p) | MeshSpec::Gltf(p))) => PropShape::File(p),
+            _ => {
                 return Err(format!(
-                    "prop `{s}`: unknown shape `{other}` (expected cube, sphere, torus or quad)"
+                    "prop `{s}`: unknown shape `{shape}` (expected cube, sphere, torus, quad, \
+                     PATH.obj, PATH.gltf or PATH.glb)"
                 ))
             }
         };
@@ -670,10 +710,10 @@ pub struct SceneArgs {
     /// Background colour, sRGB hex [default: a near-black blue-grey]
     #[arg(long, value_name = "RRGGBB")]
     pub background: Option<Background>,
-    /// Add a plain object to the scene: SHAPE[:RRGGBB][@X,Y,Z][*SCALE], a cube, sphere, torus or
-    /// quad of that sRGB colour (default grey) centred at X,Y,Z (default the origin), SCALE
-    /// times its shape's size (default 0.25). With --depth-offset, the relief meets it where
-    /// the traced surface lies. Repeatable, up to 16
+    /// Add a plain object to the scene: SHAPE[:RRGGBB][@X,Y,Z][*SCALE], a cube, sphere, torus,
+    /// quad or PATH.obj / .gltf / .glb (its geometry) of that sRGB colour (default grey) at X,Y,Z
+    /// (default the origin), SCALE times its size (default 0.25). With --depth-offset, the
+    /// relief meets it where the traced surface lies. Repeatable, up to 16
     #[arg(
         long = "add",
         allow_hyphen_values = true,
@@ -819,6 +859,11 @@ impl SceneArgs {
             .collect();
         if let MeshSpec::Obj(p) | MeshSpec::Gltf(p) = &self.mesh {
             v.push(p);
+        }
+        for prop in &self.props {
+            if let PropShape::File(p) = &prop.shape {
+                v.push(p);
+            }
         }
         v
     }
@@ -1111,24 +1156,22 @@ impl SceneArgs {
                 self.props.len()
             );
         }
-        Ok(self
-            .props
+        self.props
             .iter()
             .enumerate()
             .map(|(i, p)| {
-                let mut mesh = p.shape.mesh();
-                tangent::generate(&mut mesh, TangentMethod::MikkTSpace);
+                let mesh = p.shape.mesh()?;
                 let [r, g, b] = p.color;
                 let mut material = Material::constant([r, g, b, 255], Vec3::Z);
                 material.name = format!("--add {} ({})", i + 1, p.shape.name());
-                Prop {
+                Ok(Prop {
                     name: material.name.clone(),
                     mesh,
                     material,
                     model: p.model(),
-                }
+                })
             })
-            .collect())
+            .collect()
     }
 }
 

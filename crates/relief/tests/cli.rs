@@ -3565,6 +3565,15 @@ fn added_objects_meet_the_relief_where_depth_offset_puts_it() {
         big as f64 > 3.0 * small as f64,
         "a sphere twice as big covers {big} against {small}"
     );
+    // A mesh file's geometry, at the colour given: the triangle covers the view's centre.
+    std::fs::write(
+        dir.path("tri.obj"),
+        "v -2 0.05 -2\nv 2 0.05 -2\nv 0 0.05 2\nvt 0 0\nvt 1 0\nvt 0.5 1\nf 1/1 3/3 2/2\n",
+    )
+    .unwrap();
+    let tri = blue(&render(&["--add", "tri.obj:2040ff*1"]));
+    assert!(tri > 3000, "the OBJ's triangle covers {tri} pixels");
+    must_fail(&dir, &["render", "--add", "gone.obj"], &["gone.obj"]);
     must_fail(
         &dir,
         &["render", "--add", "cone"],
