@@ -29,7 +29,7 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
-    /// Render a scene headless to a PNG (default: the built-in bricks on a quad -> relief.png)
+    /// Render a scene headless to a PNG, an EXR (-o NAME.exr) or an animated PNG (--turntable); default: the built-in bricks on a quad -> relief.png
     Render(RenderArgs),
     /// Time every technique on fixed scenes and measure its hit error against the CPU reference
     Bench(bench::BenchArgs),
