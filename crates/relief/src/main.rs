@@ -326,23 +326,10 @@ fn render(a: &RenderArgs) -> Result<()> {
                 String::new(),
             ))
         };
-    if exr {
-        let rgba = target.render_linear(&gpu, &scene)?;
-        relief_core::image_io::save_exr_rgba32f(&a.output, size.0, size.1, &rgba)?;
-        println!(
-            "wrote {} ({}x{}, linear RGBA float, {} on {}, {})",
-            a.output.display(),
-            size.0,
-            size.1,
-            cpu.shading.technique,
-            cpu.mesh_name,
-            cpu.material.name
-        );
-        return Ok(());
-    }
-    // One frame, or a turntable's.
+    // One frame, or a turntable's; or the linear radiance for EXR.
     let mut frames = Vec::new();
-    let (mut width, mut height) = (0, 0);
+    let (mut width, mut height) = (size.0, size.1);
+    let mut linear = Vec::new();
     for k in 0..a.turntable.map_or(1, |t| t.frames) {
         let scene = relief_render::Scene {
             camera: a
@@ -350,6 +337,10 @@ fn render(a: &RenderArgs) -> Result<()> {
                 .map_or(scene.camera, |t| t.camera(scene.camera, k)),
             ..scene
         };
+        if exr {
+            linear = target.render_linear(&gpu, &scene)?;
+            continue;
+        }
         let (pixels, w, h) = if a.compare.is_empty() {
             let (img, _) = draw(&mut target, &scene)?;
             let (w, h) = img.dimensions();
@@ -369,7 +360,9 @@ fn render(a: &RenderArgs) -> Result<()> {
     }
     let t_render = t1.elapsed();
     // The error names the output path itself.
-    if a.turntable.is_some() {
+    if exr {
+        relief_core::image_io::save_exr_rgba32f(&a.output, width, height, &linear)?;
+    } else if a.turntable.is_some() {
         relief_core::image_io::save_apng_rgba8(&a.output, width, height, &frames, a.fps)?;
     } else {
         relief_core::image_io::save_png_rgba8(&a.output, width, height, &frames[0])?;
@@ -386,6 +379,7 @@ fn render(a: &RenderArgs) -> Result<()> {
     }
     let animation = match a.turntable {
         Some(t) => format!(", {} frames at {} fps", t.frames, a.fps),
+        None if exr => ", linear RGBA float".to_string(),
         None => String::new(),
     };
     println!(
