@@ -101,10 +101,11 @@ pub enum Tool {
         bits: u8,
     },
     /// Report on a normal map: size, channels, bit depth, texels off unit length or pointing
-    /// inward, the mean normal, and which green convention it follows (from integrability);
-    /// with --height, whether that height map agrees with it or is inverted (a depth map)
+    /// inward, the mean normal, which green convention it follows (from integrability) and
+    /// whether it tiles; with --height, whether that height map agrees with it or is inverted
+    /// (a depth map). Given a height map (one channel), its range, levels and tiling
     Check {
-        /// Normal map: PNG / JPEG / TGA / TIFF, 2 to 4 channels, 8 or 16 bit
+        /// Normal map: PNG / JPEG / TGA / TIFF, 2 to 4 channels, 8 or 16 bit; or a height map
         input: PathBuf,
         /// The material's height map, to compare its relief with the normal map's slopes
         #[arg(long, value_name = "PATH")]
@@ -337,7 +338,18 @@ pub fn run(a: &TextureArgs) -> Result<()> {
             );
         }
         Tool::Check { input, height } => {
-            let img = load_image(input)?;
+            let img = relief_core::image_io::load_height_image(input)?;
+            if is_height_image(&img) {
+                if height.is_some() {
+                    anyhow::bail!(
+                        "{} is a height map (one channel): give the normal map first, \
+                         `relief texture check NORMAL --height {}`",
+                        input.display(),
+                        input.display()
+                    );
+                }
+                return check_height(&img, input);
+            }
             let s = inspect(&img, input)?;
             let pct = |x: f64| format!("{:.2}%", x * 100.0);
             println!(
@@ -396,15 +408,92 @@ pub fn run(a: &TextureArgs) -> Result<()> {
     Ok(())
 }
 
+/// Whether `check` reads an image as a height map: one grey channel (with alpha or not), or
+/// grey floats (EXR, TIFF).
+fn is_height_image(img: &image::DynamicImage) -> bool {
+    use image::ColorType as C;
+    match img.color() {
+        C::L8 | C::L16 | C::La8 | C::La16 => true,
+        C::Rgb32F | C::Rgba32F => img
+            .to_rgb32f()
+            .pixels()
+            .all(|p| (p[0] - p[1]).abs() <= 1e-4 && (p[0] - p[2]).abs() <= 1e-4),
+        _ => false,
+    }
+}
+
+/// `check` of a height map: size, depth, range, the levels it uses and how deep one level is
+/// at the default height scale (an 8-bit map's terraces show at grazing angles), and tiling.
+fn check_height(img: &image::DynamicImage, input: &Path) -> Result<()> {
+    let h = HeightMap::from_image(img, input)?;
+    let channels = img.color().channel_count();
+    let bits = img.color().bytes_per_pixel() / channels * 8;
+    println!(
+        "{}: {}x{}, {} channel{}, {}-bit, a height map",
+        input.display(),
+        h.width,
+        h.height,
+        channels,
+        if channels == 1 { "" } else { "s" },
+        bits
+    );
+    let (lo, hi) = h
+        .data
+        .iter()
+        .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    println!("range {lo:.4}..{hi:.4} (1 = top)");
+    if hi - lo < 1e-6 {
+        println!("flat: a constant height map gives no parallax");
+    }
+    if bits <= 16 {
+        let mut levels: Vec<u32> = h
+            .data
+            .iter()
+            .map(|v| (v * 65535.0).round() as u32)
+            .collect();
+        levels.sort_unstable();
+        levels.dedup();
+        // One level's depth in texels at the default scale, and along a ray seen at 80°.
+        let step = relief_core::material::DEFAULT_HEIGHT_SCALE as f64 * h.width as f64
+            / ((1u32 << bits) - 1) as f64;
+        let texels = |x: f64| {
+            if x >= 0.001 {
+                format!("{x:.3}")
+            } else {
+                format!("{x:.1e}")
+            }
+        };
+        println!(
+            "{} levels used; one {bits}-bit level is {} texel deep at --height-scale {} \
+             ({} along a ray seen 80° off the normal{})",
+            levels.len(),
+            texels(step),
+            relief_core::material::DEFAULT_HEIGHT_SCALE,
+            texels(step * 80f64.to_radians().tan()),
+            if bits == 8 && step * 80f64.to_radians().tan() > 1.0 {
+                ": parallax at grazing angles shows its terraces; a 16-bit map has none"
+            } else {
+                ""
+            }
+        );
+    }
+    print_tiling(
+        relief_core::tiling::height_seams(&h),
+        relief_core::tiling::HEIGHT_FLOOR,
+        "",
+    );
+    Ok(())
+}
+
 /// The tiling line of `check`: whether a map's right edge follows on its left and its bottom on
 /// its top as its neighbouring texels do (`relief_core::tiling`).
 fn print_tiling(seams: relief_core::tiling::Seams, floor: f64, what: &str) {
     match seams.describe(floor) {
         None => println!(
-            "{what}tiling: seamless (its edges step as its neighbouring texels do: {:.1}× and \
-             {:.1}× their largest step, across x and y)",
-            seams.x.ratio(),
-            seams.y.ratio()
+            "{what}tiling: seamless (across each edge it steps no more than twice as much as \
+             between neighbouring texels)"
         ),
         Some(d) => println!(
             "{what}tiling: it does not tile ({d}): tiled (--uv-scale) its seams show as lines"

@@ -3999,3 +3999,54 @@ fn exact_stays_exact_under_any_tiling() {
     let (p99, max) = (number_after(&stderr, "p99"), number_after(&stderr, "max"));
     assert!(p99 <= 0.5 && max <= 0.5, "{stderr}");
 }
+
+#[test]
+fn texture_check_reports_on_a_height_map() {
+    let dir = Dir::new("check-height");
+    // An 8-bit tiling relief 1024 wide: a level is 0.2 texel deep at the default scale, over a
+    // texel along a ray at 80°, where its terraces show; the same in 16 bits has none.
+    let tau = std::f32::consts::TAU;
+    let f = |x: u32, y: u32| 0.5 + 0.4 * (tau * (x as f32 / 1024.0 + y as f32 / 16.0)).sin();
+    image::GrayImage::from_fn(1024, 16, |x, y| {
+        image::Luma([(f(x, y) * 255.0).round() as u8])
+    })
+    .save(dir.path("h8.png"))
+    .unwrap();
+    image::ImageBuffer::<image::Luma<u16>, _>::from_fn(1024, 16, |x, y| {
+        image::Luma([(f(x, y) * 65535.0).round() as u16])
+    })
+    .save(dir.path("h16.png"))
+    .unwrap();
+    let check = |file: &str| {
+        let o = relief(&dir.0, &["texture", "check", file]);
+        assert!(o.status.success(), "{file}: {}", error_line(&o));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let eight = check("h8.png");
+    assert!(
+        eight.contains("1024x16, 1 channel, 8-bit, a height map"),
+        "{eight}"
+    );
+    assert!(
+        eight.contains("range 0.0980..0.9020") && eight.contains("terraces"),
+        "{eight}"
+    );
+    assert!(eight.contains("tiling: seamless"), "{eight}");
+    let sixteen = check("h16.png");
+    assert!(
+        sixteen.contains("16-bit") && !sixteen.contains("terraces"),
+        "{sixteen}"
+    );
+    // Half a wave across x does not tile.
+    image::GrayImage::from_fn(64, 64, |x, _| image::Luma([(x * 3) as u8]))
+        .save(dir.path("ramp.png"))
+        .unwrap();
+    assert!(
+        check("ramp.png").contains("tiling: it does not tile (between its left and right edges")
+    );
+    must_fail(
+        &dir,
+        &["texture", "check", "h8.png", "--height", "h16.png"],
+        &["h8.png", "height map", "--height"],
+    );
+}
