@@ -32,8 +32,23 @@ pub struct GltfScene {
     pub groups: Vec<GltfGroup>,
     /// Whether every primitive supplied TANGENT (then `mesh.tangents` holds them).
     pub tangents_supplied: bool,
+    /// The scene's first perspective camera (by node index), in world space.
+    pub camera: Option<GltfCamera>,
     /// Lines for `-v`: what was found.
     pub report: Vec<String>,
+}
+
+/// A glTF perspective camera placed by its node (glTF 2.0 §3.10: it looks down its local −Z
+/// with +Y up).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GltfCamera {
+    pub eye: Vec3,
+    /// Unit view direction.
+    pub forward: Vec3,
+    /// Unit up direction (relief's cameras keep world +Y up: a rolled camera loses its roll).
+    pub up: Vec3,
+    /// Vertical field of view, degrees.
+    pub yfov_deg: f32,
 }
 
 /// The primitives of one material.
@@ -235,10 +250,30 @@ pub fn load_gltf(path: &Path) -> Result<GltfScene> {
     let mut parts: Vec<(Option<usize>, Mesh)> = Vec::new();
     // Depth-first over the node tree with world matrices.
     let mut stack: Vec<(gltf::Node, Mat4)> = scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();
+    let mut cameras: Vec<(usize, GltfCamera)> = Vec::new();
     while let Some((node, parent)) = stack.pop() {
         let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
         for child in node.children() {
             stack.push((child, world));
+        }
+        if let Some(cam) = node.camera() {
+            match cam.projection() {
+                gltf::camera::Projection::Perspective(p) => cameras.push((
+                    node.index(),
+                    GltfCamera {
+                        eye: world.transform_point3(Vec3::ZERO),
+                        forward: world
+                            .transform_vector3(Vec3::NEG_Z)
+                            .normalize_or(Vec3::NEG_Z),
+                        up: world.transform_vector3(Vec3::Y).normalize_or(Vec3::Y),
+                        yfov_deg: p.yfov().to_degrees(),
+                    },
+                )),
+                gltf::camera::Projection::Orthographic(_) => report.push(format!(
+                    "camera {}: orthographic, not used (relief draws perspective)",
+                    cam.index()
+                )),
+            }
         }
         let Some(gmesh) = node.mesh() else { continue };
         for prim in gmesh.primitives() {
@@ -474,11 +509,28 @@ pub fn load_gltf(path: &Path) -> Result<GltfScene> {
             groups.len()
         ));
     }
+    cameras.sort_by_key(|(node, _)| *node);
+    let camera = cameras.first().map(|(node, c)| {
+        report.push(format!(
+            "camera of node {node}: at ({:.3}, {:.3}, {:.3}), {:.1}° vertical field of view{}",
+            c.eye.x,
+            c.eye.y,
+            c.eye.z,
+            c.yfov_deg,
+            if cameras.len() > 1 {
+                " (the first of the scene's cameras)"
+            } else {
+                ""
+            }
+        ));
+        *c
+    });
     Ok(GltfScene {
         mesh,
         material,
         groups,
         tangents_supplied: all_tangents,
+        camera,
         report,
     })
 }

@@ -736,7 +736,8 @@ pub struct SceneArgs {
     /// Point the camera looks at
     #[arg(long, allow_hyphen_values = true, value_name = "X,Y,Z")]
     pub target: Option<V3>,
-    /// Vertical field of view in degrees
+    /// Vertical field of view in degrees (a glTF's camera's, when the file has one and this is
+    /// left at its default)
     #[arg(long, allow_hyphen_values = true, default_value_t = DEFAULT_FOV, value_name = "DEG")]
     pub fov: f32,
     /// wgpu backend: auto, vulkan, gl, metal, dx12
@@ -754,6 +755,8 @@ pub struct MeshParts {
     pub report: Vec<String>,
     /// A split multi-material glTF's other groups, each with its material.
     pub extra: Vec<(Mesh, Material)>,
+    /// A glTF scene's first perspective camera.
+    pub camera: Option<relief_core::gltf_file::GltfCamera>,
 }
 
 pub struct CpuScene {
@@ -946,6 +949,7 @@ impl SceneArgs {
         let mut report = Vec::new();
         let mut material = None;
         let mut supplied = false;
+        let mut camera = None;
         // A glTF's own materials are kept unless --albedo, --normal or --material replace them;
         // --normal-y down flips their normals and --height adds a height map to each (glTF has
         // none).
@@ -976,6 +980,7 @@ impl SceneArgs {
             MeshSpec::Gltf(p) => {
                 let mut g = relief_core::gltf_file::load_gltf(p)?;
                 report = g.report;
+                camera = g.camera;
                 if split && g.groups.len() > 1 {
                     let mut groups = std::mem::take(&mut g.groups).into_iter();
                     let first = groups.next().unwrap();
@@ -1019,6 +1024,7 @@ impl SceneArgs {
             material,
             report,
             extra,
+            camera,
         })
     }
 
@@ -1089,6 +1095,7 @@ impl SceneArgs {
             material: gltf_material,
             report: mesh_report,
             extra,
+            camera: gltf_camera,
         } = self.load_mesh_parts(split)?;
         let (material, mut material_report) = match gltf_material {
             // A glTF's own material, unless maps were given for the whole mesh.
@@ -1101,8 +1108,19 @@ impl SceneArgs {
             (lo.min(a), hi.max(b))
         });
         let radius = ((hi - lo).length() * 0.5).max(1e-3);
-        // Non-quad meshes: keep the default viewing direction, scaled to the mesh's size.
+        // A glTF's own camera unless --eye or --target is given (its target the point on its
+        // axis nearest the scene's centre, so that the viewer orbits the scene); non-quad
+        // meshes otherwise keep the default viewing direction, scaled to the mesh's size.
+        let mut fov = self.fov;
         let (eye, target) = match (self.eye, self.target, &self.mesh) {
+            (None, None, MeshSpec::Gltf(_)) if gltf_camera.is_some() => {
+                let cam = gltf_camera.unwrap();
+                if self.fov == DEFAULT_FOV {
+                    fov = cam.yfov_deg.clamp(1.0, 170.0);
+                }
+                let along = (((lo + hi) * 0.5 - cam.eye).dot(cam.forward)).max(radius * 0.1);
+                (cam.eye, cam.eye + cam.forward * along)
+            }
             (e, t, MeshSpec::Quad) => (
                 e.map_or(DEFAULT_EYE, |v| v.0),
                 t.map_or(DEFAULT_TARGET, |v| v.0),
@@ -1138,7 +1156,7 @@ impl SceneArgs {
             mesh_name,
             material,
             model: Mat4::IDENTITY,
-            camera: Camera::new(eye, target, self.fov),
+            camera: Camera::new(eye, target, fov),
             lights,
             shading: self.shading(),
             material_report,

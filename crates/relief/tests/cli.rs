@@ -4050,3 +4050,54 @@ fn texture_check_reports_on_a_height_map() {
         &["h8.png", "height map", "--height"],
     );
 }
+
+#[test]
+fn a_gltf_camera_is_the_view_unless_eye_or_target_is_given() {
+    let dir = Dir::new("gltf-camera");
+    let mut quad = relief_core::Mesh::quad();
+    relief_core::tangent::generate(&mut quad, relief_core::TangentMethod::MikkTSpace);
+    // A camera node at (0, 1.5, 2) turned down toward the origin (about -X by atan(1.5 / 2)),
+    // with a 0.7 rad vertical field of view.
+    let a = (1.5f64).atan2(2.0);
+    let (s, c) = ((-a / 2.0).sin(), (-a / 2.0).cos());
+    let camera_node = format!(
+        r#"{{"mesh": 0}}, {{"camera": 0, "translation": [0, 1.5, 2], "rotation": [{s}, 0, 0, {c}]}}"#
+    );
+    let gltf = mesh_gltf(&quad, false, None, false)
+        .replace(r#""scenes": [{"nodes": [0]}]"#, r#""scenes": [{"nodes": [0, 1]}]"#)
+        .replace(r#""nodes": [{"mesh": 0}]"#, &format!(r#""nodes": [{camera_node}], "cameras": [{{"type": "perspective", "perspective": {{"yfov": 0.7, "znear": 0.05}}}}]"#));
+    std::fs::write(dir.path("cam.gltf"), gltf).unwrap();
+    let render = |args: &[&str], out: &str| {
+        let mut all = vec![
+            "render", "--mesh", "cam.gltf", "--height", "h.png", "--size", "96x64", "-o", out,
+        ];
+        all.extend_from_slice(args);
+        let o = relief(&dir.0, &all);
+        assert!(o.status.success(), "{all:?}: {}", error_line(&o));
+        (
+            image::open(dir.path(out)).unwrap().to_rgb8(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    image::GrayImage::from_fn(32, 32, |x, y| image::Luma([((x ^ y) * 8) as u8]))
+        .save(dir.path("h.png"))
+        .unwrap();
+    let (own, log) = render(&["-v"], "a.png");
+    assert!(
+        log.contains("camera of node 1: at (0.000, 1.500, 2.000), 40.1°"),
+        "{log}"
+    );
+    let fov = 0.7f64.to_degrees().to_string();
+    let (given, _) = render(
+        &["--eye", "0,1.5,2", "--target", "0,0,0", "--fov", &fov],
+        "b.png",
+    );
+    let d = mean_diff(&own, &given);
+    assert!(
+        d < 0.05,
+        "the glTF's camera draws {d} off the same view given by hand"
+    );
+    // --eye (or --target) takes over: the mesh is framed as without a camera.
+    let (framed, _) = render(&["--eye", "0,3,0.5"], "c.png");
+    assert!(mean_diff(&own, &framed) > 2.0);
+}
