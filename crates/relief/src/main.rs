@@ -280,52 +280,58 @@ fn render(a: &RenderArgs) -> Result<()> {
     // (a turntable's frames are views of their own).
     let mut reference = None;
     let mut reference_view = None;
-    let mut draw =
-        |target: &mut Offscreen, s: &relief_render::Scene| -> Result<(image::RgbaImage, String)> {
-            use relief_render::DebugView;
-            if s.shading.debug == DebugView::Error {
-                if reference_view != Some(s.camera) {
-                    reference = None;
-                    reference_view = Some(s.camera);
-                }
-                let (stats, errors) = relief_render::accuracy::hit_error(
-                    &gpu,
-                    s,
-                    height_map,
-                    (size.0, size.1),
-                    rays,
-                    &mut reference,
-                )?;
-                eprintln!(
-                    "{}: hit error mean {:.3}, p99 {:.3}, max {:.3} texels; {:.1}% over one texel",
+    // A turntable's frame, for its error lines.
+    let frame = std::cell::Cell::new(None::<u32>);
+    let mut draw = |target: &mut Offscreen,
+                    s: &relief_render::Scene|
+     -> Result<(image::RgbaImage, String)> {
+        use relief_render::DebugView;
+        if s.shading.debug == DebugView::Error {
+            if reference_view != Some(s.camera) {
+                reference = None;
+                reference_view = Some(s.camera);
+            }
+            let (stats, errors) = relief_render::accuracy::hit_error(
+                &gpu,
+                s,
+                height_map,
+                (size.0, size.1),
+                rays,
+                &mut reference,
+            )?;
+            let prefix = frame
+                .get()
+                .map_or(String::new(), |k| format!("frame {k}: "));
+            eprintln!(
+                    "{prefix}{}: hit error mean {:.3}, p99 {:.3}, max {:.3} texels; {:.1}% over one texel",
                     s.shading.technique,
                     stats.mean,
                     stats.p99,
                     stats.max,
                     stats.over_one * 100.0
                 );
-                let img = relief_core::heatmap::error_heatmap(&errors, size.0, size.1);
-                return Ok((img, format!("  p99 {:.2} texels", stats.p99)));
-            }
-            let img = image::RgbaImage::from_raw(size.0, size.1, target.render(&gpu, s)?)
-                .expect("render size");
-            if s.shading.debug != DebugView::Steps {
-                return Ok((img, String::new()));
-            }
-            let ticks = [0.0, 16.0, 32.0, 48.0, 64.0].map(|t: f32| {
-                let last = t == relief_core::heatmap::STEPS_FULL_SCALE;
-                (t / 64.0, format!("{t:.0}{}", if last { "+" } else { "" }))
-            });
-            // With shadows, the shadow rays' reads are counted too (they cost as much).
-            let title = match s.shading.shadows.for_technique(s.shading.technique) {
-                relief_render::Shadows::Off => "height samples",
-                _ => "height samples, view + shadow rays",
-            };
-            Ok((
-                relief_core::heatmap::with_legend(&img, title, &ticks),
-                String::new(),
-            ))
+            let img = relief_core::heatmap::error_heatmap(&errors, size.0, size.1);
+            return Ok((img, format!("  p99 {:.2} texels", stats.p99)));
+        }
+        let img = image::RgbaImage::from_raw(size.0, size.1, target.render(&gpu, s)?)
+            .expect("render size");
+        if s.shading.debug != DebugView::Steps {
+            return Ok((img, String::new()));
+        }
+        let ticks = [0.0, 16.0, 32.0, 48.0, 64.0].map(|t: f32| {
+            let last = t == relief_core::heatmap::STEPS_FULL_SCALE;
+            (t / 64.0, format!("{t:.0}{}", if last { "+" } else { "" }))
+        });
+        // With shadows, the shadow rays' reads are counted too (they cost as much).
+        let title = match s.shading.shadows.for_technique(s.shading.technique) {
+            relief_render::Shadows::Off => "height samples",
+            _ => "height samples, view + shadow rays",
         };
+        Ok((
+            relief_core::heatmap::with_legend(&img, title, &ticks),
+            String::new(),
+        ))
+    };
     // One frame, or a turntable's; or the linear radiance for EXR.
     let mut frames = Vec::new();
     let (mut width, mut height) = (size.0, size.1);
@@ -337,6 +343,9 @@ fn render(a: &RenderArgs) -> Result<()> {
                 .map_or(scene.camera, |t| t.camera(scene.camera, k)),
             ..scene
         };
+        if a.turntable.is_some() {
+            frame.set(Some(k));
+        }
         if exr {
             linear = target.render_linear(&gpu, &scene)?;
             continue;
