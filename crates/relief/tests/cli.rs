@@ -2832,11 +2832,10 @@ fn texture_tools_derive_flip_and_check_normal_maps() {
         &["texture", "height-from-normal", "h.png", "-o", "x.png"],
         &["h.png", "height map"],
     );
-    must_fail(
-        &dir,
-        &["texture", "check", "h.png"],
-        &["h.png", "height map"],
-    );
+    // A height map is checked as one (texture_check_reports_on_a_height_map has the rest).
+    let o = relief(&dir.0, &["texture", "check", "h.png"]);
+    assert!(o.status.success(), "{}", error_line(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("a height map"));
     must_fail(
         &dir,
         &["texture", "flip-y", "h.png", "-o", "x.png"],
