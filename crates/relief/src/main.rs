@@ -125,6 +125,22 @@ fn render(a: &RenderArgs) -> Result<()> {
     }
     let t0 = Instant::now();
     let mut cpu = a.scene.build()?;
+    // Before the GPU work: what the error view cannot measure.
+    let error_view = cpu.shading.debug == relief_render::DebugView::Error;
+    if error_view && !cpu.extra.is_empty() {
+        anyhow::bail!(
+            "--debug error traces one height map, and {} has {} materials: give the maps for the \
+             whole mesh (--height with --albedo/--normal, or --material)",
+            cpu.mesh_name,
+            cpu.extra.len() + 1
+        );
+    }
+    if error_view && !cpu.props.is_empty() {
+        anyhow::bail!(
+            "--debug error measures the mesh alone (the CPU reference traces nothing else): \
+             drop --add"
+        );
+    }
     let t_load = t0.elapsed();
     let gpu = Gpu::new(a.scene.backend)?;
     if a.verbose {
@@ -250,21 +266,6 @@ fn render(a: &RenderArgs) -> Result<()> {
         viewport: None,
     };
     let t1 = Instant::now();
-    let error_view = cpu.shading.debug == relief_render::DebugView::Error;
-    if error_view && !cpu.extra.is_empty() {
-        anyhow::bail!(
-            "--debug error traces one height map, and {} has {} materials: give the maps for the \
-             whole mesh (--height with --albedo/--normal, or --material)",
-            cpu.mesh_name,
-            cpu.extra.len() + 1
-        );
-    }
-    if error_view && !cpu.props.is_empty() {
-        anyhow::bail!(
-            "--debug error measures the mesh alone (the CPU reference traces nothing else): \
-             drop --add"
-        );
-    }
     // What one technique draws: the view, or its heatmap with the legend below (steps, and
     // error against the CPU reference, whose figures go to stderr and --compare's labels).
     let size = a.size;
