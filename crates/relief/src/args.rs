@@ -736,10 +736,12 @@ pub struct SceneArgs {
     /// Point the camera looks at
     #[arg(long, allow_hyphen_values = true, value_name = "X,Y,Z")]
     pub target: Option<V3>,
-    /// Vertical field of view in degrees (a glTF's camera's, when the file has one and this is
-    /// left at its default)
-    #[arg(long, allow_hyphen_values = true, default_value_t = DEFAULT_FOV, value_name = "DEG")]
-    pub fov: f32,
+    /// Vertical field of view in degrees [default: 45, or a glTF file's camera's when it has one
+    /// and --fov is not given]
+    // An Option rather than clap's default_value, so that `--fov 45` given by hand overrides a
+    // glTF camera's field of view as any other value does.
+    #[arg(long, allow_hyphen_values = true, value_name = "DEG")]
+    pub fov: Option<f32>,
     /// wgpu backend: auto, vulkan, gl, metal, dx12
     #[arg(long, default_value = "auto", value_name = "NAME")]
     pub backend: Backend,
@@ -1084,8 +1086,8 @@ impl SceneArgs {
                 relief_render::MAX_LIGHTS
             );
         }
-        if !(1.0..=170.0).contains(&self.fov) {
-            bail!("--fov {} is outside 1..=170 degrees", self.fov);
+        if let Some(fov) = self.fov.filter(|f| !(1.0..=170.0).contains(f)) {
+            bail!("--fov {fov} is outside 1..=170 degrees");
         }
         // A multi-material glTF that keeps its materials is drawn as one object per material.
         let split = self.keeps_gltf_materials();
@@ -1111,11 +1113,11 @@ impl SceneArgs {
         // A glTF's own camera unless --eye or --target is given (its target the point on its
         // axis nearest the scene's centre, so that the viewer orbits the scene); non-quad
         // meshes otherwise keep the default viewing direction, scaled to the mesh's size.
-        let mut fov = self.fov;
+        let mut fov = self.fov.unwrap_or(DEFAULT_FOV);
         let (eye, target) = match (self.eye, self.target, &self.mesh) {
             (None, None, MeshSpec::Gltf(_)) if gltf_camera.is_some() => {
                 let cam = gltf_camera.unwrap();
-                if self.fov == DEFAULT_FOV {
+                if self.fov.is_none() {
                     fov = cam.yfov_deg.clamp(1.0, 170.0);
                 }
                 let along = (((lo + hi) * 0.5 - cam.eye).dot(cam.forward)).max(radius * 0.1);

@@ -4099,4 +4099,15 @@ fn a_gltf_camera_is_the_view_unless_eye_or_target_is_given() {
     // --eye (or --target) takes over: the mesh is framed as without a camera.
     let (framed, _) = render(&["--eye", "0,3,0.5"], "c.png");
     assert!(mean_diff(&own, &framed) > 2.0);
+    // --fov given, even at its default 45, replaces the camera's 40.1° and keeps its place.
+    let (wide, _) = render(&["--fov", "45"], "d.png");
+    let (wide_by_hand, _) = render(
+        &["--eye", "0,1.5,2", "--target", "0,0,0", "--fov", "45"],
+        "e.png",
+    );
+    assert!(mean_diff(&wide, &wide_by_hand) < 0.05);
+    assert!(
+        mean_diff(&own, &wide) > 0.5,
+        "--fov 45 left the camera's fov"
+    );
 }
