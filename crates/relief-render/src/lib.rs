@@ -11,6 +11,7 @@ pub mod offscreen;
 pub mod renderer;
 pub mod resources;
 pub mod scene;
+pub mod shadow;
 pub mod upscale;
 
 pub use error::{RenderError, Result};

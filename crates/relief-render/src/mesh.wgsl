@@ -47,6 +47,8 @@ override TILE_POW2: bool = false;
 // level per pixel quad (Gpu::fetches_one_level_per_quad), where lanes of a quad at different
 // levels would read wrong texels; otherwise level k is mip level k.
 override PYRAMID_ATLAS: bool = false;
+// Objects cast shadows (shadow.rs): each light is dimmed by its shadow maps at the traced point.
+override OBJECT_SHADOWS: bool = false;
 
 // Keep in sync with `DebugView` in scene.rs.
 const DEBUG_NONE: u32 = 0u;
@@ -162,6 +164,21 @@ struct Globals {
 // heights of every bilinear cell, each coarser level (c, sx, sy, thickness): a lower plane and
 // how far above it the field over its cells can reach.
 @group(1) @binding(5) var exact_pyramid: texture_2d<f32>;
+
+// The casting objects' shadow maps, one array layer per shadow view (shadow.rs, which fits the
+// views). Mirrors `ShadowGlobals` there; a CPU test checks size and offsets against naga's layout.
+const MAX_SHADOW_VIEWS: u32 = 48u;
+struct ShadowGlobals {
+    // View space → each shadow view's clip space.
+    clip_from_view: array<mat4x4<f32>, MAX_SHADOW_VIEWS>,
+    // Per light: x = its first view, y = how many (0: none; 6: a cube's faces +x −x +y −y +z −z).
+    views: array<vec4<u32>, MAX_LIGHTS>,
+    // x = one texel in the maps' texture coordinates.
+    params: vec4<f32>,
+}
+@group(2) @binding(0) var shadow_maps: texture_depth_2d_array;
+@group(2) @binding(1) var shadow_sampler: sampler_comparison;
+@group(2) @binding(2) var<uniform> shadow_views: ShadowGlobals;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -825,6 +842,49 @@ fn shadow_reads(uv: vec2<f32>, depth: f32, view_to_tangent: mat3x3<f32>, view_po
     return reads;
 }
 
+// How much of light i the casting objects let reach the view-space point p (1 lit, 0 in their
+// shadow): a 3×3 percentage-closer filter (Reeves, Salesin & Cook 1987) of bilinear depth
+// comparisons in the light's shadow view that holds p. Outside every view nothing casts (lit);
+// a point beyond a view's far plane is compared at it, and stays shadowed under a caster.
+fn object_shadow(i: u32, p: vec3<f32>) -> f32 {
+    let views = shadow_views.views[i];
+    if views.y == 0u {
+        return 1.0;
+    }
+    var layer = views.x;
+    if views.y == 6u {
+        // A cube around a point light: the face of the major axis of the direction to p.
+        let d = p - globals.lights[i].position.xyz;
+        let a = abs(d);
+        if a.x >= a.y && a.x >= a.z {
+            layer += select(1u, 0u, d.x >= 0.0);
+        } else if a.y >= a.z {
+            layer += select(3u, 2u, d.y >= 0.0);
+        } else {
+            layer += select(5u, 4u, d.z >= 0.0);
+        }
+    }
+    let c = shadow_views.clip_from_view[layer] * vec4<f32>(p, 1.0);
+    if c.w <= 0.0 {
+        return 1.0;
+    }
+    let ndc = c.xyz / c.w;
+    if any(abs(ndc.xy) > vec2<f32>(1.0)) {
+        return 1.0;
+    }
+    let st = vec2<f32>(0.5 + 0.5 * ndc.x, 0.5 - 0.5 * ndc.y);
+    let z = clamp(ndc.z, 0.0, 1.0);
+    let texel = shadow_views.params.x;
+    var lit = 0.0;
+    for (var y = -1; y <= 1; y++) {
+        for (var x = -1; x <= 1; x++) {
+            let at = st + vec2<f32>(f32(x), f32(y)) * texel;
+            lit += textureSampleCompareLevel(shadow_maps, shadow_sampler, at, layer, z);
+        }
+    }
+    return lit / 9.0;
+}
+
 // Heat colour for a count: blue (few) → green → yellow → red (64 or more).
 fn heat(x: f32) -> vec3<f32> {
     let t = clamp(x, 0.0, 1.0);
@@ -971,6 +1031,9 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
                 let to_light = light.position.xyz - hit_view * light.position.w;
                 let l = normalize(view_to_tangent * to_light);
                 vis = light_visibility(uv, tr.depth, l, light_radius(light, to_light), dx, dy).light;
+                if OBJECT_SHADOWS {
+                    vis *= object_shadow(0u, hit_view);
+                }
             }
             out.color = vec4<f32>(srgb_to_linear(vec3<f32>(vis)), 1.0);
             return out;
@@ -1033,6 +1096,10 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         var attenuation = light.color.w / (1.0 + d2);
         if SHADOWS != SHADOW_OFF && TECHNIQUE >= TECH_PARALLAX {
             attenuation *= light_visibility(uv, tr.depth, l, light_radius(light, to_light), dx, dy).light;
+        }
+        if OBJECT_SHADOWS {
+            // At the traced point: an object's shadow falls into the relief's hollows.
+            attenuation *= object_shadow(i, hit_view);
         }
         color += light.color.rgb * attenuation * (albedo * diffuse + spec_strength * specular);
     }

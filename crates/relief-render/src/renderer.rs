@@ -152,10 +152,12 @@ struct PipelineKey {
     pyramid_atlas: bool,
     /// `fs_depth` (writes the traced point's depth, --depth-offset) instead of `fs_main`.
     depth_offset: bool,
+    /// Shadow maps of casting objects are read ([`crate::shadow`]).
+    object_shadows: bool,
 }
 
 impl PipelineKey {
-    fn new(scene: &Scene, object: &Object) -> PipelineKey {
+    fn new(scene: &Scene, object: &Object, object_shadows: bool) -> PipelineKey {
         let s = &scene.shading;
         let shadows = s.shadows.for_technique(s.technique);
         PipelineKey {
@@ -175,11 +177,12 @@ impl PipelineKey {
             pyramid_atlas: object.material.pyramid_layout == PyramidLayout::Atlas
                 && (s.technique == Technique::Exact || shadows == Shadows::Exact),
             depth_offset: s.depth_offset,
+            object_shadows,
         }
     }
 
     /// The values of the shader's overrides.
-    fn constants(&self) -> [(&'static str, f64); 10] {
+    fn constants(&self) -> [(&'static str, f64); 11] {
         let b = |on: bool| if on { 1.0 } else { 0.0 };
         [
             ("TECHNIQUE", self.technique.shader_id() as f64),
@@ -192,6 +195,7 @@ impl PipelineKey {
             ("ALBEDO_UV1", b(self.albedo_uv1)),
             ("TILE_POW2", b(self.tile_pow2)),
             ("PYRAMID_ATLAS", b(self.pyramid_atlas)),
+            ("OBJECT_SHADOWS", b(self.object_shadows)),
         ]
     }
 }
@@ -219,6 +223,7 @@ pub struct Renderer {
     samples: u32,
     attachments: Option<Attachments>,
     material_groups: std::collections::HashMap<u64, wgpu::BindGroup>,
+    shadows: crate::shadow::ShadowMaps,
 }
 
 impl Renderer {
@@ -266,9 +271,14 @@ impl Renderer {
                 unfiltered(5),
             ],
         });
+        let shadows = crate::shadow::ShadowMaps::new(device);
         let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: Some("relief"),
-            bind_group_layouts: &[Some(&globals_layout), Some(&material_layout)],
+            bind_group_layouts: &[
+                Some(&globals_layout),
+                Some(&material_layout),
+                Some(&shadows.layout),
+            ],
             immediate_size: 0,
         });
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
@@ -315,6 +325,7 @@ impl Renderer {
             samples,
             attachments: None,
             material_groups: std::collections::HashMap::new(),
+            shadows,
         }
     }
 
@@ -402,6 +413,8 @@ impl Renderer {
             Some([_, _, w, h]) => w as f32 / h.max(1) as f32,
             None => size.0 as f32 / size.1.max(1) as f32,
         };
+        // The casters' shadow maps first (their own passes), then the surface pass reads them.
+        let (shadow_bg, object_shadows) = self.shadows.record(encoder, scene);
         // Per object: its pipeline (the UV-set flag belongs to the mesh), its uniforms (in a
         // buffer made for this call, so several calls may be recorded before one submit) and its
         // material's bind group.
@@ -426,7 +439,7 @@ impl Renderer {
                     }],
                 });
                 (
-                    self.pipeline(PipelineKey::new(scene, o)),
+                    self.pipeline(PipelineKey::new(scene, o, object_shadows)),
                     globals_bg,
                     self.material_bind_group(o.material),
                 )
@@ -489,6 +502,7 @@ impl Renderer {
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, globals_bg, &[]);
             pass.set_bind_group(1, material_bg, &[]);
+            pass.set_bind_group(2, &shadow_bg, &[]);
             pass.set_vertex_buffer(0, o.mesh.vertices.slice(..));
             pass.set_index_buffer(o.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
             pass.draw_indexed(0..o.mesh.index_count, 0, 0..1);

@@ -88,7 +88,8 @@ named_enum!(
         /// Hit error against the CPU reference tracer, in texels. Not drawn by the shader: the
         /// caller traces the reference and composes the heatmap (`accuracy::hit_error`).
         Error = "error",
-        /// The first light's visibility through the height field as the shadow mode sees it:
+        /// The first light's visibility through the height field as the shadow mode sees it, and
+        /// past the casting objects ([`crate::Object::casts_shadow`]):
         /// white lit, black shadowed (white everywhere with shadows off).
         Shadow = "shadow",
         /// Raw `(u, v, shift.x, shift.y)` for a float target: the ray each pixel traces, its
@@ -348,6 +349,9 @@ pub struct Shading {
     pub shininess: f32,
     /// Strength of the specular term against the diffuse one.
     pub specular: f32,
+    /// Shadows of the objects that cast them ([`Object::casts_shadow`]) on everything drawn,
+    /// through shadow maps looked up at the traced point (`crate::shadow`).
+    pub object_shadows: bool,
 }
 
 impl Default for Shading {
@@ -370,6 +374,7 @@ impl Default for Shading {
             ambient: DEFAULT_AMBIENT,
             shininess: DEFAULT_SHININESS,
             specular: DEFAULT_SPECULAR,
+            object_shadows: true,
         }
     }
 }
@@ -381,6 +386,10 @@ pub struct Object<'a> {
     pub material: &'a GpuMaterial,
     /// Model → world.
     pub model: Mat4,
+    /// Whether it casts shadows on the scene ([`Shading::object_shadows`]): the CLI's `--add`
+    /// objects do. A relief mesh should not: its height field shadows itself (`--shadows`), and
+    /// its polygons, above the relief, would shadow every traced point under them.
+    pub casts_shadow: bool,
 }
 
 /// Everything one `render` call draws.

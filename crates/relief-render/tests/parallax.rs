@@ -751,3 +751,185 @@ fn a_second_uv_set_follows_the_parallax_offset_through_its_own_mapping() {
         "mirrored second set: mean abs {mean}, flip {flip} (parallax moves {moved})"
     );
 }
+
+/// Where the ray from `p` along `d` (t in [0, t_max]) first enters the box `lo..hi`, if it does
+/// (slabs).
+fn ray_box(p: Vec3, d: Vec3, t_max: f32, lo: Vec3, hi: Vec3) -> Option<f32> {
+    let (mut t0, mut t1) = (0.0f32, t_max);
+    for i in 0..3 {
+        if d[i].abs() < 1e-9 {
+            if p[i] < lo[i] || p[i] > hi[i] {
+                return None;
+            }
+        } else {
+            let (a, b) = ((lo[i] - p[i]) / d[i], (hi[i] - p[i]) / d[i]);
+            t0 = t0.max(a.min(b));
+            t1 = t1.min(a.max(b));
+        }
+    }
+    (t0 <= t1).then_some(t0)
+}
+
+/// Renders `s` (a floor whose visible surface lies at height `floor_y`, and cubes as extra
+/// objects given by their boxes) and checks the object shadows pixel by pixel against the
+/// geometry: a floor point whose way to the light passes through a box shrunk by a margin is
+/// black in the `shadow` view and, lit, as dark as with the light off; one whose way misses the
+/// box grown by the margin is white, and lit as with object shadows off. Points near a box's
+/// shadow edge (within the margin: pixels, shadow texels, filtering) and pixels that see a box
+/// are left out. Returns the pixels found shadowed and lit.
+fn check_object_shadows(s: &TestScene, boxes: &[(Vec3, Vec3)], floor_y: f32) -> (usize, usize) {
+    const MARGIN: f32 = 0.04;
+    let aspect = s.size.0 as f32 / s.size.1 as f32;
+    let inverse = (s.camera.projection(aspect) * s.camera.view()).inverse();
+    let mut debug = s.clone();
+    debug.shading.debug = DebugView::Shadow;
+    let vis = debug.render();
+    let lit = s.render();
+    let mut off = s.clone();
+    off.shading.object_shadows = false;
+    let unshadowed = off.render();
+    let mut dark = s.clone();
+    dark.lights.clear();
+    let ambient = dark.render();
+    let light = s.lights[0];
+    let (mut shadowed, mut open) = (0, 0);
+    for py in 0..s.size.1 {
+        for px in 0..s.size.0 {
+            let ndc = Vec3::new(
+                (px as f32 + 0.5) / s.size.0 as f32 * 2.0 - 1.0,
+                1.0 - (py as f32 + 0.5) / s.size.1 as f32 * 2.0,
+                0.0,
+            );
+            let a = inverse.project_point3(ndc);
+            let b = inverse.project_point3(ndc.with_z(1.0));
+            let d = (b - a).normalize();
+            let grow = |(lo, hi): (Vec3, Vec3), m: f32| (lo - Vec3::splat(m), hi + Vec3::splat(m));
+            // Pixels that see a box (or nearly) are not the floor's.
+            if boxes.iter().any(|&bx| {
+                let (lo, hi) = grow(bx, MARGIN);
+                ray_box(a, d, 1e9, lo, hi).is_some()
+            }) {
+                continue;
+            }
+            let t = (floor_y - a.y) / d.y;
+            let p = a + d * t;
+            if p.x.abs() > 0.95 || p.z.abs() > 0.95 {
+                continue;
+            }
+            let (to, t_max) = if light.directional {
+                (light.position.normalize(), 1e9)
+            } else {
+                let v = light.position - p;
+                (v.normalize(), v.length())
+            };
+            let blocked = |m: f32| {
+                boxes.iter().any(|&bx| {
+                    let (lo, hi) = grow(bx, m);
+                    ray_box(p, to, t_max, lo, hi).is_some()
+                })
+            };
+            let at = |img: &Image| img.px(px, py);
+            let what = format!("pixel ({px}, {py}), floor point {p}");
+            if blocked(-MARGIN) {
+                shadowed += 1;
+                assert!(
+                    at(&vis)[0] < 20,
+                    "{what}: in shadow, visibility {:?}",
+                    at(&vis)
+                );
+                let (l, o) = (at(&lit), at(&ambient));
+                assert!(
+                    (0..3).all(|c| l[c].abs_diff(o[c]) <= 2),
+                    "{what}: in shadow {l:?}, with the light off {o:?}"
+                );
+            } else if !blocked(MARGIN) {
+                open += 1;
+                assert!(at(&vis)[0] > 235, "{what}: lit, visibility {:?}", at(&vis));
+                assert_eq!(at(&lit), at(&unshadowed), "{what}: lit");
+            }
+        }
+    }
+    (shadowed, open)
+}
+
+/// A floor for the object-shadow tests: its whole surface at height `h` (1: the polygon).
+fn shadow_floor(h: f32) -> TestScene {
+    let mut floor =
+        procedural::material_from_height("level", HeightMap::constant(64, 64, h), SCALE);
+    floor.albedo = image::RgbaImage::from_pixel(1, 1, image::Rgba([180, 180, 180, 255]));
+    let mut s = TestScene::new(Mesh::quad(), floor);
+    s.size = (160, 160);
+    s.camera = Camera::new(Vec3::new(0.0, 2.6, 0.001), Vec3::ZERO, 60.0);
+    s.shading.technique = Technique::Exact;
+    s.shading.height_scale = SCALE;
+    s
+}
+
+/// A unit cube of half-size `half` at `at`, as an extra object, and its box.
+fn shadow_cube(s: &mut TestScene, at: Vec3, half: f32) -> (Vec3, Vec3) {
+    let grey = Material::constant([200, 200, 200, 255], Vec3::Z);
+    s.extra.push((
+        Mesh::cube(),
+        grey,
+        Mat4::from_translation(at) * Mat4::from_scale(Vec3::splat(half)),
+    ));
+    (at - Vec3::splat(half), at + Vec3::splat(half))
+}
+
+/// How many shadow views the renderer fits for `s`'s casters and first light.
+fn shadow_view_count(s: &TestScene) -> u32 {
+    s.draw(gpu(), |scene| {
+        relief_render::shadow::shadow_views(scene, relief_render::shadow::SHADOW_MAP_SIZE)
+            .map_or(0, |(g, _)| g.views[0][1])
+    })
+}
+
+#[test]
+fn objects_cast_the_shadows_their_geometry_predicts() {
+    // One floating cube, under a directional light and a point light outside it (one shadow
+    // view each); then two cubes with a point light between them (a cube of six views).
+    let mut one = shadow_floor(1.0);
+    let b = shadow_cube(&mut one, Vec3::new(0.0, 0.45, 0.1), 0.2);
+    for light in [
+        Light::directional(Vec3::new(1.0, 1.0, 0.3), Vec3::ONE, 1.0),
+        Light::point(Vec3::new(0.7, 1.3, -0.4), Vec3::ONE, 3.0),
+    ] {
+        one.lights = vec![light];
+        assert_eq!(shadow_view_count(&one), 1, "{light:?}");
+        let (shadowed, open) = check_object_shadows(&one, &[b], 0.0);
+        assert!(
+            shadowed > 300 && open > 3000,
+            "{light:?}: {shadowed} shadowed, {open} lit"
+        );
+    }
+    let mut two = shadow_floor(1.0);
+    let boxes = [
+        shadow_cube(&mut two, Vec3::new(-0.5, 0.5, 0.0), 0.15),
+        shadow_cube(&mut two, Vec3::new(0.5, 0.5, 0.2), 0.15),
+    ];
+    two.lights = vec![Light::point(Vec3::new(0.0, 1.1, 0.1), Vec3::ONE, 3.0)];
+    // Seen from the front: from above the light, each cube would hide its own shadow.
+    two.camera = Camera::new(Vec3::new(0.0, 1.8, 2.0), Vec3::new(0.0, 0.0, -0.1), 60.0);
+    assert_eq!(shadow_view_count(&two), 6);
+    let (shadowed, open) = check_object_shadows(&two, &boxes, 0.0);
+    assert!(
+        shadowed > 300 && open > 3000,
+        "{shadowed} shadowed, {open} lit"
+    );
+}
+
+#[test]
+fn object_shadows_fall_onto_the_traced_relief() {
+    // The floor's surface is the whole height scale below the polygon (0.1 UV, 0.2 world
+    // units): the cube's shadow lies where the light meets that surface, 0.2 further along
+    // the light's direction than on the polygon. Checked against the sunken plane; the same
+    // floor at the polygon's height would put the shadow's edge 0.2 units off.
+    let mut s = shadow_floor(0.0);
+    let b = shadow_cube(&mut s, Vec3::new(0.0, 0.45, 0.1), 0.2);
+    s.lights = vec![Light::directional(Vec3::new(1.0, 1.0, 0.3), Vec3::ONE, 1.0)];
+    let (shadowed, open) = check_object_shadows(&s, &[b], -2.0 * SCALE);
+    assert!(
+        shadowed > 300 && open > 3000,
+        "{shadowed} shadowed, {open} lit"
+    );
+}

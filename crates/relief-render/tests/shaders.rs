@@ -107,6 +107,36 @@ fn globals_match_naga_layout() {
 }
 
 #[test]
+fn shadow_globals_match_naga_layout() {
+    use relief_render::shadow::ShadowGlobals;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/mesh.wgsl");
+    let (module, _) = parse(&path);
+    let (size, members) = layout_of(&module, "ShadowGlobals");
+    assert_eq!(
+        size as usize,
+        size_of::<ShadowGlobals>(),
+        "ShadowGlobals size"
+    );
+    let rust = [
+        ("clip_from_view", offset_of!(ShadowGlobals, clip_from_view)),
+        ("views", offset_of!(ShadowGlobals, views)),
+        ("params", offset_of!(ShadowGlobals, params)),
+    ];
+    assert_eq!(members.len(), rust.len(), "member count");
+    for ((wn, wo), (rn, ro)) in members.iter().zip(&rust) {
+        assert_eq!((wn.as_str(), *wo as usize), (*rn, *ro), "member {rn}");
+    }
+    let views = format!(
+        "const MAX_SHADOW_VIEWS: u32 = {}u;",
+        relief_render::shadow::MAX_SHADOW_VIEWS
+    );
+    assert!(
+        relief_render::MESH_WGSL.contains(&views),
+        "mesh.wgsl lacks `{views}`"
+    );
+}
+
+#[test]
 fn shader_constants_match_rust_enums() {
     use relief_render::{DebugView, Technique};
     let src = relief_render::MESH_WGSL;
@@ -171,6 +201,7 @@ fn every_technique_specialisation_compiles() {
         "SHADOWS",
         "PENUMBRA",
         "PYRAMID_ATLAS",
+        "OBJECT_SHADOWS",
     ]
     .iter()
     .chain(&FLAGS)
@@ -220,7 +251,7 @@ fn every_technique_specialisation_compiles() {
                     (0..1u32 << FLAGS.len()).flat_map(|bits| atlases.iter().map(move |a| (bits, a)))
                 {
                     let what = format!(
-                        "{} {} {fs} shadows {} penumbra {penumbra} flags {bits:04b} pow2 {pow2} atlas {atlas}",
+                        "{} {} {fs} shadows {} penumbra {penumbra} flags {bits:04b} (object shadows: odd) pow2 {pow2} atlas {atlas}",
                         t.name(),
                         d.name(),
                         shadow.name()
@@ -235,6 +266,9 @@ fn every_technique_specialisation_compiles() {
                     for (i, name) in FLAGS.iter().enumerate() {
                         constants.insert(name.to_string(), (bits >> i & 1) as f64);
                     }
+                    // Object shadows on for half the flag combinations (the odd ones), so that
+                    // every technique, view, entry point and shadow mode has both.
+                    constants.insert("OBJECT_SHADOWS".into(), (bits.count_ones() % 2) as f64);
                     let (m, i) = naga::back::pipeline_constants::process_overrides(
                         &module,
                         &info,

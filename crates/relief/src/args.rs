@@ -642,7 +642,7 @@ pub struct SceneArgs {
     pub technique: Technique,
     /// Debug view instead of lighting: normals, tangents, bitangents, uv, height, steps, depth,
     /// error (hit error against the CPU reference tracer; one material), shadow (the first light's
-    /// visibility under --shadows)
+    /// visibility under --shadows and past the --add objects)
     #[arg(long, default_value = "none", value_name = "VIEW", value_parser = parse_debug)]
     pub debug: DebugView,
     /// Depth of the height field in texture-coordinate units
@@ -684,6 +684,11 @@ pub struct SceneArgs {
     /// Toksvig specular correction from the normal map's mips (removes distant shimmer): on|off
     #[arg(long, default_value = "on", value_parser = parse_on_off, action = clap::ArgAction::Set, value_name = "on|off")]
     pub toksvig: bool,
+    /// Shadows of the --add objects on everything drawn, from every light (shadow maps read at
+    /// the traced point, so they fall into the relief's hollows): on|off. The relief mesh casts
+    /// none; its height field shadows itself with --shadows
+    #[arg(long, default_value = "on", value_parser = parse_on_off, action = clap::ArgAction::Set, value_name = "on|off")]
+    pub object_shadows: bool,
     /// How many times the material repeats across the mesh's UVs: U, or U,V per axis (tiling).
     /// The height scale stays in UV units of one repeat, so the relief shrinks with it
     #[arg(
@@ -896,6 +901,7 @@ impl SceneArgs {
             penumbra_planes: self.penumbra_planes,
             depth_offset: self.depth_offset,
             toksvig: self.toksvig,
+            object_shadows: self.object_shadows,
             uv_scale: self.uv_scale.0,
             ambient: self.ambient.0,
             shininess: self.shininess,

@@ -196,6 +196,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             mesh: &mesh,
             material: &gmat,
             model: glam::Mat4::IDENTITY,
+            casts_shadow: false,
         }];
         for &angle in &a.angles {
             let camera = angled_camera(angle, 1.6, 50.0);

@@ -240,21 +240,25 @@ fn render(a: &RenderArgs) -> Result<()> {
             GpuMaterial::new(&gpu, mat)?,
         ));
     }
+    // The --add objects cast shadows; the relief mesh's parts do not (Object::casts_shadow).
     let mut objects = vec![Object {
         mesh: &mesh,
         material: &material,
         model: cpu.model,
+        casts_shadow: false,
     }];
     objects.extend(extra.iter().map(|(m, mat)| Object {
         mesh: m,
         material: mat,
         model: cpu.model,
+        casts_shadow: false,
     }));
     let props = upload_props(&gpu, &cpu.props)?;
     objects.extend(props.iter().zip(&cpu.props).map(|((m, mat), p)| Object {
         mesh: m,
         material: mat,
         model: p.model,
+        casts_shadow: true,
     }));
     let scene = Scene {
         objects: &objects,

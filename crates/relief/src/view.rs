@@ -924,7 +924,8 @@ pub fn measure_accuracy(
     Ok(Accuracy { lines, heatmaps })
 }
 
-fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading) {
+/// One side's controls; `props`: the scene has --add objects (whose shadows it may switch).
+fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading, props: bool) {
     ui.label(egui::RichText::new(label).strong());
     egui::ComboBox::from_id_salt(format!("{label} technique"))
         .selected_text(s.technique.name())
@@ -979,6 +980,9 @@ fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading) {
     }
     if s.technique != Technique::Flat {
         ui.checkbox(&mut s.toksvig, "Toksvig specular");
+    }
+    if props {
+        ui.checkbox(&mut s.object_shadows, "object shadows");
     }
     // Tiling and the lighting terms, folded away: most comparisons leave them alone.
     egui::CollapsingHeader::new("surface: tiling, specular, ambient")
@@ -1126,10 +1130,16 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
     if split != m.split.is_some() {
         m.split = split.then_some(0.5);
     }
-    shading_ui(ui, if split { "A (left)" } else { "Technique" }, &mut m.a);
+    let props = !m.props.is_empty();
+    shading_ui(
+        ui,
+        if split { "A (left)" } else { "Technique" },
+        &mut m.a,
+        props,
+    );
     if split {
         ui.separator();
-        shading_ui(ui, "B (right)", &mut m.b);
+        shading_ui(ui, "B (right)", &mut m.b, props);
     }
     accuracy_ui(ui, m);
     ui.separator();
@@ -1758,18 +1768,24 @@ impl App {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
         if let (Some(mesh), Some(material)) = (&r.mesh, &r.material) {
             let props = r.props.as_deref().unwrap_or_default();
-            let objects: Vec<Object> = std::iter::once((mesh, material, Mat4::IDENTITY))
-                .chain(r.extra.iter().map(|(m, mat)| (m, mat, Mat4::IDENTITY)))
+            // The --add objects cast shadows; the relief mesh's parts do not (Object::casts_shadow).
+            let objects: Vec<Object> = std::iter::once((mesh, material, Mat4::IDENTITY, false))
+                .chain(
+                    r.extra
+                        .iter()
+                        .map(|(m, mat)| (m, mat, Mat4::IDENTITY, false)),
+                )
                 .chain(
                     props
                         .iter()
                         .zip(&m.props)
-                        .map(|((g, mat), p)| (g, mat, p.model)),
+                        .map(|((g, mat), p)| (g, mat, p.model, true)),
                 )
-                .map(|(mesh, material, model)| Object {
+                .map(|(mesh, material, model, casts_shadow)| Object {
                     mesh,
                     material,
                     model,
+                    casts_shadow,
                 })
                 .collect();
             // The scene fills the area left of the panel.
@@ -2306,6 +2322,7 @@ mod tests {
             mesh: &mesh,
             material: &material,
             model: Mat4::IDENTITY,
+            casts_shadow: false,
         }];
         let scene = Scene {
             objects: &objects,

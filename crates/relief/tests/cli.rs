@@ -3597,6 +3597,66 @@ fn added_objects_meet_the_relief_where_depth_offset_puts_it() {
 }
 
 #[test]
+fn added_objects_cast_shadows_away_from_the_light() {
+    let dir = Dir::new("prop-shadows");
+    let render = |extra: &[&str]| {
+        let mut all = vec![
+            "render",
+            "--size",
+            "160x96",
+            "--msaa",
+            "1",
+            "-o",
+            "s.png",
+            "--add",
+            "cube:2040ff@0,0.4,0*0.2",
+            "--light",
+            "dir:1,1,0",
+        ];
+        all.extend_from_slice(extra);
+        let o = relief(&dir.0, &all);
+        assert!(o.status.success(), "{all:?}: {}", error_line(&o));
+        image::open(dir.path("s.png")).unwrap().to_rgb8()
+    };
+    let (on, off) = (render(&[]), render(&["--object-shadows", "off"]));
+    let luma = |p: &image::Rgb<u8>| p.0.iter().map(|&c| c as i32).sum::<i32>();
+    let (mut darker, mut brighter, mut xs) = (0, 0, 0u32);
+    for ((x, _, p), q) in on.enumerate_pixels().zip(off.pixels()) {
+        let d = luma(p) - luma(q);
+        if d < -15 {
+            darker += 1;
+            xs += x;
+        } else if d > 3 {
+            brighter += 1;
+        }
+    }
+    // The light comes from +x, 45° up: the cube's shadow falls on the floor to its left, and
+    // a shadow only takes light away.
+    let cube_x = {
+        let b: Vec<u32> = on
+            .enumerate_pixels()
+            .filter(|(_, _, p)| p.0[2] as i32 > p.0[0] as i32 + 40)
+            .map(|(x, _, _)| x)
+            .collect();
+        b.iter().sum::<u32>() as f64 / b.len().max(1) as f64
+    };
+    assert!(
+        darker > 100 && brighter == 0,
+        "{darker} pixels darker, {brighter} brighter"
+    );
+    let shadow_x = xs as f64 / darker as f64;
+    assert!(
+        shadow_x < cube_x - 10.0,
+        "shadow at x {shadow_x}, cube at {cube_x}"
+    );
+    must_fail(
+        &dir,
+        &["render", "--object-shadows", "maybe"],
+        &["--object-shadows", "maybe"],
+    );
+}
+
+#[test]
 fn the_viewer_draws_added_objects_on_the_background_given() {
     let dir = Dir::new("view-props");
     let blue = blue_pixels;

@@ -79,10 +79,13 @@ impl TestScene {
         }
         let objects: Vec<Object> = parts
             .iter()
-            .map(|(mesh, material, model)| Object {
+            .enumerate()
+            .map(|(i, (mesh, material, model))| Object {
                 mesh,
                 material,
                 model: *model,
+                // The extra objects cast shadows, as the CLI's --add objects do.
+                casts_shadow: i > 0,
             })
             .collect();
         let scene = Scene {

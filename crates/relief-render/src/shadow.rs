@@ -1,0 +1,445 @@
+//! Object shadows: shadow maps (Williams 1978) of the objects that cast them
+//! ([`crate::Object::casts_shadow`], the CLI's `--add` objects) from every light, read by the
+//! surface shader at the *traced* point (`object_shadow` in mesh.wgsl), so that an object's
+//! shadow falls into the relief's hollows where the height field puts them rather than onto the
+//! flat polygon above them.
+//!
+//! The relief mesh itself casts none: its height field shadows itself exactly (`--shadows`), and
+//! its polygons lie above the relief they bound, so in a map of its own they would shadow every
+//! traced point below them.
+//!
+//! Each light gets the fewest views that see every caster, all in the camera's view space (the
+//! space the shader shades in): a directional light one orthographic view fitted to the casters,
+//! a point light one perspective view of the casters' bounding sphere when it lies outside it,
+//! and the six faces of a cube around it (±x, ±y, ±z of view space, each a little wider than 90°
+//! so that filtering at a face's edge stays inside it) when it lies among them. A point outside
+//! every view of its light is lit, since no caster lies there; depths beyond a view's far plane
+//! are compared as at the far plane, so that they stay shadowed under a caster.
+
+use crate::renderer::MAX_LIGHTS;
+use crate::resources::Vertex;
+use crate::scene::Scene;
+use bytemuck::{Pod, Zeroable};
+use glam::{Mat4, Vec3};
+use wgpu::util::DeviceExt;
+
+/// The shadow maps' side in texels (clamped to the device's limit).
+pub const SHADOW_MAP_SIZE: u32 = 1024;
+
+/// The most shadow views a frame uses: six (a cube) for each light.
+pub const MAX_SHADOW_VIEWS: usize = 6 * MAX_LIGHTS;
+
+/// The WGSL source of the casters' depth pass.
+pub const SHADOW_WGSL: &str = include_str!("shadow.wgsl");
+
+/// Texels kept free around the casters in each view: the shader's 3×3 percentage-closer filter
+/// with bilinear comparisons reads 1.5 texels around a point.
+const MARGIN_TEXELS: f32 = 4.0;
+
+/// Mirrors `ShadowGlobals` in mesh.wgsl (a test checks size and offsets against naga's
+/// reflection).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct ShadowGlobals {
+    /// View space (the camera's) → each shadow view's clip space.
+    pub clip_from_view: [[[f32; 4]; 4]; MAX_SHADOW_VIEWS],
+    /// Per light: x = its first view, y = how many (0: no shadow, 1, or 6 for a cube's faces in
+    /// the order +x, −x, +y, −y, +z, −z), zw unused.
+    pub views: [[u32; 4]; MAX_LIGHTS],
+    /// x = one shadow-map texel in its texture coordinates, yzw unused.
+    pub params: [f32; 4],
+}
+const _: () = assert!(std::mem::size_of::<ShadowGlobals>() == 3216);
+
+/// The shadow views of `scene` for maps of `size` texels, and how many there are; `None` where
+/// nothing casts ([`crate::Shading::object_shadows`] off, no caster or no light).
+pub fn shadow_views(scene: &Scene, size: u32) -> Option<(ShadowGlobals, usize)> {
+    if !scene.shading.object_shadows || scene.lights.is_empty() {
+        return None;
+    }
+    let view = scene.camera.view();
+    let corners: Vec<Vec3> = scene
+        .objects
+        .iter()
+        .filter(|o| o.casts_shadow)
+        .flat_map(|o| {
+            let m = view * o.model;
+            let (lo, hi) = o.mesh.bounds;
+            (0..8).map(move |i| {
+                let pick = |bit: usize, a: f32, b: f32| if i >> bit & 1 == 0 { a } else { b };
+                m.transform_point3(Vec3::new(
+                    pick(0, lo.x, hi.x),
+                    pick(1, lo.y, hi.y),
+                    pick(2, lo.z, hi.z),
+                ))
+            })
+        })
+        .collect();
+    if corners.is_empty() {
+        return None;
+    }
+    let (lo, hi) = corners.iter().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(a, b), p| (a.min(*p), b.max(*p)),
+    );
+    let centre = (lo + hi) * 0.5;
+    let radius = corners
+        .iter()
+        .map(|p| (*p - centre).length())
+        .fold(0.0f32, f32::max)
+        .max(1e-4);
+    let margin = MARGIN_TEXELS / size as f32;
+    let mut g = ShadowGlobals::zeroed();
+    g.params[0] = 1.0 / size as f32;
+    let mut n = 0usize;
+    for (i, light) in scene.lights.iter().take(MAX_LIGHTS).enumerate() {
+        let first = n;
+        let mut push = |m: Mat4| {
+            g.clip_from_view[n] = m.to_cols_array_2d();
+            n += 1;
+        };
+        if light.directional {
+            // Toward the light, in view space.
+            let dir = view.transform_vector3(light.position).normalize_or(Vec3::Y);
+            let look = Mat4::look_at_rh(centre + dir * (2.0 * radius), centre, up_for(dir));
+            let (l, h) = corners.iter().fold(
+                (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+                |(a, b), p| {
+                    let q = look.transform_point3(*p);
+                    (a.min(q), b.max(q))
+                },
+            );
+            let pad = (h - l).truncate().max_element().max(1e-4) * margin;
+            let eps = radius * 1e-3;
+            // Right-handed: the view looks down −z, so distances are −z.
+            let proj = Mat4::orthographic_rh(
+                l.x - pad,
+                h.x + pad,
+                l.y - pad,
+                h.y + pad,
+                -h.z - eps,
+                -l.z + eps,
+            );
+            push(proj * look);
+        } else {
+            let at = view.transform_point3(light.position);
+            let d = (centre - at).length();
+            let far = corners
+                .iter()
+                .map(|p| (*p - at).length())
+                .fold(0.0f32, f32::max)
+                * 1.05
+                + 1e-4;
+            if d > radius * 1.05 {
+                // One view of the casters' bounding sphere.
+                let dir = (centre - at) / d;
+                let half = (radius / d).asin() * (1.0 + 2.0 * margin);
+                let near = ((d - radius) * 0.95).max(d * 1e-4);
+                let look = Mat4::look_at_rh(at, centre, up_for(dir));
+                push(Mat4::perspective_rh(2.0 * half, 1.0, near, far) * look);
+            } else {
+                // Among the casters: a cube's six faces.
+                let near = (radius * 1e-4).max(1e-6);
+                let fov = 2.0 * (1.0 + 2.0 * margin).atan();
+                let proj = Mat4::perspective_rh(fov, 1.0, near, far);
+                for dir in [
+                    Vec3::X,
+                    Vec3::NEG_X,
+                    Vec3::Y,
+                    Vec3::NEG_Y,
+                    Vec3::Z,
+                    Vec3::NEG_Z,
+                ] {
+                    push(proj * Mat4::look_at_rh(at, at + dir, up_for(dir)));
+                }
+            }
+        }
+        g.views[i] = [first as u32, (n - first) as u32, 0, 0];
+    }
+    Some((g, n))
+}
+
+/// An up vector not along `dir`.
+fn up_for(dir: Vec3) -> Vec3 {
+    if dir.y.abs() > 0.9 {
+        Vec3::X
+    } else {
+        Vec3::Y
+    }
+}
+
+/// The casters' depth pass and the maps it draws into, and the surface shader's bind group
+/// (group 2) that reads them.
+pub(crate) struct ShadowMaps {
+    device: wgpu::Device,
+    pipeline: wgpu::RenderPipeline,
+    caster_layout: wgpu::BindGroupLayout,
+    /// mesh.wgsl's group 2: the maps, their comparison sampler and [`ShadowGlobals`].
+    pub(crate) layout: wgpu::BindGroupLayout,
+    sampler: wgpu::Sampler,
+    size: u32,
+    /// The maps (one array layer per view) and their layer count, grown as needed.
+    maps: Option<(wgpu::Texture, u32)>,
+    /// Group 2 where nothing casts: a 1×1 map and no views.
+    empty: wgpu::BindGroup,
+}
+
+const DEPTH: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+impl ShadowMaps {
+    pub(crate) fn new(device: &wgpu::Device) -> ShadowMaps {
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("shadow.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(SHADOW_WGSL.into()),
+        });
+        let caster_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("relief shadow caster"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: true,
+                    min_binding_size: wgpu::BufferSize::new(64),
+                },
+                count: None,
+            }],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("relief shadow caster"),
+            bind_group_layouts: &[Some(&caster_layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("relief shadow caster"),
+            layout: Some(&pipeline_layout),
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: Some("vs_shadow"),
+                compilation_options: Default::default(),
+                buffers: &[Some(Vertex::layout())],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                // Both sides: a caster may be an open quad.
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH,
+                depth_write_enabled: Some(true),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                // Pushes the stored depths back so that a caster's lit faces do not shadow
+                // themselves (shadow acne), more where a face is steep to the light.
+                bias: wgpu::DepthBiasState {
+                    constant: 4,
+                    slope_scale: 2.5,
+                    clamp: 0.0,
+                },
+            }),
+            multisample: Default::default(),
+            fragment: None,
+            multiview_mask: None,
+            cache: None,
+        });
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("relief shadows"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Depth,
+                        view_dimension: wgpu::TextureViewDimension::D2Array,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Comparison),
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: wgpu::BufferSize::new(
+                            std::mem::size_of::<ShadowGlobals>() as u64,
+                        ),
+                    },
+                    count: None,
+                },
+            ],
+        });
+        // Linear filtering of a comparison sampler compares the four nearest texels and blends
+        // the results: percentage-closer filtering (Reeves, Salesin & Cook 1987) in hardware.
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("relief shadows"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            compare: Some(wgpu::CompareFunction::LessEqual),
+            ..Default::default()
+        });
+        let size = SHADOW_MAP_SIZE.min(device.limits().max_texture_dimension_2d);
+        let empty = bind_group(
+            device,
+            &layout,
+            &sampler,
+            &texture(device, 1, 1),
+            &ShadowGlobals::zeroed(),
+        );
+        ShadowMaps {
+            device: device.clone(),
+            pipeline,
+            caster_layout,
+            layout,
+            sampler,
+            size,
+            maps: None,
+            empty,
+        }
+    }
+
+    /// Records the depth passes of `scene`'s casters into the maps and returns the surface
+    /// shader's group 2 for this frame, and whether it holds any shadow (the pipelines'
+    /// `OBJECT_SHADOWS`).
+    pub(crate) fn record(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+    ) -> (wgpu::BindGroup, bool) {
+        let Some((globals, views)) = shadow_views(scene, self.size) else {
+            return (self.empty.clone(), false);
+        };
+        let views = views as u32;
+        if self.maps.as_ref().is_none_or(|(_, n)| *n < views) {
+            self.maps = Some((texture(&self.device, self.size, views), views));
+        }
+        let maps = self.maps.as_ref().unwrap().0.clone();
+        let casters: Vec<_> = scene.objects.iter().filter(|o| o.casts_shadow).collect();
+        // One 64-byte matrix per caster and view, each at an aligned offset.
+        let stride = (self.device.limits().min_uniform_buffer_offset_alignment as usize).max(64);
+        let mut bytes = vec![0u8; stride * casters.len() * views as usize];
+        let camera_view = scene.camera.view();
+        for v in 0..views as usize {
+            let clip_from_view = Mat4::from_cols_array_2d(&globals.clip_from_view[v]);
+            for (c, o) in casters.iter().enumerate() {
+                let m = clip_from_view * camera_view * o.model;
+                let at = (v * casters.len() + c) * stride;
+                bytes[at..at + 64].copy_from_slice(bytemuck::bytes_of(&m.to_cols_array()));
+            }
+        }
+        let buffer = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("relief shadow casters"),
+                contents: &bytes,
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+        let caster_bg = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("relief shadow casters"),
+            layout: &self.caster_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &buffer,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(64),
+                }),
+            }],
+        });
+        for v in 0..views {
+            let layer = maps.create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::D2),
+                base_array_layer: v,
+                array_layer_count: Some(1),
+                ..Default::default()
+            });
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("relief shadow map"),
+                color_attachments: &[],
+                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                    view: &layer,
+                    depth_ops: Some(wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(1.0),
+                        store: wgpu::StoreOp::Store,
+                    }),
+                    stencil_ops: None,
+                }),
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&self.pipeline);
+            for (c, o) in casters.iter().enumerate() {
+                let offset = ((v as usize * casters.len() + c) * stride) as u32;
+                pass.set_bind_group(0, &caster_bg, &[offset]);
+                pass.set_vertex_buffer(0, o.mesh.vertices.slice(..));
+                pass.set_index_buffer(o.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..o.mesh.index_count, 0, 0..1);
+            }
+        }
+        (
+            bind_group(&self.device, &self.layout, &self.sampler, &maps, &globals),
+            true,
+        )
+    }
+}
+
+fn texture(device: &wgpu::Device, size: u32, layers: u32) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("relief shadow maps"),
+        size: wgpu::Extent3d {
+            width: size,
+            height: size,
+            depth_or_array_layers: layers,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: DEPTH,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    })
+}
+
+fn bind_group(
+    device: &wgpu::Device,
+    layout: &wgpu::BindGroupLayout,
+    sampler: &wgpu::Sampler,
+    maps: &wgpu::Texture,
+    globals: &ShadowGlobals,
+) -> wgpu::BindGroup {
+    let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("relief shadows"),
+        contents: bytemuck::bytes_of(globals),
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    let view = maps.create_view(&wgpu::TextureViewDescriptor {
+        dimension: Some(wgpu::TextureViewDimension::D2Array),
+        ..Default::default()
+    });
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("relief shadows"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::Sampler(sampler),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: buffer.as_entire_binding(),
+            },
+        ],
+    })
+}
