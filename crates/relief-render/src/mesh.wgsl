@@ -171,6 +171,9 @@ const MAX_SHADOW_VIEWS: u32 = 48u;
 struct ShadowGlobals {
     // View space → each shadow view's clip space.
     clip_from_view: array<mat4x4<f32>, MAX_SHADOW_VIEWS>,
+    // Per view: near and far distances from the light, a texel's world width (orthographic: w =
+    // 1) or its width per unit of distance (perspective).
+    view_params: array<vec4<f32>, MAX_SHADOW_VIEWS>,
     // Per light: x = its first view, y = how many (0: none; 6: a cube's faces +x −x +y −y +z −z).
     views: array<vec4<u32>, MAX_LIGHTS>,
     // x = one texel in the maps' texture coordinates.
@@ -179,6 +182,9 @@ struct ShadowGlobals {
 @group(2) @binding(0) var shadow_maps: texture_depth_2d_array;
 @group(2) @binding(1) var shadow_sampler: sampler_comparison;
 @group(2) @binding(2) var<uniform> shadow_views: ShadowGlobals;
+// The same maps again as plain floats, whose raw depths a penumbra's blocker search loads:
+// naga's GLSL has no textureLoad from a depth texture, nor sampling one without comparison.
+@group(2) @binding(3) var shadow_depths: texture_2d_array<f32>;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -842,11 +848,35 @@ fn shadow_reads(uv: vec2<f32>, depth: f32, view_to_tangent: mat3x3<f32>, view_po
     return reads;
 }
 
-// How much of light i the casting objects let reach the view-space point p (1 lit, 0 in their
-// shadow): a 3×3 percentage-closer filter (Reeves, Salesin & Cook 1987) of bilinear depth
-// comparisons in the light's shadow view that holds p. Outside every view nothing casts (lit);
-// a point beyond a view's far plane is compared at it, and stays shadowed under a caster.
-fn object_shadow(i: u32, p: vec3<f32>) -> f32 {
+// The most texels a penumbra's blocker search and filter reach from the point (a penumbra
+// wider than twice this is drawn this wide).
+const MAX_PENUMBRA_TEXELS: f32 = 64.0;
+
+// Interleaved gradient noise (Jimenez 2014, "Next generation post processing in Call of Duty:
+// Advanced Warfare"): a value in [0, 1) per pixel whose neighbours differ evenly.
+fn gradient_noise(pixel: vec2<f32>) -> f32 {
+    return fract(52.9829189 * fract(dot(pixel, vec2<f32>(0.06711056, 0.00583715))));
+}
+
+// The distance from the light of depth z (0..1) in shadow view `vp` (view_params).
+fn shadow_distance(vp: vec4<f32>, z: f32) -> f32 {
+    if vp.w > 0.5 {
+        return mix(vp.x, vp.y, z);
+    }
+    // perspective_rh's depth is far (d − near) / (d (far − near)).
+    return vp.x * vp.y / (vp.y - z * (vp.y - vp.x));
+}
+
+// How much of light i, of angular radius `light_radius` (radians) at the point, the casting
+// objects let reach the view-space point p (1 lit, 0 in their shadow), from the light's shadow
+// view that holds p. Outside every view nothing casts (lit); a point beyond a view's far plane
+// is compared at it, and stays shadowed under a caster.
+// A light of no size: a 3×3 percentage-closer filter (Reeves, Salesin & Cook 1987) of bilinear
+// depth comparisons, about 1.5 texels wide. A light with a size: percentage-closer soft shadows
+// (Fernando 2005): the casters' mean distance from the light over the region that could hide
+// part of its disc gives the penumbra's width, 2 tan(radius) (receiver − blocker) by similar
+// triangles, and the filter is that wide.
+fn object_shadow(i: u32, p: vec3<f32>, light_radius: f32, pixel: vec2<f32>) -> f32 {
     let views = shadow_views.views[i];
     if views.y == 0u {
         return 1.0;
@@ -875,14 +905,55 @@ fn object_shadow(i: u32, p: vec3<f32>) -> f32 {
     let st = vec2<f32>(0.5 + 0.5 * ndc.x, 0.5 - 0.5 * ndc.y);
     let z = clamp(ndc.z, 0.0, 1.0);
     let texel = shadow_views.params.x;
+    var step = 1.0;
+    if light_radius > 1e-6 {
+        let vp = shadow_views.view_params[layer];
+        let receiver = shadow_distance(vp, z);
+        let world_texel = select(vp.z * receiver, vp.z, vp.w > 0.5);
+        let spread = tan(light_radius);
+        // Blocker search: a caster at the near plane would hide the disc from this far.
+        let search = clamp((receiver - vp.x) * spread / world_texel, 1.0, MAX_PENUMBRA_TEXELS);
+        let size = vec2<i32>(textureDimensions(shadow_depths));
+        var sum = 0.0;
+        var found = 0.0;
+        for (var y = 0; y < 4; y++) {
+            for (var x = 0; x < 4; x++) {
+                let o = (vec2<f32>(f32(x), f32(y)) - 1.5) / 1.5 * search;
+                let q = clamp(vec2<i32>(floor(st / texel + o)), vec2<i32>(0), size - 1);
+                let b = textureLoad(shadow_depths, q, layer, 0).r;
+                if b < z {
+                    sum += shadow_distance(vp, b);
+                    found += 1.0;
+                }
+            }
+        }
+        if found == 0.0 {
+            return 1.0;
+        }
+        let blocker = sum / found;
+        // Half the penumbra's width in texels, the filter's reach (at least the hard one's).
+        step = clamp((receiver - blocker) * spread / world_texel, 1.0, MAX_PENUMBRA_TEXELS);
+    }
+    // (2n + 1)² taps over ±step texels: 3×3 for a hard shadow, up to 13×13 across a penumbra,
+    // at most 3 texels apart where it allows. A tap is a bilinear comparison, a ramp one texel
+    // wide, so taps further apart would draw the penumbra in 2n + 1 steps: across a penumbra
+    // the grid is shifted per pixel by up to half its spacing (interleaved gradient noise,
+    // Jimenez 2014), which dithers the steps into a ramp.
+    let n = i32(clamp(ceil(step / 3.0), 1.0, 6.0));
+    let spacing = step / f32(n);
+    var shift = vec2<f32>(0.0);
+    if light_radius > 1e-6 {
+        shift = (vec2<f32>(gradient_noise(pixel), gradient_noise(pixel + vec2<f32>(5.588238))) - 0.5) * spacing;
+    }
     var lit = 0.0;
-    for (var y = -1; y <= 1; y++) {
-        for (var x = -1; x <= 1; x++) {
-            let at = st + vec2<f32>(f32(x), f32(y)) * texel;
+    for (var y = -n; y <= n; y++) {
+        for (var x = -n; x <= n; x++) {
+            let at = st + (vec2<f32>(f32(x), f32(y)) * spacing + shift) * texel;
             lit += textureSampleCompareLevel(shadow_maps, shadow_sampler, at, layer, z);
         }
     }
-    return lit / 9.0;
+    let taps = f32(2 * n + 1);
+    return lit / (taps * taps);
 }
 
 // Heat colour for a count: blue (few) → green → yellow → red (64 or more).
@@ -1032,7 +1103,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
                 let l = normalize(view_to_tangent * to_light);
                 vis = light_visibility(uv, tr.depth, l, light_radius(light, to_light), dx, dy).light;
                 if OBJECT_SHADOWS {
-                    vis *= object_shadow(0u, hit_view);
+                    vis *= object_shadow(0u, hit_view, light_radius(light, to_light), in.clip.xy);
                 }
             }
             out.color = vec4<f32>(srgb_to_linear(vec3<f32>(vis)), 1.0);
@@ -1099,7 +1170,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         }
         if OBJECT_SHADOWS {
             // At the traced point: an object's shadow falls into the relief's hollows.
-            attenuation *= object_shadow(i, hit_view);
+            attenuation *= object_shadow(i, hit_view, light_radius(light, to_light), in.clip.xy);
         }
         color += light.color.rgb * attenuation * (albedo * diffuse + spec_strength * specular);
     }

@@ -43,13 +43,17 @@ const MARGIN_TEXELS: f32 = 4.0;
 pub struct ShadowGlobals {
     /// View space (the camera's) → each shadow view's clip space.
     pub clip_from_view: [[[f32; 4]; 4]; MAX_SHADOW_VIEWS],
+    /// Per view, for penumbrae: x, y = its near and far planes' distances from the light (depth
+    /// 0 and 1), z = a texel's width in world units (orthographic) or per unit of distance from
+    /// the light (perspective), w = 1 for orthographic.
+    pub view_params: [[f32; 4]; MAX_SHADOW_VIEWS],
     /// Per light: x = its first view, y = how many (0: no shadow, 1, or 6 for a cube's faces in
     /// the order +x, −x, +y, −y, +z, −z), zw unused.
     pub views: [[u32; 4]; MAX_LIGHTS],
     /// x = one shadow-map texel in its texture coordinates, yzw unused.
     pub params: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<ShadowGlobals>() == 3216);
+const _: () = assert!(std::mem::size_of::<ShadowGlobals>() == 3984);
 
 /// The shadow views of `scene` for maps of `size` texels, and how many there are; `None` where
 /// nothing casts ([`crate::Shading::object_shadows`] off, no caster or no light).
@@ -88,16 +92,30 @@ pub fn shadow_views(scene: &Scene, size: u32) -> Option<(ShadowGlobals, usize)> 
         .map(|p| (*p - centre).length())
         .fold(0.0f32, f32::max)
         .max(1e-4);
+    // How far a penumbra can reach past the casters: the whole scene's extent.
+    let scene_radius = scene
+        .objects
+        .iter()
+        .map(|o| {
+            let (lo, hi) = o.mesh.bounds;
+            let m = view * o.model;
+            let c = m.transform_point3((lo + hi) * 0.5);
+            (c - centre).length() + m.transform_vector3((hi - lo) * 0.5).length()
+        })
+        .fold(radius, f32::max);
     let margin = MARGIN_TEXELS / size as f32;
     let mut g = ShadowGlobals::zeroed();
     g.params[0] = 1.0 / size as f32;
     let mut n = 0usize;
     for (i, light) in scene.lights.iter().take(MAX_LIGHTS).enumerate() {
         let first = n;
-        let mut push = |m: Mat4| {
+        let mut push = |m: Mat4, params: [f32; 4]| {
             g.clip_from_view[n] = m.to_cols_array_2d();
+            g.view_params[n] = params;
             n += 1;
         };
+        // The light's angular radius (its disc as the receivers see it).
+        let spread = (0.5 * light.angle_under(&scene.shading).to_radians()).tan();
         if light.directional {
             // Toward the light, in view space.
             let dir = view.transform_vector3(light.position).normalize_or(Vec3::Y);
@@ -109,39 +127,53 @@ pub fn shadow_views(scene: &Scene, size: u32) -> Option<(ShadowGlobals, usize)> 
                     (a.min(q), b.max(q))
                 },
             );
-            let pad = (h - l).truncate().max_element().max(1e-4) * margin;
+            // Square texels around the casters' middle; a sized light's penumbra reaches
+            // past them by up to the distance from a caster to a receiver times its spread.
+            let mid = (l + h) * 0.5;
+            let half =
+                0.5 * (h - l).truncate().max_element().max(1e-4) + (radius + scene_radius) * spread;
+            let half = half * (1.0 + 2.0 * margin);
             let eps = radius * 1e-3;
-            // Right-handed: the view looks down −z, so distances are −z.
+            // Right-handed: the view looks down −z, so distances are −z. The far plane takes in
+            // the whole scene, so that a penumbra knows how far its receiver lies.
+            let (near, far) = (-h.z - eps, (-l.z).max(2.0 * radius + scene_radius) + eps);
             let proj = Mat4::orthographic_rh(
-                l.x - pad,
-                h.x + pad,
-                l.y - pad,
-                h.y + pad,
-                -h.z - eps,
-                -l.z + eps,
+                mid.x - half,
+                mid.x + half,
+                mid.y - half,
+                mid.y + half,
+                near,
+                far,
             );
-            push(proj * look);
+            push(proj * look, [near, far, 2.0 * half / size as f32, 1.0]);
         } else {
             let at = view.transform_point3(light.position);
             let d = (centre - at).length();
             let far = corners
                 .iter()
                 .map(|p| (*p - at).length())
-                .fold(0.0f32, f32::max)
+                .fold(d + scene_radius, f32::max)
                 * 1.05
                 + 1e-4;
-            if d > radius * 1.05 {
+            let sized = light.has_size(&scene.shading);
+            if d > radius * 1.05 && !sized {
                 // One view of the casters' bounding sphere.
                 let dir = (centre - at) / d;
                 let half = (radius / d).asin() * (1.0 + 2.0 * margin);
                 let near = ((d - radius) * 0.95).max(d * 1e-4);
                 let look = Mat4::look_at_rh(at, centre, up_for(dir));
-                push(Mat4::perspective_rh(2.0 * half, 1.0, near, far) * look);
+                let texel = 2.0 * half.tan() / size as f32;
+                push(
+                    Mat4::perspective_rh(2.0 * half, 1.0, near, far) * look,
+                    [near, far, texel, 0.0],
+                );
             } else {
-                // Among the casters: a cube's six faces.
+                // Among the casters, or a light with a size, whose penumbrae reach outside
+                // the casters' cone: a cube's six faces.
                 let near = (radius * 1e-4).max(1e-6);
-                let fov = 2.0 * (1.0 + 2.0 * margin).atan();
-                let proj = Mat4::perspective_rh(fov, 1.0, near, far);
+                let tan_half = 1.0 + 2.0 * margin;
+                let proj = Mat4::perspective_rh(2.0 * tan_half.atan(), 1.0, near, far);
+                let params = [near, far, 2.0 * tan_half / size as f32, 0.0];
                 for dir in [
                     Vec3::X,
                     Vec3::NEG_X,
@@ -150,7 +182,7 @@ pub fn shadow_views(scene: &Scene, size: u32) -> Option<(ShadowGlobals, usize)> 
                     Vec3::Z,
                     Vec3::NEG_Z,
                 ] {
-                    push(proj * Mat4::look_at_rh(at, at + dir, up_for(dir)));
+                    push(proj * Mat4::look_at_rh(at, at + dir, up_for(dir)), params);
                 }
             }
         }
@@ -174,7 +206,8 @@ pub(crate) struct ShadowMaps {
     device: wgpu::Device,
     pipeline: wgpu::RenderPipeline,
     caster_layout: wgpu::BindGroupLayout,
-    /// mesh.wgsl's group 2: the maps, their comparison sampler and [`ShadowGlobals`].
+    /// mesh.wgsl's group 2: the maps, their comparison sampler, [`ShadowGlobals`] and the maps
+    /// again as floats (raw depths for the penumbrae's blocker search).
     pub(crate) layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
     size: u32,
@@ -231,10 +264,12 @@ impl ShadowMaps {
                 depth_compare: Some(wgpu::CompareFunction::Less),
                 stencil: Default::default(),
                 // Pushes the stored depths back so that a caster's lit faces do not shadow
-                // themselves (shadow acne), more where a face is steep to the light.
+                // themselves (shadow acne), more where a face is steep to the light: by the
+                // depth its slope spans over the filter's reach (the 3×3 taps' bilinear
+                // comparisons read 2 texels out; 2.5 left a faint moiré on a cube's faces).
                 bias: wgpu::DepthBiasState {
-                    constant: 4,
-                    slope_scale: 2.5,
+                    constant: 8,
+                    slope_scale: 4.0,
                     clamp: 0.0,
                 },
             }),
@@ -271,6 +306,16 @@ impl ShadowMaps {
                         min_binding_size: wgpu::BufferSize::new(
                             std::mem::size_of::<ShadowGlobals>() as u64,
                         ),
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: false },
+                        view_dimension: wgpu::TextureViewDimension::D2Array,
+                        multisampled: false,
                     },
                     count: None,
                 },
@@ -391,7 +436,16 @@ impl ShadowMaps {
     }
 }
 
+/// The maps, in at least two layers and not a multiple of six: wgpu's GL backend guesses a
+/// texture's kind from its layer count (gfx-rs/wgpu#2161, #4665), a one-layer texture being a
+/// plain 2D one and six layers a cube map, which the shader's array views then read as zeros.
 fn texture(device: &wgpu::Device, size: u32, layers: u32) -> wgpu::Texture {
+    let layers = layers.max(2);
+    let layers = if layers.is_multiple_of(6) {
+        layers + 1
+    } else {
+        layers
+    };
     device.create_texture(&wgpu::TextureDescriptor {
         label: Some("relief shadow maps"),
         size: wgpu::Extent3d {
@@ -439,6 +493,10 @@ fn bind_group(
             wgpu::BindGroupEntry {
                 binding: 2,
                 resource: buffer.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: wgpu::BindingResource::TextureView(&view),
             },
         ],
     })

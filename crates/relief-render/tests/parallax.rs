@@ -933,3 +933,106 @@ fn object_shadows_fall_onto_the_traced_relief() {
         "{shadowed} shadowed, {open} lit"
     );
 }
+
+#[test]
+fn sized_lights_give_object_shadows_penumbrae_as_wide_as_the_disc_does() {
+    // A square plate (half-size 0.4) 0.3 above a floor at the polygon, a directional light
+    // from +x, 31° off the vertical: the plate's edge at x = -0.4 casts its shadow's edge onto
+    // the floor near x = -0.58. Across it, visibility goes from 1 to 0 over a band whose width
+    // grows with the light's angle; the truth is the share of the light's disc seen past the
+    // plate, integrated here over the disc.
+    let mut s = shadow_floor(1.0);
+    let grey = Material::constant([200, 200, 200, 255], Vec3::Z);
+    let (h, half) = (0.3f32, 0.4f32);
+    s.extra.push((
+        Mesh::quad(),
+        grey,
+        Mat4::from_translation(Vec3::new(0.0, h, 0.0)) * Mat4::from_scale(Vec3::splat(half)),
+    ));
+    let toward = Vec3::new(0.6, 1.0, 0.0).normalize();
+    s.lights = vec![Light::directional(toward, Vec3::ONE, 1.0)];
+    s.shading.debug = DebugView::Shadow;
+    s.size = (320, 320);
+    // From the side the shadow falls to, so that the plate hides none of its edge.
+    s.camera = Camera::new(Vec3::new(-1.8, 1.6, 0.0), Vec3::new(-0.6, 0.0, 0.0), 40.0);
+    let xs: Vec<f32> = (0..=106).map(|i| -0.95 + 0.005 * i as f32).collect();
+    // Rows enough to average out the filter's dither.
+    let zs: Vec<f32> = (0..=20).map(|i| -0.2 + 0.02 * i as f32).collect();
+    // The x where a profile falling from 1 (far out) to 0 (under the plate) crosses 0.9 and
+    // 0.1: the band's 10-90 % width.
+    let width = |profile: &[f32]| {
+        let cross = |level: f32| {
+            let i = profile.iter().position(|&v| v < level).expect("no shadow");
+            assert!(i > 0, "shadowed at the profile's start");
+            let (a, b) = (profile[i - 1], profile[i]);
+            xs[i - 1] + (xs[i] - xs[i - 1]) * (a - level) / (a - b)
+        };
+        cross(0.1) - cross(0.9)
+    };
+    let measured = |angle: f32| {
+        let mut t = s.clone();
+        t.shading.light_angle = angle;
+        let img = t.render();
+        let profile: Vec<f32> = xs
+            .iter()
+            .map(|&x| {
+                zs.iter()
+                    .map(|&z| img.px_at(project(&t, Vec3::new(x, 0.0, z)))[0] as f32 / 255.0)
+                    .sum::<f32>()
+                    / zs.len() as f32
+            })
+            .collect();
+        width(&profile)
+    };
+    let truth = |angle: f32| {
+        let spread = (0.5 * angle).to_radians().tan();
+        let e1 = Vec3::Z;
+        let e2 = toward.cross(e1).normalize();
+        let n = 48;
+        let profile: Vec<f32> = xs
+            .iter()
+            .map(|&x| {
+                let (mut seen, mut all) = (0u32, 0u32);
+                for i in 0..n {
+                    for j in 0..n {
+                        let a = (i as f32 + 0.5) / n as f32 * 2.0 - 1.0;
+                        let b = (j as f32 + 0.5) / n as f32 * 2.0 - 1.0;
+                        if a * a + b * b > 1.0 {
+                            continue;
+                        }
+                        all += 1;
+                        let d = (toward + (e1 * a + e2 * b) * spread).normalize();
+                        let hit = Vec3::new(x, 0.0, 0.0) + d * (h / d.y);
+                        if hit.x.abs() > half || hit.z.abs() > half {
+                            seen += 1;
+                        }
+                    }
+                }
+                seen as f32 / all as f32
+            })
+            .collect();
+        width(&profile)
+    };
+    let hard = measured(0.0);
+    assert!(hard < 0.02, "a light of no size: a {hard} wide edge");
+    let mut widths = Vec::new();
+    for angle in [20.0f32, 40.0] {
+        let (w, t) = (measured(angle), truth(angle));
+        eprintln!("light angle {angle}°: penumbra {w:.4} wide, the disc's {t:.4}");
+        // Percentage-closer soft shadows filter with a box as wide as the disc's penumbra: its
+        // ramp is linear, 10-90 % over 0.8 of the band, where the disc's is 0.69 (1.16×); the
+        // dithered grid widens the box by one tap spacing, and the blocker search averages in
+        // the plate's nearer parts (it is tilted to the light), which widens it more (measured
+        // 1.42× and 1.40× at 20° and 40°).
+        assert!(
+            (0.8..1.6).contains(&(w / t)),
+            "light angle {angle}°: penumbra {w} wide, the disc's {t}"
+        );
+        widths.push((w, t));
+    }
+    let (ratio, truth_ratio) = (widths[1].0 / widths[0].0, widths[1].1 / widths[0].1);
+    assert!(
+        (ratio / truth_ratio - 1.0).abs() < 0.25,
+        "twice the angle: {ratio}× as wide, the disc {truth_ratio}×"
+    );
+}

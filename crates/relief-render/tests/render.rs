@@ -327,6 +327,28 @@ fn gl_and_vulkan_agree() {
             "{t} shadows {shadows}: flip {flip}, mean abs {mean}"
         );
     }
+    // Object shadows, hard and soft (shadow maps in an array texture, which GL's backend once
+    // read as zeros, a one-layer texture being a plain 2D one there): the shadow views agree
+    // but for pixels on the edges.
+    let mut props = s.clone();
+    props.extra.push((
+        Mesh::cube(),
+        Material::constant([200, 200, 200, 255], glam::Vec3::Z),
+        glam::Mat4::from_translation(glam::Vec3::new(0.0, 0.35, 0.0))
+            * glam::Mat4::from_scale(glam::Vec3::splat(0.15)),
+    ));
+    props.shading.technique = Technique::Normal;
+    props.shading.debug = DebugView::Shadow;
+    for angle in [0.0, 10.0] {
+        props.shading.light_angle = angle;
+        let (vk, g) = (props.render(), props.render_on(&gl));
+        let dark = vk.rgba.chunks_exact(4).filter(|p| p[0] < 128).count();
+        let (_, mean) = g.diff(&vk);
+        assert!(
+            dark > 200 && mean < 1.0,
+            "object shadows, light angle {angle}: {dark} dark pixels, GL off by {mean} on average"
+        );
+    }
     // Exact shadows are a yes/no per pixel, which a FLIP bound on the lit image does not suit
     // (a pixel tipped on a shadow's edge flips all the way): each backend's visibility (the
     // shadow view) against the CPU reference's, from the reference hits.

@@ -119,6 +119,7 @@ fn shadow_globals_match_naga_layout() {
     );
     let rust = [
         ("clip_from_view", offset_of!(ShadowGlobals, clip_from_view)),
+        ("view_params", offset_of!(ShadowGlobals, view_params)),
         ("views", offset_of!(ShadowGlobals, views)),
         ("params", offset_of!(ShadowGlobals, params)),
     ];

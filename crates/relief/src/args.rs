@@ -560,13 +560,14 @@ pub fn parse_penumbra_planes(s: &str) -> Result<u32, String> {
 }
 
 /// What a light angle (`--light-angle`, or a light's `~DEG`) does not do under `shadows`: it
-/// only shapes exact shadows.
+/// only shapes exact shadows and, where objects cast them (`object_shadows`), object shadows.
 pub fn light_angle_note(
     light_angle: f32,
     lights: &[LightSpec],
     shadows: Shadows,
+    object_shadows: bool,
 ) -> Option<String> {
-    if shadows == Shadows::Exact {
+    if shadows == Shadows::Exact || object_shadows {
         return None;
     }
     let what = if light_angle > 0.0 {
@@ -579,7 +580,8 @@ pub fn light_angle_note(
         }
     };
     Some(format!(
-        "{what} has no effect under --shadows {}: only exact shadows have penumbrae from it",
+        "{what} has no effect under --shadows {}: only exact shadows, and the shadows of --add \
+         objects, have penumbrae from it",
         shadows.name()
     ))
 }
@@ -669,8 +671,8 @@ pub struct SceneArgs {
     pub shadows: Shadows,
     /// Angular diameter of the lights as seen from the surface, in degrees (the sun: 0.53):
     /// --shadows exact then draws the penumbra of a disc that size, from the point's exact
-    /// horizon toward each light (sharp near the occluder, wider further from it). 0: hard
-    /// shadows
+    /// horizon toward each light (sharp near the occluder, wider further from it), and the
+    /// --add objects' shadows are as soft (percentage-closer soft shadows). 0: hard shadows
     #[arg(long, allow_hyphen_values = true, default_value_t = 0.0, value_parser = parse_light_angle, value_name = "DEG")]
     pub light_angle: f32,
     /// Vertical strips each light's disc is cut into for its penumbra, each seen past the

@@ -182,7 +182,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     let light_angle = if a.shadows == Shadows::Exact {
         a.light_angle
     } else {
-        if let Some(note) = crate::args::light_angle_note(a.light_angle, &[], a.shadows) {
+        if let Some(note) = crate::args::light_angle_note(a.light_angle, &[], a.shadows, false) {
             eprintln!("note: {note}");
         }
         0.0

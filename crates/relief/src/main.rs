@@ -175,7 +175,8 @@ fn render(a: &RenderArgs) -> Result<()> {
         eprintln!("note: --fps {} has no effect without --turntable", a.fps);
     }
     let (angle, lights) = (a.scene.light_angle, &a.scene.lights);
-    if let Some(note) = args::light_angle_note(angle, lights, a.scene.shadows) {
+    let object_shadows = a.scene.object_shadows && !a.scene.props.is_empty();
+    if let Some(note) = args::light_angle_note(angle, lights, a.scene.shadows, object_shadows) {
         eprintln!("note: {note}");
     }
     // Each material's height map against its normal map (a glTF's materials each have one).

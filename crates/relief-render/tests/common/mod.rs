@@ -138,6 +138,10 @@ pub struct Image {
 }
 
 impl Image {
+    pub fn px_at(&self, (x, y): (u32, u32)) -> [u8; 4] {
+        self.px(x, y)
+    }
+
     pub fn px(&self, x: u32, y: u32) -> [u8; 4] {
         let i = ((y * self.width + x) * 4) as usize;
         self.rgba[i..i + 4].try_into().unwrap()
