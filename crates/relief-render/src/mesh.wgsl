@@ -47,8 +47,14 @@ override TILE_POW2: bool = false;
 // level per pixel quad (Gpu::fetches_one_level_per_quad), where lanes of a quad at different
 // levels would read wrong texels; otherwise level k is mip level k.
 override PYRAMID_ATLAS: bool = false;
-// Objects cast shadows (shadow.rs): each light is dimmed by its shadow maps at the traced point.
-override OBJECT_SHADOWS: bool = false;
+// Objects cast shadows (shadow.rs): each light is dimmed by its shadow maps at the traced point,
+// OBJECT_SHADOWS_*: hard, or with penumbrae for lights with a size. Specialised, since
+// llvmpipe runs every masked branch: the penumbra code present but not taken cost a hard
+// shadow's frame 2.5 times its time.
+override OBJECT_SHADOWS: u32 = OBJECT_SHADOWS_OFF;
+const OBJECT_SHADOWS_OFF: u32 = 0u;
+const OBJECT_SHADOWS_HARD: u32 = 1u;
+const OBJECT_SHADOWS_SOFT: u32 = 2u;
 
 // Keep in sync with `DebugView` in scene.rs.
 const DEBUG_NONE: u32 = 0u;
@@ -905,46 +911,67 @@ fn object_shadow(i: u32, p: vec3<f32>, light_radius: f32, pixel: vec2<f32>) -> f
     let st = vec2<f32>(0.5 + 0.5 * ndc.x, 0.5 - 0.5 * ndc.y);
     let z = clamp(ndc.z, 0.0, 1.0);
     let texel = shadow_views.params.x;
-    var step = 1.0;
-    if light_radius > 1e-6 {
-        let vp = shadow_views.view_params[layer];
-        let receiver = shadow_distance(vp, z);
-        let world_texel = select(vp.z * receiver, vp.z, vp.w > 0.5);
-        let spread = tan(light_radius);
-        // Blocker search: a caster at the near plane would hide the disc from this far.
-        let search = clamp((receiver - vp.x) * spread / world_texel, 1.0, MAX_PENUMBRA_TEXELS);
-        let size = vec2<i32>(textureDimensions(shadow_depths));
-        var sum = 0.0;
-        var found = 0.0;
-        for (var y = 0; y < 4; y++) {
-            for (var x = 0; x < 4; x++) {
-                let o = (vec2<f32>(f32(x), f32(y)) - 1.5) / 1.5 * search;
-                let q = clamp(vec2<i32>(floor(st / texel + o)), vec2<i32>(0), size - 1);
-                let b = textureLoad(shadow_depths, q, layer, 0).r;
-                if b < z {
-                    sum += shadow_distance(vp, b);
-                    found += 1.0;
-                }
+    let soft = OBJECT_SHADOWS == OBJECT_SHADOWS_SOFT && light_radius > 1e-6;
+    if !soft {
+        // The 3×3 filter of bilinear comparisons, from the 4×4 texels it reads, as four
+        // gathered 2×2 comparisons: along each axis its three taps weigh the four columns
+        // (1 - f, 1, 1, f) / 3, f the point's place between texel centres (the separable tent
+        // of Castaño 2013, "Shadow mapping summary"). No branch and a quarter of the filtered
+        // reads: llvmpipe runs every masked branch and loop body at least once.
+        let texels = st / texel - 0.5;
+        let base = floor(texels);
+        let f = texels - base;
+        let wx = vec4<f32>(1.0 - f.x, 1.0, 1.0, f.x);
+        let wy = vec4<f32>(1.0 - f.y, 1.0, 1.0, f.y);
+        var lit = 0.0;
+        for (var k = 0; k < 4; k++) {
+            // The 2×2 block at columns 2i, 2i + 1 and rows 2j, 2j + 1 of the 4×4; a gather's
+            // components are (x0, y1), (x1, y1), (x1, y0), (x0, y0).
+            let i = k & 1;
+            let j = k >> 1u;
+            let g = textureGatherCompare(shadow_maps, shadow_sampler, (base + vec2<f32>(f32(2 * i + 1), f32(2 * j + 1))) * texel, layer, z);
+            let x0 = wx[2 * i];
+            let x1 = wx[2 * i + 1];
+            let y0 = wy[2 * j];
+            let y1 = wy[2 * j + 1];
+            lit += g.x * x0 * y1 + g.y * x1 * y1 + g.z * x1 * y0 + g.w * x0 * y0;
+        }
+        return lit / 9.0;
+    }
+    // A penumbra (percentage-closer soft shadows).
+    let vp = shadow_views.view_params[layer];
+    let receiver = shadow_distance(vp, z);
+    let world_texel = select(vp.z * receiver, vp.z, vp.w > 0.5);
+    let spread = tan(light_radius);
+    // Blocker search: a caster at the near plane would hide the disc from this far.
+    let search = clamp((receiver - vp.x) * spread / world_texel, 1.0, MAX_PENUMBRA_TEXELS);
+    let size = vec2<i32>(textureDimensions(shadow_depths));
+    var sum = 0.0;
+    var found = 0.0;
+    for (var y = 0; y < 4; y++) {
+        for (var x = 0; x < 4; x++) {
+            let o = (vec2<f32>(f32(x), f32(y)) - 1.5) / 1.5 * search;
+            let q = clamp(vec2<i32>(floor(st / texel + o)), vec2<i32>(0), size - 1);
+            let b = textureLoad(shadow_depths, q, layer, 0).r;
+            if b < z {
+                sum += shadow_distance(vp, b);
+                found += 1.0;
             }
         }
-        if found == 0.0 {
-            return 1.0;
-        }
-        let blocker = sum / found;
-        // Half the penumbra's width in texels, the filter's reach (at least the hard one's).
-        step = clamp((receiver - blocker) * spread / world_texel, 1.0, MAX_PENUMBRA_TEXELS);
     }
-    // (2n + 1)² taps over ±step texels: 3×3 for a hard shadow, up to 13×13 across a penumbra,
-    // at most 3 texels apart where it allows. A tap is a bilinear comparison, a ramp one texel
-    // wide, so taps further apart would draw the penumbra in 2n + 1 steps: across a penumbra
-    // the grid is shifted per pixel by up to half its spacing (interleaved gradient noise,
-    // Jimenez 2014), which dithers the steps into a ramp.
+    if found == 0.0 {
+        return 1.0;
+    }
+    let blocker = sum / found;
+    // Half the penumbra's width in texels, the filter's reach (at least the hard one's).
+    let step = clamp((receiver - blocker) * spread / world_texel, 1.0, MAX_PENUMBRA_TEXELS);
+    // (2n + 1)² taps over ±step texels, 3×3 up to 13×13, at most 3 texels apart where it
+    // allows. A tap is a bilinear comparison, a ramp one texel wide, so taps further apart
+    // would draw the penumbra in 2n + 1 steps: the grid is shifted per pixel by up to half its
+    // spacing (interleaved gradient noise, Jimenez 2014), which dithers the steps into a ramp.
     let n = i32(clamp(ceil(step / 3.0), 1.0, 6.0));
     let spacing = step / f32(n);
-    var shift = vec2<f32>(0.0);
-    if light_radius > 1e-6 {
-        shift = (vec2<f32>(gradient_noise(pixel), gradient_noise(pixel + vec2<f32>(5.588238))) - 0.5) * spacing;
-    }
+    let shift = (vec2<f32>(gradient_noise(pixel), gradient_noise(pixel + vec2<f32>(5.588238))) - 0.5) * spacing;
     var lit = 0.0;
     for (var y = -n; y <= n; y++) {
         for (var x = -n; x <= n; x++) {
@@ -1102,7 +1129,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
                 let to_light = light.position.xyz - hit_view * light.position.w;
                 let l = normalize(view_to_tangent * to_light);
                 vis = light_visibility(uv, tr.depth, l, light_radius(light, to_light), dx, dy).light;
-                if OBJECT_SHADOWS {
+                if OBJECT_SHADOWS != OBJECT_SHADOWS_OFF {
                     vis *= object_shadow(0u, hit_view, light_radius(light, to_light), in.clip.xy);
                 }
             }
@@ -1168,7 +1195,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         if SHADOWS != SHADOW_OFF && TECHNIQUE >= TECH_PARALLAX {
             attenuation *= light_visibility(uv, tr.depth, l, light_radius(light, to_light), dx, dy).light;
         }
-        if OBJECT_SHADOWS {
+        if OBJECT_SHADOWS != OBJECT_SHADOWS_OFF {
             // At the traced point: an object's shadow falls into the relief's hollows.
             attenuation *= object_shadow(i, hit_view, light_radius(light, to_light), in.clip.xy);
         }

@@ -152,12 +152,13 @@ struct PipelineKey {
     pyramid_atlas: bool,
     /// `fs_depth` (writes the traced point's depth, --depth-offset) instead of `fs_main`.
     depth_offset: bool,
-    /// Shadow maps of casting objects are read ([`crate::shadow`]).
-    object_shadows: bool,
+    /// Shadow maps of casting objects are read ([`crate::shadow`]): mesh.wgsl's
+    /// `OBJECT_SHADOWS_*`, 0 none, 1 hard, 2 with penumbrae.
+    object_shadows: u32,
 }
 
 impl PipelineKey {
-    fn new(scene: &Scene, object: &Object, object_shadows: bool) -> PipelineKey {
+    fn new(scene: &Scene, object: &Object, object_shadows: u32) -> PipelineKey {
         let s = &scene.shading;
         let shadows = s.shadows.for_technique(s.technique);
         PipelineKey {
@@ -195,7 +196,7 @@ impl PipelineKey {
             ("ALBEDO_UV1", b(self.albedo_uv1)),
             ("TILE_POW2", b(self.tile_pow2)),
             ("PYRAMID_ATLAS", b(self.pyramid_atlas)),
-            ("OBJECT_SHADOWS", b(self.object_shadows)),
+            ("OBJECT_SHADOWS", self.object_shadows as f64),
         ]
     }
 }

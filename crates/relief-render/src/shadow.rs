@@ -351,16 +351,21 @@ impl ShadowMaps {
     }
 
     /// Records the depth passes of `scene`'s casters into the maps and returns the surface
-    /// shader's group 2 for this frame, and whether it holds any shadow (the pipelines'
-    /// `OBJECT_SHADOWS`).
+    /// shader's group 2 for this frame, and the pipelines' `OBJECT_SHADOWS`: 0 no shadows, 1
+    /// hard ones, 2 with penumbrae (a light has a size).
     pub(crate) fn record(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
         scene: &Scene,
-    ) -> (wgpu::BindGroup, bool) {
+    ) -> (wgpu::BindGroup, u32) {
         let Some((globals, views)) = shadow_views(scene, self.size) else {
-            return (self.empty.clone(), false);
+            return (self.empty.clone(), 0);
         };
+        let sized = scene
+            .lights
+            .iter()
+            .take(MAX_LIGHTS)
+            .any(|l| l.has_size(&scene.shading));
         let views = views as u32;
         if self.maps.as_ref().is_none_or(|(_, n)| *n < views) {
             self.maps = Some((texture(&self.device, self.size, views), views));
@@ -431,7 +436,7 @@ impl ShadowMaps {
         }
         (
             bind_group(&self.device, &self.layout, &self.sampler, &maps, &globals),
-            true,
+            if sized { 2 } else { 1 },
         )
     }
 }

@@ -252,7 +252,7 @@ fn every_technique_specialisation_compiles() {
                     (0..1u32 << FLAGS.len()).flat_map(|bits| atlases.iter().map(move |a| (bits, a)))
                 {
                     let what = format!(
-                        "{} {} {fs} shadows {} penumbra {penumbra} flags {bits:04b} (object shadows: odd) pow2 {pow2} atlas {atlas}",
+                        "{} {} {fs} shadows {} penumbra {penumbra} flags {bits:04b} (object shadows: ones mod 3) pow2 {pow2} atlas {atlas}",
                         t.name(),
                         d.name(),
                         shadow.name()
@@ -267,9 +267,9 @@ fn every_technique_specialisation_compiles() {
                     for (i, name) in FLAGS.iter().enumerate() {
                         constants.insert(name.to_string(), (bits >> i & 1) as f64);
                     }
-                    // Object shadows on for half the flag combinations (the odd ones), so that
-                    // every technique, view, entry point and shadow mode has both.
-                    constants.insert("OBJECT_SHADOWS".into(), (bits.count_ones() % 2) as f64);
+                    // Object shadows off, hard and soft by the flags set (mod 3), so that every
+                    // technique, view, entry point and shadow mode has all three.
+                    constants.insert("OBJECT_SHADOWS".into(), (bits.count_ones() % 3) as f64);
                     let (m, i) = naga::back::pipeline_constants::process_overrides(
                         &module,
                         &info,
