@@ -3676,6 +3676,31 @@ fn the_viewer_draws_added_objects_on_the_background_given() {
     );
     // The background is the one given.
     assert_eq!(plain.get_pixel(0, 0).0, [0, 0, 0]);
+    // The cube's shadow (the default light is low on the right): the floor darker with object
+    // shadows than without, and nowhere lighter.
+    let cube = ["--add", "cube:2040ff@0,0.3,0*0.2"];
+    let lit = viewer_shot(&dir, "c.png", (320, 200), &[&args[..], &cube].concat());
+    let unshadowed = viewer_shot(
+        &dir,
+        "d.png",
+        (320, 200),
+        &[&args[..], &cube, &["--object-shadows", "off"]].concat(),
+    );
+    let luma = |p: &image::Rgb<u8>| p.0.iter().map(|&c| c as i32).sum::<i32>();
+    let darker = lit
+        .pixels()
+        .zip(unshadowed.pixels())
+        .filter(|(a, b)| luma(a) + 15 < luma(b))
+        .count();
+    let lighter = lit
+        .pixels()
+        .zip(unshadowed.pixels())
+        .filter(|(a, b)| luma(a) > luma(b) + 3)
+        .count();
+    assert!(
+        darker > 200 && lighter == 0,
+        "the viewer's cube shadow: {darker} pixels darker, {lighter} lighter"
+    );
 }
 
 /// The frames of an animated PNG as RGB images, and its delay in seconds.
