@@ -55,7 +55,7 @@ pub fn first_root(a: f64, b: f64, c: f64, tmax: f64) -> Option<f64> {
     ok(lo).or_else(|| ok(hi))
 }
 
-/// Walks the cells a ray crosses from depth 0 down to `t_end`, in order (a 2D DDA). For each,
+/// Walks the cells a ray crosses from depth `t_start` down to `t_end`, in order (a 2D DDA). For each,
 /// `visit(t, tmax, [a, b, c])` gets the depth where the ray enters it, the extent of depth it
 /// spends inside and the quadratic `f(τ) = a τ² + b τ + c`, the ray's depth minus the surface's
 /// at depth `t + τ` (`f > 0`: below the surface); it returns `true` to stop there. Returns the
@@ -64,6 +64,7 @@ fn walk(
     map: &HeightMap,
     uv0: DVec2,
     shift: DVec2,
+    t_start: f64,
     t_end: f64,
     mut visit: impl FnMut(f64, f64, [f64; 3]) -> bool,
 ) -> u32 {
@@ -71,7 +72,7 @@ fn walk(
     let p0 = uv0 * size - 0.5;
     let d = shift * size;
     let at = |x: i64, y: i64| map.at(x, y, Border::Wrap) as f64;
-    let mut t = 0.0f64;
+    let mut t = t_start;
     let mut cells = 0u32;
     // Direction-aware cell lookup: a point on a cell boundary belongs to the cell ahead.
     let nudge = DVec2::new(d.x.signum(), d.y.signum()) * 1e-9;
@@ -113,7 +114,7 @@ fn walk(
 /// a tangent-space eye vector `V`). Always hits by depth 1, since every height is `>= 0`.
 pub fn trace(map: &HeightMap, uv0: DVec2, shift: DVec2) -> Hit {
     let mut depth = 1.0;
-    let cells = walk(map, uv0, shift, 1.0, |t, tmax, [a, b, c]| {
+    let cells = walk(map, uv0, shift, 0.0, 1.0, |t, tmax, [a, b, c]| {
         let hit = if c >= 0.0 {
             Some(0.0)
         } else {
@@ -254,7 +255,7 @@ pub fn light_fraction_planes(
         // ray).
         let mut ratio = 0.0f64;
         if end > 0.0 {
-            walk(map, uv + climb * depth, -climb, end, |t, tmax, abc| {
+            walk(map, uv + climb * depth, -climb, 0.0, end, |t, tmax, abc| {
                 ratio = ratio.max(max_ratio(abc, depth - t, tmax));
                 false
             });
@@ -274,6 +275,68 @@ pub fn light_fraction_planes(
             strip_share_above(horizons[i], x0, x0 + 2.0 / n as f64)
         })
         .sum()
+}
+
+/// The azimuths in which [`ambient_occlusion`] takes the point's horizon (the shader's
+/// `AO_DIRECTIONS`).
+pub const AO_DIRECTIONS: u32 = 8;
+
+/// Height-field ambient occlusion (the reference of `--ao`): the share of a uniform sky's
+/// cosine-weighted light that reaches the surface point at `uv`, `depth`, the field hiding it
+/// only within `radius` (UV units) of the point. In each of [`AO_DIRECTIONS`] azimuths
+/// `(j + ½) 2π / AO_DIRECTIONS` (in UV space) the point's horizon ε is the highest elevation at
+/// which the field is seen within that distance, found as a penumbra's (the largest `f / u`
+/// along the ray that leaves the point at [`MIN_HORIZON`], walked from `radius` out); the
+/// slice above it receives `(1 − sin² ε) / 2` of its light, so the share is the mean of
+/// `cos² ε`, over `cos² MIN_HORIZON` so that a flat field gives 1 (horizon-based ambient
+/// occlusion, Bavoil, Sainz & Dimitrov 2008). With a few azimuths it is an estimate of the
+/// hemisphere's integral: [`ambient_occlusion_directions`] takes more.
+pub fn ambient_occlusion(
+    map: &HeightMap,
+    uv: DVec2,
+    depth: f64,
+    height_scale: f64,
+    radius: f64,
+) -> f64 {
+    ambient_occlusion_directions(map, uv, depth, height_scale, radius, AO_DIRECTIONS)
+}
+
+/// [`ambient_occlusion`] over `directions` azimuths.
+pub fn ambient_occlusion_directions(
+    map: &HeightMap,
+    uv: DVec2,
+    depth: f64,
+    height_scale: f64,
+    radius: f64,
+    directions: u32,
+) -> f64 {
+    let size = DVec2::new(map.width as f64, map.height as f64);
+    let k = MIN_HORIZON.tan();
+    let n = directions.max(1);
+    let mut sum = 0.0;
+    for j in 0..n {
+        let phi = (j as f64 + 0.5) * std::f64::consts::TAU / n as f64;
+        let climb = DVec2::new(phi.cos(), phi.sin()) * (height_scale / k);
+        let end = depth - horizon_gap(climb * size, height_scale * size.x);
+        let start = (depth - radius * k / height_scale).max(0.0);
+        let mut ratio = 0.0f64;
+        if end > start {
+            walk(
+                map,
+                uv + climb * depth,
+                -climb,
+                start,
+                end,
+                |t, tmax, abc| {
+                    ratio = ratio.max(max_ratio(abc, depth - t, tmax));
+                    false
+                },
+            );
+        }
+        let t = k * (1.0 + ratio);
+        sum += 1.0 / (1.0 + t * t);
+    }
+    (sum / n as f64 * (1.0 + k * k)).min(1.0)
 }
 
 /// The share of a unit disc's area that lies in the vertical strip `x0 <= x <= x1` and above
@@ -873,5 +936,42 @@ mod tests {
             });
             assert!(moved.count() > 50);
         }
+    }
+
+    #[test]
+    fn ambient_occlusion_is_one_on_a_flat_field_and_the_walls_cos_squared_in_a_trench() {
+        let flat = HeightMap::constant(32, 32, 0.4);
+        let ao = ambient_occlusion(&flat, DVec2::new(0.3, 0.7), 0.6, 0.1, 0.5);
+        assert!((ao - 1.0).abs() < 1e-12, "{ao}");
+        // A trench along v: floor (height 0) within 4 texels of column 32, walls of height 1
+        // beyond. From the floor's middle the wall's top edge, 4 texels off along u, is the
+        // horizon in every azimuth: tan ε = scale / (4 texels / |cos φ|).
+        let (w, scale) = (64u32, 0.05f64);
+        let map = HeightMap::new(w, w, |x, _| if x.abs_diff(32) < 4 { 0.0 } else { 1.0 });
+        // Column 32's centre: u = 32.5 / 64.
+        let uv = DVec2::new(32.5 / w as f64, 0.5);
+        let k = MIN_HORIZON.tan();
+        let expected = (0..AO_DIRECTIONS)
+            .map(|j| {
+                let phi = (j as f64 + 0.5) * std::f64::consts::TAU / AO_DIRECTIONS as f64;
+                let run = 4.0 / w as f64 / phi.cos().abs();
+                let t = (scale / run).max(k);
+                1.0 / (1.0 + t * t)
+            })
+            .sum::<f64>()
+            / AO_DIRECTIONS as f64
+            * (1.0 + k * k);
+        let ao = ambient_occlusion(&map, uv, 1.0, scale, 1.0);
+        assert!((ao - expected).abs() < 1e-6, "{ao} against {expected}");
+        assert!(ao < 0.8, "a trench this deep hides much of the sky: {ao}");
+        // Walls further than the radius hide nothing.
+        let near = ambient_occlusion(&map, uv, 1.0, scale, 2.0 / w as f64);
+        assert!((near - 1.0).abs() < 1e-9, "{near}");
+        // More azimuths converge on the hemisphere's integral, which the eight approximate.
+        let many = ambient_occlusion_directions(&map, uv, 1.0, scale, 1.0, 256);
+        assert!(
+            (many - ao).abs() < 0.05,
+            "{many} with 256 azimuths, {ao} with 8"
+        );
     }
 }

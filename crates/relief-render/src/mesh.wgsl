@@ -35,6 +35,10 @@ override OFFSET_LIMIT: bool = false;
 override SILHOUETTE: bool = false;
 // --light-angle > 0 under --shadows exact: penumbrae, lights as discs (penumbra_share).
 override PENUMBRA: bool = false;
+// --ao: the ambient term is dimmed by the height field's ambient occlusion (ambient_occlusion).
+override AO: bool = false;
+// Azimuths of the ambient occlusion's horizons (relief_core::trace::AO_DIRECTIONS).
+const AO_DIRECTIONS: u32 = 8u;
 // Toksvig specular correction from the normal map's mips (--toksvig, on by default).
 override TOKSVIG: bool = true;
 // The albedo has its own texture coordinates (a glTF base colour on another TEXCOORD set).
@@ -151,6 +155,8 @@ struct Globals {
     pyramid_width: u32,
     pyramid_rows: u32,
     pyramid_top: u32,
+    // --ao's radius in UV units: how far from a point the field can hide its sky.
+    ao_radius: f32,
     // The material's repeats across the mesh's UVs (--uv-scale): both sets are multiplied by it
     // here, before anything reads them, so every technique, the exact pyramid's tiling and the
     // screen-space gradients see the tiled coordinates.
@@ -669,6 +675,11 @@ fn exact_shadow(uv: vec2<f32>, l: vec3<f32>, light_radius: f32) -> Visibility {
 // leaves the height field's box down to the point at `depth`: a first hit, or with `hz.on` a
 // horizon walk.
 fn light_ray(uv: vec2<f32>, depth: f32, climb: vec2<f32>, hz: Horizon) -> Trace {
+    return light_ray_from(uv, depth, climb, 0.0, hz);
+}
+
+// light_ray, the ray starting at depth t_start (>= 0) rather than where it leaves the box.
+fn light_ray_from(uv: vec2<f32>, depth: f32, climb: vec2<f32>, t_start: f32, hz: Horizon) -> Trace {
     let top = uv + climb * depth;
     if SILHOUETTE {
         // A non-tiling material has nothing outside [0, 1] ([0, uv_scale] tiled): the light's
@@ -677,11 +688,42 @@ fn light_ray(uv: vec2<f32>, depth: f32, climb: vec2<f32>, hz: Horizon) -> Trace 
         let inset = 0.5 / globals.material.zw;
         // The entry into [0, uv_scale] found where it lies, the walk from the first tile (the
         // shadow needs only its depth; see trace()).
-        let t0 = square_entry(top, -climb, inset, depth);
+        let t0 = max(square_entry(top, -climb, inset, depth), t_start);
         return trace_exact(top - floor(top), -climb, t0, hz);
     }
     // The map tiles: starting in the first tile keeps texel coordinates small.
-    return trace_exact(top - floor(top), -climb, 0.0, hz);
+    return trace_exact(top - floor(top), -climb, t_start, hz);
+}
+
+// Height-field ambient occlusion (--ao): the share of a uniform sky's light that reaches the
+// surface point at uv through the field within `globals.ao_radius` (UV units) of it. In
+// AO_DIRECTIONS azimuths the point's exact horizon ε is found by a horizon walk (as for
+// penumbrae) along the ray that leaves the point at MIN_HORIZON, from `ao_radius` out; a slice
+// of the hemisphere above ε receives (1 - sin² ε) / 2 of its cosine-weighted light, so the
+// visible share is the mean of cos² ε over the azimuths (horizon-based AO, Bavoil, Sainz &
+// Dimitrov 2008, taken here from the bilinear field itself), divided by cos² MIN_HORIZON so
+// that a flat field gives 1. relief_core::trace::ambient_occlusion is its f64 reference.
+fn ambient_occlusion(uv: vec2<f32>) -> Visibility {
+    let depth = 1.0 - field_at(uv);
+    let scale = globals.params.x;
+    let size = globals.material.zw;
+    let k = tan(MIN_HORIZON);
+    var sum = 0.0;
+    var reads = 1u;
+    for (var j = 0u; j < AO_DIRECTIONS; j++) {
+        let phi = (f32(j) + 0.5) * (2.0 * PI / f32(AO_DIRECTIONS));
+        // UV per unit of depth risen along the azimuth's ray.
+        let climb = vec2<f32>(cos(phi), sin(phi)) * (scale / k);
+        // Its start: `ao_radius` out from the point, or where it leaves the field's top.
+        let t_start = max(depth - globals.ao_radius * k / scale, 0.0);
+        let hz = Horizon(true, depth, horizon_gap(climb * size, scale * size.x), 3e38);
+        let s = light_ray_from(uv, depth, climb, t_start, hz);
+        reads += s.samples;
+        // tan ε = k (1 + ratio), so cos² ε = 1 / (1 + k² (1 + ratio)²).
+        let t = k * (1.0 + s.ratio);
+        sum += 1.0 / (1.0 + t * t);
+    }
+    return Visibility(min(sum / f32(AO_DIRECTIONS) * (1.0 + k * k), 1.0), reads);
 }
 
 // The visible share of a disc light of angular radius `light_radius` centred on tangent-space
@@ -837,12 +879,18 @@ fn light_visibility(uv: vec2<f32>, depth: f32, l: vec3<f32>, radius: f32, dx: ve
     return self_shadow(uv, depth, l, dx, dy);
 }
 
-// The height reads the shadow rays of every light take at this point, as the lit shading would
-// take them (0 with shadows off): the `steps` view and `relief bench` count them with the view
-// ray's, since they are as much of the cost.
+// The height reads the shadow rays of every light (and --ao's horizons) take at this point, as
+// the lit shading would take them (0 with neither): the `steps` view and `relief bench` count
+// them with the view ray's, since they are as much of the cost.
 fn shadow_reads(uv: vec2<f32>, depth: f32, view_to_tangent: mat3x3<f32>, view_pos: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> u32 {
     var reads = 0u;
-    if SHADOWS == SHADOW_OFF || TECHNIQUE < TECH_PARALLAX {
+    if TECHNIQUE < TECH_PARALLAX {
+        return reads;
+    }
+    if AO {
+        reads += ambient_occlusion(uv).reads;
+    }
+    if SHADOWS == SHADOW_OFF {
         return reads;
     }
     for (var i = 0u; i < min(globals.light_count, MAX_LIGHTS); i++) {
@@ -1157,6 +1205,9 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         albedo = textureSampleGrad(albedo_map, material_sampler, uv, dx, dy).rgb;
     }
     var color = globals.ambient.rgb * albedo;
+    if AO && TECHNIQUE >= TECH_PARALLAX {
+        color *= ambient_occlusion(uv).light;
+    }
     var shininess = globals.params.y;
     var spec_strength = globals.params.z;
     if TOKSVIG {

@@ -66,7 +66,8 @@ pub struct Globals {
     pub pyramid_width: u32,
     pub pyramid_rows: u32,
     pub pyramid_top: u32,
-    pub _pad: u32,
+    /// [`crate::Shading::ao_radius`] (UV units; 0: no ambient occlusion).
+    pub ao_radius: f32,
     /// [`crate::Shading::uv_scale`]: both UV sets are multiplied by it in the vertex shader.
     pub uv_scale: [f32; 2],
 }
@@ -125,7 +126,7 @@ impl Globals {
             pyramid_width: 2 * pw,
             pyramid_rows: ph.div_ceil(2),
             pyramid_top: levels - 1,
-            _pad: 0,
+            ao_radius: s.ao_radius.max(0.0),
             uv_scale: s.uv_scale.to_array(),
         }
     }
@@ -152,6 +153,8 @@ struct PipelineKey {
     pyramid_atlas: bool,
     /// `fs_depth` (writes the traced point's depth, --depth-offset) instead of `fs_main`.
     depth_offset: bool,
+    /// Height-field ambient occlusion (`--ao`).
+    ao: bool,
     /// Shadow maps of casting objects are read ([`crate::shadow`]): mesh.wgsl's
     /// `OBJECT_SHADOWS_*`, 0 none, 1 hard, 2 with penumbrae.
     object_shadows: u32,
@@ -161,7 +164,9 @@ impl PipelineKey {
     fn new(scene: &Scene, object: &Object, object_shadows: u32) -> PipelineKey {
         let s = &scene.shading;
         let shadows = s.shadows.for_technique(s.technique);
+        let ao = s.ao_radius > 0.0 && s.technique.uses_height();
         PipelineKey {
+            ao,
             technique: s.technique,
             debug: s.debug,
             shadows,
@@ -176,14 +181,14 @@ impl PipelineKey {
                 w.is_power_of_two() && h.is_power_of_two()
             },
             pyramid_atlas: object.material.pyramid_layout == PyramidLayout::Atlas
-                && (s.technique == Technique::Exact || shadows == Shadows::Exact),
+                && (s.technique == Technique::Exact || shadows == Shadows::Exact || ao),
             depth_offset: s.depth_offset,
             object_shadows,
         }
     }
 
     /// The values of the shader's overrides.
-    fn constants(&self) -> [(&'static str, f64); 11] {
+    fn constants(&self) -> [(&'static str, f64); 12] {
         let b = |on: bool| if on { 1.0 } else { 0.0 };
         [
             ("TECHNIQUE", self.technique.shader_id() as f64),
@@ -197,6 +202,7 @@ impl PipelineKey {
             ("TILE_POW2", b(self.tile_pow2)),
             ("PYRAMID_ATLAS", b(self.pyramid_atlas)),
             ("OBJECT_SHADOWS", self.object_shadows as f64),
+            ("AO", b(self.ao)),
         ]
     }
 }

@@ -352,6 +352,10 @@ pub struct Shading {
     /// Shadows of the objects that cast them ([`Object::casts_shadow`]) on everything drawn,
     /// through shadow maps looked up at the traced point (`crate::shadow`).
     pub object_shadows: bool,
+    /// Height-field ambient occlusion: the ambient term is dimmed by the share of the sky the
+    /// field leaves visible from the shaded point, counting occluders within this distance of it
+    /// (UV units of one repeat; 0: off). For the parallax techniques.
+    pub ao_radius: f32,
 }
 
 impl Default for Shading {
@@ -375,6 +379,7 @@ impl Default for Shading {
             shininess: DEFAULT_SHININESS,
             specular: DEFAULT_SPECULAR,
             object_shadows: true,
+            ao_radius: 0.0,
         }
     }
 }

@@ -1036,3 +1036,62 @@ fn sized_lights_give_object_shadows_penumbrae_as_wide_as_the_disc_does() {
         "twice the angle: {ratio}× as wide, the disc {truth_ratio}×"
     );
 }
+
+#[test]
+fn ambient_occlusion_matches_the_cpu_reference() {
+    // White albedo, a white ambient and no lights: the lit colour is the ambient occlusion
+    // itself, which the float target keeps; against relief_core::trace::ambient_occlusion in
+    // f64 at the reference hits.
+    let g = gpu();
+    for (name, mut m) in scenes().into_iter().filter(|(n, _)| *n != "dunes") {
+        m.albedo = image::RgbaImage::from_pixel(1, 1, image::Rgba([255, 255, 255, 255]));
+        for view in [30.0f32, 70.0] {
+            let mut s = scene(&m, Technique::Exact, view);
+            s.lights.clear();
+            s.shading.ambient = Vec3::ONE;
+            s.shading.ao_radius = 0.05;
+            let ao = s.draw(g, |scene| {
+                render_floats(g, scene, DebugView::None, SIZE, SIZE).unwrap()
+            });
+            let reference = s.draw(g, |scene| reference_hits(scene, &m.height, SIZE, SIZE));
+            let mut errors = Vec::new();
+            let mut occluded = 0;
+            for (p, r) in ao.pixels.iter().zip(reference_points(&reference)) {
+                let (Some(p), Some(uv)) = (p, r) else {
+                    continue;
+                };
+                let size = glam::DVec2::new(m.height.width as f64, m.height.height as f64);
+                let depth = 1.0 - relief_core::trace::bilinear(&m.height, uv * size - 0.5);
+                let want =
+                    relief_core::trace::ambient_occlusion(&m.height, uv, depth, SCALE as f64, 0.05);
+                errors.push((p[0] as f64 - want).abs());
+                occluded += (want < 0.9) as usize;
+            }
+            errors.sort_by(f64::total_cmp);
+            let n = errors.len();
+            let mean = errors.iter().sum::<f64>() / n as f64;
+            let p99 = errors[n * 99 / 100];
+            let what = format!(
+                "{name} {view}°: {n} pixels, {occluded} occluded, error mean {mean}, p99 {p99}"
+            );
+            assert!(n > 3000 && occluded > n / 50, "{what}");
+            // Measured: mean 2e-6 to 2e-5, p99 2e-5 to 2e-4 (f32 against f64); 28-95 % of the
+            // pixels below 0.9.
+            assert!(mean < 1e-4 && p99 < 1e-3, "{what}");
+        }
+    }
+    // Off, the ambient is the albedo's: exactly 1.
+    let (_, mut m) = scenes().remove(0);
+    m.albedo = image::RgbaImage::from_pixel(1, 1, image::Rgba([255, 255, 255, 255]));
+    let mut s = scene(&m, Technique::Exact, 60.0);
+    s.lights.clear();
+    s.shading.ambient = Vec3::ONE;
+    let plain = s.draw(g, |scene| {
+        render_floats(g, scene, DebugView::None, SIZE, SIZE).unwrap()
+    });
+    assert!(plain
+        .pixels
+        .iter()
+        .flatten()
+        .all(|p| (p[0] - 1.0).abs() < 1e-3));
+}

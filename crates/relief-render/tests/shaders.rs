@@ -94,6 +94,7 @@ fn globals_match_naga_layout() {
         ("pyramid_width", offset_of!(Globals, pyramid_width)),
         ("pyramid_rows", offset_of!(Globals, pyramid_rows)),
         ("pyramid_top", offset_of!(Globals, pyramid_top)),
+        ("ao_radius", offset_of!(Globals, ao_radius)),
         ("uv_scale", offset_of!(Globals, uv_scale)),
     ];
     assert_eq!(members.len(), rust.len(), "member count");
@@ -184,6 +185,11 @@ fn shader_constants_match_rust_enums() {
         relief_core::trace::MIN_HORIZON as f32
     );
     assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
+    let name = format!(
+        "const AO_DIRECTIONS: u32 = {}u;",
+        relief_core::trace::AO_DIRECTIONS
+    );
+    assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
 }
 
 /// Every pipeline is the shader specialised by its overrides (the renderer makes one per
@@ -203,6 +209,7 @@ fn every_technique_specialisation_compiles() {
         "PENUMBRA",
         "PYRAMID_ATLAS",
         "OBJECT_SHADOWS",
+        "AO",
     ]
     .iter()
     .chain(&FLAGS)
@@ -270,6 +277,9 @@ fn every_technique_specialisation_compiles() {
                     // Object shadows off, hard and soft by the flags set (mod 3), so that every
                     // technique, view, entry point and shadow mode has all three.
                     constants.insert("OBJECT_SHADOWS".into(), (bits.count_ones() % 3) as f64);
+                    // Ambient occlusion on for the flag combinations with the second flag
+                    // (SILHOUETTE) equal to the first: half of them, each technique with both.
+                    constants.insert("AO".into(), ((bits ^ (bits >> 1)) & 1 ^ 1) as f64);
                     let (m, i) = naga::back::pipeline_constants::process_overrides(
                         &module,
                         &info,

@@ -551,6 +551,18 @@ pub fn parse_light_angle(s: &str) -> Result<f32, String> {
         .ok_or_else(|| format!("light angle `{s}` is not a number of degrees in 0..={max}"))
 }
 
+/// The default radius of `--ao` given without one (UV units): about 50 texels of a 1024² map.
+pub const DEFAULT_AO_RADIUS: f32 = 0.05;
+
+fn parse_ao_radius(s: &str) -> Result<f32, String> {
+    s.parse::<f32>()
+        .ok()
+        .filter(|x| x.is_finite() && (0.0..=1.0).contains(x))
+        .ok_or_else(|| {
+            format!("ambient occlusion radius `{s}` is not a number in 0..=1 (UV units)")
+        })
+}
+
 pub fn parse_penumbra_planes(s: &str) -> Result<u32, String> {
     let max = relief_render::MAX_PENUMBRA_PLANES;
     s.parse::<u32>()
@@ -683,6 +695,11 @@ pub struct SceneArgs {
     /// Write the traced point's depth, so relief intersects other geometry correctly
     #[arg(long)]
     pub depth_offset: bool,
+    /// Height-field ambient occlusion for the parallax techniques: the ambient light is dimmed
+    /// by the share of the sky the relief leaves visible from each point (its exact horizon in 8
+    /// azimuths), counting what lies within RADIUS (UV units, default 0.05) of it. 0: off
+    #[arg(long, num_args = 0..=1, default_missing_value = "0.05", default_value = "0", value_parser = parse_ao_radius, value_name = "RADIUS")]
+    pub ao: f32,
     /// Toksvig specular correction from the normal map's mips (removes distant shimmer): on|off
     #[arg(long, default_value = "on", value_parser = parse_on_off, action = clap::ArgAction::Set, value_name = "on|off")]
     pub toksvig: bool,
@@ -816,6 +833,9 @@ impl SceneArgs {
             if self.silhouette {
                 given.push("--silhouette".to_string());
             }
+            if self.ao > 0.0 {
+                given.push("--ao".to_string());
+            }
             if !given.is_empty() {
                 let (has, acts) = if given.len() == 1 {
                     ("has", "it acts")
@@ -904,6 +924,7 @@ impl SceneArgs {
             depth_offset: self.depth_offset,
             toksvig: self.toksvig,
             object_shadows: self.object_shadows,
+            ao_radius: self.ao,
             uv_scale: self.uv_scale.0,
             ambient: self.ambient.0,
             shininess: self.shininess,

@@ -977,6 +977,23 @@ fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading, props: bool) {
         }
         ui.checkbox(&mut s.depth_offset, "depth offset");
         ui.checkbox(&mut s.silhouette, "silhouette");
+        // Height-field ambient occlusion (--ao), and how far its occluders count.
+        let mut ao = s.ao_radius > 0.0;
+        ui.checkbox(&mut ao, "ambient occlusion");
+        if ao != (s.ao_radius > 0.0) {
+            s.ao_radius = if ao {
+                crate::args::DEFAULT_AO_RADIUS
+            } else {
+                0.0
+            };
+        }
+        if ao {
+            ui.add(
+                egui::Slider::new(&mut s.ao_radius, 0.005..=0.5)
+                    .logarithmic(true)
+                    .text("AO radius"),
+            );
+        }
     }
     if s.technique != Technique::Flat {
         ui.checkbox(&mut s.toksvig, "Toksvig specular");

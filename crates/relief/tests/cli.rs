@@ -3597,6 +3597,64 @@ fn added_objects_meet_the_relief_where_depth_offset_puts_it() {
 }
 
 #[test]
+fn ambient_occlusion_darkens_the_mortar_and_leaves_the_tops() {
+    let dir = Dir::new("ao");
+    let render = |extra: &[&str]| {
+        let mut all = vec![
+            "render",
+            "--size",
+            "160x96",
+            "--msaa",
+            "1",
+            "-o",
+            "ao.png",
+            "--ambient",
+            "1",
+            "--specular",
+            "0",
+            "--light",
+            "dir:0,1,0@0",
+        ];
+        all.extend_from_slice(extra);
+        let o = relief(&dir.0, &all);
+        assert!(o.status.success(), "{all:?}: {}", error_line(&o));
+        let img = image::open(dir.path("ao.png")).unwrap().to_rgb8();
+        (img, String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    let ((plain, _), (ao, _)) = (render(&[]), render(&["--ao"]));
+    let luma = |p: &image::Rgb<u8>| p.0.iter().map(|&c| c as i32).sum::<i32>();
+    let diffs: Vec<i32> = plain
+        .pixels()
+        .zip(ao.pixels())
+        .map(|(a, b)| luma(a) - luma(b))
+        .collect();
+    // Only ambient light: occlusion only darkens, in the mortar between the bricks (a band
+    // of pixels), and leaves the bricks' tops (most of them) alone.
+    let darker = diffs.iter().filter(|&&d| d > 15).count();
+    let same = diffs.iter().filter(|&&d| d.abs() <= 3).count();
+    assert!(
+        diffs.iter().all(|&d| d >= -3),
+        "ambient occlusion lightened a pixel"
+    );
+    assert!(
+        darker > 300 && same > diffs.len() / 3,
+        "{darker} pixels darker, {same} unchanged of {}",
+        diffs.len()
+    );
+    // A wider radius finds more occluders.
+    let (wide, _) = render(&["--ao", "0.2"]);
+    let sum = |img: &image::RgbImage| img.pixels().map(luma).sum::<i32>();
+    assert!(sum(&wide) < sum(&ao), "radius 0.2 is no darker than 0.05");
+    let (_, log) = render(&["--ao", "--technique", "normal"]);
+    assert!(log.contains("--ao has no effect"), "{log}");
+    must_fail(
+        &dir,
+        &["render", "--ao", "2"],
+        &["ambient occlusion radius", "`2`"],
+    );
+}
+
+#[test]
 fn added_objects_cast_shadows_away_from_the_light() {
     let dir = Dir::new("prop-shadows");
     let render = |extra: &[&str]| {
