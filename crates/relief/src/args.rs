@@ -554,7 +554,7 @@ pub fn parse_light_angle(s: &str) -> Result<f32, String> {
 /// The default radius of `--ao` given without one (UV units): about 50 texels of a 1024² map.
 pub const DEFAULT_AO_RADIUS: f32 = 0.05;
 
-fn parse_ao_radius(s: &str) -> Result<f32, String> {
+pub fn parse_ao_radius(s: &str) -> Result<f32, String> {
     s.parse::<f32>()
         .ok()
         .filter(|x| x.is_finite() && (0.0..=1.0).contains(x))

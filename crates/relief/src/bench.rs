@@ -83,6 +83,11 @@ pub struct BenchArgs {
     /// --help`), 1 to 8
     #[arg(long, allow_hyphen_values = true, default_value_t = relief_render::DEFAULT_PENUMBRA_PLANES, value_parser = crate::args::parse_penumbra_planes, value_name = "N")]
     penumbra_planes: u32,
+    /// Height-field ambient occlusion in every render of the parallax techniques, within RADIUS
+    /// (UV units, default 0.05; see `relief render --help`): its horizon walks are timed and
+    /// counted with the other reads. 0: off
+    #[arg(long, num_args = 0..=1, default_missing_value = "0.05", default_value = "0", value_parser = crate::args::parse_ao_radius, value_name = "RADIUS")]
+    ao: f32,
     /// Skip the CPU reference (timing and samples only; error columns are empty)
     #[arg(long)]
     no_reference: bool,
@@ -104,6 +109,8 @@ struct Header<'a> {
     /// Degrees; above 0 only with exact shadows.
     light_angle: f32,
     penumbra_planes: u32,
+    /// --ao's radius (0: off).
+    ao_radius: f32,
 }
 
 /// The bench's height scale (UV units), as the issue fixes it.
@@ -210,6 +217,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     shadows: a.shadows,
                     light_angle,
                     penumbra_planes: a.penumbra_planes,
+                    ao_radius: a.ao,
                     ..Shading::default()
                 },
                 clear: [0.0, 0.0, 0.0, 1.0],
@@ -345,6 +353,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         shadows: a.shadows,
         light_angle,
         penumbra_planes: a.penumbra_planes,
+        ao_radius: a.ao,
     };
     let md = markdown(&rows, &header);
     println!("{md}");
@@ -408,11 +417,20 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
         shadows,
         light_angle,
         penumbra_planes,
+        ao_radius,
     } = *hd;
-    let reads = if hd.shadows != Shadows::Off {
-        ", the view ray's and the shadow ray's"
+    let reads = match (hd.shadows != Shadows::Off, ao_radius > 0.0) {
+        (true, false) => ", the view ray's and the shadow ray's",
+        (false, true) => ", the view ray's and the ambient occlusion's horizon walks",
+        (true, true) => {
+            ", the view ray's, the shadow ray's and the ambient occlusion's horizon walks"
+        }
+        (false, false) => "",
+    };
+    let ao = if ao_radius > 0.0 {
+        format!(", ambient occlusion within {ao_radius} UV")
     } else {
-        ""
+        String::new()
     };
     let shadows = if light_angle > 0.0 {
         format!(
@@ -431,7 +449,7 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
     let _ = writeln!(
         s,
         "relief bench: {w}×{h}, {map}² maps, height scale {HEIGHT_SCALE}, marching layers \
-         {layers}, shadows {shadows}, median of {frames} frames interleaved across techniques ({method}); {adapter}. \
+         {layers}, shadows {shadows}{ao}, median of {frames} frames interleaved across techniques ({method}); {adapter}. \
          Samples: height reads per pixel{reads}. Samples per group: the mean over 8×4 pixel blocks of the block's most samples, what a \
          32-lane SIMD group shading the block together pays (it loops until its last lane is \
          done). Reference cells: the mean number of cells the CPU reference ray crosses before \
@@ -605,6 +623,7 @@ fn json(rows: &[Row], hd: &Header) -> String {
     let _ = writeln!(s, "  \"layers\": {},", json_str(&hd.layers));
     let _ = writeln!(s, "  \"shadows\": {},", json_str(hd.shadows.name()));
     let _ = writeln!(s, "  \"light_angle_deg\": {},", hd.light_angle);
+    let _ = writeln!(s, "  \"ao_radius\": {},", hd.ao_radius);
     let _ = writeln!(s, "  \"penumbra_planes\": {},", hd.penumbra_planes);
     let _ = writeln!(
         s,

@@ -1575,6 +1575,37 @@ fn bench_writes_table_json_and_heatmaps() {
     let within: f64 = within.trim_end_matches('%').parse().unwrap();
     assert!(mean < 0.05 && within > 80.0, "{line}");
     assert!(json.contains("\"disc_error_mean\": 0."), "{json}");
+    // With ambient occlusion its horizon walks are counted with the view ray's reads.
+    let samples = |out: &str| -> f64 {
+        let md = std::fs::read_to_string(dir.path(&format!("{out}/bench.md"))).unwrap();
+        let line = md
+            .lines()
+            .find(|l| l.contains("| exact |"))
+            .unwrap()
+            .to_string();
+        line.split('|').nth(5).unwrap().trim().parse().unwrap()
+    };
+    let o = bench(&[
+        "--techniques",
+        "exact",
+        "--size",
+        "64x48",
+        "--out",
+        "a",
+        "--no-reference",
+        "--ao",
+    ]);
+    assert!(o.status.success(), "{}", error_line(&o));
+    let md = std::fs::read_to_string(dir.path("a/bench.md")).unwrap();
+    assert!(md.contains("ambient occlusion within 0.05 UV"), "{md}");
+    let json = std::fs::read_to_string(dir.path("a/bench.json")).unwrap();
+    assert!(json.contains("\"ao_radius\": 0.05,"), "{json}");
+    assert!(
+        samples("a") > samples("b") + 8.0,
+        "{} against {}",
+        samples("a"),
+        samples("b")
+    );
     must_fail(&dir, &["bench", "--shadows", "hard"], &["hard"]);
     must_fail(
         &dir,
