@@ -301,6 +301,41 @@ pub fn ambient_occlusion(
     ambient_occlusion_directions(map, uv, depth, height_scale, radius, AO_DIRECTIONS)
 }
 
+/// [`ambient_occlusion_directions`] at every texel centre of `map` (row by row, first row
+/// first), the surface point there being the map's own height: an ambient occlusion map, which
+/// tiles as the field does. Rows are shared among the available threads.
+pub fn ambient_occlusion_map(
+    map: &HeightMap,
+    height_scale: f64,
+    radius: f64,
+    directions: u32,
+) -> Vec<f32> {
+    let (w, h) = (map.width as usize, map.height as usize);
+    let mut out = vec![0.0f32; w * h];
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let rows_per = h.div_ceil(threads).max(1);
+    std::thread::scope(|scope| {
+        for (band, rows) in out.chunks_mut(rows_per * w).enumerate() {
+            scope.spawn(move || {
+                for (i, v) in rows.iter_mut().enumerate() {
+                    let (x, y) = (i % w, band * rows_per + i / w);
+                    let uv = DVec2::new((x as f64 + 0.5) / w as f64, (y as f64 + 0.5) / h as f64);
+                    let depth = 1.0 - map.at(x as i64, y as i64, Border::Wrap) as f64;
+                    *v = ambient_occlusion_directions(
+                        map,
+                        uv,
+                        depth,
+                        height_scale,
+                        radius,
+                        directions,
+                    ) as f32;
+                }
+            });
+        }
+    });
+    out
+}
+
 /// [`ambient_occlusion`] over `directions` azimuths.
 pub fn ambient_occlusion_directions(
     map: &HeightMap,
@@ -973,5 +1008,24 @@ mod tests {
             (many - ao).abs() < 0.05,
             "{many} with 256 azimuths, {ao} with 8"
         );
+    }
+
+    #[test]
+    fn the_ambient_occlusion_map_is_the_occlusion_at_each_texel_centre() {
+        let map = HeightMap::new(
+            24,
+            16,
+            |x, y| if (x / 4 + y / 4) % 2 == 0 { 1.0 } else { 0.2 },
+        );
+        let ao = ambient_occlusion_map(&map, 0.1, 0.2, AO_DIRECTIONS);
+        assert_eq!(ao.len(), 24 * 16);
+        for (x, y) in [(0u32, 0u32), (5, 3), (23, 15), (12, 9)] {
+            let uv = DVec2::new((x as f64 + 0.5) / 24.0, (y as f64 + 0.5) / 16.0);
+            let depth = 1.0 - map.at(x as i64, y as i64, Border::Wrap) as f64;
+            let want = ambient_occlusion(&map, uv, depth, 0.1, 0.2) as f32;
+            assert_eq!(ao[(y * 24 + x) as usize], want, "texel ({x}, {y})");
+        }
+        // The low squares are occluded, the high ones see the whole sky.
+        assert!(ao.iter().any(|&v| v < 0.9) && ao.iter().any(|&v| v == 1.0));
     }
 }

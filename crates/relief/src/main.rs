@@ -35,7 +35,7 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Open the interactive viewer (same scene options as render), with A/B split comparison
     View(view::ViewArgs),
-    /// Texture tools: normal map from a height map and back, OpenGL <-> DirectX conversion, height packing into alpha, checks, built-in material export
+    /// Texture tools: normal map from a height map and back, OpenGL <-> DirectX conversion, height packing into alpha, checks, built-in material export, ambient occlusion baking
     Texture(texture::TextureArgs),
 }
 

@@ -72,6 +72,32 @@ pub enum Tool {
         #[arg(long)]
         invert_height: bool,
     },
+    /// Bake a height map's ambient occlusion into a grayscale map (1 = open sky), as `relief
+    /// render --ao` shades it: each texel's exact horizon in 8 azimuths, counting the relief
+    /// within --radius. Linear values; the map tiles as the height map does
+    Ao {
+        /// Height map: grayscale PNG / JPEG / TGA / TIFF (8 or 16 bit) or float EXR / TIFF, 1 = top
+        input: PathBuf,
+        /// Output PNG, grayscale (written to a temp file, then renamed)
+        #[arg(short, long, value_name = "PATH")]
+        output: PathBuf,
+        /// Depth of the height field in texture-coordinate units (as render's --height-scale)
+        #[arg(long, allow_hyphen_values = true, default_value_t = relief_core::material::DEFAULT_HEIGHT_SCALE, value_name = "F")]
+        height_scale: f32,
+        /// How far from a texel the relief can hide its sky, in UV units (as render's --ao)
+        #[arg(long, allow_hyphen_values = true, default_value_t = crate::args::DEFAULT_AO_RADIUS, value_parser = crate::args::parse_ao_radius, value_name = "RADIUS")]
+        radius: f32,
+        /// Azimuths of each texel's horizon, 1..=256: 8 as render's --ao takes them; more
+        /// estimate the hemisphere's integral more closely, at their cost
+        #[arg(long, default_value_t = relief_core::trace::AO_DIRECTIONS, value_parser = clap::value_parser!(u32).range(1..=256), value_name = "N")]
+        directions: u32,
+        /// Bits per channel of the output: 8 or 16
+        #[arg(long, default_value = "16", value_name = "8|16", value_parser = parse_bits)]
+        bits: u8,
+        /// The input is a depth map (white = deepest): bake the occlusion of 1 - h
+        #[arg(long)]
+        invert_height: bool,
+    },
     /// Invert the green channel of a normal map, losslessly: OpenGL (Y up) <-> DirectX (Y down)
     FlipY {
         /// Normal map: PNG / JPEG / TGA / TIFF, 2 to 4 channels, 8 or 16 bit
@@ -185,6 +211,54 @@ pub fn run(a: &TextureArgs) -> Result<()> {
                 } else {
                     "down (DirectX)"
                 }
+            );
+        }
+        Tool::Ao {
+            input,
+            output,
+            height_scale,
+            radius,
+            directions,
+            bits,
+            invert_height,
+        } => {
+            check_png_output(output, &[input])?;
+            if !(height_scale.is_finite() && *height_scale >= 0.0) {
+                bail!("--height-scale {height_scale} is not a number >= 0");
+            }
+            if *radius <= 0.0 {
+                bail!("--radius {radius} leaves nothing to occlude: give a radius in (0, 1]");
+            }
+            let h = HeightMap::load(input, *invert_height)?;
+            let start = std::time::Instant::now();
+            let ao = relief_core::trace::ambient_occlusion_map(
+                &h,
+                *height_scale as f64,
+                *radius as f64,
+                *directions,
+            );
+            let seconds = start.elapsed().as_secs_f64();
+            let img = if *bits == 16 {
+                let data = ao
+                    .iter()
+                    .map(|v| (v.clamp(0.0, 1.0) * 65535.0).round() as u16);
+                image::DynamicImage::ImageLuma16(
+                    image::ImageBuffer::from_raw(h.width, h.height, data.collect()).unwrap(),
+                )
+            } else {
+                let data = ao.iter().map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8);
+                image::DynamicImage::ImageLuma8(
+                    image::ImageBuffer::from_raw(h.width, h.height, data.collect()).unwrap(),
+                )
+            };
+            save(output, &img)?;
+            let mean = ao.iter().map(|&v| v as f64).sum::<f64>() / ao.len() as f64;
+            let least = ao.iter().copied().fold(1.0f32, f32::min);
+            println!(
+                "wrote {} ({}x{}, {bits}-bit, height scale {height_scale}, radius {radius}, {directions} azimuths): ambient occlusion mean {mean:.3}, least {least:.3}, in {seconds:.1} s",
+                output.display(),
+                h.width,
+                h.height
             );
         }
         Tool::Export {

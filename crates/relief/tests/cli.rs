@@ -4285,3 +4285,87 @@ fn a_gltf_camera_is_the_view_unless_eye_or_target_is_given() {
         "--fov 45 left the camera's fov"
     );
 }
+
+#[test]
+fn texture_ao_bakes_the_occlusion_render_shades() {
+    let dir = Dir::new("texture-ao");
+    // Squares 8 texels wide, high and low in a checkerboard; and a flat map.
+    let steps =
+        relief_core::HeightMap::new(
+            32,
+            32,
+            |x, y| {
+                if (x / 8 + y / 8) % 2 == 0 {
+                    1.0
+                } else {
+                    0.0
+                }
+            },
+        );
+    image::GrayImage::from_fn(32, 32, |x, y| {
+        image::Luma([(steps.at(x as i64, y as i64, relief_core::Border::Wrap) * 255.0) as u8])
+    })
+    .save(dir.path("h.png"))
+    .unwrap();
+    image::GrayImage::from_pixel(16, 16, image::Luma([128]))
+        .save(dir.path("flat.png"))
+        .unwrap();
+    let o = relief(
+        &dir.0,
+        &[
+            "texture",
+            "ao",
+            "h.png",
+            "-o",
+            "ao.png",
+            "--height-scale",
+            "0.1",
+            "--radius",
+            "0.2",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("32x32, 16-bit") && out.contains("8 azimuths"),
+        "{out}"
+    );
+    let ao = image::open(dir.path("ao.png")).unwrap().to_luma16();
+    assert_eq!(ao.dimensions(), (32, 32));
+    // Each texel is the reference's occlusion at its centre, to the 16-bit step.
+    let map = relief_core::HeightMap::load(&dir.path("h.png"), false).unwrap();
+    for (x, y) in [(4u32, 4u32), (12, 4), (8, 9), (31, 0)] {
+        let uv = glam::DVec2::new((x as f64 + 0.5) / 32.0, (y as f64 + 0.5) / 32.0);
+        let depth = 1.0 - map.at(x as i64, y as i64, relief_core::Border::Wrap) as f64;
+        let want = relief_core::trace::ambient_occlusion(&map, uv, depth, 0.1, 0.2);
+        let got = ao.get_pixel(x, y).0[0] as f64 / 65535.0;
+        assert!(
+            (got - want).abs() < 1e-4,
+            "texel ({x}, {y}): {got} against {want}"
+        );
+    }
+    // The low squares are occluded, the high ones open.
+    assert!(ao.get_pixel(12, 4).0[0] < 60000 && ao.get_pixel(4, 4).0[0] == 65535);
+    let o = relief(
+        &dir.0,
+        &["texture", "ao", "flat.png", "-o", "f.png", "--bits", "8"],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let flat = image::open(dir.path("f.png")).unwrap();
+    assert!(flat
+        .as_luma8()
+        .expect("8-bit grey")
+        .pixels()
+        .all(|p| p.0[0] == 255));
+    must_fail(
+        &dir,
+        &["texture", "ao", "h.png", "-o", "x.png", "--radius", "0"],
+        &["--radius 0"],
+    );
+    must_fail(
+        &dir,
+        &["texture", "ao", "gone.png", "-o", "x.png"],
+        &["gone.png"],
+    );
+    must_fail(&dir, &["texture", "ao", "h.png", "-o", "h.png"], &["h.png"]);
+}
