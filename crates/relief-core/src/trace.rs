@@ -1026,6 +1026,6 @@ mod tests {
             assert_eq!(ao[(y * 24 + x) as usize], want, "texel ({x}, {y})");
         }
         // The low squares are occluded, the high ones see the whole sky.
-        assert!(ao.iter().any(|&v| v < 0.9) && ao.iter().any(|&v| v == 1.0));
+        assert!(ao.iter().any(|&v| v < 0.9) && ao.contains(&1.0));
     }
 }
