@@ -3535,6 +3535,17 @@ fn ambient_specular_shininess_and_background_do_what_they_say() {
     );
 }
 
+/// Per pixel (row by row), how much darker `after` is than `before`: the drop of the sum of its
+/// three sRGB bytes (negative where it is lighter).
+fn darkening(before: &image::RgbImage, after: &image::RgbImage) -> Vec<i32> {
+    let sum = |p: &image::Rgb<u8>| p.0.iter().map(|&c| c as i32).sum::<i32>();
+    before
+        .pixels()
+        .zip(after.pixels())
+        .map(|(a, b)| sum(a) - sum(b))
+        .collect()
+}
+
 /// Pixels clearly blue (an added object's colour in the tests; the bricks are red, the mortar
 /// grey).
 fn blue_pixels(img: &image::RgbImage) -> usize {
@@ -3653,12 +3664,7 @@ fn ambient_occlusion_darkens_the_mortar_and_leaves_the_tops() {
         (img, String::from_utf8_lossy(&o.stderr).into_owned())
     };
     let ((plain, _), (ao, _)) = (render(&[]), render(&["--ao"]));
-    let luma = |p: &image::Rgb<u8>| p.0.iter().map(|&c| c as i32).sum::<i32>();
-    let diffs: Vec<i32> = plain
-        .pixels()
-        .zip(ao.pixels())
-        .map(|(a, b)| luma(a) - luma(b))
-        .collect();
+    let diffs = darkening(&plain, &ao);
     // Only ambient light: occlusion only darkens, in the mortar between the bricks (a band
     // of pixels), and leaves the bricks' tops (most of them) alone.
     let darker = diffs.iter().filter(|&&d| d > 15).count();
@@ -3674,8 +3680,8 @@ fn ambient_occlusion_darkens_the_mortar_and_leaves_the_tops() {
     );
     // A wider radius finds more occluders.
     let (wide, _) = render(&["--ao", "0.2"]);
-    let sum = |img: &image::RgbImage| img.pixels().map(luma).sum::<i32>();
-    assert!(sum(&wide) < sum(&ao), "radius 0.2 is no darker than 0.05");
+    let further: i32 = darkening(&ao, &wide).iter().sum();
+    assert!(further > 0, "radius 0.2 is no darker than 0.05");
     let (_, log) = render(&["--ao", "--technique", "normal"]);
     assert!(log.contains("--ao has no effect"), "{log}");
     must_fail(
@@ -3708,14 +3714,12 @@ fn added_objects_cast_shadows_away_from_the_light() {
         image::open(dir.path("s.png")).unwrap().to_rgb8()
     };
     let (on, off) = (render(&[]), render(&["--object-shadows", "off"]));
-    let luma = |p: &image::Rgb<u8>| p.0.iter().map(|&c| c as i32).sum::<i32>();
     let (mut darker, mut brighter, mut xs) = (0, 0, 0u32);
-    for ((x, _, p), q) in on.enumerate_pixels().zip(off.pixels()) {
-        let d = luma(p) - luma(q);
-        if d < -15 {
+    for (i, d) in darkening(&off, &on).into_iter().enumerate() {
+        if d > 15 {
             darker += 1;
-            xs += x;
-        } else if d > 3 {
+            xs += i as u32 % on.width();
+        } else if d < -3 {
             brighter += 1;
         }
     }
@@ -3775,17 +3779,9 @@ fn the_viewer_draws_added_objects_on_the_background_given() {
         (320, 200),
         &[&args[..], &cube, &["--object-shadows", "off"]].concat(),
     );
-    let luma = |p: &image::Rgb<u8>| p.0.iter().map(|&c| c as i32).sum::<i32>();
-    let darker = lit
-        .pixels()
-        .zip(unshadowed.pixels())
-        .filter(|(a, b)| luma(a) + 15 < luma(b))
-        .count();
-    let lighter = lit
-        .pixels()
-        .zip(unshadowed.pixels())
-        .filter(|(a, b)| luma(a) > luma(b) + 3)
-        .count();
+    let diffs = darkening(&unshadowed, &lit);
+    let darker = diffs.iter().filter(|&&d| d > 15).count();
+    let lighter = diffs.iter().filter(|&&d| d < -3).count();
     assert!(
         darker > 200 && lighter == 0,
         "the viewer's cube shadow: {darker} pixels darker, {lighter} lighter"
