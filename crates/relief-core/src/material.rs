@@ -19,6 +19,10 @@ pub struct Material {
     pub albedo: RgbaImage,
     pub normal: NormalMap,
     pub height: HeightMap,
+    /// An ambient occlusion map (linear, 1 = open sky; a glTF's `occlusionTexture`, a folder's
+    /// `*_ao`, `--ao-map`): the ambient term is multiplied by it at the shaded texture
+    /// coordinate. `None`: none.
+    pub occlusion: Option<HeightMap>,
     /// Where each map came from, for messages (`None`: generated or derived).
     pub sources: MaterialSources,
 }
@@ -29,6 +33,7 @@ pub struct MaterialSources {
     pub albedo: Option<std::path::PathBuf>,
     pub normal: Option<std::path::PathBuf>,
     pub height: Option<std::path::PathBuf>,
+    pub occlusion: Option<std::path::PathBuf>,
     /// The height map is the alpha channel of the normal map's file ([`MaterialSources::normal`]).
     pub height_in_normal_alpha: bool,
     /// The normal map's alpha varies but was not taken as the height map because it does not
@@ -84,6 +89,7 @@ impl Material {
         let src = match role {
             "albedo" => &self.sources.albedo,
             "normal map" => &self.sources.normal,
+            "ambient occlusion map" => &self.sources.occlusion,
             _ => {
                 if let Some(label) = self.sources.height_label() {
                     return format!("{role} {label}");
@@ -108,6 +114,8 @@ pub struct MaterialFiles<'a> {
     pub albedo: Option<&'a Path>,
     pub normal: Option<&'a Path>,
     pub height: Option<&'a Path>,
+    /// An ambient occlusion map ([`Material::occlusion`]).
+    pub occlusion: Option<&'a Path>,
     pub normal_y: NormalY,
     /// The height map is a depth map (white = deepest): use `1 - h`.
     pub invert_height: bool,
@@ -164,6 +172,10 @@ impl Material {
             (None, None) => NormalMap::constant(1, 1, Vec3::Z),
         };
         let height = height.unwrap_or_else(|| HeightMap::constant(1, 1, 1.0));
+        let occlusion = match files.occlusion {
+            Some(p) => Some(HeightMap::load(p, false)?),
+            None => None,
+        };
         let name = [files.albedo, files.normal, files.height]
             .into_iter()
             .flatten()
@@ -177,10 +189,12 @@ impl Material {
             albedo,
             normal,
             height,
+            occlusion,
             sources: MaterialSources {
                 albedo: own(files.albedo),
                 normal: own(files.normal),
                 height: own(files.height),
+                occlusion: own(files.occlusion),
                 height_in_normal_alpha,
                 alpha_not_height,
                 normal_label: None,
@@ -201,6 +215,14 @@ impl Material {
         Ok(())
     }
 
+    /// Sets the ambient occlusion map from a file (`--ao-map`, on any material: a glTF's own
+    /// too), replacing one it had.
+    pub fn set_occlusion_file(&mut self, path: &Path) -> Result<()> {
+        self.occlusion = Some(HeightMap::load(path, false)?);
+        self.sources.occlusion = Some(path.to_owned());
+        Ok(())
+    }
+
     /// Negates the normal map's y: for a map in the other green convention than it was read as.
     pub fn flip_normal_y(&mut self) {
         self.normal.texels.iter_mut().for_each(|n| n.y = -n.y);
@@ -213,6 +235,7 @@ impl Material {
             albedo: RgbaImage::from_pixel(1, 1, image::Rgba(albedo)),
             normal: NormalMap::constant(1, 1, normal),
             height: HeightMap::constant(1, 1, 1.0),
+            occlusion: None,
             sources: MaterialSources::default(),
         }
     }
@@ -250,6 +273,7 @@ pub enum MapRole {
     Albedo,
     Normal,
     Height,
+    Occlusion,
 }
 
 impl MapRole {
@@ -258,6 +282,7 @@ impl MapRole {
             MapRole::Albedo => "albedo",
             MapRole::Normal => "normal",
             MapRole::Height => "height",
+            MapRole::Occlusion => "ambient occlusion",
         }
     }
 }
@@ -278,7 +303,9 @@ pub fn guess_map_role(path: &Path) -> Option<MapRole> {
                 .any(|w| t == w || (w.len() > 3 && t.ends_with(w)))
         })
     };
-    if has(&["normal", "nrm", "nor", "normalgl", "normaldx"]) {
+    if has(&["ao", "occlusion", "ambientocclusion"]) {
+        Some(MapRole::Occlusion)
+    } else if has(&["normal", "nrm", "nor", "normalgl", "normaldx"]) {
         Some(MapRole::Normal)
     } else if has(&["height", "disp", "displacement", "depth", "bump"]) {
         Some(MapRole::Height)
@@ -331,6 +358,7 @@ pub fn maps_in_dir(dir: &Path) -> Result<(MaterialSources, Vec<String>)> {
             MapRole::Albedo => &mut out.albedo,
             MapRole::Normal => &mut out.normal,
             MapRole::Height => &mut out.height,
+            MapRole::Occlusion => &mut out.occlusion,
         };
         if slot.is_some() {
             report.push(format!(
@@ -410,6 +438,22 @@ impl Material {
                 height: nh,
                 data,
             };
+        }
+        if let Some(o) = &self.occlusion {
+            let (w, h) = (o.width, o.height);
+            if !fits(w, h) {
+                let chain = crate::mip::height_chain(&o.data, w, h);
+                let (data, nw, nh) = chain.into_iter().find(|(_, w, h)| fits(*w, *h)).unwrap();
+                notes.push(format!(
+                    "{} {w}×{h} downscaled to {nw}×{nh} (device limit {max})",
+                    self.describe("ambient occlusion map")
+                ));
+                self.occlusion = Some(HeightMap {
+                    width: nw,
+                    height: nh,
+                    data,
+                });
+            }
         }
         notes
     }
@@ -506,6 +550,7 @@ fn bricks(size: u32, height_scale: f32) -> Material {
         albedo,
         normal,
         height,
+        occlusion: None,
         sources: MaterialSources::default(),
     }
 }
@@ -660,6 +705,10 @@ mod tests {
         assert_eq!(g("wall_Displacement.png"), Some(MapRole::Height));
         assert_eq!(g("wall_depth.png"), Some(MapRole::Height));
         assert_eq!(g("wall_bump.png"), Some(MapRole::Height));
+        assert_eq!(g("wall_ao.png"), Some(MapRole::Occlusion));
+        assert_eq!(g("Wall_AmbientOcclusion.jpg"), Some(MapRole::Occlusion));
+        assert_eq!(g("wall-occlusion.tga"), Some(MapRole::Occlusion));
+        assert_eq!(g("cacao_albedo.png"), Some(MapRole::Albedo));
         assert_eq!(g("holiday.png"), None);
     }
 

@@ -57,6 +57,7 @@ pub fn material_from_height(name: &str, height: HeightMap, height_scale: f32) ->
         albedo,
         normal,
         height,
+        occlusion: None,
         sources: Default::default(),
     }
 }

@@ -37,6 +37,8 @@ override SILHOUETTE: bool = false;
 override PENUMBRA: bool = false;
 // --ao: the ambient term is dimmed by the height field's ambient occlusion (ambient_occlusion).
 override AO: bool = false;
+// The material has an ambient occlusion map (occlusion_map), which multiplies the ambient term.
+override OCCLUSION_MAP: bool = false;
 // Azimuths of the ambient occlusion's horizons (relief_core::trace::AO_DIRECTIONS).
 const AO_DIRECTIONS: u32 = 8u;
 // Toksvig specular correction from the normal map's mips (--toksvig, on by default).
@@ -176,6 +178,8 @@ struct Globals {
 // heights of every bilinear cell, each coarser level (c, sx, sy, thickness): a lower plane and
 // how far above it the field over its cells can reach.
 @group(1) @binding(5) var exact_pyramid: texture_2d<f32>;
+// The material's ambient occlusion map: linear, 1 = open sky (one white texel without one).
+@group(1) @binding(6) var occlusion_map: texture_2d<f32>;
 
 // The casting objects' shadow maps, one array layer per shadow view (shadow.rs, which fits the
 // views). Mirrors `ShadowGlobals` there; a CPU test checks size and offsets against naga's layout.
@@ -1207,6 +1211,10 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     var color = globals.ambient.rgb * albedo;
     if AO && TECHNIQUE >= TECH_PARALLAX {
         color *= ambient_occlusion(uv).light;
+    }
+    if OCCLUSION_MAP {
+        // At the traced texture coordinate, as the albedo and normal are read.
+        color *= textureSampleGrad(occlusion_map, material_sampler, uv, dx, dy).r;
     }
     var shininess = globals.params.y;
     var spec_strength = globals.params.z;

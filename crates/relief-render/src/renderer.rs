@@ -155,6 +155,8 @@ struct PipelineKey {
     depth_offset: bool,
     /// Height-field ambient occlusion (`--ao`).
     ao: bool,
+    /// The material has an ambient occlusion map.
+    occlusion_map: bool,
     /// Shadow maps of casting objects are read ([`crate::shadow`]): mesh.wgsl's
     /// `OBJECT_SHADOWS_*`, 0 none, 1 hard, 2 with penumbrae.
     object_shadows: u32,
@@ -167,6 +169,7 @@ impl PipelineKey {
         let ao = s.ao_radius > 0.0 && s.technique.uses_height();
         PipelineKey {
             ao,
+            occlusion_map: object.material.has_occlusion,
             technique: s.technique,
             debug: s.debug,
             shadows,
@@ -188,7 +191,7 @@ impl PipelineKey {
     }
 
     /// The values of the shader's overrides.
-    fn constants(&self) -> [(&'static str, f64); 12] {
+    fn constants(&self) -> [(&'static str, f64); 13] {
         let b = |on: bool| if on { 1.0 } else { 0.0 };
         [
             ("TECHNIQUE", self.technique.shader_id() as f64),
@@ -203,6 +206,7 @@ impl PipelineKey {
             ("PYRAMID_ATLAS", b(self.pyramid_atlas)),
             ("OBJECT_SHADOWS", self.object_shadows as f64),
             ("AO", b(self.ao)),
+            ("OCCLUSION_MAP", b(self.occlusion_map)),
         ]
     }
 }
@@ -276,6 +280,7 @@ impl Renderer {
                     count: None,
                 },
                 unfiltered(5),
+                tex(6),
             ],
         });
         let shadows = crate::shadow::ShadowMaps::new(device);
@@ -616,6 +621,7 @@ impl Renderer {
                     resource: wgpu::BindingResource::Sampler(&self.height_sampler),
                 },
                 view(5, &m.exact_pyramid),
+                view(6, &m.occlusion),
             ],
         })
     }

@@ -91,6 +91,10 @@ pub struct GpuMaterial {
     /// The exact tracer's pyramid ([`relief_core::mip::exact_pyramid`]): the corner heights of
     /// every bilinear cell at level 0, a bounding plane and thickness over its cells above.
     pub exact_pyramid: wgpu::TextureView,
+    /// The ambient occlusion map ([`relief_core::Material::occlusion`]; 1×1 white without one).
+    pub occlusion: wgpu::TextureView,
+    /// Whether the material has an ambient occlusion map (pipelines without one skip it).
+    pub has_occlusion: bool,
     /// The height map's (minimum, maximum).
     pub height_range: (f32, f32),
     pub size: (u32, u32),
@@ -120,6 +124,7 @@ pub struct MaterialTextures {
     pub normal: wgpu::Texture,
     pub height: wgpu::Texture,
     pub exact_pyramid: wgpu::Texture,
+    pub occlusion: wgpu::Texture,
 }
 
 /// Bytes of a `w`×`h` texture of `texel` bytes with `levels` mip levels (each level halves,
@@ -131,13 +136,14 @@ fn chain_bytes(w: u32, h: u32, levels: u32, texel: u64) -> u64 {
 }
 
 impl MaterialTextures {
-    /// GPU memory of the four textures with all their mip levels, from their descriptors.
+    /// GPU memory of the textures with all their mip levels, from their descriptors.
     pub fn bytes(&self) -> u64 {
         [
             &self.albedo,
             &self.normal,
             &self.height,
             &self.exact_pyramid,
+            &self.occlusion,
         ]
         .iter()
         .map(|t| {
@@ -202,11 +208,17 @@ pub fn material_bytes(material: &Material, layout: PyramidLayout) -> u64 {
     let (hw, hh) = (material.height.width, material.height.height);
     let (pw, ph, pyramid_levels) = mip::exact_pyramid_size(hw, hh);
     let (sw, sh, sl) = layout.texture_size(pw, ph, pyramid_levels);
+    // The ambient occlusion map, or its one white texel.
+    let (ow, oh) = material
+        .occlusion
+        .as_ref()
+        .map_or((1, 1), |o| (o.width, o.height));
     let levels = mip::level_count;
     chain_bytes(aw, ah, levels(aw, ah), 4)
         + chain_bytes(nw, nh, levels(nw, nh), 8)
         + chain_bytes(hw, hh, levels(hw, hh), 2)
         + chain_bytes(sw, sh, sl, 16)
+        + chain_bytes(ow, oh, levels(ow, oh), 2)
 }
 
 /// Format of the normal map: xyz = unit direction, w = length of the mean normal.
@@ -509,6 +521,34 @@ impl GpuMaterial {
                 .collect();
             upload(gpu, "relief normal map", NORMAL_FORMAT, &chain, 1)
         };
+        // The ambient occlusion map as the height map is stored (linear, one channel, mean
+        // mips), or one white texel.
+        let has_occlusion = material.occlusion.is_some();
+        let white = relief_core::HeightMap::constant(1, 1, 1.0);
+        let occ = material.occlusion.as_ref().unwrap_or(&white);
+        check_size(
+            gpu,
+            &material.describe("ambient occlusion map"),
+            occ.width,
+            occ.height,
+        )?;
+        let (ow, oh) = (occ.width, occ.height);
+        let occlusion = if on_gpu("ambient occlusion map", F::R16Float) {
+            let bytes = f16_bytes(occ.data.iter().copied());
+            upload(
+                gpu,
+                "relief ambient occlusion map",
+                F::R16Float,
+                &[(bytes, ow, oh)],
+                levels(ow, oh),
+            )
+        } else {
+            let chain: Vec<_> = mip::height_chain(&occ.data, ow, oh)
+                .into_iter()
+                .map(|(d, w, h)| (f16_bytes(d.into_iter()), w, h))
+                .collect();
+            upload(gpu, "relief ambient occlusion map", F::R16Float, &chain, 1)
+        };
         let height = if on_gpu("height map", F::R16Float) {
             let bytes = f16_bytes(material.height.data.iter().copied());
             upload(
@@ -548,6 +588,7 @@ impl GpuMaterial {
             (&albedo, MipFilter::Mean),
             (&normal, MipFilter::Normal),
             (&height, MipFilter::Mean),
+            (&occlusion, MipFilter::Mean),
         ] {
             if t.mip_level_count() > 1 && t.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
             {
@@ -582,11 +623,15 @@ impl GpuMaterial {
             view(&height),
             view(&exact_pyramid),
         );
+        let occlusion_tex = occlusion.clone();
         Ok(GpuMaterial {
             albedo,
             normal,
             height,
             exact_pyramid,
+            occlusion: view(&occlusion),
+            has_occlusion,
+
             height_range: material
                 .height
                 .data
@@ -609,6 +654,7 @@ impl GpuMaterial {
                 normal: normal_tex,
                 height: height_tex,
                 exact_pyramid: exact_pyramid_tex,
+                occlusion: occlusion_tex,
             },
         })
     }

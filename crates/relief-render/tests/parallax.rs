@@ -1095,3 +1095,27 @@ fn ambient_occlusion_matches_the_cpu_reference() {
         .flatten()
         .all(|p| (p[0] - 1.0).abs() < 1e-3));
 }
+
+#[test]
+fn an_occlusion_map_multiplies_the_ambient_term() {
+    // White albedo, white ambient, no lights: the float target holds the occlusion map's
+    // value, for normal mapping and through the exact tracer, and 1 without a map.
+    let g = gpu();
+    let (_, mut m) = scenes().remove(0);
+    m.albedo = image::RgbaImage::from_pixel(1, 1, image::Rgba([255, 255, 255, 255]));
+    m.occlusion = Some(HeightMap::constant(4, 4, 0.25));
+    for t in [Technique::Normal, Technique::Exact] {
+        let mut s = scene(&m, t, 45.0);
+        s.lights.clear();
+        s.shading.ambient = Vec3::ONE;
+        let img = s.draw(g, |scene| {
+            render_floats(g, scene, DebugView::None, SIZE, SIZE).unwrap()
+        });
+        let px: Vec<_> = img.pixels.iter().flatten().collect();
+        assert!(px.len() > 3000, "{t}");
+        assert!(
+            px.iter().all(|p| (p[0] - 0.25).abs() < 1e-3),
+            "{t}: not the map's 0.25"
+        );
+    }
+}

@@ -210,6 +210,7 @@ fn every_technique_specialisation_compiles() {
         "PYRAMID_ATLAS",
         "OBJECT_SHADOWS",
         "AO",
+        "OCCLUSION_MAP",
     ]
     .iter()
     .chain(&FLAGS)
@@ -280,6 +281,11 @@ fn every_technique_specialisation_compiles() {
                     // Ambient occlusion on for the flag combinations with the second flag
                     // (SILHOUETTE) equal to the first: half of them, each technique with both.
                     constants.insert("AO".into(), ((bits ^ (bits >> 1)) & 1 ^ 1) as f64);
+                    // And an ambient occlusion map where the third and fourth flags agree.
+                    constants.insert(
+                        "OCCLUSION_MAP".into(),
+                        ((bits >> 2 ^ bits >> 3) & 1 ^ 1) as f64,
+                    );
                     let (m, i) = naga::back::pipeline_constants::process_overrides(
                         &module,
                         &info,

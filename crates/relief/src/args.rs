@@ -623,8 +623,9 @@ pub struct SceneArgs {
     #[arg(long, value_name = "PATH")]
     pub height: Option<PathBuf>,
     /// A texture-set folder: roles guessed from file names (*_albedo / _basecolor / _diffuse /
-    /// _color, *_normal / _nrm / _nor, *_height / _disp / _depth / _bump); --albedo, --normal and
-    /// --height override it; -v says which file took which role
+    /// _color, *_normal / _nrm / _nor, *_height / _disp / _depth / _bump, *_ao / _occlusion);
+    /// --albedo, --normal, --height and --ao-map override it; -v says which file took which
+    /// role
     #[arg(long, value_name = "DIR")]
     pub material: Option<PathBuf>,
     /// A built-in material: bricks (the default scene), steps, dunes or noise (the scenes of
@@ -695,6 +696,12 @@ pub struct SceneArgs {
     /// Write the traced point's depth, so relief intersects other geometry correctly
     #[arg(long)]
     pub depth_offset: bool,
+    /// Ambient occlusion map (grayscale, linear, 1 = open sky; PNG / JPEG / TGA / TIFF / EXR):
+    /// the ambient light is multiplied by it at the traced texture coordinate. A texture-set
+    /// folder's *_ao / _occlusion file and a glTF's occlusionTexture are read without it; this
+    /// replaces them
+    #[arg(long, value_name = "PATH")]
+    pub ao_map: Option<PathBuf>,
     /// Height-field ambient occlusion for the parallax techniques: the ambient light is dimmed
     /// by the share of the sky the relief leaves visible from each point (its exact horizon in 8
     /// azimuths), counting what lies within RADIUS (UV units, default 0.05) of it. 0: off
@@ -1000,6 +1007,14 @@ impl SceneArgs {
                     h.display()
                 ));
             }
+            if let Some(p) = &self.ao_map {
+                m.set_occlusion_file(p)?;
+                report.push(format!(
+                    "material {}: ambient occlusion map {}",
+                    m.name,
+                    p.display()
+                ));
+            }
             Ok(())
         };
         let (mut mesh, name) = match &self.mesh {
@@ -1065,6 +1080,7 @@ impl SceneArgs {
             albedo: self.albedo.as_deref(),
             normal: self.normal.as_deref(),
             height: self.height.as_deref(),
+            occlusion: self.ao_map.as_deref(),
             normal_y: self.normal_y,
             invert_height: self.invert_height,
             normal_alpha: self.normal_alpha,
@@ -1077,11 +1093,20 @@ impl SceneArgs {
             files.albedo = files.albedo.or(folder.albedo.as_deref());
             files.normal = files.normal.or(folder.normal.as_deref());
             files.height = files.height.or(folder.height.as_deref());
+            files.occlusion = files.occlusion.or(folder.occlusion.as_deref());
             report = lines;
         }
-        if let Some(builtin) = self.builtin {
+        // A built-in material, with --ao-map's occlusion if given.
+        let builtin = |b: BuiltinSpec| -> Result<Material> {
+            let mut m = b.material(self.height_scale);
+            if let Some(p) = &self.ao_map {
+                m.set_occlusion_file(p)?;
+            }
+            Ok(m)
+        };
+        if let Some(b) = self.builtin {
             // Before the OBJ's MTL textures: --builtin replaces a mesh file's materials.
-            return Ok((builtin.material(self.height_scale), report));
+            return Ok((builtin(b)?, report));
         }
         let mtl;
         let every_map = files.albedo.is_some() && files.normal.is_some() && files.height.is_some();
@@ -1101,7 +1126,7 @@ impl SceneArgs {
             }
         }
         if files.albedo.is_none() && files.normal.is_none() && files.height.is_none() {
-            return Ok((BuiltinSpec::default().material(self.height_scale), report));
+            return Ok((builtin(BuiltinSpec::default())?, report));
         }
         Ok((Material::from_files(&files, self.height_scale)?, report))
     }

@@ -130,10 +130,12 @@ pub fn guess_role(path: &Path) -> Option<Role> {
     if [".obj", ".gltf", ".glb"].iter().any(|e| name.ends_with(e)) {
         return Some(Role::Mesh);
     }
-    guess_map_role(path).map(|r| match r {
-        MapRole::Albedo => Role::Albedo,
-        MapRole::Normal => Role::Normal,
-        MapRole::Height => Role::Height,
+    guess_map_role(path).and_then(|r| match r {
+        MapRole::Albedo => Some(Role::Albedo),
+        MapRole::Normal => Some(Role::Normal),
+        MapRole::Height => Some(Role::Height),
+        // Not taken from drops: give it with --ao-map or in a --material folder.
+        MapRole::Occlusion => None,
     })
 }
 
@@ -200,6 +202,7 @@ struct Files {
     albedo: Option<PathBuf>,
     normal: Option<PathBuf>,
     height: Option<PathBuf>,
+    occlusion: Option<PathBuf>,
     seen: Vec<(PathBuf, Option<SystemTime>)>,
 }
 
@@ -300,6 +303,7 @@ impl Model {
             albedo: src.albedo.clone(),
             normal: src.normal.clone(),
             height: src.height.clone(),
+            occlusion: src.occlusion.clone(),
             seen: Vec::new(),
         };
         let orbit = Orbit::from_camera(&cpu.camera);
@@ -387,7 +391,7 @@ impl Model {
 
     fn remember_mtimes(&mut self) {
         let f = &self.files;
-        let mut paths: Vec<PathBuf> = [&f.albedo, &f.normal, &f.height]
+        let mut paths: Vec<PathBuf> = [&f.albedo, &f.normal, &f.height, &f.occlusion]
             .into_iter()
             .flatten()
             .cloned()
@@ -407,13 +411,21 @@ impl Model {
         }
         let f = &self.files;
         let result = if f.albedo.is_none() && f.normal.is_none() && f.height.is_none() {
-            Ok(self.builtin.material(self.a.height_scale))
+            let mut m = self.builtin.material(self.a.height_scale);
+            match &f.occlusion {
+                Some(p) => m
+                    .set_occlusion_file(p)
+                    .map(|_| m)
+                    .map_err(anyhow::Error::from),
+                None => Ok(m),
+            }
         } else {
             Material::from_files(
                 &MaterialFiles {
                     albedo: f.albedo.as_deref(),
                     normal: f.normal.as_deref(),
                     height: f.height.as_deref(),
+                    occlusion: f.occlusion.as_deref(),
                     normal_y: self.normal_y,
                     invert_height: self.invert_height,
                     normal_alpha: self.normal_alpha,
@@ -452,6 +464,8 @@ impl Model {
             normal_y: self.normal_y,
             invert_height: self.invert_height,
             height: self.gltf_height.clone(),
+            // --ao-map (a glTF's own occlusionTexture comes with it anyway).
+            ao_map: self.files.occlusion.clone(),
             height_scale: self.a.height_scale,
             ..crate::args::default_scene_args()
         };
@@ -467,6 +481,7 @@ impl Model {
                     self.files.albedo = src.albedo.clone();
                     self.files.normal = src.normal.clone();
                     self.files.height = src.height.clone();
+                    self.files.occlusion = src.occlusion.clone();
                     self.material = material;
                     self.material_dirty = true;
                     self.material_from_mesh = true;

@@ -4365,3 +4365,72 @@ fn texture_ao_bakes_the_occlusion_render_shades() {
     );
     must_fail(&dir, &["texture", "ao", "h.png", "-o", "h.png"], &["h.png"]);
 }
+
+#[test]
+fn an_ambient_occlusion_map_darkens_the_ambient_light() {
+    let dir = Dir::new("ao-map");
+    image::GrayImage::from_pixel(8, 8, image::Luma([128]))
+        .save(dir.path("half.png"))
+        .unwrap();
+    let render = |extra: &[&str]| {
+        let mut all = vec![
+            "render",
+            "--size",
+            "96x64",
+            "--msaa",
+            "1",
+            "-o",
+            "o.png",
+            "--ambient",
+            "1",
+            "--specular",
+            "0",
+            "--light",
+            "dir:0,1,0@0",
+            "-v",
+        ];
+        all.extend_from_slice(extra);
+        let o = relief(&dir.0, &all);
+        assert!(o.status.success(), "{all:?}: {}", error_line(&o));
+        let img = image::open(dir.path("o.png")).unwrap().to_rgb8();
+        (img, String::from_utf8_lossy(&o.stderr).into_owned())
+    };
+    // Ambient light only: with a map of 128/255 everywhere each pixel's linear value is that
+    // share of the one without (sRGB decoded), wherever the quad is drawn.
+    let ((plain, _), (dark, _)) = (render(&[]), render(&["--ao-map", "half.png"]));
+    let lin = |c: u8| relief_core::material::srgb_to_linear(c as f32 / 255.0);
+    let mut ratios = Vec::new();
+    for (a, b) in plain.pixels().zip(dark.pixels()) {
+        if a.0[0] > 100 {
+            ratios.push(lin(b.0[0]) / lin(a.0[0]));
+        }
+    }
+    let mean = ratios.iter().sum::<f32>() / ratios.len() as f32;
+    assert!(ratios.len() > 1000, "{} quad pixels", ratios.len());
+    assert!(
+        (mean - 128.0 / 255.0).abs() < 0.01,
+        "the map darkens to {mean}"
+    );
+    // A texture-set folder's *_ao file is the material's occlusion map.
+    let set = dir.path("set");
+    std::fs::create_dir_all(&set).unwrap();
+    image::GrayImage::from_pixel(8, 8, image::Luma([200]))
+        .save(set.join("wall_height.png"))
+        .unwrap();
+    std::fs::copy(dir.path("half.png"), set.join("wall_ao.png")).unwrap();
+    let (folder, log) = render(&["--material", "set"]);
+    assert!(log.contains("wall_ao.png -> ambient occlusion"), "{log}");
+    let (bare, _) = {
+        std::fs::remove_file(set.join("wall_ao.png")).unwrap();
+        render(&["--material", "set"])
+    };
+    assert!(
+        darkening(&bare, &folder)
+            .iter()
+            .filter(|&&d| d > 30)
+            .count()
+            > 1000,
+        "the folder's occlusion map does not darken"
+    );
+    must_fail(&dir, &["render", "--ao-map", "gone.png"], &["gone.png"]);
+}
