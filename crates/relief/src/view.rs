@@ -1229,6 +1229,14 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
         };
         ui.label(format!("{role}: {source}"));
     }
+    // An ambient occlusion map, when there is one (from a file, or a glTF's occlusionTexture).
+    if m.material.occlusion.is_some() {
+        let source = match &m.files.occlusion {
+            Some(p) => p.display().to_string(),
+            None => "the mesh's".to_string(),
+        };
+        ui.label(format!("ambient occlusion: {source}"));
+    }
     // The built-in in use, if no maps are: choosing the one shown while maps are loaded
     // must bring it back, so it is shown only while in use.
     let in_use = m.builtin_in_use().then_some(m.builtin.0);
