@@ -221,6 +221,34 @@ pub fn material_bytes(material: &Material, layout: PyramidLayout) -> u64 {
         + chain_bytes(ow, oh, levels(ow, oh), 2)
 }
 
+/// A one-channel linear map (heights, ambient occlusion) as R16Float: level 0 alone, its chain
+/// to be drawn on the GPU (`gpu_chain`), or the CPU reference's mean chain where the adapter
+/// cannot render the format.
+fn upload_linear(
+    gpu: &Gpu,
+    label: &str,
+    map: &relief_core::HeightMap,
+    gpu_chain: bool,
+) -> wgpu::Texture {
+    let (w, h) = (map.width, map.height);
+    if gpu_chain {
+        let bytes = f16_bytes(map.data.iter().copied());
+        upload(
+            gpu,
+            label,
+            wgpu::TextureFormat::R16Float,
+            &[(bytes, w, h)],
+            mip::level_count(w, h),
+        )
+    } else {
+        let chain: Vec<_> = mip::height_chain(&map.data, w, h)
+            .into_iter()
+            .map(|(d, w, h)| (f16_bytes(d.into_iter()), w, h))
+            .collect();
+        upload(gpu, label, wgpu::TextureFormat::R16Float, &chain, 1)
+    }
+}
+
 /// Format of the normal map: xyz = unit direction, w = length of the mean normal.
 pub const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
@@ -532,39 +560,10 @@ impl GpuMaterial {
             occ.width,
             occ.height,
         )?;
-        let (ow, oh) = (occ.width, occ.height);
-        let occlusion = if on_gpu("ambient occlusion map", F::R16Float) {
-            let bytes = f16_bytes(occ.data.iter().copied());
-            upload(
-                gpu,
-                "relief ambient occlusion map",
-                F::R16Float,
-                &[(bytes, ow, oh)],
-                levels(ow, oh),
-            )
-        } else {
-            let chain: Vec<_> = mip::height_chain(&occ.data, ow, oh)
-                .into_iter()
-                .map(|(d, w, h)| (f16_bytes(d.into_iter()), w, h))
-                .collect();
-            upload(gpu, "relief ambient occlusion map", F::R16Float, &chain, 1)
-        };
-        let height = if on_gpu("height map", F::R16Float) {
-            let bytes = f16_bytes(material.height.data.iter().copied());
-            upload(
-                gpu,
-                "relief height map",
-                F::R16Float,
-                &[(bytes, hw, hh)],
-                levels(hw, hh),
-            )
-        } else {
-            let chain: Vec<_> = mip::height_chain(&material.height.data, hw, hh)
-                .into_iter()
-                .map(|(d, w, h)| (f16_bytes(d.into_iter()), w, h))
-                .collect();
-            upload(gpu, "relief height map", F::R16Float, &chain, 1)
-        };
+        let gpu_chain = on_gpu("ambient occlusion map", F::R16Float);
+        let occlusion = upload_linear(gpu, "relief ambient occlusion map", occ, gpu_chain);
+        let gpu_chain = on_gpu("height map", F::R16Float);
+        let height = upload_linear(gpu, "relief height map", &material.height, gpu_chain);
         let (pw, ph, pyramid_levels) = mip::exact_pyramid_size(hw, hh);
         let pyramid_layout = PyramidLayout::for_gpu(gpu);
         let (sw, sh, _) = pyramid_layout.texture_size(pw, ph, pyramid_levels);

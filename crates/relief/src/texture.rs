@@ -139,6 +139,14 @@ pub enum Tool {
     },
 }
 
+/// The tools' --height-scale: any finite depth, 0 included (a flat field).
+fn check_height_scale(height_scale: f32) -> Result<()> {
+    if !(height_scale.is_finite() && height_scale >= 0.0) {
+        bail!("--height-scale {height_scale} is not a number >= 0");
+    }
+    Ok(())
+}
+
 fn parse_border(s: &str) -> Result<Border, String> {
     match s {
         "wrap" => Ok(Border::Wrap),
@@ -195,9 +203,7 @@ pub fn run(a: &TextureArgs) -> Result<()> {
             invert_height,
         } => {
             check_png_output(output, &[input])?;
-            if !(height_scale.is_finite() && *height_scale >= 0.0) {
-                bail!("--height-scale {height_scale} is not a number >= 0");
-            }
+            check_height_scale(*height_scale)?;
             let h = HeightMap::load(input, *invert_height)?;
             let n = h.normals_at(*height_scale, *border);
             save(output, &normal_image(&n, *normal_y, *bits))?;
@@ -223,9 +229,7 @@ pub fn run(a: &TextureArgs) -> Result<()> {
             invert_height,
         } => {
             check_png_output(output, &[input])?;
-            if !(height_scale.is_finite() && *height_scale >= 0.0) {
-                bail!("--height-scale {height_scale} is not a number >= 0");
-            }
+            check_height_scale(*height_scale)?;
             if *radius <= 0.0 {
                 bail!("--radius {radius} leaves nothing to occlude: give a radius in (0, 1]");
             }
@@ -268,9 +272,7 @@ pub fn run(a: &TextureArgs) -> Result<()> {
             normal_y,
             bits,
         } => {
-            if !(height_scale.is_finite() && *height_scale >= 0.0) {
-                bail!("--height-scale {height_scale} is not a number >= 0");
-            }
+            check_height_scale(*height_scale)?;
             std::fs::create_dir_all(out).map_err(|e| {
                 anyhow::anyhow!("{}: cannot create the folder ({e})", out.display())
             })?;
