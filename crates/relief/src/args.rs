@@ -50,18 +50,19 @@ impl FromStr for MeshSpec {
     }
 }
 
-/// `--add SHAPE[:RRGGBB][@X,Y,Z][*SCALE]`: a plain object placed in the scene beside the mesh
+/// `--add SHAPE[:RRGGBB][@X,Y,Z][*SCALE]`: an object placed in the scene beside the mesh
 /// (a cube pushed into the floor shows where `--depth-offset` puts the relief).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PropSpec {
     pub shape: PropShape,
-    /// sRGB albedo.
-    pub color: [u8; 3],
+    /// sRGB albedo of a plain object. `None`: a mesh file keeps its own materials (a glTF's,
+    /// an OBJ's MTL textures), a built-in shape is [`DEFAULT_PROP_COLOR`].
+    pub color: Option<[u8; 3]>,
     pub position: Vec3,
     pub scale: f32,
 }
 
-/// What a prop is: a built-in shape, or a mesh file's geometry (its materials left out).
+/// What a prop is: a built-in shape, or a mesh file (with its materials unless a colour is given).
 #[derive(Clone, Debug, PartialEq)]
 pub enum PropShape {
     Builtin(Shape),
@@ -123,6 +124,8 @@ impl Shape {
     }
 }
 
+/// A plain prop's default colour (sRGB): a light grey.
+pub const DEFAULT_PROP_COLOR: [u8; 3] = [200, 200, 200];
 /// A prop's default size: a quarter of its shape's own (a cube 0.5 wide on the 2-wide quad).
 pub const DEFAULT_PROP_SCALE: f32 = 0.25;
 /// The most props `--add` takes.
@@ -132,6 +135,89 @@ impl PropSpec {
     /// Model → world: scaled about its centre, then moved to its position.
     pub fn model(&self) -> Mat4 {
         Mat4::from_translation(self.position) * Mat4::from_scale(Vec3::splat(self.scale))
+    }
+
+    /// What it draws, ready to upload: one part, or one per material of a mesh file that keeps
+    /// its own (`index`: its place among the --add objects, for names and messages). Maps are
+    /// read at `height_scale` (an OBJ's MTL height map derives its normals for it), OpenGL's
+    /// normal-map convention (glTF's; --normal-y is the relief mesh's), depth offset by none.
+    pub fn parts(&self, index: usize, height_scale: f32) -> Result<Vec<Prop>> {
+        let label = format!("--add {} ({})", index + 1, self.shape.name());
+        let model = self.model();
+        let part = |mesh: Mesh, mut material: Material, what: Option<&str>| {
+            material.name = match what {
+                Some(w) => format!("{label}, {w}"),
+                None => label.clone(),
+            };
+            Prop {
+                name: material.name.clone(),
+                mesh,
+                material,
+                model,
+            }
+        };
+        let file = match (&self.shape, self.color) {
+            (PropShape::File(p), None) => p,
+            _ => {
+                let [r, g, b] = self.color.unwrap_or(DEFAULT_PROP_COLOR);
+                let plain = Material::constant([r, g, b, 255], Vec3::Z);
+                return Ok(vec![part(self.shape.mesh()?, plain, None)]);
+            }
+        };
+        // Messages name the object and say how to draw it without its materials.
+        let own = |e: anyhow::Error| {
+            e.context(format!(
+                "{label}: its materials cannot be read; give it a colour                  ({}:RRGGBB) to draw its geometry alone",
+                file.display()
+            ))
+        };
+        match MeshSpec::from_str(&file.to_string_lossy()) {
+            Ok(MeshSpec::Gltf(p)) => {
+                let g = relief_core::gltf_file::load_gltf(&p)?;
+                let count = g.groups.len();
+                let mut parts = Vec::with_capacity(count);
+                for (i, group) in g.groups.into_iter().enumerate() {
+                    let mut mesh = group.mesh;
+                    let what = (count > 1).then(|| format!("material {} of {count}", i + 1));
+                    let name = what
+                        .as_ref()
+                        .map_or(label.clone(), |w| format!("{label}, {w}"));
+                    mesh.validate(&name)?;
+                    // Supplied tangents as given (glTF 2.0 §3.7.2.1), else MikkTSpace.
+                    if mesh.tangents.is_none() {
+                        tangent::generate(&mut mesh, TangentMethod::MikkTSpace);
+                    }
+                    // glTF's default material: white, no maps.
+                    let material = group
+                        .material
+                        .unwrap_or_else(|| Material::constant([255, 255, 255, 255], Vec3::Z));
+                    parts.push(part(mesh, material, what.as_deref()));
+                }
+                Ok(parts)
+            }
+            Ok(MeshSpec::Obj(p)) => {
+                let mesh = self.shape.mesh()?;
+                let mtl = relief_core::obj::mtl_textures(&p).map_err(|e| own(e.into()))?;
+                let material =
+                    if mtl.albedo.is_none() && mtl.normal.is_none() && mtl.height.is_none() {
+                        let [r, g, b] = DEFAULT_PROP_COLOR;
+                        Material::constant([r, g, b, 255], Vec3::Z)
+                    } else {
+                        let files = MaterialFiles {
+                            albedo: mtl.albedo.as_deref(),
+                            normal: mtl.normal.as_deref(),
+                            height: mtl.height.as_deref(),
+                            occlusion: None,
+                            normal_y: NormalY::Up,
+                            invert_height: false,
+                            normal_alpha: NormalAlpha::Auto,
+                        };
+                        Material::from_files(&files, height_scale).map_err(|e| own(e.into()))?
+                    };
+                Ok(vec![part(mesh, material, None)])
+            }
+            _ => unreachable!("parsed as a mesh file"),
+        }
     }
 }
 
@@ -167,9 +253,12 @@ impl FromStr for PropSpec {
         let (shape, color) = match rest.rsplit_once(':') {
             Some((shape, c)) if builtin(shape).is_some() || parse_hex_bytes(c, "").is_ok() => {
                 // Kept as sRGB bytes: the prop's albedo texture is sRGB, as every colour map.
-                (shape, parse_hex_bytes(c, &format!("prop `{s}`: colour"))?)
+                (
+                    shape,
+                    Some(parse_hex_bytes(c, &format!("prop `{s}`: colour"))?),
+                )
             }
-            _ => (rest, [200, 200, 200]),
+            _ => (rest, None),
         };
         let shape = match (builtin(shape), MeshSpec::from_str(shape)) {
             (Some(b), _) => PropShape::Builtin(b),
@@ -741,10 +830,11 @@ pub struct SceneArgs {
     /// Background colour, sRGB hex [default: a near-black blue-grey]
     #[arg(long, value_name = "RRGGBB")]
     pub background: Option<Background>,
-    /// Add a plain object to the scene: SHAPE[:RRGGBB][@X,Y,Z][*SCALE], a cube, sphere, torus,
-    /// quad or PATH.obj / .gltf / .glb (its geometry) of that sRGB colour (default grey) at X,Y,Z
-    /// (default the origin), SCALE times its size (default 0.25). With --depth-offset, the
-    /// relief meets it where the traced surface lies. Repeatable, up to 16
+    /// Add an object to the scene: SHAPE[:RRGGBB][@X,Y,Z][*SCALE], a plain cube, sphere, torus
+    /// or quad of that sRGB colour (default light grey), or a PATH.obj / .gltf / .glb with its own
+    /// materials (a glTF's, an OBJ's MTL textures; given a colour, its geometry in that colour),
+    /// at X,Y,Z (default the origin), SCALE times its size (default 0.25). With --depth-offset,
+    /// the relief meets it where the traced surface lies. Repeatable, up to 16
     #[arg(
         long = "add",
         allow_hyphen_values = true,
@@ -1221,8 +1311,9 @@ impl SceneArgs {
         })
     }
 
-    /// The --add objects: each shape with MikkTSpace tangents and a flat material of its colour
-    /// (a constant normal and height, so every technique draws it as the plain polygon).
+    /// The --add objects, each as its parts ([`PropSpec::parts`]): a shape with MikkTSpace
+    /// tangents and a flat material of its colour (a constant normal and height, so every
+    /// technique draws it as the plain polygon), or a mesh file's parts with their materials.
     pub fn props(&self) -> Result<Vec<Prop>> {
         if self.props.len() > MAX_PROPS {
             bail!(
@@ -1230,22 +1321,11 @@ impl SceneArgs {
                 self.props.len()
             );
         }
-        self.props
-            .iter()
-            .enumerate()
-            .map(|(i, p)| {
-                let mesh = p.shape.mesh()?;
-                let [r, g, b] = p.color;
-                let mut material = Material::constant([r, g, b, 255], Vec3::Z);
-                material.name = format!("--add {} ({})", i + 1, p.shape.name());
-                Ok(Prop {
-                    name: material.name.clone(),
-                    mesh,
-                    material,
-                    model: p.model(),
-                })
-            })
-            .collect()
+        let mut parts = Vec::new();
+        for (i, p) in self.props.iter().enumerate() {
+            parts.extend(p.parts(i, self.height_scale)?);
+        }
+        Ok(parts)
     }
 }
 

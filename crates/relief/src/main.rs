@@ -150,8 +150,12 @@ fn render(a: &RenderArgs) -> Result<()> {
         }
     }
     if !a.scene.strict {
-        for note in cpu.material.fit_within(gpu.max_texture_size()) {
-            eprintln!("warning: {note}");
+        // Every material drawn: a glTF's others too (the --add objects' at their upload).
+        let others = cpu.extra.iter_mut().map(|(_, m)| m);
+        for m in std::iter::once(&mut cpu.material).chain(others) {
+            for note in m.fit_within(gpu.max_texture_size()) {
+                eprintln!("warning: {note}");
+            }
         }
     }
     let techniques = if a.compare.is_empty() {
@@ -254,7 +258,10 @@ fn render(a: &RenderArgs) -> Result<()> {
         model: cpu.model,
         casts_shadow: false,
     }));
-    let props = upload_props(&gpu, &cpu.props)?;
+    let (props, notes) = upload_props(&gpu, &mut cpu.props, a.scene.strict)?;
+    for note in notes {
+        eprintln!("warning: {note}");
+    }
     objects.extend(props.iter().zip(&cpu.props).map(|((m, mat), p)| Object {
         mesh: m,
         material: mat,
@@ -495,18 +502,26 @@ fn main() -> ExitCode {
     }
 }
 
-/// Uploads the --add objects.
+/// The GPU side of the --add objects: each part's mesh and material.
+pub type PropUploads = Vec<(GpuMesh, GpuMaterial)>;
+
+/// Uploads the --add objects, their maps first downscaled to the device's limit unless `strict`
+/// (the notes say what was).
 pub fn upload_props(
     gpu: &relief_render::Gpu,
-    props: &[args::Prop],
-) -> Result<Vec<(GpuMesh, GpuMaterial)>> {
-    props
-        .iter()
-        .map(|p| {
-            Ok((
-                GpuMesh::new(gpu, &p.mesh, &p.name)?,
-                GpuMaterial::new(gpu, &p.material)?,
-            ))
-        })
-        .collect()
+    props: &mut [args::Prop],
+    strict: bool,
+) -> Result<(PropUploads, Vec<String>)> {
+    let mut notes = Vec::new();
+    let mut uploads = Vec::with_capacity(props.len());
+    for p in props {
+        if !strict {
+            notes.extend(p.material.fit_within(gpu.max_texture_size()));
+        }
+        uploads.push((
+            GpuMesh::new(gpu, &p.mesh, &p.name)?,
+            GpuMaterial::new(gpu, &p.material)?,
+        ));
+    }
+    Ok((uploads, notes))
 }

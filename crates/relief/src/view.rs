@@ -1598,8 +1598,13 @@ impl App {
             m.mesh_dirty = false;
         }
         if r.props.is_none() {
-            match crate::upload_props(&r.gpu, &m.props) {
-                Ok(p) => r.props = Some(p),
+            match crate::upload_props(&r.gpu, &mut m.props, strict) {
+                Ok((p, notes)) => {
+                    if !notes.is_empty() {
+                        m.message = Some(format!("warning: {}", notes.join("; ")));
+                    }
+                    r.props = Some(p);
+                }
                 Err(e) => {
                     m.message = Some(e.to_string());
                     r.props = Some(Vec::new());

@@ -2580,6 +2580,84 @@ fn gltf_with_two_materials_draws_each_with_its_own() {
     assert!(spread > 20, "depth across the left quad: {row:?}");
 }
 
+#[test]
+fn added_mesh_files_keep_their_own_materials_unless_given_a_colour() {
+    let dir = Dir::new("addmat");
+    std::fs::write(dir.path("two.gltf"), two_material_gltf()).unwrap();
+    // Under the props a blue floor, so that neither of their colours can come from it.
+    image::RgbImage::from_pixel(4, 4, image::Rgb([20, 40, 230]))
+        .save(dir.path("blue.png"))
+        .unwrap();
+    std::fs::create_dir_all(dir.path("tex")).unwrap();
+    image::RgbImage::from_pixel(4, 4, image::Rgb([240, 200, 10]))
+        .save(dir.path("tex/yellow.png"))
+        .unwrap();
+    std::fs::write(dir.path("m.mtl"), "newmtl y\nmap_Kd tex/yellow.png\n").unwrap();
+    // A square (its corners at ±1 in x and z) textured by its MTL.
+    std::fs::write(
+        dir.path("sq.obj"),
+        "mtllib m.mtl\nv -1 0 1\nv 1 0 1\nv 1 0 -1\nv -1 0 -1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n\
+         vn 0 1 0\nusemtl y\nf 1/1/1 2/2/1 3/3/1 4/4/1\n",
+    )
+    .unwrap();
+    // From above, the glTF's two quads (centres at x = ±1.05, 2 wide) scaled 0.9 to lie at a
+    // quarter and three quarters of the view's width, 0.3 above the floor.
+    let render = |add: &str, out: &str| {
+        let args = [
+            "render",
+            "--albedo",
+            "blue.png",
+            "--technique",
+            "normal",
+            "--eye",
+            "0,4,0.01",
+            "--target",
+            "0,0,0",
+            "--light",
+            "0,3,1@12",
+            "--size",
+            "96x64",
+            "--msaa",
+            "1",
+            "--add",
+            add,
+            "-o",
+            out,
+        ];
+        let o = relief(&dir.0, &args);
+        assert!(o.status.success(), "{add}: {}", error_line(&o));
+        image::open(dir.path(out)).unwrap().to_rgb8()
+    };
+    assert_red_left_green_right(&render("two.gltf@0,0.3,0*0.9", "own.png"));
+    // Given a colour, its geometry alone in that colour: the same grey on both quads.
+    let img = render("two.gltf:c8c8c8@0,0.3,0*0.9", "grey.png");
+    let (w, h) = (img.width(), img.height());
+    for x in [w * 7 / 24, w * 17 / 24] {
+        let p = img.get_pixel(x, h / 2).0;
+        let (lo, hi) = (p.iter().min().unwrap(), p.iter().max().unwrap());
+        assert!(hi - lo < 12 && *lo > 60, "a grey quad at x = {x}: {p:?}");
+    }
+    // An OBJ keeps its MTL's texture: yellow (red and green well above blue) in the middle.
+    let p = render("sq.obj@0,0.3,0*0.5", "obj.png")
+        .get_pixel(w / 2, h / 2)
+        .0;
+    assert!(
+        p[0] as i32 > p[2] as i32 + 60 && p[1] as i32 > p[2] as i32 + 60,
+        "the OBJ's yellow texture: {p:?}"
+    );
+    let p = render("sq.obj:c8c8c8@0,0.3,0*0.5", "objgrey.png")
+        .get_pixel(w / 2, h / 2)
+        .0;
+    assert!(p[0].abs_diff(p[2]) < 12, "the OBJ in grey: {p:?}");
+    // Its material library broken: the object is named, and the way to draw it without.
+    std::fs::write(dir.path("m.mtl"), "newmtl y\nmap_Kd tex/gone.png\n").unwrap();
+    must_fail(
+        &dir,
+        &["render", "--add", "sq.obj"],
+        &["--add 1 (sq.obj)", "gone.png", "sq.obj:RRGGBB"],
+    );
+}
+
 /// The two-material glTF seen from above: the left quad red, the right one green (sampled at a
 /// quarter and three quarters of the width, mid-height).
 fn assert_red_left_green_right(img: &image::RgbImage) {
