@@ -108,6 +108,8 @@ pub enum Role {
     Albedo,
     Normal,
     Height,
+    /// An ambient occlusion map (`--ao-map`): multiplies the ambient light.
+    Occlusion,
     Mesh,
 }
 
@@ -117,6 +119,7 @@ impl Role {
             Role::Albedo => "albedo",
             Role::Normal => "normal map",
             Role::Height => "height map",
+            Role::Occlusion => "ambient occlusion map",
             Role::Mesh => "mesh",
         }
     }
@@ -130,12 +133,11 @@ pub fn guess_role(path: &Path) -> Option<Role> {
     if [".obj", ".gltf", ".glb"].iter().any(|e| name.ends_with(e)) {
         return Some(Role::Mesh);
     }
-    guess_map_role(path).and_then(|r| match r {
-        MapRole::Albedo => Some(Role::Albedo),
-        MapRole::Normal => Some(Role::Normal),
-        MapRole::Height => Some(Role::Height),
-        // Not taken from drops: give it with --ao-map or in a --material folder.
-        MapRole::Occlusion => None,
+    guess_map_role(path).map(|r| match r {
+        MapRole::Albedo => Role::Albedo,
+        MapRole::Normal => Role::Normal,
+        MapRole::Height => Role::Height,
+        MapRole::Occlusion => Role::Occlusion,
     })
 }
 
@@ -602,7 +604,7 @@ impl Model {
             None => {
                 let e = anyhow!(
                     "{}: cannot tell its role from the name (expected e.g. _albedo, _normal, \
-                     _height or .obj); choose one in the panel",
+                     _height, _ao or .obj); choose one in the panel",
                     path.display()
                 );
                 self.message = Some(e.to_string());
@@ -633,6 +635,19 @@ impl Model {
             let old = self.gltf_height.replace(path.to_owned());
             if let Err(e) = self.reload_mesh(true) {
                 self.gltf_height = old;
+                return Err(e);
+            }
+        } else if role == Role::Occlusion {
+            // As --ao-map: it multiplies the ambient light of whatever material is in use (a
+            // glTF's own ones keep their maps and take it instead of their occlusionTexture).
+            let old = self.files.occlusion.replace(path.to_owned());
+            let result = if self.material_from_mesh {
+                self.reload_mesh(true)
+            } else {
+                self.reload_material()
+            };
+            if let Err(e) = result {
+                self.files.occlusion = old;
                 return Err(e);
             }
         } else {
@@ -1260,7 +1275,7 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
         let mut r = role;
         ui.horizontal(|ui| {
             ui.label("last drop as:");
-            for c in [Role::Albedo, Role::Normal, Role::Height] {
+            for c in [Role::Albedo, Role::Normal, Role::Height, Role::Occlusion] {
                 ui.selectable_value(&mut r, c, c.name());
             }
         });
@@ -2504,7 +2519,45 @@ mod tests {
         assert_eq!(g("rock_albedo.png"), Some(Role::Albedo));
         assert_eq!(g("Wall_Normal_DX.png"), Some(Role::Normal));
         assert_eq!(g("wall_disp.png"), Some(Role::Height));
+        assert_eq!(g("Wall_AO.png"), Some(Role::Occlusion));
         assert_eq!(g("holiday.png"), None);
+    }
+
+    #[test]
+    fn a_dropped_occlusion_map_multiplies_the_material_in_use_and_keeps_its_maps() {
+        let dir = std::env::temp_dir().join(format!("relief-view-ao-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let ao = dir.join("wall_ao.png");
+        image::GrayImage::from_pixel(8, 8, image::Luma([64]))
+            .save(&ao)
+            .unwrap();
+        let quarter = |m: &Material| {
+            let o = m.occlusion.as_ref().expect("an occlusion map");
+            (o.width, (o.data[0] - 64.0 / 255.0).abs() < 1e-6)
+        };
+        // On the built-in bricks: they stay (their albedo is still the built-in's), with it.
+        let mut m = model();
+        let albedo = m.material.albedo.clone();
+        assert!(m.material.occlusion.is_none());
+        assert_eq!(m.load_dropped(&ao, None).unwrap(), Role::Occlusion);
+        assert_eq!(quarter(&m.material), (8, true));
+        assert!(m.material.albedo == albedo && m.material_dirty);
+        assert_eq!(m.files.occlusion.as_deref(), Some(ao.as_path()));
+        // On a glTF's own materials: each keeps its colour and takes the map.
+        let path = write_two_material_gltf(&dir);
+        assert_eq!(m.load_dropped(&path, None).unwrap(), Role::Mesh);
+        assert_eq!(m.load_dropped(&ao, None).unwrap(), Role::Occlusion);
+        assert!(m.material_from_mesh);
+        assert!(red(&m.material) && green(&m.extra[0].1));
+        assert_eq!(quarter(&m.material), (8, true));
+        assert_eq!(quarter(&m.extra[0].1), (8, true));
+        // A bad one keeps the scene as it was and says which file.
+        let bad = dir.join("bad_ao.png");
+        std::fs::write(&bad, b"not a png").unwrap();
+        assert!(m.load_dropped(&bad, None).is_err());
+        assert_eq!(m.files.occlusion.as_deref(), Some(ao.as_path()));
+        assert!(m.message.as_deref().unwrap_or("").contains("bad_ao.png"));
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
