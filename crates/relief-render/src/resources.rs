@@ -43,6 +43,135 @@ pub struct GpuMesh {
     pub has_uv1: bool,
     /// Model-space bounds, for framing the camera.
     pub bounds: (Vec3, Vec3),
+    /// The plane every vertex lies in, with every vertex normal along its normal `n`:
+    /// `(n, d)` with `n · p = d` (model space). `None` for any other mesh. A plane's shadow
+    /// can only fall on its far side from the light (`crate::shadow`).
+    pub plane: Option<(Vec3, f32)>,
+    /// Per vertex (a second vertex buffer of `[f32; 3]`): where the vertex moves, in model
+    /// units, to lie one texture-coordinate unit of depth below every face it belongs to (the
+    /// object shadows' casters are pushed to the bottom of their relief, `crate::shadow`). The
+    /// relief under a triangle lies up to the height scale times its model-space length of a
+    /// texture unit, `sqrt(area / UV area)` (mesh.wgsl's `k`), below it: every vertex moves by
+    /// the most over its connected part of the mesh, along the mean of its faces' normals,
+    /// lengthened so that the face most inclined to that mean moves by it too (a mitre: pushed
+    /// faces still meet).
+    pub shadow_offsets: wgpu::Buffer,
+    /// The most of the faces' model lengths of a texture unit (0 without UV area).
+    pub uv_length: f32,
+}
+
+/// [`GpuMesh::plane`] of `mesh`.
+pub fn plane_of(mesh: &Mesh) -> Option<(Vec3, f32)> {
+    let n = *mesh.normals.first()?;
+    let n = n.try_normalize()?;
+    let (lo, hi) = mesh.bounds();
+    let tolerance = 1e-5 * (hi - lo).length().max(1e-12);
+    let d = n.dot(mesh.positions[0]);
+    let flat = mesh
+        .normals
+        .iter()
+        .all(|m| m.normalize_or_zero().dot(n) > 1.0 - 1e-6)
+        && mesh
+            .positions
+            .iter()
+            .all(|p| (n.dot(*p) - d).abs() <= tolerance);
+    flat.then_some((n, d))
+}
+
+/// [`GpuMesh::shadow_offsets`] of `mesh`, and the most texture-unit length among them. A
+/// triangle's ratio is capped at 8 times the mesh's overall one, `sqrt(Σ area / Σ UV area)`: a
+/// sliver with next to no UV area would otherwise pull its vertices far inside the caster.
+pub fn shadow_offsets_of(mesh: &Mesh) -> (Vec<[f32; 3]>, f32) {
+    use std::collections::HashMap;
+    let (p, u) = (&mesh.positions, &mesh.uvs);
+    // Copies of a vertex (split for their normals or UVs, as a cube's corners are) share a
+    // position and move together, so that the pushed faces still meet.
+    let mut welded: HashMap<[u32; 3], usize> = HashMap::new();
+    let at: Vec<usize> = p
+        .iter()
+        .map(|q| {
+            let n = welded.len();
+            *welded.entry(q.to_array().map(f32::to_bits)).or_insert(n)
+        })
+        .collect();
+    let faces: Vec<(Vec3, f64, f64)> = mesh
+        .indices
+        .chunks_exact(3)
+        .map(|t| {
+            let [a, b, c] = [t[0], t[1], t[2]].map(|i| i as usize);
+            let cross = (p[b] - p[a]).cross(p[c] - p[a]);
+            // Facing as the vertex normals do (a mesh's winding need not say which side is out).
+            let outward = (mesh.normals[a] + mesh.normals[b] + mesh.normals[c]).dot(cross) >= 0.0;
+            let n = if outward { cross } else { -cross }.normalize_or_zero();
+            let area = cross.length() as f64 * 0.5;
+            let uv_area = ((u[b] - u[a]).perp_dot(u[c] - u[a])).abs() as f64 * 0.5;
+            (n, area, uv_area)
+        })
+        .collect();
+    let (area, uv_area) = faces
+        .iter()
+        .fold((0.0, 0.0), |(a, b), (_, x, y)| (a + x, b + y));
+    if uv_area <= 0.0 {
+        return (vec![[0.0; 3]; p.len()], 0.0);
+    }
+    let cap = 8.0 * (area / uv_area).sqrt();
+    // The most over each connected part of the mesh, not each face's own: a traced point lies
+    // along the view ray from its fragment, below other faces than its own at grazing views
+    // (on a sphere, toward the pole, where the faces' lengths shrink). Parts apart (a box
+    // above a floor in one file) keep their own.
+    let positions = welded.len();
+    let mut part: Vec<usize> = (0..positions).collect();
+    fn root(part: &mut [usize], mut i: usize) -> usize {
+        while part[i] != i {
+            part[i] = part[part[i]];
+            i = part[i];
+        }
+        i
+    }
+    for t in mesh.indices.chunks_exact(3) {
+        let r = root(&mut part, at[t[0] as usize]);
+        for &i in &t[1..] {
+            let q = root(&mut part, at[i as usize]);
+            part[q] = r;
+        }
+    }
+    let mut part_length = vec![0.0f32; positions];
+    for (t, &(_, area, uv_area)) in mesh.indices.chunks_exact(3).zip(&faces) {
+        let k = if uv_area > 0.0 {
+            (area / uv_area).sqrt().min(cap)
+        } else {
+            cap
+        } as f32;
+        let r = root(&mut part, at[t[0] as usize]);
+        part_length[r] = part_length[r].max(k);
+    }
+    let mut sum = vec![Vec3::ZERO; positions];
+    let mut normals: Vec<Vec<Vec3>> = vec![Vec::new(); positions];
+    for (t, &(n, _, _)) in mesh.indices.chunks_exact(3).zip(&faces) {
+        for c in 0..3 {
+            // Weighted by the triangle's angle at the vertex, so that how a face is split into
+            // triangles does not matter (a cube's corner: 90° of each face).
+            let [a, b, d] = [t[c], t[(c + 1) % 3], t[(c + 2) % 3]].map(|i| p[i as usize]);
+            let angle = (b - a).angle_between(d - a);
+            let w = at[t[c] as usize];
+            if angle.is_finite() && n != Vec3::ZERO {
+                sum[w] += n * angle;
+                normals[w].push(n);
+            }
+        }
+    }
+    // Along the mean of the faces' normals, as far as moves the face most inclined to it by the
+    // depth (a mitre: a cube's corner goes √3 along its diagonal, each face by the depth).
+    let offsets: Vec<[f32; 3]> = (0..p.len())
+        .map(|i| {
+            let w = at[i];
+            let m = sum[w].normalize_or_zero();
+            let least = normals[w].iter().map(|n| n.dot(m)).fold(1.0f32, f32::min);
+            let length = part_length[root(&mut part, w)];
+            (m * length / least.max(0.25)).to_array()
+        })
+        .collect();
+    (offsets, part_length.iter().copied().fold(0.0, f32::max))
 }
 
 impl GpuMesh {
@@ -63,6 +192,7 @@ impl GpuMesh {
             })
             .collect();
         let device = &gpu.device;
+        let (offsets, uv_length) = shadow_offsets_of(mesh);
         Ok(GpuMesh {
             vertices: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
                 label: Some("relief vertices"),
@@ -77,6 +207,13 @@ impl GpuMesh {
             index_count: mesh.indices.len() as u32,
             has_uv1: mesh.uvs1.is_some(),
             bounds: mesh.bounds(),
+            plane: plane_of(mesh),
+            uv_length,
+            shadow_offsets: device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("relief shadow caster offsets"),
+                contents: bytemuck::cast_slice(&offsets),
+                usage: wgpu::BufferUsages::VERTEX,
+            }),
         })
     }
 }
@@ -661,7 +798,87 @@ impl GpuMaterial {
 
 #[cfg(test)]
 mod tests {
-    use super::f32_to_f16;
+    use super::{f32_to_f16, plane_of, shadow_offsets_of};
+    use glam::Vec3;
+    use relief_core::Mesh;
+
+    #[test]
+    fn shadow_offsets_move_every_face_by_its_parts_deepest_relief() {
+        // The cube (2 wide, one texture repeat per face: 2 model units per UV unit): each
+        // corner's copies move together, along its diagonal, each face by 2.
+        let cube = Mesh::cube();
+        let (offsets, length) = shadow_offsets_of(&cube);
+        assert!((length - 2.0).abs() < 1e-5, "{length}");
+        for (p, o) in cube.positions.iter().zip(&offsets) {
+            let o = Vec3::from_array(*o);
+            assert!((o - *p * 2.0).length() < 1e-4, "corner {p}: offset {o}");
+        }
+        // A sphere: inward by the largest length of a texture unit (its equator's, 2π wide by
+        // π high per unit: sqrt(2π²)), at the poles too, and never less against any of a
+        // vertex's faces.
+        let sphere = Mesh::sphere(64, 32);
+        let (offsets, length) = shadow_offsets_of(&sphere);
+        let equator = (2.0 * std::f32::consts::PI.powi(2)).sqrt();
+        assert!(length < equator && length > 0.97 * equator, "{length}");
+        let mut used = vec![false; sphere.positions.len()];
+        sphere.indices.iter().for_each(|&i| used[i as usize] = true);
+        for ((n, o), _) in sphere
+            .normals
+            .iter()
+            .zip(&offsets)
+            .zip(&used)
+            .filter(|(_, u)| **u)
+        {
+            let o = Vec3::from_array(*o);
+            let along = o.dot(*n);
+            assert!(
+                along > 0.99 * length && o.length() < 1.1 * length,
+                "normal {n}: offset {o}"
+            );
+        }
+        let p = &sphere.positions;
+        for t in sphere.indices.chunks_exact(3) {
+            let [a, b, c] = [t[0], t[1], t[2]].map(|i| i as usize);
+            let face = (p[b] - p[a]).cross(p[c] - p[a]).normalize_or_zero();
+            let face = if face.dot(sphere.normals[a]) < 0.0 {
+                -face
+            } else {
+                face
+            };
+            for i in [a, b, c].into_iter().filter(|_| face != Vec3::ZERO) {
+                let o = Vec3::from_array(offsets[i]);
+                assert!(
+                    o.dot(face) >= 0.999 * length,
+                    "vertex {i}: {o} against face {face}"
+                );
+            }
+        }
+        // Apart, two parts keep their own: the quad (2 per unit) beside a quad a tenth its
+        // size (0.2 per unit).
+        let mut two = Mesh::quad();
+        let small = Mesh::quad();
+        let n = two.positions.len() as u32;
+        two.positions
+            .extend(small.positions.iter().map(|p| *p * 0.1 + Vec3::Y));
+        two.normals.extend(&small.normals);
+        two.uvs.extend(&small.uvs);
+        two.indices.extend(small.indices.iter().map(|i| i + n));
+        let (offsets, _) = shadow_offsets_of(&two);
+        for (i, o) in offsets.iter().enumerate() {
+            let want = if (i as u32) < n { 2.0 } else { 0.2 };
+            assert!(
+                (Vec3::from_array(*o) - Vec3::Y * want).length() < 1e-5,
+                "{i}: {o:?}"
+            );
+        }
+        // A plane is found as one; a cube is not, nor the quad bent out of its plane.
+        let (n, d) = plane_of(&Mesh::quad()).unwrap();
+        assert!((n - Vec3::Y).length() < 1e-6 && d.abs() < 1e-6);
+        assert!(plane_of(&cube).is_none());
+        let mut bent = Mesh::quad();
+        bent.positions[0].y += 0.01;
+        assert!(plane_of(&bent).is_none());
+    }
 
     #[test]
     fn half_conversion_known_values() {

@@ -391,9 +391,10 @@ pub struct Object<'a> {
     pub material: &'a GpuMaterial,
     /// Model → world.
     pub model: Mat4,
-    /// Whether it casts shadows on the scene ([`Shading::object_shadows`]): the CLI's `--add`
-    /// objects do. A relief mesh should not: its height field shadows itself (`--shadows`), and
-    /// its polygons, above the relief, would shadow every traced point under them.
+    /// Whether it casts shadows on the scene ([`Shading::object_shadows`]): the CLI's objects
+    /// all do. A relief mesh is drawn into the shadow maps at the bottom of its relief, so that
+    /// its polygons, which lie above the relief, do not shadow the traced points under them,
+    /// and a plane that can shadow nothing drawn is left out (`crate::shadow`).
     pub casts_shadow: bool,
 }
 

@@ -1,12 +1,19 @@
 //! Object shadows: shadow maps (Williams 1978) of the objects that cast them
-//! ([`crate::Object::casts_shadow`], the CLI's `--add` objects) from every light, read by the
-//! surface shader at the *traced* point (`object_shadow` in mesh.wgsl), so that an object's
-//! shadow falls into the relief's hollows where the height field puts them rather than onto the
-//! flat polygon above them.
+//! ([`crate::Object::casts_shadow`]: the CLI's objects, relief meshes included) from every
+//! light, read by the surface shader at the *traced* point (`object_shadow` in mesh.wgsl), so
+//! that an object's shadow falls into the relief's hollows where the height field puts them
+//! rather than onto the flat polygon above them.
 //!
-//! The relief mesh itself casts none: its height field shadows itself exactly (`--shadows`), and
-//! its polygons lie above the relief they bound, so in a map of its own they would shadow every
-//! traced point below them.
+//! A caster is drawn at the bottom of its relief: each vertex pushed inward by the deepest
+//! traced depth (the height scale where the material's height map reaches, times the mesh's
+//! length of a texture unit: [`crate::GpuMesh::shadow_offsets`]), since its polygons
+//! lie above the relief they bound and drawn where they are they would shadow every traced
+//! point below them. The height field shadows itself (`--shadows`); the maps add what the
+//! field does not hold: one part of a mesh shadowing another (a torus's ring, a glTF's column
+//! on its floor) and objects shadowing each other. A plane ([`crate::GpuMesh::plane`]) lit
+//! from its front, with the camera on that side, can only shadow what lies wholly beyond it:
+//! with nothing there it is left out (a relief floor under its objects), which keeps the
+//! views fitted to what does cast.
 //!
 //! Each light gets the fewest views that see every caster, all in the camera's view space (the
 //! space the shader shades in): a directional light one orthographic view fitted to the casters,
@@ -18,7 +25,7 @@
 
 use crate::renderer::MAX_LIGHTS;
 use crate::resources::Vertex;
-use crate::scene::Scene;
+use crate::scene::{Object, Scene};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
 use wgpu::util::DeviceExt;
@@ -55,6 +62,94 @@ pub struct ShadowGlobals {
 }
 const _: () = assert!(std::mem::size_of::<ShadowGlobals>() == 3984);
 
+/// Mirrors `Caster` in shadow.wgsl: one caster in one view (a test checks it against naga).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Pod, Zeroable)]
+pub struct Caster {
+    /// Model space → the view's clip space.
+    pub clip_from_model: [f32; 16],
+    /// x = how far each vertex is pushed inward ([`caster_push`], times the vertex's
+    /// [`crate::GpuMesh::shadow_offsets`]), yzw unused.
+    pub push: [f32; 4],
+}
+/// The size of [`Caster`].
+pub const CASTER_BYTES: usize = std::mem::size_of::<Caster>();
+const _: () = assert!(CASTER_BYTES == 80);
+
+/// The corners of `o`'s bounds under `m` (model → some space).
+fn corners(o: &Object, m: Mat4) -> [Vec3; 8] {
+    let (lo, hi) = o.mesh.bounds;
+    std::array::from_fn(|i| {
+        let pick = |bit: usize, a: f32, b: f32| if i >> bit & 1 == 0 { a } else { b };
+        m.transform_point3(Vec3::new(
+            pick(0, lo.x, hi.x),
+            pick(1, lo.y, hi.y),
+            pick(2, lo.z, hi.z),
+        ))
+    })
+}
+
+/// How far `o`'s caster is pushed below its polygons, in texture-coordinate units of the mesh
+/// (times [`crate::GpuMesh::shadow_offsets`] at each vertex: model units): the deepest point its
+/// technique traces (none for `flat` and `normal`, which shade the polygon).
+pub fn caster_push(o: &Object, scene: &Scene) -> f32 {
+    if !scene.shading.technique.uses_height() {
+        return 0.0;
+    }
+    let s = scene.shading.uv_scale;
+    // A tenth of the height scale more: the deepest traced points would otherwise lie on the
+    // caster, where rounding decides whether they shadow themselves (acne).
+    let depth = (1.0 - o.material.height_range.0).clamp(0.0, 1.0) + 0.1;
+    // The height scale is in units of one repeat, 1 / uv_scale of the mesh's own.
+    scene.shading.height_scale.max(0.0) * depth / (s.x * s.y).abs().sqrt().max(1e-6)
+}
+
+/// The objects drawn into the shadow maps, each with its [`caster_push`]: those that cast,
+/// less planes that can shadow nothing (see the module's documentation).
+pub fn casters<'a>(scene: &'a Scene) -> Vec<(&'a Object<'a>, f32)> {
+    let objects = scene.objects;
+    let lights = &scene.lights[..scene.lights.len().min(MAX_LIGHTS)];
+    let can_shadow = |i: usize, push: f32| {
+        let o = &objects[i];
+        let Some((n, d)) = o.mesh.plane else {
+            return true;
+        };
+        let n_w = o
+            .model
+            .inverse()
+            .transpose()
+            .transform_vector3(n)
+            .normalize_or_zero();
+        if n_w == Vec3::ZERO {
+            return true;
+        }
+        // The plane at the relief's bottom; points within a hair of it count as on it.
+        let bottom = o.model.transform_point3(n * (d - push * o.mesh.uv_length));
+        let (lo, hi) = o.mesh.bounds;
+        let hair = 1e-4 * o.model.transform_vector3(hi - lo).length().max(1e-6);
+        let lit_side = |p: Vec3| n_w.dot(p - bottom) > -hair;
+        let lit_front = lights.iter().all(|l| {
+            if l.directional {
+                n_w.dot(l.position) > 0.0
+            } else {
+                lit_side(l.position)
+            }
+        });
+        let beyond = (0..objects.len()).filter(|&j| j != i).any(|j| {
+            corners(&objects[j], objects[j].model)
+                .iter()
+                .all(|c| !lit_side(*c))
+        });
+        !lit_front || !lit_side(scene.camera.eye) || beyond
+    };
+    (0..objects.len())
+        .filter(|&i| objects[i].casts_shadow)
+        .map(|i| (i, caster_push(&objects[i], scene)))
+        .filter(|&(i, push)| can_shadow(i, push))
+        .map(|(i, push)| (&objects[i], push))
+        .collect()
+}
+
 /// The shadow views of `scene` for maps of `size` texels, and how many there are; `None` where
 /// nothing casts ([`crate::Shading::object_shadows`] off, no caster or no light).
 pub fn shadow_views(scene: &Scene, size: u32) -> Option<(ShadowGlobals, usize)> {
@@ -62,22 +157,9 @@ pub fn shadow_views(scene: &Scene, size: u32) -> Option<(ShadowGlobals, usize)> 
         return None;
     }
     let view = scene.camera.view();
-    let corners: Vec<Vec3> = scene
-        .objects
-        .iter()
-        .filter(|o| o.casts_shadow)
-        .flat_map(|o| {
-            let m = view * o.model;
-            let (lo, hi) = o.mesh.bounds;
-            (0..8).map(move |i| {
-                let pick = |bit: usize, a: f32, b: f32| if i >> bit & 1 == 0 { a } else { b };
-                m.transform_point3(Vec3::new(
-                    pick(0, lo.x, hi.x),
-                    pick(1, lo.y, hi.y),
-                    pick(2, lo.z, hi.z),
-                ))
-            })
-        })
+    let corners: Vec<Vec3> = casters(scene)
+        .into_iter()
+        .flat_map(|(o, _)| corners(o, view * o.model))
         .collect();
     if corners.is_empty() {
         return None;
@@ -233,7 +315,7 @@ impl ShadowMaps {
                 ty: wgpu::BindingType::Buffer {
                     ty: wgpu::BufferBindingType::Uniform,
                     has_dynamic_offset: true,
-                    min_binding_size: wgpu::BufferSize::new(64),
+                    min_binding_size: wgpu::BufferSize::new(CASTER_BYTES as u64),
                 },
                 count: None,
             }],
@@ -250,7 +332,14 @@ impl ShadowMaps {
                 module: &module,
                 entry_point: Some("vs_shadow"),
                 compilation_options: Default::default(),
-                buffers: &[Some(Vertex::layout())],
+                buffers: &[
+                    Some(Vertex::layout()),
+                    Some(wgpu::VertexBufferLayout {
+                        array_stride: 12,
+                        step_mode: wgpu::VertexStepMode::Vertex,
+                        attributes: &wgpu::vertex_attr_array![5 => Float32x3],
+                    }),
+                ],
             },
             primitive: wgpu::PrimitiveState {
                 topology: wgpu::PrimitiveTopology::TriangleList,
@@ -371,17 +460,21 @@ impl ShadowMaps {
             self.maps = Some((texture(&self.device, self.size, views), views));
         }
         let maps = self.maps.as_ref().unwrap().0.clone();
-        let casters: Vec<_> = scene.objects.iter().filter(|o| o.casts_shadow).collect();
-        // One 64-byte matrix per caster and view, each at an aligned offset.
-        let stride = (self.device.limits().min_uniform_buffer_offset_alignment as usize).max(64);
+        let casters = casters(scene);
+        // One Caster (shadow.wgsl) per caster and view, each at an aligned offset.
+        let align = self.device.limits().min_uniform_buffer_offset_alignment as usize;
+        let stride = CASTER_BYTES.next_multiple_of(align.max(1));
         let mut bytes = vec![0u8; stride * casters.len() * views as usize];
         let camera_view = scene.camera.view();
         for v in 0..views as usize {
             let clip_from_view = Mat4::from_cols_array_2d(&globals.clip_from_view[v]);
-            for (c, o) in casters.iter().enumerate() {
-                let m = clip_from_view * camera_view * o.model;
+            for (c, (o, push)) in casters.iter().enumerate() {
+                let caster = Caster {
+                    clip_from_model: (clip_from_view * camera_view * o.model).to_cols_array(),
+                    push: [*push, 0.0, 0.0, 0.0],
+                };
                 let at = (v * casters.len() + c) * stride;
-                bytes[at..at + 64].copy_from_slice(bytemuck::bytes_of(&m.to_cols_array()));
+                bytes[at..at + CASTER_BYTES].copy_from_slice(bytemuck::bytes_of(&caster));
             }
         }
         let buffer = self
@@ -399,7 +492,7 @@ impl ShadowMaps {
                 resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
                     buffer: &buffer,
                     offset: 0,
-                    size: wgpu::BufferSize::new(64),
+                    size: wgpu::BufferSize::new(CASTER_BYTES as u64),
                 }),
             }],
         });
@@ -426,10 +519,11 @@ impl ShadowMaps {
                 multiview_mask: None,
             });
             pass.set_pipeline(&self.pipeline);
-            for (c, o) in casters.iter().enumerate() {
+            for (c, (o, _)) in casters.iter().enumerate() {
                 let offset = ((v as usize * casters.len() + c) * stride) as u32;
                 pass.set_bind_group(0, &caster_bg, &[offset]);
                 pass.set_vertex_buffer(0, o.mesh.vertices.slice(..));
+                pass.set_vertex_buffer(1, o.mesh.shadow_offsets.slice(..));
                 pass.set_index_buffer(o.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
                 pass.draw_indexed(0..o.mesh.index_count, 0, 0..1);
             }

@@ -918,6 +918,110 @@ fn objects_cast_the_shadows_their_geometry_predicts() {
     );
 }
 
+/// The objects `s` draws into its shadow maps (`relief_render::shadow::casters`), by index.
+fn caster_indices(s: &TestScene) -> Vec<usize> {
+    s.draw(gpu(), |scene| {
+        relief_render::shadow::casters(scene)
+            .into_iter()
+            .map(|(o, _)| {
+                let i = scene.objects.iter().position(|x| std::ptr::eq(x, o));
+                i.unwrap()
+            })
+            .collect()
+    })
+}
+
+#[test]
+fn a_relief_casts_from_the_bottom_of_its_relief_and_never_on_itself() {
+    // A relief plate (half-size 0.4, 0.3 above a plain floor) whose whole surface lies the
+    // height scale below its polygon: 0.1 UV units, 0.2 of the quad's model units, 0.08 in the
+    // world. Its shadow is cast from that depth (0.088: a tenth more), and a low light (63°
+    // from the vertical) moves the shadow's edge 0.19 world units between the polygon and the
+    // pushed caster, well past the check's margins.
+    let mut deep =
+        procedural::material_from_height("deep", HeightMap::constant(64, 64, 0.0), SCALE);
+    deep.albedo = image::RgbaImage::from_pixel(1, 1, image::Rgba([200, 80, 50, 255]));
+    let mut s = TestScene::new(Mesh::quad(), deep);
+    s.model = Mat4::from_translation(Vec3::new(0.0, 0.3, 0.0)) * Mat4::from_scale(Vec3::splat(0.4));
+    s.main_casts_shadow = true;
+    s.size = (160, 160);
+    s.camera = Camera::new(Vec3::new(0.0, 2.6, 0.001), Vec3::ZERO, 60.0);
+    s.shading.technique = Technique::Exact;
+    s.shading.height_scale = SCALE;
+    let mut floor = Material::constant([180, 180, 180, 255], Vec3::Z);
+    floor.name = "floor".into();
+    s.extra.push((Mesh::quad(), floor, Mat4::IDENTITY));
+    s.lights = vec![Light::directional(Vec3::new(1.0, 0.5, 0.2), Vec3::ONE, 1.0)];
+    // The floor, a plane lit from above with everything above it, casts nothing.
+    assert_eq!(caster_indices(&s), vec![0]);
+    let push = 0.4 * 2.0 * SCALE * 1.1;
+    let y = 0.3 - push;
+    let plate = (
+        Vec3::new(-0.4, y - 0.05, -0.4),
+        Vec3::new(0.4, y + 0.05, 0.4),
+    );
+    let (shadowed, open) = check_object_shadows(&s, &[plate], 0.0);
+    assert!(
+        shadowed > 300 && open > 3000,
+        "{shadowed} shadowed, {open} lit"
+    );
+    // The plate itself is not shadowed by its own polygons: it draws as when it casts nothing.
+    let mut alone = s.clone();
+    alone.main_casts_shadow = false;
+    let (with, without) = (s.render(), alone.render());
+    let mut plate_pixels = 0;
+    for py in 0..s.size.1 {
+        for px in 0..s.size.0 {
+            let (a, b) = (with.px(px, py), without.px(px, py));
+            // The plate is red-brown; the floor is grey.
+            if b[0] as i32 > b[2] as i32 + 20 {
+                plate_pixels += 1;
+                assert_eq!(a, b, "plate pixel ({px}, {py})");
+            }
+        }
+    }
+    assert!(plate_pixels > 2000, "{plate_pixels} plate pixels");
+}
+
+#[test]
+fn a_plane_casts_only_when_something_lies_beyond_it_or_it_is_seen_from_there() {
+    let mut s = shadow_floor(0.5);
+    s.main_casts_shadow = true;
+    shadow_cube(&mut s, Vec3::new(0.0, 0.45, 0.1), 0.2);
+    s.lights = vec![Light::directional(Vec3::new(1.0, 1.0, 0.3), Vec3::ONE, 1.0)];
+    assert_eq!(caster_indices(&s), vec![1], "the cube above the floor");
+    // The cube wholly under the floor (below its relief's bottom, 0.1 world units down).
+    let mut below = s.clone();
+    below.extra[0].2 =
+        Mat4::from_translation(Vec3::new(0.0, -0.5, 0.1)) * Mat4::from_scale(Vec3::splat(0.2));
+    assert_eq!(caster_indices(&below), vec![0, 1], "a cube below the floor");
+    // Only partly under: still left out.
+    let mut straddling = s.clone();
+    straddling.extra[0].2 =
+        Mat4::from_translation(Vec3::new(0.0, 0.0, 0.1)) * Mat4::from_scale(Vec3::splat(0.2));
+    assert_eq!(
+        caster_indices(&straddling),
+        vec![1],
+        "a cube through the floor"
+    );
+    // Seen from below, or lit from below: the floor may shadow what it hides.
+    let mut from_below = s.clone();
+    from_below.camera = Camera::new(Vec3::new(0.0, -2.0, 0.5), Vec3::ZERO, 60.0);
+    assert_eq!(caster_indices(&from_below), vec![0, 1], "seen from below");
+    let mut lit_from_below = s.clone();
+    lit_from_below.lights = vec![Light::point(Vec3::new(0.3, -1.0, 0.0), Vec3::ONE, 2.0)];
+    assert_eq!(
+        caster_indices(&lit_from_below),
+        vec![0, 1],
+        "lit from below"
+    );
+    // A curved relief mesh always casts (its parts may shadow each other).
+    let mut sphere = s.clone();
+    sphere.mesh = Mesh::sphere(32, 16);
+    relief_core::tangent::generate(&mut sphere.mesh, relief_core::TangentMethod::MikkTSpace);
+    assert_eq!(caster_indices(&sphere), vec![0, 1], "a sphere");
+}
+
 #[test]
 fn object_shadows_fall_onto_the_traced_relief() {
     // The floor's surface is the whole height scale below the polygon (0.1 UV, 0.2 world

@@ -305,3 +305,20 @@ fn every_technique_specialisation_compiles() {
         naga::back::pipeline_constants::process_overrides(&module, &info, None, &wrong).is_err()
     );
 }
+
+#[test]
+fn the_shadow_caster_matches_naga_layout() {
+    use relief_render::shadow::Caster;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/shadow.wgsl");
+    let (module, _) = parse(&path);
+    let (size, members) = layout_of(&module, "Caster");
+    assert_eq!(size as usize, size_of::<Caster>(), "Caster size");
+    let rust = [
+        ("clip_from_model", offset_of!(Caster, clip_from_model)),
+        ("push", offset_of!(Caster, push)),
+    ];
+    assert_eq!(members.len(), rust.len(), "member count");
+    for ((wn, wo), (rn, ro)) in members.iter().zip(&rust) {
+        assert_eq!((wn.as_str(), *wo as usize), (*rn, *ro), "member {rn}");
+    }
+}

@@ -799,9 +799,10 @@ pub struct SceneArgs {
     /// Toksvig specular correction from the normal map's mips (removes distant shimmer): on|off
     #[arg(long, default_value = "on", value_parser = parse_on_off, action = clap::ArgAction::Set, value_name = "on|off")]
     pub toksvig: bool,
-    /// Shadows of the --add objects on everything drawn, from every light (shadow maps read at
+    /// Shadows of the scene's objects on everything drawn, from every light (shadow maps read at
     /// the traced point, so they fall into the relief's hollows): on|off. The relief mesh casts
-    /// none; its height field shadows itself with --shadows
+    /// from the bottom of its relief (its height field shadows itself with --shadows); a plane
+    /// casts only onto what lies wholly beyond it
     #[arg(long, default_value = "on", value_parser = parse_on_off, action = clap::ArgAction::Set, value_name = "on|off")]
     pub object_shadows: bool,
     /// How many times the material repeats across the mesh's UVs: U, or U,V per axis (tiling).

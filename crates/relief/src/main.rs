@@ -179,7 +179,11 @@ fn render(a: &RenderArgs) -> Result<()> {
         eprintln!("note: --fps {} has no effect without --turntable", a.fps);
     }
     let (angle, lights) = (a.scene.light_angle, &a.scene.lights);
-    let object_shadows = a.scene.object_shadows && !a.scene.props.is_empty();
+    // Whether anything casts object shadows (a lone plane casts none: relief_render::shadow).
+    let object_shadows = a.scene.object_shadows
+        && (!cpu.props.is_empty()
+            || !cpu.extra.is_empty()
+            || relief_render::resources::plane_of(&cpu.mesh).is_none());
     if let Some(note) = args::light_angle_note(angle, lights, a.scene.shadows, object_shadows) {
         eprintln!("note: {note}");
     }
@@ -245,18 +249,19 @@ fn render(a: &RenderArgs) -> Result<()> {
             GpuMaterial::new(&gpu, mat)?,
         ));
     }
-    // The --add objects cast shadows; the relief mesh's parts do not (Object::casts_shadow).
+    // Every object casts shadows, the relief mesh's parts from the bottom of their relief
+    // (relief_render::shadow).
     let mut objects = vec![Object {
         mesh: &mesh,
         material: &material,
         model: cpu.model,
-        casts_shadow: false,
+        casts_shadow: true,
     }];
     objects.extend(extra.iter().map(|(m, mat)| Object {
         mesh: m,
         material: mat,
         model: cpu.model,
-        casts_shadow: false,
+        casts_shadow: true,
     }));
     let (props, notes) = upload_props(&gpu, &mut cpu.props, a.scene.strict)?;
     for note in notes {

@@ -1177,7 +1177,11 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
     if split != m.split.is_some() {
         m.split = split.then_some(0.5);
     }
-    let props = !m.props.is_empty();
+    // Whether anything may cast object shadows: not a lone plane (which shadows nothing in
+    // front of it; relief_render::shadow).
+    let props = !m.props.is_empty()
+        || !m.extra.is_empty()
+        || relief_render::resources::plane_of(&m.mesh).is_none();
     shading_ui(
         ui,
         if split { "A (left)" } else { "Technique" },
@@ -1828,24 +1832,21 @@ impl App {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
         if let (Some(mesh), Some(material)) = (&r.mesh, &r.material) {
             let props = r.props.as_deref().unwrap_or_default();
-            // The --add objects cast shadows; the relief mesh's parts do not (Object::casts_shadow).
-            let objects: Vec<Object> = std::iter::once((mesh, material, Mat4::IDENTITY, false))
-                .chain(
-                    r.extra
-                        .iter()
-                        .map(|(m, mat)| (m, mat, Mat4::IDENTITY, false)),
-                )
+            // Every object casts shadows (the relief's from the bottom of its relief: see
+            // relief_render::shadow).
+            let objects: Vec<Object> = std::iter::once((mesh, material, Mat4::IDENTITY))
+                .chain(r.extra.iter().map(|(m, mat)| (m, mat, Mat4::IDENTITY)))
                 .chain(
                     props
                         .iter()
                         .zip(&m.props)
-                        .map(|((g, mat), p)| (g, mat, p.model, true)),
+                        .map(|((g, mat), p)| (g, mat, p.model)),
                 )
-                .map(|(mesh, material, model, casts_shadow)| Object {
+                .map(|(mesh, material, model)| Object {
                     mesh,
                     material,
                     model,
-                    casts_shadow,
+                    casts_shadow: true,
                 })
                 .collect();
             // The scene fills the area left of the panel.

@@ -3624,6 +3624,96 @@ fn darkening(before: &image::RgbImage, after: &image::RgbImage) -> Vec<i32> {
         .collect()
 }
 
+#[test]
+fn a_mesh_shadows_itself_where_one_part_hides_another() {
+    // One OBJ: a floor (y = 0, ±1) and a box floating above it (half-size 0.3 at y = 0.6), lit
+    // from +x, 45° up. The box's shadow falls on the floor at x - y of its points: x from -1.2
+    // to 0, of which the part left of the box's outline (seen from above, x < -0.43) shows;
+    // nothing brightens.
+    let dir = Dir::new("selfshadow");
+    let mut obj = String::new();
+    let mut quads = 0;
+    // A square of centre c, half-edges u and v, normal n (counter-clockwise about it).
+    let mut quad = |c: [f32; 3], u: [f32; 3], v: [f32; 3], n: [f32; 3]| {
+        for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            let p: Vec<f32> = (0..3).map(|i| c[i] + a * u[i] + b * v[i]).collect();
+            obj.push_str(&format!("v {} {} {}\n", p[0], p[1], p[2]));
+        }
+        obj.push_str("vt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\n");
+        obj.push_str(&format!("vn {} {} {}\n", n[0], n[1], n[2]));
+        quads += 1;
+        let f: Vec<String> = (1..=4)
+            .map(|i| format!("{0}/{0}/{quads}", 4 * (quads - 1) + i))
+            .collect();
+        obj.push_str(&format!("f {}\n", f.join(" ")));
+    };
+    quad([0.0; 3], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]);
+    let h = 0.3;
+    let (y, x, z) = ([0.0, h, 0.0], [h, 0.0, 0.0], [0.0, 0.0, h]);
+    let neg = |a: [f32; 3]| a.map(|c| -c);
+    let at = |d: [f32; 3]| [d[0], d[1] + 0.6, d[2]];
+    let unit = |a: [f32; 3]| a.map(|c| c / h);
+    for (n, u, v) in [
+        (y, x, neg(z)),
+        (neg(y), x, z),
+        (x, neg(z), y),
+        (neg(x), z, y),
+        (z, x, y),
+        (neg(z), neg(x), y),
+    ] {
+        quad(at(n), u, v, unit(n));
+    }
+    std::fs::write(dir.path("scene.obj"), obj).unwrap();
+    let render = |technique: &str, shadows: &str, out: &str| {
+        let args = [
+            "render",
+            "--mesh",
+            "scene.obj",
+            "--technique",
+            technique,
+            "--eye",
+            "0,3,0.01",
+            "--target",
+            "0,0,0",
+            "--light",
+            "dir:1,1,0",
+            "--size",
+            "120x120",
+            "--msaa",
+            "1",
+            "--object-shadows",
+            shadows,
+            "-o",
+            out,
+        ];
+        let o = relief(&dir.0, &args);
+        assert!(o.status.success(), "{}", error_line(&o));
+        image::open(dir.path(out)).unwrap().to_rgb8()
+    };
+    for technique in ["normal", "exact"] {
+        let off = render(technique, "off", "off.png");
+        let on = render(technique, "on", "on.png");
+        let drop = darkening(&off, &on);
+        let (w, _) = (off.width() as usize, off.height());
+        // Darkened: the floor left of the box, and nothing right of the middle.
+        let darker: Vec<usize> = (0..drop.len()).filter(|&i| drop[i] > 30).collect();
+        assert!(
+            darker.len() > 300,
+            "{technique}: {} pixels darker",
+            darker.len()
+        );
+        let right = darker.iter().filter(|&&i| i % w > w / 2).count();
+        assert_eq!(
+            right, 0,
+            "{technique}: {right} darker pixels right of the middle"
+        );
+        assert!(
+            drop.iter().all(|&d| d >= -3),
+            "{technique}: a pixel brightened"
+        );
+    }
+}
+
 /// Pixels clearly blue (an added object's colour in the tests; the bricks are red, the mortar
 /// grey).
 fn blue_pixels(img: &image::RgbImage) -> usize {

@@ -28,6 +28,8 @@ pub struct TestScene {
     pub clear: [f64; 4],
     /// More objects drawn with the main one: (mesh with tangents, material, model matrix).
     pub extra: Vec<(Mesh, Material, Mat4)>,
+    /// Whether the main object casts object shadows (the extra ones do).
+    pub main_casts_shadow: bool,
 }
 
 impl TestScene {
@@ -47,6 +49,7 @@ impl TestScene {
             msaa: 1,
             clear: [0.0, 0.0, 0.0, 1.0],
             extra: Vec::new(),
+            main_casts_shadow: false,
         }
     }
 
@@ -85,7 +88,7 @@ impl TestScene {
                 material,
                 model: *model,
                 // The extra objects cast shadows, as the CLI's --add objects do.
-                casts_shadow: i > 0,
+                casts_shadow: i > 0 || self.main_casts_shadow,
             })
             .collect();
         let scene = Scene {
