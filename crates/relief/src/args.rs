@@ -50,7 +50,7 @@ impl FromStr for MeshSpec {
     }
 }
 
-/// `--add SHAPE[:RRGGBB][@X,Y,Z][*SCALE]`: an object placed in the scene beside the mesh
+/// `--add SHAPE[:RRGGBB|:MATERIAL][@X,Y,Z][*SCALE]`: an object placed in the scene beside the mesh
 /// (a cube pushed into the floor shows where `--depth-offset` puts the relief).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PropSpec {
@@ -58,6 +58,9 @@ pub struct PropSpec {
     /// sRGB albedo of a plain object. `None`: a mesh file keeps its own materials (a glTF's,
     /// an OBJ's MTL textures), a built-in shape is [`DEFAULT_PROP_COLOR`].
     pub color: Option<[u8; 3]>,
+    /// A built-in material instead (`SHAPE:NAME`), at [`PROP_BUILTIN_SIZE`]² texels: relief
+    /// on the object, traced like the mesh's.
+    pub builtin: Option<Builtin>,
     pub position: Vec3,
     pub scale: f32,
 }
@@ -124,6 +127,9 @@ impl Shape {
     }
 }
 
+/// The map size of a prop's built-in material (`--add cube:steps`): a quarter of `--builtin`'s
+/// on each side, since an object covers a part of the view.
+pub const PROP_BUILTIN_SIZE: u32 = 256;
 /// A plain prop's default colour (sRGB): a light grey.
 pub const DEFAULT_PROP_COLOR: [u8; 3] = [200, 200, 200];
 /// A prop's default size: a quarter of its shape's own (a cube 0.5 wide on the 2-wide quad).
@@ -156,6 +162,10 @@ impl PropSpec {
                 model,
             }
         };
+        if let Some(b) = self.builtin {
+            let material = BuiltinSpec(b, PROP_BUILTIN_SIZE).material(height_scale);
+            return Ok(vec![part(self.shape.mesh()?, material, None)]);
+        }
         let file = match (&self.shape, self.color) {
             (PropShape::File(p), None) => p,
             _ => {
@@ -248,17 +258,22 @@ impl FromStr for PropSpec {
                 .into_iter()
                 .find(|b| b.name() == name)
         };
-        // The colour follows the last `:`, unless that is part of a file's path (`C:\…`): after
-        // a built-in shape's name it must be a colour; after a path, only six hex digits are.
-        let (shape, color) = match rest.rsplit_once(':') {
+        // The colour or material follows the last `:`, unless that is part of a file's path
+        // (`C:\…`): after a built-in shape's name it must be one; after a path, only six hex
+        // digits or a built-in material's name are.
+        let (shape, color, material) = match rest.rsplit_once(':') {
+            Some((shape, c)) if c.parse::<Builtin>().is_ok() => (shape, None, c.parse().ok()),
             Some((shape, c)) if builtin(shape).is_some() || parse_hex_bytes(c, "").is_ok() => {
                 // Kept as sRGB bytes: the prop's albedo texture is sRGB, as every colour map.
-                (
-                    shape,
-                    Some(parse_hex_bytes(c, &format!("prop `{s}`: colour"))?),
-                )
+                let color = parse_hex_bytes(c, "").map_err(|_| {
+                    format!(
+                        "prop `{s}`: `{c}` is neither an RRGGBB colour nor a built-in material \
+                         (bricks, steps, dunes, noise)"
+                    )
+                })?;
+                (shape, Some(color), None)
             }
-            _ => (rest, None),
+            _ => (rest, None, None),
         };
         let shape = match (builtin(shape), MeshSpec::from_str(shape)) {
             (Some(b), _) => PropShape::Builtin(b),
@@ -273,6 +288,7 @@ impl FromStr for PropSpec {
         Ok(PropSpec {
             shape,
             color,
+            builtin: material,
             position,
             scale,
         })
@@ -831,15 +847,17 @@ pub struct SceneArgs {
     /// Background colour, sRGB hex [default: a near-black blue-grey]
     #[arg(long, value_name = "RRGGBB")]
     pub background: Option<Background>,
-    /// Add an object to the scene: SHAPE[:RRGGBB][@X,Y,Z][*SCALE], a plain cube, sphere, torus
-    /// or quad of that sRGB colour (default light grey), or a PATH.obj / .gltf / .glb with its own
-    /// materials (a glTF's, an OBJ's MTL textures; given a colour, its geometry in that colour),
-    /// at X,Y,Z (default the origin), SCALE times its size (default 0.25). With --depth-offset,
-    /// the relief meets it where the traced surface lies. Repeatable, up to 16
+    /// Add an object to the scene: SHAPE[:RRGGBB|:MATERIAL][@X,Y,Z][*SCALE], a plain cube,
+    /// sphere, torus or quad of that sRGB colour (default light grey), or a PATH.obj / .gltf /
+    /// .glb with its own materials (a glTF's, an OBJ's MTL textures; given a colour, its geometry
+    /// in that colour); with :bricks, :steps, :dunes or :noise, that built-in material (256²,
+    /// its relief traced like the mesh's); at X,Y,Z (default the origin), SCALE times its size
+    /// (default 0.25). With --depth-offset, the relief meets it where the traced surface lies.
+    /// Repeatable, up to 16
     #[arg(
         long = "add",
         allow_hyphen_values = true,
-        value_name = "SHAPE[:RRGGBB][@X,Y,Z][*S]"
+        value_name = "SHAPE[:RRGGBB|:MATERIAL][@X,Y,Z][*S]"
     )]
     pub props: Vec<PropSpec>,
     /// Binary-search steps of --technique relief
@@ -1549,4 +1567,46 @@ pub fn default_scene_args() -> SceneArgs {
         scene: SceneArgs,
     }
     <Wrap as clap::Parser>::parse_from(["relief"]).scene
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_added_object_takes_a_colour_or_a_built_in_material_after_its_last_colon() {
+        let p = |s: &str| s.parse::<PropSpec>().unwrap();
+        let cube = p("cube:2040ff@0,1,0*0.5");
+        assert_eq!(cube.shape, PropShape::Builtin(Shape::Cube));
+        assert_eq!((cube.color, cube.builtin), (Some([0x20, 0x40, 0xff]), None));
+        assert_eq!((cube.position, cube.scale), (Vec3::Y, 0.5));
+        let steps = p("sphere:steps");
+        assert_eq!((steps.color, steps.builtin), (None, Some(Builtin::Steps)));
+        assert_eq!(steps.scale, DEFAULT_PROP_SCALE);
+        // A path's own colon is part of it; a material or colour after it is not.
+        let path = |s: &PropSpec| match &s.shape {
+            PropShape::File(f) => f.to_string_lossy().into_owned(),
+            other => panic!("not a file: {other:?}"),
+        };
+        let rock = p("C:\\models\\rock.obj");
+        assert_eq!(
+            (path(&rock).as_str(), rock.color, rock.builtin),
+            ("C:\\models\\rock.obj", None, None)
+        );
+        let rock = p("C:\\models\\rock.obj:noise@1,0,0");
+        assert_eq!(
+            (path(&rock).as_str(), rock.builtin),
+            ("C:\\models\\rock.obj", Some(Builtin::Noise))
+        );
+        let rock = p("rock.glb:808080");
+        assert_eq!(
+            (path(&rock).as_str(), rock.color),
+            ("rock.glb", Some([128; 3]))
+        );
+        let e = "cube:gravel".parse::<PropSpec>().unwrap_err();
+        assert!(
+            e.contains("gravel") && e.contains("RRGGBB") && e.contains("noise"),
+            "{e}"
+        );
+    }
 }
