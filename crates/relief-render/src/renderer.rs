@@ -127,7 +127,11 @@ impl Globals {
             pyramid_rows: ph.div_ceil(2),
             pyramid_top: levels - 1,
             ao_radius: s.ao_radius.max(0.0),
-            uv_scale: s.uv_scale.to_array(),
+            uv_scale: if object.tiles {
+                s.uv_scale.to_array()
+            } else {
+                [1.0; 2]
+            },
         }
     }
 }

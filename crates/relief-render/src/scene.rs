@@ -396,6 +396,9 @@ pub struct Object<'a> {
     /// its polygons, which lie above the relief, do not shadow the traced points under them,
     /// and a plane that can shadow nothing drawn is left out (`crate::shadow`).
     pub casts_shadow: bool,
+    /// Whether [`Shading::uv_scale`] tiles its material: the relief mesh's parts do; the CLI's
+    /// `--add` objects, whose materials are their own, do not.
+    pub tiles: bool,
 }
 
 /// Everything one `render` call draws.

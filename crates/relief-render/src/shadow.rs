@@ -96,7 +96,11 @@ pub fn caster_push(o: &Object, scene: &Scene) -> f32 {
     if !scene.shading.technique.uses_height() {
         return 0.0;
     }
-    let s = scene.shading.uv_scale;
+    let s = if o.tiles {
+        scene.shading.uv_scale
+    } else {
+        glam::Vec2::ONE
+    };
     // A tenth of the height scale more: the deepest traced points would otherwise lie on the
     // caster, where rounding decides whether they shadow themselves (acne).
     let depth = (1.0 - o.material.height_range.0).clamp(0.0, 1.0) + 0.1;

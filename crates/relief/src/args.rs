@@ -822,7 +822,8 @@ pub struct SceneArgs {
     #[arg(long, default_value = "on", value_parser = parse_on_off, action = clap::ArgAction::Set, value_name = "on|off")]
     pub object_shadows: bool,
     /// How many times the material repeats across the mesh's UVs: U, or U,V per axis (tiling).
-    /// The height scale stays in UV units of one repeat, so the relief shrinks with it
+    /// The height scale stays in UV units of one repeat, so the relief shrinks with it. The
+    /// --add objects keep their own
     #[arg(
         long,
         allow_hyphen_values = true,

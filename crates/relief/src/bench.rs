@@ -204,6 +204,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             material: &gmat,
             model: glam::Mat4::IDENTITY,
             casts_shadow: false,
+            tiles: true,
         }];
         for &angle in &a.angles {
             let camera = angled_camera(angle, 1.6, 50.0);

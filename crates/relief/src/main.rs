@@ -256,12 +256,14 @@ fn render(a: &RenderArgs) -> Result<()> {
         material: &material,
         model: cpu.model,
         casts_shadow: true,
+        tiles: true,
     }];
     objects.extend(extra.iter().map(|(m, mat)| Object {
         mesh: m,
         material: mat,
         model: cpu.model,
         casts_shadow: true,
+        tiles: true,
     }));
     let (props, notes) = upload_props(&gpu, &mut cpu.props, a.scene.strict)?;
     for note in notes {
@@ -272,6 +274,7 @@ fn render(a: &RenderArgs) -> Result<()> {
         material: mat,
         model: p.model,
         casts_shadow: true,
+        tiles: false,
     }));
     let scene = Scene {
         objects: &objects,

@@ -1834,19 +1834,25 @@ impl App {
             let props = r.props.as_deref().unwrap_or_default();
             // Every object casts shadows (the relief's from the bottom of its relief: see
             // relief_render::shadow).
-            let objects: Vec<Object> = std::iter::once((mesh, material, Mat4::IDENTITY))
-                .chain(r.extra.iter().map(|(m, mat)| (m, mat, Mat4::IDENTITY)))
+            // The relief's parts tile with --uv-scale; the --add objects keep their own UVs.
+            let objects: Vec<Object> = std::iter::once((mesh, material, Mat4::IDENTITY, true))
+                .chain(
+                    r.extra
+                        .iter()
+                        .map(|(m, mat)| (m, mat, Mat4::IDENTITY, true)),
+                )
                 .chain(
                     props
                         .iter()
                         .zip(&m.props)
-                        .map(|((g, mat), p)| (g, mat, p.model)),
+                        .map(|((g, mat), p)| (g, mat, p.model, false)),
                 )
-                .map(|(mesh, material, model)| Object {
+                .map(|(mesh, material, model, tiles)| Object {
                     mesh,
                     material,
                     model,
                     casts_shadow: true,
+                    tiles,
                 })
                 .collect();
             // The scene fills the area left of the panel.
@@ -2384,6 +2390,7 @@ mod tests {
             material: &material,
             model: Mat4::IDENTITY,
             casts_shadow: false,
+            tiles: true,
         }];
         let scene = Scene {
             objects: &objects,

@@ -2586,12 +2586,12 @@ fn added_objects_take_a_built_in_material_and_trace_its_relief() {
     // (traced depth below each polygon, white at the top) a plain cube is white, one in the
     // noise material varies.
     let dir = Dir::new("addbuiltin");
-    let depth = |add: &str, out: &str| {
+    let depth = |add: &str, out: &str, more: &[&str]| {
         let args = [
             "render", "--eye", "0,3,0.01", "--target", "0,0,0", "--size", "64x64", "--msaa", "1",
             "--debug", "depth", "--add", add, "-o", out,
         ];
-        let o = relief(&dir.0, &args);
+        let o = relief(&dir.0, &[&args[..], more].concat());
         assert!(o.status.success(), "{add}: {}", error_line(&o));
         let img = image::open(dir.path(out)).unwrap().to_luma8();
         (24..40)
@@ -2599,21 +2599,24 @@ fn added_objects_take_a_built_in_material_and_trace_its_relief() {
             .map(|(x, y)| img.get_pixel(x, y).0[0])
             .collect::<Vec<u8>>()
     };
-    let plain = depth("cube@0,0.4,0*0.6", "plain.png");
+    let plain = depth("cube@0,0.4,0*0.6", "plain.png", &[]);
     assert!(
         plain.iter().all(|&v| v > 245),
         "a plain cube's top: {plain:?}"
     );
-    let noise = depth("cube:noise@0,0.4,0*0.6", "noise.png");
+    let noise = depth("cube:noise@0,0.4,0*0.6", "noise.png", &[]);
     let (lo, hi) = (noise.iter().min().unwrap(), noise.iter().max().unwrap());
     assert!(hi - lo > 60, "the noise cube's top spans {lo}..{hi}");
+    // --uv-scale tiles the relief mesh's material, not the object's own.
+    let tiled = depth("cube:noise@0,0.4,0*0.6", "tiled.png", &["--uv-scale", "4"]);
+    assert_eq!(tiled, noise, "the object's relief under --uv-scale 4");
     // A file's geometry takes it too.
     std::fs::write(
         dir.path("tri.obj"),
         "v -2 0.4 -2\nv 2 0.4 -2\nv 0 0.4 2\nvt 0 0\nvt 1 0\nvt 0.5 1\nf 1/1 3/3 2/2\n",
     )
     .unwrap();
-    let tri = depth("tri.obj:steps*1", "tri.png");
+    let tri = depth("tri.obj:steps*1", "tri.png", &[]);
     let (lo, hi) = (tri.iter().min().unwrap(), tri.iter().max().unwrap());
     assert!(hi - lo > 60, "the stepped triangle spans {lo}..{hi}");
     must_fail(

@@ -89,6 +89,8 @@ impl TestScene {
                 model: *model,
                 // The extra objects cast shadows, as the CLI's --add objects do.
                 casts_shadow: i > 0 || self.main_casts_shadow,
+                // The extra objects are props or the relief's other parts: tiled alike.
+                tiles: true,
             })
             .collect();
         let scene = Scene {
