@@ -202,6 +202,13 @@ impl UvTransform {
 
 /// Loads a `.gltf` or `.glb` file.
 pub fn load_gltf(path: &Path) -> Result<GltfScene> {
+    load_gltf_with(path, true)
+}
+
+/// [`load_gltf`], and with `require_uvs` false a primitive without texture coordinates whose
+/// material reads no texture gets zeros (an object drawn in its colour needs none; its
+/// tangents are then a fallback frame), with a report line. A textured one is still refused.
+pub fn load_gltf_with(path: &Path, require_uvs: bool) -> Result<GltfScene> {
     if !path.exists() {
         return Err(CoreError::NotFound {
             path: path.to_owned(),
@@ -317,6 +324,18 @@ pub fn load_gltf(path: &Path) -> Result<GltfScene> {
                     .into_f32()
                     .map(|uv| primary.apply(Vec2::from_array(uv)))
                     .collect(),
+                None if !require_uvs
+                    && mat.normal_texture().is_none()
+                    && mat.occlusion_texture().is_none()
+                    && mat.pbr_metallic_roughness().base_color_texture().is_none() =>
+                {
+                    report.push(format!(
+                        "mesh {}: a primitive without TEXCOORD_{uv_set}, untextured: drawn in \
+                         its colour",
+                        gmesh.index()
+                    ));
+                    vec![Vec2::ZERO; n]
+                }
                 None => {
                     return Err(bad(
                         path,

@@ -10,6 +10,13 @@ use std::path::{Path, PathBuf};
 /// origin is flipped to our top-left one. Normals are computed (area-weighted, smooth) when the
 /// file has none; a file without UVs is refused, because normal mapping needs them.
 pub fn load_obj(path: &Path) -> Result<Mesh> {
+    load_obj_with(path, true)
+}
+
+/// [`load_obj`], and with `require_uvs` false an object without texture coordinates gets
+/// zeros (an object drawn in a plain colour needs none; its tangents are then a fallback
+/// frame).
+pub fn load_obj_with(path: &Path, require_uvs: bool) -> Result<Mesh> {
     if !path.exists() {
         return Err(CoreError::NotFound {
             path: path.to_owned(),
@@ -27,7 +34,7 @@ pub fn load_obj(path: &Path) -> Result<Mesh> {
     };
     let (models, _materials) =
         tobj::load_obj(path, &opts).map_err(|e| bad(format!("not a valid OBJ file ({e})")))?;
-    mesh_from_models(path, &models)
+    mesh_from_models(path, &models, require_uvs)
 }
 
 /// The texture files the OBJ's MTL library names for its first textured material: `map_Kd` as
@@ -92,7 +99,7 @@ pub fn mtl_textures(path: &Path) -> Result<MaterialSources> {
     Ok(MaterialSources::default())
 }
 
-fn mesh_from_models(path: &Path, models: &[tobj::Model]) -> Result<Mesh> {
+fn mesh_from_models(path: &Path, models: &[tobj::Model], require_uvs: bool) -> Result<Mesh> {
     let bad = |reason: String| CoreError::BadMesh {
         path: path.to_owned(),
         reason,
@@ -105,7 +112,8 @@ fn mesh_from_models(path: &Path, models: &[tobj::Model]) -> Result<Mesh> {
         if n == 0 {
             continue;
         }
-        if m.texcoords.len() / 2 != n {
+        let uvs = m.texcoords.len() / 2 == n;
+        if !uvs && require_uvs {
             return Err(bad(format!(
                 "object '{}' has no texture coordinates (vt); normal mapping needs UVs",
                 model.name
@@ -117,11 +125,15 @@ fn mesh_from_models(path: &Path, models: &[tobj::Model]) -> Result<Mesh> {
                 .chunks_exact(3)
                 .map(|p| Vec3::new(p[0], p[1], p[2])),
         );
-        mesh.uvs.extend(
-            m.texcoords
-                .chunks_exact(2)
-                .map(|t| Vec2::new(t[0], 1.0 - t[1])),
-        );
+        if uvs {
+            mesh.uvs.extend(
+                m.texcoords
+                    .chunks_exact(2)
+                    .map(|t| Vec2::new(t[0], 1.0 - t[1])),
+            );
+        } else {
+            mesh.uvs.extend(std::iter::repeat_n(Vec2::ZERO, n));
+        }
         if m.normals.len() / 3 == n {
             mesh.normals.extend(m.normals.chunks_exact(3).map(|v| {
                 Vec3::new(v[0], v[1], v[2])

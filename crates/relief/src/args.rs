@@ -81,13 +81,16 @@ impl PropShape {
         }
     }
 
-    /// Its mesh, validated, with MikkTSpace tangents.
-    pub fn mesh(&self) -> Result<Mesh> {
+    /// Its mesh, validated, with MikkTSpace tangents. Without `require_uvs` a file may lack
+    /// texture coordinates (an object drawn in a plain colour needs none).
+    pub fn mesh(&self, require_uvs: bool) -> Result<Mesh> {
         let mut mesh = match self {
             PropShape::Builtin(s) => s.mesh(),
             PropShape::File(p) => match MeshSpec::from_str(&p.to_string_lossy()) {
-                Ok(MeshSpec::Obj(p)) => relief_core::obj::load_obj(&p)?,
-                Ok(MeshSpec::Gltf(p)) => relief_core::gltf_file::load_gltf(&p)?.mesh,
+                Ok(MeshSpec::Obj(p)) => relief_core::obj::load_obj_with(&p, require_uvs)?,
+                Ok(MeshSpec::Gltf(p)) => {
+                    relief_core::gltf_file::load_gltf_with(&p, require_uvs)?.mesh
+                }
                 _ => unreachable!("parsed as a mesh file"),
             },
         };
@@ -164,14 +167,14 @@ impl PropSpec {
         };
         if let Some(b) = self.builtin {
             let material = BuiltinSpec(b, PROP_BUILTIN_SIZE).material(height_scale);
-            return Ok(vec![part(self.shape.mesh()?, material, None)]);
+            return Ok(vec![part(self.shape.mesh(true)?, material, None)]);
         }
         let file = match (&self.shape, self.color) {
             (PropShape::File(p), None) => p,
             _ => {
                 let [r, g, b] = self.color.unwrap_or(DEFAULT_PROP_COLOR);
                 let plain = Material::constant([r, g, b, 255], Vec3::Z);
-                return Ok(vec![part(self.shape.mesh()?, plain, None)]);
+                return Ok(vec![part(self.shape.mesh(false)?, plain, None)]);
             }
         };
         // Messages name the object and say how to draw it without its materials.
@@ -183,7 +186,8 @@ impl PropSpec {
         };
         match MeshSpec::from_str(&file.to_string_lossy()) {
             Ok(MeshSpec::Gltf(p)) => {
-                let g = relief_core::gltf_file::load_gltf(&p)?;
+                // Untextured primitives need no UVs (textured ones are refused without).
+                let g = relief_core::gltf_file::load_gltf_with(&p, false)?;
                 let count = g.groups.len();
                 let mut parts = Vec::with_capacity(count);
                 for (i, group) in g.groups.into_iter().enumerate() {
@@ -206,24 +210,24 @@ impl PropSpec {
                 Ok(parts)
             }
             Ok(MeshSpec::Obj(p)) => {
-                let mesh = self.shape.mesh()?;
                 let mtl = relief_core::obj::mtl_textures(&p).map_err(|e| own(e.into()))?;
-                let material =
-                    if mtl.albedo.is_none() && mtl.normal.is_none() && mtl.height.is_none() {
-                        let [r, g, b] = DEFAULT_PROP_COLOR;
-                        Material::constant([r, g, b, 255], Vec3::Z)
-                    } else {
-                        let files = MaterialFiles {
-                            albedo: mtl.albedo.as_deref(),
-                            normal: mtl.normal.as_deref(),
-                            height: mtl.height.as_deref(),
-                            occlusion: None,
-                            normal_y: NormalY::Up,
-                            invert_height: false,
-                            normal_alpha: NormalAlpha::Auto,
-                        };
-                        Material::from_files(&files, height_scale).map_err(|e| own(e.into()))?
+                let textured = mtl.albedo.is_some() || mtl.normal.is_some() || mtl.height.is_some();
+                let mesh = self.shape.mesh(textured)?;
+                let material = if !textured {
+                    let [r, g, b] = DEFAULT_PROP_COLOR;
+                    Material::constant([r, g, b, 255], Vec3::Z)
+                } else {
+                    let files = MaterialFiles {
+                        albedo: mtl.albedo.as_deref(),
+                        normal: mtl.normal.as_deref(),
+                        height: mtl.height.as_deref(),
+                        occlusion: None,
+                        normal_y: NormalY::Up,
+                        invert_height: false,
+                        normal_alpha: NormalAlpha::Auto,
                     };
+                    Material::from_files(&files, height_scale).map_err(|e| own(e.into()))?
+                };
                 Ok(vec![part(mesh, material, None)])
             }
             _ => unreachable!("parsed as a mesh file"),

@@ -2581,6 +2581,68 @@ fn gltf_with_two_materials_draws_each_with_its_own() {
 }
 
 #[test]
+fn added_objects_in_a_plain_colour_need_no_texture_coordinates() {
+    // A triangle without `vt` (OBJ) and a quad without TEXCOORD_0 whose material is a colour
+    // (glTF): as objects drawn in a colour they need none; as the relief mesh, or in a
+    // material with maps, they are refused.
+    let dir = Dir::new("adduv");
+    std::fs::write(
+        dir.path("bare.obj"),
+        "v -2 0.4 -2\nv 2 0.4 -2\nv 0 0.4 2\nf 1 3 2\n",
+    )
+    .unwrap();
+    let quad = relief_core::Mesh::quad();
+    let attrs: Vec<_> = base_attributes(&quad)
+        .into_iter()
+        .filter(|(name, _, _)| *name != "TEXCOORD_0")
+        .collect();
+    let (prim, geometry) = gltf_geometry(&attrs, &quad.indices);
+    std::fs::write(
+        dir.path("bare.gltf"),
+        format!(
+            r#"{{"asset": {{"version": "2.0"}}, "scenes": [{{"nodes": [0]}}],
+ "nodes": [{{"mesh": 0}}], "meshes": [{{"primitives": [{{{prim}, "material": 0}}]}}],
+ "materials": [{{"pbrMetallicRoughness": {{"baseColorFactor": [0.05, 0.1, 0.9, 1]}}}}],
+ {geometry}}}"#
+        ),
+    )
+    .unwrap();
+    let render = |add: &str| {
+        let args = [
+            "render", "--eye", "0,3,0.01", "--target", "0,0,0", "--size", "64x64", "--msaa", "1",
+            "--add", add, "-o", "o.png",
+        ];
+        let o = relief(&dir.0, &args);
+        assert!(o.status.success(), "{add}: {}", error_line(&o));
+        image::open(dir.path("o.png")).unwrap().to_rgb8()
+    };
+    // The triangle covers the middle, blue; the glTF's quad (2 wide at 0.4 scale 0.5) too.
+    let tri = render("bare.obj:2040ff");
+    assert!(blue_pixels(&tri) > 300, "{} blue pixels", blue_pixels(&tri));
+    let gltf = render("bare.gltf@0,0.4,0*0.5");
+    assert!(
+        blue_pixels(&gltf) > 300,
+        "{} blue pixels",
+        blue_pixels(&gltf)
+    );
+    must_fail(
+        &dir,
+        &["render", "--mesh", "bare.obj"],
+        &["bare.obj", "vt", "UVs"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--add", "bare.obj:noise"],
+        &["bare.obj", "vt", "UVs"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--mesh", "bare.gltf"],
+        &["bare.gltf", "TEXCOORD_0"],
+    );
+}
+
+#[test]
 fn added_objects_take_a_built_in_material_and_trace_its_relief() {
     // A cube seen from above, its top face filling the middle of the view: in the `depth` view
     // (traced depth below each polygon, white at the top) a plain cube is white, one in the
