@@ -202,13 +202,33 @@ impl UvTransform {
 
 /// Loads a `.gltf` or `.glb` file.
 pub fn load_gltf(path: &Path) -> Result<GltfScene> {
-    load_gltf_with(path, true)
+    load_gltf_with(path, GltfLoad::default())
 }
 
-/// [`load_gltf`], and with `require_uvs` false a primitive without texture coordinates whose
-/// material reads no texture gets zeros (an object drawn in its colour needs none; its
-/// tangents are then a fallback frame), with a report line. A textured one is still refused.
-pub fn load_gltf_with(path: &Path, require_uvs: bool) -> Result<GltfScene> {
+/// What [`load_gltf_with`] reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct GltfLoad {
+    /// Refuse a primitive without texture coordinates. When false, one whose material reads
+    /// no texture (or any, without `materials`) gets zeros (an object drawn in its colour needs
+    /// none; its tangents are then a fallback frame), with a report line.
+    pub require_uvs: bool,
+    /// Read the materials (and their images). When false, every group's is `None`: the
+    /// geometry alone.
+    pub materials: bool,
+}
+
+impl Default for GltfLoad {
+    fn default() -> Self {
+        GltfLoad {
+            require_uvs: true,
+            materials: true,
+        }
+    }
+}
+
+/// [`load_gltf`] with options: the geometry alone, or without texture coordinates.
+pub fn load_gltf_with(path: &Path, load: GltfLoad) -> Result<GltfScene> {
+    let require_uvs = load.require_uvs;
     if !path.exists() {
         return Err(CoreError::NotFound {
             path: path.to_owned(),
@@ -325,9 +345,10 @@ pub fn load_gltf_with(path: &Path, require_uvs: bool) -> Result<GltfScene> {
                     .map(|uv| primary.apply(Vec2::from_array(uv)))
                     .collect(),
                 None if !require_uvs
-                    && mat.normal_texture().is_none()
-                    && mat.occlusion_texture().is_none()
-                    && mat.pbr_metallic_roughness().base_color_texture().is_none() =>
+                    && (!load.materials
+                        || (mat.normal_texture().is_none()
+                            && mat.occlusion_texture().is_none()
+                            && mat.pbr_metallic_roughness().base_color_texture().is_none())) =>
                 {
                     report.push(format!(
                         "mesh {}: a primitive without TEXCOORD_{uv_set}, untextured: drawn in \
@@ -507,6 +528,7 @@ pub fn load_gltf_with(path: &Path, require_uvs: bool) -> Result<GltfScene> {
     for m in &order {
         let group_mesh = merge(&|x| x == *m)?;
         let group_material = match m.and_then(|i| doc.materials().nth(i)) {
+            _ if !load.materials => None,
             None => None,
             Some(mat) => Some(material(path, &mat, &images, &mut report)?),
         };

@@ -89,7 +89,12 @@ impl PropShape {
             PropShape::File(p) => match MeshSpec::from_str(&p.to_string_lossy()) {
                 Ok(MeshSpec::Obj(p)) => relief_core::obj::load_obj_with(&p, require_uvs)?,
                 Ok(MeshSpec::Gltf(p)) => {
-                    relief_core::gltf_file::load_gltf_with(&p, require_uvs)?.mesh
+                    // The geometry alone: its materials' images are not read.
+                    let load = relief_core::gltf_file::GltfLoad {
+                        require_uvs,
+                        materials: false,
+                    };
+                    relief_core::gltf_file::load_gltf_with(&p, load)?.mesh
                 }
                 _ => unreachable!("parsed as a mesh file"),
             },
@@ -177,17 +182,26 @@ impl PropSpec {
                 return Ok(vec![part(self.shape.mesh(false)?, plain, None)]);
             }
         };
-        // Messages name the object and say how to draw it without its materials.
-        let own = |e: anyhow::Error| {
-            e.context(format!(
-                "{label}: its materials cannot be read; give it a colour                  ({}:RRGGBB) to draw its geometry alone",
+        // Messages name the object and, where reading its materials failed, say how to draw
+        // it without them (a missing file is only that).
+        let own = |e: relief_core::CoreError| -> anyhow::Error {
+            if matches!(e, relief_core::CoreError::NotFound { .. }) {
+                return e.into();
+            }
+            anyhow::Error::from(e).context(format!(
+                "{label} (to draw its geometry alone, without its materials, give it a colour: \
+                 {}:RRGGBB)",
                 file.display()
             ))
         };
         match MeshSpec::from_str(&file.to_string_lossy()) {
             Ok(MeshSpec::Gltf(p)) => {
                 // Untextured primitives need no UVs (textured ones are refused without).
-                let g = relief_core::gltf_file::load_gltf_with(&p, false)?;
+                let load = relief_core::gltf_file::GltfLoad {
+                    require_uvs: false,
+                    materials: true,
+                };
+                let g = relief_core::gltf_file::load_gltf_with(&p, load).map_err(own)?;
                 let count = g.groups.len();
                 let mut parts = Vec::with_capacity(count);
                 for (i, group) in g.groups.into_iter().enumerate() {
@@ -210,7 +224,7 @@ impl PropSpec {
                 Ok(parts)
             }
             Ok(MeshSpec::Obj(p)) => {
-                let mtl = relief_core::obj::mtl_textures(&p).map_err(|e| own(e.into()))?;
+                let mtl = relief_core::obj::mtl_textures(&p).map_err(own)?;
                 let textured = mtl.albedo.is_some() || mtl.normal.is_some() || mtl.height.is_some();
                 let mesh = self.shape.mesh(textured)?;
                 let material = if !textured {
@@ -226,7 +240,7 @@ impl PropSpec {
                         invert_height: false,
                         normal_alpha: NormalAlpha::Auto,
                     };
-                    Material::from_files(&files, height_scale).map_err(|e| own(e.into()))?
+                    Material::from_files(&files, height_scale).map_err(own)?
                 };
                 Ok(vec![part(mesh, material, None)])
             }

@@ -2295,6 +2295,27 @@ fn bad_gltf_files_exit_2_naming_the_file() {
         format!("{}{{\"uri\": \"{uri}\"}}{}", &g[..start], &g[end..])
     };
     std::fs::write(dir.path("tex.gltf"), with_image("gone.png")).unwrap();
+    // Added as an object: named, with the way to draw it without its materials; given a
+    // colour, its images are not read at all.
+    must_fail(
+        &dir,
+        &["render", "--add", "tex.gltf", "--size", "32x32"],
+        &["--add 1 (tex.gltf)", "gone.png", "tex.gltf:RRGGBB"],
+    );
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--add",
+            "tex.gltf:ff0000",
+            "--size",
+            "32x32",
+            "-o",
+            "p.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    std::fs::remove_file(dir.path("p.png")).unwrap();
     must_fail(
         &dir,
         &["render", "--mesh", "tex.gltf"],
