@@ -1288,3 +1288,27 @@ fn fs_depth(in: VertexOut, @builtin(front_facing) front: bool) -> DepthOut {
 fn sign_or_one(x: f32) -> f32 {
     return select(1.0, -1.0, x < 0.0);
 }
+
+// Baked ambient occlusion (Shading::ao_baked, renderer.rs): ambient_occlusion at every texel
+// centre of a target the height map's size, times the material's occlusion map, drawn once per
+// material, height scale and radius and then sampled like an occlusion map at the traced
+// texture coordinate. Exact at the texel centres (the material tiles, so one repeat holds every
+// value), filtered between them, and eight horizon walks per texel once instead of per pixel
+// every frame.
+@vertex
+fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    // One triangle over the whole target: (-1, -1), (3, -1), (-1, 3).
+    let p = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return vec4<f32>(p * 2.0 - 1.0, 0.0, 1.0);
+}
+
+@fragment
+fn fs_bake_ao(@builtin(position) pixel: vec4<f32>) -> @location(0) vec4<f32> {
+    // The pixel's centre is the texel's: uv = (x + 0.5) / width (row 0 at v = 0, as textures).
+    let uv = pixel.xy / globals.material.zw;
+    var ao = ambient_occlusion(uv).light;
+    if OCCLUSION_MAP {
+        ao *= textureSampleLevel(occlusion_map, material_sampler, uv, 0.0).r;
+    }
+    return vec4<f32>(ao, 0.0, 0.0, 1.0);
+}

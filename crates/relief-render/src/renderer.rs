@@ -74,6 +74,28 @@ pub struct Globals {
 const _: () = assert!(std::mem::size_of::<Globals>() == 736);
 
 impl Globals {
+    /// The uniforms of `material`'s ambient occlusion bake under `scene`'s shading: the
+    /// height field's (scale, size, range, pyramid) and the radius; nothing is placed or lit.
+    fn for_bake(scene: &Scene, material: &crate::resources::GpuMaterial) -> Globals {
+        let s = &scene.shading;
+        let (hw, hh) = material.height_size;
+        let (pw, ph, levels) = relief_core::mip::exact_pyramid_size(hw, hh);
+        let mut g = Globals::zeroed();
+        g.params = [s.height_scale.max(0.0), 0.0, 0.0, 1.0];
+        g.material = [
+            material.height_range.1,
+            material.height_range.0,
+            hw as f32,
+            hh as f32,
+        ];
+        g.pyramid_width = 2 * pw;
+        g.pyramid_rows = ph.div_ceil(2);
+        g.pyramid_top = levels - 1;
+        g.ao_radius = s.ao_radius.max(0.0);
+        g.uv_scale = [1.0; 2];
+        g
+    }
+
     /// Computes the uniforms of one object of `scene` drawn at `aspect` (width / height).
     pub fn new(scene: &Scene, object: &Object, aspect: f32) -> Globals {
         let model = object.model;
@@ -167,13 +189,14 @@ struct PipelineKey {
 }
 
 impl PipelineKey {
-    fn new(scene: &Scene, object: &Object, object_shadows: u32) -> PipelineKey {
+    /// `baked`: the ambient occlusion is a bake bound as the occlusion map.
+    fn new(scene: &Scene, object: &Object, object_shadows: u32, baked: bool) -> PipelineKey {
         let s = &scene.shading;
         let shadows = s.shadows.for_technique(s.technique);
-        let ao = s.ao_radius > 0.0 && s.technique.uses_height();
+        let ao = s.ao_radius > 0.0 && s.technique.uses_height() && !baked;
         PipelineKey {
             ao,
-            occlusion_map: object.material.has_occlusion,
+            occlusion_map: object.material.has_occlusion || baked,
             technique: s.technique,
             debug: s.debug,
             shadows,
@@ -239,7 +262,18 @@ pub struct Renderer {
     attachments: Option<Attachments>,
     material_groups: std::collections::HashMap<u64, wgpu::BindGroup>,
     shadows: crate::shadow::ShadowMaps,
+    /// Baked ambient occlusion ([`crate::Shading::ao_baked`]): whether the adapter can render
+    /// and filter the maps (R16Float), the bake's pipelines by (`TILE_POW2`, `PYRAMID_ATLAS`,
+    /// `OCCLUSION_MAP`), and the material bind groups whose occlusion map is a bake, by
+    /// (material id, height scale, radius).
+    can_bake: bool,
+    bake_pipelines: std::collections::HashMap<(bool, bool, bool), wgpu::RenderPipeline>,
+    baked_groups: std::collections::HashMap<(u64, u32, u32), wgpu::BindGroup>,
+    mipmapper: Option<crate::mips::Mipmapper>,
 }
+
+/// The baked ambient occlusion maps' format: filterable, and half the bytes of R32Float.
+const BAKED_AO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
 
 impl Renderer {
     /// `format` is the final target's format (sRGB for correct output); `samples` is 1 or 4.
@@ -342,7 +376,179 @@ impl Renderer {
             attachments: None,
             material_groups: std::collections::HashMap::new(),
             shadows,
+            can_bake: {
+                let f = gpu.adapter.get_texture_format_features(BAKED_AO_FORMAT);
+                f.allowed_usages
+                    .contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
+                    && f.flags
+                        .contains(wgpu::TextureFormatFeatureFlags::FILTERABLE)
+            },
+            bake_pipelines: std::collections::HashMap::new(),
+            baked_groups: std::collections::HashMap::new(),
+            mipmapper: None,
         }
+    }
+
+    /// Whether `object` draws ambient occlusion from a bake ([`crate::Shading::ao_baked`]):
+    /// AO on, for a parallax technique, on a tiling material (a silhouette's outside is empty,
+    /// which one repeat cannot hold), where the adapter can render the maps; otherwise the
+    /// horizons are walked per pixel.
+    fn bakes_ao(&self, scene: &Scene) -> bool {
+        let s = &scene.shading;
+        s.ao_baked
+            && s.ao_radius > 0.0
+            && s.technique.uses_height()
+            && !s.silhouette
+            && s.debug != DebugView::Steps
+            && self.can_bake
+    }
+
+    /// The material bind group of `material` with its occlusion map replaced by its baked
+    /// ambient occlusion (times its own map) for `scene`'s height scale and radius, baking it
+    /// into `encoder` first if it is not cached.
+    fn baked_group(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        material: &crate::resources::GpuMaterial,
+    ) -> wgpu::BindGroup {
+        let s = &scene.shading;
+        let key = (
+            material.id,
+            s.height_scale.max(0.0).to_bits(),
+            s.ao_radius.to_bits(),
+        );
+        if let Some(bg) = self.baked_groups.get(&key) {
+            return bg.clone();
+        }
+        if self.baked_groups.len() >= 8 {
+            self.baked_groups.clear();
+        }
+        let (w, h) = material.height_size;
+        let texture = self.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("relief baked ambient occlusion"),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: w.max(h).max(1).ilog2() + 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: BAKED_AO_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        self.bake_ao(encoder, scene, material, &texture);
+        let mipmapper = self
+            .mipmapper
+            .get_or_insert_with(|| crate::mips::Mipmapper::new(&self.device));
+        mipmapper.generate(
+            &self.device,
+            encoder,
+            &texture,
+            crate::mips::MipFilter::Mean,
+        );
+        let baked = texture.create_view(&Default::default());
+        let bg = self.make_material_bind_group_with(material, &baked);
+        self.baked_groups.insert(key, bg.clone());
+        bg
+    }
+
+    /// Draws `material`'s ambient occlusion at every texel centre into level 0 of `texture`
+    /// (`fs_bake_ao` in mesh.wgsl).
+    fn bake_ao(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        material: &crate::resources::GpuMaterial,
+        texture: &wgpu::Texture,
+    ) {
+        let (w, h) = material.height_size;
+        let key = (
+            w.is_power_of_two() && h.is_power_of_two(),
+            material.pyramid_layout == PyramidLayout::Atlas,
+            material.has_occlusion,
+        );
+        if !self.bake_pipelines.contains_key(&key) {
+            let b = |on: bool| if on { 1.0 } else { 0.0 };
+            let constants = [
+                ("TILE_POW2", b(key.0)),
+                ("PYRAMID_ATLAS", b(key.1)),
+                ("OCCLUSION_MAP", b(key.2)),
+            ];
+            let pipeline = self
+                .device
+                .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                    label: Some("relief ambient occlusion bake"),
+                    layout: Some(&self.layout),
+                    vertex: wgpu::VertexState {
+                        module: &self.module,
+                        entry_point: Some("vs_fullscreen"),
+                        compilation_options: Default::default(),
+                        buffers: &[],
+                    },
+                    primitive: Default::default(),
+                    depth_stencil: None,
+                    multisample: Default::default(),
+                    fragment: Some(wgpu::FragmentState {
+                        module: &self.module,
+                        entry_point: Some("fs_bake_ao"),
+                        compilation_options: wgpu::PipelineCompilationOptions {
+                            constants: &constants,
+                            ..Default::default()
+                        },
+                        targets: &[Some(BAKED_AO_FORMAT.into())],
+                    }),
+                    multiview_mask: None,
+                    cache: None,
+                });
+            self.bake_pipelines.insert(key, pipeline);
+        }
+        let pipeline = self.bake_pipelines[&key].clone();
+        let globals = Globals::for_bake(scene, material);
+        let buffer = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("relief bake globals"),
+                contents: bytemuck::bytes_of(&globals),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+        let globals_bg = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("relief bake globals"),
+            layout: &self.globals_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: buffer.as_entire_binding(),
+            }],
+        });
+        let material_bg = self.material_bind_group(material);
+        let level0 = texture.create_view(&wgpu::TextureViewDescriptor {
+            base_mip_level: 0,
+            mip_level_count: Some(1),
+            ..Default::default()
+        });
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("relief ambient occlusion bake"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &level0,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::WHITE),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &globals_bg, &[]);
+        pass.set_bind_group(1, &material_bg, &[]);
+        pass.set_bind_group(2, self.shadows.empty_group(), &[]);
+        pass.draw(0..3, 0..1);
     }
 
     pub fn format(&self) -> wgpu::TextureFormat {
@@ -431,6 +637,7 @@ impl Renderer {
         };
         // The casters' shadow maps first (their own passes), then the surface pass reads them.
         let (shadow_bg, object_shadows) = self.shadows.record(encoder, scene);
+        let baked = self.bakes_ao(scene);
         // Per object: its pipeline (the UV-set flag belongs to the mesh), its uniforms (in a
         // buffer made for this call, so several calls may be recorded before one submit) and its
         // material's bind group.
@@ -454,10 +661,15 @@ impl Renderer {
                         resource: buffer.as_entire_binding(),
                     }],
                 });
+                let material = if baked {
+                    self.baked_group(encoder, scene, o.material)
+                } else {
+                    self.material_bind_group(o.material)
+                };
                 (
-                    self.pipeline(PipelineKey::new(scene, o, object_shadows)),
+                    self.pipeline(PipelineKey::new(scene, o, object_shadows, baked)),
                     globals_bg,
-                    self.material_bind_group(o.material),
+                    material,
                 )
             })
             .collect();
@@ -605,6 +817,15 @@ impl Renderer {
     }
 
     fn make_material_bind_group(&self, m: &crate::resources::GpuMaterial) -> wgpu::BindGroup {
+        self.make_material_bind_group_with(m, &m.occlusion)
+    }
+
+    /// The material's bind group with `occlusion` as its occlusion map.
+    fn make_material_bind_group_with(
+        &self,
+        m: &crate::resources::GpuMaterial,
+        occlusion: &wgpu::TextureView,
+    ) -> wgpu::BindGroup {
         let view = |binding, v| wgpu::BindGroupEntry {
             binding,
             resource: wgpu::BindingResource::TextureView(v),
@@ -625,7 +846,7 @@ impl Renderer {
                     resource: wgpu::BindingResource::Sampler(&self.height_sampler),
                 },
                 view(5, &m.exact_pyramid),
-                view(6, &m.occlusion),
+                view(6, occlusion),
             ],
         })
     }

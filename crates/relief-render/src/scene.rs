@@ -356,6 +356,12 @@ pub struct Shading {
     /// field leaves visible from the shaded point, counting occluders within this distance of it
     /// (UV units of one repeat; 0: off). For the parallax techniques.
     pub ao_radius: f32,
+    /// Draw that ambient occlusion from a bake: once per material, height scale and radius, at
+    /// every texel centre of a map the height map's size (exact there, filtered between),
+    /// sampled at the traced point, instead of eight horizon walks per pixel every frame.
+    /// Where it cannot be baked (a `silhouette` material, whose outside is empty; the `steps`
+    /// view, which counts the walks; an adapter that cannot render R16Float) the walks are made.
+    pub ao_baked: bool,
 }
 
 impl Default for Shading {
@@ -380,6 +386,7 @@ impl Default for Shading {
             specular: DEFAULT_SPECULAR,
             object_shadows: true,
             ao_radius: 0.0,
+            ao_baked: false,
         }
     }
 }

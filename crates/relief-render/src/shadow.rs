@@ -443,6 +443,11 @@ impl ShadowMaps {
         }
     }
 
+    /// Group 2 where nothing casts (for passes that read no shadows).
+    pub(crate) fn empty_group(&self) -> &wgpu::BindGroup {
+        &self.empty
+    }
+
     /// Records the depth passes of `scene`'s casters into the maps and returns the surface
     /// shader's group 2 for this frame, and the pipelines' `OBJECT_SHADOWS`: 0 no shadows, 1
     /// hard ones, 2 with penumbrae (a light has a size).

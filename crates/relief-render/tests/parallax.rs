@@ -1201,6 +1201,81 @@ fn ambient_occlusion_matches_the_cpu_reference() {
 }
 
 #[test]
+fn baked_ambient_occlusion_is_the_reference_filtered_between_texel_centres() {
+    // As the exact test above, with the occlusion baked (Shading::ao_baked): at every texel
+    // centre the bake is the same walk as the per-pixel one, so at the reference hits the
+    // render is the CPU reference map's bilinear interpolation, up to R16Float's rounding and
+    // the mip filtering of pixels wider than a texel; against the exact value per point it
+    // differs where the occlusion changes within a texel (at the foot of a wall).
+    // 64² maps, so that at these views a pixel is no wider than a texel and the render samples
+    // the bake's level 0 (where it is wider, trilinear filtering averages texels the bilinear
+    // reference does not).
+    let g = gpu();
+    let m = |name, h| procedural::material_from_height(name, h, SCALE);
+    let small = [
+        ("bricks", Material::bricks(64)),
+        ("steps", m("steps", procedural::steps(64))),
+        ("noise", m("noise", procedural::noise(64))),
+    ];
+    for (name, mut m) in small {
+        m.albedo = image::RgbaImage::from_pixel(1, 1, image::Rgba([255, 255, 255, 255]));
+        let map = HeightMap {
+            width: m.height.width,
+            height: m.height.height,
+            data: relief_core::trace::ambient_occlusion_map(&m.height, SCALE as f64, 0.05, 8),
+        };
+        for view in [20.0f32, 45.0] {
+            let mut s = scene(&m, Technique::Exact, view);
+            s.lights.clear();
+            s.shading.ambient = Vec3::ONE;
+            s.shading.ao_radius = 0.05;
+            s.shading.ao_baked = true;
+            let ao = s.draw(g, |scene| {
+                render_floats(g, scene, DebugView::None, SIZE, SIZE).unwrap()
+            });
+            let reference = s.draw(g, |scene| reference_hits(scene, &m.height, SIZE, SIZE));
+            let (mut to_map, mut to_point) = (Vec::new(), Vec::new());
+            for (p, r) in ao.pixels.iter().zip(reference_points(&reference)) {
+                let (Some(p), Some(uv)) = (p, r) else {
+                    continue;
+                };
+                let size = glam::DVec2::new(m.height.width as f64, m.height.height as f64);
+                let depth = 1.0 - relief_core::trace::bilinear(&m.height, uv * size - 0.5);
+                let exact =
+                    relief_core::trace::ambient_occlusion(&m.height, uv, depth, SCALE as f64, 0.05);
+                let filtered = relief_core::trace::bilinear(&map, uv * size - 0.5);
+                to_map.push((p[0] as f64 - filtered).abs());
+                to_point.push((p[0] as f64 - exact).abs());
+            }
+            let stats = |e: &mut Vec<f64>| {
+                e.sort_by(f64::total_cmp);
+                (
+                    e.iter().sum::<f64>() / e.len() as f64,
+                    e[e.len() * 99 / 100],
+                )
+            };
+            let n = to_map.len();
+            let (map_mean, map_p99) = stats(&mut to_map);
+            let (point_mean, point_p99) = stats(&mut to_point);
+            let what = format!(
+                "{name} {view}°: {n} pixels; against the map's interpolation mean {map_mean} \
+                 p99 {map_p99}, against each point's exact value mean {point_mean} p99 {point_p99}"
+            );
+            eprintln!("{what}");
+            assert!(n > 3000, "{what}");
+            // Against the map, measured: mean 3e-4 to 6e-4, p99 5e-4 (R16Float's step at 1 is
+            // 2^-11) facing it, 0.01 at 45° (the far pixels, wider than a texel along the view,
+            // sample the next mip level).
+            assert!(map_mean < 1e-3 && map_p99 < 2e-2, "{what}");
+            // Against each point's own value the bake is a texel coarse: with the radius only
+            // three texels at 64², the occlusion changes within a texel (measured: mean 0.06 to
+            // 0.10, p99 0.35); at 1024² the render barely moves (the CLI's test).
+            assert!(point_mean < 0.15, "{what}");
+        }
+    }
+}
+
+#[test]
 fn an_occlusion_map_multiplies_the_ambient_term() {
     // White albedo, white ambient, no lights: the float target holds the occlusion map's
     // value, for normal mapping and through the exact tracer, and 1 without a map.

@@ -138,6 +138,26 @@ impl Shape {
 /// The map size of a prop's built-in material (`--add cube:steps`): a quarter of `--builtin`'s
 /// on each side, since an object covers a part of the view.
 pub const PROP_BUILTIN_SIZE: u32 = 256;
+/// `--ao-mode`: how height-field ambient occlusion is drawn ([`Shading::ao_baked`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AoMode {
+    Exact,
+    Baked,
+}
+
+impl FromStr for AoMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "exact" => Ok(AoMode::Exact),
+            "baked" => Ok(AoMode::Baked),
+            _ => Err(format!(
+                "ambient occlusion mode `{s}` (expected exact or baked)"
+            )),
+        }
+    }
+}
+
 /// A plain prop's default colour (sRGB): a light grey.
 pub const DEFAULT_PROP_COLOR: [u8; 3] = [200, 200, 200];
 /// A prop's default size: a quarter of its shape's own (a cube 0.5 wide on the 2-wide quad).
@@ -830,6 +850,12 @@ pub struct SceneArgs {
     /// azimuths), counting what lies within RADIUS (UV units, default 0.05) of it. 0: off
     #[arg(long, num_args = 0..=1, default_missing_value = "0.05", default_value = "0", value_parser = parse_ao_radius, value_name = "RADIUS")]
     pub ao: f32,
+    /// How --ao is drawn: exact (eight horizon walks per pixel; render's default) or baked (once
+    /// per material, height scale and radius, at every texel centre of a map the height map's
+    /// size, sampled at the traced point: exact at the texels, filtered between, and far
+    /// cheaper per frame; the viewer's default)
+    #[arg(long, value_name = "exact|baked")]
+    pub ao_mode: Option<AoMode>,
     /// Toksvig specular correction from the normal map's mips (removes distant shimmer): on|off
     #[arg(long, default_value = "on", value_parser = parse_on_off, action = clap::ArgAction::Set, value_name = "on|off")]
     pub toksvig: bool,
@@ -1060,6 +1086,7 @@ impl SceneArgs {
             toksvig: self.toksvig,
             object_shadows: self.object_shadows,
             ao_radius: self.ao,
+            ao_baked: self.ao_mode == Some(AoMode::Baked),
             uv_scale: self.uv_scale.0,
             ambient: self.ambient.0,
             shininess: self.shininess,

@@ -331,9 +331,15 @@ impl Model {
             selected_light: 0,
             orbit_lights: false,
             spin: false,
-            a: cpu.shading,
+            // Baked ambient occlusion unless --ao-mode says otherwise: a frame then costs what
+            // one without it does.
+            a: Shading {
+                ao_baked: args.ao_mode != Some(crate::args::AoMode::Exact),
+                ..cpu.shading
+            },
             b: Shading {
                 technique: Technique::Normal,
+                ao_baked: args.ao_mode != Some(crate::args::AoMode::Exact),
                 ..cpu.shading
             },
             background: args.clear_color(),
@@ -1023,6 +1029,9 @@ fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading, props: bool) {
                     .logarithmic(true)
                     .text("AO radius"),
             );
+            // --ao-mode: baked once per material and radius, or eight walks per pixel.
+            ui.checkbox(&mut s.ao_baked, "baked (exact at texel centres)")
+                .on_hover_text("off: the exact horizons at every pixel, every frame (slow)");
         }
     }
     if s.technique != Technique::Flat {

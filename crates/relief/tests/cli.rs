@@ -3986,6 +3986,29 @@ fn ambient_occlusion_darkens_the_mortar_and_leaves_the_tops() {
         &["render", "--ao", "2"],
         &["ambient occlusion radius", "`2`"],
     );
+    // Baked once into a map and sampled, it draws what the walks per pixel do where the map's
+    // texels are larger than the pixels (a close view of the 1024² bricks: about 0.6 texels a
+    // pixel); where they are smaller the bake is mip-filtered while each pixel's walk is a
+    // point sample of the occlusion.
+    let close = ["--eye", "0,0.5,0.5", "--target", "0,0,0", "--fov", "20"];
+    let (exact, _) = render(&[&close[..], &["--ao"]].concat());
+    let (baked, _) = render(&[&close[..], &["--ao", "--ao-mode", "baked"]].concat());
+    let (plain, _) = render(&close);
+    let mean = |v: Vec<i32>| v.iter().map(|d| d.abs() as f64).sum::<f64>() / v.len() as f64;
+    let (occlusion, apart) = (
+        mean(darkening(&plain, &exact)),
+        mean(darkening(&exact, &baked)),
+    );
+    // Measured: 34 and 1.4.
+    assert!(
+        apart < 0.1 * occlusion,
+        "baked: AO darkens by {occlusion} on average, the bake differs by {apart}"
+    );
+    must_fail(
+        &dir,
+        &["render", "--ao", "--ao-mode", "fast"],
+        &["ambient occlusion mode", "`fast`", "exact or baked"],
+    );
 }
 
 #[test]
