@@ -76,12 +76,15 @@ const _: () = assert!(std::mem::size_of::<Globals>() == 736);
 impl Globals {
     /// The uniforms of `material`'s ambient occlusion bake under `scene`'s shading: the
     /// height field's (scale, size, range, pyramid) and the radius; nothing is placed or lit.
-    fn for_bake(scene: &Scene, material: &crate::resources::GpuMaterial) -> Globals {
-        let s = &scene.shading;
+    fn for_bake(
+        height_scale: f32,
+        radius: f32,
+        material: &crate::resources::GpuMaterial,
+    ) -> Globals {
         let (hw, hh) = material.height_size;
         let (pw, ph, levels) = relief_core::mip::exact_pyramid_size(hw, hh);
         let mut g = Globals::zeroed();
-        g.params = [s.height_scale.max(0.0), 0.0, 0.0, 1.0];
+        g.params = [height_scale.max(0.0), 0.0, 0.0, 1.0];
         g.material = [
             material.height_range.1,
             material.height_range.0,
@@ -91,7 +94,7 @@ impl Globals {
         g.pyramid_width = 2 * pw;
         g.pyramid_rows = ph.div_ceil(2);
         g.pyramid_top = levels - 1;
-        g.ao_radius = s.ao_radius.max(0.0);
+        g.ao_radius = radius.max(0.0);
         g.uv_scale = [1.0; 2];
         g
     }
@@ -267,7 +270,8 @@ pub struct Renderer {
     /// `OCCLUSION_MAP`), and the material bind groups whose occlusion map is a bake, by
     /// (material id, height scale, radius).
     can_bake: bool,
-    bake_pipelines: std::collections::HashMap<(bool, bool, bool), wgpu::RenderPipeline>,
+    bake_pipelines:
+        std::collections::HashMap<(bool, bool, bool, wgpu::TextureFormat), wgpu::RenderPipeline>,
     baked_groups: std::collections::HashMap<(u64, u32, u32), wgpu::BindGroup>,
     mipmapper: Option<crate::mips::Mipmapper>,
 }
@@ -389,6 +393,54 @@ impl Renderer {
         }
     }
 
+    /// `material`'s ambient occlusion at every texel centre of its height map, row by row, for
+    /// `height_scale` and `radius` (UV units), from the GPU in f32: the bake that
+    /// [`crate::Shading::ao_baked`] samples (times the material's own occlusion map, if it has
+    /// one), as `relief texture ao --gpu` writes it. Its f64 reference is
+    /// `relief_core::trace::ambient_occlusion_map` with 8 azimuths.
+    pub fn bake_ambient_occlusion(
+        &mut self,
+        gpu: &Gpu,
+        material: &crate::resources::GpuMaterial,
+        height_scale: f32,
+        radius: f32,
+    ) -> crate::error::Result<Vec<f32>> {
+        let format = wgpu::TextureFormat::R32Float;
+        let usages = gpu
+            .adapter
+            .get_texture_format_features(format)
+            .allowed_usages;
+        if !usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT) {
+            return Err(crate::error::RenderError::NoFloatTarget {
+                backend: format!("{:?}", gpu.adapter.get_info().backend),
+                format,
+                what: "the ambient occlusion bake",
+            });
+        }
+        let (w, h) = material.height_size;
+        let texture = self.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("relief ambient occlusion bake (read back)"),
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let mut encoder = self
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
+        self.bake_ao(&mut encoder, (height_scale, radius), material, &texture);
+        gpu.queue.submit([encoder.finish()]);
+        let bytes = crate::offscreen::read_texture(gpu, &texture)?;
+        Ok(bytemuck::pod_collect_to_vec(&bytes))
+    }
+
     /// Whether `object` draws ambient occlusion from a bake ([`crate::Shading::ao_baked`]):
     /// AO on, for a parallax technique, on a tiling material (a silhouette's outside is empty,
     /// which one repeat cannot hold), where the adapter can render the maps; otherwise the
@@ -439,7 +491,7 @@ impl Renderer {
             usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
             view_formats: &[],
         });
-        self.bake_ao(encoder, scene, material, &texture);
+        self.bake_ao(encoder, (s.height_scale, s.ao_radius), material, &texture);
         let mipmapper = self
             .mipmapper
             .get_or_insert_with(|| crate::mips::Mipmapper::new(&self.device));
@@ -455,20 +507,22 @@ impl Renderer {
         bg
     }
 
-    /// Draws `material`'s ambient occlusion at every texel centre into level 0 of `texture`
-    /// (`fs_bake_ao` in mesh.wgsl).
+    /// Draws `material`'s ambient occlusion for (height scale, radius) at every texel centre
+    /// into level 0 of `texture` (`fs_bake_ao` in mesh.wgsl; R16Float or R32Float).
     fn bake_ao(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
-        scene: &Scene,
+        (height_scale, radius): (f32, f32),
         material: &crate::resources::GpuMaterial,
         texture: &wgpu::Texture,
     ) {
         let (w, h) = material.height_size;
+        let format = texture.format();
         let key = (
             w.is_power_of_two() && h.is_power_of_two(),
             material.pyramid_layout == PyramidLayout::Atlas,
             material.has_occlusion,
+            format,
         );
         if !self.bake_pipelines.contains_key(&key) {
             let b = |on: bool| if on { 1.0 } else { 0.0 };
@@ -498,7 +552,7 @@ impl Renderer {
                             constants: &constants,
                             ..Default::default()
                         },
-                        targets: &[Some(BAKED_AO_FORMAT.into())],
+                        targets: &[Some(format.into())],
                     }),
                     multiview_mask: None,
                     cache: None,
@@ -506,7 +560,7 @@ impl Renderer {
             self.bake_pipelines.insert(key, pipeline);
         }
         let pipeline = self.bake_pipelines[&key].clone();
-        let globals = Globals::for_bake(scene, material);
+        let globals = Globals::for_bake(height_scale, radius, material);
         let buffer = self
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {

@@ -1276,6 +1276,36 @@ fn baked_ambient_occlusion_is_the_reference_filtered_between_texel_centres() {
 }
 
 #[test]
+fn the_ambient_occlusion_bake_is_the_reference_at_every_texel() {
+    // Renderer::bake_ambient_occlusion (what --ao-mode baked samples, in f32) against
+    // relief_core::trace::ambient_occlusion_map (f64), texel by texel, on 256² maps.
+    let g = gpu();
+    let mut renderer = relief_render::Renderer::new(g, relief_render::OFFSCREEN_FORMAT, 1);
+    for (name, m) in scenes() {
+        let material = relief_render::GpuMaterial::new(g, &m).unwrap();
+        let baked = renderer
+            .bake_ambient_occlusion(g, &material, SCALE, 0.05)
+            .unwrap();
+        let reference = relief_core::trace::ambient_occlusion_map(&m.height, SCALE as f64, 0.05, 8);
+        assert_eq!(baked.len(), reference.len(), "{name}");
+        let mut errors: Vec<f64> = baked
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (*a as f64 - *b as f64).abs())
+            .collect();
+        errors.sort_by(f64::total_cmp);
+        let n = errors.len();
+        let mean = errors.iter().sum::<f64>() / n as f64;
+        let (p99, worst) = (errors[n * 99 / 100], errors[n - 1]);
+        let occluded = reference.iter().filter(|&&v| v < 0.9).count();
+        let what = format!("{name}: mean {mean}, p99 {p99}, worst {worst}, {occluded} occluded");
+        assert!(occluded > n / 50 || name == "dunes", "{what}");
+        // Measured: mean 1e-6 to 4e-6, p99 2e-5 to 4e-5, worst 4e-4 (f32 against f64).
+        assert!(mean < 2e-5 && p99 < 2e-4 && worst < 2e-3, "{what}");
+    }
+}
+
+#[test]
 fn an_occlusion_map_multiplies_the_ambient_term() {
     // White albedo, white ambient, no lights: the float target holds the occlusion map's
     // value, for normal mapping and through the exact tracer, and 1 without a map.

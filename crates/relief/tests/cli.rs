@@ -4684,6 +4684,35 @@ fn texture_ao_bakes_the_occlusion_render_shades() {
         &["gone.png"],
     );
     must_fail(&dir, &["texture", "ao", "h.png", "-o", "h.png"], &["h.png"]);
+    // On the GPU (the renderer's bake, f32): every texel within 1e-3 of the CPU's f64 one.
+    let args = [
+        "texture",
+        "ao",
+        "h.png",
+        "--height-scale",
+        "0.1",
+        "--radius",
+        "0.2",
+    ];
+    let o = relief(&dir.0, &[&args[..], &["-o", "gpu.png", "--gpu"]].concat());
+    assert!(o.status.success(), "{}", error_line(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("on the GPU"));
+    let gpu = image::open(dir.path("gpu.png")).unwrap().to_luma16();
+    let worst = ao
+        .pixels()
+        .zip(gpu.pixels())
+        .map(|(a, b)| a.0[0].abs_diff(b.0[0]))
+        .max()
+        .unwrap();
+    assert!(
+        worst as f64 / 65535.0 < 1e-3,
+        "the GPU's bake is {worst} / 65535 off"
+    );
+    must_fail(
+        &dir,
+        &[&args[..], &["-o", "x.png", "--gpu", "--directions", "16"]].concat(),
+        &["--gpu", "8 azimuths", "--directions 16"],
+    );
 }
 
 #[test]
