@@ -229,6 +229,32 @@ pub(crate) fn fragment_texture_entry(binding: u32, filterable: bool) -> wgpu::Bi
     }
 }
 
+/// A render pass into one colour target, cleared to `clear` and stored, without depth: the
+/// full-screen passes' (mips, upscaling, the ambient occlusion bake).
+pub(crate) fn colour_pass<'e>(
+    encoder: &'e mut wgpu::CommandEncoder,
+    label: &str,
+    view: &wgpu::TextureView,
+    clear: wgpu::Color,
+) -> wgpu::RenderPass<'e> {
+    encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(clear),
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: None,
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    })
+}
+
 /// A pipeline drawing one viewport-covering triangle (`vs` of `module`, three vertices and no
 /// buffers) with fragment entry `fs` into one target of `format`: the mip passes' and the
 /// upscaler's.
@@ -236,8 +262,21 @@ pub(crate) fn fullscreen_pipeline(
     device: &wgpu::Device,
     module: &wgpu::ShaderModule,
     layout: &wgpu::PipelineLayout,
+    entries: (&str, &str),
+    format: wgpu::TextureFormat,
+) -> wgpu::RenderPipeline {
+    fullscreen_pipeline_with(device, module, layout, entries, format, &[])
+}
+
+/// [`fullscreen_pipeline`] with values for the fragment shader's overrides (the ambient
+/// occlusion bake's).
+pub(crate) fn fullscreen_pipeline_with(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    layout: &wgpu::PipelineLayout,
     (vs, fs): (&str, &str),
     format: wgpu::TextureFormat,
+    constants: &[(&str, f64)],
 ) -> wgpu::RenderPipeline {
     device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
         label: Some(fs),
@@ -254,7 +293,10 @@ pub(crate) fn fullscreen_pipeline(
         fragment: Some(wgpu::FragmentState {
             module,
             entry_point: Some(fs),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants,
+                ..Default::default()
+            },
             targets: &[Some(format.into())],
         }),
         multiview_mask: None,

@@ -531,73 +531,30 @@ impl Renderer {
                 ("PYRAMID_ATLAS", b(key.1)),
                 ("OCCLUSION_MAP", b(key.2)),
             ];
-            let pipeline = self
-                .device
-                .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                    label: Some("relief ambient occlusion bake"),
-                    layout: Some(&self.layout),
-                    vertex: wgpu::VertexState {
-                        module: &self.module,
-                        entry_point: Some("vs_fullscreen"),
-                        compilation_options: Default::default(),
-                        buffers: &[],
-                    },
-                    primitive: Default::default(),
-                    depth_stencil: None,
-                    multisample: Default::default(),
-                    fragment: Some(wgpu::FragmentState {
-                        module: &self.module,
-                        entry_point: Some("fs_bake_ao"),
-                        compilation_options: wgpu::PipelineCompilationOptions {
-                            constants: &constants,
-                            ..Default::default()
-                        },
-                        targets: &[Some(format.into())],
-                    }),
-                    multiview_mask: None,
-                    cache: None,
-                });
+            let pipeline = crate::gpu::fullscreen_pipeline_with(
+                &self.device,
+                &self.module,
+                &self.layout,
+                ("vs_fullscreen", "fs_bake_ao"),
+                format,
+                &constants,
+            );
             self.bake_pipelines.insert(key, pipeline);
         }
         let pipeline = self.bake_pipelines[&key].clone();
-        let globals = Globals::for_bake(height_scale, radius, material);
-        let buffer = self
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("relief bake globals"),
-                contents: bytemuck::bytes_of(&globals),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
-        let globals_bg = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("relief bake globals"),
-            layout: &self.globals_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: buffer.as_entire_binding(),
-            }],
-        });
+        let globals_bg = self.globals_group(&Globals::for_bake(height_scale, radius, material));
         let material_bg = self.material_bind_group(material);
         let level0 = texture.create_view(&wgpu::TextureViewDescriptor {
             base_mip_level: 0,
             mip_level_count: Some(1),
             ..Default::default()
         });
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("relief ambient occlusion bake"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &level0,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color::WHITE),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass = crate::gpu::colour_pass(
+            encoder,
+            "relief ambient occlusion bake",
+            &level0,
+            wgpu::Color::WHITE,
+        );
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &globals_bg, &[]);
         pass.set_bind_group(1, &material_bg, &[]);
@@ -699,22 +656,7 @@ impl Renderer {
             .objects
             .iter()
             .map(|o| {
-                let globals = Globals::new(scene, o, aspect);
-                let buffer = self
-                    .device
-                    .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                        label: Some("relief globals"),
-                        contents: bytemuck::bytes_of(&globals),
-                        usage: wgpu::BufferUsages::UNIFORM,
-                    });
-                let globals_bg = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some("relief globals"),
-                    layout: &self.globals_layout,
-                    entries: &[wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: buffer.as_entire_binding(),
-                    }],
-                });
+                let globals_bg = self.globals_group(&Globals::new(scene, o, aspect));
                 let material = if baked {
                     self.baked_group(encoder, scene, o.material)
                 } else {
@@ -854,6 +796,26 @@ impl Renderer {
             });
         self.pipelines.insert(key, pipeline.clone());
         pipeline
+    }
+
+    /// Group 0 holding `globals`, in a buffer of its own (so that several calls may be
+    /// recorded before one submit).
+    fn globals_group(&self, globals: &Globals) -> wgpu::BindGroup {
+        let buffer = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("relief globals"),
+                contents: bytemuck::bytes_of(globals),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+        self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("relief globals"),
+            layout: &self.globals_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: buffer.as_entire_binding(),
+            }],
+        })
     }
 
     /// The material's bind group, made once per material (cached by its id; a few live at a
