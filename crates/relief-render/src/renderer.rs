@@ -451,7 +451,6 @@ impl Renderer {
             && s.ao_radius > 0.0
             && s.technique.uses_height()
             && !s.silhouette
-            && s.debug != DebugView::Steps
             && self.can_bake
     }
 

@@ -359,8 +359,9 @@ pub struct Shading {
     /// Draw that ambient occlusion from a bake: once per material, height scale and radius, at
     /// every texel centre of a map the height map's size (exact there, filtered between),
     /// sampled at the traced point, instead of eight horizon walks per pixel every frame.
-    /// Where it cannot be baked (a `silhouette` material, whose outside is empty; the `steps`
-    /// view, which counts the walks; an adapter that cannot render R16Float) the walks are made.
+    /// Where it cannot be baked (a `silhouette` material, whose outside is empty; an adapter
+    /// that cannot render R16Float) the walks are made. The `steps` view counts the reads made
+    /// per pixel: the walks, or none for a bake.
     pub ao_baked: bool,
 }
 

@@ -88,6 +88,10 @@ pub struct BenchArgs {
     /// counted with the other reads. 0: off
     #[arg(long, num_args = 0..=1, default_missing_value = "0.05", default_value = "0", value_parser = crate::args::parse_ao_radius, value_name = "RADIUS")]
     ao: f32,
+    /// How --ao is drawn: exact (the horizon walks per pixel, timed and counted) or baked
+    /// (once per material before the timed frames, then sampled: no walks per pixel)
+    #[arg(long, default_value = "exact", value_name = "exact|baked")]
+    ao_mode: crate::args::AoMode,
     /// Skip the CPU reference (timing and samples only; error columns are empty)
     #[arg(long)]
     no_reference: bool,
@@ -111,6 +115,8 @@ struct Header<'a> {
     penumbra_planes: u32,
     /// --ao's radius (0: off).
     ao_radius: f32,
+    /// --ao-mode baked.
+    ao_baked: bool,
 }
 
 /// The bench's height scale (UV units), as the issue fixes it.
@@ -219,6 +225,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     light_angle,
                     penumbra_planes: a.penumbra_planes,
                     ao_radius: a.ao,
+                    ao_baked: a.ao_mode == crate::args::AoMode::Baked,
                     ..Shading::default()
                 },
                 clear: [0.0, 0.0, 0.0, 1.0],
@@ -355,6 +362,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         light_angle,
         penumbra_planes: a.penumbra_planes,
         ao_radius: a.ao,
+        ao_baked: a.ao_mode == crate::args::AoMode::Baked,
     };
     let md = markdown(&rows, &header);
     println!("{md}");
@@ -419,8 +427,9 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
         light_angle,
         penumbra_planes,
         ao_radius,
+        ao_baked,
     } = *hd;
-    let reads = match (hd.shadows != Shadows::Off, ao_radius > 0.0) {
+    let reads = match (hd.shadows != Shadows::Off, ao_radius > 0.0 && !ao_baked) {
         (true, false) => ", the view ray's and the shadow ray's",
         (false, true) => ", the view ray's and the ambient occlusion's horizon walks",
         (true, true) => {
@@ -428,7 +437,9 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
         }
         (false, false) => "",
     };
-    let ao = if ao_radius > 0.0 {
+    let ao = if ao_radius > 0.0 && ao_baked {
+        format!(", ambient occlusion within {ao_radius} UV, baked once per map before the timed frames and sampled")
+    } else if ao_radius > 0.0 {
         format!(", ambient occlusion within {ao_radius} UV")
     } else {
         String::new()
@@ -625,6 +636,7 @@ fn json(rows: &[Row], hd: &Header) -> String {
     let _ = writeln!(s, "  \"shadows\": {},", json_str(hd.shadows.name()));
     let _ = writeln!(s, "  \"light_angle_deg\": {},", hd.light_angle);
     let _ = writeln!(s, "  \"ao_radius\": {},", hd.ao_radius);
+    let _ = writeln!(s, "  \"ao_baked\": {},", hd.ao_baked);
     let _ = writeln!(s, "  \"penumbra_planes\": {},", hd.penumbra_planes);
     let _ = writeln!(
         s,

@@ -1606,6 +1606,25 @@ fn bench_writes_table_json_and_heatmaps() {
         samples("a"),
         samples("b")
     );
+    // Baked, it makes no walks per pixel: the view ray's reads alone.
+    let o = bench(&[
+        "--techniques",
+        "exact",
+        "--size",
+        "64x48",
+        "--out",
+        "k",
+        "--no-reference",
+        "--ao",
+        "--ao-mode",
+        "baked",
+    ]);
+    assert!(o.status.success(), "{}", error_line(&o));
+    let md = std::fs::read_to_string(dir.path("k/bench.md")).unwrap();
+    assert!(md.contains("0.05 UV, baked once per map"), "{md}");
+    let json = std::fs::read_to_string(dir.path("k/bench.json")).unwrap();
+    assert!(json.contains("\"ao_baked\": true,"), "{json}");
+    assert_eq!(samples("k"), samples("b"));
     must_fail(&dir, &["bench", "--shadows", "hard"], &["hard"]);
     must_fail(
         &dir,
