@@ -441,7 +441,7 @@ impl Renderer {
         Ok(bytemuck::pod_collect_to_vec(&bytes))
     }
 
-    /// Whether `object` draws ambient occlusion from a bake ([`crate::Shading::ao_baked`]):
+    /// Whether `scene` draws its ambient occlusion from bakes ([`crate::Shading::ao_baked`]):
     /// AO on, for a parallax technique, on a tiling material (a silhouette's outside is empty,
     /// which one repeat cannot hold), where the adapter can render the maps; otherwise the
     /// horizons are walked per pixel.
