@@ -1304,8 +1304,9 @@ fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> 
 
 @fragment
 fn fs_bake_ao(@builtin(position) pixel: vec4<f32>) -> @location(0) vec4<f32> {
-    // The pixel's centre is the texel's: uv = (x + 0.5) / width (row 0 at v = 0, as textures).
-    let uv = pixel.xy / globals.material.zw;
+    // The pixel's centre is the texel's: uv = (x + 0.5) / width (row 0 at v = 0, as textures),
+    // the bake's size in params.yz (the height map's, or a fraction of it for large maps).
+    let uv = pixel.xy / globals.params.yz;
     var ao = ambient_occlusion(uv).light;
     if OCCLUSION_MAP {
         ao *= textureSampleLevel(occlusion_map, material_sampler, uv, 0.0).r;

@@ -80,11 +80,13 @@ impl Globals {
         height_scale: f32,
         radius: f32,
         material: &crate::resources::GpuMaterial,
+        size: (u32, u32),
     ) -> Globals {
         let (hw, hh) = material.height_size;
         let (pw, ph, levels) = relief_core::mip::exact_pyramid_size(hw, hh);
         let mut g = Globals::zeroed();
-        g.params = [height_scale.max(0.0), 0.0, 0.0, 1.0];
+        // y, z: the bake's size in texels (fs_bake_ao's texel centres).
+        g.params = [height_scale.max(0.0), size.0 as f32, size.1 as f32, 1.0];
         g.material = [
             material.height_range.1,
             material.height_range.0,
@@ -278,6 +280,23 @@ pub struct Renderer {
 
 /// The baked ambient occlusion maps' format: filterable, and half the bytes of R32Float.
 const BAKED_AO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
+
+/// The most texels a side of a sampled ambient occlusion bake has: larger height maps are
+/// baked at their size halved until it fits (a 4096² map at 1024², each bake then costing what
+/// a 1024² one does, about 1.3 s on lavapipe, instead of sixteen times that). The occlusion
+/// varies over its radius, 51 texels of 1024 at the default radius, so a coarser grid loses
+/// little.
+pub const MAX_BAKED_AO_SIZE: u32 = 1024;
+
+/// The size of `height_size`'s sampled bake ([`MAX_BAKED_AO_SIZE`]).
+pub fn baked_ao_size(height_size: (u32, u32)) -> (u32, u32) {
+    let (mut w, mut h) = height_size;
+    while w > MAX_BAKED_AO_SIZE || h > MAX_BAKED_AO_SIZE {
+        w = (w / 2).max(1);
+        h = (h / 2).max(1);
+    }
+    (w, h)
+}
 
 impl Renderer {
     /// `format` is the final target's format (sRGB for correct output); `samples` is 1 or 4.
@@ -475,7 +494,7 @@ impl Renderer {
         if self.baked_groups.len() >= 8 {
             self.baked_groups.clear();
         }
-        let (w, h) = material.height_size;
+        let (w, h) = baked_ao_size(material.height_size);
         let texture = self.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("relief baked ambient occlusion"),
             size: wgpu::Extent3d {
@@ -541,7 +560,9 @@ impl Renderer {
             self.bake_pipelines.insert(key, pipeline);
         }
         let pipeline = self.bake_pipelines[&key].clone();
-        let globals_bg = self.globals_group(&Globals::for_bake(height_scale, radius, material));
+        let size = (texture.width(), texture.height());
+        let globals = Globals::for_bake(height_scale, radius, material, size);
+        let globals_bg = self.globals_group(&globals);
         let material_bg = self.material_bind_group(material);
         let level0 = texture.create_view(&wgpu::TextureViewDescriptor {
             base_mip_level: 0,
@@ -864,5 +885,23 @@ impl Renderer {
                 view(6, occlusion),
             ],
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{baked_ao_size, MAX_BAKED_AO_SIZE};
+
+    #[test]
+    fn large_maps_bake_at_a_halved_size_that_fits() {
+        assert_eq!(baked_ao_size((1024, 1024)), (1024, 1024));
+        assert_eq!(baked_ao_size((300, 200)), (300, 200));
+        assert_eq!(baked_ao_size((4096, 4096)), (1024, 1024));
+        assert_eq!(baked_ao_size((3000, 500)), (750, 125));
+        assert_eq!(baked_ao_size((8192, 2)), (1024, 1));
+        for size in [(1025, 7), (2049, 4096), (16384, 16384)] {
+            let (w, h) = baked_ao_size(size);
+            assert!(w <= MAX_BAKED_AO_SIZE && h <= MAX_BAKED_AO_SIZE && w >= 1 && h >= 1);
+        }
     }
 }

@@ -357,7 +357,8 @@ pub struct Shading {
     /// (UV units of one repeat; 0: off). For the parallax techniques.
     pub ao_radius: f32,
     /// Draw that ambient occlusion from a bake: once per material, height scale and radius, at
-    /// every texel centre of a map the height map's size (exact there, filtered between),
+    /// every texel centre of a map the height map's size (at most
+    /// [`crate::renderer::MAX_BAKED_AO_SIZE`] a side; exact there, filtered between),
     /// sampled at the traced point, instead of eight horizon walks per pixel every frame.
     /// Where it cannot be baked (a `silhouette` material, whose outside is empty; an adapter
     /// that cannot render R16Float) the walks are made. The `steps` view counts the reads made
