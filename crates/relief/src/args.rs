@@ -1040,12 +1040,21 @@ impl SceneArgs {
                 self.penumbra_planes
             ));
         }
+        if let (Some(mode), true) = (self.ao_mode, self.ao == 0.0) {
+            notes.push(format!(
+                "--ao-mode {} has no effect without --ao: it says how ambient occlusion is drawn",
+                match mode {
+                    AoMode::Exact => "exact",
+                    AoMode::Baked => "baked",
+                }
+            ));
+        }
         notes
     }
 
     /// Every input file named by these options (to refuse an output that would overwrite one).
     pub fn input_paths(&self) -> Vec<&Path> {
-        let mut v: Vec<&Path> = [&self.albedo, &self.normal, &self.height]
+        let mut v: Vec<&Path> = [&self.albedo, &self.normal, &self.height, &self.ao_map]
             .into_iter()
             .flatten()
             .map(|p| p.as_path())

@@ -4801,4 +4801,28 @@ fn an_ambient_occlusion_map_darkens_the_ambient_light() {
         "the folder's occlusion map does not darken"
     );
     must_fail(&dir, &["render", "--ao-map", "gone.png"], &["gone.png"]);
+    // An input like the others: never the output.
+    must_fail(
+        &dir,
+        &["render", "--ao-map", "half.png", "-o", "half.png"],
+        &["half.png", "also an input"],
+    );
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--ao-mode",
+            "baked",
+            "--size",
+            "16x16",
+            "-o",
+            "m.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        log.contains("--ao-mode baked has no effect without --ao"),
+        "{log}"
+    );
 }
