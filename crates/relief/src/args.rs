@@ -192,7 +192,7 @@ impl PropSpec {
         };
         if let Some(b) = self.builtin {
             let material = BuiltinSpec(b, PROP_BUILTIN_SIZE).material(height_scale);
-            return Ok(vec![part(self.shape.mesh(true)?, material, None)]);
+            return Ok(vec![part(self.shape.mesh(true)?, material, Some(b.name()))]);
         }
         let file = match (&self.shape, self.color) {
             (PropShape::File(p), None) => p,
@@ -1401,6 +1401,35 @@ impl SceneArgs {
         }
         Ok(parts)
     }
+}
+
+/// One line on an `--add` object's part for `-v` and the viewer's panel: its name and maps.
+pub fn prop_summary(p: &Prop) -> String {
+    let m = &p.material;
+    let (aw, ah) = m.albedo.dimensions();
+    let flat = m.height.data.windows(2).all(|w| w[0] == w[1]);
+    let height = if flat {
+        "no relief".to_string()
+    } else {
+        format!("{}×{} height map", m.height.width, m.height.height)
+    };
+    let occlusion = if m.occlusion.is_some() {
+        ", an occlusion map"
+    } else {
+        ""
+    };
+    format!(
+        "{}: {aw}×{ah} albedo, {}×{} normal map, {height}{occlusion}; {} triangle{}",
+        p.name,
+        m.normal.width,
+        m.normal.height,
+        p.mesh.triangle_count(),
+        if p.mesh.triangle_count() == 1 {
+            ""
+        } else {
+            "s"
+        }
+    )
 }
 
 /// A note when a parallax technique has no relief to trace: the height map is flat (none was

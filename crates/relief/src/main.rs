@@ -148,6 +148,9 @@ fn render(a: &RenderArgs) -> Result<()> {
         for line in &cpu.material_report {
             eprintln!("material: {line}");
         }
+        for p in &cpu.props {
+            eprintln!("object {}", args::prop_summary(p));
+        }
     }
     if !a.scene.strict {
         // Every material drawn: a glTF's others too (the --add objects' at their upload).

@@ -1205,6 +1205,10 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
     ui.separator();
     ui.label(egui::RichText::new("Mesh and maps").strong());
     ui.label(format!("mesh: {}", m.mesh_name));
+    // The --add objects, each part with its maps (a glTF's materials, a built-in's relief).
+    for p in &m.props {
+        ui.label(format!("object {}", crate::args::prop_summary(p)));
+    }
     let mut tangents = m.tangents;
     egui::ComboBox::from_id_salt("tangents")
         .selected_text(format!("tangents: {}", tangents.name()))

@@ -2777,6 +2777,31 @@ fn added_mesh_files_keep_their_own_materials_unless_given_a_colour() {
         image::open(dir.path(out)).unwrap().to_rgb8()
     };
     assert_red_left_green_right(&render("two.gltf@0,0.3,0*0.9", "own.png"));
+    // -v names each part and its maps.
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--add",
+            "two.gltf",
+            "--add",
+            "cube:steps",
+            "-v",
+            "--size",
+            "16x16",
+            "-o",
+            "v.png",
+        ],
+    );
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{}", error_line(&o));
+    for want in [
+        "object --add 1 (two.gltf), material 1 of 2: 1×1 albedo",
+        "object --add 1 (two.gltf), material 2 of 2:",
+        "object --add 2 (cube), steps: 256×256 albedo, 256×256 normal map, 256×256 height map; 12 triangles",
+    ] {
+        assert!(log.contains(want), "{want}: {log}");
+    }
     // Given a colour, its geometry alone in that colour: the same grey on both quads.
     let img = render("two.gltf:c8c8c8@0,0.3,0*0.9", "grey.png");
     let (w, h) = (img.width(), img.height());
