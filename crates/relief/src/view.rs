@@ -216,6 +216,9 @@ fn mtime(p: &Path) -> Option<SystemTime> {
 pub struct Model {
     pub mesh_spec: MeshSpec,
     pub mesh: Mesh,
+    /// Whether `mesh` is one plane (relief_render::resources::plane_of), found when it loads:
+    /// a lone plane casts no object shadows, so the panel leaves their checkbox out.
+    pub mesh_is_plane: bool,
     pub mesh_name: String,
     pub tangents: TangentMethod,
     pub normal_y: NormalY,
@@ -312,6 +315,7 @@ impl Model {
         let mut m = Model {
             mesh_spec: args.mesh.clone(),
             radius: radius_of(&cpu.mesh),
+            mesh_is_plane: relief_render::resources::plane_of(&cpu.mesh).is_some(),
             mesh: cpu.mesh,
             mesh_name: cpu.mesh_name,
             tangents: args.tangent_method(),
@@ -481,6 +485,7 @@ impl Model {
         match args.load_mesh_parts(split) {
             Ok(parts) => {
                 self.radius = radius_of(&parts.mesh);
+                self.mesh_is_plane = relief_render::resources::plane_of(&parts.mesh).is_some();
                 self.mesh = parts.mesh;
                 self.mesh_name = parts.name;
                 self.extra = parts.extra;
@@ -1188,9 +1193,7 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
     }
     // Whether anything may cast object shadows: not a lone plane (which shadows nothing in
     // front of it; relief_render::shadow).
-    let props = !m.props.is_empty()
-        || !m.extra.is_empty()
-        || relief_render::resources::plane_of(&m.mesh).is_none();
+    let props = !m.props.is_empty() || !m.extra.is_empty() || !m.mesh_is_plane;
     shading_ui(
         ui,
         if split { "A (left)" } else { "Technique" },
