@@ -82,23 +82,14 @@ impl Globals {
         material: &crate::resources::GpuMaterial,
         size: (u32, u32),
     ) -> Globals {
-        let (hw, hh) = material.height_size;
-        let (pw, ph, levels) = relief_core::mip::exact_pyramid_size(hw, hh);
-        let mut g = Globals::zeroed();
-        // y, z: the bake's size in texels (fs_bake_ao's texel centres).
-        g.params = [height_scale.max(0.0), size.0 as f32, size.1 as f32, 1.0];
-        g.material = [
-            material.height_range.1,
-            material.height_range.0,
-            hw as f32,
-            hh as f32,
-        ];
-        g.pyramid_width = 2 * pw;
-        g.pyramid_rows = ph.div_ceil(2);
-        g.pyramid_top = levels - 1;
-        g.ao_radius = radius.max(0.0);
-        g.uv_scale = [1.0; 2];
-        g
+        Globals {
+            // y, z: the bake's size in texels (fs_bake_ao's texel centres).
+            params: [height_scale.max(0.0), size.0 as f32, size.1 as f32, 1.0],
+            ao_radius: radius.max(0.0),
+            uv_scale: [1.0; 2],
+            ..Globals::zeroed()
+        }
+        .with_height_field(material)
     }
 
     /// Computes the uniforms of one object of `scene` drawn at `aspect` (width / height).
@@ -127,10 +118,7 @@ impl Globals {
             ];
         }
         let s = &scene.shading;
-        // Where the exact pyramid's levels lie (the padding is a function of the map's size).
-        let (hw, hh) = object.material.height_size;
-        let (pw, ph, levels) = relief_core::mip::exact_pyramid_size(hw, hh);
-        Globals {
+        let g = Globals {
             model_view: mv.to_cols_array_2d(),
             clip_from_model: (proj * mv).to_cols_array_2d(),
             normal_matrix: normal.to_cols_array_2d(),
@@ -138,28 +126,38 @@ impl Globals {
             lights,
             ambient: Vec4::from((s.ambient, 0.0)).to_array(),
             params: [s.height_scale.max(0.0), s.shininess, s.specular, det_sign],
-            material: [
-                object.material.height_range.1,
-                object.material.height_range.0,
-                object.material.height_size.0 as f32,
-                object.material.height_size.1 as f32,
-            ],
             light_count: scene.lights.len().min(MAX_LIGHTS) as u32,
             layers_min: s.layers.0.clamp(1, 256),
             layers_max: s.layers.1.clamp(s.layers.0.clamp(1, 256), 256),
             refine_steps: s.refine.min(32),
             shadow_sharpness: s.shadow_sharpness,
             penumbra_planes: s.penumbra_planes.clamp(1, MAX_PENUMBRA_PLANES),
-            pyramid_width: 2 * pw,
-            pyramid_rows: ph.div_ceil(2),
-            pyramid_top: levels - 1,
             ao_radius: s.ao_radius.max(0.0),
             uv_scale: if object.tiles {
                 s.uv_scale.to_array()
             } else {
                 [1.0; 2]
             },
-        }
+            ..Globals::zeroed()
+        };
+        g.with_height_field(object.material)
+    }
+
+    /// These uniforms with `material`'s height field: its range and size, and where the exact
+    /// pyramid's levels lie (the padding is a function of the map's size).
+    fn with_height_field(mut self, material: &crate::resources::GpuMaterial) -> Globals {
+        let (hw, hh) = material.height_size;
+        let (pw, ph, levels) = relief_core::mip::exact_pyramid_size(hw, hh);
+        self.material = [
+            material.height_range.1,
+            material.height_range.0,
+            hw as f32,
+            hh as f32,
+        ];
+        self.pyramid_width = 2 * pw;
+        self.pyramid_rows = ph.div_ceil(2);
+        self.pyramid_top = levels - 1;
+        self
     }
 }
 

@@ -157,12 +157,21 @@ pub fn casters<'a>(scene: &'a Scene) -> Vec<(&'a Object<'a>, f32)> {
 /// The shadow views of `scene` for maps of `size` texels, and how many there are; `None` where
 /// nothing casts ([`crate::Shading::object_shadows`] off, no caster or no light).
 pub fn shadow_views(scene: &Scene, size: u32) -> Option<(ShadowGlobals, usize)> {
+    views_of(scene, &casters(scene), size)
+}
+
+/// [`shadow_views`] for `casters` (found once per frame by [`ShadowMaps::record`]).
+fn views_of(
+    scene: &Scene,
+    casters: &[(&Object, f32)],
+    size: u32,
+) -> Option<(ShadowGlobals, usize)> {
     if !scene.shading.object_shadows || scene.lights.is_empty() {
         return None;
     }
     let view = scene.camera.view();
-    let corners: Vec<Vec3> = casters(scene)
-        .into_iter()
+    let corners: Vec<Vec3> = casters
+        .iter()
         .flat_map(|(o, _)| corners(o, view * o.model))
         .collect();
     if corners.is_empty() {
@@ -456,7 +465,8 @@ impl ShadowMaps {
         encoder: &mut wgpu::CommandEncoder,
         scene: &Scene,
     ) -> (wgpu::BindGroup, u32) {
-        let Some((globals, views)) = shadow_views(scene, self.size) else {
+        let casters = casters(scene);
+        let Some((globals, views)) = views_of(scene, &casters, self.size) else {
             return (self.empty.clone(), 0);
         };
         let sized = scene
@@ -469,7 +479,6 @@ impl ShadowMaps {
             self.maps = Some((texture(&self.device, self.size, views), views));
         }
         let maps = self.maps.as_ref().unwrap().0.clone();
-        let casters = casters(scene);
         // One Caster (shadow.wgsl) per caster and view, each at an aligned offset.
         let align = self.device.limits().min_uniform_buffer_offset_alignment as usize;
         let stride = CASTER_BYTES.next_multiple_of(align.max(1));

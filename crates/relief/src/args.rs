@@ -160,6 +160,12 @@ impl FromStr for AoMode {
 
 /// A plain prop's default colour (sRGB): a light grey.
 pub const DEFAULT_PROP_COLOR: [u8; 3] = [200, 200, 200];
+
+/// A material of one sRGB colour, with a flat normal and height (every technique draws it as
+/// its polygons): a plain prop's, and glTF's default material (white).
+fn plain_material([r, g, b]: [u8; 3]) -> Material {
+    Material::constant([r, g, b, 255], Vec3::Z)
+}
 /// A prop's default size: a quarter of its shape's own (a cube 0.5 wide on the 2-wide quad).
 pub const DEFAULT_PROP_SCALE: f32 = 0.25;
 /// The most props `--add` takes.
@@ -197,8 +203,7 @@ impl PropSpec {
         let file = match (&self.shape, self.color) {
             (PropShape::File(p), None) => p,
             _ => {
-                let [r, g, b] = self.color.unwrap_or(DEFAULT_PROP_COLOR);
-                let plain = Material::constant([r, g, b, 255], Vec3::Z);
+                let plain = plain_material(self.color.unwrap_or(DEFAULT_PROP_COLOR));
                 return Ok(vec![part(self.shape.mesh(false)?, plain, None)]);
             }
         };
@@ -236,9 +241,7 @@ impl PropSpec {
                         tangent::generate(&mut mesh, TangentMethod::MikkTSpace);
                     }
                     // glTF's default material: white, no maps.
-                    let material = group
-                        .material
-                        .unwrap_or_else(|| Material::constant([255, 255, 255, 255], Vec3::Z));
+                    let material = group.material.unwrap_or_else(|| plain_material([255; 3]));
                     parts.push(part(mesh, material, what.as_deref()));
                 }
                 Ok(parts)
@@ -248,8 +251,7 @@ impl PropSpec {
                 let textured = mtl.albedo.is_some() || mtl.normal.is_some() || mtl.height.is_some();
                 let mesh = self.shape.mesh(textured)?;
                 let material = if !textured {
-                    let [r, g, b] = DEFAULT_PROP_COLOR;
-                    Material::constant([r, g, b, 255], Vec3::Z)
+                    plain_material(DEFAULT_PROP_COLOR)
                 } else {
                     let files = MaterialFiles {
                         albedo: mtl.albedo.as_deref(),
@@ -1198,10 +1200,8 @@ impl SceneArgs {
                         let mut m = group.mesh;
                         let has = m.tangents.is_some();
                         self.prepare_tangents(&mut m, has, &mut Vec::new());
-                        let mut mat = group.material.unwrap_or_else(|| {
-                            // glTF's default material: white, no maps.
-                            Material::constant([255, 255, 255, 255], glam::Vec3::Z)
-                        });
+                        // glTF's default material: white, no maps.
+                        let mut mat = group.material.unwrap_or_else(|| plain_material([255; 3]));
                         adapt(&mut mat, &mut report)?;
                         extra.push((m, mat));
                     }
