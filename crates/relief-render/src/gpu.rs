@@ -229,13 +229,13 @@ pub(crate) fn fragment_texture_entry(binding: u32, filterable: bool) -> wgpu::Bi
     }
 }
 
-/// A render pass into one colour target, cleared to `clear` and stored, without depth: the
-/// full-screen passes' (mips, upscaling, the ambient occlusion bake).
+/// A render pass into one colour target, cleared (or loaded: `load`) and stored, without
+/// depth: the full-screen passes' (mips, upscaling, the ambient occlusion bake's bands).
 pub(crate) fn colour_pass<'e>(
     encoder: &'e mut wgpu::CommandEncoder,
     label: &str,
     view: &wgpu::TextureView,
-    clear: wgpu::Color,
+    load: wgpu::LoadOp<wgpu::Color>,
 ) -> wgpu::RenderPass<'e> {
     encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some(label),
@@ -244,7 +244,7 @@ pub(crate) fn colour_pass<'e>(
             depth_slice: None,
             resolve_target: None,
             ops: wgpu::Operations {
-                load: wgpu::LoadOp::Clear(clear),
+                load,
                 store: wgpu::StoreOp::Store,
             },
         })],

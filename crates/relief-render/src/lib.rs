@@ -21,8 +21,8 @@ pub use offscreen::{
     OFFSCREEN_FORMAT,
 };
 pub use renderer::{
-    Globals, Renderer, DEFAULT_PENUMBRA_PLANES, MAX_LIGHTS, MAX_LIGHT_ANGLE, MAX_PENUMBRA_PLANES,
-    MESH_WGSL,
+    BakePacing, BakeReport, Globals, Renderer, DEFAULT_PENUMBRA_PLANES, MAX_LIGHTS,
+    MAX_LIGHT_ANGLE, MAX_PENUMBRA_PLANES, MESH_WGSL,
 };
 pub use resources::{GpuMaterial, GpuMesh, Vertex};
 pub use scene::{

@@ -135,8 +135,12 @@ impl Mipmapper {
             ],
         });
         let view = level_view(dst, dst_level);
-        let mut pass =
-            crate::gpu::colour_pass(encoder, "relief mip", &view, wgpu::Color::TRANSPARENT);
+        let mut pass = crate::gpu::colour_pass(
+            encoder,
+            "relief mip",
+            &view,
+            wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+        );
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &bind, &[]);
         pass.draw(0..3, 0..1);

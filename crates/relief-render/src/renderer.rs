@@ -267,13 +267,55 @@ pub struct Renderer {
     shadows: crate::shadow::ShadowMaps,
     /// Baked ambient occlusion ([`crate::Shading::ao_baked`]): whether the adapter can render
     /// and filter the maps (R16Float), the bake's pipelines by (`TILE_POW2`, `PYRAMID_ATLAS`,
-    /// `OCCLUSION_MAP`), and the material bind groups whose occlusion map is a bake, by
-    /// (material id, height scale, radius).
+    /// `OCCLUSION_MAP`), the bakes made and being made, by (material id, height scale, radius,
+    /// width), how they are spread over frames, and whether the last render drew a draft.
     can_bake: bool,
     bake_pipelines:
         std::collections::HashMap<(bool, bool, bool, wgpu::TextureFormat), wgpu::RenderPipeline>,
-    baked_groups: std::collections::HashMap<(u64, u32, u32), wgpu::BindGroup>,
+    bakes: std::collections::HashMap<BakeKey, Bake>,
+    bake_pacing: Option<BakePacing>,
+    bake_report: BakeReport,
     mipmapper: Option<crate::mips::Mipmapper>,
+}
+
+/// A bake's cache key: material id, height scale and radius (as bits), and the bake's width.
+type BakeKey = (u64, u32, u32, u32);
+
+/// An ambient occlusion bake, whole or being drawn band by band ([`BakePacing`]): its rows
+/// `0..rows_done` are drawn, and once all are, its mips are made and `group` binds it.
+struct Bake {
+    texture: wgpu::Texture,
+    rows_done: u32,
+    group: Option<wgpu::BindGroup>,
+}
+
+/// How the ambient occlusion bakes ([`crate::Shading::ao_baked`]) are spread over frames, for
+/// an interactive viewer: a bake of a 1024² map at the default radius takes about 1.3 s on
+/// lavapipe, and more in proportion to the radius, too long for one frame. Work is counted in
+/// texel steps: the bake's texels times the radius in height-map texels (each texel's horizon
+/// walks run over that many), which is what a bake costs, whatever its size.
+/// Without pacing ([`Renderer::set_ao_bake_pacing`]`(None)`, as `relief render`, the bench and
+/// the tests draw) each bake is drawn whole in the frame that first needs it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BakePacing {
+    /// The most work the draft may take: drawn whole at once, at the full bake's size halved
+    /// until it fits, and shown until the full bake is done. A bake that fits it is drawn whole
+    /// at once, with no draft.
+    pub draft: f64,
+    /// The work of the full bake drawn in each frame, in whole rows (at least one; none at 0,
+    /// as while a slider is being dragged: each value would start a bake of its own).
+    pub band: f64,
+}
+
+/// What the renders since the last [`Renderer::take_bake_report`] baked.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BakeReport {
+    /// A draft was bound in place of an unfinished bake: draw another frame to go on with it.
+    pub drew_draft: bool,
+    /// The work drawn, drafts' and bands' ([`BakePacing`]'s texel steps).
+    pub work: f64,
+    /// The share of the unfinished bake's rows drawn (of the last one, if several).
+    pub progress: f32,
 }
 
 /// The baked ambient occlusion maps' format: filterable, and half the bytes of R32Float.
@@ -405,7 +447,9 @@ impl Renderer {
                         .contains(wgpu::TextureFormatFeatureFlags::FILTERABLE)
             },
             bake_pipelines: std::collections::HashMap::new(),
-            baked_groups: std::collections::HashMap::new(),
+            bakes: std::collections::HashMap::new(),
+            bake_pacing: None,
+            bake_report: BakeReport::default(),
             mipmapper: None,
         }
     }
@@ -452,7 +496,13 @@ impl Renderer {
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
-        self.bake_ao(&mut encoder, (height_scale, radius), material, &texture);
+        self.bake_ao(
+            &mut encoder,
+            (height_scale, radius),
+            material,
+            &texture,
+            0..h,
+        );
         gpu.queue.submit([encoder.finish()]);
         let bytes = crate::offscreen::read_texture(gpu, &texture)?;
         Ok(bytemuck::pod_collect_to_vec(&bytes))
@@ -471,9 +521,20 @@ impl Renderer {
             && self.can_bake
     }
 
+    /// How bakes are spread over frames from now on ([`BakePacing`]; `None`: whole at once).
+    pub fn set_ao_bake_pacing(&mut self, pacing: Option<BakePacing>) {
+        self.bake_pacing = pacing;
+    }
+
+    /// What the renders since the last call baked ([`BakeReport`]), and starts anew.
+    pub fn take_bake_report(&mut self) -> BakeReport {
+        std::mem::take(&mut self.bake_report)
+    }
+
     /// The material bind group of `material` with its occlusion map replaced by its baked
     /// ambient occlusion (times its own map) for `scene`'s height scale and radius, baking it
-    /// into `encoder` first if it is not cached.
+    /// into `encoder` first if it is not cached: whole, or under [`BakePacing`] one more band
+    /// of it, with a draft bound until it is done.
     fn baked_group(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
@@ -481,33 +542,101 @@ impl Renderer {
         material: &crate::resources::GpuMaterial,
     ) -> wgpu::BindGroup {
         let s = &scene.shading;
-        let key = (
-            material.id,
-            s.height_scale.max(0.0).to_bits(),
-            s.ao_radius.to_bits(),
-        );
-        if let Some(bg) = self.baked_groups.get(&key) {
-            return bg.clone();
-        }
-        if self.baked_groups.len() >= 8 {
-            self.baked_groups.clear();
-        }
+        let params = (s.height_scale.max(0.0), s.ao_radius);
+        let key = |w: u32| (material.id, params.0.to_bits(), params.1.to_bits(), w);
         let (w, h) = baked_ao_size(material.height_size);
-        let texture = self.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("relief baked ambient occlusion"),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: w.max(h).max(1).ilog2() + 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: BAKED_AO_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING,
-            view_formats: &[],
+        if let Some(group) = self.bakes.get(&key(w)).and_then(|b| b.group.clone()) {
+            return group;
+        }
+        // Texel steps per bake texel: the radius in the height map's texels.
+        let (mw, mh) = material.height_size;
+        let steps = (s.ao_radius as f64 * mw.max(mh) as f64).max(1.0);
+        let work = |(w, h): (u32, u32)| w as f64 * h as f64 * steps;
+        let pacing = self.bake_pacing.unwrap_or(BakePacing {
+            draft: f64::INFINITY,
+            band: f64::INFINITY,
         });
-        self.bake_ao(encoder, (s.height_scale, s.ao_radius), material, &texture);
+        let rows = if work((w, h)) <= pacing.draft {
+            h
+        } else if pacing.band > 0.0 {
+            ((pacing.band / work((w, 1))) as u32).clamp(1, h)
+        } else {
+            0
+        };
+        if rows > 0 {
+            if let Some(group) = self.bake_rows(encoder, params, material, (w, h), rows) {
+                return group;
+            }
+        }
+        let done = self.bakes.get(&key(w)).map_or(0, |b| b.rows_done);
+        self.bake_report.progress = done as f32 / h as f32;
+        // The full bake is unfinished: a draft that fits the pacing's, drawn whole.
+        self.bake_report.drew_draft = true;
+        let (mut dw, mut dh) = (w, h);
+        while work((dw, dh)) > pacing.draft && (dw > 1 || dh > 1) {
+            dw = (dw / 2).max(1);
+            dh = (dh / 2).max(1);
+        }
+        self.bake_rows(encoder, params, material, (dw, dh), dh)
+            .expect("a bake of all its rows is whole")
+    }
+
+    /// Draws `rows` more rows of `material`'s bake of `size` for (height scale, radius),
+    /// making its texture first; once its last row is drawn, its mips and its bind group, which
+    /// it returns. The cache keeps 8 bakes: when full, it keeps only those for these parameters.
+    fn bake_rows(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        params: (f32, f32),
+        material: &crate::resources::GpuMaterial,
+        (w, h): (u32, u32),
+        rows: u32,
+    ) -> Option<wgpu::BindGroup> {
+        let key = (material.id, params.0.to_bits(), params.1.to_bits(), w);
+        if let Some(bake) = self.bakes.get(&key) {
+            if bake.group.is_some() {
+                return bake.group.clone();
+            }
+        } else {
+            if self.bakes.len() >= 8 {
+                self.bakes
+                    .retain(|k, _| (k.0, k.1, k.2) == (key.0, key.1, key.2));
+            }
+            let texture = self.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some("relief baked ambient occlusion"),
+                size: wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: w.max(h).max(1).ilog2() + 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: BAKED_AO_FORMAT,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            });
+            let bake = Bake {
+                texture,
+                rows_done: 0,
+                group: None,
+            };
+            self.bakes.insert(key, bake);
+        }
+        let (texture, from) = {
+            let bake = &self.bakes[&key];
+            (bake.texture.clone(), bake.rows_done)
+        };
+        let to = (from + rows).min(h);
+        self.bake_ao(encoder, params, material, &texture, from..to);
+        let (mw, mh) = material.height_size;
+        let steps = (params.1 as f64 * mw.max(mh) as f64).max(1.0);
+        self.bake_report.work += w as f64 * (to - from) as f64 * steps;
+        self.bakes.get_mut(&key).unwrap().rows_done = to;
+        if to < h {
+            return None;
+        }
         let mipmapper = self
             .mipmapper
             .get_or_insert_with(|| crate::mips::Mipmapper::new(&self.device));
@@ -518,19 +647,21 @@ impl Renderer {
             crate::mips::MipFilter::Mean,
         );
         let baked = texture.create_view(&Default::default());
-        let bg = self.make_material_bind_group_with(material, &baked);
-        self.baked_groups.insert(key, bg.clone());
-        bg
+        let group = self.make_material_bind_group_with(material, &baked);
+        self.bakes.get_mut(&key).unwrap().group = Some(group.clone());
+        Some(group)
     }
 
     /// Draws `material`'s ambient occlusion for (height scale, radius) at every texel centre
-    /// into level 0 of `texture` (`fs_bake_ao` in mesh.wgsl; R16Float or R32Float).
+    /// of `rows` into level 0 of `texture` (`fs_bake_ao` in mesh.wgsl; R16Float or R32Float),
+    /// clearing the rest of it if `rows` starts at row 0 and keeping it otherwise.
     fn bake_ao(
         &mut self,
         encoder: &mut wgpu::CommandEncoder,
         (height_scale, radius): (f32, f32),
         material: &crate::resources::GpuMaterial,
         texture: &wgpu::Texture,
+        rows: std::ops::Range<u32>,
     ) {
         let (w, h) = material.height_size;
         let format = texture.format();
@@ -567,12 +698,14 @@ impl Renderer {
             mip_level_count: Some(1),
             ..Default::default()
         });
-        let mut pass = crate::gpu::colour_pass(
-            encoder,
-            "relief ambient occlusion bake",
-            &level0,
-            wgpu::Color::WHITE,
-        );
+        let load = if rows.start == 0 {
+            wgpu::LoadOp::Clear(wgpu::Color::WHITE)
+        } else {
+            wgpu::LoadOp::Load
+        };
+        let mut pass =
+            crate::gpu::colour_pass(encoder, "relief ambient occlusion bake", &level0, load);
+        pass.set_scissor_rect(0, rows.start, size.0, rows.len() as u32);
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &globals_bg, &[]);
         pass.set_bind_group(1, &material_bg, &[]);

@@ -85,7 +85,7 @@ impl Upscaler {
             encoder,
             "relief upscale",
             target,
-            wgpu::Color { r, g, b, a },
+            wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a }),
         );
         let [x, y, w, h] = viewport.map(|v| v as f32);
         pass.set_viewport(x, y, w, h, 0.0, 1.0);

@@ -1276,6 +1276,82 @@ fn baked_ambient_occlusion_is_the_reference_filtered_between_texel_centres() {
 }
 
 #[test]
+fn a_paced_bake_shows_a_draft_until_its_bands_make_the_whole_bake() {
+    // Renderer::set_ao_bake_pacing (the viewer's): a bake too large for the draft's work is
+    // shown as a coarser draft while its bands are drawn, one per frame, and once the last is
+    // drawn the picture is exactly the one an unpaced renderer draws with the bake made whole.
+    let g = gpu();
+    let (_, mut m) = scenes().remove(0);
+    m.albedo = image::RgbaImage::from_pixel(1, 1, image::Rgba([255, 255, 255, 255]));
+    let mut s = scene(&m, Technique::Exact, 30.0);
+    s.lights.clear();
+    s.shading.ambient = Vec3::ONE;
+    s.shading.ao_radius = 0.05;
+    s.shading.ao_baked = true;
+    let red = |px: Vec<f32>| px.chunks_exact(4).map(|p| p[0]).collect::<Vec<f32>>();
+    let (full, draft, frames, last) = s.draw(g, |scene| {
+        let mut whole = relief_render::Offscreen::linear(g, SIZE, SIZE, 1).unwrap();
+        let full = red(whole.render_linear(g, scene).unwrap());
+        let report = whole.renderer.take_bake_report();
+        assert!(!report.drew_draft, "an unpaced bake drew a draft");
+        let near = |a: f64, b: f64| (a / b - 1.0).abs() < 1e-6;
+        assert!(near(report.work, 256.0 * 256.0 * 12.8), "{report:?}");
+        // 256² texels × 12.8 texels of radius: 0.84M texel steps; the draft's 1e5 allows 64².
+        let mut paced = relief_render::Offscreen::linear(g, SIZE, SIZE, 1).unwrap();
+        let pacing = |band| Some(relief_render::BakePacing { draft: 1e5, band });
+        paced.renderer.set_ao_bake_pacing(pacing(0.0));
+        let draft = red(paced.render_linear(g, scene).unwrap());
+        let report = paced.renderer.take_bake_report();
+        assert!(report.drew_draft);
+        assert!(
+            near(report.work, 64.0 * 64.0 * 12.8),
+            "not the draft alone: {report:?}"
+        );
+        // No bands (a slider moving): the draft again, and no progress.
+        assert_eq!(red(paced.render_linear(g, scene).unwrap()), draft);
+        let report = paced.renderer.take_bake_report();
+        assert!(report.drew_draft && report.work == 0.0, "{report:?}");
+        // Bands of 61 rows (2e5 / (256 × 12.8)): five frames, the draft until the last.
+        paced.renderer.set_ao_bake_pacing(pacing(2e5));
+        let mut frames = 0;
+        loop {
+            let px = red(paced.render_linear(g, scene).unwrap());
+            frames += 1;
+            if !paced.renderer.take_bake_report().drew_draft || frames > 100 {
+                break (full, draft, frames, px);
+            }
+            assert_eq!(px, draft, "frame {frames} is not the draft");
+        }
+    });
+    assert_eq!(frames, 5, "bands of 61 rows of 256");
+    assert!(last == full, "the banded bake differs from the whole one");
+    // The draft: the same occlusion, a texel of it four of the full bake's.
+    let (mut darkening, mut moved, mut n, mut changed) = (0.0f64, 0.0f64, 0usize, 0usize);
+    for (f, d) in full.iter().zip(&draft) {
+        if *f < 1.0 - 1e-3 || *d < 1.0 - 1e-3 {
+            n += 1;
+            darkening += 1.0 - *f as f64;
+            moved += (f - d).abs() as f64;
+            changed += ((f - d).abs() > 0.01) as usize;
+        }
+    }
+    let what = format!(
+        "{n} occluded pixels, {changed} changed by 0.01; mean darkening {}, mean change {}",
+        darkening / n as f64,
+        moved / n as f64
+    );
+    eprintln!("{what}");
+    assert!(
+        n > 1000 && changed > n / 100,
+        "the draft is not coarser: {what}"
+    );
+    assert!(
+        moved < 0.3 * darkening,
+        "the draft is not the same occlusion: {what}"
+    );
+}
+
+#[test]
 fn the_ambient_occlusion_bake_is_the_reference_at_every_texel() {
     // Renderer::bake_ambient_occlusion (what --ao-mode baked samples, in f32) against
     // relief_core::trace::ambient_occlusion_map (f64), texel by texel, on 256² maps.

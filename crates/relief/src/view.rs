@@ -96,6 +96,74 @@ pub fn frame_scale(chosen: f32, adaptive: bool, moving: bool, slow: bool) -> f32
     }
 }
 
+/// How long after the last change of a height scale or ambient occlusion radius the viewer
+/// draws only ambient occlusion drafts: a slider being dragged changes it at every frame, and
+/// each value would start a bake of its own (about 1.3 s for a 1024² map at the default radius
+/// on lavapipe, more at larger radii).
+pub const AO_SETTLE_SECONDS: f32 = 0.3;
+
+/// The work a draft bake may take ([`relief_render::BakePacing`]'s texel steps): about 60 ms
+/// on lavapipe (a 128² draft of a 1024² map at the default radius).
+pub const DRAFT_BAKE_WORK: f64 = 1e6;
+
+/// Spreads the ambient occlusion bakes over frames ([`relief_render::BakePacing`]): while the
+/// height scales or radii are still changing, drafts alone; then bands of the full bake, each
+/// sized from how long the last one took so that a frame with a band takes about
+/// [`BAKE_FRAME_MS`] (or twice a plain frame, if that is longer), on a software rasteriser as
+/// on a GPU.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BakePacer {
+    /// The work of the next band.
+    pub band: f64,
+    /// A frame's time without baking (ms), what a band's time is measured against: the scene
+    /// passes' GPU time where timestamp queries give it (they leave the bakes out), else the
+    /// last frame's that baked nothing.
+    pub plain_ms: f32,
+}
+
+/// The frame time a band of a bake aims at (ms): the viewer stays at about 10 frames a second
+/// while it bakes.
+pub const BAKE_FRAME_MS: f32 = 100.0;
+
+impl Default for BakePacer {
+    fn default() -> Self {
+        BakePacer {
+            band: DRAFT_BAKE_WORK,
+            plain_ms: 30.0,
+        }
+    }
+}
+
+impl BakePacer {
+    /// The pacing of the next frame's bakes: no bands while `settling`.
+    pub fn pacing(&self, settling: bool) -> relief_render::BakePacing {
+        relief_render::BakePacing {
+            draft: DRAFT_BAKE_WORK,
+            band: if settling { 0.0 } else { self.band },
+        }
+    }
+
+    /// After a frame that took `frame_ms` and baked `work`, its scene passes `scene_ms` on
+    /// the GPU if known: a frame with no work gives the plain time; one with some sets the next
+    /// band to the work that, at the rate measured, fills the target frame time, within half
+    /// and twice the last band.
+    pub fn frame_done(&mut self, frame_ms: f32, work: f64, scene_ms: Option<f32>) {
+        if let Some(ms) = scene_ms {
+            self.plain_ms = ms;
+        }
+        if work <= 0.0 {
+            if scene_ms.is_none() {
+                self.plain_ms = frame_ms;
+            }
+            return;
+        }
+        let target = BAKE_FRAME_MS.max(2.0 * self.plain_ms);
+        let spent = (frame_ms - self.plain_ms).max(1.0) as f64;
+        let next = work / spent * (target - self.plain_ms) as f64;
+        self.band = next.clamp(self.band * 0.5, self.band * 2.0).max(1e4);
+    }
+}
+
 /// The scene's size in pixels drawn at `scale` of a `w`×`h` viewport (at least 1×1).
 pub fn scaled_size(w: u32, h: u32, scale: f32) -> (u32, u32) {
     let s = |n: u32| ((n as f32 * scale).round() as u32).clamp(1, n.max(1));
@@ -1090,6 +1158,9 @@ struct Stats {
     /// The scene's size in pixels as drawn, and on screen (they differ below render scale 1).
     drawn: (u32, u32),
     shown: (u32, u32),
+    /// An ambient occlusion bake is unfinished and its draft is shown, and its share done.
+    baking: bool,
+    bake_progress: f32,
 }
 
 /// Timestamp queries around the scene passes, read back without stalling: a frame's result is
@@ -1169,6 +1240,12 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
         Some(ms) => format!("GPU: scene {ms:.2} ms (timestamp queries)"),
         None => "GPU time: no timestamp queries on this adapter".to_string(),
     });
+    if stats.baking {
+        ui.label(format!(
+            "baking ambient occlusion: {:.0} % (a coarser draft is shown meanwhile)",
+            100.0 * stats.bake_progress
+        ));
+    }
     ui.add(
         egui::Slider::new(&mut m.render_scale, MIN_RENDER_SCALE..=1.0)
             .step_by(0.05)
@@ -1457,6 +1534,11 @@ struct Running {
     slow: bool,
     /// Whether the last frame was drawn at the chosen render scale.
     at_chosen_scale: bool,
+    /// The height scales and ambient occlusion radii (A, B) of the last frame, when they last
+    /// changed, and the bakes' pacing.
+    last_ao: [(f32, f32); 2],
+    ao_changed_at: Option<Instant>,
+    pacer: BakePacer,
     mesh: Option<GpuMesh>,
     material: Option<GpuMaterial>,
     /// The uploads of [`Model::extra`].
@@ -1574,6 +1656,12 @@ impl App {
             moved_at: Instant::now(),
             slow: false,
             at_chosen_scale: true,
+            last_ao: [
+                (self.model.a.height_scale, self.model.a.ao_radius),
+                (self.model.b.height_scale, self.model.b.ao_radius),
+            ],
+            ao_changed_at: None,
+            pacer: BakePacer::default(),
             mesh: None,
             material: None,
             extra: Vec::new(),
@@ -1598,6 +1686,8 @@ impl App {
         let r = self.running.as_mut().unwrap();
         let m = &mut self.model;
         let now = Instant::now();
+        // The ambient occlusion bakes' work this frame, if it drew the scene (BakePacer).
+        let mut bake_work: Option<f64> = None;
         // Frames are drawn on demand, so the time since the last one may be an idle gap: an
         // animation advances by at most a tenth of a second per frame.
         let dt = now.duration_since(r.last).as_secs_f32().min(0.1);
@@ -1885,7 +1975,7 @@ impl App {
                 r.moved_at = now;
                 r.last_view = view_now;
             }
-            if r.at_chosen_scale && r.scene_fresh {
+            if r.at_chosen_scale && r.scene_fresh && !r.stats.baking {
                 // The last frame drew the scene at the chosen resolution: was that slow?
                 r.slow = r.stats.frame_ms.max(r.stats.gpu_ms.unwrap_or(0.0)) > ADAPTIVE_FRAME_MS;
             }
@@ -1893,6 +1983,23 @@ impl App {
             let scale = frame_scale(m.render_scale, m.adaptive_resolution, moving, r.slow);
             r.at_chosen_scale = scale == m.render_scale;
             let (dw, dh) = scaled_size(viewport[2], viewport[3], scale);
+            // Ambient occlusion bakes: drafts alone while a height scale or radius moves.
+            let ao_now = [
+                (m.a.height_scale, m.a.ao_radius),
+                (m.b.height_scale, m.b.ao_radius),
+            ];
+            if ao_now != r.last_ao {
+                r.ao_changed_at = Some(now);
+                r.last_ao = ao_now;
+            }
+            let settling = r
+                .ao_changed_at
+                .is_some_and(|t| now.duration_since(t).as_secs_f32() < AO_SETTLE_SECONDS);
+            // A screenshot's frame (the last of --frames or --seconds, or P) bakes whole.
+            let shot =
+                screenshot || self.args.frames.is_some_and(|n| r.frames + 1 >= n) || r.finishing;
+            let pacing = (!shot).then(|| r.pacer.pacing(settling));
+            r.renderer.set_ao_bake_pacing(pacing);
             r.stats.drawn = (dw, dh);
             r.stats.shown = (viewport[2], viewport[3]);
             if keep_sized(
@@ -1917,7 +2024,8 @@ impl App {
                 size: (dw, dh),
                 uploads: r.uploads,
             };
-            r.scene_fresh = r.scene_key.as_ref() != Some(&key);
+            // An unfinished bake is drawn on (or its draft replaced) in another frame.
+            r.scene_fresh = r.scene_key.as_ref() != Some(&key) || r.stats.baking;
             let base = Scene {
                 objects: &objects,
                 camera: m.orbit.camera(),
@@ -1973,6 +2081,12 @@ impl App {
                         .render_timed(&mut encoder, target, &b, stamp(false, true));
                 }
                 r.scene_key = Some(key);
+            }
+            let bake = r.renderer.take_bake_report();
+            if r.scene_fresh {
+                r.stats.baking = bake.drew_draft;
+                r.stats.bake_progress = bake.progress;
+                bake_work = Some(bake.work);
             }
             // Onto the frame over the scene's area, stretched if drawn smaller (at render scale
             // 1, texel for texel).
@@ -2086,6 +2200,9 @@ impl App {
         }
         r.stats.render_ms = t_render.elapsed().as_secs_f32() * 1e3;
         r.stats.frame_ms = now.elapsed().as_secs_f32() * 1e3;
+        if let Some(work) = bake_work {
+            r.pacer.frame_done(r.stats.frame_ms, work, r.stats.gpu_ms);
+        }
         r.frames += 1;
         // What asks for the next frame: egui (at once, or after a delay), animated lights, and
         // the return to the chosen resolution once the view has stopped moving.
@@ -2100,6 +2217,15 @@ impl App {
             Some(d) if d.is_zero() => r.dirty = true,
             Some(d) if d < std::time::Duration::from_secs(3600) => later(now + d),
             _ => {}
+        }
+        // An unfinished bake: its next band at once, or once the sliders have settled.
+        if r.stats.baking {
+            match r.ao_changed_at {
+                Some(t) if now.duration_since(t).as_secs_f32() < AO_SETTLE_SECONDS => {
+                    later(t + std::time::Duration::from_secs_f32(AO_SETTLE_SECONDS + 0.01))
+                }
+                _ => r.dirty = true,
+            }
         }
         if !r.at_chosen_scale {
             later(r.moved_at + std::time::Duration::from_millis(300));
@@ -2313,6 +2439,37 @@ mod tests {
         assert_eq!(scaled_size(972, 720, 0.25), (243, 180));
         assert_eq!(scaled_size(972, 720, 1.0), (972, 720));
         assert_eq!(scaled_size(1, 1, 0.25), (1, 1));
+    }
+
+    #[test]
+    fn bake_bands_are_sized_to_fill_the_target_frame_time() {
+        let mut p = BakePacer::default();
+        // While settling: drafts, no bands.
+        assert_eq!(p.pacing(true).band, 0.0);
+        assert_eq!(p.pacing(false).band, p.band);
+        assert_eq!(p.pacing(true).draft, DRAFT_BAKE_WORK);
+        // A frame without bakes is the plain time (no timestamps).
+        p.frame_done(40.0, 0.0, None);
+        assert_eq!(p.plain_ms, 40.0);
+        // 1e6 of work took 30 ms over the plain 40: the target's 60 ms over it is 2e6.
+        p.band = 1e6;
+        p.frame_done(70.0, 1e6, None);
+        assert!((p.band - 2e6).abs() < 1.0, "{p:?}");
+        // Far too slow: at most halved per frame, and never below 1e4.
+        p.frame_done(1000.0, 2e6, None);
+        assert!((p.band - 1e6).abs() < 1.0, "{p:?}");
+        for _ in 0..40 {
+            p.frame_done(1000.0, p.band, None);
+        }
+        assert_eq!(p.band, 1e4);
+        // Far too quick: at most doubled.
+        p.frame_done(41.0, 1e4, None);
+        assert_eq!(p.band, 2e4);
+        // GPU timestamps give the plain time while baking; a slow scene doubles the target.
+        p.band = 1e6;
+        p.frame_done(300.0, 1e6, Some(200.0));
+        assert_eq!(p.plain_ms, 200.0);
+        assert!((p.band - 2e6).abs() < 1.0, "{p:?}");
     }
 
     #[test]

@@ -1790,6 +1790,36 @@ fn viewer_screenshot_shows_panel_and_a_lit_surface() {
 }
 
 #[test]
+fn a_viewer_screenshot_shows_the_whole_ambient_occlusion_bake() {
+    // The viewer spreads a bake over frames and shows a coarser draft meanwhile (BakePacer),
+    // but a screenshot's frame bakes whole: against the occlusion walked at every pixel
+    // (--ao-mode exact) the screenshot differs by a small part of what the occlusion darkens
+    // (measured: 7 %, where the first frame's 128² draft of the 1024² bricks is 20 %).
+    let dir = Dir::new("view-ao");
+    let shot = |out: &str, args: &[&str]| {
+        viewer_shot(&dir, out, (640, 400), &[args, &["--frames", "2"]].concat())
+    };
+    let none = shot("none.png", &[]);
+    let exact = shot("exact.png", &["--ao", "--ao-mode", "exact"]);
+    let baked = shot("baked.png", &["--ao"]);
+    // The scene, left of the panel (from x = 332).
+    let diff = |a: &image::RgbImage, b: &image::RgbImage| {
+        let mut sum = 0.0;
+        for y in 0..400 {
+            for x in 0..320 {
+                let (p, q) = (a.get_pixel(x, y).0, b.get_pixel(x, y).0);
+                sum += (0..3).map(|c| p[c].abs_diff(q[c]) as f64).sum::<f64>();
+            }
+        }
+        sum / (320.0 * 400.0 * 3.0)
+    };
+    let (darkening, off) = (diff(&none, &exact), diff(&baked, &exact));
+    eprintln!("occlusion darkens by {darkening}, the screenshot is off by {off}");
+    assert!(darkening > 1.0, "no occlusion: {darkening}");
+    assert!(off < 0.1 * darkening, "{off} of {darkening}: a draft?");
+}
+
+#[test]
 fn viewer_split_differs_as_the_techniques_do_at_any_render_scale() {
     // Left of the divider flat shading (smooth), right of it normal mapping (bevels, noise):
     // more detail. At render scale 0.5 the scene is drawn at half its size and stretched: the
