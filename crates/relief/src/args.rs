@@ -850,7 +850,7 @@ pub struct SceneArgs {
     /// Height-field ambient occlusion for the parallax techniques: the ambient light is dimmed
     /// by the share of the sky the relief leaves visible from each point (its exact horizon in 8
     /// azimuths), counting what lies within RADIUS (UV units, default 0.05) of it. 0: off
-    #[arg(long, num_args = 0..=1, default_missing_value = "0.05", default_value = "0", value_parser = parse_ao_radius, value_name = "RADIUS")]
+    #[arg(long, num_args = 0..=1, allow_negative_numbers = true, default_missing_value = "0.05", default_value = "0", value_parser = parse_ao_radius, value_name = "RADIUS")]
     pub ao: f32,
     /// How --ao is drawn: exact (eight horizon walks per pixel; render's default) or baked (once
     /// per material, height scale and radius, at every texel centre of a map the height map's

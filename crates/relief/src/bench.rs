@@ -86,7 +86,7 @@ pub struct BenchArgs {
     /// Height-field ambient occlusion in every render of the parallax techniques, within RADIUS
     /// (UV units, default 0.05; see `relief render --help`): its horizon walks are timed and
     /// counted with the other reads. 0: off
-    #[arg(long, num_args = 0..=1, default_missing_value = "0.05", default_value = "0", value_parser = crate::args::parse_ao_radius, value_name = "RADIUS")]
+    #[arg(long, num_args = 0..=1, allow_negative_numbers = true, default_missing_value = "0.05", default_value = "0", value_parser = crate::args::parse_ao_radius, value_name = "RADIUS")]
     ao: f32,
     /// How --ao is drawn: exact (the horizon walks per pixel, timed and counted) or baked
     /// (once per material before the timed frames, then sampled: no walks per pixel)

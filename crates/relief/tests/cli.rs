@@ -4060,6 +4060,12 @@ fn ambient_occlusion_darkens_the_mortar_and_leaves_the_tops() {
         &["render", "--ao", "2"],
         &["ambient occlusion radius", "`2`"],
     );
+    // A negative radius is the radius refused, not an unknown flag.
+    must_fail(
+        &dir,
+        &["render", "--ao", "-1"],
+        &["ambient occlusion radius", "`-1`"],
+    );
     // Baked once into a map and sampled, it draws what the walks per pixel do where the map's
     // texels are larger than the pixels (a close view of the 1024² bricks: about 0.6 texels a
     // pixel); where they are smaller the bake is mip-filtered while each pixel's walk is a
