@@ -4887,3 +4887,157 @@ fn an_ambient_occlusion_map_darkens_the_ambient_light() {
         "{log}"
     );
 }
+
+/// The long options a `--help` text lists (`--name` at the start of a line, or after `-x, `).
+fn help_options(sub: &str) -> std::collections::BTreeSet<String> {
+    let o = Command::new(env!("CARGO_BIN_EXE_relief"))
+        .args([sub, "--help"])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let mut set: std::collections::BTreeSet<String> = text
+        .lines()
+        .filter_map(|l| {
+            let l = l.trim_start();
+            let l = match l.strip_prefix('-') {
+                Some(rest) if !rest.starts_with('-') => rest.get(3..)?,
+                _ => l,
+            };
+            Some(long_options(l.split(' ').next()?).into_iter().next()?)
+        })
+        .collect();
+    set.remove("help");
+    set.remove("version");
+    set
+}
+
+/// Every `--name` in `text`.
+fn long_options(text: &str) -> Vec<String> {
+    text.match_indices("--")
+        .filter(|(i, _)| *i == 0 || !text.as_bytes()[i - 1].is_ascii_alphanumeric())
+        .map(|(i, _)| {
+            text[i + 2..]
+                .chars()
+                .take_while(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || *c == '-')
+                .collect::<String>()
+        })
+        .filter(|name| !name.is_empty())
+        .collect()
+}
+
+#[test]
+fn the_readme_cli_reference_lists_every_option_and_only_real_ones() {
+    // The README's "CLI reference" block against `--help`: the scene options are render's and
+    // view's, "render only" render's, the `relief view` and `relief bench` lines theirs; each
+    // option `--help` lists is in the block, and each one the block names exists.
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../../README.md")).unwrap();
+    let block = readme
+        .split("## CLI reference")
+        .nth(1)
+        .and_then(|r| r.split("```").nth(1))
+        .expect("no CLI reference block");
+    type Set = std::collections::BTreeSet<String>;
+    // The `relief view` line, the `relief bench` line, the scene options, render only.
+    let mut sets: [Set; 4] = Default::default();
+    let mut section = None;
+    for line in block.lines() {
+        if line.starts_with("relief view") {
+            section = Some(0);
+        } else if line.starts_with("relief bench") {
+            section = Some(1);
+        } else if line.starts_with("relief ") {
+            section = None;
+        } else if line.starts_with("Scene options") {
+            section = Some(2);
+        } else if line.starts_with("render only") {
+            section = Some(3);
+        }
+        let Some(i) = section else {
+            continue;
+        };
+        if i >= 2 {
+            // In the option tables, only the option a line starts with (its help may name
+            // others).
+            let trimmed = line.trim_start();
+            let trimmed = trimmed.strip_prefix("-v, ").unwrap_or(trimmed);
+            let trimmed = trimmed.strip_prefix("-o, ").unwrap_or(trimmed);
+            if trimmed.starts_with("--") {
+                sets[i].extend(long_options(trimmed.split(' ').next().unwrap()));
+            }
+        } else {
+            sets[i].extend(long_options(line));
+            if line.contains(" -v") {
+                sets[i].insert("verbose".into());
+            }
+        }
+    }
+    let [view_line, bench_line, scene, render_only] = sets;
+    assert!(
+        scene.len() > 30 && render_only.len() > 5,
+        "{scene:?} {render_only:?}"
+    );
+    let (render, view, bench) = (
+        help_options("render"),
+        help_options("view"),
+        help_options("bench"),
+    );
+    let missing = |what: &str, named: &Set, help: &Set| {
+        let gone: Vec<_> = named.difference(help).collect();
+        assert!(
+            gone.is_empty(),
+            "the README names {what} options `--help` lacks: {gone:?}"
+        );
+    };
+    missing("scene", &scene, &render);
+    missing("scene", &scene, &view);
+    missing("render-only", &render_only, &render);
+    missing("view", &view_line, &view);
+    missing("bench", &bench_line, &bench);
+    let undocumented = |what: &str, help: &Set, named: &[&Set]| {
+        let left: Vec<_> = help
+            .iter()
+            .filter(|o| !named.iter().any(|n| n.contains(*o)))
+            .collect();
+        assert!(
+            left.is_empty(),
+            "`{what} --help` options the README lacks: {left:?}"
+        );
+    };
+    undocumented("render", &render, &[&scene, &render_only]);
+    undocumented("view", &view, &[&scene, &view_line]);
+    undocumented("bench", &bench, &[&bench_line]);
+    // The texture tools: the `relief texture TOOL` line names each subcommand `--help` lists.
+    let o = Command::new(env!("CARGO_BIN_EXE_relief"))
+        .args(["texture", "--help"])
+        .output()
+        .unwrap();
+    let help = String::from_utf8_lossy(&o.stdout).into_owned();
+    let tools: Set = help
+        .split("Commands:")
+        .nth(1)
+        .unwrap()
+        .split("Options:")
+        .next()
+        .unwrap()
+        .lines()
+        .filter_map(|l| l.split_whitespace().next().map(String::from))
+        .filter(|t| t != "help")
+        .collect();
+    let line = block
+        .lines()
+        .find(|l| l.starts_with("relief texture"))
+        .unwrap();
+    let named: Set = line
+        .split_whitespace()
+        .skip(3)
+        .take_while(|w| !w.starts_with('('))
+        .map(|w| w.trim_end_matches(',').to_string())
+        .collect();
+    assert!(tools.len() >= 7, "{tools:?}");
+    assert_eq!(
+        named, tools,
+        "the README's texture tools against `relief texture --help`"
+    );
+}
