@@ -4904,7 +4904,7 @@ fn help_options(sub: &str) -> std::collections::BTreeSet<String> {
                 Some(rest) if !rest.starts_with('-') => rest.get(3..)?,
                 _ => l,
             };
-            Some(long_options(l.split(' ').next()?).into_iter().next()?)
+            long_options(l.split(' ').next()?).into_iter().next()
         })
         .collect();
     set.remove("help");
