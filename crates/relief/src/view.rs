@@ -1149,7 +1149,7 @@ fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading, props: bool) {
 }
 
 /// Frame timing shown in the panel.
-#[derive(Default)]
+#[derive(Clone, Copy, Default)]
 struct Stats {
     frame_ms: f32,
     render_ms: f32,
@@ -1760,7 +1760,13 @@ impl App {
         let mut quit = false;
         let mut screenshot = false;
         let show_panel = self.args.panel;
-        let stats = &r.stats;
+        // The last frame of --frames or --seconds bakes whole (its screenshot is the finished
+        // picture), so its panel does not say a bake is under way.
+        let last_frame = self.args.frames.is_some_and(|n| r.frames + 1 >= n) || r.finishing;
+        let stats = &Stats {
+            baking: r.stats.baking && !last_frame,
+            ..r.stats
+        };
         let mut scene_rect =
             egui::Rect::from_min_size(egui::Pos2::ZERO, egui::vec2(w as f32 / ppp, h as f32 / ppp));
         let mut full = r.egui_state.egui_ctx().clone().run_ui(raw, |ui| {
