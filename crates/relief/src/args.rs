@@ -50,7 +50,7 @@ impl FromStr for MeshSpec {
     }
 }
 
-/// `--add SHAPE[:RRGGBB|:MATERIAL][@X,Y,Z][*SCALE]`: an object placed in the scene beside the mesh
+/// `--add SHAPE[:RRGGBB|:MATERIAL|:DIR][@X,Y,Z][*SCALE]`: an object placed in the scene beside the mesh
 /// (a cube pushed into the floor shows where `--depth-offset` puts the relief).
 #[derive(Clone, Debug, PartialEq)]
 pub struct PropSpec {
@@ -61,6 +61,9 @@ pub struct PropSpec {
     /// A built-in material instead (`SHAPE:NAME`), at [`PROP_BUILTIN_SIZE`]² texels: relief
     /// on the object, traced like the mesh's.
     pub builtin: Option<Builtin>,
+    /// A texture-set folder instead (`SHAPE:DIR`), its roles guessed from file names as for
+    /// `--material`: relief on the object from its height map, traced like the mesh's.
+    pub folder: Option<PathBuf>,
     pub position: Vec3,
     pub scale: f32,
 }
@@ -179,9 +182,10 @@ impl PropSpec {
 
     /// What it draws, ready to upload: one part, or one per material of a mesh file that keeps
     /// its own (`index`: its place among the --add objects, for names and messages). Maps are
-    /// read at `height_scale` (an OBJ's MTL height map derives its normals for it), OpenGL's
-    /// normal-map convention (glTF's; --normal-y is the relief mesh's), depth offset by none.
-    pub fn parts(&self, index: usize, height_scale: f32) -> Result<Vec<Prop>> {
+    /// read at `height_scale` (a height map alone derives its normals for it), a texture-set
+    /// folder's normal map in the `normal_y` convention (`--normal-y`, as `--material`'s),
+    /// a mesh file's own in OpenGL's (glTF's).
+    pub fn parts(&self, index: usize, height_scale: f32, normal_y: NormalY) -> Result<Vec<Prop>> {
         let label = format!("--add {} ({})", index + 1, self.shape.name());
         let model = self.model();
         let part = |mesh: Mesh, mut material: Material, what: Option<&str>| {
@@ -199,6 +203,22 @@ impl PropSpec {
         if let Some(b) = self.builtin {
             let material = BuiltinSpec(b, PROP_BUILTIN_SIZE).material(height_scale);
             return Ok(vec![part(self.shape.mesh(true)?, material, Some(b.name()))]);
+        }
+        if let Some(dir) = &self.folder {
+            let wrap = |e: relief_core::CoreError| anyhow::Error::from(e).context(label.clone());
+            let (maps, _) = relief_core::material::maps_in_dir(dir).map_err(wrap)?;
+            let files = MaterialFiles {
+                albedo: maps.albedo.as_deref(),
+                normal: maps.normal.as_deref(),
+                height: maps.height.as_deref(),
+                occlusion: maps.occlusion.as_deref(),
+                normal_y,
+                invert_height: false,
+                normal_alpha: NormalAlpha::Auto,
+            };
+            let material = Material::from_files(&files, height_scale).map_err(wrap)?;
+            let what = dir.display().to_string();
+            return Ok(vec![part(self.shape.mesh(true)?, material, Some(&what))]);
         }
         let file = match (&self.shape, self.color) {
             (PropShape::File(p), None) => p,
@@ -298,23 +318,34 @@ impl FromStr for PropSpec {
                 .into_iter()
                 .find(|b| b.name() == name)
         };
-        // The colour or material follows the last `:`, unless that is part of a file's path
-        // (`C:\…`): after a built-in shape's name it must be one; after a path, only six hex
-        // digits or a built-in material's name are.
-        let (shape, color, material) = match rest.rsplit_once(':') {
-            Some((shape, c)) if c.parse::<Builtin>().is_ok() => (shape, None, c.parse().ok()),
-            Some((shape, c)) if builtin(shape).is_some() || parse_hex_bytes(c, "").is_ok() => {
-                // Kept as sRGB bytes: the prop's albedo texture is sRGB, as every colour map.
-                let color = parse_hex_bytes(c, "").map_err(|_| {
-                    format!(
-                        "prop `{s}`: `{c}` is neither an RRGGBB colour nor a built-in material \
-                         (bricks, steps, dunes, noise)"
-                    )
-                })?;
-                (shape, Some(color), None)
+        // The colour or material follows the shape: after a built-in shape's name its first
+        // `:`, after a mesh file the `:` that ends its extension (a path may hold others:
+        // `C:\models\rock.obj:C:\textures\rock`).
+        let (shape, spec) = match rest.split_once(':') {
+            Some((shape, spec)) if builtin(shape).is_some() => (shape, Some(spec)),
+            _ => {
+                let lower = rest.to_ascii_lowercase();
+                [".obj:", ".gltf:", ".glb:"]
+                    .iter()
+                    .filter_map(|ext| lower.find(ext).map(|i| i + ext.len() - 1))
+                    .min()
+                    .map_or((rest, None), |i| (&rest[..i], Some(&rest[i + 1..])))
             }
-            _ => (rest, None, None),
         };
+        let (mut color, mut material, mut folder) = (None, None, None);
+        match spec {
+            None => {}
+            Some(c) if c.parse::<Builtin>().is_ok() => material = c.parse().ok(),
+            // Kept as sRGB bytes: the prop's albedo texture is sRGB, as every colour map.
+            Some(c) if parse_hex_bytes(c, "").is_ok() => color = parse_hex_bytes(c, "").ok(),
+            Some(c) if Path::new(c).is_dir() => folder = Some(PathBuf::from(c)),
+            Some(c) => {
+                return Err(format!(
+                    "prop `{s}`: `{c}` is neither an RRGGBB colour, a built-in material \
+                     (bricks, steps, dunes, noise) nor a texture-set folder"
+                ))
+            }
+        }
         let shape = match (builtin(shape), MeshSpec::from_str(shape)) {
             (Some(b), _) => PropShape::Builtin(b),
             (None, Ok(MeshSpec::Obj(p) | MeshSpec::Gltf(p))) => PropShape::File(p),
@@ -329,6 +360,7 @@ impl FromStr for PropSpec {
             shape,
             color,
             builtin: material,
+            folder,
             position,
             scale,
         })
@@ -894,17 +926,18 @@ pub struct SceneArgs {
     /// Background colour, sRGB hex [default: a near-black blue-grey]
     #[arg(long, value_name = "RRGGBB")]
     pub background: Option<Background>,
-    /// Add an object to the scene: SHAPE[:RRGGBB|:MATERIAL][@X,Y,Z][*SCALE], a plain cube,
+    /// Add an object to the scene: SHAPE[:RRGGBB|:MATERIAL|:DIR][@X,Y,Z][*SCALE], a plain cube,
     /// sphere, torus or quad of that sRGB colour (default light grey), or a PATH.obj / .gltf /
     /// .glb with its own materials (a glTF's, an OBJ's MTL textures; given a colour, its geometry
     /// in that colour); with :bricks, :steps, :dunes or :noise, that built-in material (256²,
-    /// its relief traced like the mesh's); at X,Y,Z (default the origin), SCALE times its size
+    /// its relief traced like the mesh's); with :DIR, a texture-set folder's maps (as
+    /// --material reads them, --normal-y's convention); at X,Y,Z (default the origin), SCALE times its size
     /// (default 0.25). With --depth-offset, the relief meets it where the traced surface lies.
     /// Repeatable, up to 16
     #[arg(
         long = "add",
         allow_hyphen_values = true,
-        value_name = "SHAPE[:RRGGBB|:MATERIAL][@X,Y,Z][*S]"
+        value_name = "SHAPE[:RRGGBB|:MATERIAL|:DIR][@X,Y,Z][*S]"
     )]
     pub props: Vec<PropSpec>,
     /// Binary-search steps of --technique relief
@@ -1072,13 +1105,15 @@ impl SceneArgs {
         v
     }
 
-    /// The files of a --material folder (so that an output there is never one of them).
+    /// The files of the --material folder and of the --add objects' folders (so that an
+    /// output there is never one of them).
     pub fn folder_files(&self) -> Vec<PathBuf> {
         self.material
-            .as_ref()
-            .and_then(|d| std::fs::read_dir(d).ok())
-            .map(|r| r.filter_map(|e| e.ok().map(|e| e.path())).collect())
-            .unwrap_or_default()
+            .iter()
+            .chain(self.props.iter().filter_map(|p| p.folder.as_ref()))
+            .filter_map(|d| std::fs::read_dir(d).ok())
+            .flat_map(|r| r.filter_map(|e| e.ok().map(|e| e.path())))
+            .collect()
     }
 
     pub fn shading(&self) -> Shading {
@@ -1397,7 +1432,7 @@ impl SceneArgs {
         }
         let mut parts = Vec::new();
         for (i, p) in self.props.iter().enumerate() {
-            parts.extend(p.parts(i, self.height_scale)?);
+            parts.extend(p.parts(i, self.height_scale, self.normal_y)?);
         }
         Ok(parts)
     }
@@ -1658,7 +1693,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn an_added_object_takes_a_colour_or_a_built_in_material_after_its_last_colon() {
+    fn an_added_object_takes_a_colour_a_built_in_material_or_a_folder_after_its_shape() {
         let p = |s: &str| s.parse::<PropSpec>().unwrap();
         let cube = p("cube:2040ff@0,1,0*0.5");
         assert_eq!(cube.shape, PropShape::Builtin(Shape::Cube));
@@ -1692,5 +1727,20 @@ mod tests {
             e.contains("gravel") && e.contains("RRGGBB") && e.contains("noise"),
             "{e}"
         );
+        // A folder that exists is a texture set, after a shape or a file (whose extension
+        // ends it: the folder's path may hold colons of its own).
+        let dir = std::env::temp_dir().join(format!("relief-prop-dir:{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let d = dir.to_string_lossy().into_owned();
+        let cube = p(&format!("cube:{d}@0,1,0"));
+        assert_eq!((cube.folder.as_ref(), cube.position), (Some(&dir), Vec3::Y));
+        let rock = p(&format!("models/rock.OBJ:{d}*2"));
+        assert_eq!(
+            (path(&rock).as_str(), rock.folder.as_ref(), rock.scale),
+            ("models/rock.OBJ", Some(&dir), 2.0)
+        );
+        let e = format!("cube:{d}-missing").parse::<PropSpec>().unwrap_err();
+        assert!(e.contains("texture-set folder"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -2754,7 +2754,66 @@ fn added_objects_take_a_built_in_material_and_trace_its_relief() {
     must_fail(
         &dir,
         &["render", "--add", "cube:gravel"],
-        &["gravel", "RRGGBB", "bricks, steps, dunes, noise"],
+        &[
+            "gravel",
+            "RRGGBB",
+            "bricks, steps, dunes, noise",
+            "texture-set folder",
+        ],
+    );
+    // A texture-set folder, its roles guessed from the names as for --material: its height
+    // map's relief is traced on the object, its albedo lights it.
+    std::fs::create_dir_all(dir.path("rock")).unwrap();
+    image::GrayImage::from_fn(64, 64, |x, y| {
+        image::Luma([(((x / 8 + y / 8) % 2) * 255) as u8])
+    })
+    .save(dir.path("rock/rock_height.png"))
+    .unwrap();
+    image::RgbImage::from_pixel(4, 4, image::Rgb([230, 30, 20]))
+        .save(dir.path("rock/rock_albedo.png"))
+        .unwrap();
+    let rock = depth("cube:rock@0,0.4,0*0.6", "rock.png", &[]);
+    let (lo, hi) = (rock.iter().min().unwrap(), rock.iter().max().unwrap());
+    assert!(hi - lo > 60, "the folder's cube top spans {lo}..{hi}");
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--eye",
+            "0,3,0.01",
+            "--target",
+            "0,0,0",
+            "--size",
+            "64x64",
+            "--add",
+            "cube:rock@0,0.4,0*0.6",
+            "--ambient",
+            "1",
+            "--light",
+            "dir:0,1,0@0",
+            "-o",
+            "lit.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let lit = image::open(dir.path("lit.png")).unwrap().to_rgb8();
+    let [r, g, b] = lit.get_pixel(32, 32).0;
+    assert!(
+        r > 150 && g < 80 && b < 80,
+        "the folder's albedo: {r},{g},{b}"
+    );
+    // Its files are inputs: never overwritten.
+    must_fail(
+        &dir,
+        &["render", "--add", "cube:rock", "-o", "rock/rock_albedo.png"],
+        &["also an input"],
+    );
+    // A folder without maps is named, with the object.
+    std::fs::create_dir_all(dir.path("empty")).unwrap();
+    must_fail(
+        &dir,
+        &["render", "--add", "cube:empty"],
+        &["--add 1 (cube)", "empty"],
     );
 }
 
