@@ -26,8 +26,8 @@ pub use renderer::{
 };
 pub use resources::{GpuMaterial, GpuMesh, Vertex};
 pub use scene::{
-    Camera, DebugView, Light, Object, ParseError, Scene, Shading, Shadows, Technique,
+    Brdf, Camera, DebugView, Light, Object, ParseError, Scene, Shading, Shadows, Technique,
     DEFAULT_AMBIENT, DEFAULT_BACKGROUND, DEFAULT_EYE, DEFAULT_FOV, DEFAULT_LIGHT,
-    DEFAULT_SHININESS, DEFAULT_SPECULAR, DEFAULT_TARGET,
+    DEFAULT_ROUGHNESS, DEFAULT_SHININESS, DEFAULT_SPECULAR, DEFAULT_TARGET, MIN_ROUGHNESS,
 };
 pub use upscale::Upscaler;

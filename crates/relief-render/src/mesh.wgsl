@@ -57,6 +57,10 @@ override PYRAMID_ATLAS: bool = false;
 // OBJECT_SHADOWS_*: hard, or with penumbrae for lights with a size. Specialised, since
 // llvmpipe runs every masked branch: the penumbra code present but not taken cost a hard
 // shadow's frame 2.5 times its time.
+// The specular model (Shading::brdf): Blinn-Phong or GGX metallic-roughness.
+override BRDF: u32 = BRDF_BLINN_PHONG;
+const BRDF_BLINN_PHONG: u32 = 0u;
+const BRDF_GGX: u32 = 1u;
 override OBJECT_SHADOWS: u32 = OBJECT_SHADOWS_OFF;
 const OBJECT_SHADOWS_OFF: u32 = 0u;
 const OBJECT_SHADOWS_HARD: u32 = 1u;
@@ -163,6 +167,8 @@ struct Globals {
     // here, before anything reads them, so every technique, the exact pyramid's tiling and the
     // screen-space gradients see the tiled coordinates.
     uv_scale: vec2<f32>,
+    // GGX (BRDF_GGX): x = perceptual roughness (MIN_ROUGHNESS..=1), y = metallic.
+    pbr: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> globals: Globals;
@@ -1218,6 +1224,16 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     }
     var shininess = globals.params.y;
     var spec_strength = globals.params.z;
+    // GGX: α = roughness² (Burley 2012), widened by Toksvig below as the Blinn-Phong exponent
+    // its lobe matches, s = 2 / α² − 2 (Walter et al. 2007, §5.2); F0 from 0.04 (a dielectric)
+    // to the albedo (a metal), whose diffuse part goes to nothing (glTF 2.0, Appendix B).
+    var alpha = globals.pbr.x * globals.pbr.x;
+    let metallic = globals.pbr.y;
+    let f0 = mix(vec3<f32>(0.04), albedo, metallic);
+    let diffuse_color = albedo * (1.0 - metallic);
+    if BRDF == BRDF_GGX {
+        shininess = 2.0 / (alpha * alpha) - 2.0;
+    }
     if TOKSVIG {
         // Toksvig (2005), "Mipmapping normal maps": a mean normal of length |Na| < 1 means the
         // footprint's normals spread, so the lobe widens: s' = ft·s with
@@ -1225,7 +1241,13 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         // This removes the shimmer of distant normal-mapped surfaces.
         let ft = normal_length / (normal_length + shininess * (1.0 - normal_length));
         let s_eff = max(ft * shininess, 1.0);
-        spec_strength *= (1.0 + s_eff) / (1.0 + shininess);
+        if BRDF == BRDF_GGX {
+            // GGX's distribution is normalised: only the width changes, and only wider (the
+            // exponent's floor of 1 above would narrow a lobe rougher than s = 1's).
+            alpha = max(alpha, sqrt(2.0 / (ft * shininess + 2.0)));
+        } else {
+            spec_strength *= (1.0 + s_eff) / (1.0 + shininess);
+        }
         shininess = s_eff;
     }
     for (var i = 0u; i < min(globals.light_count, MAX_LIGHTS); i++) {
@@ -1244,9 +1266,17 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         let diffuse = max(dot(n_ts, l), 0.0);
         // Blinn-Phong (Blinn 1977): the half vector between light and eye.
         let h = normalize(l + eye_ts);
-        var specular = 0.0;
-        if diffuse > 0.0 {
-            specular = pow(max(dot(n_ts, h), 0.0), shininess);
+        var reflected: vec3<f32>;
+        if BRDF == BRDF_GGX {
+            // π f_s N·L + diffuse N·L: the Lambert term keeps Blinn-Phong's albedo · N·L (π
+            // folded into the light's intensity), so the specular lobe takes the same π.
+            reflected = (diffuse_color + spec_strength * PI * ggx_specular(n_ts, l, eye_ts, h, alpha, f0)) * diffuse;
+        } else {
+            var specular = 0.0;
+            if diffuse > 0.0 {
+                specular = pow(max(dot(n_ts, h), 0.0), shininess);
+            }
+            reflected = albedo * diffuse + spec_strength * specular;
         }
         // Intensity over (1 + d²): inverse-square fall-off without the singularity at d = 0
         // (d = 0 for a directional light).
@@ -1258,7 +1288,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
             // At the traced point: an object's shadow falls into the relief's hollows.
             attenuation *= object_shadow(i, hit_view, light_radius(light, to_light), in.clip.xy);
         }
-        color += light.color.rgb * attenuation * (albedo * diffuse + spec_strength * specular);
+        color += light.color.rgb * attenuation * reflected;
     }
     out.color = vec4<f32>(color, 1.0);
     return out;
@@ -1283,6 +1313,24 @@ fn fs_depth(in: VertexOut, @builtin(front_facing) front: bool) -> DepthOut {
     out.color = s.color;
     out.depth = s.depth;
     return out;
+}
+
+// GGX's specular BRDF f_s = D · V · F for unit normal n, light l, eye v and their half vector
+// h: the Trowbridge-Reitz distribution D = α² / (π ((n·h)² (α² − 1) + 1)²) (Walter et al. 2007),
+// the height-correlated Smith visibility V = G / (4 n·l n·v) (Heitz 2014, eq. 99, in Filament's
+// form) and Schlick's (1994) Fresnel on v·h. relief_render's GPU test checks it against the same
+// formulas in f64.
+fn ggx_specular(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, h: vec3<f32>, alpha: f32, f0: vec3<f32>) -> vec3<f32> {
+    let nl = max(dot(n, l), 0.0);
+    let nv = max(dot(n, v), 1e-4);
+    let nh = max(dot(n, h), 0.0);
+    let vh = max(dot(v, h), 0.0);
+    let a2 = alpha * alpha;
+    let k = nh * nh * (a2 - 1.0) + 1.0;
+    let d = a2 / (PI * k * k);
+    let vis = 0.5 / (nl * sqrt(nv * nv * (1.0 - a2) + a2) + nv * sqrt(nl * nl * (1.0 - a2) + a2) + 1e-7);
+    let f = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - vh, 5.0);
+    return d * vis * f;
 }
 
 fn sign_or_one(x: f32) -> f32 {

@@ -70,8 +70,10 @@ pub struct Globals {
     pub ao_radius: f32,
     /// [`crate::Shading::uv_scale`]: both UV sets are multiplied by it in the vertex shader.
     pub uv_scale: [f32; 2],
+    /// GGX ([`crate::Brdf::Ggx`]): x = roughness, y = metallic.
+    pub pbr: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<Globals>() == 736);
+const _: () = assert!(std::mem::size_of::<Globals>() == 752);
 
 impl Globals {
     /// The uniforms of `material`'s ambient occlusion bake under `scene`'s shading: the
@@ -133,6 +135,12 @@ impl Globals {
             shadow_sharpness: s.shadow_sharpness,
             penumbra_planes: s.penumbra_planes.clamp(1, MAX_PENUMBRA_PLANES),
             ao_radius: s.ao_radius.max(0.0),
+            pbr: [
+                s.roughness.clamp(crate::scene::MIN_ROUGHNESS, 1.0),
+                s.metallic.clamp(0.0, 1.0),
+                0.0,
+                0.0,
+            ],
             uv_scale: if object.tiles {
                 s.uv_scale.to_array()
             } else {
@@ -189,6 +197,8 @@ struct PipelineKey {
     /// Shadow maps of casting objects are read ([`crate::shadow`]): mesh.wgsl's
     /// `OBJECT_SHADOWS_*`, 0 none, 1 hard, 2 with penumbrae.
     object_shadows: u32,
+    /// The specular model ([`crate::Brdf`]; mesh.wgsl's `BRDF`).
+    brdf: crate::scene::Brdf,
 }
 
 impl PipelineKey {
@@ -217,11 +227,12 @@ impl PipelineKey {
                 && (s.technique == Technique::Exact || shadows == Shadows::Exact || ao),
             depth_offset: s.depth_offset,
             object_shadows,
+            brdf: s.brdf,
         }
     }
 
     /// The values of the shader's overrides.
-    fn constants(&self) -> [(&'static str, f64); 13] {
+    fn constants(&self) -> [(&'static str, f64); 14] {
         let b = |on: bool| if on { 1.0 } else { 0.0 };
         [
             ("TECHNIQUE", self.technique.shader_id() as f64),
@@ -237,6 +248,7 @@ impl PipelineKey {
             ("OBJECT_SHADOWS", self.object_shadows as f64),
             ("AO", b(self.ao)),
             ("OCCLUSION_MAP", b(self.occlusion_map)),
+            ("BRDF", self.brdf.shader_id() as f64),
         ]
     }
 }

@@ -118,6 +118,32 @@ named_enum!(
     }
 );
 
+named_enum!(
+    /// The specular model of the lights' reflection. The numeric order is the shader's.
+    Brdf, "BRDF", {
+        /// Blinn-Phong (Blinn 1977), the tutorial's: Lambert diffuse plus
+        /// `specular · max(N·H, 0)^shininess`.
+        BlinnPhong = "blinn-phong",
+        /// The metallic-roughness model of glTF 2.0 and the engines: the GGX / Trowbridge-Reitz
+        /// distribution (Walter et al. 2007) with height-correlated Smith visibility (Heitz
+        /// 2014) and Schlick's Fresnel, α = roughness² (Burley 2012), a dielectric's F0 = 0.04
+        /// and a metal's its albedo, which then has no diffuse part.
+        Ggx = "ggx",
+    }
+);
+
+impl Brdf {
+    pub fn shader_id(self) -> u32 {
+        self as u32
+    }
+}
+
+/// The least roughness GGX takes ([`Shading::roughness`]): below it α² falls under f32's
+/// resolution of `1 − (N·H)²` at the highlight's centre (Filament clamps at the same 0.045).
+pub const MIN_ROUGHNESS: f32 = 0.045;
+/// The default GGX roughness.
+pub const DEFAULT_ROUGHNESS: f32 = 0.5;
+
 impl Shadows {
     pub fn shader_id(self) -> u32 {
         self as u32
@@ -349,6 +375,14 @@ pub struct Shading {
     pub shininess: f32,
     /// Strength of the specular term against the diffuse one.
     pub specular: f32,
+    /// The specular model: Blinn-Phong (with `shininess`) or GGX (with `roughness` and
+    /// `metallic`).
+    pub brdf: Brdf,
+    /// GGX's perceptual roughness, [`MIN_ROUGHNESS`]..=1 (α = roughness²).
+    pub roughness: f32,
+    /// GGX's metalness, 0..=1: F0 runs from a dielectric's 0.04 to the albedo, and the diffuse
+    /// part from the albedo to none.
+    pub metallic: f32,
     /// Shadows of the objects that cast them ([`Object::casts_shadow`]) on everything drawn,
     /// through shadow maps looked up at the traced point (`crate::shadow`).
     pub object_shadows: bool,
@@ -386,6 +420,9 @@ impl Default for Shading {
             ambient: DEFAULT_AMBIENT,
             shininess: DEFAULT_SHININESS,
             specular: DEFAULT_SPECULAR,
+            brdf: Brdf::BlinnPhong,
+            roughness: DEFAULT_ROUGHNESS,
+            metallic: 0.0,
             object_shadows: true,
             ao_radius: 0.0,
             ao_baked: false,

@@ -157,6 +157,153 @@ fn tilted_normal_map_gives_the_blinn_phong_value_at_the_centre() {
     }
 }
 
+/// GGX's reflected radiance in f64 (the formulas of relief_render::Brdf::Ggx, written apart
+/// from mesh.wgsl): Lambert `albedo · (1 − metallic) · N·L` plus `π · specular · D · V · F · N·L`
+/// with the Trowbridge-Reitz D, the height-correlated Smith V and Schlick's F, α = roughness².
+fn ggx(
+    albedo: glam::DVec3,
+    n: glam::DVec3,
+    l: glam::DVec3,
+    v: glam::DVec3,
+    s: &Shading,
+) -> glam::DVec3 {
+    use std::f64::consts::PI;
+    let (r, m, ks) = (s.roughness as f64, s.metallic as f64, s.specular as f64);
+    let h = (l + v).normalize();
+    let (nl, nv, nh, vh) = (
+        n.dot(l).max(0.0),
+        n.dot(v).max(1e-4),
+        n.dot(h).max(0.0),
+        v.dot(h),
+    );
+    let a2 = (r * r).powi(2);
+    let d = a2 / (PI * (nh * nh * (a2 - 1.0) + 1.0).powi(2));
+    let vis =
+        0.5 / (nl * (nv * nv * (1.0 - a2) + a2).sqrt() + nv * (nl * nl * (1.0 - a2) + a2).sqrt());
+    let f0 = glam::DVec3::splat(0.04).lerp(albedo, m);
+    let f = f0 + (glam::DVec3::ONE - f0) * (1.0 - vh).powi(5);
+    (albedo * (1.0 - m) + ks * PI * d * vis * f) * nl
+}
+
+#[test]
+fn ggx_gives_its_analytic_value_at_the_centre() {
+    // As the Blinn-Phong test above, under --brdf ggx, read back as linear floats (a metal's
+    // highlight goes well over 1): tilted normal maps, directional lights of intensity 1, no
+    // ambient, for smooth and rough dielectrics and metals, near the highlight and away from it.
+    let g = common::gpu();
+    let albedo = [180u8, 140, 90];
+    let lin_cpu = glam::DVec3::from_array(albedo.map(|c| srgb_to_linear(c as f32 / 255.0) as f64));
+    let mut most_specular = 0.0f64;
+    for (tilt, light, roughness, metallic) in [
+        (
+            Vec3::new(0.35, 0.2, 0.9),
+            Vec3::new(0.8, 1.2, -0.3),
+            0.5,
+            0.0,
+        ),
+        // The mirror direction of the eye's: the highlight's centre.
+        (
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(-0.3, 1.4, -1.1),
+            0.3,
+            0.0,
+        ),
+        (
+            Vec3::new(0.0, 0.0, 1.0),
+            Vec3::new(-0.3, 1.4, -1.1),
+            0.3,
+            1.0,
+        ),
+        (
+            Vec3::new(-0.5, -0.3, 0.8),
+            Vec3::new(-0.4, 0.9, 0.9),
+            0.8,
+            1.0,
+        ),
+        (
+            Vec3::new(0.0, 0.6, 0.8),
+            Vec3::new(1.0, 0.4, -1.0),
+            0.15,
+            0.5,
+        ),
+    ] {
+        let tilt = tilt.normalize();
+        let mut s = TestScene::new(
+            Mesh::quad(),
+            Material::constant([albedo[0], albedo[1], albedo[2], 255], tilt),
+        );
+        let eye = Vec3::new(0.3, 1.4, 1.1);
+        s.size = (101, 101);
+        s.camera = Camera::new(eye, Vec3::ZERO, 40.0);
+        s.lights = vec![Light::directional(light, Vec3::ONE, 1.0)];
+        s.shading.technique = Technique::Normal;
+        s.shading.ambient = Vec3::ZERO;
+        s.shading.toksvig = false;
+        s.shading.brdf = relief_render::Brdf::Ggx;
+        s.shading.roughness = roughness;
+        s.shading.metallic = metallic;
+        s.shading.specular = 1.0;
+        let mut target = relief_render::Offscreen::linear(g, 101, 101, 1).unwrap();
+        let at = (50 * 101 + 50) * 4;
+        let mut centre = |s: &TestScene| {
+            let px = s.draw(g, |scene| target.render_linear(g, scene).unwrap());
+            glam::DVec3::new(px[at] as f64, px[at + 1] as f64, px[at + 2] as f64)
+        };
+        // The albedo as the GPU decodes the sRGB texture: the picture under a white ambient
+        // light alone (a metal's F0 is that albedo, its highlight many times it).
+        let lin = centre(&TestScene {
+            lights: Vec::new(),
+            shading: Shading {
+                ambient: Vec3::ONE,
+                ..s.shading
+            },
+            ..s.clone()
+        });
+        assert!(
+            (lin - lin_cpu).abs().max_element() < 2e-3,
+            "albedo {lin} against {lin_cpu}"
+        );
+        let got = centre(&s);
+        let m = (tilt * 127.0).round() / 127.0;
+        let n = (Vec3::X * m.x + Vec3::NEG_Z * m.y + Vec3::Y * m.z)
+            .normalize()
+            .as_dvec3();
+        let want = ggx(
+            lin,
+            n,
+            light.normalize().as_dvec3(),
+            eye.normalize().as_dvec3(),
+            &s.shading,
+        );
+        let what = format!(
+            "tilt {tilt}, roughness {roughness}, metallic {metallic}: got {got}, want {want}"
+        );
+        eprintln!("{what}");
+        // Half floats: 2^-11 relative.
+        for c in 0..3 {
+            assert!((got[c] - want[c]).abs() <= 2e-3 + 4e-3 * want[c], "{what}");
+        }
+        // How much of it is the specular lobe.
+        let lobe = want
+            - ggx(
+                lin,
+                n,
+                light.normalize().as_dvec3(),
+                eye.normalize().as_dvec3(),
+                &Shading {
+                    specular: 0.0,
+                    ..s.shading
+                },
+            );
+        most_specular = most_specular.max(lobe.max_element());
+    }
+    // At the highlight's centre the lobe dominates (a metal's: F0 / (4α²) N·L, about 5 here).
+    assert!(
+        most_specular > 1.0,
+        "the cases never reach a highlight: {most_specular}"
+    );
+}
+
 #[test]
 fn a_point_light_is_seen_from_the_traced_point() {
     // A height map at 0 everywhere: the exact tracer's surface is the floor, 2 · scale below the

@@ -96,6 +96,7 @@ fn globals_match_naga_layout() {
         ("pyramid_top", offset_of!(Globals, pyramid_top)),
         ("ao_radius", offset_of!(Globals, ao_radius)),
         ("uv_scale", offset_of!(Globals, uv_scale)),
+        ("pbr", offset_of!(Globals, pbr)),
     ];
     assert_eq!(members.len(), rust.len(), "member count");
     for ((wn, wo), (rn, ro)) in members.iter().zip(&rust) {

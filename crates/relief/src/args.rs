@@ -7,7 +7,7 @@ use relief_core::material::{MaterialFiles, NormalAlpha};
 use relief_core::procedural::Builtin;
 use relief_core::{tangent, Material, Mesh, NormalY, TangentMethod};
 use relief_render::{
-    Backend, Camera, DebugView, Light, Shading, Shadows, Technique, DEFAULT_EYE, DEFAULT_FOV,
+    Backend, Brdf, Camera, DebugView, Light, Shading, Shadows, Technique, DEFAULT_EYE, DEFAULT_FOV,
     DEFAULT_LIGHT, DEFAULT_TARGET,
 };
 use std::path::{Path, PathBuf};
@@ -607,6 +607,30 @@ fn parse_shininess(s: &str) -> Result<f32, String> {
         .ok_or_else(|| format!("shininess `{s}` is not a Blinn-Phong exponent in 1..=10000"))
 }
 
+/// `--specular`'s default under `brdf`: Blinn-Phong's strength, or GGX's whole lobe (its
+/// Fresnel term already scales it).
+pub fn default_specular(brdf: Brdf) -> f32 {
+    match brdf {
+        Brdf::BlinnPhong => relief_render::DEFAULT_SPECULAR,
+        Brdf::Ggx => 1.0,
+    }
+}
+
+fn parse_roughness(s: &str) -> Result<f32, String> {
+    let min = relief_render::MIN_ROUGHNESS;
+    s.parse::<f32>()
+        .ok()
+        .filter(|x| x.is_finite() && (min..=1.0).contains(x))
+        .ok_or_else(|| format!("roughness `{s}` is not a number in {min}..=1"))
+}
+
+fn parse_metallic(s: &str) -> Result<f32, String> {
+    s.parse::<f32>()
+        .ok()
+        .filter(|x| x.is_finite() && (0.0..=1.0).contains(x))
+        .ok_or_else(|| format!("metallic `{s}` is not a number in 0..=1"))
+}
+
 fn parse_specular(s: &str) -> Result<f32, String> {
     s.parse::<f32>()
         .ok()
@@ -920,9 +944,22 @@ pub struct SceneArgs {
     /// Blinn-Phong specular exponent (larger: a smaller, sharper highlight)
     #[arg(long, allow_hyphen_values = true, default_value_t = relief_render::DEFAULT_SHININESS, value_parser = parse_shininess, value_name = "F")]
     pub shininess: f32,
-    /// Strength of the specular highlight (0: diffuse only)
-    #[arg(long, allow_hyphen_values = true, default_value_t = relief_render::DEFAULT_SPECULAR, value_parser = parse_specular, value_name = "F")]
-    pub specular: f32,
+    /// Strength of the specular highlight (0: diffuse only) [default: 0.5 with blinn-phong, 1
+    /// with ggx, whose F0 already says how much a surface reflects]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_specular, value_name = "F")]
+    pub specular: Option<f32>,
+    /// The specular model: blinn-phong (the tutorial's, with --shininess) or ggx (glTF's and the
+    /// engines' metallic-roughness: GGX distribution, Smith visibility, Schlick Fresnel, with
+    /// --roughness and --metallic)
+    #[arg(long, default_value = "blinn-phong", value_name = "blinn-phong|ggx")]
+    pub brdf: Brdf,
+    /// GGX perceptual roughness, 0.045..=1 (α = roughness²) [default: 0.5]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_roughness, value_name = "F")]
+    pub roughness: Option<f32>,
+    /// GGX metalness, 0..=1: F0 from a dielectric's 0.04 to the albedo, the diffuse part from
+    /// the albedo to none [default: 0]
+    #[arg(long, allow_hyphen_values = true, value_parser = parse_metallic, value_name = "F")]
+    pub metallic: Option<f32>,
     /// Background colour, sRGB hex [default: a near-black blue-grey]
     #[arg(long, value_name = "RRGGBB")]
     pub background: Option<Background>,
@@ -1075,6 +1112,26 @@ impl SceneArgs {
                 self.penumbra_planes
             ));
         }
+        let pbr: Vec<&str> = [
+            ("--roughness", self.roughness.is_some()),
+            ("--metallic", self.metallic.is_some()),
+        ]
+        .into_iter()
+        .filter_map(|(name, given)| given.then_some(name))
+        .collect();
+        if self.brdf == Brdf::BlinnPhong && !pbr.is_empty() {
+            notes.push(format!(
+                "{} {} no effect with --brdf blinn-phong: give --brdf ggx",
+                pbr.join(" and "),
+                if pbr.len() == 1 { "has" } else { "have" }
+            ));
+        }
+        if self.brdf == Brdf::Ggx && self.shininess != relief_render::DEFAULT_SHININESS {
+            notes.push(
+                "--shininess has no effect with --brdf ggx: its lobe's width is --roughness"
+                    .to_string(),
+            );
+        }
         if let (Some(mode), true) = (self.ao_mode, self.ao == 0.0) {
             notes.push(format!(
                 "--ao-mode {} has no effect without --ao: it says how ambient occlusion is drawn",
@@ -1136,7 +1193,10 @@ impl SceneArgs {
             uv_scale: self.uv_scale.0,
             ambient: self.ambient.0,
             shininess: self.shininess,
-            specular: self.specular,
+            brdf: self.brdf,
+            roughness: self.roughness.unwrap_or(relief_render::DEFAULT_ROUGHNESS),
+            metallic: self.metallic.unwrap_or(0.0),
+            specular: self.specular.unwrap_or_else(|| default_specular(self.brdf)),
             ..Shading::default()
         }
     }

@@ -8,8 +8,8 @@ use glam::{Mat4, Vec2, Vec3, Vec4};
 use relief_core::material::MaterialFiles;
 use relief_core::{Material, Mesh, NormalY, TangentMethod};
 use relief_render::{
-    Camera, DebugView, Gpu, GpuMaterial, GpuMesh, Light, Object, Renderer, Scene, Shading, Shadows,
-    Technique,
+    Brdf, Camera, DebugView, Gpu, GpuMaterial, GpuMesh, Light, Object, Renderer, Scene, Shading,
+    Shadows, Technique,
 };
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -1128,11 +1128,30 @@ fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading, props: bool) {
             if tiling != s.uv_scale.x {
                 s.uv_scale *= tiling / s.uv_scale.x;
             }
-            ui.add(
-                egui::Slider::new(&mut s.shininess, 1.0..=1000.0)
-                    .logarithmic(true)
-                    .text("shininess"),
-            );
+            // The specular model (--brdf) and its parameters.
+            let was = s.brdf;
+            egui::ComboBox::from_id_salt(format!("{label} brdf"))
+                .selected_text(format!("BRDF: {}", s.brdf.name()))
+                .show_ui(ui, |ui| {
+                    for b in Brdf::ALL {
+                        ui.selectable_value(&mut s.brdf, *b, b.name());
+                    }
+                });
+            // A specular strength left at one model's default takes the other's (--specular).
+            if s.brdf != was && s.specular == crate::args::default_specular(was) {
+                s.specular = crate::args::default_specular(s.brdf);
+            }
+            if s.brdf == Brdf::Ggx {
+                let min = relief_render::MIN_ROUGHNESS;
+                ui.add(egui::Slider::new(&mut s.roughness, min..=1.0).text("roughness"));
+                ui.add(egui::Slider::new(&mut s.metallic, 0.0..=1.0).text("metallic"));
+            } else {
+                ui.add(
+                    egui::Slider::new(&mut s.shininess, 1.0..=1000.0)
+                        .logarithmic(true)
+                        .text("shininess"),
+                );
+            }
             ui.add(egui::Slider::new(&mut s.specular, 0.0..=2.0).text("specular"));
             // The ambient's strength, keeping its colour (--ambient RRGGBB@F).
             let level = s.ambient.max_element();

@@ -3875,6 +3875,138 @@ fn ambient_specular_shininess_and_background_do_what_they_say() {
     );
 }
 
+#[test]
+fn ggx_roughness_and_metallic_do_what_they_say() {
+    let dir = Dir::new("ggx-options");
+    let render = |args: &[&str]| {
+        let mut all = vec![
+            "render",
+            "--size",
+            "96x64",
+            "--technique",
+            "flat",
+            "-o",
+            "g.png",
+        ];
+        all.extend_from_slice(args);
+        let o = relief(&dir.0, &all);
+        assert!(o.status.success(), "{all:?}: {}", error_line(&o));
+        (
+            image::open(dir.path("g.png")).unwrap().to_rgb8(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let lit = [
+        "--light",
+        "0.6,0.8,0.2@3",
+        "--ambient",
+        "0",
+        "--background",
+        "000000",
+    ];
+    // Without its specular lobe a dielectric is Blinn-Phong's Lambert picture, byte for byte,
+    // and a metal has no diffuse part: black.
+    let (lambert, _) = render(&[&lit[..], &["--specular", "0"]].concat());
+    let (dielectric, _) = render(&[&lit[..], &["--specular", "0", "--brdf", "ggx"]].concat());
+    assert!(lambert == dielectric, "GGX's diffuse part is not Lambert's");
+    let metal = ["--brdf", "ggx", "--metallic", "1", "--specular", "0"];
+    let (black, _) = render(&[&lit[..], &metal[..]].concat());
+    assert!(
+        black.pixels().all(|p| p.0 == [0, 0, 0]),
+        "a metal's diffuse part"
+    );
+    assert!(lambert.pixels().filter(|p| p.0[0] > 40).count() > 1000);
+    // The highlight shrinks as the roughness falls (the pixels over half its peak above the
+    // Lambert picture); a metal's is of its albedo's colour (the bricks': red over blue).
+    let highlight = |roughness: &str, metallic: &str| {
+        let ggx = [
+            "--brdf",
+            "ggx",
+            "--roughness",
+            roughness,
+            "--metallic",
+            metallic,
+        ];
+        let (img, _) = render(&[&lit[..], &ggx[..]].concat());
+        let rise: Vec<(i32, [u8; 3])> = img
+            .pixels()
+            .zip(lambert.pixels())
+            .map(|(s, d)| (s.0[1] as i32 - d.0[1] as i32, s.0))
+            .collect();
+        let peak = rise.iter().map(|r| r.0).max().unwrap();
+        rise.into_iter()
+            .filter(|r| 2 * r.0 > peak)
+            .map(|r| r.1)
+            .collect::<Vec<[u8; 3]>>()
+    };
+    let (wide, mid, narrow) = (
+        highlight("0.8", "0").len(),
+        highlight("0.4", "0").len(),
+        highlight("0.1", "0").len(),
+    );
+    assert!(
+        wide > mid && mid > narrow && narrow > 0,
+        "highlight pixels at roughness 0.8, 0.4, 0.1: {wide}, {mid}, {narrow}"
+    );
+    // (Under a light dim enough not to clip the metal's highlight to white.)
+    let (metal, _) = render(&[
+        "--light",
+        "0.6,0.8,0.2@0.05",
+        "--ambient",
+        "0",
+        "--brdf",
+        "ggx",
+        "--roughness",
+        "0.3",
+        "--metallic",
+        "1",
+    ]);
+    let peak = metal.pixels().map(|p| p.0[1]).max().unwrap();
+    let shine: Vec<[u8; 3]> = metal
+        .pixels()
+        .filter(|p| 2 * p.0[1] as u32 > peak as u32)
+        .map(|p| p.0)
+        .collect();
+    assert!(
+        shine.len() > 20 && peak < 250,
+        "no metal highlight, or clipped: {peak}"
+    );
+    let (red, blue) = shine
+        .iter()
+        .fold((0u32, 0u32), |(r, b), p| (r + p[0] as u32, b + p[2] as u32));
+    assert!(
+        red > blue * 5 / 4,
+        "a metal's highlight is its albedo's colour: red {red}, blue {blue} over {} pixels",
+        shine.len()
+    );
+    // Notes for options of the other model, and values out of range.
+    let (_, log) = render(&["--roughness", "0.3"]);
+    assert!(
+        log.contains("--roughness has no effect with --brdf blinn-phong"),
+        "{log}"
+    );
+    let (_, log) = render(&["--brdf", "ggx", "--shininess", "100"]);
+    assert!(
+        log.contains("--shininess has no effect with --brdf ggx"),
+        "{log}"
+    );
+    must_fail(
+        &dir,
+        &["render", "--brdf", "ggx", "--roughness", "0"],
+        &["roughness", "0.045..=1"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--metallic", "1.5"],
+        &["metallic", "0..=1"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--brdf", "pbr"],
+        &["BRDF", "blinn-phong, ggx"],
+    );
+}
+
 /// Per pixel (row by row), how much darker `after` is than `before`: the drop of the sum of its
 /// three sRGB bytes (negative where it is lighter).
 fn darkening(before: &image::RgbImage, after: &image::RgbImage) -> Vec<i32> {
