@@ -726,6 +726,28 @@ fn material(
         }
         None => None,
     };
+    // GGX's roughness (green) and metalness (blue), times their factors (glTF 2.0 §3.9.2);
+    // the factors alone without a texture.
+    let (roughness, metallic) = match pbr.metallic_roughness_texture() {
+        Some(info) => {
+            let img = image_of(info.texture(), "metallicRoughnessTexture")?.to_rgba32f();
+            let (w, h) = img.dimensions();
+            let channel = |c: usize| HeightMap {
+                width: w,
+                height: h,
+                data: img.pixels().map(|p| p.0[c].clamp(0.0, 1.0)).collect(),
+            };
+            report.push(format!(
+                "material {name}: metallicRoughnessTexture × factors (roughness {}, metallic \
+                 {}), TEXCOORD_{}",
+                pbr.roughness_factor(),
+                pbr.metallic_factor(),
+                info.tex_coord()
+            ));
+            (Some(channel(1)), Some(channel(2)))
+        }
+        None => (None, None),
+    };
     let normal_label = mat
         .normal_texture()
         .map(|_| format!("{}'s normalTexture (material {name})", path.display()));
@@ -734,6 +756,9 @@ fn material(
         albedo,
         normal,
         occlusion,
+        roughness,
+        metallic,
+        pbr_factors: Some([pbr.roughness_factor(), pbr.metallic_factor()]),
         height: HeightMap::constant(1, 1, 1.0),
         sources: MaterialSources {
             normal_label,
@@ -919,6 +944,54 @@ mod tests {
             .report
             .iter()
             .any(|l| l.contains("occlusionTexture (strength 0.5)")));
+    }
+
+    #[test]
+    fn metallic_roughness_textures_are_read_from_green_and_blue_with_their_factors() {
+        // Green 64 is roughness, blue 255 metalness, red (occlusion in ORM packings) unread;
+        // the factors are kept to multiply them.
+        let mut png = Vec::new();
+        image::RgbImage::from_pixel(2, 2, image::Rgb([10, 64, 255]))
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .unwrap();
+        let uri = format!("data:image/png;base64,{}", base64_encode(&png));
+        let gltf = quad_gltf(None, true);
+        let gltf = gltf.replace(r#""indices": 3}"#, r#""indices": 3, "material": 0}"#);
+        let tail = format!(
+            r#", "materials": [{{"pbrMetallicRoughness": {{"metallicRoughnessTexture": {{"index": 0}},
+  "roughnessFactor": 0.5, "metallicFactor": 0.25}}}}],
+  "textures": [{{"source": 0}}], "images": [{{"uri": "{uri}"}}]}}"#
+        );
+        let text = gltf.trim_end().strip_suffix('}').unwrap().to_string() + &tail;
+        let s = load_gltf(&write("mr.gltf", &text)).unwrap();
+        let m = s.material.expect("the material");
+        assert_eq!(m.pbr_factors, Some([0.5, 0.25]));
+        let (r, mt) = (
+            m.roughness.expect("roughness"),
+            m.metallic.expect("metallic"),
+        );
+        assert!(
+            r.data.iter().all(|v| (v - 64.0 / 255.0).abs() < 1e-6),
+            "{:?}",
+            r.data
+        );
+        assert!(
+            mt.data.iter().all(|v| (v - 1.0).abs() < 1e-6),
+            "{:?}",
+            mt.data
+        );
+        assert!(s
+            .report
+            .iter()
+            .any(|l| l.contains("metallicRoughnessTexture × factors (roughness 0.5")));
+        // Without a texture: glTF's default factors, 1 and 1 (a rough metal), and no maps.
+        let plain = load_gltf(&write("plain.gltf", &quad_gltf(None, true))).unwrap();
+        if let Some(m) = plain.material {
+            assert_eq!(
+                (m.pbr_factors, m.roughness.is_none()),
+                (Some([1.0, 1.0]), true)
+            );
+        }
     }
 
     #[test]

@@ -23,6 +23,14 @@ pub struct Material {
     /// `*_ao`, `--ao-map`): the ambient term is multiplied by it at the shaded texture
     /// coordinate. `None`: none.
     pub occlusion: Option<HeightMap>,
+    /// GGX's roughness and metalness maps (linear, 0..=1), which multiply the factors: a glTF's
+    /// `metallicRoughnessTexture` (green and blue), a folder's `*_roughness` and `*_metallic`
+    /// (or one packed `*_orm` / `*_arm` / `*_metallicroughness`, green and blue). `None`: 1.
+    pub roughness: Option<HeightMap>,
+    pub metallic: Option<HeightMap>,
+    /// Its own GGX (roughness, metallic) factors: a glTF's `roughnessFactor` and
+    /// `metallicFactor`. `None`: the scene's (`--roughness`, `--metallic`).
+    pub pbr_factors: Option<[f32; 2]>,
     /// Where each map came from, for messages (`None`: generated or derived).
     pub sources: MaterialSources,
 }
@@ -34,6 +42,9 @@ pub struct MaterialSources {
     pub normal: Option<std::path::PathBuf>,
     pub height: Option<std::path::PathBuf>,
     pub occlusion: Option<std::path::PathBuf>,
+    /// GGX's roughness and metalness maps' files (the same file when packed).
+    pub roughness: Option<std::path::PathBuf>,
+    pub metallic: Option<std::path::PathBuf>,
     /// The height map is the alpha channel of the normal map's file ([`MaterialSources::normal`]).
     pub height_in_normal_alpha: bool,
     /// The normal map's alpha varies but was not taken as the height map because it does not
@@ -90,6 +101,8 @@ impl Material {
             "albedo" => &self.sources.albedo,
             "normal map" => &self.sources.normal,
             "ambient occlusion map" => &self.sources.occlusion,
+            "roughness map" => &self.sources.roughness,
+            "metallic map" => &self.sources.metallic,
             _ => {
                 if let Some(label) = self.sources.height_label() {
                     return format!("{role} {label}");
@@ -116,6 +129,11 @@ pub struct MaterialFiles<'a> {
     pub height: Option<&'a Path>,
     /// An ambient occlusion map ([`Material::occlusion`]).
     pub occlusion: Option<&'a Path>,
+    /// GGX's roughness and metalness maps ([`Material::roughness`], [`Material::metallic`]):
+    /// read from the image's green and blue channels, which are its grey for a grayscale map
+    /// and glTF's packing (and ORM's) for one file given as both.
+    pub roughness: Option<&'a Path>,
+    pub metallic: Option<&'a Path>,
     pub normal_y: NormalY,
     /// The height map is a depth map (white = deepest): use `1 - h`.
     pub invert_height: bool,
@@ -176,6 +194,8 @@ impl Material {
             Some(p) => Some(HeightMap::load(p, false)?),
             None => None,
         };
+        let roughness = files.roughness.map(|p| channel_map(p, 1)).transpose()?;
+        let metallic = files.metallic.map(|p| channel_map(p, 2)).transpose()?;
         let name = [files.albedo, files.normal, files.height]
             .into_iter()
             .flatten()
@@ -190,11 +210,16 @@ impl Material {
             normal,
             height,
             occlusion,
+            roughness,
+            metallic,
+            pbr_factors: None,
             sources: MaterialSources {
                 albedo: own(files.albedo),
                 normal: own(files.normal),
                 height: own(files.height),
                 occlusion: own(files.occlusion),
+                roughness: own(files.roughness),
+                metallic: own(files.metallic),
                 height_in_normal_alpha,
                 alpha_not_height,
                 normal_label: None,
@@ -223,6 +248,24 @@ impl Material {
         Ok(())
     }
 
+    /// Sets GGX's roughness and metalness maps from files ([`MaterialFiles::roughness`]: green
+    /// and blue), each given replacing the material's.
+    pub fn set_pbr_files(
+        &mut self,
+        roughness: Option<&Path>,
+        metallic: Option<&Path>,
+    ) -> Result<()> {
+        if let Some(p) = roughness {
+            self.roughness = Some(channel_map(p, 1)?);
+            self.sources.roughness = Some(p.to_owned());
+        }
+        if let Some(p) = metallic {
+            self.metallic = Some(channel_map(p, 2)?);
+            self.sources.metallic = Some(p.to_owned());
+        }
+        Ok(())
+    }
+
     /// Negates the normal map's y: for a map in the other green convention than it was read as.
     pub fn flip_normal_y(&mut self) {
         self.normal.texels.iter_mut().for_each(|n| n.y = -n.y);
@@ -236,6 +279,9 @@ impl Material {
             normal: NormalMap::constant(1, 1, normal),
             height: HeightMap::constant(1, 1, 1.0),
             occlusion: None,
+            roughness: None,
+            metallic: None,
+            pbr_factors: None,
             sources: MaterialSources::default(),
         }
     }
@@ -274,6 +320,13 @@ pub enum MapRole {
     Normal,
     Height,
     Occlusion,
+    /// GGX's roughness (`*_roughness`).
+    Roughness,
+    /// GGX's metalness (`*_metallic`, `*_metalness`).
+    Metallic,
+    /// Both packed as glTF's `metallicRoughnessTexture` is: roughness in green, metalness in
+    /// blue (`*_orm`, `*_arm`, `*_metallicroughness`; their red, occlusion, is not read).
+    MetallicRoughness,
 }
 
 impl MapRole {
@@ -283,6 +336,9 @@ impl MapRole {
             MapRole::Normal => "normal",
             MapRole::Height => "height",
             MapRole::Occlusion => "ambient occlusion",
+            MapRole::Roughness => "roughness",
+            MapRole::Metallic => "metallic",
+            MapRole::MetallicRoughness => "metallic-roughness",
         }
     }
 }
@@ -303,14 +359,35 @@ pub fn guess_map_role(path: &Path) -> Option<MapRole> {
                 .any(|w| t == w || (w.len() > 3 && t.ends_with(w)))
         })
     };
-    if has(&["ao", "occlusion", "ambientocclusion"]) {
+    // Packed maps first: "metallicroughness" ends in "roughness"; roughness and metalness
+    // last, so that a material named for its metal ("Metal_Albedo") keeps its other maps.
+    if has(&[
+        "orm",
+        "arm",
+        "metallicroughness",
+        "occlusionroughnessmetallic",
+    ]) {
+        Some(MapRole::MetallicRoughness)
+    } else if has(&["ao", "occlusion", "ambientocclusion"]) {
         Some(MapRole::Occlusion)
     } else if has(&["normal", "nrm", "nor", "normalgl", "normaldx"]) {
         Some(MapRole::Normal)
     } else if has(&["height", "disp", "displacement", "depth", "bump"]) {
         Some(MapRole::Height)
-    } else if has(&["albedo", "basecolor", "diffuse", "color", "colour", "col"]) {
+    } else if has(&[
+        "albedo",
+        "basecolor",
+        "diffuse",
+        "diff",
+        "color",
+        "colour",
+        "col",
+    ]) {
         Some(MapRole::Albedo)
+    } else if has(&["roughness", "rough"]) {
+        Some(MapRole::Roughness)
+    } else if has(&["metallic", "metalness"]) {
+        Some(MapRole::Metallic)
     } else {
         None
     }
@@ -354,11 +431,30 @@ pub fn maps_in_dir(dir: &Path) -> Result<(MaterialSources, Vec<String>)> {
             report.push(format!("{}: role not recognised, skipped", p.display()));
             continue;
         };
+        if role == MapRole::MetallicRoughness {
+            // One file for both, unless a role was taken by its own map already.
+            if out.roughness.is_some() || out.metallic.is_some() {
+                report.push(format!(
+                    "{}: a roughness or metallic map came first, skipped",
+                    p.display()
+                ));
+            } else {
+                report.push(format!(
+                    "{} -> roughness (green) and metallic (blue)",
+                    p.display()
+                ));
+                out.roughness = Some(p.clone());
+                out.metallic = Some(p);
+            }
+            continue;
+        }
         let slot = match role {
             MapRole::Albedo => &mut out.albedo,
             MapRole::Normal => &mut out.normal,
             MapRole::Height => &mut out.height,
             MapRole::Occlusion => &mut out.occlusion,
+            MapRole::Roughness => &mut out.roughness,
+            MapRole::Metallic | MapRole::MetallicRoughness => &mut out.metallic,
         };
         if slot.is_some() {
             report.push(format!(
@@ -439,24 +535,44 @@ impl Material {
                 data,
             };
         }
-        if let Some(o) = &self.occlusion {
+        for role in ["ambient occlusion map", "roughness map", "metallic map"] {
+            let what = self.describe(role);
+            let slot = match role {
+                "ambient occlusion map" => &mut self.occlusion,
+                "roughness map" => &mut self.roughness,
+                _ => &mut self.metallic,
+            };
+            let Some(o) = slot else {
+                continue;
+            };
             let (w, h) = (o.width, o.height);
             if !fits(w, h) {
                 let chain = crate::mip::height_chain(&o.data, w, h);
                 let (data, nw, nh) = chain.into_iter().find(|(_, w, h)| fits(*w, *h)).unwrap();
                 notes.push(format!(
-                    "{} {w}×{h} downscaled to {nw}×{nh} (device limit {max})",
-                    self.describe("ambient occlusion map")
+                    "{what} {w}×{h} downscaled to {nw}×{nh} (device limit {max})"
                 ));
-                self.occlusion = Some(HeightMap {
+                *o = HeightMap {
                     width: nw,
                     height: nh,
                     data,
-                });
+                };
             }
         }
         notes
     }
+}
+
+/// One channel (1: green, 2: blue) of an image as a linear map in 0..=1: GGX's roughness and
+/// metalness as glTF packs them, or a grayscale map's grey.
+fn channel_map(path: &Path, channel: usize) -> Result<HeightMap> {
+    let img = load_image(path)?.to_rgba32f();
+    let (width, height) = img.dimensions();
+    Ok(HeightMap {
+        width,
+        height,
+        data: img.pixels().map(|p| p.0[channel].clamp(0.0, 1.0)).collect(),
+    })
 }
 
 /// A 32-bit integer hash (Wang/Jenkins style avalanche) mapped to `[0, 1)`.
@@ -551,6 +667,9 @@ fn bricks(size: u32, height_scale: f32) -> Material {
         normal,
         height,
         occlusion: None,
+        roughness: None,
+        metallic: None,
+        pbr_factors: None,
         sources: MaterialSources::default(),
     }
 }
@@ -710,6 +829,67 @@ mod tests {
         assert_eq!(g("wall-occlusion.tga"), Some(MapRole::Occlusion));
         assert_eq!(g("cacao_albedo.png"), Some(MapRole::Albedo));
         assert_eq!(g("holiday.png"), None);
+        // GGX's maps (ambientCG's and Poly Haven's names among them).
+        assert_eq!(g("Metal032_1K_Roughness.jpg"), Some(MapRole::Roughness));
+        assert_eq!(g("rock_rough.png"), Some(MapRole::Roughness));
+        assert_eq!(g("Metal032_1K_Metalness.jpg"), Some(MapRole::Metallic));
+        assert_eq!(g("pipe_metallic.png"), Some(MapRole::Metallic));
+        assert_eq!(g("rock_arm.png"), Some(MapRole::MetallicRoughness));
+        assert_eq!(g("Pipe_ORM.png"), Some(MapRole::MetallicRoughness));
+        assert_eq!(
+            g("pipe_metallicRoughness.png"),
+            Some(MapRole::MetallicRoughness)
+        );
+        assert_eq!(g("Metal_Albedo.png"), Some(MapRole::Albedo));
+        assert_eq!(g("rock_diff_1k.jpg"), Some(MapRole::Albedo));
+    }
+
+    #[test]
+    fn a_folder_packed_or_apart_gives_roughness_from_green_and_metalness_from_blue() {
+        let dir = std::env::temp_dir().join(format!("relief-pbr-maps-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(dir.join("packed")).unwrap();
+        std::fs::create_dir_all(dir.join("apart")).unwrap();
+        let albedo = RgbaImage::from_pixel(2, 2, image::Rgba([200, 100, 50, 255]));
+        for sub in ["packed", "apart"] {
+            albedo.save(dir.join(sub).join("pipe_albedo.png")).unwrap();
+        }
+        image::RgbImage::from_pixel(2, 2, image::Rgb([255, 51, 204]))
+            .save(dir.join("packed/pipe_orm.png"))
+            .unwrap();
+        image::GrayImage::from_pixel(2, 2, image::Luma([51]))
+            .save(dir.join("apart/pipe_roughness.png"))
+            .unwrap();
+        image::GrayImage::from_pixel(2, 2, image::Luma([204]))
+            .save(dir.join("apart/pipe_metalness.png"))
+            .unwrap();
+        for sub in ["packed", "apart"] {
+            let (maps, report) = maps_in_dir(&dir.join(sub)).unwrap();
+            assert!(
+                maps.roughness.is_some() && maps.metallic.is_some(),
+                "{report:?}"
+            );
+            let files = MaterialFiles {
+                albedo: maps.albedo.as_deref(),
+                roughness: maps.roughness.as_deref(),
+                metallic: maps.metallic.as_deref(),
+                ..MaterialFiles::default()
+            };
+            let m = Material::from_files(&files, 0.05).unwrap();
+            let (r, mt) = (m.roughness.unwrap(), m.metallic.unwrap());
+            assert!(
+                r.data.iter().all(|v| (v - 0.2).abs() < 1e-6),
+                "{sub}: {:?}",
+                r.data
+            );
+            assert!(
+                mt.data.iter().all(|v| (v - 0.8).abs() < 1e-6),
+                "{sub}: {:?}",
+                mt.data
+            );
+            assert_eq!(m.pbr_factors, None, "a folder has no factors of its own");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

@@ -58,6 +58,9 @@ pub fn material_from_height(name: &str, height: HeightMap, height_scale: f32) ->
         normal,
         height,
         occlusion: None,
+        roughness: None,
+        metallic: None,
+        pbr_factors: None,
         sources: Default::default(),
     }
 }

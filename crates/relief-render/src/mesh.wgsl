@@ -61,6 +61,8 @@ override PYRAMID_ATLAS: bool = false;
 override BRDF: u32 = BRDF_BLINN_PHONG;
 const BRDF_BLINN_PHONG: u32 = 0u;
 const BRDF_GGX: u32 = 1u;
+// relief_render::MIN_ROUGHNESS: below it α² falls under f32's resolution of 1 − (n·h)².
+const MIN_ROUGHNESS: f32 = 0.045;
 override OBJECT_SHADOWS: u32 = OBJECT_SHADOWS_OFF;
 const OBJECT_SHADOWS_OFF: u32 = 0u;
 const OBJECT_SHADOWS_HARD: u32 = 1u;
@@ -186,6 +188,10 @@ struct Globals {
 @group(1) @binding(5) var exact_pyramid: texture_2d<f32>;
 // The material's ambient occlusion map: linear, 1 = open sky (one white texel without one).
 @group(1) @binding(6) var occlusion_map: texture_2d<f32>;
+// GGX's roughness and metalness maps, multiplying globals.pbr's factors (one white texel
+// without them).
+@group(1) @binding(7) var roughness_map: texture_2d<f32>;
+@group(1) @binding(8) var metallic_map: texture_2d<f32>;
 
 // The casting objects' shadow maps, one array layer per shadow view (shadow.rs, which fits the
 // views). Mirrors `ShadowGlobals` there; a CPU test checks size and offsets against naga's layout.
@@ -1227,8 +1233,15 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     // GGX: α = roughness² (Burley 2012), widened by Toksvig below as the Blinn-Phong exponent
     // its lobe matches, s = 2 / α² − 2 (Walter et al. 2007, §5.2); F0 from 0.04 (a dielectric)
     // to the albedo (a metal), whose diffuse part goes to nothing (glTF 2.0, Appendix B).
-    var alpha = globals.pbr.x * globals.pbr.x;
-    let metallic = globals.pbr.y;
+    var roughness = globals.pbr.x;
+    var metallic = globals.pbr.y;
+    if BRDF == BRDF_GGX {
+        // At the traced texture coordinate, as the albedo and normal are read.
+        roughness *= textureSampleGrad(roughness_map, material_sampler, uv, dx, dy).r;
+        metallic *= textureSampleGrad(metallic_map, material_sampler, uv, dx, dy).r;
+    }
+    roughness = max(roughness, MIN_ROUGHNESS);
+    var alpha = roughness * roughness;
     let f0 = mix(vec3<f32>(0.04), albedo, metallic);
     let diffuse_color = albedo * (1.0 - metallic);
     if BRDF == BRDF_GGX {

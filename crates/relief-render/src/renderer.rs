@@ -135,12 +135,14 @@ impl Globals {
             shadow_sharpness: s.shadow_sharpness,
             penumbra_planes: s.penumbra_planes.clamp(1, MAX_PENUMBRA_PLANES),
             ao_radius: s.ao_radius.max(0.0),
-            pbr: [
-                s.roughness.clamp(crate::scene::MIN_ROUGHNESS, 1.0),
-                s.metallic.clamp(0.0, 1.0),
-                0.0,
-                0.0,
-            ],
+            // The material's own factors (a glTF's), else the scene's; its maps multiply them.
+            pbr: {
+                let [r, m] = object
+                    .material
+                    .pbr_factors
+                    .unwrap_or([s.roughness, s.metallic]);
+                [r.clamp(0.0, 1.0), m.clamp(0.0, 1.0), 0.0, 0.0]
+            },
             uv_scale: if object.tiles {
                 s.uv_scale.to_array()
             } else {
@@ -394,6 +396,8 @@ impl Renderer {
                 },
                 unfiltered(5),
                 tex(6),
+                tex(7),
+                tex(8),
             ],
         });
         let shadows = crate::shadow::ShadowMaps::new(device);
@@ -1026,6 +1030,8 @@ impl Renderer {
                 },
                 view(5, &m.exact_pyramid),
                 view(6, occlusion),
+                view(7, &m.roughness),
+                view(8, &m.metallic),
             ],
         })
     }

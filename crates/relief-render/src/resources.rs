@@ -232,6 +232,12 @@ pub struct GpuMaterial {
     pub occlusion: wgpu::TextureView,
     /// Whether the material has an ambient occlusion map (pipelines without one skip it).
     pub has_occlusion: bool,
+    /// GGX's roughness and metalness maps ([`relief_core::Material::roughness`],
+    /// [`relief_core::Material::metallic`]; 1×1 white without them: the factor alone).
+    pub roughness: wgpu::TextureView,
+    pub metallic: wgpu::TextureView,
+    /// Its own GGX (roughness, metallic) factors (a glTF's); `None`: the scene's.
+    pub pbr_factors: Option<[f32; 2]>,
     /// The height map's (minimum, maximum).
     pub height_range: (f32, f32),
     pub size: (u32, u32),
@@ -262,6 +268,8 @@ pub struct MaterialTextures {
     pub height: wgpu::Texture,
     pub exact_pyramid: wgpu::Texture,
     pub occlusion: wgpu::Texture,
+    pub roughness: wgpu::Texture,
+    pub metallic: wgpu::Texture,
 }
 
 /// Bytes of a `w`×`h` texture of `texel` bytes with `levels` mip levels (each level halves,
@@ -281,6 +289,8 @@ impl MaterialTextures {
             &self.height,
             &self.exact_pyramid,
             &self.occlusion,
+            &self.roughness,
+            &self.metallic,
         ]
         .iter()
         .map(|t| {
@@ -345,17 +355,20 @@ pub fn material_bytes(material: &Material, layout: PyramidLayout) -> u64 {
     let (hw, hh) = (material.height.width, material.height.height);
     let (pw, ph, pyramid_levels) = mip::exact_pyramid_size(hw, hh);
     let (sw, sh, sl) = layout.texture_size(pw, ph, pyramid_levels);
-    // The ambient occlusion map, or its one white texel.
-    let (ow, oh) = material
-        .occlusion
-        .as_ref()
-        .map_or((1, 1), |o| (o.width, o.height));
     let levels = mip::level_count;
+    // The one-channel maps (R16F), or their one white texel.
+    let one_channel: u64 = [&material.occlusion, &material.roughness, &material.metallic]
+        .iter()
+        .map(|m| {
+            let (w, h) = m.as_ref().map_or((1, 1), |o| (o.width, o.height));
+            chain_bytes(w, h, levels(w, h), 2)
+        })
+        .sum();
     chain_bytes(aw, ah, levels(aw, ah), 4)
         + chain_bytes(nw, nh, levels(nw, nh), 8)
         + chain_bytes(hw, hh, levels(hw, hh), 2)
         + chain_bytes(sw, sh, sl, 16)
-        + chain_bytes(ow, oh, levels(ow, oh), 2)
+        + one_channel
 }
 
 /// A one-channel linear map (heights, ambient occlusion) as R16Float: level 0 alone, its chain
@@ -699,6 +712,15 @@ impl GpuMaterial {
         )?;
         let gpu_chain = on_gpu("ambient occlusion map", F::R16Float);
         let occlusion = upload_linear(gpu, "relief ambient occlusion map", occ, gpu_chain);
+        // GGX's roughness and metalness maps alike (mean mips), or one white texel each.
+        let mut one_channel = |what: &'static str, map: &Option<relief_core::HeightMap>| {
+            let m = map.as_ref().unwrap_or(&white);
+            check_size(gpu, &material.describe(what), m.width, m.height)?;
+            let gpu_chain = on_gpu(what, F::R16Float);
+            Ok::<_, RenderError>(upload_linear(gpu, what, m, gpu_chain))
+        };
+        let roughness = one_channel("roughness map", &material.roughness)?;
+        let metallic = one_channel("metallic map", &material.metallic)?;
         let gpu_chain = on_gpu("height map", F::R16Float);
         let height = upload_linear(gpu, "relief height map", &material.height, gpu_chain);
         let (pw, ph, pyramid_levels) = mip::exact_pyramid_size(hw, hh);
@@ -725,6 +747,8 @@ impl GpuMaterial {
             (&normal, MipFilter::Normal),
             (&height, MipFilter::Mean),
             (&occlusion, MipFilter::Mean),
+            (&roughness, MipFilter::Mean),
+            (&metallic, MipFilter::Mean),
         ] {
             if t.mip_level_count() > 1 && t.usage().contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
             {
@@ -767,6 +791,9 @@ impl GpuMaterial {
             exact_pyramid,
             occlusion: view(&occlusion),
             has_occlusion,
+            roughness: view(&roughness),
+            metallic: view(&metallic),
+            pbr_factors: material.pbr_factors,
 
             height_range: material
                 .height
@@ -791,6 +818,8 @@ impl GpuMaterial {
                 height: height_tex,
                 exact_pyramid: exact_pyramid_tex,
                 occlusion: occlusion_tex,
+                roughness,
+                metallic,
             },
         })
     }

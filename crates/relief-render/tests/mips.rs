@@ -158,11 +158,11 @@ fn black_and_white_average_to_linear_half_on_the_gpu() {
 fn texture_memory_is_what_the_map_sizes_predict() {
     // Square powers of two: every chain has (4^(n+1) - 1) / 3 texels; 4 + 8 + 2 + 16 bytes per
     // texel for albedo, normals, heights and the exact pyramid, whose texture has one texel
-    // more (row pairs side by side: its 1×1 top level is stored 2×1); and the 2 bytes of the
-    // white texel standing for no ambient occlusion map.
+    // more (row pairs side by side: its 1×1 top level is stored 2×1); and the 2 bytes of each
+    // white texel standing for no ambient occlusion, roughness or metallic map.
     let m = Material::bricks(256);
     let texels = (4u64.pow(9) - 1) / 3;
-    let want = texels * 30 + 16 + 2;
+    let want = texels * 30 + 16 + 3 * 2;
     assert_eq!(
         relief_render::resources::material_bytes(&m, PyramidLayout::Mipmapped),
         want

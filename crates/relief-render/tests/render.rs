@@ -305,6 +305,75 @@ fn ggx_gives_its_analytic_value_at_the_centre() {
 }
 
 #[test]
+fn ggx_maps_multiply_the_factors_and_a_materials_own_factors_win() {
+    // Roughness and metalness: the scene's (0.3, 0.5), or maps of 0.5 and 1 under the scene's
+    // (0.6, 0.5), or the material's own factors (0.3, 0.5, a glTF's) under other scene values:
+    // the same picture, in linear floats, over the whole quad (near the highlight too).
+    let g = common::gpu();
+    let base = Material::constant([180, 140, 90, 255], Vec3::new(0.2, 0.1, 1.0).normalize());
+    let draw = |m: Material, roughness: f32, metallic: f32| {
+        let mut s = TestScene::new(Mesh::quad(), m);
+        s.size = (64, 48);
+        s.camera = Camera::new(Vec3::new(0.3, 1.4, 1.1), Vec3::ZERO, 40.0);
+        s.lights = vec![Light::directional(
+            Vec3::new(-0.3, 1.4, -1.1),
+            Vec3::ONE,
+            1.0,
+        )];
+        s.shading.technique = Technique::Normal;
+        s.shading.brdf = relief_render::Brdf::Ggx;
+        s.shading.toksvig = false;
+        s.shading.roughness = roughness;
+        s.shading.metallic = metallic;
+        let mut target = relief_render::Offscreen::linear(g, 64, 48, 1).unwrap();
+        s.draw(g, |scene| target.render_linear(g, scene).unwrap())
+    };
+    let plain = draw(base.clone(), 0.3, 0.5);
+    let mapped = draw(
+        Material {
+            roughness: Some(HeightMap::constant(2, 2, 0.5)),
+            metallic: Some(HeightMap::constant(2, 2, 1.0)),
+            ..base.clone()
+        },
+        0.6,
+        0.5,
+    );
+    let own = draw(
+        Material {
+            pbr_factors: Some([0.3, 0.5]),
+            ..base.clone()
+        },
+        0.9,
+        0.0,
+    );
+    let other = draw(base, 0.6, 0.5);
+    let worst = |a: &[f32], b: &[f32]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs() / (1.0 + x.abs()))
+            .fold(0.0f32, f32::max)
+    };
+    let peak = plain.iter().fold(0.0f32, |a, &b| a.max(b));
+    assert!(peak > 1.0, "no highlight in view: {peak}");
+    assert!(
+        worst(&plain, &mapped) < 2e-3,
+        "maps: {}",
+        worst(&plain, &mapped)
+    );
+    assert!(
+        worst(&plain, &own) < 2e-3,
+        "own factors: {}",
+        worst(&plain, &own)
+    );
+    // And the roughness matters here.
+    assert!(
+        worst(&plain, &other) > 0.05,
+        "roughness 0.6: {}",
+        worst(&plain, &other)
+    );
+}
+
+#[test]
 fn a_point_light_is_seen_from_the_traced_point() {
     // A height map at 0 everywhere: the exact tracer's surface is the floor, 2 · scale below the
     // quad (two world units per UV unit). The centre pixel's view ray meets it below the origin,

@@ -191,6 +191,19 @@ fn shader_constants_match_rust_enums() {
         relief_core::trace::AO_DIRECTIONS
     );
     assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
+    for b in relief_render::Brdf::ALL {
+        let name = format!(
+            "const BRDF_{}: u32 = {}u;",
+            b.name().to_uppercase().replace('-', "_"),
+            b.shader_id()
+        );
+        assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
+    }
+    let name = format!(
+        "const MIN_ROUGHNESS: f32 = {:?};",
+        relief_render::MIN_ROUGHNESS
+    );
+    assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
 }
 
 /// Every pipeline is the shader specialised by its overrides (the renderer makes one per
@@ -212,6 +225,7 @@ fn every_technique_specialisation_compiles() {
         "OBJECT_SHADOWS",
         "AO",
         "OCCLUSION_MAP",
+        "BRDF",
     ]
     .iter()
     .chain(&FLAGS)
@@ -287,6 +301,8 @@ fn every_technique_specialisation_compiles() {
                         "OCCLUSION_MAP".into(),
                         ((bits >> 2 ^ bits >> 3) & 1 ^ 1) as f64,
                     );
+                    // GGX where the first and third flags agree (half, crossing the others).
+                    constants.insert("BRDF".into(), ((bits ^ bits >> 2) & 1 ^ 1) as f64);
                     let (m, i) = naga::back::pipeline_constants::process_overrides(
                         &module,
                         &info,

@@ -212,6 +212,8 @@ impl PropSpec {
                 normal: maps.normal.as_deref(),
                 height: maps.height.as_deref(),
                 occlusion: maps.occlusion.as_deref(),
+                roughness: maps.roughness.as_deref(),
+                metallic: maps.metallic.as_deref(),
                 normal_y,
                 invert_height: false,
                 normal_alpha: NormalAlpha::Auto,
@@ -278,6 +280,8 @@ impl PropSpec {
                         normal: mtl.normal.as_deref(),
                         height: mtl.height.as_deref(),
                         occlusion: None,
+                        roughness: None,
+                        metallic: None,
                         normal_y: NormalY::Up,
                         invert_height: false,
                         normal_alpha: NormalAlpha::Auto,
@@ -824,7 +828,8 @@ pub struct SceneArgs {
     #[arg(long, value_name = "PATH")]
     pub height: Option<PathBuf>,
     /// A texture-set folder: roles guessed from file names (*_albedo / _basecolor / _diffuse /
-    /// _color, *_normal / _nrm / _nor, *_height / _disp / _depth / _bump, *_ao / _occlusion);
+    /// _color, *_normal / _nrm / _nor, *_height / _disp / _depth / _bump, *_ao / _occlusion,
+    /// and for --brdf ggx *_roughness, *_metallic / _metalness or packed *_orm / _arm);
     /// --albedo, --normal, --height and --ao-map override it; -v says which file took which
     /// role
     #[arg(long, value_name = "DIR")]
@@ -1340,6 +1345,8 @@ impl SceneArgs {
             normal: self.normal.as_deref(),
             height: self.height.as_deref(),
             occlusion: self.ao_map.as_deref(),
+            roughness: None,
+            metallic: None,
             normal_y: self.normal_y,
             invert_height: self.invert_height,
             normal_alpha: self.normal_alpha,
@@ -1353,6 +1360,8 @@ impl SceneArgs {
             files.normal = files.normal.or(folder.normal.as_deref());
             files.height = files.height.or(folder.height.as_deref());
             files.occlusion = files.occlusion.or(folder.occlusion.as_deref());
+            files.roughness = folder.roughness.as_deref();
+            files.metallic = folder.metallic.as_deref();
             report = lines;
         }
         // A built-in material, with --ao-map's occlusion if given.
@@ -1412,11 +1421,20 @@ impl SceneArgs {
             extra,
             camera: gltf_camera,
         } = self.load_mesh_parts(split)?;
-        let (material, mut material_report) = match gltf_material {
+        let (mut material, mut material_report) = match gltf_material {
             // A glTF's own material, unless maps were given for the whole mesh.
             Some(m) if split => (m, Vec::new()),
             _ => self.load_material()?,
         };
+        // --roughness and --metallic given replace a glTF's own factors (its maps still
+        // multiply them), on the mesh's every material.
+        let mut extra = extra;
+        for m in std::iter::once(&mut material).chain(extra.iter_mut().map(|(_, m)| m)) {
+            if let Some(f) = &mut m.pbr_factors {
+                f[0] = self.roughness.unwrap_or(f[0]);
+                f[1] = self.metallic.unwrap_or(f[1]);
+            }
+        }
         material_report.extend(mesh_report);
         let (lo, hi) = extra.iter().fold(mesh.bounds(), |(lo, hi), (m, _)| {
             let (a, b) = m.bounds();
@@ -1513,8 +1531,14 @@ pub fn prop_summary(p: &Prop) -> String {
     } else {
         ""
     };
+    let pbr = match (&m.roughness, &m.metallic) {
+        (Some(_), Some(_)) => ", roughness and metallic maps",
+        (Some(_), None) => ", a roughness map",
+        (None, Some(_)) => ", a metallic map",
+        (None, None) => "",
+    };
     format!(
-        "{}: {aw}×{ah} albedo, {}×{} normal map, {height}{occlusion}; {} triangle{}",
+        "{}: {aw}×{ah} albedo, {}×{} normal map, {height}{occlusion}{pbr}; {} triangle{}",
         p.name,
         m.normal.width,
         m.normal.height,

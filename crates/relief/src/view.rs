@@ -178,6 +178,10 @@ pub enum Role {
     Height,
     /// An ambient occlusion map (`--ao-map`): multiplies the ambient light.
     Occlusion,
+    /// GGX's roughness map, its metalness map, or both packed (green and blue).
+    Roughness,
+    Metallic,
+    MetallicRoughness,
     Mesh,
 }
 
@@ -188,6 +192,9 @@ impl Role {
             Role::Normal => "normal map",
             Role::Height => "height map",
             Role::Occlusion => "ambient occlusion map",
+            Role::Roughness => "roughness map",
+            Role::Metallic => "metallic map",
+            Role::MetallicRoughness => "metallic-roughness map",
             Role::Mesh => "mesh",
         }
     }
@@ -206,6 +213,9 @@ pub fn guess_role(path: &Path) -> Option<Role> {
         MapRole::Normal => Role::Normal,
         MapRole::Height => Role::Height,
         MapRole::Occlusion => Role::Occlusion,
+        MapRole::Roughness => Role::Roughness,
+        MapRole::Metallic => Role::Metallic,
+        MapRole::MetallicRoughness => Role::MetallicRoughness,
     })
 }
 
@@ -273,6 +283,9 @@ struct Files {
     normal: Option<PathBuf>,
     height: Option<PathBuf>,
     occlusion: Option<PathBuf>,
+    /// GGX's maps (the same file for both when packed).
+    roughness: Option<PathBuf>,
+    metallic: Option<PathBuf>,
     seen: Vec<(PathBuf, Option<SystemTime>)>,
 }
 
@@ -377,6 +390,8 @@ impl Model {
             normal: src.normal.clone(),
             height: src.height.clone(),
             occlusion: src.occlusion.clone(),
+            roughness: src.roughness.clone(),
+            metallic: src.metallic.clone(),
             seen: Vec::new(),
         };
         let orbit = Orbit::from_camera(&cpu.camera);
@@ -471,11 +486,15 @@ impl Model {
 
     fn remember_mtimes(&mut self) {
         let f = &self.files;
-        let mut paths: Vec<PathBuf> = [&f.albedo, &f.normal, &f.height, &f.occlusion]
-            .into_iter()
-            .flatten()
-            .cloned()
-            .collect();
+        let maps = [
+            &f.albedo,
+            &f.normal,
+            &f.height,
+            &f.occlusion,
+            &f.roughness,
+            &f.metallic,
+        ];
+        let mut paths: Vec<PathBuf> = maps.into_iter().flatten().cloned().collect();
         if let MeshSpec::Obj(p) | MeshSpec::Gltf(p) = &self.mesh_spec {
             paths.push(p.clone());
         }
@@ -491,14 +510,15 @@ impl Model {
         }
         let f = &self.files;
         let result = if f.albedo.is_none() && f.normal.is_none() && f.height.is_none() {
+            // The built-in material, with the occlusion and GGX maps dropped on it.
             let mut m = self.builtin.material(self.a.height_scale);
-            match &f.occlusion {
-                Some(p) => m
-                    .set_occlusion_file(p)
-                    .map(|_| m)
-                    .map_err(anyhow::Error::from),
-                None => Ok(m),
-            }
+            let extra = |m: &mut Material| -> relief_core::Result<()> {
+                if let Some(p) = &f.occlusion {
+                    m.set_occlusion_file(p)?;
+                }
+                m.set_pbr_files(f.roughness.as_deref(), f.metallic.as_deref())
+            };
+            extra(&mut m).map(|_| m).map_err(anyhow::Error::from)
         } else {
             Material::from_files(
                 &MaterialFiles {
@@ -506,6 +526,8 @@ impl Model {
                     normal: f.normal.as_deref(),
                     height: f.height.as_deref(),
                     occlusion: f.occlusion.as_deref(),
+                    roughness: f.roughness.as_deref(),
+                    metallic: f.metallic.as_deref(),
                     normal_y: self.normal_y,
                     invert_height: self.invert_height,
                     normal_alpha: self.normal_alpha,
@@ -563,6 +585,8 @@ impl Model {
                     self.files.normal = src.normal.clone();
                     self.files.height = src.height.clone();
                     self.files.occlusion = src.occlusion.clone();
+                    self.files.roughness = src.roughness.clone();
+                    self.files.metallic = src.metallic.clone();
                     self.material = material;
                     self.material_dirty = true;
                     self.material_from_mesh = true;
@@ -734,6 +758,12 @@ impl Model {
             let slot = match role {
                 Role::Albedo => &mut self.files.albedo,
                 Role::Normal => &mut self.files.normal,
+                Role::Roughness => &mut self.files.roughness,
+                Role::Metallic => &mut self.files.metallic,
+                Role::MetallicRoughness => {
+                    self.files.roughness = Some(path.to_owned());
+                    &mut self.files.metallic
+                }
                 _ => &mut self.files.height,
             };
             *slot = Some(path.to_owned());
@@ -1391,7 +1421,14 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
         let mut r = role;
         ui.horizontal(|ui| {
             ui.label("last drop as:");
-            for c in [Role::Albedo, Role::Normal, Role::Height, Role::Occlusion] {
+            for c in [
+                Role::Albedo,
+                Role::Normal,
+                Role::Height,
+                Role::Occlusion,
+                Role::Roughness,
+                Role::Metallic,
+            ] {
                 ui.selectable_value(&mut r, c, c.name());
             }
         });
@@ -2726,7 +2763,37 @@ mod tests {
         assert_eq!(g("Wall_Normal_DX.png"), Some(Role::Normal));
         assert_eq!(g("wall_disp.png"), Some(Role::Height));
         assert_eq!(g("Wall_AO.png"), Some(Role::Occlusion));
+        assert_eq!(g("pipe_Roughness.png"), Some(Role::Roughness));
+        assert_eq!(g("pipe_metalness.png"), Some(Role::Metallic));
+        assert_eq!(g("pipe_ORM.png"), Some(Role::MetallicRoughness));
         assert_eq!(g("holiday.png"), None);
+    }
+
+    #[test]
+    fn dropped_ggx_maps_join_the_material_in_use() {
+        let dir = std::env::temp_dir().join(format!("relief-view-ggx-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let orm = dir.join("pipe_orm.png");
+        image::RgbImage::from_pixel(4, 4, image::Rgb([255, 51, 204]))
+            .save(&orm)
+            .unwrap();
+        // On the built-in bricks: they stay, with roughness 0.2 and metalness 0.8.
+        let mut m = model();
+        let albedo = m.material.albedo.clone();
+        assert_eq!(m.load_dropped(&orm, None).unwrap(), Role::MetallicRoughness);
+        assert!(m.material.albedo == albedo && m.material_dirty);
+        let (r, mt) = (m.material.roughness.as_ref(), m.material.metallic.as_ref());
+        assert!((r.unwrap().data[0] - 0.2).abs() < 1e-6);
+        assert!((mt.unwrap().data[0] - 0.8).abs() < 1e-6);
+        // A separate roughness map replaces that one's roughness alone.
+        let rough = dir.join("pipe_roughness.png");
+        image::GrayImage::from_pixel(4, 4, image::Luma([102]))
+            .save(&rough)
+            .unwrap();
+        assert_eq!(m.load_dropped(&rough, None).unwrap(), Role::Roughness);
+        assert!((m.material.roughness.as_ref().unwrap().data[0] - 0.4).abs() < 1e-6);
+        assert!((m.material.metallic.as_ref().unwrap().data[0] - 0.8).abs() < 1e-6);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

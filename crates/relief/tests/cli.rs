@@ -4005,6 +4005,41 @@ fn ggx_roughness_and_metallic_do_what_they_say() {
         &["render", "--brdf", "pbr"],
         &["BRDF", "blinn-phong, ggx"],
     );
+    // A texture set's roughness map multiplies --roughness (-v names it): a map of 0.2 under
+    // 0.5 draws what 0.1 draws, and not what 0.5 does.
+    std::fs::create_dir_all(dir.path("set")).unwrap();
+    image::RgbImage::from_pixel(4, 4, image::Rgb([200, 120, 60]))
+        .save(dir.path("set/pipe_albedo.png"))
+        .unwrap();
+    image::GrayImage::from_pixel(4, 4, image::Luma([51]))
+        .save(dir.path("set/pipe_roughness.png"))
+        .unwrap();
+    let ggx = ["--brdf", "ggx", "--light", "0.6,0.8,0.2@3"];
+    let (mapped, log) = render(&[&ggx[..], &["--material", "set", "-v"]].concat());
+    assert!(log.contains("pipe_roughness.png -> roughness"), "{log}");
+    std::fs::create_dir_all(dir.path("bare")).unwrap();
+    std::fs::copy(
+        dir.path("set/pipe_albedo.png"),
+        dir.path("bare/pipe_albedo.png"),
+    )
+    .unwrap();
+    let bare = |r: &str| render(&[&ggx[..], &["--material", "bare", "--roughness", r]].concat()).0;
+    assert!(
+        mean_diff(&mapped, &bare("0.1")) < 0.5,
+        "the map does not multiply"
+    );
+    assert!(
+        mean_diff(&mapped, &bare("0.5")) > 1.0,
+        "the map does nothing"
+    );
+    // A glTF's own factors (here its default: metallic 1) unless --metallic is given.
+    std::fs::write(dir.path("two.gltf"), two_material_gltf()).unwrap();
+    let (own, _) = render(&[&ggx[..], &["--mesh", "two.gltf"]].concat());
+    let (given, _) = render(&[&ggx[..], &["--mesh", "two.gltf", "--metallic", "0"]].concat());
+    assert!(
+        mean_diff(&own, &given) > 1.0,
+        "--metallic does not replace a glTF's factor"
+    );
 }
 
 /// Per pixel (row by row), how much darker `after` is than `before`: the drop of the sum of its
