@@ -1140,6 +1140,27 @@ fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading, props: bool) {
     if s.technique != Technique::Flat {
         ui.checkbox(&mut s.toksvig, "Toksvig specular");
     }
+    // The specular model (--brdf) and GGX's parameters (Blinn-Phong's exponent is under
+    // "surface" below).
+    let was = s.brdf;
+    egui::ComboBox::from_id_salt(format!("{label} brdf"))
+        .selected_text(format!("BRDF: {}", s.brdf.name()))
+        .show_ui(ui, |ui| {
+            for b in Brdf::ALL {
+                ui.selectable_value(&mut s.brdf, *b, b.name());
+            }
+        });
+    // A specular strength left at one model's default takes the other's (--specular).
+    if s.brdf != was && s.specular == crate::args::default_specular(was) {
+        s.specular = crate::args::default_specular(s.brdf);
+    }
+    if s.brdf == Brdf::Ggx {
+        let min = relief_render::MIN_ROUGHNESS;
+        ui.add(egui::Slider::new(&mut s.roughness, min..=1.0).text("roughness"))
+            .on_hover_text("times the material's roughness map; a glTF's own factor wins");
+        ui.add(egui::Slider::new(&mut s.metallic, 0.0..=1.0).text("metallic"))
+            .on_hover_text("times the material's metallic map; a glTF's own factor wins");
+    }
     if props {
         ui.checkbox(&mut s.object_shadows, "object shadows");
     }
@@ -1158,24 +1179,7 @@ fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading, props: bool) {
             if tiling != s.uv_scale.x {
                 s.uv_scale *= tiling / s.uv_scale.x;
             }
-            // The specular model (--brdf) and its parameters.
-            let was = s.brdf;
-            egui::ComboBox::from_id_salt(format!("{label} brdf"))
-                .selected_text(format!("BRDF: {}", s.brdf.name()))
-                .show_ui(ui, |ui| {
-                    for b in Brdf::ALL {
-                        ui.selectable_value(&mut s.brdf, *b, b.name());
-                    }
-                });
-            // A specular strength left at one model's default takes the other's (--specular).
-            if s.brdf != was && s.specular == crate::args::default_specular(was) {
-                s.specular = crate::args::default_specular(s.brdf);
-            }
-            if s.brdf == Brdf::Ggx {
-                let min = relief_render::MIN_ROUGHNESS;
-                ui.add(egui::Slider::new(&mut s.roughness, min..=1.0).text("roughness"));
-                ui.add(egui::Slider::new(&mut s.metallic, 0.0..=1.0).text("metallic"));
-            } else {
+            if s.brdf == Brdf::BlinnPhong {
                 ui.add(
                     egui::Slider::new(&mut s.shininess, 1.0..=1000.0)
                         .logarithmic(true)
