@@ -38,7 +38,8 @@ pub fn load_obj_with(path: &Path, require_uvs: bool) -> Result<Mesh> {
 }
 
 /// The texture files the OBJ's MTL library names for its first textured material: `map_Kd` as
-/// albedo, `map_Bump` / `bump` / `norm` as the normal map, `disp` as the height map, each
+/// albedo, `map_Bump` / `bump` / `norm` as the normal map, `disp` as the height map (and the
+/// PBR extension's `map_Pr` and `map_Pm` as GGX's roughness and metalness maps), each
 /// resolved from the MTL's folder. Empty when the OBJ has no MTL or no textures; a texture that
 /// is named but missing is an error naming the MTL and the file.
 pub fn mtl_textures(path: &Path) -> Result<MaterialSources> {
@@ -89,6 +90,10 @@ pub fn mtl_textures(path: &Path) -> Result<MaterialSources> {
                         .or_else(|| m.unknown_param.get("norm").cloned()),
                 )?,
                 height: file(&m.unknown_param.get("disp").cloned())?,
+                // The MTL's PBR extension (as Blender writes it): GGX's roughness and
+                // metalness maps, read from green and blue (a grayscale map's grey).
+                roughness: file(&m.unknown_param.get("map_Pr").cloned())?,
+                metallic: file(&m.unknown_param.get("map_Pm").cloned())?,
                 ..Default::default()
             };
             if sources.albedo.is_some() || sources.normal.is_some() || sources.height.is_some() {
@@ -190,12 +195,12 @@ mod tests {
     fn mtl_textures_resolve_from_the_mtl_folder() {
         let dir = std::env::temp_dir().join(format!("relief-mtl-{}", std::process::id()));
         std::fs::create_dir_all(dir.join("mat/tex")).unwrap();
-        for f in ["a.png", "n.png", "h.png"] {
+        for f in ["a.png", "n.png", "h.png", "r.png", "m.png"] {
             std::fs::write(dir.join("mat/tex").join(f), b"x").unwrap();
         }
         std::fs::write(
             dir.join("mat/m.mtl"),
-            "newmtl plain\nKd 1 1 1\nnewmtl wall\nmap_Kd tex/a.png\nmap_Bump -bm 1.0 tex/n.png\ndisp tex/h.png\n",
+            "newmtl plain\nKd 1 1 1\nnewmtl wall\nmap_Kd tex/a.png\nmap_Bump -bm 1.0 tex/n.png\ndisp tex/h.png\nmap_Pr tex/r.png\nmap_Pm tex/m.png\n",
         )
         .unwrap();
         let obj = dir.join("o.obj");
@@ -204,6 +209,9 @@ mod tests {
         assert_eq!(s.albedo.unwrap(), dir.join("mat/tex/a.png"));
         assert_eq!(s.normal.unwrap(), dir.join("mat/tex/n.png"));
         assert_eq!(s.height.unwrap(), dir.join("mat/tex/h.png"));
+        // The PBR extension's roughness and metalness maps.
+        assert_eq!(s.roughness.unwrap(), dir.join("mat/tex/r.png"));
+        assert_eq!(s.metallic.unwrap(), dir.join("mat/tex/m.png"));
         // A missing texture names the MTL and the file.
         std::fs::remove_file(dir.join("mat/tex/n.png")).unwrap();
         let e = mtl_textures(&obj).unwrap_err().to_string();

@@ -280,8 +280,8 @@ impl PropSpec {
                         normal: mtl.normal.as_deref(),
                         height: mtl.height.as_deref(),
                         occlusion: None,
-                        roughness: None,
-                        metallic: None,
+                        roughness: mtl.roughness.as_deref(),
+                        metallic: mtl.metallic.as_deref(),
                         normal_y: NormalY::Up,
                         invert_height: false,
                         normal_alpha: NormalAlpha::Auto,
@@ -1386,6 +1386,8 @@ impl SceneArgs {
                 ("albedo", &mut files.albedo, &mtl.albedo),
                 ("normal", &mut files.normal, &mtl.normal),
                 ("height", &mut files.height, &mtl.height),
+                ("roughness", &mut files.roughness, &mtl.roughness),
+                ("metallic", &mut files.metallic, &mtl.metallic),
             ] {
                 if let (None, Some(p)) = (&slot, p) {
                     *slot = Some(p.as_path());
