@@ -914,22 +914,31 @@ mod tests {
         gltf.trim_end().strip_suffix('}').unwrap().to_string() + &tail
     }
 
-    #[test]
-    fn occlusion_textures_are_read_from_red_with_their_strength() {
-        // Red 64 (green and blue 255, which must not count), at strength 0.5:
-        // 1 + 0.5 (64 / 255 - 1).
+    /// [`quad_gltf`] with one material (`material`, JSON) whose texture 0 is a 2×2 embedded PNG
+    /// of one colour.
+    fn quad_with_texture(material: &str, rgb: [u8; 3]) -> String {
         let mut png = Vec::new();
-        image::RgbImage::from_pixel(2, 2, image::Rgb([64, 255, 255]))
+        image::RgbImage::from_pixel(2, 2, image::Rgb(rgb))
             .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
             .unwrap();
         let uri = format!("data:image/png;base64,{}", base64_encode(&png));
         let gltf = quad_gltf(None, true);
         let gltf = gltf.replace(r#""indices": 3}"#, r#""indices": 3, "material": 0}"#);
         let tail = format!(
-            r#", "materials": [{{"occlusionTexture": {{"index": 0, "strength": 0.5}}}}],
+            r#", "materials": [{material}],
   "textures": [{{"source": 0}}], "images": [{{"uri": "{uri}"}}]}}"#
         );
-        let text = gltf.trim_end().strip_suffix('}').unwrap().to_string() + &tail;
+        gltf.trim_end().strip_suffix('}').unwrap().to_string() + &tail
+    }
+
+    #[test]
+    fn occlusion_textures_are_read_from_red_with_their_strength() {
+        // Red 64 (green and blue 255, which must not count), at strength 0.5:
+        // 1 + 0.5 (64 / 255 - 1).
+        let text = quad_with_texture(
+            r#"{"occlusionTexture": {"index": 0, "strength": 0.5}}"#,
+            [64, 255, 255],
+        );
         let s = load_gltf(&write("ao.gltf", &text)).unwrap();
         let m = s.material.expect("the material");
         let occ = m.occlusion.expect("its occlusion map");
@@ -950,19 +959,11 @@ mod tests {
     fn metallic_roughness_textures_are_read_from_green_and_blue_with_their_factors() {
         // Green 64 is roughness, blue 255 metalness, red (occlusion in ORM packings) unread;
         // the factors are kept to multiply them.
-        let mut png = Vec::new();
-        image::RgbImage::from_pixel(2, 2, image::Rgb([10, 64, 255]))
-            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
-            .unwrap();
-        let uri = format!("data:image/png;base64,{}", base64_encode(&png));
-        let gltf = quad_gltf(None, true);
-        let gltf = gltf.replace(r#""indices": 3}"#, r#""indices": 3, "material": 0}"#);
-        let tail = format!(
-            r#", "materials": [{{"pbrMetallicRoughness": {{"metallicRoughnessTexture": {{"index": 0}},
-  "roughnessFactor": 0.5, "metallicFactor": 0.25}}}}],
-  "textures": [{{"source": 0}}], "images": [{{"uri": "{uri}"}}]}}"#
+        let text = quad_with_texture(
+            r#"{"pbrMetallicRoughness": {"metallicRoughnessTexture": {"index": 0},
+  "roughnessFactor": 0.5, "metallicFactor": 0.25}}"#,
+            [10, 64, 255],
         );
-        let text = gltf.trim_end().strip_suffix('}').unwrap().to_string() + &tail;
         let s = load_gltf(&write("mr.gltf", &text)).unwrap();
         let m = s.material.expect("the material");
         assert_eq!(m.pbr_factors, Some([0.5, 0.25]));
