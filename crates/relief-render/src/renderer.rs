@@ -332,6 +332,13 @@ pub struct BakeReport {
     pub progress: f32,
 }
 
+/// A bake texel's work in [`BakePacing`]'s texel steps: the radius in the height map's texels,
+/// over which its horizon walks run (at least one).
+fn bake_steps(material: &crate::resources::GpuMaterial, radius: f32) -> f64 {
+    let (w, h) = material.height_size;
+    (radius as f64 * w.max(h) as f64).max(1.0)
+}
+
 /// The baked ambient occlusion maps' format: filterable, and half the bytes of R32Float.
 const BAKED_AO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
 
@@ -564,9 +571,7 @@ impl Renderer {
         if let Some(group) = self.bakes.get(&key(w)).and_then(|b| b.group.clone()) {
             return group;
         }
-        // Texel steps per bake texel: the radius in the height map's texels.
-        let (mw, mh) = material.height_size;
-        let steps = (s.ao_radius as f64 * mw.max(mh) as f64).max(1.0);
+        let steps = bake_steps(material, s.ao_radius);
         let work = |(w, h): (u32, u32)| w as f64 * h as f64 * steps;
         let pacing = self.bake_pacing.unwrap_or(BakePacing {
             draft: f64::INFINITY,
@@ -646,9 +651,7 @@ impl Renderer {
         };
         let to = (from + rows).min(h);
         self.bake_ao(encoder, params, material, &texture, from..to);
-        let (mw, mh) = material.height_size;
-        let steps = (params.1 as f64 * mw.max(mh) as f64).max(1.0);
-        self.bake_report.work += w as f64 * (to - from) as f64 * steps;
+        self.bake_report.work += w as f64 * (to - from) as f64 * bake_steps(material, params.1);
         self.bakes.get_mut(&key).unwrap().rows_done = to;
         if to < h {
             return None;
