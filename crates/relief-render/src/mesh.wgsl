@@ -53,16 +53,16 @@ override TILE_POW2: bool = false;
 // level per pixel quad (Gpu::fetches_one_level_per_quad), where lanes of a quad at different
 // levels would read wrong texels; otherwise level k is mip level k.
 override PYRAMID_ATLAS: bool = false;
-// Objects cast shadows (shadow.rs): each light is dimmed by its shadow maps at the traced point,
-// OBJECT_SHADOWS_*: hard, or with penumbrae for lights with a size. Specialised, since
-// llvmpipe runs every masked branch: the penumbra code present but not taken cost a hard
-// shadow's frame 2.5 times its time.
 // The specular model (Shading::brdf): Blinn-Phong or GGX metallic-roughness.
 override BRDF: u32 = BRDF_BLINN_PHONG;
 const BRDF_BLINN_PHONG: u32 = 0u;
 const BRDF_GGX: u32 = 1u;
 // relief_render::MIN_ROUGHNESS: below it α² falls under f32's resolution of 1 − (n·h)².
 const MIN_ROUGHNESS: f32 = 0.045;
+// Objects cast shadows (shadow.rs): each light is dimmed by its shadow maps at the traced point,
+// OBJECT_SHADOWS_*: hard, or with penumbrae for lights with a size. Specialised, since
+// llvmpipe runs every masked branch: the penumbra code present but not taken cost a hard
+// shadow's frame 2.5 times its time.
 override OBJECT_SHADOWS: u32 = OBJECT_SHADOWS_OFF;
 const OBJECT_SHADOWS_OFF: u32 = 0u;
 const OBJECT_SHADOWS_HARD: u32 = 1u;
