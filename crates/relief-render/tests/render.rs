@@ -766,6 +766,26 @@ fn toksvig_changes_only_where_mipped_normals_disagree() {
     let a = flat.render();
     flat.shading.toksvig = false;
     assert_eq!(a.diff(&flat.render()).0, 0);
+    // Under GGX it widens a smooth lobe where the mips disagree, and never narrows one: at
+    // roughness 1, already wider than any Toksvig lobe, it changes nothing.
+    s.shading.brdf = relief_render::Brdf::Ggx;
+    let ggx = |s: &TestScene, roughness: f32, toksvig: bool| {
+        let mut s = s.clone();
+        s.shading.roughness = roughness;
+        s.shading.toksvig = toksvig;
+        // A strong lobe, so that a rough one's change would show in 8 bits.
+        s.shading.specular = 6.0;
+        s.lights[0].intensity = 2.0;
+        s.render()
+    };
+    let (off, on) = (ggx(&s, 0.2, false), ggx(&s, 0.2, true));
+    assert!(
+        off.diff(&on).1 > 0.5,
+        "GGX: Toksvig had no effect: {:?}",
+        off.diff(&on)
+    );
+    let (off, on) = (ggx(&s, 1.0, false), ggx(&s, 1.0, true));
+    assert_eq!(off.diff(&on).0, 0, "Toksvig narrowed GGX's roughest lobe");
 }
 
 #[test]
