@@ -79,6 +79,20 @@ fn snapshot_each_technique() {
 }
 
 #[test]
+fn snapshot_ggx() {
+    // The metallic-roughness BRDF on the exact tracer: a rough metal and a smooth dielectric.
+    for (name, roughness, metallic) in [("ggx-metal", 0.35, 1.0), ("ggx-dielectric", 0.2, 0.0)] {
+        let mut s = default_scene();
+        s.shading.technique = Technique::Exact;
+        s.shading.brdf = relief_render::Brdf::Ggx;
+        s.shading.roughness = roughness;
+        s.shading.metallic = metallic;
+        s.shading.specular = 1.0;
+        check(name, &s.render());
+    }
+}
+
+#[test]
 fn snapshot_debug_views() {
     for d in DebugView::ALL.iter().copied().filter(|d| {
         !matches!(
