@@ -92,6 +92,10 @@ pub struct BenchArgs {
     /// (once per material before the timed frames, then sampled: no walks per pixel)
     #[arg(long, default_value = "exact", value_name = "exact|baked")]
     ao_mode: crate::args::AoMode,
+    /// The specular model of every render: blinn-phong or ggx (at the default roughness 0.5,
+    /// dielectric; see `relief render --help`)
+    #[arg(long, default_value = "blinn-phong", value_name = "blinn-phong|ggx")]
+    brdf: relief_render::Brdf,
     /// Skip the CPU reference (timing and samples only; error columns are empty)
     #[arg(long)]
     no_reference: bool,
@@ -117,6 +121,7 @@ struct Header<'a> {
     ao_radius: f32,
     /// --ao-mode baked.
     ao_baked: bool,
+    brdf: relief_render::Brdf,
 }
 
 /// The bench's height scale (UV units), as the issue fixes it.
@@ -226,6 +231,8 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     penumbra_planes: a.penumbra_planes,
                     ao_radius: a.ao,
                     ao_baked: a.ao_mode == crate::args::AoMode::Baked,
+                    brdf: a.brdf,
+                    specular: crate::args::default_specular(a.brdf),
                     ..Shading::default()
                 },
                 clear: [0.0, 0.0, 0.0, 1.0],
@@ -363,6 +370,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         penumbra_planes: a.penumbra_planes,
         ao_radius: a.ao,
         ao_baked: a.ao_mode == crate::args::AoMode::Baked,
+        brdf: a.brdf,
     };
     let md = markdown(&rows, &header);
     println!("{md}");
@@ -428,6 +436,7 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
         penumbra_planes,
         ao_radius,
         ao_baked,
+        brdf,
     } = *hd;
     let reads = match (hd.shadows != Shadows::Off, ao_radius > 0.0 && !ao_baked) {
         (true, false) => ", the view ray's and the shadow ray's",
@@ -461,7 +470,7 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
     let _ = writeln!(
         s,
         "relief bench: {w}×{h}, {map}² maps, height scale {HEIGHT_SCALE}, marching layers \
-         {layers}, shadows {shadows}{ao}, median of {frames} frames interleaved across techniques ({method}); {adapter}. \
+         {layers}, shadows {shadows}{ao}, BRDF {brdf}, median of {frames} frames interleaved across techniques ({method}); {adapter}. \
          Samples: height reads per pixel{reads}. Samples per group: the mean over 8×4 pixel blocks of the block's most samples, what a \
          32-lane SIMD group shading the block together pays (it loops until its last lane is \
          done). Reference cells: the mean number of cells the CPU reference ray crosses before \
@@ -637,6 +646,7 @@ fn json(rows: &[Row], hd: &Header) -> String {
     let _ = writeln!(s, "  \"light_angle_deg\": {},", hd.light_angle);
     let _ = writeln!(s, "  \"ao_radius\": {},", hd.ao_radius);
     let _ = writeln!(s, "  \"ao_baked\": {},", hd.ao_baked);
+    let _ = writeln!(s, "  \"brdf\": {},", json_str(hd.brdf.name()));
     let _ = writeln!(s, "  \"penumbra_planes\": {},", hd.penumbra_planes);
     let _ = writeln!(
         s,

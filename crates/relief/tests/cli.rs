@@ -1618,12 +1618,16 @@ fn bench_writes_table_json_and_heatmaps() {
         "--ao",
         "--ao-mode",
         "baked",
+        "--brdf",
+        "ggx",
     ]);
     assert!(o.status.success(), "{}", error_line(&o));
     let md = std::fs::read_to_string(dir.path("k/bench.md")).unwrap();
     assert!(md.contains("0.05 UV, baked once per map"), "{md}");
+    assert!(md.contains("BRDF ggx"), "{md}");
     let json = std::fs::read_to_string(dir.path("k/bench.json")).unwrap();
     assert!(json.contains("\"ao_baked\": true,"), "{json}");
+    assert!(json.contains("\"brdf\": \"ggx\","), "{json}");
     assert_eq!(samples("k"), samples("b"));
     must_fail(&dir, &["bench", "--shadows", "hard"], &["hard"]);
     must_fail(
