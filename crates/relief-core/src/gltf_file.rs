@@ -348,7 +348,11 @@ pub fn load_gltf_with(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                     && (!load.materials
                         || (mat.normal_texture().is_none()
                             && mat.occlusion_texture().is_none()
-                            && mat.pbr_metallic_roughness().base_color_texture().is_none())) =>
+                            && mat.pbr_metallic_roughness().base_color_texture().is_none()
+                            && mat
+                                .pbr_metallic_roughness()
+                                .metallic_roughness_texture()
+                                .is_none())) =>
                 {
                     report.push(format!(
                         "mesh {}: a primitive without TEXCOORD_{uv_set}, untextured: drawn in \

@@ -169,6 +169,14 @@ pub const DEFAULT_PROP_COLOR: [u8; 3] = [200, 200, 200];
 fn plain_material([r, g, b]: [u8; 3]) -> Material {
     Material::constant([r, g, b, 255], Vec3::Z)
 }
+/// glTF's default material, for a primitive without one (glTF 2.0 §3.9.1): white, no maps,
+/// metallic and roughness factors 1 (a rough metal under `--brdf ggx`, as engines draw it).
+fn gltf_default_material() -> Material {
+    Material {
+        pbr_factors: Some([1.0, 1.0]),
+        ..plain_material([255; 3])
+    }
+}
 /// A prop's default size: a quarter of its shape's own (a cube 0.5 wide on the 2-wide quad).
 pub const DEFAULT_PROP_SCALE: f32 = 0.25;
 /// The most props `--add` takes.
@@ -263,7 +271,7 @@ impl PropSpec {
                         tangent::generate(&mut mesh, TangentMethod::MikkTSpace);
                     }
                     // glTF's default material: white, no maps.
-                    let material = group.material.unwrap_or_else(|| plain_material([255; 3]));
+                    let material = group.material.unwrap_or_else(gltf_default_material);
                     parts.push(part(mesh, material, what.as_deref()));
                 }
                 Ok(parts)
@@ -1301,7 +1309,7 @@ impl SceneArgs {
                         let has = m.tangents.is_some();
                         self.prepare_tangents(&mut m, has, &mut Vec::new());
                         // glTF's default material: white, no maps.
-                        let mut mat = group.material.unwrap_or_else(|| plain_material([255; 3]));
+                        let mut mat = group.material.unwrap_or_else(gltf_default_material);
                         adapt(&mut mat, &mut report)?;
                         extra.push((m, mat));
                     }
