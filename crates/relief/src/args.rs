@@ -966,11 +966,12 @@ pub struct SceneArgs {
     /// --roughness and --metallic)
     #[arg(long, default_value = "blinn-phong", value_name = "blinn-phong|ggx")]
     pub brdf: Brdf,
-    /// GGX perceptual roughness, 0.045..=1 (α = roughness²) [default: 0.5]
+    /// GGX perceptual roughness, 0.045..=1 (α = roughness²): the factor a material's roughness
+    /// map multiplies; given, it replaces a glTF material's own [default: 0.5]
     #[arg(long, allow_hyphen_values = true, value_parser = parse_roughness, value_name = "F")]
     pub roughness: Option<f32>,
     /// GGX metalness, 0..=1: F0 from a dielectric's 0.04 to the albedo, the diffuse part from
-    /// the albedo to none [default: 0]
+    /// the albedo to none; a factor as --roughness is [default: 0]
     #[arg(long, allow_hyphen_values = true, value_parser = parse_metallic, value_name = "F")]
     pub metallic: Option<f32>,
     /// Background colour, sRGB hex [default: a near-black blue-grey]
