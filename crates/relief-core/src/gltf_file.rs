@@ -734,13 +734,8 @@ fn material(
     // the factors alone without a texture.
     let (roughness, metallic) = match pbr.metallic_roughness_texture() {
         Some(info) => {
-            let img = image_of(info.texture(), "metallicRoughnessTexture")?.to_rgba32f();
-            let (w, h) = img.dimensions();
-            let channel = |c: usize| HeightMap {
-                width: w,
-                height: h,
-                data: img.pixels().map(|p| p.0[c].clamp(0.0, 1.0)).collect(),
-            };
+            let img = image_of(info.texture(), "metallicRoughnessTexture")?;
+            let channel = |c: usize| HeightMap::from_channel(&img, c);
             report.push(format!(
                 "material {name}: metallicRoughnessTexture × factors (roughness {}, metallic \
                  {}), TEXCOORD_{}",

@@ -25,6 +25,18 @@ pub struct HeightMap {
 }
 
 impl HeightMap {
+    /// One channel of an image (0 red … 3 alpha) as a linear map clamped to 0..=1, with no
+    /// transfer curve: GGX's roughness (green) and metalness (blue) as glTF packs them.
+    pub fn from_channel(img: &image::DynamicImage, channel: usize) -> HeightMap {
+        let img = img.to_rgba32f();
+        let (width, height) = img.dimensions();
+        HeightMap {
+            width,
+            height,
+            data: img.pixels().map(|p| p.0[channel].clamp(0.0, 1.0)).collect(),
+        }
+    }
+
     pub fn new(width: u32, height: u32, f: impl Fn(u32, u32) -> f32) -> HeightMap {
         let mut data = Vec::with_capacity((width * height) as usize);
         for y in 0..height {

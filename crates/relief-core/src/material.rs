@@ -566,13 +566,7 @@ impl Material {
 /// One channel (1: green, 2: blue) of an image as a linear map in 0..=1: GGX's roughness and
 /// metalness as glTF packs them, or a grayscale map's grey.
 fn channel_map(path: &Path, channel: usize) -> Result<HeightMap> {
-    let img = load_image(path)?.to_rgba32f();
-    let (width, height) = img.dimensions();
-    Ok(HeightMap {
-        width,
-        height,
-        data: img.pixels().map(|p| p.0[channel].clamp(0.0, 1.0)).collect(),
-    })
+    Ok(HeightMap::from_channel(&load_image(path)?, channel))
 }
 
 /// A 32-bit integer hash (Wang/Jenkins style avalanche) mapped to `[0, 1)`.
