@@ -14,6 +14,7 @@
 //! * **Height maps** are linear in `[0, 1]`, `1` = the outermost surface, `0` = the deepest point.
 //!   Parallax tracers work with depth `1 - h` below the polygon.
 
+pub mod brdf;
 pub mod consistency;
 pub mod error;
 pub mod gltf_file;

@@ -37,12 +37,33 @@ pub fn load_obj_with(path: &Path, require_uvs: bool) -> Result<Mesh> {
     mesh_from_models(path, &models, require_uvs)
 }
 
+/// What an OBJ's MTL library gives its first textured material: the texture files, and the
+/// PBR extension's scalar roughness and metalness.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct MtlMaterial {
+    pub sources: MaterialSources,
+    /// `Pr` and `Pm` (GGX's roughness and metallic factors), each `None` where the material
+    /// does not give it. A map (`map_Pr`, `map_Pm`) replaces its scalar, as in Blender's
+    /// importer, so where one is named its factor is 1 (relief's maps multiply their factors).
+    pub factors: [Option<f32>; 2],
+}
+
+impl MtlMaterial {
+    /// The material's own GGX factors ([`crate::Material::pbr_factors`]), where it gives
+    /// either, the other from `fallback` (the scene's); `None` where it gives neither.
+    pub fn pbr_factors(&self, fallback: [f32; 2]) -> Option<[f32; 2]> {
+        let [r, m] = self.factors;
+        (r.is_some() || m.is_some()).then(|| [r.unwrap_or(fallback[0]), m.unwrap_or(fallback[1])])
+    }
+}
+
 /// The texture files the OBJ's MTL library names for its first textured material: `map_Kd` as
 /// albedo, `map_Bump` / `bump` / `norm` as the normal map, `disp` as the height map (and the
-/// PBR extension's `map_Pr` and `map_Pm` as GGX's roughness and metalness maps), each
-/// resolved from the MTL's folder. Empty when the OBJ has no MTL or no textures; a texture that
-/// is named but missing is an error naming the MTL and the file.
-pub fn mtl_textures(path: &Path) -> Result<MaterialSources> {
+/// PBR extension's `map_Pr` and `map_Pm` as GGX's roughness and metalness maps, `Pr` and `Pm`
+/// as their factors), each file resolved from the MTL's folder. Empty when the OBJ has no MTL
+/// or no textures; a texture that is named but missing, or a `Pr`/`Pm` that is not a number in
+/// 0..=1, is an error naming the MTL.
+pub fn mtl_textures(path: &Path) -> Result<MtlMaterial> {
     let text = std::fs::read_to_string(path).map_err(|source| CoreError::Io {
         path: path.to_owned(),
         source,
@@ -97,11 +118,35 @@ pub fn mtl_textures(path: &Path) -> Result<MaterialSources> {
                 ..Default::default()
             };
             if sources.albedo.is_some() || sources.normal.is_some() || sources.height.is_some() {
-                return Ok(sources);
+                let factor = |key: &str, map: &Option<PathBuf>| -> Result<Option<f32>> {
+                    if map.is_some() {
+                        return Ok(Some(1.0));
+                    }
+                    let Some(v) = m.unknown_param.get(key) else {
+                        return Ok(None);
+                    };
+                    v.trim()
+                        .parse::<f32>()
+                        .ok()
+                        .filter(|x| (0.0..=1.0).contains(x))
+                        .map(Some)
+                        .ok_or_else(|| CoreError::BadMesh {
+                            path: mtl.clone(),
+                            reason: format!(
+                                "material '{}' has {key} `{v}`, not a number in 0..=1",
+                                m.name
+                            ),
+                        })
+                };
+                let factors = [
+                    factor("Pr", &sources.roughness)?,
+                    factor("Pm", &sources.metallic)?,
+                ];
+                return Ok(MtlMaterial { sources, factors });
             }
         }
     }
-    Ok(MaterialSources::default())
+    Ok(MtlMaterial::default())
 }
 
 fn mesh_from_models(path: &Path, models: &[tobj::Model], require_uvs: bool) -> Result<Mesh> {
@@ -205,13 +250,15 @@ mod tests {
         .unwrap();
         let obj = dir.join("o.obj");
         std::fs::write(&obj, "mtllib mat/m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl wall\nf 1/1 2/2 3/3\n").unwrap();
-        let s = mtl_textures(&obj).unwrap();
+        let mtl = mtl_textures(&obj).unwrap();
+        let s = mtl.sources.clone();
         assert_eq!(s.albedo.unwrap(), dir.join("mat/tex/a.png"));
         assert_eq!(s.normal.unwrap(), dir.join("mat/tex/n.png"));
         assert_eq!(s.height.unwrap(), dir.join("mat/tex/h.png"));
-        // The PBR extension's roughness and metalness maps.
+        // The PBR extension's roughness and metalness maps, which replace their scalars.
         assert_eq!(s.roughness.unwrap(), dir.join("mat/tex/r.png"));
         assert_eq!(s.metallic.unwrap(), dir.join("mat/tex/m.png"));
+        assert_eq!(mtl.pbr_factors([0.5, 0.0]), Some([1.0, 1.0]));
         // A missing texture names the MTL and the file.
         std::fs::remove_file(dir.join("mat/tex/n.png")).unwrap();
         let e = mtl_textures(&obj).unwrap_err().to_string();
@@ -223,6 +270,39 @@ mod tests {
             e.contains("o.obj") && e.contains("m.mtl") && e.contains("No such file"),
             "{e}"
         );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn mtl_scalar_roughness_and_metalness_are_the_materials_factors() {
+        let dir = std::env::temp_dir().join(format!("relief-mtl-pr-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("a.png"), b"x").unwrap();
+        let obj = dir.join("o.obj");
+        std::fs::write(&obj, "mtllib m.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nusemtl wall\nf 1/1 2/2 3/3\n").unwrap();
+        let mtl = |text: &str| {
+            std::fs::write(dir.join("m.mtl"), text).unwrap();
+            mtl_textures(&obj)
+        };
+        let m = mtl("newmtl wall\nmap_Kd a.png\nPr 0.3\nPm 0.8\n").unwrap();
+        assert_eq!(m.factors, [Some(0.3), Some(0.8)]);
+        assert_eq!(m.pbr_factors([0.5, 0.0]), Some([0.3, 0.8]));
+        // One of them: the other is the scene's.
+        let m = mtl("newmtl wall\nmap_Kd a.png\nPr 0.25\n").unwrap();
+        assert_eq!(m.pbr_factors([0.5, 0.1]), Some([0.25, 0.1]));
+        // Neither: the scene's own.
+        let m = mtl("newmtl wall\nmap_Kd a.png\n").unwrap();
+        assert_eq!(m.pbr_factors([0.5, 0.1]), None);
+        for bad in ["Pr rough", "Pm 1.5", "Pr -0.1"] {
+            let e = mtl(&format!("newmtl wall\nmap_Kd a.png\n{bad}\n"))
+                .unwrap_err()
+                .to_string();
+            let key = &bad[..2];
+            assert!(
+                e.contains("m.mtl") && e.contains("wall") && e.contains(key) && e.contains("0..=1"),
+                "{bad}: {e}"
+            );
+        }
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

@@ -174,6 +174,11 @@ struct Globals {
 }
 
 @group(0) @binding(0) var<uniform> globals: Globals;
+// GGX's directional albedo (relief_core::brdf::dfg_table): the (A, B) of the lobe's
+// reflectance F0 · A + B under a uniform sky, texel (i, j) at √(N·V) = i / (n − 1) and
+// roughness j / (n − 1), through a clamped bilinear sampler (dfg_albedo).
+@group(0) @binding(1) var dfg_table: texture_2d<f32>;
+@group(0) @binding(2) var dfg_sampler: sampler;
 @group(1) @binding(0) var albedo_map: texture_2d<f32>;
 @group(1) @binding(1) var normal_map: texture_2d<f32>;
 @group(1) @binding(2) var height_map: texture_2d<f32>;
@@ -1220,14 +1225,6 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     } else {
         albedo = textureSampleGrad(albedo_map, material_sampler, uv, dx, dy).rgb;
     }
-    var color = globals.ambient.rgb * albedo;
-    if AO && TECHNIQUE >= TECH_PARALLAX {
-        color *= ambient_occlusion(uv).light;
-    }
-    if OCCLUSION_MAP {
-        // At the traced texture coordinate, as the albedo and normal are read.
-        color *= textureSampleGrad(occlusion_map, material_sampler, uv, dx, dy).r;
-    }
     var shininess = globals.params.y;
     var spec_strength = globals.params.z;
     // GGX: α = roughness² (Burley 2012), widened by Toksvig below as the Blinn-Phong exponent
@@ -1262,6 +1259,23 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
             spec_strength *= (1.0 + s_eff) / (1.0 + shininess);
         }
         shininess = s_eff;
+    }
+    // The ambient light, a uniform sky of radiance globals.ambient: it reflects its radiance
+    // times the BRDF's directional albedo, the albedo for Lambert (Blinn-Phong's lobe is left
+    // out of it, as the tutorial does) and under GGX the diffuse part's plus the lobe's
+    // F0 · A + B (relief_core::brdf, at the widened α).
+    var ambient_albedo = albedo;
+    if BRDF == BRDF_GGX {
+        let dfg = dfg_albedo(max(dot(n_ts, eye_ts), 0.0), sqrt(alpha));
+        ambient_albedo = diffuse_color + spec_strength * (f0 * dfg.x + dfg.y);
+    }
+    var color = globals.ambient.rgb * ambient_albedo;
+    if AO && TECHNIQUE >= TECH_PARALLAX {
+        color *= ambient_occlusion(uv).light;
+    }
+    if OCCLUSION_MAP {
+        // At the traced texture coordinate, as the albedo and normal are read.
+        color *= textureSampleGrad(occlusion_map, material_sampler, uv, dx, dy).r;
     }
     for (var i = 0u; i < min(globals.light_count, MAX_LIGHTS); i++) {
         let light = globals.lights[i];
@@ -1344,6 +1358,14 @@ fn ggx_specular(n: vec3<f32>, l: vec3<f32>, v: vec3<f32>, h: vec3<f32>, alpha: f
     let vis = 0.5 / (nl * sqrt(nv * nv * (1.0 - a2) + a2) + nv * sqrt(nl * nl * (1.0 - a2) + a2) + 1e-7);
     let f = f0 + (vec3<f32>(1.0) - f0) * pow(1.0 - vh, 5.0);
     return d * vis * f;
+}
+
+// The table's (A, B) at N·V = nv and roughness r (relief_core::brdf::dfg_coord: the edge
+// texels' centres hold 0 and 1).
+fn dfg_albedo(nv: f32, r: f32) -> vec2<f32> {
+    let n = vec2<f32>(textureDimensions(dfg_table));
+    let coord = (clamp(vec2<f32>(sqrt(nv), r), vec2<f32>(0.0), vec2<f32>(1.0)) * (n - 1.0) + 0.5) / n;
+    return textureSampleLevel(dfg_table, dfg_sampler, coord, 0.0).rg;
 }
 
 fn sign_or_one(x: f32) -> f32 {

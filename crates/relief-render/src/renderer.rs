@@ -271,6 +271,12 @@ pub struct Renderer {
     /// through a few dozen at most).
     pipelines: std::collections::HashMap<PipelineKey, wgpu::RenderPipeline>,
     globals_layout: wgpu::BindGroupLayout,
+    queue: wgpu::Queue,
+    /// GGX's directional-albedo table (group 0, with `globals`) and its sampler; a placeholder
+    /// until a scene draws GGX (`dfg_ready`).
+    dfg: wgpu::TextureView,
+    dfg_ready: bool,
+    dfg_sampler: wgpu::Sampler,
     material_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
     height_sampler: wgpu::Sampler,
@@ -369,16 +375,28 @@ impl Renderer {
         });
         let globals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("relief globals"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: wgpu::BufferSize::new(std::mem::size_of::<Globals>() as u64),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: wgpu::BufferSize::new(
+                            std::mem::size_of::<Globals>() as u64
+                        ),
+                    },
+                    count: None,
                 },
-                count: None,
-            }],
+                // GGX's directional-albedo table and its clamped bilinear sampler.
+                crate::gpu::fragment_texture_entry(1, true),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
         });
         let tex = |binding| crate::gpu::fragment_texture_entry(binding, true);
         // The exact tracer's f32 pyramid is read with textureLoad only.
@@ -448,8 +466,21 @@ impl Renderer {
             mipmap_filter: wgpu::MipmapFilterMode::Linear,
             ..Default::default()
         });
+        let dfg = crate::resources::dfg_texture(device, &gpu.queue, None)
+            .create_view(&Default::default());
+        // Clamped: the table's edge texels hold N·V and roughness near 0 and 1.
+        let dfg_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("relief GGX directional albedo"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            ..Default::default()
+        });
         Renderer {
             device: device.clone(),
+            queue: gpu.queue.clone(),
+            dfg,
+            dfg_ready: false,
+            dfg_sampler,
             module,
             layout,
             pipelines: std::collections::HashMap::new(),
@@ -816,6 +847,12 @@ impl Renderer {
             Some([_, _, w, h]) => w as f32 / h.max(1) as f32,
             None => size.0 as f32 / size.1.max(1) as f32,
         };
+        if scene.shading.brdf == crate::Brdf::Ggx && !self.dfg_ready {
+            let table = relief_core::brdf::dfg_table();
+            self.dfg = crate::resources::dfg_texture(&self.device, &self.queue, Some(table))
+                .create_view(&Default::default());
+            self.dfg_ready = true;
+        }
         // The casters' shadow maps first (their own passes), then the surface pass reads them.
         let (shadow_bg, object_shadows) = self.shadows.record(encoder, scene);
         let baked = self.bakes_ao(scene);
@@ -981,10 +1018,20 @@ impl Renderer {
         self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("relief globals"),
             layout: &self.globals_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: buffer.as_entire_binding(),
-            }],
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: buffer.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&self.dfg),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(&self.dfg_sampler),
+                },
+            ],
         })
     }
 

@@ -399,6 +399,39 @@ fn upload_linear(
     }
 }
 
+/// GGX's directional-albedo table ([`relief_core::brdf::dfg_table`]) as an Rg16Float texture
+/// (filterable everywhere; half floats keep its 1e-3 accuracy), for the ambient light's
+/// specular part; `None`: one texel of zeros, bound until a scene draws GGX (the table takes
+/// about 0.1 s to integrate, which a Blinn-Phong process need not spend).
+pub(crate) fn dfg_texture(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    table: Option<&[[f32; 2]]>,
+) -> wgpu::Texture {
+    use wgpu::util::DeviceExt;
+    let n = table.map_or(1, |_| relief_core::brdf::DFG_SIZE as u32);
+    let bytes = f16_bytes(table.unwrap_or(&[[0.0; 2]]).iter().flatten().copied());
+    device.create_texture_with_data(
+        queue,
+        &wgpu::TextureDescriptor {
+            label: Some("relief GGX directional albedo"),
+            size: wgpu::Extent3d {
+                width: n,
+                height: n,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rg16Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        },
+        wgpu::util::TextureDataOrder::LayerMajor,
+        &bytes,
+    )
+}
+
 /// Format of the normal map: xyz = unit direction, w = length of the mean normal.
 pub const NORMAL_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 

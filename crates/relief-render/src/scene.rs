@@ -369,7 +369,9 @@ pub struct Shading {
     /// stays in UV units of one repeat, so a material tiled more often is shallower in the world
     /// by as much as it is smaller: the same relief, scaled. Positive.
     pub uv_scale: Vec2,
-    /// Linear radiance of the ambient term, multiplied by the albedo.
+    /// Linear radiance of the ambient term, a uniform sky: multiplied by the albedo, and under
+    /// GGX by the diffuse part's albedo plus the lobe's directional albedo `F0 · A + B`
+    /// ([`relief_core::brdf`]) times `specular`.
     pub ambient: Vec3,
     /// Blinn-Phong exponent (Blinn 1977): larger, a smaller and sharper highlight.
     pub shininess: f32,

@@ -249,13 +249,19 @@ fn ggx_gives_its_analytic_value_at_the_centre() {
             let px = s.draw(g, |scene| target.render_linear(g, scene).unwrap());
             glam::DVec3::new(px[at] as f64, px[at + 1] as f64, px[at + 2] as f64)
         };
-        // The albedo as the GPU decodes the sRGB texture: the picture under a white ambient
-        // light alone (a metal's F0 is that albedo, its highlight many times it).
+        // The albedo as the GPU decodes the sRGB texture: the picture of a dielectric without
+        // its lobe under a white ambient light alone (a metal's F0 is that albedo, its
+        // highlight many times it).
+        let ambient_only = Shading {
+            ambient: Vec3::ONE,
+            ..s.shading
+        };
         let lin = centre(&TestScene {
             lights: Vec::new(),
             shading: Shading {
-                ambient: Vec3::ONE,
-                ..s.shading
+                specular: 0.0,
+                metallic: 0.0,
+                ..ambient_only
             },
             ..s.clone()
         });
@@ -264,7 +270,8 @@ fn ggx_gives_its_analytic_value_at_the_centre() {
             "albedo {lin} against {lin_cpu}"
         );
         let got = centre(&s);
-        let m = (tilt * 127.0).round() / 127.0;
+        // The map holds the normal as floats (NormalMap::constant; Rgba16Float on the GPU).
+        let m = tilt;
         let n = (Vec3::X * m.x + Vec3::NEG_Z * m.y + Vec3::Y * m.z)
             .normalize()
             .as_dvec3();
@@ -282,6 +289,28 @@ fn ggx_gives_its_analytic_value_at_the_centre() {
         // Half floats: 2^-11 relative.
         for c in 0..3 {
             assert!((got[c] - want[c]).abs() <= 2e-3 + 4e-3 * want[c], "{what}");
+        }
+        // The sky alone: the diffuse part's albedo plus the lobe's directional albedo
+        // F0 · A + B, integrated here afresh (the renderer samples a table of it).
+        let sky = centre(&TestScene {
+            lights: Vec::new(),
+            shading: ambient_only,
+            ..s.clone()
+        });
+        let (a, b) = relief_core::brdf::specular_albedo(
+            n.dot(eye.normalize().as_dvec3()),
+            (roughness as f64).powi(2),
+            8192,
+        );
+        let f0 = glam::DVec3::splat(0.04).lerp(lin, metallic as f64);
+        let sky_want = lin * (1.0 - metallic as f64) + f0 * a + glam::DVec3::splat(b);
+        let sky_what = format!("ambient: {what}: got {sky}, want {sky_want}");
+        eprintln!("{sky_what}");
+        for c in 0..3 {
+            assert!(
+                (sky[c] - sky_want[c]).abs() <= 2e-3 + 4e-3 * sky_want[c],
+                "{sky_what}"
+            );
         }
         // How much of it is the specular lobe.
         let lobe = want

@@ -161,6 +161,11 @@ impl FromStr for AoMode {
     }
 }
 
+/// The scene's GGX (roughness, metallic) defaults, for a material that gives one of its own
+/// factors and not the other (an MTL's `Pr` without `Pm`); `--roughness` and `--metallic`
+/// replace a material's factors when given.
+const SCENE_PBR_FACTORS: [f32; 2] = [relief_render::DEFAULT_ROUGHNESS, 0.0];
+
 /// A plain prop's default colour (sRGB): a light grey.
 pub const DEFAULT_PROP_COLOR: [u8; 3] = [200, 200, 200];
 
@@ -277,7 +282,8 @@ impl PropSpec {
                 Ok(parts)
             }
             Ok(MeshSpec::Obj(p)) => {
-                let mtl = relief_core::obj::mtl_textures(&p).map_err(own)?;
+                let own_mtl = relief_core::obj::mtl_textures(&p).map_err(own)?;
+                let mtl = &own_mtl.sources;
                 let textured = mtl.albedo.is_some() || mtl.normal.is_some() || mtl.height.is_some();
                 let mesh = self.shape.mesh(textured)?;
                 let material = if !textured {
@@ -294,7 +300,9 @@ impl PropSpec {
                         invert_height: false,
                         normal_alpha: NormalAlpha::Auto,
                     };
-                    Material::from_files(&files, height_scale).map_err(own)?
+                    let mut m = Material::from_files(&files, height_scale).map_err(own)?;
+                    m.pbr_factors = own_mtl.pbr_factors(SCENE_PBR_FACTORS);
+                    m
                 };
                 Ok(vec![part(mesh, material, None)])
             }
@@ -946,7 +954,8 @@ pub struct SceneArgs {
         value_name = "U[,V]"
     )]
     pub uv_scale: UvScale,
-    /// Ambient light, multiplied by the albedo: a linear grey F, or sRGB RRGGBB[@F]
+    /// Ambient light, a uniform sky: a linear grey F, or sRGB RRGGBB[@F], multiplied by the
+    /// albedo (with ggx, the diffuse part's plus the specular lobe's directional albedo)
     #[arg(
         long,
         allow_hyphen_values = true,
@@ -967,11 +976,11 @@ pub struct SceneArgs {
     #[arg(long, default_value = "blinn-phong", value_name = "blinn-phong|ggx")]
     pub brdf: Brdf,
     /// GGX perceptual roughness, 0.045..=1 (α = roughness²): the factor a material's roughness
-    /// map multiplies; given, it replaces a glTF material's own [default: 0.5]
+    /// map multiplies; given, it replaces a glTF material's or an MTL's own (Pr) [default: 0.5]
     #[arg(long, allow_hyphen_values = true, value_parser = parse_roughness, value_name = "F")]
     pub roughness: Option<f32>,
     /// GGX metalness, 0..=1: F0 from a dielectric's 0.04 to the albedo, the diffuse part from
-    /// the albedo to none; a factor as --roughness is [default: 0]
+    /// the albedo to none; a factor as --roughness is (an MTL's Pm) [default: 0]
     #[arg(long, allow_hyphen_values = true, value_parser = parse_metallic, value_name = "F")]
     pub metallic: Option<f32>,
     /// Background colour, sRGB hex [default: a near-black blue-grey]
@@ -1386,28 +1395,43 @@ impl SceneArgs {
             return Ok((builtin(b)?, report));
         }
         let mtl;
+        let mut mtl_factors = None;
         let every_map = files.albedo.is_some() && files.normal.is_some() && files.height.is_some();
         if let (MeshSpec::Obj(obj), None, false) = (&self.mesh, &self.material, every_map) {
             // An OBJ's own MTL textures, for each role no map was given for (a --height adds
             // relief to the MTL's albedo and normal map).
             mtl = relief_core::obj::mtl_textures(obj)?;
+            let m = &mtl.sources;
             for (role, slot, p) in [
-                ("albedo", &mut files.albedo, &mtl.albedo),
-                ("normal", &mut files.normal, &mtl.normal),
-                ("height", &mut files.height, &mtl.height),
-                ("roughness", &mut files.roughness, &mtl.roughness),
-                ("metallic", &mut files.metallic, &mtl.metallic),
+                ("albedo", &mut files.albedo, &m.albedo),
+                ("normal", &mut files.normal, &m.normal),
+                ("height", &mut files.height, &m.height),
+                ("roughness", &mut files.roughness, &m.roughness),
+                ("metallic", &mut files.metallic, &m.metallic),
             ] {
                 if let (None, Some(p)) = (&slot, p) {
                     *slot = Some(p.as_path());
                     report.push(format!("{} -> {role} (from the MTL)", p.display()));
                 }
             }
+            // Its scalar Pr and Pm (1 where its map replaces them), unless --roughness and
+            // --metallic replace them in turn (CliScene::build).
+            for (key, role, (v, map)) in [
+                ("Pr", "roughness", (mtl.factors[0], &m.roughness)),
+                ("Pm", "metallic", (mtl.factors[1], &m.metallic)),
+            ] {
+                if let (Some(v), None) = (v, map) {
+                    report.push(format!("{key} {v} -> {role} factor (from the MTL)"));
+                }
+            }
+            mtl_factors = mtl.pbr_factors(SCENE_PBR_FACTORS);
         }
         if files.albedo.is_none() && files.normal.is_none() && files.height.is_none() {
             return Ok((builtin(BuiltinSpec::default())?, report));
         }
-        Ok((Material::from_files(&files, self.height_scale)?, report))
+        let mut material = Material::from_files(&files, self.height_scale)?;
+        material.pbr_factors = mtl_factors;
+        Ok((material, report))
     }
 
     /// Builds the whole scene: mesh (with tangents), material, camera framing the mesh, lights.

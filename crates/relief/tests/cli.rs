@@ -4046,6 +4046,73 @@ fn ggx_roughness_and_metallic_do_what_they_say() {
     );
 }
 
+#[test]
+fn an_mtls_pr_and_pm_are_its_ggx_factors() {
+    let dir = Dir::new("mtl-pbr");
+    image::RgbImage::from_pixel(8, 8, image::Rgb([200, 180, 160]))
+        .save(dir.path("a.png"))
+        .unwrap();
+    std::fs::write(
+        dir.path("quad.obj"),
+        "mtllib m.mtl\nv -1 0 1\nv 1 0 1\nv 1 0 -1\nv -1 0 -1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 1 0\nusemtl g\nf 1/1/1 2/2/1 3/3/1 4/4/1\n",
+    )
+    .unwrap();
+    // No lobe, no sky: a metal is black, a dielectric its albedo's Lambert picture.
+    let render = |mtl: &str, extra: &[&str]| {
+        std::fs::write(dir.path("m.mtl"), format!("newmtl g\nmap_Kd a.png\n{mtl}")).unwrap();
+        let mut args = vec![
+            "render",
+            "--mesh",
+            "quad.obj",
+            "--brdf",
+            "ggx",
+            "--specular",
+            "0",
+            "--ambient",
+            "0",
+            "--technique",
+            "normal",
+            "--size",
+            "64x48",
+            "-v",
+            "-o",
+            "o.png",
+        ];
+        args.extend_from_slice(extra);
+        let o = relief(&dir.0, &args);
+        assert!(o.status.success(), "{mtl}: {}", error_line(&o));
+        let img = image::open(dir.path("o.png")).unwrap().to_rgb8();
+        (
+            img.get_pixel(32, 30).0,
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let (metal, log) = render("Pm 1\n", &[]);
+    assert_eq!(metal, [0, 0, 0], "Pm 1 is not a metal");
+    assert!(
+        log.contains("Pm 1 -> metallic factor (from the MTL)"),
+        "{log}"
+    );
+    let (plain, _) = render("", &[]);
+    assert!(plain[0] > 60, "no Pm: not the albedo's picture: {plain:?}");
+    // --metallic replaces the MTL's factor, as a glTF's.
+    let (given, _) = render("Pm 1\n", &["--metallic", "0"]);
+    assert_eq!(given, plain, "--metallic does not replace the MTL's Pm");
+    // Half metal: half the diffuse part (in linear light).
+    let (half, _) = render("Pm 0.5\n", &[]);
+    let lin = |c: u8| ((c as f64 / 255.0 + 0.055) / 1.055).powf(2.4);
+    assert!(
+        (lin(half[0]) / lin(plain[0]) - 0.5).abs() < 0.03,
+        "Pm 0.5: {half:?} against {plain:?}"
+    );
+    std::fs::write(dir.path("m.mtl"), "newmtl g\nmap_Kd a.png\nPr shiny\n").unwrap();
+    must_fail(
+        &dir,
+        &["render", "--mesh", "quad.obj"],
+        &["m.mtl", "Pr", "shiny", "0..=1"],
+    );
+}
+
 /// Per pixel (row by row), how much darker `after` is than `before`: the drop of the sum of its
 /// three sRGB bytes (negative where it is lighter).
 fn darkening(before: &image::RgbImage, after: &image::RgbImage) -> Vec<i32> {
