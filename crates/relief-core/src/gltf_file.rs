@@ -747,6 +747,32 @@ fn material(
         }
         None => (None, None),
     };
+    // Emission: emissiveTexture (sRGB) × emissiveFactor × KHR_materials_emissive_strength
+    // (glTF 2.0 §3.9.4; the factor's default is black, so a texture alone emits nothing).
+    let strength = mat
+        .extension_value("KHR_materials_emissive_strength")
+        .and_then(|v| v.get("emissiveStrength"))
+        .and_then(|v| v.as_f64())
+        .unwrap_or(1.0) as f32;
+    let factor = mat.emissive_factor().map(|c| c * strength);
+    let emission = if factor.iter().any(|&c| c > 0.0) {
+        let map = match mat.emissive_texture() {
+            Some(t) => {
+                report.push(format!(
+                    "material {name}: emissiveTexture × factor {factor:?}, TEXCOORD_{}",
+                    t.tex_coord()
+                ));
+                Some(image_of(t.texture(), "emissiveTexture")?.to_rgba8())
+            }
+            None => {
+                report.push(format!("material {name}: emissive factor {factor:?}"));
+                None
+            }
+        };
+        Some(crate::material::Emission { map, factor })
+    } else {
+        None
+    };
     let normal_label = mat
         .normal_texture()
         .map(|_| format!("{}'s normalTexture (material {name})", path.display()));
@@ -758,6 +784,7 @@ fn material(
         roughness,
         metallic,
         pbr_factors: Some([pbr.roughness_factor(), pbr.metallic_factor()]),
+        emission,
         height: HeightMap::constant(1, 1, 1.0),
         sources: MaterialSources {
             normal_label,
@@ -992,6 +1019,48 @@ mod tests {
                 (Some([1.0, 1.0]), true)
             );
         }
+    }
+
+    #[test]
+    fn emission_is_its_texture_times_its_factor_and_strength() {
+        let text = quad_with_texture(
+            r#"{"emissiveTexture": {"index": 0}, "emissiveFactor": [1.0, 0.5, 0.25],
+  "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 4.0}}}"#,
+            [200, 100, 50],
+        );
+        let s = load_gltf(&write("glow.gltf", &text)).unwrap();
+        let e = s
+            .material
+            .expect("the material")
+            .emission
+            .expect("emission");
+        assert_eq!(e.factor, [4.0, 2.0, 1.0]);
+        let map = e.map.expect("its map");
+        assert_eq!(
+            map.get_pixel(1, 1).0,
+            [200, 100, 50, 255],
+            "kept as sRGB bytes"
+        );
+        assert!(s.report.iter().any(|l| l.contains("emissiveTexture")));
+        // A texture under the default factor (black) emits nothing; a factor alone, its colour.
+        let text = quad_with_texture(r#"{"emissiveTexture": {"index": 0}}"#, [200, 100, 50]);
+        let m = load_gltf(&write("dark.gltf", &text))
+            .unwrap()
+            .material
+            .unwrap();
+        assert_eq!(m.emission, None);
+        let text = quad_with_texture(r#"{"emissiveFactor": [0.0, 1.0, 0.0]}"#, [1, 2, 3]);
+        let m = load_gltf(&write("green.gltf", &text))
+            .unwrap()
+            .material
+            .unwrap();
+        assert_eq!(
+            m.emission,
+            Some(crate::material::Emission {
+                map: None,
+                factor: [0.0, 1.0, 0.0]
+            })
+        );
     }
 
     #[test]

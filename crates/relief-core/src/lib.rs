@@ -35,6 +35,8 @@ pub mod trace;
 
 pub use error::{CoreError, Result};
 pub use height::{Border, HeightMap};
+/// The `image` crate the maps are held in (`RgbaImage`), for crates that take them apart.
+pub use image;
 pub use material::Material;
 pub use mesh::Mesh;
 pub use normal_map::{NormalMap, NormalY};

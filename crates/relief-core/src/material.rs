@@ -31,8 +31,20 @@ pub struct Material {
     /// Its own GGX (roughness, metallic) factors: a glTF's `roughnessFactor` and
     /// `metallicFactor`. `None`: the scene's (`--roughness`, `--metallic`).
     pub pbr_factors: Option<[f32; 2]>,
+    /// The light the surface gives off itself, added whatever lights it: a glTF's
+    /// `emissiveTexture` × `emissiveFactor` (× `KHR_materials_emissive_strength`), a folder's
+    /// `*_emissive` / `*_emission`, an MTL's `map_Ke` / `Ke`. `None`: none.
+    pub emission: Option<Emission>,
     /// Where each map came from, for messages (`None`: generated or derived).
     pub sources: MaterialSources,
+}
+
+/// Emitted radiance: `factor` (linear RGB, may exceed 1) times the map's colour (sRGB bytes,
+/// decoded to linear by the GPU as the albedo is), or the factor alone without a map.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Emission {
+    pub map: Option<RgbaImage>,
+    pub factor: [f32; 3],
 }
 
 /// The files a material's maps were read from.
@@ -45,6 +57,8 @@ pub struct MaterialSources {
     /// GGX's roughness and metalness maps' files (the same file when packed).
     pub roughness: Option<std::path::PathBuf>,
     pub metallic: Option<std::path::PathBuf>,
+    /// The emission map's file ([`Material::emission`]).
+    pub emissive: Option<std::path::PathBuf>,
     /// The height map is the alpha channel of the normal map's file ([`MaterialSources::normal`]).
     pub height_in_normal_alpha: bool,
     /// The normal map's alpha varies but was not taken as the height map because it does not
@@ -103,6 +117,7 @@ impl Material {
             "ambient occlusion map" => &self.sources.occlusion,
             "roughness map" => &self.sources.roughness,
             "metallic map" => &self.sources.metallic,
+            "emission map" => &self.sources.emissive,
             _ => {
                 if let Some(label) = self.sources.height_label() {
                     return format!("{role} {label}");
@@ -134,6 +149,8 @@ pub struct MaterialFiles<'a> {
     /// and glTF's packing (and ORM's) for one file given as both.
     pub roughness: Option<&'a Path>,
     pub metallic: Option<&'a Path>,
+    /// An emission map ([`Material::emission`], factor 1).
+    pub emissive: Option<&'a Path>,
     pub normal_y: NormalY,
     /// The height map is a depth map (white = deepest): use `1 - h`.
     pub invert_height: bool,
@@ -196,6 +213,13 @@ impl Material {
         };
         let roughness = files.roughness.map(|p| channel_map(p, 1)).transpose()?;
         let metallic = files.metallic.map(|p| channel_map(p, 2)).transpose()?;
+        let emission = match files.emissive {
+            Some(p) => Some(Emission {
+                map: Some(load_image(p)?.to_rgba8()),
+                factor: [1.0; 3],
+            }),
+            None => None,
+        };
         let name = [files.albedo, files.normal, files.height]
             .into_iter()
             .flatten()
@@ -213,6 +237,7 @@ impl Material {
             roughness,
             metallic,
             pbr_factors: None,
+            emission,
             sources: MaterialSources {
                 albedo: own(files.albedo),
                 normal: own(files.normal),
@@ -220,6 +245,7 @@ impl Material {
                 occlusion: own(files.occlusion),
                 roughness: own(files.roughness),
                 metallic: own(files.metallic),
+                emissive: own(files.emissive),
                 height_in_normal_alpha,
                 alpha_not_height,
                 normal_label: None,
@@ -245,6 +271,16 @@ impl Material {
     pub fn set_occlusion_file(&mut self, path: &Path) -> Result<()> {
         self.occlusion = Some(HeightMap::load(path, false)?);
         self.sources.occlusion = Some(path.to_owned());
+        Ok(())
+    }
+
+    /// Sets the emission map from a file (factor 1), replacing what the material emitted.
+    pub fn set_emissive_file(&mut self, path: &Path) -> Result<()> {
+        self.emission = Some(Emission {
+            map: Some(load_image(path)?.to_rgba8()),
+            factor: [1.0; 3],
+        });
+        self.sources.emissive = Some(path.to_owned());
         Ok(())
     }
 
@@ -282,6 +318,7 @@ impl Material {
             roughness: None,
             metallic: None,
             pbr_factors: None,
+            emission: None,
             sources: MaterialSources::default(),
         }
     }
@@ -327,6 +364,8 @@ pub enum MapRole {
     /// Both packed as glTF's `metallicRoughnessTexture` is: roughness in green, metalness in
     /// blue (`*_orm`, `*_arm`, `*_metallicroughness`; their red, occlusion, is not read).
     MetallicRoughness,
+    /// The emission map (`*_emissive`, `*_emission`, `*_emit`).
+    Emissive,
 }
 
 impl MapRole {
@@ -339,6 +378,7 @@ impl MapRole {
             MapRole::Roughness => "roughness",
             MapRole::Metallic => "metallic",
             MapRole::MetallicRoughness => "metallic-roughness",
+            MapRole::Emissive => "emission",
         }
     }
 }
@@ -368,6 +408,8 @@ pub fn guess_map_role(path: &Path) -> Option<MapRole> {
         "occlusionroughnessmetallic",
     ]) {
         Some(MapRole::MetallicRoughness)
+    } else if has(&["emissive", "emission", "emit"]) {
+        Some(MapRole::Emissive)
     } else if has(&["ao", "occlusion", "ambientocclusion"]) {
         Some(MapRole::Occlusion)
     } else if has(&["normal", "nrm", "nor", "normalgl", "normaldx"]) {
@@ -455,6 +497,7 @@ pub fn maps_in_dir(dir: &Path) -> Result<(MaterialSources, Vec<String>)> {
             MapRole::Occlusion => &mut out.occlusion,
             MapRole::Roughness => &mut out.roughness,
             MapRole::Metallic | MapRole::MetallicRoughness => &mut out.metallic,
+            MapRole::Emissive => &mut out.emissive,
         };
         if slot.is_some() {
             report.push(format!(
@@ -493,6 +536,18 @@ impl Material {
                 self.describe("albedo")
             ));
             self.albedo = RgbaImage::from_raw(nw, nh, data).unwrap();
+        }
+        let what = self.describe("emission map");
+        if let Some(map) = self.emission.as_mut().and_then(|e| e.map.as_mut()) {
+            let (w, h) = map.dimensions();
+            if !fits(w, h) {
+                let chain = crate::mip::srgb_chain(map.as_raw(), w, h);
+                let (data, nw, nh) = chain.into_iter().find(|(_, w, h)| fits(*w, *h)).unwrap();
+                notes.push(format!(
+                    "{what} {w}×{h} downscaled to {nw}×{nh} (device limit {max})"
+                ));
+                *map = RgbaImage::from_raw(nw, nh, data).unwrap();
+            }
         }
         let (w, h) = (self.normal.width, self.normal.height);
         if !fits(w, h) {
@@ -664,6 +719,7 @@ fn bricks(size: u32, height_scale: f32) -> Material {
         roughness: None,
         metallic: None,
         pbr_factors: None,
+        emission: None,
         sources: MaterialSources::default(),
     }
 }
@@ -828,6 +884,8 @@ mod tests {
         assert_eq!(g("rock_rough.png"), Some(MapRole::Roughness));
         assert_eq!(g("Metal032_1K_Metalness.jpg"), Some(MapRole::Metallic));
         assert_eq!(g("pipe_metallic.png"), Some(MapRole::Metallic));
+        assert_eq!(g("lamp_emissive.png"), Some(MapRole::Emissive));
+        assert_eq!(g("Lava004_2K_Emission.jpg"), Some(MapRole::Emissive));
         assert_eq!(g("rock_arm.png"), Some(MapRole::MetallicRoughness));
         assert_eq!(g("Pipe_ORM.png"), Some(MapRole::MetallicRoughness));
         assert_eq!(
@@ -901,6 +959,21 @@ mod tests {
             "{notes:?}"
         );
         assert!(m.fit_within(16).is_empty());
+        // An emission map too, its factor kept.
+        m.emission = Some(Emission {
+            map: Some(RgbaImage::new(40, 20)),
+            factor: [2.0; 3],
+        });
+        let notes = m.fit_within(16);
+        assert!(
+            notes.len() == 1 && notes[0].contains("emission map 40×20 downscaled to 10×5"),
+            "{notes:?}"
+        );
+        let e = m.emission.as_ref().unwrap();
+        assert_eq!(
+            (e.map.as_ref().unwrap().dimensions(), e.factor),
+            ((10, 5), [2.0; 3])
+        );
     }
 
     #[test]

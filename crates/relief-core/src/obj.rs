@@ -32,8 +32,17 @@ pub fn load_obj_with(path: &Path, require_uvs: bool) -> Result<Mesh> {
         ignore_points: true,
         ignore_lines: true,
     };
+    // The geometry alone: the MTL library is read by mtl_textures, which checks it first
+    // (tobj panics on some malformed colour lines), so tobj is given no material loader.
+    let file = std::fs::File::open(path).map_err(|source| CoreError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
     let (models, _materials) =
-        tobj::load_obj(path, &opts).map_err(|e| bad(format!("not a valid OBJ file ({e})")))?;
+        tobj::load_obj_buf(&mut std::io::BufReader::new(file), &opts, |_| {
+            Ok(Default::default())
+        })
+        .map_err(|e| bad(format!("not a valid OBJ file ({e})")))?;
     mesh_from_models(path, &models, require_uvs)
 }
 
@@ -46,6 +55,9 @@ pub struct MtlMaterial {
     /// does not give it. A map (`map_Pr`, `map_Pm`) replaces its scalar, as in Blender's
     /// importer, so where one is named its factor is 1 (relief's maps multiply their factors).
     pub factors: [Option<f32>; 2],
+    /// `Ke`, the emitted colour (linear RGB), which multiplies `map_Ke`'s
+    /// ([`MaterialSources::emissive`]); `None` where not given.
+    pub emissive: Option<[f32; 3]>,
 }
 
 impl MtlMaterial {
@@ -54,6 +66,24 @@ impl MtlMaterial {
     pub fn pbr_factors(&self, fallback: [f32; 2]) -> Option<[f32; 2]> {
         let [r, m] = self.factors;
         (r.is_some() || m.is_some()).then(|| [r.unwrap_or(fallback[0]), m.unwrap_or(fallback[1])])
+    }
+
+    /// Puts its `Ke` on `material` (loaded from [`MtlMaterial::sources`], `map_Ke` with factor
+    /// 1): the map's factor, or a colour of its own without one; black or absent, none.
+    pub fn apply_emission(&self, material: &mut crate::Material) {
+        let Some(ke) = self.emissive else { return };
+        match &mut material.emission {
+            Some(e) => e.factor = ke,
+            None => {
+                material.emission =
+                    ke.iter()
+                        .any(|&c| c > 0.0)
+                        .then_some(crate::material::Emission {
+                            map: None,
+                            factor: ke,
+                        })
+            }
+        }
     }
 }
 
@@ -84,7 +114,24 @@ pub fn mtl_textures(path: &Path) -> Result<MtlMaterial> {
                 mtl.display()
             ),
         };
-        std::fs::File::open(&mtl).map_err(|e| unreadable(e.to_string()))?;
+        let text = std::fs::read_to_string(&mtl).map_err(|e| unreadable(e.to_string()))?;
+        // tobj panics on a colour of fewer than three numbers (tobj 4.0.5's parse_float3
+        // unwraps): such lines are refused here first, naming the line.
+        for (n, line) in text.lines().enumerate() {
+            let mut words = line.split_whitespace();
+            if let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next() {
+                if words.take(3).filter(|w| w.parse::<f32>().is_ok()).count() < 3 {
+                    return Err(CoreError::BadMesh {
+                        path: mtl.clone(),
+                        reason: format!(
+                            "line {}: `{}`: {key} needs three numbers (r g b)",
+                            n + 1,
+                            line.trim()
+                        ),
+                    });
+                }
+            }
+        }
         let (materials, _) = tobj::load_mtl(&mtl).map_err(|e| unreadable(e.to_string()))?;
         let mtl_dir = mtl.parent().unwrap_or(obj_dir).to_path_buf();
         // Options such as `-bm 1.0` come before the file name, which is the last word.
@@ -115,6 +162,7 @@ pub fn mtl_textures(path: &Path) -> Result<MtlMaterial> {
                 // metalness maps, read from green and blue (a grayscale map's grey).
                 roughness: file(&m.unknown_param.get("map_Pr").cloned())?,
                 metallic: file(&m.unknown_param.get("map_Pm").cloned())?,
+                emissive: file(&m.unknown_param.get("map_Ke").cloned())?,
                 ..Default::default()
             };
             if sources.albedo.is_some() || sources.normal.is_some() || sources.height.is_some() {
@@ -142,7 +190,24 @@ pub fn mtl_textures(path: &Path) -> Result<MtlMaterial> {
                     factor("Pr", &sources.roughness)?,
                     factor("Pm", &sources.metallic)?,
                 ];
-                return Ok(MtlMaterial { sources, factors });
+                // tobj reads Ke (three numbers, or the library is refused as unreadable).
+                let emissive = match m.emissive {
+                    Some(c) if c.iter().any(|x| !x.is_finite() || *x < 0.0) => {
+                        return Err(CoreError::BadMesh {
+                            path: mtl.clone(),
+                            reason: format!(
+                                "material '{}' has Ke {c:?}, not three numbers of at least 0",
+                                m.name
+                            ),
+                        })
+                    }
+                    c => c,
+                };
+                return Ok(MtlMaterial {
+                    sources,
+                    factors,
+                    emissive,
+                });
             }
         }
     }
@@ -293,6 +358,27 @@ mod tests {
         // Neither: the scene's own.
         let m = mtl("newmtl wall\nmap_Kd a.png\n").unwrap();
         assert_eq!(m.pbr_factors([0.5, 0.1]), None);
+        // Ke: a map's factor, or a colour of its own; black, nothing.
+        let m = mtl("newmtl wall\nmap_Kd a.png\nKe 0.5 1 2\n").unwrap();
+        assert_eq!(m.emissive, Some([0.5, 1.0, 2.0]));
+        let mut plain = crate::Material::constant([1, 2, 3, 255], glam::Vec3::Z);
+        m.apply_emission(&mut plain);
+        assert_eq!(
+            plain.emission.as_ref().map(|e| e.factor),
+            Some([0.5, 1.0, 2.0])
+        );
+        let m = mtl("newmtl wall\nmap_Kd a.png\nKe 0 0 0\n").unwrap();
+        let mut plain = crate::Material::constant([1, 2, 3, 255], glam::Vec3::Z);
+        m.apply_emission(&mut plain);
+        assert_eq!(plain.emission, None);
+        let m = mtl("newmtl wall\nmap_Kd a.png\nmap_Ke a.png\n").unwrap();
+        assert_eq!(m.sources.emissive, Some(dir.join("a.png")));
+        for bad in ["Ke 1 1", "Ke red", "Ke 1 -1 0", "Kd 0.5"] {
+            let e = mtl(&format!("newmtl wall\nmap_Kd a.png\n{bad}\n"))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("m.mtl") && e.contains(&bad[..2]), "{bad}: {e}");
+        }
         for bad in ["Pr rough", "Pm 1.5", "Pr -0.1"] {
             let e = mtl(&format!("newmtl wall\nmap_Kd a.png\n{bad}\n"))
                 .unwrap_err()

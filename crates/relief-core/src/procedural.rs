@@ -61,6 +61,7 @@ pub fn material_from_height(name: &str, height: HeightMap, height_scale: f32) ->
         roughness: None,
         metallic: None,
         pbr_factors: None,
+        emission: None,
         sources: Default::default(),
     }
 }

@@ -39,6 +39,8 @@ override PENUMBRA: bool = false;
 override AO: bool = false;
 // The material has an ambient occlusion map (occlusion_map), which multiplies the ambient term.
 override OCCLUSION_MAP: bool = false;
+// The material emits light: globals.emissive times emissive_map, added whatever lights it.
+override EMISSIVE: bool = false;
 // Azimuths of the ambient occlusion's horizons (relief_core::trace::AO_DIRECTIONS).
 const AO_DIRECTIONS: u32 = 8u;
 // Toksvig specular correction from the normal map's mips (--toksvig, on by default).
@@ -171,6 +173,8 @@ struct Globals {
     uv_scale: vec2<f32>,
     // GGX (BRDF_GGX): x = perceptual roughness (MIN_ROUGHNESS..=1), y = metallic.
     pbr: vec4<f32>,
+    // rgb = the material's emission factor (EMISSIVE).
+    emissive: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> globals: Globals;
@@ -197,6 +201,8 @@ struct Globals {
 // without them).
 @group(1) @binding(7) var roughness_map: texture_2d<f32>;
 @group(1) @binding(8) var metallic_map: texture_2d<f32>;
+// The emission map (sRGB, decoded by the sampler; one white texel without one).
+@group(1) @binding(9) var emissive_map: texture_2d<f32>;
 
 // The casting objects' shadow maps, one array layer per shadow view (shadow.rs, which fits the
 // views). Mirrors `ShadowGlobals` there; a CPU test checks size and offsets against naga's layout.
@@ -1316,6 +1322,11 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
             attenuation *= object_shadow(i, hit_view, light_radius(light, to_light), in.clip.xy);
         }
         color += light.color.rgb * attenuation * reflected;
+    }
+    if EMISSIVE {
+        // Emitted radiance, at the traced texture coordinate as the albedo is read (glTF 2.0
+        // §3.9.4: factor × texture); no light, shadow or occlusion changes it.
+        color += globals.emissive.rgb * textureSampleGrad(emissive_map, material_sampler, uv, dx, dy).rgb;
     }
     out.color = vec4<f32>(color, 1.0);
     return out;

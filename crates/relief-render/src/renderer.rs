@@ -72,8 +72,10 @@ pub struct Globals {
     pub uv_scale: [f32; 2],
     /// GGX ([`crate::Brdf::Ggx`]): x = roughness, y = metallic.
     pub pbr: [f32; 4],
+    /// rgb = the material's emission factor ([`relief_core::Material::emission`]).
+    pub emissive: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<Globals>() == 752);
+const _: () = assert!(std::mem::size_of::<Globals>() == 768);
 
 impl Globals {
     /// The uniforms of `material`'s ambient occlusion bake under `scene`'s shading: the
@@ -148,6 +150,10 @@ impl Globals {
             } else {
                 [1.0; 2]
             },
+            emissive: {
+                let [r, g, b] = object.material.emission.unwrap_or([0.0; 3]);
+                [r, g, b, 0.0]
+            },
             ..Globals::zeroed()
         };
         g.with_height_field(object.material)
@@ -201,6 +207,8 @@ struct PipelineKey {
     object_shadows: u32,
     /// The specular model ([`crate::Brdf`]; mesh.wgsl's `BRDF`).
     brdf: crate::scene::Brdf,
+    /// The material emits light (mesh.wgsl's `EMISSIVE`).
+    emissive: bool,
 }
 
 impl PipelineKey {
@@ -230,11 +238,12 @@ impl PipelineKey {
             depth_offset: s.depth_offset,
             object_shadows,
             brdf: s.brdf,
+            emissive: object.material.emission.is_some(),
         }
     }
 
     /// The values of the shader's overrides.
-    fn constants(&self) -> [(&'static str, f64); 14] {
+    fn constants(&self) -> [(&'static str, f64); 15] {
         let b = |on: bool| if on { 1.0 } else { 0.0 };
         [
             ("TECHNIQUE", self.technique.shader_id() as f64),
@@ -251,6 +260,7 @@ impl PipelineKey {
             ("AO", b(self.ao)),
             ("OCCLUSION_MAP", b(self.occlusion_map)),
             ("BRDF", self.brdf.shader_id() as f64),
+            ("EMISSIVE", b(self.emissive)),
         ]
     }
 }
@@ -423,6 +433,7 @@ impl Renderer {
                 tex(6),
                 tex(7),
                 tex(8),
+                tex(9),
             ],
         });
         let shadows = crate::shadow::ShadowMaps::new(device);
@@ -1082,6 +1093,7 @@ impl Renderer {
                 view(6, occlusion),
                 view(7, &m.roughness),
                 view(8, &m.metallic),
+                view(9, &m.emissive),
             ],
         })
     }

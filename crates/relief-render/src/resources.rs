@@ -238,6 +238,10 @@ pub struct GpuMaterial {
     pub metallic: wgpu::TextureView,
     /// Its own GGX (roughness, metallic) factors (a glTF's); `None`: the scene's.
     pub pbr_factors: Option<[f32; 2]>,
+    /// The emission's factor ([`relief_core::Material::emission`]; `None`: it emits nothing,
+    /// and pipelines skip it) and its map (1×1 white without one).
+    pub emission: Option<[f32; 3]>,
+    pub emissive: wgpu::TextureView,
     /// The height map's (minimum, maximum).
     pub height_range: (f32, f32),
     pub size: (u32, u32),
@@ -270,6 +274,7 @@ pub struct MaterialTextures {
     pub occlusion: wgpu::Texture,
     pub roughness: wgpu::Texture,
     pub metallic: wgpu::Texture,
+    pub emissive: wgpu::Texture,
 }
 
 /// Bytes of a `w`×`h` texture of `texel` bytes with `levels` mip levels (each level halves,
@@ -291,6 +296,7 @@ impl MaterialTextures {
             &self.occlusion,
             &self.roughness,
             &self.metallic,
+            &self.emissive,
         ]
         .iter()
         .map(|t| {
@@ -347,7 +353,7 @@ impl PyramidLayout {
 }
 
 /// GPU memory a material's textures take, from its map sizes alone (before anything is
-/// created): albedo RGBA8, normals RGBA16F and heights R16F with full mip chains, and the exact
+/// created): albedo and emission RGBA8, normals RGBA16F and heights R16F with full mip chains, and the exact
 /// pyramid, RGBA32F, padded as [`mip::exact_pyramid_size`] says and stored in `layout`.
 pub fn material_bytes(material: &Material, layout: PyramidLayout) -> u64 {
     let (aw, ah) = material.albedo.dimensions();
@@ -364,7 +370,13 @@ pub fn material_bytes(material: &Material, layout: PyramidLayout) -> u64 {
             chain_bytes(w, h, levels(w, h), 2)
         })
         .sum();
+    let (ew, eh) = material
+        .emission
+        .as_ref()
+        .and_then(|e| e.map.as_ref())
+        .map_or((1, 1), |m| m.dimensions());
     chain_bytes(aw, ah, levels(aw, ah), 4)
+        + chain_bytes(ew, eh, levels(ew, eh), 4)
         + chain_bytes(nw, nh, levels(nw, nh), 8)
         + chain_bytes(hw, hh, levels(hw, hh), 2)
         + chain_bytes(sw, sh, sl, 16)
@@ -683,23 +695,39 @@ impl GpuMaterial {
             }
             ok
         };
-        let albedo = if on_gpu("albedo", F::Rgba8UnormSrgb) {
-            upload(
-                gpu,
-                "relief albedo",
-                F::Rgba8UnormSrgb,
-                &[(material.albedo.as_raw().clone(), aw, ah)],
-                levels(aw, ah),
-            )
-        } else {
-            upload(
-                gpu,
-                "relief albedo",
-                F::Rgba8UnormSrgb,
-                &mip::srgb_chain(material.albedo.as_raw(), aw, ah),
-                1,
-            )
+        // An sRGB colour map (the albedo, the emission map), its mips averaged in linear light.
+        let mut colour = |what: &'static str, img: &relief_core::image::RgbaImage| {
+            let (w, h) = img.dimensions();
+            if on_gpu(what, F::Rgba8UnormSrgb) {
+                upload(
+                    gpu,
+                    what,
+                    F::Rgba8UnormSrgb,
+                    &[(img.as_raw().clone(), w, h)],
+                    levels(w, h),
+                )
+            } else {
+                upload(
+                    gpu,
+                    what,
+                    F::Rgba8UnormSrgb,
+                    &mip::srgb_chain(img.as_raw(), w, h),
+                    1,
+                )
+            }
         };
+        let albedo = colour("albedo", &material.albedo);
+        // The emission map, or one white texel (the factor alone, or nothing: EMISSIVE off).
+        let white_rgba =
+            relief_core::image::RgbaImage::from_pixel(1, 1, relief_core::image::Rgba([255; 4]));
+        let emission_map = material
+            .emission
+            .as_ref()
+            .and_then(|e| e.map.as_ref())
+            .unwrap_or(&white_rgba);
+        let (ew, eh) = emission_map.dimensions();
+        check_size(gpu, &material.describe("emission map"), ew, eh)?;
+        let emissive = colour("emission map", emission_map);
         // Normals are decoded on the CPU (`rgb * 2 - 1`, Y convention, RG reconstruction) and
         // stored as floats: a flat map is exactly (0, 0, 1), which 8-bit `rgb * 2 - 1` cannot
         // represent (128 decodes to +1/255). Alpha is the length of the mean normal (1 at level
@@ -777,6 +805,7 @@ impl GpuMaterial {
         let pyramid_ms = start.elapsed().as_secs_f64() * 1e3;
         for (t, f) in [
             (&albedo, MipFilter::Mean),
+            (&emissive, MipFilter::Mean),
             (&normal, MipFilter::Normal),
             (&height, MipFilter::Mean),
             (&occlusion, MipFilter::Mean),
@@ -827,6 +856,8 @@ impl GpuMaterial {
             roughness: view(&roughness),
             metallic: view(&metallic),
             pbr_factors: material.pbr_factors,
+            emission: material.emission.as_ref().map(|e| e.factor),
+            emissive: view(&emissive),
 
             height_range: material
                 .height
@@ -853,6 +884,7 @@ impl GpuMaterial {
                 occlusion: occlusion_tex,
                 roughness,
                 metallic,
+                emissive,
             },
         })
     }

@@ -158,11 +158,12 @@ fn black_and_white_average_to_linear_half_on_the_gpu() {
 fn texture_memory_is_what_the_map_sizes_predict() {
     // Square powers of two: every chain has (4^(n+1) - 1) / 3 texels; 4 + 8 + 2 + 16 bytes per
     // texel for albedo, normals, heights and the exact pyramid, whose texture has one texel
-    // more (row pairs side by side: its 1×1 top level is stored 2×1); and the 2 bytes of each
-    // white texel standing for no ambient occlusion, roughness or metallic map.
+    // more (row pairs side by side: its 1×1 top level is stored 2×1); the 2 bytes of each
+    // white texel standing for no ambient occlusion, roughness or metallic map, and the 4 of
+    // the one standing for no emission map.
     let m = Material::bricks(256);
     let texels = (4u64.pow(9) - 1) / 3;
-    let want = texels * 30 + 16 + 3 * 2;
+    let want = texels * 30 + 16 + 3 * 2 + 4;
     assert_eq!(
         relief_render::resources::material_bytes(&m, PyramidLayout::Mipmapped),
         want
@@ -175,6 +176,10 @@ fn texture_memory_is_what_the_map_sizes_predict() {
     odd.height = HeightMap::new(100, 60, |x, y| rnd(x * 7 + y * 131));
     odd.normal = NormalMap::constant(50, 31, Vec3::Z);
     odd.occlusion = Some(HeightMap::constant(40, 20, 0.5));
+    odd.emission = Some(relief_core::material::Emission {
+        map: Some(image::RgbaImage::new(30, 17)),
+        factor: [1.0; 3],
+    });
     let g = GpuMaterial::new(gpu(), &odd).unwrap();
     assert_eq!(
         g.textures.bytes(),

@@ -334,6 +334,76 @@ fn ggx_gives_its_analytic_value_at_the_centre() {
 }
 
 #[test]
+fn emission_adds_its_factor_times_its_map_whatever_lights_the_surface() {
+    // A map of two colours (orange left, blue right, four texels each) times a factor over 1: in the dark (no
+    // lights, no ambient) each half of the quad is factor × the texel's linear colour, and
+    // under a light and the sky the picture is the unlit-by-emission one plus the same.
+    let g = common::gpu();
+    let texels = [[230u8, 120, 40], [30, 90, 210]];
+    let factor = [1.5f32, 2.0, 0.75];
+    let map = relief_core::image::RgbaImage::from_fn(8, 1, |x, _| {
+        let [r, gr, b] = texels[x as usize / 4];
+        relief_core::image::Rgba([r, gr, b, 255])
+    });
+    let plain = Material::constant([150, 150, 150, 255], Vec3::new(0.2, 0.1, 1.0).normalize());
+    let glowing = Material {
+        emission: Some(relief_core::material::Emission {
+            map: Some(map),
+            factor,
+        }),
+        ..plain.clone()
+    };
+    let mut target = relief_render::Offscreen::linear(g, 64, 48, 1).unwrap();
+    let draw = |m: &Material, lit: bool, target: &mut relief_render::Offscreen| {
+        let mut s = TestScene::new(Mesh::quad(), m.clone());
+        s.size = (64, 48);
+        s.camera = Camera::new(Vec3::new(0.0, 2.5, 0.01), Vec3::ZERO, 50.0);
+        s.shading.technique = Technique::Normal;
+        if lit {
+            s.lights = vec![Light::directional(Vec3::new(0.3, 1.0, 0.2), Vec3::ONE, 1.0)];
+            s.shading.ambient = Vec3::splat(0.2);
+        } else {
+            s.lights = Vec::new();
+            s.shading.ambient = Vec3::ZERO;
+        }
+        s.draw(g, |scene| target.render_linear(g, scene).unwrap())
+    };
+    let px = |img: &[f32], x: usize, y: usize| {
+        let at = (y * 64 + x) * 4;
+        Vec3::new(img[at], img[at + 1], img[at + 2])
+    };
+    // The quad seen from above fills the middle; its left and right quarters, away from the
+    // texels' filtered boundary.
+    let dark = draw(&glowing, false, &mut target);
+    for (x, t) in [(20, texels[0]), (44, texels[1])] {
+        let want = Vec3::from_array(factor)
+            * Vec3::from_array(t.map(|c| srgb_to_linear(c as f32 / 255.0)));
+        let got = px(&dark, x, 24);
+        assert!(
+            (got - want).abs().max_element() <= 2e-3 + 2e-3 * want.max_element(),
+            "at x = {x}: got {got}, want {want}"
+        );
+    }
+    assert_eq!(
+        px(&draw(&plain, false, &mut target), 20, 24),
+        Vec3::ZERO,
+        "no emission, no light: black"
+    );
+    let (lit, lit_glowing) = (
+        draw(&plain, true, &mut target),
+        draw(&glowing, true, &mut target),
+    );
+    for (x, y) in [(20, 24), (44, 24), (32, 10), (32, 38)] {
+        let added = px(&lit_glowing, x, y) - px(&lit, x, y);
+        let alone = px(&dark, x, y);
+        assert!(
+            (added - alone).abs().max_element() <= 2e-3 + 2e-3 * alone.max_element(),
+            "at ({x}, {y}): lit + emission - lit = {added}, emission alone {alone}"
+        );
+    }
+}
+
+#[test]
 fn ggx_maps_multiply_the_factors_and_a_materials_own_factors_win() {
     // Roughness and metalness: the scene's (0.3, 0.5), or maps of 0.5 and 1 under the scene's
     // (0.6, 0.5), or the material's own factors (0.3, 0.5, a glTF's) under other scene values:

@@ -97,6 +97,7 @@ fn globals_match_naga_layout() {
         ("ao_radius", offset_of!(Globals, ao_radius)),
         ("uv_scale", offset_of!(Globals, uv_scale)),
         ("pbr", offset_of!(Globals, pbr)),
+        ("emissive", offset_of!(Globals, emissive)),
     ];
     assert_eq!(members.len(), rust.len(), "member count");
     for ((wn, wo), (rn, ro)) in members.iter().zip(&rust) {
@@ -226,6 +227,7 @@ fn every_technique_specialisation_compiles() {
         "AO",
         "OCCLUSION_MAP",
         "BRDF",
+        "EMISSIVE",
     ]
     .iter()
     .chain(&FLAGS)
@@ -303,6 +305,8 @@ fn every_technique_specialisation_compiles() {
                     );
                     // GGX where the first and third flags agree (half, crossing the others).
                     constants.insert("BRDF".into(), ((bits ^ bits >> 2) & 1 ^ 1) as f64);
+                    // Emission where the second and fourth flags agree.
+                    constants.insert("EMISSIVE".into(), ((bits >> 1 ^ bits >> 3) & 1 ^ 1) as f64);
                     let (m, i) = naga::back::pipeline_constants::process_overrides(
                         &module,
                         &info,

@@ -227,6 +227,7 @@ impl PropSpec {
                 occlusion: maps.occlusion.as_deref(),
                 roughness: maps.roughness.as_deref(),
                 metallic: maps.metallic.as_deref(),
+                emissive: maps.emissive.as_deref(),
                 normal_y,
                 invert_height: false,
                 normal_alpha: NormalAlpha::Auto,
@@ -296,12 +297,14 @@ impl PropSpec {
                         occlusion: None,
                         roughness: mtl.roughness.as_deref(),
                         metallic: mtl.metallic.as_deref(),
+                        emissive: mtl.emissive.as_deref(),
                         normal_y: NormalY::Up,
                         invert_height: false,
                         normal_alpha: NormalAlpha::Auto,
                     };
                     let mut m = Material::from_files(&files, height_scale).map_err(own)?;
                     m.pbr_factors = own_mtl.pbr_factors(SCENE_PBR_FACTORS);
+                    own_mtl.apply_emission(&mut m);
                     m
                 };
                 Ok(vec![part(mesh, material, None)])
@@ -1365,6 +1368,7 @@ impl SceneArgs {
             occlusion: self.ao_map.as_deref(),
             roughness: None,
             metallic: None,
+            emissive: None,
             normal_y: self.normal_y,
             invert_height: self.invert_height,
             normal_alpha: self.normal_alpha,
@@ -1380,6 +1384,7 @@ impl SceneArgs {
             files.occlusion = files.occlusion.or(folder.occlusion.as_deref());
             files.roughness = folder.roughness.as_deref();
             files.metallic = folder.metallic.as_deref();
+            files.emissive = folder.emissive.as_deref();
             report = lines;
         }
         // A built-in material, with --ao-map's occlusion if given.
@@ -1396,6 +1401,7 @@ impl SceneArgs {
         }
         let mtl;
         let mut mtl_factors = None;
+        let mut mtl_emission = None;
         let every_map = files.albedo.is_some() && files.normal.is_some() && files.height.is_some();
         if let (MeshSpec::Obj(obj), None, false) = (&self.mesh, &self.material, every_map) {
             // An OBJ's own MTL textures, for each role no map was given for (a --height adds
@@ -1408,6 +1414,7 @@ impl SceneArgs {
                 ("height", &mut files.height, &m.height),
                 ("roughness", &mut files.roughness, &m.roughness),
                 ("metallic", &mut files.metallic, &m.metallic),
+                ("emission", &mut files.emissive, &m.emissive),
             ] {
                 if let (None, Some(p)) = (&slot, p) {
                     *slot = Some(p.as_path());
@@ -1425,12 +1432,16 @@ impl SceneArgs {
                 }
             }
             mtl_factors = mtl.pbr_factors(SCENE_PBR_FACTORS);
+            mtl_emission = Some(&mtl);
         }
         if files.albedo.is_none() && files.normal.is_none() && files.height.is_none() {
             return Ok((builtin(BuiltinSpec::default())?, report));
         }
         let mut material = Material::from_files(&files, self.height_scale)?;
         material.pbr_factors = mtl_factors;
+        if let Some(mtl) = mtl_emission {
+            mtl.apply_emission(&mut material);
+        }
         Ok((material, report))
     }
 

@@ -182,6 +182,8 @@ pub enum Role {
     Roughness,
     Metallic,
     MetallicRoughness,
+    /// An emission map: light the surface gives off itself.
+    Emissive,
     Mesh,
 }
 
@@ -195,6 +197,7 @@ impl Role {
             Role::Roughness => "roughness map",
             Role::Metallic => "metallic map",
             Role::MetallicRoughness => "metallic-roughness map",
+            Role::Emissive => "emission map",
             Role::Mesh => "mesh",
         }
     }
@@ -216,6 +219,7 @@ pub fn guess_role(path: &Path) -> Option<Role> {
         MapRole::Roughness => Role::Roughness,
         MapRole::Metallic => Role::Metallic,
         MapRole::MetallicRoughness => Role::MetallicRoughness,
+        MapRole::Emissive => Role::Emissive,
     })
 }
 
@@ -286,6 +290,7 @@ struct Files {
     /// GGX's maps (the same file for both when packed).
     roughness: Option<PathBuf>,
     metallic: Option<PathBuf>,
+    emissive: Option<PathBuf>,
     seen: Vec<(PathBuf, Option<SystemTime>)>,
 }
 
@@ -392,6 +397,7 @@ impl Model {
             occlusion: src.occlusion.clone(),
             roughness: src.roughness.clone(),
             metallic: src.metallic.clone(),
+            emissive: src.emissive.clone(),
             seen: Vec::new(),
         };
         let orbit = Orbit::from_camera(&cpu.camera);
@@ -493,6 +499,7 @@ impl Model {
             &f.occlusion,
             &f.roughness,
             &f.metallic,
+            &f.emissive,
         ];
         let mut paths: Vec<PathBuf> = maps.into_iter().flatten().cloned().collect();
         if let MeshSpec::Obj(p) | MeshSpec::Gltf(p) = &self.mesh_spec {
@@ -510,11 +517,14 @@ impl Model {
         }
         let f = &self.files;
         let result = if f.albedo.is_none() && f.normal.is_none() && f.height.is_none() {
-            // The built-in material, with the occlusion and GGX maps dropped on it.
+            // The built-in material, with the occlusion, GGX and emission maps dropped on it.
             let mut m = self.builtin.material(self.a.height_scale);
             let extra = |m: &mut Material| -> relief_core::Result<()> {
                 if let Some(p) = &f.occlusion {
                     m.set_occlusion_file(p)?;
+                }
+                if let Some(p) = &f.emissive {
+                    m.set_emissive_file(p)?;
                 }
                 m.set_pbr_files(f.roughness.as_deref(), f.metallic.as_deref())
             };
@@ -528,6 +538,7 @@ impl Model {
                     occlusion: f.occlusion.as_deref(),
                     roughness: f.roughness.as_deref(),
                     metallic: f.metallic.as_deref(),
+                    emissive: f.emissive.as_deref(),
                     normal_y: self.normal_y,
                     invert_height: self.invert_height,
                     normal_alpha: self.normal_alpha,
@@ -587,6 +598,7 @@ impl Model {
                     self.files.occlusion = src.occlusion.clone();
                     self.files.roughness = src.roughness.clone();
                     self.files.metallic = src.metallic.clone();
+                    self.files.emissive = src.emissive.clone();
                     self.material = material;
                     self.material_dirty = true;
                     self.material_from_mesh = true;
@@ -760,6 +772,7 @@ impl Model {
                 Role::Normal => &mut self.files.normal,
                 Role::Roughness => &mut self.files.roughness,
                 Role::Metallic => &mut self.files.metallic,
+                Role::Emissive => &mut self.files.emissive,
                 Role::MetallicRoughness => {
                     self.files.roughness = Some(path.to_owned());
                     &mut self.files.metallic
@@ -1402,6 +1415,13 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
         };
         ui.label(format!("ambient occlusion: {source}"));
     }
+    if m.material.emission.is_some() {
+        let source = match &m.files.emissive {
+            Some(p) => p.display().to_string(),
+            None => "the mesh's".to_string(),
+        };
+        ui.label(format!("emission: {source}"));
+    }
     // The built-in in use, if no maps are: choosing the one shown while maps are loaded
     // must bring it back, so it is shown only while in use.
     let in_use = m.builtin_in_use().then_some(m.builtin.0);
@@ -1432,6 +1452,7 @@ fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
                 Role::Occlusion,
                 Role::Roughness,
                 Role::Metallic,
+                Role::Emissive,
             ] {
                 ui.selectable_value(&mut r, c, c.name());
             }
@@ -2797,6 +2818,32 @@ mod tests {
         assert_eq!(m.load_dropped(&rough, None).unwrap(), Role::Roughness);
         assert!((m.material.roughness.as_ref().unwrap().data[0] - 0.4).abs() < 1e-6);
         assert!((m.material.metallic.as_ref().unwrap().data[0] - 0.8).abs() < 1e-6);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_dropped_emission_map_joins_the_material_in_use() {
+        let dir = std::env::temp_dir().join(format!("relief-view-glow-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let glow = dir.join("lamp_emissive.png");
+        image::RgbImage::from_pixel(4, 4, image::Rgb([250, 200, 20]))
+            .save(&glow)
+            .unwrap();
+        // On the built-in bricks: they stay, glowing with it at factor 1.
+        let mut m = model();
+        let albedo = m.material.albedo.clone();
+        assert!(m.material.emission.is_none());
+        assert_eq!(m.load_dropped(&glow, None).unwrap(), Role::Emissive);
+        assert!(m.material.albedo == albedo && m.material_dirty);
+        let e = m.material.emission.as_ref().expect("emission");
+        assert_eq!(e.factor, [1.0; 3]);
+        assert_eq!(
+            e.map.as_ref().unwrap().get_pixel(0, 0).0,
+            [250, 200, 20, 255]
+        );
+        assert_eq!(m.files.emissive.as_deref(), Some(glow.as_path()));
+        // And it is watched for edits like the other maps.
+        assert!(m.files.seen.iter().any(|(p, _)| p == &glow));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 

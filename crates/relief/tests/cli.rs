@@ -711,6 +711,17 @@ fn obj_with_mtl_uses_its_textures() {
         p[1] > 2 * p[0] && p[1] > 2 * p[2],
         "not the MTL's green: {p:?}"
     );
+    // A colour of fewer than three numbers (which makes tobj panic): exit 2, naming the line.
+    std::fs::write(
+        dir.path("m.mtl"),
+        "newmtl g\nKd 0.5\nmap_Kd tex/green.png\n",
+    )
+    .unwrap();
+    must_fail(
+        &dir,
+        &["render", "--mesh", "quad.obj"],
+        &["m.mtl", "line 2", "Kd"],
+    );
     // An MTL naming a missing texture: exit 2, naming both.
     std::fs::write(dir.path("m.mtl"), "newmtl g\nmap_Kd tex/gone.png\n").unwrap();
     must_fail(
@@ -4043,6 +4054,80 @@ fn ggx_roughness_and_metallic_do_what_they_say() {
     assert!(
         mean_diff(&own, &given) > 1.0,
         "--metallic does not replace a glTF's factor"
+    );
+}
+
+#[test]
+fn emission_maps_glow_in_the_dark() {
+    // A folder's *_emissive map and an MTL's map_Ke / Ke: with no light and no sky, the
+    // picture is the emission alone; without it, black.
+    let dir = Dir::new("emission");
+    std::fs::create_dir_all(dir.path("set")).unwrap();
+    image::RgbImage::from_pixel(8, 8, image::Rgb([120, 120, 120]))
+        .save(dir.path("set/lamp_albedo.png"))
+        .unwrap();
+    image::RgbImage::from_pixel(8, 8, image::Rgb([250, 180, 30]))
+        .save(dir.path("set/lamp_emissive.png"))
+        .unwrap();
+    let dark = [
+        "--light",
+        "dir:0,1,0@0",
+        "--ambient",
+        "0",
+        "--size",
+        "64x48",
+        "-v",
+    ];
+    let centre = |args: &[&str]| {
+        let o = relief(
+            &dir.0,
+            &[&["render", "-o", "o.png"], &dark[..], args].concat(),
+        );
+        assert!(o.status.success(), "{args:?}: {}", error_line(&o));
+        let img = image::open(dir.path("o.png")).unwrap().to_rgb8();
+        (
+            img.get_pixel(32, 30).0,
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let (glow, log) = centre(&["--material", "set"]);
+    assert!(log.contains("lamp_emissive.png -> emission"), "{log}");
+    for (c, want) in [250u8, 180, 30].into_iter().enumerate() {
+        assert!(
+            (glow[c] as i32 - want as i32).abs() <= 2,
+            "the emission map's colour: {glow:?}"
+        );
+    }
+    std::fs::remove_file(dir.path("set/lamp_emissive.png")).unwrap();
+    let (black, _) = centre(&["--material", "set"]);
+    assert_eq!(black, [0, 0, 0], "no emission in the dark");
+    // An MTL's Ke alone, and map_Ke times Ke.
+    std::fs::write(
+        dir.path("quad.obj"),
+        "mtllib m.mtl\nv -1 0 1\nv 1 0 1\nv 1 0 -1\nv -1 0 -1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 1 0\nusemtl g\nf 1/1/1 2/2/1 3/3/1 4/4/1\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path("m.mtl"),
+        "newmtl g\nmap_Kd set/lamp_albedo.png\nKe 0 1 0\n",
+    )
+    .unwrap();
+    let (green, _) = centre(&["--mesh", "quad.obj", "--technique", "normal"]);
+    assert_eq!(green, [0, 255, 0], "Ke 0 1 0");
+    std::fs::write(
+        dir.path("m.mtl"),
+        "newmtl g\nmap_Kd set/lamp_albedo.png\nmap_Ke set/lamp_albedo.png\nKe 0.5 0.5 0.5\n",
+    )
+    .unwrap();
+    let (half, log) = centre(&["--mesh", "quad.obj", "--technique", "normal"]);
+    assert!(
+        log.contains("lamp_albedo.png -> emission (from the MTL)"),
+        "{log}"
+    );
+    // sRGB 120 is 0.188 linear, halved 0.094: sRGB 85.
+    assert!(
+        half.iter().all(|&c| (c as i32 - 85).abs() <= 2),
+        "map_Ke × Ke 0.5: {half:?}"
     );
 }
 
