@@ -1422,7 +1422,7 @@ impl SceneArgs {
                 }
             }
             // Its scalar Pr and Pm (1 where its map replaces them), unless --roughness and
-            // --metallic replace them in turn (CliScene::build).
+            // --metallic replace them in turn (SceneArgs::build).
             for (key, role, (v, map)) in [
                 ("Pr", "roughness", (mtl.factors[0], &m.roughness)),
                 ("Pm", "metallic", (mtl.factors[1], &m.metallic)),

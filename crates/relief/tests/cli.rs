@@ -52,6 +52,9 @@ fn error_line(o: &Output) -> String {
 
 /// Runs a command that must fail with exit code 2, an error naming all of `needles`, and no new
 /// file in the directory.
+/// A quad facing +Y with UVs and normals, using material `g` of the library `m.mtl`.
+const MTL_QUAD_OBJ: &str = "mtllib m.mtl\nv -1 0 1\nv 1 0 1\nv 1 0 -1\nv -1 0 -1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 1 0\nusemtl g\nf 1/1/1 2/2/1 3/3/1 4/4/1\n";
+
 fn must_fail(dir: &Dir, args: &[&str], needles: &[&str]) {
     let before = dir.files();
     let o = relief(&dir.0, args);
@@ -659,11 +662,7 @@ fn obj_with_mtl_uses_its_textures() {
         .save(dir.path("tex/green.png"))
         .unwrap();
     std::fs::write(dir.path("m.mtl"), "newmtl g\nmap_Kd tex/green.png\n").unwrap();
-    std::fs::write(
-        dir.path("quad.obj"),
-        "mtllib m.mtl\nv -1 0 1\nv 1 0 1\nv 1 0 -1\nv -1 0 -1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 1 0\nusemtl g\nf 1/1/1 2/2/1 3/3/1 4/4/1\n",
-    )
-    .unwrap();
+    std::fs::write(dir.path("quad.obj"), MTL_QUAD_OBJ).unwrap();
     let o = relief(
         &dir.0,
         &[
@@ -4102,11 +4101,7 @@ fn emission_maps_glow_in_the_dark() {
     let (black, _) = centre(&["--material", "set"]);
     assert_eq!(black, [0, 0, 0], "no emission in the dark");
     // An MTL's Ke alone, and map_Ke times Ke.
-    std::fs::write(
-        dir.path("quad.obj"),
-        "mtllib m.mtl\nv -1 0 1\nv 1 0 1\nv 1 0 -1\nv -1 0 -1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 1 0\nusemtl g\nf 1/1/1 2/2/1 3/3/1 4/4/1\n",
-    )
-    .unwrap();
+    std::fs::write(dir.path("quad.obj"), MTL_QUAD_OBJ).unwrap();
     std::fs::write(
         dir.path("m.mtl"),
         "newmtl g\nmap_Kd set/lamp_albedo.png\nKe 0 1 0\n",
@@ -4137,11 +4132,7 @@ fn an_mtls_pr_and_pm_are_its_ggx_factors() {
     image::RgbImage::from_pixel(8, 8, image::Rgb([200, 180, 160]))
         .save(dir.path("a.png"))
         .unwrap();
-    std::fs::write(
-        dir.path("quad.obj"),
-        "mtllib m.mtl\nv -1 0 1\nv 1 0 1\nv 1 0 -1\nv -1 0 -1\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 1 0\nusemtl g\nf 1/1/1 2/2/1 3/3/1 4/4/1\n",
-    )
-    .unwrap();
+    std::fs::write(dir.path("quad.obj"), MTL_QUAD_OBJ).unwrap();
     // No lobe, no sky: a metal is black, a dielectric its albedo's Lambert picture.
     let render = |mtl: &str, extra: &[&str]| {
         std::fs::write(dir.path("m.mtl"), format!("newmtl g\nmap_Kd a.png\n{mtl}")).unwrap();
