@@ -1170,9 +1170,9 @@ fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading, props: bool) {
     if s.brdf == Brdf::Ggx {
         let min = relief_render::MIN_ROUGHNESS;
         ui.add(egui::Slider::new(&mut s.roughness, min..=1.0).text("roughness"))
-            .on_hover_text("times the material's roughness map; a glTF's own factor wins");
+            .on_hover_text("times the material's roughness map; a glTF's or MTL's own factor wins");
         ui.add(egui::Slider::new(&mut s.metallic, 0.0..=1.0).text("metallic"))
-            .on_hover_text("times the material's metallic map; a glTF's own factor wins");
+            .on_hover_text("times the material's metallic map; a glTF's or MTL's own factor wins");
     }
     if props {
         ui.checkbox(&mut s.object_shadows, "object shadows");
