@@ -22,8 +22,9 @@ use std::sync::OnceLock;
 /// texels: 32² then interpolates them to within 1e-3 for `N·V ≥ 0.1` and 5e-3 below (tested).
 pub const DFG_SIZE: usize = 32;
 
-/// The Gauss-Legendre order of [`specular_albedo`] for each table entry (within 1e-3 of order
-/// 96 everywhere).
+/// The Gauss-Legendre order of [`specular_albedo`] for each table entry: with it the table
+/// keeps the bounds above against order 96 (tested); order 16 alone was up to 2e-3 off it at
+/// grazing views (measured).
 const TABLE_ORDER: usize = 24;
 
 /// Where a bilinear sampler reads the table's value at `x` (√(N·V) or roughness, 0..=1): its
@@ -79,7 +80,7 @@ fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
 /// their azimuth φ on one side of the view's plane (the integrand is symmetric about it). Each
 /// point's weight is the integrand over its density `D N·H / (4 V·H)`: `4 V N·L V·H / N·H`.
 ///
-/// Random or low-discrepancy points converge slowly here (1024 Hammersley points are still 1e-2
+/// Random or low-discrepancy points converge slowly here (1024 Hammersley points were still 1e-2
 /// off at medium roughness) because the integrand stops where the reflected light direction
 /// goes under the horizon. That edge is solved for instead: `N·L > 0` where
 /// `cos φ > c(ξ) = N·V (1/(2 cos θ_h) − cos θ_h) / (sin θ_v sin θ_h)`, which rises with ξ, so
