@@ -2,7 +2,7 @@
 //!
 //! Under a uniform sky of radiance `L` a surface reflects `L · ∫ f cos θ dω` toward the eye. For
 //! the Lambert part that is `L · albedo`, the ambient term relief has always had. For the GGX
-//! lobe (Trowbridge-Reitz D, height-correlated Smith V, Schlick's F, as in `mesh.wgsl`) Schlick's
+//! lobe (Trowbridge-Reitz D, height-correlated Smith V, Schlick's F, as in the surface shader's `lighting.wgsl`) Schlick's
 //! F is linear in F0, so the integral splits into `F0 · A + B` with two numbers that depend only
 //! on `N·V` and the roughness (Karis 2013, "Real Shading in Unreal Engine 4", the "split sum"'s
 //! second factor; for a uniform sky it is the whole answer, not an approximation):

@@ -3,13 +3,13 @@
 use crate::label::{draw_text, fill_rect, text_height, text_width};
 use image::{Rgba, RgbaImage};
 
-/// Samples at which the steps heatmap saturates (red). Matches `heat(samples / 64)` in mesh.wgsl.
+/// Samples at which the steps heatmap saturates (red). Matches `heat(samples / 64)` in the surface shader (relief-render's mesh/surface.wgsl).
 pub const STEPS_FULL_SCALE: f32 = 64.0;
 
 /// Error (texels) at which the error heatmap saturates.
 pub const ERROR_FULL_SCALE: f32 = 4.0;
 
-/// The heat ramp of mesh.wgsl: blue (0) → cyan → green (0.5) → yellow → red (1), as sRGB bytes.
+/// The heat ramp of the surface shader: blue (0) → cyan → green (0.5) → yellow → red (1), as sRGB bytes.
 pub fn heat(x: f32) -> [u8; 3] {
     let t = x.clamp(0.0, 1.0);
     let c = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u8;

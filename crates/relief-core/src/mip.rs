@@ -163,7 +163,7 @@ pub fn exact_pyramid_size(w: u32, h: u32) -> (u32, u32, u32) {
 }
 
 /// Where the exact pyramid's entry `(x, y)` of any level is stored in its texture (relief-render's
-/// mesh.wgsl, `pyramid_texel`, reads it there): each pair of rows `2r, 2r + 1` as texture row `r`, the
+/// mesh/height_field.wgsl, `pyramid_texel`, reads it there): each pair of rows `2r, 2r + 1` as texture row `r`, the
 /// pair's entries of column `x` side by side at `2x` and `2x + 1`. A 64-byte cache line of
 /// RGBA32F then holds a 2×2 block of cells, so the cell a ray enters across either face of the
 /// one it leaves is often in the line just read, where plain rows put the cell below a whole row
@@ -214,7 +214,7 @@ pub fn exact_pyramid_atlas_size(pw: u32, ph: u32, levels: u32) -> (u32, u32) {
 /// Where level `k` of a `pw`×`ph` exact pyramid starts in its atlas
 /// ([`exact_pyramid_atlas_size`]): level 0 at the origin; level `k >= 1` below it, after levels
 /// `1..k`, which take `2·(pw >> j)` texels of width each, `2·pw - 4·(pw >> k)` in all (`pw` is a
-/// multiple of the top cell, so every shift is exact). mesh.wgsl's `pyramid_texel` computes the
+/// multiple of the top cell, so every shift is exact). mesh/height_field.wgsl's `pyramid_texel` computes the
 /// same.
 pub fn exact_pyramid_atlas_origin(pw: u32, ph: u32, k: u32) -> (u32, u32) {
     if k == 0 {

@@ -68,11 +68,7 @@ pub fn render_samples(gpu: &Gpu, scene: &Scene, width: u32, height: u32) -> Resu
 /// Whether the adapter can render into `format`: wgpu's GL backend cannot into RGBA32F, and
 /// would fail validation rather than say so.
 pub fn renders_into(gpu: &Gpu, format: wgpu::TextureFormat) -> bool {
-    let usages = gpu
-        .adapter
-        .get_texture_format_features(format)
-        .allowed_usages;
-    usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
+    gpu.renders_into(format)
 }
 
 fn render_floats_as(
@@ -106,7 +102,7 @@ fn render_floats_as(
     let floats: Vec<f32> = if format == wgpu::TextureFormat::Rgba16Float {
         bytes
             .chunks_exact(2)
-            .map(|h| f16_to_f32(u16::from_le_bytes([h[0], h[1]])))
+            .map(|h| crate::half::f16_to_f32(u16::from_le_bytes([h[0], h[1]])))
             .collect()
     } else {
         bytemuck::cast_slice::<u8, f32>(&bytes).to_vec()
@@ -125,19 +121,6 @@ fn render_floats_as(
 /// What the float target is cleared to: no channel of a drawn pixel is ever this (a UV, a
 /// depth, a count, a visibility), and binary16 holds it exactly (its most negative finite).
 const BACKGROUND: f64 = -65504.0;
-
-/// An IEEE 754 binary16 value as f32 (exact: every half is a float).
-pub(crate) fn f16_to_f32(h: u16) -> f32 {
-    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
-    let exponent = ((h >> 10) & 0x1f) as i32;
-    let mantissa = (h & 0x3ff) as f32;
-    sign * match exponent {
-        0 => mantissa * (-24f32).exp2(),
-        31 if mantissa == 0.0 => f32::INFINITY,
-        31 => f32::NAN,
-        e => (1.0 + mantissa / 1024.0) * ((e - 15) as f32).exp2(),
-    }
-}
 
 /// The CPU reference hits for the built-in quad drawn with identity model matrix by `scene`.
 pub fn reference_hits(
@@ -201,7 +184,7 @@ pub fn penumbra_error(
     light_angle: f32,
     planes: u32,
 ) -> PenumbraError {
-    let planes = planes.clamp(1, crate::renderer::MAX_PENUMBRA_PLANES);
+    let planes = planes.clamp(1, crate::scene::MAX_PENUMBRA_PLANES);
     let reference = |uv, depth, l, radius| {
         relief_core::trace::light_fraction_planes(map, uv, depth, l, height_scale, radius, planes)
     };
@@ -262,7 +245,7 @@ fn penumbra_against(
     let mut errors = Vec::new();
     let mut partial = 0usize;
     let angle = light.angle.unwrap_or(light_angle);
-    let angle = angle.clamp(0.0, crate::renderer::MAX_LIGHT_ANGLE) as f64;
+    let angle = angle.clamp(0.0, crate::scene::MAX_LIGHT_ANGLE) as f64;
     let pixels = shadow_pixels(vis, points, map, light, height_scale);
     for (v, uv, depth, l, distance) in pixels.step_by(stride.max(1)) {
         let sphere = light.sphere_radius() as f64;
@@ -540,27 +523,6 @@ pub fn angled_camera(angle_deg: f32, distance: f32, fov_deg: f32) -> crate::scen
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn half_floats_decode_exactly() {
-        // Normal numbers, the largest, the smallest subnormal, zero, signs, the specials, and
-        // a count (the samples the fallback target holds).
-        for (bits, want) in [
-            (0x3c00u16, 1.0f32),
-            (0xc000, -2.0),
-            (0x3800, 0.5),
-            (0x7bff, 65504.0),
-            (0x0001, 2f32.powi(-24)),
-            (0x0000, 0.0),
-            (0x6800, 2048.0),
-            (0x5a40, 200.0),
-            (0x7c00, f32::INFINITY),
-            (0xfc00, f32::NEG_INFINITY),
-        ] {
-            assert_eq!(f16_to_f32(bits), want, "{bits:#06x}");
-        }
-        assert!(f16_to_f32(0x7e00).is_nan());
-    }
 
     #[test]
     fn a_group_pays_for_its_slowest_pixel() {

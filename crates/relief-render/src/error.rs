@@ -68,3 +68,12 @@ pub enum RenderError {
 }
 
 pub type Result<T, E = RenderError> = std::result::Result<T, E>;
+
+/// Error for a command-line spelling that names nothing; lists what is accepted.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown {what} `{got}` (expected one of: {expected})")]
+pub struct ParseError {
+    pub what: &'static str,
+    pub got: String,
+    pub expected: String,
+}

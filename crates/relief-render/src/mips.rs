@@ -52,7 +52,7 @@ impl Mipmapper {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("relief mips"),
             entries: &[
-                crate::gpu::fragment_texture_entry(0, false),
+                crate::passes::fragment_texture_entry(0, false),
                 wgpu::BindGroupLayoutEntry {
                     binding: 1,
                     visibility: wgpu::ShaderStages::FRAGMENT,
@@ -88,7 +88,7 @@ impl Mipmapper {
         self.pipelines
             .entry((format, filter))
             .or_insert_with(|| {
-                crate::gpu::fullscreen_pipeline(
+                crate::passes::fullscreen_pipeline(
                     device,
                     module,
                     layout,
@@ -135,7 +135,7 @@ impl Mipmapper {
             ],
         });
         let view = level_view(dst, dst_level);
-        let mut pass = crate::gpu::colour_pass(
+        let mut pass = crate::passes::colour_pass(
             encoder,
             "relief mip",
             &view,

@@ -2,6 +2,8 @@
 
 use crate::error::{RenderError, Result};
 use crate::gpu::Gpu;
+use crate::readback::map_blocking;
+pub use crate::readback::{padded_bytes_per_row, read_texture, read_texture_level};
 use crate::renderer::Renderer;
 use crate::scene::Scene;
 
@@ -12,13 +14,6 @@ pub const OFFSCREEN_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unor
 /// it). Half floats, since WebGPU guarantees multisampling and resolve for them and not for
 /// RGBA32F.
 pub const LINEAR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
-
-/// Bytes per row padded to wgpu's 256-byte copy alignment (`COPY_BYTES_PER_ROW_ALIGNMENT`).
-pub fn padded_bytes_per_row(width: u32, bytes_per_pixel: u32) -> u32 {
-    let unpadded = width * bytes_per_pixel;
-    let align = wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-    unpadded.div_ceil(align) * align
-}
 
 /// An offscreen colour target of a fixed size with its renderer.
 pub struct Offscreen {
@@ -75,7 +70,7 @@ impl Offscreen {
         let bytes = self.render_layers(gpu, &[*scene])?;
         Ok(bytes
             .chunks_exact(2)
-            .map(|h| crate::accuracy::f16_to_f32(u16::from_le_bytes([h[0], h[1]])))
+            .map(|h| crate::half::f16_to_f32(u16::from_le_bytes([h[0], h[1]])))
             .collect())
     }
 
@@ -93,23 +88,6 @@ impl Offscreen {
         gpu.queue.submit([encoder.finish()]);
         read_texture(gpu, &self.texture)
     }
-}
-
-/// Maps a buffer slice for reading and waits for it (after the work writing it was submitted).
-fn map_blocking<'a>(gpu: &Gpu, slice: wgpu::BufferSlice<'a>) -> Result<wgpu::BufferView> {
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    gpu.device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| RenderError::Readback(e.to_string()))?;
-    rx.recv()
-        .map_err(|e| RenderError::Readback(e.to_string()))?
-        .map_err(|e| RenderError::Readback(e.to_string()))?;
-    slice
-        .get_mapped_range()
-        .map_err(|e| RenderError::Readback(format!("{e:?}")))
 }
 
 /// A readable target of `format` and a renderer with its attachments made for it, allocated
@@ -185,76 +163,6 @@ pub fn target_texture(
         usage,
         view_formats: &[],
     })
-}
-
-/// Copies level 0 of a texture to the CPU, removing the row padding.
-pub fn read_texture(gpu: &Gpu, texture: &wgpu::Texture) -> Result<Vec<u8>> {
-    read_texture_level(gpu, texture, 0)
-}
-
-/// Copies one mip level of a texture to the CPU, tightly packed, top row first.
-pub fn read_texture_level(gpu: &Gpu, texture: &wgpu::Texture, level: u32) -> Result<Vec<u8>> {
-    let (w, h) = (
-        (texture.width() >> level).max(1),
-        (texture.height() >> level).max(1),
-    );
-    let bpp = texture.format().block_copy_size(None).unwrap_or(4);
-    let padded = padded_bytes_per_row(w, bpp);
-    let bytes = padded as u64 * h as u64;
-    let buffer = gpu
-        .catch_out_of_memory(|| {
-            gpu.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("relief readback"),
-                size: bytes,
-                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                mapped_at_creation: false,
-            })
-        })
-        .map_err(|detail| RenderError::TargetOutOfMemory {
-            what: "readback buffer".to_string(),
-            width: w,
-            height: h,
-            samples: 1,
-            mib: bytes as f64 / (1024.0 * 1024.0),
-            detail,
-        })?;
-    let mut encoder = gpu
-        .device
-        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-            label: Some("relief readback"),
-        });
-    encoder.copy_texture_to_buffer(
-        wgpu::TexelCopyTextureInfo {
-            texture,
-            mip_level: level,
-            origin: wgpu::Origin3d::ZERO,
-            aspect: wgpu::TextureAspect::All,
-        },
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(padded),
-                rows_per_image: Some(h),
-            },
-        },
-        wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-    );
-    gpu.queue.submit([encoder.finish()]);
-    let slice = buffer.slice(..);
-    let mapped = map_blocking(gpu, slice)?;
-    let row = (w * bpp) as usize;
-    let mut out = Vec::with_capacity(row * h as usize);
-    for r in mapped.chunks(padded as usize).take(h as usize) {
-        out.extend_from_slice(&r[..row]);
-    }
-    drop(mapped);
-    buffer.unmap();
-    Ok(out)
 }
 
 /// How frame times were measured.

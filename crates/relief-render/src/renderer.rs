@@ -3,32 +3,13 @@
 
 use crate::gpu::Gpu;
 use crate::resources::{PyramidLayout, Vertex};
-use crate::scene::{DebugView, Object, Scene, Shadows, Technique};
+use crate::scene::{
+    DebugView, Object, Scene, Shadows, Technique, MAX_BAKED_AO_SIZE, MAX_LIGHTS,
+    MAX_PENUMBRA_PLANES,
+};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Mat4, Vec4};
 use wgpu::util::DeviceExt;
-
-/// The most point lights a frame uses (the shader's `MAX_LIGHTS`).
-pub const MAX_LIGHTS: usize = 8;
-
-/// The WGSL source of the surface shader.
-pub const MESH_WGSL: &str = include_str!("mesh.wgsl");
-
-/// The largest light angle (degrees, the lights' angular diameter) that penumbrae are drawn for:
-/// a larger one is clamped to it.
-pub const MAX_LIGHT_ANGLE: f32 = 45.0;
-
-/// The most vertical strips a penumbra's disc is cut into ([`crate::Shading::penumbra_planes`];
-/// mesh.wgsl's MAX_PENUMBRA_PLANES), and the default. One plane is the cheapest, and close
-/// behind edges across the light (mean error against the brute-force disc 0.0005-0.004 on
-/// the bricks, steps and dunes in the GPU tests), but it has no side penumbrae: beside a
-/// pillar's shadow the light's plane meets the pillar or misses it, so the shadow's long sides
-/// stay hard whatever the disc. Three planes give them (in three steps: more planes, finer),
-/// cut the mean error 2-5 times, and 3-4 times on fine noise, whose corners one plane gets
-/// wrong (0.022-0.025 mean), for 1.4-1.9 times the penumbra frame's time on lavapipe
-/// (`cargo run --release -p relief-core --example penumbra_study` for more maps and angles).
-pub const MAX_PENUMBRA_PLANES: u32 = 8;
-pub const DEFAULT_PENUMBRA_PLANES: u32 = 3;
 
 /// Depth buffer format.
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -43,7 +24,7 @@ pub struct GpuLight {
     pub params: [f32; 4],
 }
 
-/// Mirrors `Globals` in mesh.wgsl (a test checks size and offsets against naga's reflection).
+/// Mirrors `Globals` in mesh/bindings.wgsl (a test checks size and offsets against naga's reflection).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct Globals {
@@ -177,7 +158,7 @@ impl Globals {
     }
 }
 
-/// What a pipeline is specialised for: the shader's overrides (see mesh.wgsl) and its fragment
+/// What a pipeline is specialised for: the shader's overrides (see mesh/bindings.wgsl) and its fragment
 /// entry point. Only the combinations drawn are compiled ([`Renderer::pipeline`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 struct PipelineKey {
@@ -202,12 +183,12 @@ struct PipelineKey {
     ao: bool,
     /// The material has an ambient occlusion map.
     occlusion_map: bool,
-    /// Shadow maps of casting objects are read ([`crate::shadow`]): mesh.wgsl's
+    /// Shadow maps of casting objects are read ([`crate::shadow`]): mesh/object_shadows.wgsl's
     /// `OBJECT_SHADOWS_*`, 0 none, 1 hard, 2 with penumbrae.
     object_shadows: u32,
-    /// The specular model ([`crate::Brdf`]; mesh.wgsl's `BRDF`).
+    /// The specular model ([`crate::Brdf`]; mesh/bindings.wgsl's `BRDF`).
     brdf: crate::scene::Brdf,
-    /// The material emits light (mesh.wgsl's `EMISSIVE`).
+    /// The material emits light (mesh/bindings.wgsl's `EMISSIVE`).
     emissive: bool,
 }
 
@@ -358,13 +339,6 @@ fn bake_steps(material: &crate::resources::GpuMaterial, radius: f32) -> f64 {
 /// The baked ambient occlusion maps' format: filterable, and half the bytes of R32Float.
 const BAKED_AO_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R16Float;
 
-/// The most texels a side of a sampled ambient occlusion bake has: larger height maps are
-/// baked at their size halved until it fits (a 4096² map at 1024², each bake then costing what
-/// a 1024² one does, about 1.3 s on lavapipe, instead of sixteen times that). The occlusion
-/// varies over its radius, 51 texels of 1024 at the default radius, so a coarser grid loses
-/// little.
-pub const MAX_BAKED_AO_SIZE: u32 = 1024;
-
 /// The size of `height_size`'s sampled bake ([`MAX_BAKED_AO_SIZE`]).
 pub fn baked_ao_size(height_size: (u32, u32)) -> (u32, u32) {
     let (mut w, mut h) = height_size;
@@ -380,8 +354,8 @@ impl Renderer {
     pub fn new(gpu: &Gpu, format: wgpu::TextureFormat, samples: u32) -> Renderer {
         let device = &gpu.device;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("mesh.wgsl"),
-            source: wgpu::ShaderSource::Wgsl(MESH_WGSL.into()),
+            label: Some("relief surface shader"),
+            source: wgpu::ShaderSource::Wgsl(crate::wgsl::mesh_wgsl().into()),
         });
         let globals_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("relief globals"),
@@ -399,7 +373,7 @@ impl Renderer {
                     count: None,
                 },
                 // GGX's directional-albedo table and its clamped bilinear sampler.
-                crate::gpu::fragment_texture_entry(1, true),
+                crate::passes::fragment_texture_entry(1, true),
                 wgpu::BindGroupLayoutEntry {
                     binding: 2,
                     visibility: wgpu::ShaderStages::FRAGMENT,
@@ -408,9 +382,9 @@ impl Renderer {
                 },
             ],
         });
-        let tex = |binding| crate::gpu::fragment_texture_entry(binding, true);
+        let tex = |binding| crate::passes::fragment_texture_entry(binding, true);
         // The exact tracer's f32 pyramid is read with textureLoad only.
-        let unfiltered = |binding| crate::gpu::fragment_texture_entry(binding, false);
+        let unfiltered = |binding| crate::passes::fragment_texture_entry(binding, false);
         let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("relief material"),
             entries: &[
@@ -505,7 +479,7 @@ impl Renderer {
             material_groups: std::collections::HashMap::new(),
             shadows,
             can_bake: {
-                let f = gpu.adapter.get_texture_format_features(BAKED_AO_FORMAT);
+                let f = gpu.format_features(BAKED_AO_FORMAT);
                 f.allowed_usages
                     .contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
                     && f.flags
@@ -532,11 +506,7 @@ impl Renderer {
         radius: f32,
     ) -> crate::error::Result<Vec<f32>> {
         let format = wgpu::TextureFormat::R32Float;
-        let usages = gpu
-            .adapter
-            .get_texture_format_features(format)
-            .allowed_usages;
-        if !usages.contains(wgpu::TextureUsages::RENDER_ATTACHMENT) {
+        if !gpu.renders_into(format) {
             return Err(crate::error::RenderError::NoFloatTarget {
                 backend: format!("{:?}", gpu.adapter.get_info().backend),
                 format,
@@ -569,7 +539,7 @@ impl Renderer {
             0..h,
         );
         gpu.queue.submit([encoder.finish()]);
-        let bytes = crate::offscreen::read_texture(gpu, &texture)?;
+        let bytes = crate::readback::read_texture(gpu, &texture)?;
         Ok(bytemuck::pod_collect_to_vec(&bytes))
     }
 
@@ -714,7 +684,7 @@ impl Renderer {
     }
 
     /// Draws `material`'s ambient occlusion for (height scale, radius) at every texel centre
-    /// of `rows` into level 0 of `texture` (`fs_bake_ao` in mesh.wgsl; R16Float or R32Float),
+    /// of `rows` into level 0 of `texture` (`fs_bake_ao` in mesh/ao.wgsl; R16Float or R32Float),
     /// clearing the rest of it if `rows` starts at row 0 and keeping it otherwise.
     fn bake_ao(
         &mut self,
@@ -739,7 +709,7 @@ impl Renderer {
                 ("PYRAMID_ATLAS", b(key.1)),
                 ("OCCLUSION_MAP", b(key.2)),
             ];
-            let pipeline = crate::gpu::fullscreen_pipeline_with(
+            let pipeline = crate::passes::fullscreen_pipeline_with(
                 &self.device,
                 &self.module,
                 &self.layout,
@@ -765,7 +735,7 @@ impl Renderer {
             wgpu::LoadOp::Load
         };
         let mut pass =
-            crate::gpu::colour_pass(encoder, "relief ambient occlusion bake", &level0, load);
+            crate::passes::colour_pass(encoder, "relief ambient occlusion bake", &level0, load);
         pass.set_scissor_rect(0, rows.start, size.0, rows.len() as u32);
         pass.set_pipeline(&pipeline);
         pass.set_bind_group(0, &globals_bg, &[]);
@@ -854,39 +824,7 @@ impl Renderer {
     ) {
         let tex = target.texture();
         let size = (tex.width(), tex.height());
-        let aspect = match scene.viewport {
-            Some([_, _, w, h]) => w as f32 / h.max(1) as f32,
-            None => size.0 as f32 / size.1.max(1) as f32,
-        };
-        if scene.shading.brdf == crate::Brdf::Ggx && !self.dfg_ready {
-            let table = relief_core::brdf::dfg_table();
-            self.dfg = crate::resources::dfg_texture(&self.device, &self.queue, Some(table))
-                .create_view(&Default::default());
-            self.dfg_ready = true;
-        }
-        // The casters' shadow maps first (their own passes), then the surface pass reads them.
-        let (shadow_bg, object_shadows) = self.shadows.record(encoder, scene);
-        let baked = self.bakes_ao(scene);
-        // Per object: its pipeline (the UV-set flag belongs to the mesh), its uniforms (in a
-        // buffer made for this call, so several calls may be recorded before one submit) and its
-        // material's bind group.
-        let draws: Vec<(wgpu::RenderPipeline, wgpu::BindGroup, wgpu::BindGroup)> = scene
-            .objects
-            .iter()
-            .map(|o| {
-                let globals_bg = self.globals_group(&Globals::new(scene, o, aspect));
-                let material = if baked {
-                    self.baked_group(encoder, scene, o.material)
-                } else {
-                    self.material_bind_group(o.material)
-                };
-                (
-                    self.pipeline(PipelineKey::new(scene, o, object_shadows, baked)),
-                    globals_bg,
-                    material,
-                )
-            })
-            .collect();
+        let draws = self.prepare_draws(encoder, scene, size);
         let att = self.attachments(size);
         let (view, resolve_target) = match &att.msaa {
             Some(msaa) => (msaa, Some(target)),
@@ -927,29 +865,115 @@ impl Renderer {
             occlusion_query_set: None,
             multiview_mask: None,
         });
-        if let Some([x, y, w, h]) = scene.viewport {
+        Self::draw(&mut pass, &draws);
+    }
+
+    /// The first half of [`Renderer::render`], for drawing into a render pass of your own:
+    /// records what must come before the pass into `encoder` (the objects' shadow maps, ambient
+    /// occlusion bakes) and returns each object's pipeline and bind groups for a target of
+    /// `target_size`. [`Renderer::draw`] then draws them into the pass.
+    pub fn prepare_draws(
+        &mut self,
+        encoder: &mut wgpu::CommandEncoder,
+        scene: &Scene,
+        target_size: (u32, u32),
+    ) -> PreparedDraws {
+        let size = (target_size.0.max(1), target_size.1.max(1));
+        let aspect = match scene.viewport {
+            Some([_, _, w, h]) => w as f32 / h.max(1) as f32,
+            None => size.0 as f32 / size.1 as f32,
+        };
+        if scene.shading.brdf == crate::Brdf::Ggx && !self.dfg_ready {
+            let table = relief_core::brdf::dfg_table();
+            self.dfg = crate::resources::dfg_texture(&self.device, &self.queue, Some(table))
+                .create_view(&Default::default());
+            self.dfg_ready = true;
+        }
+        // The casters' shadow maps first (their own passes), then the surface pass reads them.
+        let (shadow_bg, object_shadows) = self.shadows.record(encoder, scene);
+        let baked = self.bakes_ao(scene);
+        // Per object: its pipeline (the UV-set flag belongs to the mesh), its uniforms (in a
+        // buffer made for this call, so several calls may be recorded before one submit) and its
+        // material's bind group.
+        let draws = scene
+            .objects
+            .iter()
+            .map(|o| {
+                let globals_bg = self.globals_group(&Globals::new(scene, o, aspect));
+                let material = if baked {
+                    self.baked_group(encoder, scene, o.material)
+                } else {
+                    self.material_bind_group(o.material)
+                };
+                ObjectDraw {
+                    pipeline: self.pipeline(PipelineKey::new(scene, o, object_shadows, baked)),
+                    globals: globals_bg,
+                    material,
+                    vertices: o.mesh.vertices.clone(),
+                    indices: o.mesh.indices.clone(),
+                    index_count: o.mesh.index_count,
+                }
+            })
+            .collect();
+        let viewport = scene.viewport.map(|[x, y, w, h]| {
             let (x, y) = (x.min(size.0 - 1), y.min(size.1 - 1));
-            let (w, h) = (w.clamp(1, size.0 - x), h.clamp(1, size.1 - y));
+            [x, y, w.clamp(1, size.0 - x), h.clamp(1, size.1 - y)]
+        });
+        let scissor = scene.scissor.map(|[x, y, w, h]| {
+            let (x, y) = (x.min(size.0), y.min(size.1));
+            [x, y, w.min(size.0 - x), h.min(size.1 - y)]
+        });
+        PreparedDraws {
+            objects: draws,
+            shadows: shadow_bg,
+            viewport,
+            scissor,
+        }
+    }
+
+    /// The second half of [`Renderer::render`]: draws what [`Renderer::prepare_draws`] made into
+    /// `pass`, whose colour target has this renderer's [`format`](Renderer::format) and
+    /// [`samples`](Renderer::samples), and whose depth attachment is [`DEPTH_FORMAT`] with the
+    /// same sample count, cleared to 1 (nearer is less).
+    pub fn draw(pass: &mut wgpu::RenderPass<'_>, draws: &PreparedDraws) {
+        if let Some([x, y, w, h]) = draws.viewport {
             pass.set_viewport(x as f32, y as f32, w as f32, h as f32, 0.0, 1.0);
         }
-        if let Some([x, y, w, h]) = scene.scissor {
-            let (x, y) = (x.min(size.0), y.min(size.1));
-            let (w, h) = (w.min(size.0 - x), h.min(size.1 - y));
+        if let Some([x, y, w, h]) = draws.scissor {
             if w == 0 || h == 0 {
                 return;
             }
             pass.set_scissor_rect(x, y, w, h);
         }
-        for (o, (pipeline, globals_bg, material_bg)) in scene.objects.iter().zip(&draws) {
-            pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, globals_bg, &[]);
-            pass.set_bind_group(1, material_bg, &[]);
-            pass.set_bind_group(2, &shadow_bg, &[]);
-            pass.set_vertex_buffer(0, o.mesh.vertices.slice(..));
-            pass.set_index_buffer(o.mesh.indices.slice(..), wgpu::IndexFormat::Uint32);
-            pass.draw_indexed(0..o.mesh.index_count, 0, 0..1);
+        for o in &draws.objects {
+            pass.set_pipeline(&o.pipeline);
+            pass.set_bind_group(0, &o.globals, &[]);
+            pass.set_bind_group(1, &o.material, &[]);
+            pass.set_bind_group(2, &draws.shadows, &[]);
+            pass.set_vertex_buffer(0, o.vertices.slice(..));
+            pass.set_index_buffer(o.indices.slice(..), wgpu::IndexFormat::Uint32);
+            pass.draw_indexed(0..o.index_count, 0, 0..1);
         }
     }
+}
+
+/// One object's draw: its pipeline, bind groups and buffers.
+struct ObjectDraw {
+    pipeline: wgpu::RenderPipeline,
+    globals: wgpu::BindGroup,
+    material: wgpu::BindGroup,
+    vertices: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
+}
+
+/// A scene made ready to draw ([`Renderer::prepare_draws`]): what [`Renderer::draw`] records
+/// into a render pass.
+pub struct PreparedDraws {
+    objects: Vec<ObjectDraw>,
+    shadows: wgpu::BindGroup,
+    viewport: Option<[u32; 4]>,
+    scissor: Option<[u32; 4]>,
 }
 
 impl Renderer {

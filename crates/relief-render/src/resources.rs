@@ -2,6 +2,7 @@
 
 use crate::error::{RenderError, Result};
 use crate::gpu::Gpu;
+use crate::half::f32_to_f16;
 use crate::mips::{MipFilter, Mipmapper};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
@@ -51,7 +52,7 @@ pub struct GpuMesh {
     /// units, to lie one texture-coordinate unit of depth below every face it belongs to (the
     /// object shadows' casters are pushed to the bottom of their relief, `crate::shadow`). The
     /// relief under a triangle lies up to the height scale times its model-space length of a
-    /// texture unit, `sqrt(area / UV area)` (mesh.wgsl's `k`), below it: every vertex moves by
+    /// texture unit, `sqrt(area / UV area)` (mesh/surface.wgsl's `k`), below it: every vertex moves by
     /// the most over its connected part of the mesh, along the mean of its faces' normals,
     /// lengthened so that the face most inclined to that mean moves by it too (a mitre: pushed
     /// faces still meet).
@@ -463,10 +464,7 @@ fn check_size(gpu: &Gpu, what: &str, w: u32, h: u32) -> Result<()> {
 /// Whether this adapter can render into `format` (GL's downlevel rules refuse some float
 /// formats): where it cannot, that map's mips are built on the CPU instead.
 fn renderable(gpu: &Gpu, format: wgpu::TextureFormat) -> bool {
-    gpu.adapter
-        .get_texture_format_features(format)
-        .allowed_usages
-        .contains(wgpu::TextureUsages::RENDER_ATTACHMENT)
+    gpu.renders_into(format)
 }
 
 fn f16_bytes(v: impl Iterator<Item = f32>) -> Vec<u8> {
@@ -598,60 +596,6 @@ fn upload_pyramid(
         }
     }
     texture
-}
-
-/// f32 from IEEE 754 binary16 (for reading float textures back).
-pub fn f16_to_f32(h: u16) -> f32 {
-    let sign = if h & 0x8000 != 0 { -1.0 } else { 1.0 };
-    let exp = ((h >> 10) & 0x1f) as i32;
-    let man = (h & 0x3ff) as f32;
-    sign * match exp {
-        0 => man * 2f32.powi(-24),
-        0x1f => {
-            if man == 0.0 {
-                f32::INFINITY
-            } else {
-                f32::NAN
-            }
-        }
-        e => (1.0 + man / 1024.0) * 2f32.powi(e - 15),
-    }
-}
-
-/// IEEE 754 binary16 from f32, round to nearest even (for the R16Float height texture; heights
-/// are in [0, 1], but the conversion is general).
-pub fn f32_to_f16(x: f32) -> u16 {
-    let b = x.to_bits();
-    let sign = ((b >> 16) & 0x8000) as u16;
-    let exp = ((b >> 23) & 0xff) as i32;
-    let man = b & 0x7f_ffff;
-    if exp == 0xff {
-        return sign | 0x7c00 | if man != 0 { 0x200 } else { 0 };
-    }
-    let e = exp - 127 + 15;
-    if e >= 0x1f {
-        return sign | 0x7c00;
-    }
-    if e <= 0 {
-        if e < -10 {
-            return sign;
-        }
-        let m = man | 0x80_0000;
-        let shift = (14 - e) as u32;
-        let half = 1u32 << (shift - 1);
-        let rounded = (m + half - 1 + ((m >> shift) & 1)) >> shift;
-        return sign | rounded as u16;
-    }
-    let rounded = man + 0xfff + ((man >> 13) & 1);
-    let (e, man) = if rounded & 0x80_0000 != 0 {
-        (e + 1, 0)
-    } else {
-        (e, rounded >> 13)
-    };
-    if e >= 0x1f {
-        return sign | 0x7c00;
-    }
-    sign | ((e as u16) << 10) | man as u16
 }
 
 impl GpuMaterial {
@@ -892,7 +836,7 @@ impl GpuMaterial {
 
 #[cfg(test)]
 mod tests {
-    use super::{f32_to_f16, plane_of, shadow_offsets_of};
+    use super::{plane_of, shadow_offsets_of};
     use glam::Vec3;
     use relief_core::Mesh;
 
@@ -972,19 +916,5 @@ mod tests {
         let mut bent = Mesh::quad();
         bent.positions[0].y += 0.01;
         assert!(plane_of(&bent).is_none());
-    }
-
-    #[test]
-    fn half_conversion_known_values() {
-        assert_eq!(f32_to_f16(0.0), 0x0000);
-        assert_eq!(f32_to_f16(1.0), 0x3c00);
-        assert_eq!(f32_to_f16(0.5), 0x3800);
-        assert_eq!(f32_to_f16(-2.0), 0xc000);
-        assert_eq!(f32_to_f16(65504.0), 0x7bff);
-        assert_eq!(f32_to_f16(1e6), 0x7c00);
-        // 1/3 rounds to 0x3555 (0.33325).
-        assert_eq!(f32_to_f16(1.0 / 3.0), 0x3555);
-        // Smallest subnormal.
-        assert_eq!(f32_to_f16(5.960_464_5e-8), 0x0001);
     }
 }

@@ -4,16 +4,32 @@ use glam::{Mat4, Vec2, Vec3};
 use std::fmt;
 use std::str::FromStr;
 
+pub use crate::error::ParseError;
 use crate::resources::{GpuMaterial, GpuMesh};
 
-/// Error for a command-line spelling that names nothing; lists what is accepted.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
-#[error("unknown {what} `{got}` (expected one of: {expected})")]
-pub struct ParseError {
-    pub what: &'static str,
-    pub got: String,
-    pub expected: String,
-}
+// The limits of what a scene can ask for (the shader sizes its arrays and loops by them).
+
+/// The most point lights a frame uses (the shader's `MAX_LIGHTS`).
+pub const MAX_LIGHTS: usize = 8;
+
+/// The largest light angle (degrees, the lights' angular diameter) that penumbrae are drawn for:
+/// a larger one is clamped to it.
+pub const MAX_LIGHT_ANGLE: f32 = 45.0;
+
+/// The most vertical strips a penumbra's disc is cut into ([`Shading::penumbra_planes`];
+/// mesh/bindings.wgsl's `MAX_PENUMBRA_PLANES`). One plane is cheapest but has no side penumbrae beside a
+/// pillar's shadow; three give them and cut the error against the brute-force disc 2-5 times
+/// (docs/techniques.md, "penumbrae", has the measurements).
+pub const MAX_PENUMBRA_PLANES: u32 = 8;
+/// The penumbra planes a scene uses unless it says otherwise ([`MAX_PENUMBRA_PLANES`]).
+pub const DEFAULT_PENUMBRA_PLANES: u32 = 3;
+
+/// The most texels a side of a sampled ambient occlusion bake has: larger height maps are
+/// baked at their size halved until it fits (a 4096² map at 1024², each bake then costing what
+/// a 1024² one does, about 1.3 s on lavapipe, instead of sixteen times that). The occlusion
+/// varies over its radius, 51 texels of 1024 at the default radius, so a coarser grid loses
+/// little.
+pub const MAX_BAKED_AO_SIZE: u32 = 1024;
 
 macro_rules! named_enum {
     ($(#[$m:meta])* $name:ident, $what:literal, { $($(#[$vm:meta])* $v:ident = $s:literal),+ $(,)? }) => {
@@ -46,7 +62,7 @@ macro_rules! named_enum {
 }
 
 named_enum!(
-    /// How the surface is shaded. The numeric order is the shader's (`TECH_*` in mesh.wgsl).
+    /// How the surface is shaded. The numeric order is the shader's (`TECH_*` in mesh/bindings.wgsl).
     Technique, "technique", {
         /// The vertex normal only: the "before" picture.
         Flat = "flat",
@@ -257,11 +273,11 @@ impl Light {
     }
 
     /// Its angular diameter in degrees under `shading`: its own, else the scene's, clamped to
-    /// [`crate::renderer::MAX_LIGHT_ANGLE`] (a sphere light's follows its distance instead).
+    /// [`MAX_LIGHT_ANGLE`] (a sphere light's follows its distance instead).
     pub fn angle_under(&self, shading: &Shading) -> f32 {
         self.angle
             .unwrap_or(shading.light_angle)
-            .clamp(0.0, crate::renderer::MAX_LIGHT_ANGLE)
+            .clamp(0.0, MAX_LIGHT_ANGLE)
     }
 
     /// The default scene's light: low over the quad's right side, so that its specular highlight
@@ -356,13 +372,13 @@ pub struct Shading {
     /// Angular diameter of the lights as seen from the surface, in degrees (the sun's is 0.53),
     /// for those without their own ([`Light::angle`]): with [`Shadows::Exact`], shadows get the
     /// penumbra of a disc that size; 0 gives hard shadows. Clamped to
-    /// [`crate::renderer::MAX_LIGHT_ANGLE`].
+    /// [`MAX_LIGHT_ANGLE`].
     pub light_angle: f32,
     /// Vertical strips a light's disc is cut into for its penumbra, each seen past the horizon
     /// in its own vertical plane (1: the light's plane alone, horizon mapping's usual
     /// approximation, under which an occluder's corner casts the penumbra of an edge; each
     /// more costs one more horizon walk per light and pixel in penumbra pipelines). Clamped to
-    /// `1..=`[`crate::renderer::MAX_PENUMBRA_PLANES`].
+    /// `1..=`[`MAX_PENUMBRA_PLANES`].
     pub penumbra_planes: u32,
     /// How many times the material repeats across the mesh's texture coordinates, per axis:
     /// both UV sets are multiplied by it before anything reads them (tiling). The height scale
@@ -394,7 +410,7 @@ pub struct Shading {
     pub ao_radius: f32,
     /// Draw that ambient occlusion from a bake: once per material, height scale and radius, at
     /// every texel centre of a map the height map's size (at most
-    /// [`crate::renderer::MAX_BAKED_AO_SIZE`] a side; exact there, filtered between),
+    /// [`MAX_BAKED_AO_SIZE`] a side; exact there, filtered between),
     /// sampled at the traced point, instead of eight horizon walks per pixel every frame.
     /// Where it cannot be baked (a `silhouette` material, whose outside is empty; an adapter
     /// that cannot render R16Float) the walks are made. The `steps` view counts the reads made
@@ -417,7 +433,7 @@ impl Default for Shading {
             toksvig: true,
             shadow_sharpness: 12.0,
             light_angle: 0.0,
-            penumbra_planes: crate::renderer::DEFAULT_PENUMBRA_PLANES,
+            penumbra_planes: DEFAULT_PENUMBRA_PLANES,
             uv_scale: Vec2::ONE,
             ambient: DEFAULT_AMBIENT,
             shininess: DEFAULT_SHININESS,

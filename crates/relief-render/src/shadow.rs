@@ -1,6 +1,6 @@
 //! Object shadows: shadow maps (Williams 1978) of the objects that cast them
 //! ([`crate::Object::casts_shadow`]: the CLI's objects, relief meshes included) from every
-//! light, read by the surface shader at the *traced* point (`object_shadow` in mesh.wgsl), so
+//! light, read by the surface shader at the *traced* point (`object_shadow` in mesh/object_shadows.wgsl), so
 //! that an object's shadow falls into the relief's hollows where the height field puts them
 //! rather than onto the flat polygon above them.
 //!
@@ -23,8 +23,8 @@
 //! every view of its light is lit, since no caster lies there; depths beyond a view's far plane
 //! are compared as at the far plane, so that they stay shadowed under a caster.
 
-use crate::renderer::MAX_LIGHTS;
 use crate::resources::Vertex;
+use crate::scene::MAX_LIGHTS;
 use crate::scene::{Object, Scene};
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat4, Vec3};
@@ -43,7 +43,7 @@ pub const SHADOW_WGSL: &str = include_str!("shadow.wgsl");
 /// with bilinear comparisons reads 1.5 texels around a point.
 const MARGIN_TEXELS: f32 = 4.0;
 
-/// Mirrors `ShadowGlobals` in mesh.wgsl (a test checks size and offsets against naga's
+/// Mirrors `ShadowGlobals` in mesh/object_shadows.wgsl (a test checks size and offsets against naga's
 /// reflection).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
@@ -301,7 +301,7 @@ pub(crate) struct ShadowMaps {
     device: wgpu::Device,
     pipeline: wgpu::RenderPipeline,
     caster_layout: wgpu::BindGroupLayout,
-    /// mesh.wgsl's group 2: the maps, their comparison sampler, [`ShadowGlobals`] and the maps
+    /// mesh/object_shadows.wgsl's group 2: the maps, their comparison sampler, [`ShadowGlobals`] and the maps
     /// again as floats (raw depths for the penumbrae's blocker search).
     pub(crate) layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,

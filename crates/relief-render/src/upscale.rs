@@ -21,7 +21,7 @@ impl Upscaler {
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("relief upscale"),
             entries: &[
-                crate::gpu::fragment_texture_entry(0, true),
+                crate::passes::fragment_texture_entry(0, true),
                 wgpu::BindGroupLayoutEntry {
                     binding: 1,
                     visibility: wgpu::ShaderStages::FRAGMENT,
@@ -35,7 +35,7 @@ impl Upscaler {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let pipeline = crate::gpu::fullscreen_pipeline(
+        let pipeline = crate::passes::fullscreen_pipeline(
             device,
             &module,
             &pipeline_layout,
@@ -81,7 +81,7 @@ impl Upscaler {
             ],
         });
         let [r, g, b, a] = clear;
-        let mut pass = crate::gpu::colour_pass(
+        let mut pass = crate::passes::colour_pass(
             encoder,
             "relief upscale",
             target,

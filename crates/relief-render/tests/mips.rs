@@ -7,7 +7,8 @@ use common::gpu;
 use glam::Vec3;
 use relief_core::mip::exact_pyramid_position;
 use relief_core::{mip, HeightMap, Material, NormalMap};
-use relief_render::resources::{f16_to_f32, PyramidLayout};
+use relief_render::half::f16_to_f32;
+use relief_render::resources::PyramidLayout;
 use relief_render::{read_texture_level, GpuMaterial};
 
 /// A deterministic pseudo-random value in [0, 1).

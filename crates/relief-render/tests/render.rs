@@ -618,7 +618,9 @@ fn mirror_seam_is_symmetric_with_mikktspace_and_broken_with_edge() {
 #[test]
 fn gl_and_vulkan_agree() {
     let gl =
-        Gpu::new(Backend::Gl).expect("the GL backend (llvmpipe through EGL) must be available");
+        Gpu::new(Backend::Gl).unwrap_or_else(|e| {
+            panic!("this test needs an OpenGL adapter (Mesa's llvmpipe through EGL; ./test installs it): {e}")
+        });
     let mut s = TestScene::new(Mesh::quad(), Material::bricks(256));
     s.size = (192, 108);
     for (t, shadows) in [
@@ -893,7 +895,9 @@ fn the_exact_pyramid_reaches_each_backend_intact() {
     // must hold the CPU's pyramid bit for bit, each level where the shader looks for it:
     // mipmapped on Vulkan, an atlas on llvmpipe's GL (Gpu::fetches_one_level_per_quad).
     let gl =
-        Gpu::new(Backend::Gl).expect("the GL backend (llvmpipe through EGL) must be available");
+        Gpu::new(Backend::Gl).unwrap_or_else(|e| {
+            panic!("this test needs an OpenGL adapter (Mesa's llvmpipe through EGL; ./test installs it): {e}")
+        });
     let m = Material::bricks(256);
     let (pyramid, pw, ph) =
         relief_core::mip::exact_pyramid(&m.height.data, m.height.width, m.height.height);

@@ -1,5 +1,6 @@
 //! CPU-only checks of every WGSL file: it parses, validates, and its uniform struct matches the
-//! Rust mirror byte for byte.
+//! Rust mirror byte for byte. The surface shader's modules (`src/mesh/`) are validated each
+//! joined with its imports alone, and all together as the renderer compiles them.
 
 use std::mem::{offset_of, size_of};
 
@@ -16,15 +17,24 @@ fn wgsl_files() -> Vec<std::path::PathBuf> {
 
 fn parse(path: &std::path::Path) -> (naga::Module, naga::valid::ModuleInfo) {
     let src = std::fs::read_to_string(path).unwrap();
-    let module = naga::front::wgsl::parse_str(&src)
-        .unwrap_or_else(|e| panic!("{}: {}", path.display(), e.emit_to_string(&src)));
+    parse_source(&path.display().to_string(), &src)
+}
+
+fn parse_source(what: &str, src: &str) -> (naga::Module, naga::valid::ModuleInfo) {
+    let module = naga::front::wgsl::parse_str(src)
+        .unwrap_or_else(|e| panic!("{what}: {}", e.emit_to_string(src)));
     let info = naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
         naga::valid::Capabilities::empty(),
     )
     .validate(&module)
-    .unwrap_or_else(|e| panic!("{}: {e:?}", path.display()));
+    .unwrap_or_else(|e| panic!("{what}: {e:?}"));
     (module, info)
+}
+
+/// The surface shader as the renderer compiles it.
+fn mesh() -> (naga::Module, naga::valid::ModuleInfo) {
+    parse_source("the surface shader", relief_render::mesh_wgsl())
 }
 
 #[test]
@@ -40,12 +50,88 @@ fn every_wgsl_file_parses_and_validates() {
 }
 
 #[test]
-fn the_embedded_shader_is_the_file_on_disk() {
-    let on_disk = std::fs::read_to_string(
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/mesh.wgsl"),
-    )
-    .unwrap();
-    assert_eq!(on_disk, relief_render::MESH_WGSL);
+fn every_surface_module_validates_with_its_imports_alone() {
+    use relief_render::wgsl::{compose, imports, MESH_MODULES, MESH_ROOT};
+    for m in MESH_MODULES {
+        let joined = compose(MESH_MODULES, m.name).unwrap();
+        parse_source(&format!("mesh/{}.wgsl with its imports", m.name), &joined);
+        // An import the module could do without would hide which module a name comes from:
+        // without each one in turn, the module must fail to validate.
+        for dropped in imports(m.source) {
+            let line = m
+                .source
+                .lines()
+                .find(|l| l.starts_with("// #import "))
+                .unwrap();
+            let fewer: Vec<&str> = imports(m.source)
+                .into_iter()
+                .filter(|i| *i != dropped)
+                .collect();
+            let without = relief_render::wgsl::WgslModule {
+                name: m.name,
+                source: Box::leak(
+                    m.source
+                        .replacen(line, &format!("// #import {}", fewer.join(" ")), 1)
+                        .into_boxed_str(),
+                ),
+            };
+            let others: Vec<_> = MESH_MODULES
+                .iter()
+                .map(|o| if o.name == m.name { without } else { *o })
+                .collect();
+            // The transitive imports may still bring `dropped` in: only a module's own use counts.
+            let joined = compose(&others, m.name).unwrap();
+            if joined.contains(&format!("// ---- module {dropped} ----")) {
+                continue;
+            }
+            let ok = naga::front::wgsl::parse_str(&joined).is_ok_and(|module| {
+                naga::valid::Validator::new(
+                    naga::valid::ValidationFlags::all(),
+                    naga::valid::Capabilities::empty(),
+                )
+                .validate(&module)
+                .is_ok()
+            });
+            assert!(
+                !ok,
+                "mesh/{}.wgsl imports {dropped} but needs nothing of it",
+                m.name
+            );
+        }
+    }
+    assert_eq!(
+        compose(MESH_MODULES, MESH_ROOT).unwrap(),
+        relief_render::mesh_wgsl()
+    );
+}
+
+#[test]
+fn the_embedded_modules_are_the_files_on_disk() {
+    // Every file of src/mesh/ is a module the renderer embeds, and the text it embeds.
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/mesh");
+    let mut on_disk: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    on_disk.sort();
+    let mut embedded: Vec<String> = relief_render::wgsl::MESH_MODULES
+        .iter()
+        .map(|m| format!("{}.wgsl", m.name))
+        .collect();
+    embedded.sort();
+    assert_eq!(on_disk, embedded);
+    for m in relief_render::wgsl::MESH_MODULES {
+        let text = std::fs::read_to_string(dir.join(format!("{}.wgsl", m.name))).unwrap();
+        assert_eq!(text, m.source, "mesh/{}.wgsl", m.name);
+    }
+    // Every module is part of the surface shader.
+    for m in relief_render::wgsl::MESH_MODULES {
+        assert!(
+            relief_render::mesh_wgsl().contains(&format!("// ---- module {} ----", m.name)),
+            "{} is not imported by the surface shader",
+            m.name
+        );
+    }
 }
 
 /// Size and member offsets of a named struct in a module, as naga lays it out for uniforms.
@@ -72,8 +158,7 @@ fn layout_of(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
 #[test]
 fn globals_match_naga_layout() {
     use relief_render::renderer::{Globals, GpuLight};
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/mesh.wgsl");
-    let (module, _) = parse(&path);
+    let (module, _) = mesh();
     let (size, members) = layout_of(&module, "Globals");
     assert_eq!(size as usize, size_of::<Globals>(), "Globals size");
     let rust: Vec<(&str, usize)> = vec![
@@ -112,8 +197,7 @@ fn globals_match_naga_layout() {
 #[test]
 fn shadow_globals_match_naga_layout() {
     use relief_render::shadow::ShadowGlobals;
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/mesh.wgsl");
-    let (module, _) = parse(&path);
+    let (module, _) = mesh();
     let (size, members) = layout_of(&module, "ShadowGlobals");
     assert_eq!(
         size as usize,
@@ -135,22 +219,22 @@ fn shadow_globals_match_naga_layout() {
         relief_render::shadow::MAX_SHADOW_VIEWS
     );
     assert!(
-        relief_render::MESH_WGSL.contains(&views),
-        "mesh.wgsl lacks `{views}`"
+        relief_render::mesh_wgsl().contains(&views),
+        "the surface shader lacks `{views}`"
     );
 }
 
 #[test]
 fn shader_constants_match_rust_enums() {
     use relief_render::{DebugView, Technique};
-    let src = relief_render::MESH_WGSL;
+    let src = relief_render::mesh_wgsl();
     for t in Technique::ALL {
         let name = format!(
             "const TECH_{}: u32 = {}u;",
             t.name().to_uppercase(),
             t.shader_id()
         );
-        assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
+        assert!(src.contains(&name), "the surface shader lacks `{name}`");
     }
     for d in DebugView::ALL {
         let name = format!(
@@ -158,7 +242,7 @@ fn shader_constants_match_rust_enums() {
             d.name().to_uppercase(),
             d.shader_id()
         );
-        assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
+        assert!(src.contains(&name), "the surface shader lacks `{name}`");
     }
     for m in relief_render::Shadows::ALL {
         let name = format!(
@@ -166,45 +250,45 @@ fn shader_constants_match_rust_enums() {
             m.name().to_uppercase(),
             m.shader_id()
         );
-        assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
+        assert!(src.contains(&name), "the surface shader lacks `{name}`");
     }
     // The exact shadows' tolerance is the CPU reference's.
     let name = format!(
         "const SHADOW_TOLERANCE: f32 = {:?};",
         relief_core::trace::SHADOW_TOLERANCE
     );
-    assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
+    assert!(src.contains(&name), "the surface shader lacks `{name}`");
     // The penumbrae's most strips is the renderer's clamp.
     let name = format!(
         "const MAX_PENUMBRA_PLANES: u32 = {}u;",
         relief_render::MAX_PENUMBRA_PLANES
     );
-    assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
+    assert!(src.contains(&name), "the surface shader lacks `{name}`");
     // So is the penumbrae's horizon walk's lowest elevation (as the shader's f32); its gap is
     // derived from the tolerance on both sides.
     let name = format!(
         "const MIN_HORIZON: f32 = {:?};",
         relief_core::trace::MIN_HORIZON as f32
     );
-    assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
+    assert!(src.contains(&name), "the surface shader lacks `{name}`");
     let name = format!(
         "const AO_DIRECTIONS: u32 = {}u;",
         relief_core::trace::AO_DIRECTIONS
     );
-    assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
+    assert!(src.contains(&name), "the surface shader lacks `{name}`");
     for b in relief_render::Brdf::ALL {
         let name = format!(
             "const BRDF_{}: u32 = {}u;",
             b.name().to_uppercase().replace('-', "_"),
             b.shader_id()
         );
-        assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
+        assert!(src.contains(&name), "the surface shader lacks `{name}`");
     }
     let name = format!(
         "const MIN_ROUGHNESS: f32 = {:?};",
         relief_render::MIN_ROUGHNESS
     );
-    assert!(src.contains(&name), "mesh.wgsl lacks `{name}`");
+    assert!(src.contains(&name), "the surface shader lacks `{name}`");
 }
 
 /// Every pipeline is the shader specialised by its overrides (the renderer makes one per
@@ -213,8 +297,7 @@ fn shader_constants_match_rust_enums() {
 #[test]
 fn every_technique_specialisation_compiles() {
     use relief_render::{DebugView, Shadows, Technique};
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/mesh.wgsl");
-    let (module, info) = parse(&path);
+    let (module, info) = mesh();
     const FLAGS: [&str; 4] = ["OFFSET_LIMIT", "SILHOUETTE", "TOKSVIG", "ALBEDO_UV1"];
     for name in [
         "TECHNIQUE",
@@ -237,7 +320,7 @@ fn every_technique_specialisation_compiles() {
                 .overrides
                 .iter()
                 .any(|(_, o)| o.name.as_deref() == Some(name)),
-            "mesh.wgsl has no `override {name}`"
+            "the surface shader has no `override {name}`"
         );
     }
     // Every technique × debug view × entry point × shadow mode (none for `flat` and `normal`,

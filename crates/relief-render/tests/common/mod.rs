@@ -11,7 +11,11 @@ use std::sync::OnceLock;
 /// The Vulkan device (lavapipe in CI). A missing adapter fails the test with the renderer's hint.
 pub fn gpu() -> &'static Gpu {
     static GPU: OnceLock<Gpu> = OnceLock::new();
-    GPU.get_or_init(|| Gpu::new(Backend::Vulkan).unwrap_or_else(|e| panic!("{e}")))
+    GPU.get_or_init(|| {
+        Gpu::new(Backend::Vulkan).unwrap_or_else(|e| {
+            panic!("this test needs a Vulkan adapter (Mesa's lavapipe will do; ./test installs it): {e}")
+        })
+    })
 }
 
 /// A scene description on the CPU; `render` uploads and draws it.

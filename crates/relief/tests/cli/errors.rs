@@ -1,0 +1,446 @@
+//! Bad input of every kind: the message names the thing, the exit code is 2, nothing is written.
+
+use super::*;
+
+#[test]
+fn headless_runs_without_xdg_runtime_dir_print_no_driver_error() {
+    // libwayland, probed through EGL by wgpu's GL backend, prints "error: XDG_RUNTIME_DIR is
+    // invalid..." when the variable is missing (as on CI and in containers); relief points it
+    // at a private folder first, so stderr has nothing that reads like a failure.
+    let dir = Dir::new("xdg");
+    let o = Command::new(env!("CARGO_BIN_EXE_relief"))
+        .args(["render", "--size", "32x32", "-o", "q.png"])
+        .current_dir(&dir.0)
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", error_line(&o));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(!stderr.contains("XDG_RUNTIME_DIR"), "{stderr}");
+}
+
+#[test]
+fn missing_and_corrupt_images_are_named() {
+    let dir = Dir::new("images");
+    must_fail(
+        &dir,
+        &["render", "--albedo", "nope.png"],
+        &["nope.png", "not found"],
+    );
+    std::fs::write(dir.path("bad.png"), b"\x89PNG\r\n\x1a\ngarbage").unwrap();
+    must_fail(
+        &dir,
+        &["render", "--normal", "bad.png"],
+        &["bad.png", "not a readable image"],
+    );
+    std::fs::write(dir.path("notes.tga"), b"hello").unwrap();
+    must_fail(&dir, &["render", "--height", "notes.tga"], &["notes.tga"]);
+}
+
+#[test]
+fn wrong_channel_counts_are_refused() {
+    let dir = Dir::new("channels");
+    write_png(&dir.path("gray.png"), 8, 8, image::ColorType::L8);
+    write_png(&dir.path("colour.png"), 8, 8, image::ColorType::Rgb8);
+    must_fail(
+        &dir,
+        &["render", "--normal", "gray.png"],
+        &["gray.png", "channel"],
+    );
+    must_fail(&dir, &["render", "--height", "colour.png"], &["colour.png"]);
+    // A height map saved as RGB, given as the normal map: refused, pointing to --height.
+    let ramp = image::RgbImage::from_fn(8, 8, |x, y| image::Rgb([(x * 30 + y) as u8; 3]));
+    ramp.save(dir.path("gray_rgb.png")).unwrap();
+    must_fail(
+        &dir,
+        &["render", "--normal", "gray_rgb.png"],
+        &["gray_rgb.png", "grayscale", "--height"],
+    );
+}
+
+#[test]
+fn bad_meshes_are_named() {
+    let dir = Dir::new("meshes");
+    must_fail(
+        &dir,
+        &["render", "--mesh", "gone.obj"],
+        &["gone.obj", "not found"],
+    );
+    std::fs::write(dir.path("nouv.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    must_fail(
+        &dir,
+        &["render", "--mesh", "nouv.obj"],
+        &["nouv.obj", "texture coordinates"],
+    );
+    std::fs::write(
+        dir.path("nan.obj"),
+        "v 0 0 0\nv nan 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n",
+    )
+    .unwrap();
+    must_fail(&dir, &["render", "--mesh", "nan.obj"], &["nan.obj"]);
+    std::fs::write(
+        dir.path("flat.obj"),
+        "v 0 0 0\nv 1 0 0\nv 2 0 0\nvt 0 0\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n",
+    )
+    .unwrap();
+    must_fail(&dir, &["render", "--mesh", "flat.obj"], &["flat.obj"]);
+    must_fail(&dir, &["render", "--mesh", "teapot"], &["teapot", "quad"]);
+    // Some degenerate triangles among good ones render, and -v counts them: one with zero area,
+    // one with zero UV area.
+    std::fs::write(
+        dir.path("mixed.obj"),
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n\
+         f 1/1 2/2 3/3\nf 1/1 2/2 4/3\nf 2/1 5/1 3/1\n",
+    )
+    .unwrap();
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--mesh",
+            "mixed.obj",
+            "--size",
+            "32x32",
+            "-v",
+            "-o",
+            "m.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("of 3 triangles, 1 have zero area") && err.contains("1 zero UV area"),
+        "{err}"
+    );
+}
+
+#[test]
+fn textures_over_the_device_limit_are_refused() {
+    let dir = Dir::new("limit");
+    // 40000 wide is beyond every current device's 2D limit (lavapipe: 16384).
+    write_png(&dir.path("wide.png"), 40000, 1, image::ColorType::L8);
+    must_fail(
+        &dir,
+        &["render", "--height", "wide.png", "--strict"],
+        &["wide.png", "texture limit"],
+    );
+    // Without --strict it is downscaled by whole mip levels, with a warning naming it.
+    let o = relief(
+        &dir.0,
+        &[
+            "render", "--height", "wide.png", "--size", "32x32", "-o", "w.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("warning:") && stderr.contains("wide.png") && stderr.contains("downscaled"),
+        "{stderr}"
+    );
+}
+
+#[test]
+fn a_target_the_device_cannot_hold_is_an_error_not_a_panic() {
+    // The largest size --size accepts, with 4× MSAA: 10 GiB of target, attachments and
+    // readback. lavapipe cannot allocate it (wgpu's default handler panicked with exit 101);
+    // a device that can must render it.
+    let dir = Dir::new("target-memory");
+    let args = [
+        "render",
+        "--size",
+        "16384x16384",
+        "--msaa",
+        "4",
+        "-o",
+        "big.png",
+    ];
+    let o = relief(&dir.0, &args);
+    if o.status.success() {
+        assert!(dir.path("big.png").exists());
+        return;
+    }
+    let line = error_line(&o);
+    assert_eq!(o.status.code(), Some(2), "{line}");
+    for needle in ["16384×16384", "4× MSAA", "ran out of memory", "MiB"] {
+        assert!(line.contains(needle), "`{line}` lacks `{needle}`");
+    }
+    assert!(dir.files().is_empty(), "{:?}", dir.files());
+}
+
+#[test]
+fn unknown_option_values_are_refused() {
+    let dir = Dir::new("options");
+    must_fail(&dir, &["render", "--technique", "magic"], &["magic", "pom"]);
+    must_fail(&dir, &["render", "--debug", "xray"], &["xray"]);
+    must_fail(&dir, &["render", "--tangents", "guess"], &["guess"]);
+    must_fail(&dir, &["render", "--normal-y", "sideways"], &["sideways"]);
+    must_fail(&dir, &["render", "--size", "0x10"], &["0x10"]);
+    must_fail(&dir, &["render", "--msaa", "8"], &["8"]);
+    must_fail(&dir, &["render", "--light", "1,2"], &["1,2"]);
+    must_fail(&dir, &["render", "--light", "1,2,3:zzzzzz"], &["zzzzzz"]);
+    must_fail(
+        &dir,
+        &["render", "--light", "dir:0,0,0"],
+        &["dir:0,0,0", "no direction"],
+    );
+    must_fail(&dir, &["render", "--light", "dir:1,2"], &["1,2"]);
+    must_fail(&dir, &["render", "--height-scale", "nan"], &["nan"]);
+    // Values that start with a minus sign are values, refused with the option's own range.
+    must_fail(
+        &dir,
+        &["render", "--height-scale", "-0.1"],
+        &["-0.1", "0..=1"],
+    );
+    must_fail(&dir, &["render", "--light-angle", "-2"], &["-2", "0..=45"]);
+    must_fail(&dir, &["render", "--fov", "-5"], &["-5", "1..=170"]);
+    must_fail(&dir, &["render", "--layers", "-1,8"], &["-1,8", "MIN,MAX"]);
+    must_fail(
+        &dir,
+        &["render", "--penumbra-planes", "-1"],
+        &["-1", "1..=8"],
+    );
+    must_fail(&dir, &["bench", "--angles", "-30"], &["-30", "0..89.5"]);
+    must_fail(&dir, &["bench", "--frames", "0"], &["0", "1..=10000"]);
+    must_fail(&dir, &["render", "--shadows", "hard"], &["hard", "exact"]);
+    must_fail(&dir, &["render", "--light-angle", "60"], &["60", "0..=45"]);
+    must_fail(
+        &dir,
+        &["render", "--light-angle", "nan"],
+        &["nan", "degrees"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--light", "dir:1,1,1~90"],
+        &["90", "0..=45"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--light", "1,2,3~wide"],
+        &["wide", "degrees"],
+    );
+    must_fail(&dir, &["render", "--light", "1,2,3~r-1"], &["-1", "radius"]);
+    must_fail(
+        &dir,
+        &["render", "--light", "dir:1,2,3~r0.1"],
+        &["~r0.1", "directional light has no radius"],
+    );
+    // wgpu's GL backend cannot render the float targets the accuracy harness reads back.
+    must_fail(
+        &dir,
+        &[
+            "render",
+            "--backend",
+            "gl",
+            "--debug",
+            "error",
+            "--size",
+            "32x24",
+        ],
+        &["Gl adapter", "Rgba32Float", "--backend vulkan"],
+    );
+
+    must_fail(
+        &dir,
+        &["render", "--eye", "0,0,0.15", "--target", "0,0,0.15"],
+        &["same point"],
+    );
+    must_fail(&dir, &["render", "-o", "out.jpg"], &["out.jpg", ".png"]);
+}
+
+#[test]
+fn negative_coordinates_are_values() {
+    // `--light -1,1,0` is a light on the quad's -x side, not an unknown option `-1`: one half
+    // of the image is then the brighter, and with `1,1,0` the other (a camera above the quad,
+    // at a negative z, sees both the same way round).
+    let dir = Dir::new("negative");
+    let mut contrast = Vec::new();
+    for (light, out) in [("-1,1,0", "minus.png"), ("1,1,0", "plus.png")] {
+        let o = relief(
+            &dir.0,
+            &[
+                "render",
+                "--technique",
+                "normal",
+                "--light",
+                light,
+                "--eye",
+                "0,2,-0.5",
+                "--size",
+                "64x64",
+                "-o",
+                out,
+            ],
+        );
+        assert!(o.status.success(), "{light}: {}", error_line(&o));
+        let img = image::open(dir.path(out)).unwrap().to_luma8();
+        let mean = |x0: u32, x1: u32| {
+            let px: Vec<f64> = (0..64)
+                .flat_map(|y| (x0..x1).map(move |x| (x, y)))
+                .map(|(x, y)| img.get_pixel(x, y)[0] as f64)
+                .collect();
+            px.iter().sum::<f64>() / px.len() as f64
+        };
+        contrast.push(mean(0, 32) - mean(32, 64));
+    }
+    assert!(
+        contrast[0].abs() > 5.0 && contrast[1].abs() > 5.0 && contrast[0] * contrast[1] < 0.0,
+        "left minus right half, light at -x and at +x: {contrast:?}"
+    );
+}
+
+#[test]
+fn no_adapter_says_how_to_get_one() {
+    let dir = Dir::new("adapter");
+    // The Vulkan loader pointed at a driver list that does not exist finds no adapter.
+    let before = dir.files();
+    let o = Command::new(env!("CARGO_BIN_EXE_relief"))
+        .args(["render", "--backend", "vulkan", "--size", "8x8"])
+        .current_dir(&dir.0)
+        .env("VK_ICD_FILENAMES", "/nonexistent/icd.json")
+        .env("VK_DRIVER_FILES", "/nonexistent/icd.json")
+        .output()
+        .unwrap();
+    let line = error_line(&o);
+    assert_eq!(o.status.code(), Some(2), "{line}");
+    for needle in ["no usable GPU adapter", "vulkan", "mesa-vulkan-drivers"] {
+        assert!(line.contains(needle), "`{line}` lacks `{needle}`");
+    }
+    assert_eq!(dir.files(), before);
+}
+
+#[test]
+#[cfg(target_os = "linux")]
+fn a_backend_of_another_platform_is_named_as_such() {
+    let dir = Dir::new("platform");
+    for (backend, only_on) in [("metal", "macOS"), ("dx12", "Windows")] {
+        for command in ["render", "view", "bench"] {
+            must_fail(
+                &dir,
+                &[command, "--backend", backend],
+                &[backend, only_on, "not on linux", "--backend vulkan"],
+            );
+        }
+    }
+}
+
+#[test]
+fn output_equal_to_an_input_is_refused() {
+    let dir = Dir::new("overwrite");
+    write_png(&dir.path("albedo.png"), 8, 8, image::ColorType::Rgb8);
+    let before = std::fs::read(dir.path("albedo.png")).unwrap();
+    must_fail(
+        &dir,
+        &["render", "--albedo", "albedo.png", "-o", "./albedo.png"],
+        &["albedo.png", "also an input"],
+    );
+    assert_eq!(std::fs::read(dir.path("albedo.png")).unwrap(), before);
+}
+
+#[test]
+fn bad_gltf_files_exit_2_naming_the_file() {
+    let dir = Dir::new("gltfbad");
+    std::fs::write(dir.path("t.glb"), b"glTF\x02\x00\x00\x00\xff\x00\x00\x00JS").unwrap();
+    must_fail(&dir, &["render", "--mesh", "t.glb"], &["t.glb"]);
+    std::fs::write(dir.path("j.gltf"), br#"{"not": "gltf"}"#).unwrap();
+    must_fail(&dir, &["render", "--mesh", "j.gltf"], &["j.gltf", "glTF"]);
+    // A missing or undecodable image, or a missing buffer, is named with the file.
+    let image = r#""images": [{"uri": "data:image/png;base64,"#;
+    let with_image = |uri: &str| {
+        let g = mirror_gltf(false);
+        let start = g.find(image).unwrap() + r#""images": ["#.len();
+        let end = start + g[start..].find('}').unwrap() + 1;
+        format!("{}{{\"uri\": \"{uri}\"}}{}", &g[..start], &g[end..])
+    };
+    std::fs::write(dir.path("tex.gltf"), with_image("gone.png")).unwrap();
+    // Added as an object: named, with the way to draw it without its materials; given a
+    // colour, its images are not read at all.
+    must_fail(
+        &dir,
+        &["render", "--add", "tex.gltf", "--size", "32x32"],
+        &["--add 1 (tex.gltf)", "gone.png", "tex.gltf:RRGGBB"],
+    );
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--add",
+            "tex.gltf:ff0000",
+            "--size",
+            "32x32",
+            "-o",
+            "p.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    std::fs::remove_file(dir.path("p.png")).unwrap();
+    must_fail(
+        &dir,
+        &["render", "--mesh", "tex.gltf"],
+        &[
+            "tex.gltf",
+            "image 0 (gone.png)",
+            "normalTexture of material 0 (mirror)",
+            "cannot read",
+        ],
+    );
+    std::fs::write(dir.path("pic.webp"), b"RIFF\x10\0\0\0WEBPVP8 \0\0\0\0").unwrap();
+    std::fs::write(dir.path("webp.gltf"), with_image("pic.webp")).unwrap();
+    must_fail(
+        &dir,
+        &["render", "--mesh", "webp.gltf"],
+        &["webp.gltf", "image 0 (pic.webp)", "not PNG or JPEG"],
+    );
+    // An image no material reads is not loaded (as a KTX2 variant beside a PNG would be).
+    let unused = mirror_gltf(false)
+        .replace(
+            image,
+            r#""images": [{"uri": "pic.webp"}, {"uri": "data:image/png;base64,"#,
+        )
+        .replace(
+            r#""textures": [{"source": 0}]"#,
+            r#""textures": [{"source": 1}]"#,
+        );
+    std::fs::write(dir.path("unused.gltf"), unused).unwrap();
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--mesh",
+            "unused.gltf",
+            "--size",
+            "32x32",
+            "-o",
+            "u.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    std::fs::remove_file(dir.path("u.png")).unwrap();
+    let missing_buf =
+        mirror_gltf(false).replace("data:application/octet-stream;base64,", "gone.bin#");
+    std::fs::write(dir.path("buf.gltf"), missing_buf).unwrap();
+    must_fail(
+        &dir,
+        &["render", "--mesh", "buf.gltf"],
+        &["buf.gltf", "buffer 0 (gone.bin#", "cannot read"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--mesh", "nothere.glb"],
+        &["nothere.glb", "not found"],
+    );
+}
+
+#[test]
+fn a_write_error_names_the_output_once() {
+    let dir = Dir::new("write-error");
+    let o = relief(
+        &dir.0,
+        &["render", "--size", "32x32", "-o", "no/such/dir/out.png"],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let line = error_line(&o);
+    assert!(line.contains("no/such/dir/out.png: cannot write"), "{line}");
+    // Each cause once: the io error is not repeated by the error wrapped around it.
+    assert_eq!(line.matches("os error").count(), 1, "{line}");
+    assert_eq!(line.matches("no/such/dir/out.png").count(), 1, "{line}");
+}
