@@ -59,6 +59,7 @@ pub enum Finding {
 }
 
 impl Agreement {
+    /// What the two correlations say together ([`Finding`]).
     pub fn finding(&self) -> Finding {
         let sign = |c: Option<f64>| match c {
             Some(c) if c >= EVIDENCE => 1,

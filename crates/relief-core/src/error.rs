@@ -6,31 +6,61 @@ use std::path::PathBuf;
 /// Result alias for the core crate.
 pub type Result<T, E = CoreError> = std::result::Result<T, E>;
 
+/// Why a load, a conversion or a write failed, with the file or thing it concerns.
 #[derive(Debug, thiserror::Error)]
 pub enum CoreError {
+    /// An input file does not exist.
     #[error("{path}: file not found")]
-    NotFound { path: PathBuf },
+    NotFound {
+        /// The file asked for.
+        path: PathBuf,
+    },
+    /// An input file exists but could not be read.
     #[error("{path}: cannot read: {source}")]
     Io {
+        /// The file.
         path: PathBuf,
+        /// The operating system's reason.
         #[source]
         source: std::io::Error,
     },
+    /// An image that does not decode, or whose channels or size do not fit its role.
     #[error("{path}: not a readable image ({reason})")]
-    BadImage { path: PathBuf, reason: String },
+    BadImage {
+        /// The image file.
+        path: PathBuf,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A mesh file that does not parse, or whose geometry cannot be drawn.
     #[error("{path}: {reason}")]
-    BadMesh { path: PathBuf, reason: String },
+    BadMesh {
+        /// The mesh file.
+        path: PathBuf,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A value or an in-memory thing (a map, a mesh, a parameter) that is out of its range.
     #[error("{what}: {reason}")]
-    Invalid { what: String, reason: String },
+    Invalid {
+        /// What it is.
+        what: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// An output could not be written (or renamed into place).
     #[error("{path}: cannot write: {source}")]
     Write {
+        /// The output file.
         path: PathBuf,
+        /// The operating system's reason.
         #[source]
         source: std::io::Error,
     },
 }
 
 impl CoreError {
+    /// A [`CoreError::Invalid`] naming `what` and `reason`.
     pub fn invalid(what: impl Into<String>, reason: impl Into<String>) -> Self {
         CoreError::Invalid {
             what: what.into(),

@@ -43,6 +43,7 @@ pub struct GltfScene {
 /// with +Y up).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GltfCamera {
+    /// The camera's position (world space).
     pub eye: Vec3,
     /// Unit view direction.
     pub forward: Vec3,
@@ -55,7 +56,9 @@ pub struct GltfCamera {
 /// The primitives of one material.
 #[derive(Debug)]
 pub struct GltfGroup {
+    /// The primitives, joined in world space.
     pub mesh: Mesh,
+    /// Their material (`None`: glTF's default material).
     pub material: Option<Material>,
 }
 

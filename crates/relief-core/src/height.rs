@@ -19,8 +19,11 @@ pub enum Border {
 /// A linear height field in `[0, 1]` (1 = outermost surface), row-major, top row first.
 #[derive(Clone, Debug, PartialEq)]
 pub struct HeightMap {
+    /// Width in texels.
     pub width: u32,
+    /// Height in texels.
     pub height: u32,
+    /// Heights row by row, top row first, each in `0..=1`.
     pub data: Vec<f32>,
 }
 
@@ -37,6 +40,7 @@ impl HeightMap {
         }
     }
 
+    /// A map of `f(x, y)` at every texel.
     pub fn new(width: u32, height: u32, f: impl Fn(u32, u32) -> f32) -> HeightMap {
         let mut data = Vec::with_capacity((width * height) as usize);
         for y in 0..height {
@@ -51,6 +55,7 @@ impl HeightMap {
         }
     }
 
+    /// A map of height `h` everywhere.
     pub fn constant(width: u32, height: u32, h: f32) -> HeightMap {
         HeightMap::new(width, height, |_, _| h)
     }

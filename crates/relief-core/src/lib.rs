@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! `relief-core`: everything in relief that needs no GPU.
 //!
 //! Conventions used throughout the workspace (they are where normal mapping bugs live, so they are
@@ -13,6 +14,34 @@
 //!   maps ("Y down") are handled by [`normal_map::NormalY::Down`], which negates Y on decode.
 //! * **Height maps** are linear in `[0, 1]`, `1` = the outermost surface, `0` = the deepest point.
 //!   Parallax tracers work with depth `1 - h` below the polygon.
+//!
+//! # Example
+//!
+//! A height field, the normal map derived from it, a mesh with MikkTSpace tangents, and one view
+//! ray traced exactly by the CPU reference (what the GPU's `exact` tracer is tested against):
+//!
+//! ```
+//! use glam::DVec2;
+//! use relief_core::{tangent, trace, Border, HeightMap, Mesh, TangentMethod};
+//!
+//! // A raised square in the middle of a 64² map, and its normals at height scale 0.05.
+//! let height = HeightMap::new(64, 64, |x, y| {
+//!     if (16..48).contains(&x) && (16..48).contains(&y) { 1.0 } else { 0.0 }
+//! });
+//! let normals = height.normals_at(0.05, Border::Wrap);
+//! assert_eq!((normals.width, normals.height), (64, 64));
+//!
+//! let mut quad = Mesh::quad();
+//! tangent::generate(&mut quad, TangentMethod::MikkTSpace);
+//! assert!(quad.tangents.is_some());
+//!
+//! // Straight down onto the square's top: the hit is at depth 0 where the ray enters.
+//! let hit = trace::trace(&height, DVec2::new(0.5, 0.5), DVec2::ZERO);
+//! assert_eq!(hit.depth, 0.0);
+//! // Beside it, on the floor, the ray goes all the way down.
+//! let floor = trace::trace(&height, DVec2::new(0.1, 0.1), DVec2::ZERO);
+//! assert!((floor.depth - 1.0).abs() < 1e-12);
+//! ```
 
 pub mod brdf;
 pub mod consistency;

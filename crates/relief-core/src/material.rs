@@ -15,9 +15,13 @@ pub const DEFAULT_HEIGHT_SCALE: f32 = 0.05;
 /// sampler linearises them); `normal` and `height` are linear data.
 #[derive(Clone, Debug)]
 pub struct Material {
+    /// Its name, for messages.
     pub name: String,
+    /// The base colour, sRGB-encoded RGBA bytes.
     pub albedo: RgbaImage,
+    /// The tangent-space normals, decoded.
     pub normal: NormalMap,
+    /// The height field the parallax techniques trace.
     pub height: HeightMap,
     /// An ambient occlusion map (linear, 1 = open sky; a glTF's `occlusionTexture`, a folder's
     /// `*_ao`, `--ao-map`): the ambient term is multiplied by it at the shaded texture
@@ -27,6 +31,7 @@ pub struct Material {
     /// `metallicRoughnessTexture` (green and blue), a folder's `*_roughness` and `*_metallic`
     /// (or one packed `*_orm` / `*_arm` / `*_metallicroughness`, green and blue). `None`: 1.
     pub roughness: Option<HeightMap>,
+    /// The metalness map (see [`Material::roughness`]).
     pub metallic: Option<HeightMap>,
     /// Its own GGX (roughness, metallic) factors: a glTF's `roughnessFactor` and
     /// `metallicFactor`. `None`: the scene's (`--roughness`, `--metallic`).
@@ -43,19 +48,26 @@ pub struct Material {
 /// decoded to linear by the GPU as the albedo is), or the factor alone without a map.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Emission {
+    /// The emission map (sRGB bytes), or `None`: the factor alone.
     pub map: Option<RgbaImage>,
+    /// Linear RGB radiance the map is multiplied by.
     pub factor: [f32; 3],
 }
 
 /// The files a material's maps were read from.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MaterialSources {
+    /// The albedo's file.
     pub albedo: Option<std::path::PathBuf>,
+    /// The normal map's file.
     pub normal: Option<std::path::PathBuf>,
+    /// The height map's file.
     pub height: Option<std::path::PathBuf>,
+    /// The ambient occlusion map's file.
     pub occlusion: Option<std::path::PathBuf>,
     /// GGX's roughness and metalness maps' files (the same file when packed).
     pub roughness: Option<std::path::PathBuf>,
+    /// The metalness map's file (see `roughness`).
     pub metallic: Option<std::path::PathBuf>,
     /// The emission map's file ([`Material::emission`]).
     pub emissive: Option<std::path::PathBuf>,
@@ -139,8 +151,11 @@ impl Material {
 /// Which files make up a material; every field is optional.
 #[derive(Clone, Debug, Default)]
 pub struct MaterialFiles<'a> {
+    /// The albedo (base colour) image, sRGB.
     pub albedo: Option<&'a Path>,
+    /// The tangent-space normal map.
     pub normal: Option<&'a Path>,
+    /// The height map (linear, 1 = outermost).
     pub height: Option<&'a Path>,
     /// An ambient occlusion map ([`Material::occlusion`]).
     pub occlusion: Option<&'a Path>,
@@ -148,9 +163,11 @@ pub struct MaterialFiles<'a> {
     /// read from the image's green and blue channels, which are its grey for a grayscale map
     /// and glTF's packing (and ORM's) for one file given as both.
     pub roughness: Option<&'a Path>,
+    /// GGX's metalness map (see `roughness`).
     pub metallic: Option<&'a Path>,
     /// An emission map ([`Material::emission`], factor 1).
     pub emissive: Option<&'a Path>,
+    /// The normal map's green convention (OpenGL Y up, DirectX Y down).
     pub normal_y: NormalY,
     /// The height map is a depth map (white = deepest): use `1 - h`.
     pub invert_height: bool,
@@ -353,9 +370,13 @@ impl Material {
 /// The role of one map of a material.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum MapRole {
+    /// The base colour map.
     Albedo,
+    /// The tangent-space normal map.
     Normal,
+    /// The height (or displacement) map.
     Height,
+    /// The ambient occlusion map.
     Occlusion,
     /// GGX's roughness (`*_roughness`).
     Roughness,
@@ -369,6 +390,7 @@ pub enum MapRole {
 }
 
 impl MapRole {
+    /// The role as messages name it.
     pub fn name(self) -> &'static str {
         match self {
             MapRole::Albedo => "albedo",

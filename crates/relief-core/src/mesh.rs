@@ -11,21 +11,28 @@ use std::f32::consts::{PI, TAU};
 /// An indexed triangle mesh. `tangents`, when present, are `[T.xyz, w]` per vertex.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
+    /// Vertex positions (model space).
     pub positions: Vec<Vec3>,
+    /// Unit vertex normals.
     pub normals: Vec<Vec3>,
+    /// Texture coordinates, `v = 0` at the top of the image.
     pub uvs: Vec<Vec2>,
     /// A second texture-coordinate set for the albedo, when a glTF material reads its base
     /// colour through a different set than its normal map (`None`: the albedo uses `uvs`).
     pub uvs1: Option<Vec<Vec2>>,
+    /// Per-vertex tangents `[T.xyz, w]`, `B = w · cross(N, T)` (glTF 2.0 §3.7.2.1); `None` until generated ([`crate::tangent::generate`]).
     pub tangents: Option<Vec<Vec4>>,
+    /// Triangle list, three indices per triangle, counter-clockwise from the front.
     pub indices: Vec<u32>,
 }
 
 impl Mesh {
+    /// How many vertices it has.
     pub fn vertex_count(&self) -> usize {
         self.positions.len()
     }
 
+    /// How many triangles it has.
     pub fn triangle_count(&self) -> usize {
         self.indices.len() / 3
     }

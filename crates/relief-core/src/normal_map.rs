@@ -37,8 +37,11 @@ impl FromStr for NormalY {
 /// with the top row first.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NormalMap {
+    /// Width in texels.
     pub width: u32,
+    /// Height in texels.
     pub height: u32,
+    /// Unit tangent-space normals row by row, top row first (+Y = image up).
     pub texels: Vec<Vec3>,
 }
 
@@ -204,9 +207,13 @@ impl NormalMap {
 /// What a normal-map image holds, before decoding normalises it ([`inspect`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct NormalStats {
+    /// Width in texels.
     pub width: u32,
+    /// Height in texels.
     pub height: u32,
+    /// Channels in the file.
     pub channels: u8,
+    /// Bits per channel in the file.
     pub bits: u8,
     /// Share of texels whose encoded vector `2c - 1` is off unit length by more than 0.1
     /// (3- and 4-channel maps; an RG map's z is rebuilt, so it is always unit).

@@ -50,6 +50,7 @@ pub fn load_obj_with(path: &Path, require_uvs: bool) -> Result<Mesh> {
 /// PBR extension's scalar roughness and metalness.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct MtlMaterial {
+    /// The files its maps come from.
     pub sources: MaterialSources,
     /// `Pr` and `Pm` (GGX's roughness and metallic factors), each `None` where the material
     /// does not give it. A map (`map_Pr`, `map_Pm`) replaces its scalar, as in Blender's

@@ -81,6 +81,7 @@ pub enum Builtin {
 }
 
 impl Builtin {
+    /// Every built-in material.
     pub const ALL: [Builtin; 4] = [
         Builtin::Bricks,
         Builtin::Steps,
@@ -92,6 +93,7 @@ impl Builtin {
     /// least two texels; 4096² already needs 341 MiB for the exact pyramid alone).
     pub const SIZES: std::ops::RangeInclusive<u32> = 16..=4096;
 
+    /// Its name on the command line.
     pub fn name(self) -> &'static str {
         match self {
             Builtin::Bricks => "bricks",

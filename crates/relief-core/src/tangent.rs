@@ -24,18 +24,23 @@ use std::str::FromStr;
 /// How tangent frames are computed.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum TangentMethod {
+    /// The tutorial's: one triangle edge as the tangent (wrong across mirrored UVs; kept to show why).
     Edge,
+    /// Lengyel's per-triangle UV gradients, accumulated per vertex and orthogonalised.
     UvGradient,
     #[default]
+    /// MikkTSpace (Mikkelsen 2008), as glTF 2.0 requires and bakers use.
     MikkTSpace,
 }
 
 impl TangentMethod {
+    /// Every method.
     pub const ALL: [TangentMethod; 3] = [
         TangentMethod::MikkTSpace,
         TangentMethod::UvGradient,
         TangentMethod::Edge,
     ];
+    /// Its name on the command line.
     pub fn name(self) -> &'static str {
         match self {
             TangentMethod::Edge => "edge",

@@ -20,7 +20,9 @@ pub const SEAM_FACTOR: f64 = 2.0;
 /// inside, both as means over the edge's length.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Seam {
+    /// The mean step across the wrap-around edge.
     pub jump: f64,
+    /// The largest mean step between neighbouring columns (rows) inside.
     pub largest_inside: f64,
 }
 
@@ -47,7 +49,9 @@ impl Seam {
 /// top.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Seams {
+    /// The left-right edge.
     pub x: Seam,
+    /// The top-bottom edge.
     pub y: Seam,
 }
 
@@ -108,11 +112,13 @@ pub const NORMAL_FLOOR: f64 = 0.01;
 /// The smallest colour step that shows, per channel of 0..1 sRGB.
 pub const COLOR_FLOOR: f64 = 2.0 / 255.0;
 
+/// A height map's seams.
 pub fn height_seams(map: &HeightMap) -> Seams {
     let at = |(x, y): (u32, u32)| map.data[(y * map.width + x) as usize] as f64;
     seams(map.width, map.height, |a, b| (at(a) - at(b)).abs())
 }
 
+/// A normal map's seams.
 pub fn normal_seams(map: &NormalMap) -> Seams {
     let at = |(x, y): (u32, u32)| map.texels[(y * map.width + x) as usize];
     seams(map.width, map.height, |a, b| {

@@ -14,8 +14,11 @@ pub const HIT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 
 /// Per pixel `(u, v, depth, samples)` as the GPU traced it; `None` where nothing was drawn.
 pub struct HitImage {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
+    /// Per pixel, row by row: the shader's four floats, `None` where nothing was drawn.
     pub pixels: Vec<Option<[f32; 4]>>,
 }
 
@@ -283,9 +286,11 @@ pub const PENUMBRA_TOLERANCE: f64 = 0.02;
 /// [`penumbra_error`]'s result: the visible share of the light, GPU against reference.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PenumbraError {
+    /// Pixels compared.
     pub pixels: usize,
     /// Mean and 99th percentile of the absolute difference.
     pub mean: f64,
+    /// 99th percentile of the absolute difference.
     pub p99: f64,
     /// Share of the pixels the reference has in penumbra (between 2 % and 98 % lit).
     pub partial: f64,
@@ -343,13 +348,17 @@ pub fn reference_points(reference: &[Option<Hit>]) -> Vec<Option<DVec2>> {
 pub struct ErrorStats {
     /// Pixels compared (drawn by the GPU and hit by the reference).
     pub pixels: usize,
+    /// Mean hit error.
     pub mean: f64,
+    /// 99th percentile of the hit error.
     pub p99: f64,
+    /// Largest hit error.
     pub max: f64,
     /// Share of pixels more than one texel off.
     pub over_one: f64,
     /// Height samples per drawn pixel, as the shader counted them.
     pub mean_samples: f64,
+    /// The most height samples a pixel took.
     pub max_samples: f64,
     /// The mean over [`GROUP`]-sized pixel blocks of the block's largest sample count
     /// ([`group_max_mean`]): what SIMD hardware pays, since a group of lanes shading a block

@@ -11,10 +11,13 @@ pub enum Backend {
     /// Whatever wgpu prefers on this machine (Vulkan, Metal or DX12 first, GL last).
     #[default]
     Auto,
+    /// Vulkan (lavapipe on a machine without a GPU).
     Vulkan,
     /// OpenGL core profile (or GLES) through wgpu's GL backend: the API of the tutorial.
     Gl,
+    /// Metal (macOS and iOS).
     Metal,
+    /// DirectX 12 (Windows).
     Dx12,
 }
 
@@ -34,6 +37,7 @@ impl Backend {
         })
     }
 
+    /// Every backend.
     pub const ALL: &'static [Backend] = &[
         Backend::Auto,
         Backend::Vulkan,
@@ -41,6 +45,7 @@ impl Backend {
         Backend::Metal,
         Backend::Dx12,
     ];
+    /// Its name on the command line.
     pub fn name(self) -> &'static str {
         match self {
             Backend::Auto => "auto",
@@ -50,6 +55,7 @@ impl Backend {
             Backend::Dx12 => "dx12",
         }
     }
+    /// The wgpu backends it lets an instance use.
     pub fn backends(self) -> wgpu::Backends {
         match self {
             Backend::Auto => wgpu::Backends::all(),
@@ -90,9 +96,13 @@ impl FromStr for Backend {
 
 /// An opened device: everything the renderer needs from wgpu.
 pub struct Gpu {
+    /// The wgpu instance the adapter came from.
     pub instance: wgpu::Instance,
+    /// The adapter.
     pub adapter: wgpu::Adapter,
+    /// The device everything is created on.
     pub device: wgpu::Device,
+    /// Its queue.
     pub queue: wgpu::Queue,
     /// The mip builder, made on the first material load and kept: its shader module and
     /// pipelines cost far more to create (a driver compile each) than the passes they draw.
@@ -219,10 +229,12 @@ impl Gpu {
         i.backend == wgpu::Backend::Gl && i.name.contains("llvmpipe")
     }
 
+    /// The adapter's backend.
     pub fn backend(&self) -> wgpu::Backend {
         self.adapter.get_info().backend
     }
 
+    /// The device's largest 2D texture side (maps over it are downscaled or refused).
     pub fn max_texture_size(&self) -> u32 {
         self.device.limits().max_texture_dimension_2d
     }

@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! `relief-render`: the wgpu renderer of relief.
 //!
 //! One render path, [`Renderer::render`]`(encoder, target view, scene)`, is used by the CLI, the
@@ -7,6 +8,48 @@
 //! The modules, from the bottom up; each uses only those before it (`tests/layers.rs` checks):
 //! [`error`], [`half`], [`wgsl`], [`passes`], [`mips`], [`gpu`], [`resources`], [`scene`],
 //! [`shadow`], [`readback`], [`renderer`], [`offscreen`], [`accuracy`], [`upscale`].
+//!
+//! # Example
+//!
+//! The built-in bricks on a quad, traced exactly, drawn headless and read back (needs a GPU
+//! adapter, Mesa's lavapipe will do; `examples/own_device.rs` draws into a device and render
+//! pass of your own instead):
+//!
+//! ```no_run
+//! use relief_core::{procedural::Builtin, tangent, Mesh, TangentMethod};
+//! use relief_render::{
+//!     Backend, Camera, Gpu, GpuMaterial, GpuMesh, Light, Object, Offscreen, Scene, Shading,
+//!     Technique,
+//! };
+//!
+//! # fn main() -> relief_render::Result<()> {
+//! let gpu = Gpu::new(Backend::Auto)?;
+//! let mut quad = Mesh::quad();
+//! tangent::generate(&mut quad, TangentMethod::MikkTSpace);
+//! let mesh = GpuMesh::new(&gpu, &quad, "quad")?;
+//! let material = GpuMaterial::new(&gpu, &Builtin::Bricks.material(512, 0.05))?;
+//! let objects = [Object {
+//!     mesh: &mesh,
+//!     material: &material,
+//!     model: glam::Mat4::IDENTITY,
+//!     casts_shadow: false,
+//!     tiles: true,
+//! }];
+//! let scene = Scene {
+//!     objects: &objects,
+//!     camera: Camera::default_view(),
+//!     lights: &[Light::default_light()],
+//!     shading: Shading { technique: Technique::Exact, ..Shading::default() },
+//!     clear: [0.0, 0.0, 0.0, 1.0],
+//!     scissor: None,
+//!     viewport: None,
+//! };
+//! let mut target = Offscreen::new(&gpu, 640, 360, 4)?;
+//! let rgba = target.render(&gpu, &scene)?; // sRGB RGBA8, top row first
+//! assert_eq!(rgba.len(), 640 * 360 * 4);
+//! # Ok(())
+//! # }
+//! ```
 
 pub mod accuracy;
 pub mod error;

@@ -44,6 +44,7 @@ fn level_view(texture: &wgpu::Texture, level: u32) -> wgpu::TextureView {
 }
 
 impl Mipmapper {
+    /// Compiles the mip passes for `device`.
     pub fn new(device: &wgpu::Device) -> Mipmapper {
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some("mips.wgsl"),

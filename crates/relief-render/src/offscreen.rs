@@ -17,14 +17,20 @@ pub const LINEAR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
 
 /// An offscreen colour target of a fixed size with its renderer.
 pub struct Offscreen {
+    /// The renderer, made for the target's format and samples.
     pub renderer: Renderer,
+    /// The target texture (readable).
     pub texture: wgpu::Texture,
+    /// Its view.
     pub view: wgpu::TextureView,
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
 }
 
 impl Offscreen {
+    /// An sRGB target ([`OFFSCREEN_FORMAT`]) of `width`×`height` with `samples` per pixel (1 or 4).
     pub fn new(gpu: &Gpu, width: u32, height: u32, samples: u32) -> Result<Offscreen> {
         Offscreen::with_format(gpu, width, height, samples, OFFSCREEN_FORMAT)
     }
@@ -175,6 +181,7 @@ pub enum TimingMethod {
 }
 
 impl TimingMethod {
+    /// How reports name it.
     pub fn name(self) -> &'static str {
         match self {
             TimingMethod::Timestamps => "GPU timestamp queries",
@@ -186,11 +193,14 @@ impl TimingMethod {
 /// Frame times of one scene, in milliseconds.
 #[derive(Clone, Debug)]
 pub struct Timing {
+    /// How the frames were timed.
     pub method: TimingMethod,
+    /// Each timed frame, in milliseconds.
     pub frames_ms: Vec<f64>,
 }
 
 impl Timing {
+    /// The median frame time, in milliseconds.
     pub fn median_ms(&self) -> f64 {
         let mut v = self.frames_ms.clone();
         v.sort_by(|a, b| a.total_cmp(b));

@@ -16,8 +16,11 @@ pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
+/// A light as the shader reads it (mirrors `Light` in mesh/bindings.wgsl).
 pub struct GpuLight {
+    /// View-space position, w = 1; or direction toward the light, w = 0.
     pub position: [f32; 4],
+    /// Linear colour times intensity (rgb).
     pub color: [f32; 4],
     /// x = angular radius in radians (half the light's angle), y = a point light's sphere
     /// radius in world units (0: none; it then decides the angle per point), zw unused.
@@ -28,24 +31,40 @@ pub struct GpuLight {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct Globals {
+    /// Model → view.
     pub model_view: [[f32; 4]; 4],
+    /// Model → clip.
     pub clip_from_model: [[f32; 4]; 4],
+    /// The inverse transpose of the model-view's 3×3 (for normals), padded to a 4×4.
     pub normal_matrix: [[f32; 4]; 4],
+    /// View → clip (the depth of traced points).
     pub projection: [[f32; 4]; 4],
+    /// The lights, `light_count` of them used.
     pub lights: [GpuLight; MAX_LIGHTS],
+    /// rgb: the ambient light.
     pub ambient: [f32; 4],
+    /// x: height scale, y: specular exponent, z: specular strength, w: the sign of det(model-view).
     pub params: [f32; 4],
+    /// x, y: the height map's maximum and minimum; zw: its size in texels.
     pub material: [f32; 4],
+    /// How many of `lights` are used.
     pub light_count: u32,
+    /// The marching techniques' fewest layers (face on).
     pub layers_min: u32,
+    /// Their most layers (grazing).
     pub layers_max: u32,
+    /// `relief`'s binary search steps.
     pub refine_steps: u32,
+    /// Soft shadows' penumbra sharpness.
     pub shadow_sharpness: f32,
+    /// The strips a penumbra's disc is cut into.
     pub penumbra_planes: u32,
     /// The exact pyramid's top level, and for an atlas ([`PyramidLayout::Atlas`]) its width and
     /// its level 0's rows (`relief_core::mip::exact_pyramid_atlas_size`).
     pub pyramid_width: u32,
+    /// An atlas's level-0 rows (see `pyramid_width`).
     pub pyramid_rows: u32,
+    /// The pyramid's top level (see `pyramid_width`).
     pub pyramid_top: u32,
     /// [`crate::Shading::ao_radius`] (UV units; 0: no ambient occlusion).
     pub ao_radius: f32,
@@ -744,10 +763,12 @@ impl Renderer {
         pass.draw(0..3, 0..1);
     }
 
+    /// The colour format it draws into.
     pub fn format(&self) -> wgpu::TextureFormat {
         self.format
     }
 
+    /// Its samples per pixel.
     pub fn samples(&self) -> u32 {
         self.samples
     }

@@ -13,9 +13,13 @@ use wgpu::util::DeviceExt;
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Pod, Zeroable)]
 pub struct Vertex {
+    /// Position (model space).
     pub position: [f32; 3],
+    /// Unit normal.
     pub normal: [f32; 3],
+    /// Texture coordinate.
     pub uv: [f32; 2],
+    /// Tangent and handedness `[T.xyz, w]`.
     pub tangent: [f32; 4],
     /// The albedo's texture coordinate (= `uv` unless the mesh has a second set).
     pub uv1: [f32; 2],
@@ -23,9 +27,11 @@ pub struct Vertex {
 const _: () = assert!(std::mem::size_of::<Vertex>() == 56);
 
 impl Vertex {
+    /// The vertex shader's inputs, locations 0-4.
     pub const ATTRIBUTES: [wgpu::VertexAttribute; 5] = wgpu::vertex_attr_array![
         0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4, 4 => Float32x2
     ];
+    /// The vertex buffer layout of [`Vertex`].
     pub fn layout() -> wgpu::VertexBufferLayout<'static> {
         wgpu::VertexBufferLayout {
             array_stride: std::mem::size_of::<Vertex>() as u64,
@@ -37,8 +43,11 @@ impl Vertex {
 
 /// A mesh in vertex and index buffers.
 pub struct GpuMesh {
+    /// The vertex buffer ([`Vertex`]).
     pub vertices: wgpu::Buffer,
+    /// The index buffer (u32 triangle list).
     pub indices: wgpu::Buffer,
+    /// How many indices it holds.
     pub index_count: u32,
     /// Whether the albedo has its own texture coordinates (`uv1`).
     pub has_uv1: bool,
@@ -223,8 +232,11 @@ impl GpuMesh {
 /// and height linear. Mip chains are drawn on the GPU when it loads ([`crate::mips`]) with the
 /// right filter for each kind of data; [`relief_core::mip`] is their CPU reference.
 pub struct GpuMaterial {
+    /// The albedo (sRGB, mipmapped).
     pub albedo: wgpu::TextureView,
+    /// The normal map (linear half floats, mipmapped).
     pub normal: wgpu::TextureView,
+    /// The height map (linear, mipmapped).
     pub height: wgpu::TextureView,
     /// The exact tracer's pyramid ([`relief_core::mip::exact_pyramid`]): the corner heights of
     /// every bilinear cell at level 0, a bounding plane and thickness over its cells above.
@@ -236,15 +248,18 @@ pub struct GpuMaterial {
     /// GGX's roughness and metalness maps ([`relief_core::Material::roughness`],
     /// [`relief_core::Material::metallic`]; 1×1 white without them: the factor alone).
     pub roughness: wgpu::TextureView,
+    /// The metalness map (see `roughness`).
     pub metallic: wgpu::TextureView,
     /// Its own GGX (roughness, metallic) factors (a glTF's); `None`: the scene's.
     pub pbr_factors: Option<[f32; 2]>,
     /// The emission's factor ([`relief_core::Material::emission`]; `None`: it emits nothing,
     /// and pipelines skip it) and its map (1×1 white without one).
     pub emission: Option<[f32; 3]>,
+    /// The emission map (sRGB; see `emission`).
     pub emissive: wgpu::TextureView,
     /// The height map's (minimum, maximum).
     pub height_range: (f32, f32),
+    /// The albedo's size in texels.
     pub size: (u32, u32),
     /// The height map's size (the exact pyramid is padded:
     /// `relief_core::mip::exact_pyramid_size`).
@@ -268,13 +283,21 @@ pub struct GpuMaterial {
 
 /// The textures of a [`GpuMaterial`].
 pub struct MaterialTextures {
+    /// The albedo texture.
     pub albedo: wgpu::Texture,
+    /// The normal map texture.
     pub normal: wgpu::Texture,
+    /// The height map texture.
     pub height: wgpu::Texture,
+    /// The exact tracer's pyramid.
     pub exact_pyramid: wgpu::Texture,
+    /// The ambient occlusion map.
     pub occlusion: wgpu::Texture,
+    /// The roughness map.
     pub roughness: wgpu::Texture,
+    /// The metalness map.
     pub metallic: wgpu::Texture,
+    /// The emission map.
     pub emissive: wgpu::Texture,
 }
 

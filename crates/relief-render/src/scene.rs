@@ -38,6 +38,7 @@ macro_rules! named_enum {
         pub enum $name { $($(#[$vm])* $v),+ }
 
         impl $name {
+            /// Every value, in the order of their shader ids.
             pub const ALL: &'static [$name] = &[$($name::$v),+];
             /// The spelling used on the command line and in the viewer.
             pub fn name(self) -> &'static str {
@@ -84,6 +85,7 @@ named_enum!(
 named_enum!(
     /// A debug visualisation replacing the lit colour.
     DebugView, "debug view", {
+        /// The lit picture.
         None = "none",
         /// The shading normal in view space, encoded `n * 0.5 + 0.5`.
         Normals = "normals",
@@ -149,6 +151,7 @@ named_enum!(
 );
 
 impl Brdf {
+    /// Its id in the shader (`BRDF_*` in mesh/bindings.wgsl).
     pub fn shader_id(self) -> u32 {
         self as u32
     }
@@ -161,6 +164,7 @@ pub const MIN_ROUGHNESS: f32 = 0.045;
 pub const DEFAULT_ROUGHNESS: f32 = 0.5;
 
 impl Shadows {
+    /// Its id in the shader (`SHADOW_*` in mesh/bindings.wgsl).
     pub fn shader_id(self) -> u32 {
         self as u32
     }
@@ -176,6 +180,7 @@ impl Shadows {
 }
 
 impl Technique {
+    /// Its id in the shader (`TECH_*` in mesh/bindings.wgsl).
     pub fn shader_id(self) -> u32 {
         self as u32
     }
@@ -186,6 +191,7 @@ impl Technique {
 }
 
 impl DebugView {
+    /// Its id in the shader (`DEBUG_*` in mesh/bindings.wgsl).
     pub fn shader_id(self) -> u32 {
         self as u32
     }
@@ -219,6 +225,7 @@ impl Light {
     /// A directional light's default intensity: a surface facing it gets its full colour.
     pub const DEFAULT_DIRECTIONAL_INTENSITY: f32 = 1.0;
 
+    /// A point light at `position` (world space) of linear `color` times `intensity`, falling off as `I / (1 + d²)`.
     pub fn point(position: Vec3, color: Vec3, intensity: f32) -> Light {
         Light {
             position,
@@ -230,6 +237,7 @@ impl Light {
         }
     }
 
+    /// A directional light (a sun) shining from direction `toward` (world space).
     pub fn directional(toward: Vec3, color: Vec3, intensity: f32) -> Light {
         Light {
             position: toward,
@@ -289,22 +297,30 @@ impl Light {
 
 /// The default view of the quad: 55° off its normal.
 pub const DEFAULT_EYE: Vec3 = Vec3::new(0.0, 1.25, 1.8);
+/// The default camera's target.
 pub const DEFAULT_TARGET: Vec3 = Vec3::new(0.0, 0.0, 0.15);
+/// The default light's position.
 pub const DEFAULT_LIGHT: Vec3 = Vec3::new(0.7, 0.6, 0.5);
+/// The default vertical field of view, degrees.
 pub const DEFAULT_FOV: f32 = 45.0;
 
 /// A perspective camera (right-handed, Y up, depth 0..1 as wgpu wants).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
+    /// Where it is (world space).
     pub eye: Vec3,
+    /// What it looks at (world space).
     pub target: Vec3,
     /// Vertical field of view in degrees.
     pub fov_y_deg: f32,
+    /// Near clip distance.
     pub near: f32,
+    /// Far clip distance.
     pub far: f32,
 }
 
 impl Camera {
+    /// A camera at `eye` looking at `target` with a vertical field of view in degrees.
     pub fn new(eye: Vec3, target: Vec3, fov_y_deg: f32) -> Camera {
         let d = (eye - target).length().max(1e-3);
         Camera {
@@ -332,6 +348,7 @@ impl Camera {
         Mat4::look_at_rh(self.eye, self.target, up)
     }
 
+    /// View → clip for `aspect` (width / height), depth 0..1.
     pub fn projection(&self, aspect: f32) -> Mat4 {
         Mat4::perspective_rh(self.fov_y_deg.to_radians(), aspect, self.near, self.far)
     }
@@ -349,7 +366,9 @@ pub const DEFAULT_BACKGROUND: [f64; 4] = [0.02, 0.02, 0.025, 1.0];
 /// Shading parameters shared by every technique.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Shading {
+    /// How the surface is shaded: flat, normal mapping or a parallax technique.
     pub technique: Technique,
+    /// A debug view drawn instead of the lit picture.
     pub debug: DebugView,
     /// Depth of the height field in texture-coordinate units.
     pub height_scale: f32,
@@ -451,7 +470,9 @@ impl Default for Shading {
 /// One drawn mesh with its material and placement.
 #[derive(Clone, Copy)]
 pub struct Object<'a> {
+    /// Its mesh, uploaded.
     pub mesh: &'a GpuMesh,
+    /// Its material, uploaded.
     pub material: &'a GpuMaterial,
     /// Model → world.
     pub model: Mat4,
@@ -468,10 +489,13 @@ pub struct Object<'a> {
 /// Everything one `render` call draws.
 #[derive(Clone, Copy)]
 pub struct Scene<'a> {
+    /// What is drawn.
     pub objects: &'a [Object<'a>],
+    /// From where.
     pub camera: Camera,
     /// At most [`crate::MAX_LIGHTS`] are used.
     pub lights: &'a [Light],
+    /// How (technique, height scale, shadows, BRDF, ...).
     pub shading: Shading,
     /// Linear RGBA background.
     pub clear: [f64; 4],

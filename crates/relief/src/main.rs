@@ -1,4 +1,7 @@
 //! `relief`: render normal- and parallax-mapped surfaces headless to PNG.
+// The doc comments of the clap structs are the options' `--help` text, whose value syntax
+// (`X,Y,Z[:RRGGBB][@INTENSITY]`) rustdoc would read as links.
+#![allow(rustdoc::broken_intra_doc_links)]
 
 mod args;
 mod bench;
