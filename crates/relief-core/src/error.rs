@@ -32,6 +32,25 @@ pub enum CoreError {
         /// What is wrong with it.
         reason: String,
     },
+    /// An image whose load would take more memory than the budget (`--max-memory`).
+    #[error(
+        "{path}: {width}×{height} would take about {:.1} GiB to load, over the memory budget of \
+         {:.1} GiB; use a smaller map, or raise --max-memory",
+        *.need as f64 / (1u64 << 30) as f64,
+        *.budget as f64 / (1u64 << 30) as f64
+    )]
+    OverBudget {
+        /// The image (a file, or a glTF and the image in it).
+        path: PathBuf,
+        /// Its width in texels.
+        width: u32,
+        /// Its height in texels.
+        height: u32,
+        /// The bytes its load would take.
+        need: u64,
+        /// The budget, in bytes.
+        budget: u64,
+    },
     /// A mesh file that does not parse, or whose geometry cannot be drawn.
     #[error("{path}: {reason}")]
     BadMesh {

@@ -20,7 +20,7 @@ use crate::normal_map::{NormalMap, NormalY};
 use crate::HeightMap;
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use image::DynamicImage;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// A loaded glTF scene: one merged mesh and, when the file has one, its material.
 #[derive(Debug)]
@@ -276,6 +276,7 @@ pub fn load_gltf_with(path: &Path, load: GltfLoad) -> Result<GltfScene> {
         .default_scene()
         .or_else(|| doc.scenes().next())
         .ok_or_else(|| bad(path, "has no scene"))?;
+    check_node_trees(path, &doc, &scene)?;
     let mut report = Vec::new();
     // Every triangle primitive, placed in world space, with its material index.
     let mut parts: Vec<(Option<usize>, Mesh)> = Vec::new();
@@ -622,6 +623,93 @@ fn resource_error(e: &gltf::Error) -> String {
     }
 }
 
+/// The deepest node hierarchy a file may have: real scenes nest a few tens deep (a skeleton's
+/// joints), and a bound keeps a hostile file from making the walk's stack as long as the file.
+pub const MAX_NODE_DEPTH: usize = 1024;
+
+/// Checks that the scene's nodes form disjoint strict trees, as glTF 2.0 §3.5.2 requires (no
+/// node the child of two, none its own ancestor, no root a child), no deeper than
+/// [`MAX_NODE_DEPTH`]: the walk over them (below) would otherwise loop forever on a cycle.
+fn check_node_trees(path: &Path, doc: &gltf::Document, scene: &gltf::Scene) -> Result<()> {
+    let count = doc.nodes().len();
+    let mut parent: Vec<Option<usize>> = vec![None; count];
+    for node in doc.nodes() {
+        for child in node.children() {
+            let c = child.index();
+            if c == node.index() {
+                return Err(bad(path, format!("node {c} is its own child")));
+            }
+            if let Some(p) = parent[c] {
+                return Err(bad(
+                    path,
+                    format!(
+                        "node {c} is a child of both node {p} and node {} (glTF nodes form trees)",
+                        node.index()
+                    ),
+                ));
+            }
+            parent[c] = Some(node.index());
+        }
+    }
+    for root in scene.nodes() {
+        if let Some(p) = parent[root.index()] {
+            return Err(bad(
+                path,
+                format!(
+                    "node {} is a root of scene {} and a child of node {p}",
+                    root.index(),
+                    scene.index()
+                ),
+            ));
+        }
+    }
+    // With one parent each, a node's ancestors are a chain: follow it up, remembering how deep
+    // each node already found lies, so every node is climbed past once.
+    let mut depth: Vec<Option<usize>> = vec![None; count];
+    for start in 0..count {
+        let mut chain = Vec::new();
+        let mut at = start;
+        let base = loop {
+            if let Some(d) = depth[at] {
+                break d;
+            }
+            if chain.contains(&at) || chain.len() > MAX_NODE_DEPTH {
+                break usize::MAX;
+            }
+            chain.push(at);
+            match parent[at] {
+                Some(p) => at = p,
+                None => break 0,
+            }
+        };
+        if base == usize::MAX {
+            return Err(bad(
+                path,
+                if chain.len() > MAX_NODE_DEPTH {
+                    format!("node {start} is nested more than {MAX_NODE_DEPTH} deep")
+                } else {
+                    format!("nodes {} form a cycle of children", {
+                        let i = chain.iter().position(|&n| n == at).unwrap_or(0);
+                        let cycle: Vec<String> = chain[i..].iter().map(|n| n.to_string()).collect();
+                        cycle.join(" -> ")
+                    })
+                },
+            ));
+        }
+        for (k, &n) in chain.iter().rev().enumerate() {
+            let d = base + k + 1;
+            if d > MAX_NODE_DEPTH {
+                return Err(bad(
+                    path,
+                    format!("node {n} is nested more than {MAX_NODE_DEPTH} deep"),
+                ));
+            }
+            depth[n] = Some(d);
+        }
+    }
+    Ok(())
+}
+
 /// Where a glTF's images are read from: the folder its relative URIs start in, and its
 /// buffers (for images in buffer views).
 struct Images<'a> {
@@ -649,8 +737,16 @@ impl Images<'_> {
             "image {} ({source}), the {what} of {material}",
             image.index()
         );
+        // The decoder's own limit (512 MiB) bounds the decode; the budget, what follows.
         let data = gltf::image::Data::from_source(image.source(), Some(self.base), self.buffers)
             .map_err(|e| bad(path, format!("{what}: {}", resource_error(&e))))?;
+        let named = PathBuf::from(format!("{}, {what}", path.display()));
+        crate::image_io::check_image_budget(
+            &named,
+            data.width,
+            data.height,
+            data.pixels.len() as u64,
+        )?;
         to_dynamic(path, &what, &data)
     }
 }
@@ -1136,6 +1232,69 @@ mod tests {
             .iter()
             .all(|n| (*n - Vec3::Z).length() < 1e-6));
         assert!(s.report.iter().any(|l| l.contains("flat")));
+    }
+
+    #[test]
+    fn node_cycles_shared_children_and_deep_nesting_are_refused() {
+        // A cycle made the node walk loop forever; each of these must end in an error naming
+        // the nodes (glTF 2.0 §3.5.2: nodes form disjoint strict trees).
+        let good = quad_gltf(None, true);
+        let with = |name: &str, scenes: &str, nodes: &str| {
+            let text = good
+                .replace(r#""scenes": [{"nodes": [0]}]"#, scenes)
+                .replace(r#""nodes": [{"mesh": 0}]"#, nodes);
+            assert_ne!(text, good);
+            let p = write(name, &text);
+            load_gltf(&p)
+        };
+        let one = r#""scenes": [{"nodes": [0]}]"#;
+        let cases = [
+            (
+                "self.gltf",
+                one,
+                r#""nodes": [{"mesh": 0, "children": [0]}]"#,
+                "node 0 is its own child",
+            ),
+            (
+                "loop.gltf",
+                one,
+                r#""nodes": [{"mesh": 0, "children": [1]}, {"children": [0]}]"#,
+                "node 0 is a root of scene 0 and a child of node 1",
+            ),
+            (
+                "island.gltf",
+                one,
+                r#""nodes": [{"mesh": 0}, {"children": [2]}, {"children": [1]}]"#,
+                "form a cycle of children",
+            ),
+            (
+                "shared.gltf",
+                r#""scenes": [{"nodes": [0, 1]}]"#,
+                r#""nodes": [{"mesh": 0, "children": [2]}, {"children": [2]}, {}]"#,
+                "node 2 is a child of both node 0 and node 1",
+            ),
+        ];
+        for (name, scenes, nodes, want) in cases {
+            let e = with(name, scenes, nodes).unwrap_err().to_string();
+            assert!(e.contains(name) && e.contains(want), "{name}: {e}");
+        }
+        // A chain of nodes, each the child of the one before, the mesh at its end.
+        let chain = |n: usize| {
+            let mut v: Vec<String> = (0..n - 1)
+                .map(|i| format!(r#"{{"children": [{}]}}"#, i + 1))
+                .collect();
+            v.push(r#"{"mesh": 0}"#.into());
+            format!(r#""nodes": [{}]"#, v.join(", "))
+        };
+        let deep = with("deep.gltf", one, &chain(MAX_NODE_DEPTH + 2))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            deep.contains(&format!("more than {MAX_NODE_DEPTH} deep")),
+            "{deep}"
+        );
+        let fine = with("chain.gltf", one, &chain(50)).unwrap();
+        assert_eq!(fine.mesh.triangle_count(), 2);
     }
 
     #[test]

@@ -3,16 +3,75 @@
 use crate::error::{CoreError, Result};
 use image::DynamicImage;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// Bytes relief holds per texel of a map on its way from the decoder to the GPU, beyond the
+/// decoded image itself: the linear floats or unit vectors a map becomes (a normal map's texels
+/// are three f32), its CPU mips and pyramid, and the upload's staging copy. An estimate from the
+/// loads measured (a 4096² material of three maps peaked at about 33 bytes per texel per map),
+/// rounded up.
+pub const WORKING_BYTES_PER_TEXEL: u64 = 40;
+
+/// The memory budget of one image's load, in bytes (0: not set, [`default_memory_budget`]).
+static MEMORY_BUDGET: AtomicU64 = AtomicU64::new(0);
+
+/// Sets the memory one image's load may take (`--max-memory`): a map whose decoded size and
+/// working copies ([`WORKING_BYTES_PER_TEXEL`]) would exceed it is refused before it is decoded.
+pub fn set_memory_budget(bytes: u64) {
+    MEMORY_BUDGET.store(bytes, Ordering::Relaxed);
+}
+
+/// The memory one image's load may take: [`set_memory_budget`]'s, or by default half of the
+/// machine's memory.
+pub fn memory_budget() -> u64 {
+    match MEMORY_BUDGET.load(Ordering::Relaxed) {
+        0 => default_memory_budget(),
+        b => b,
+    }
+}
+
+/// Half of the machine's memory (Linux: `MemTotal` of /proc/meminfo), or 8 GiB where it cannot
+/// be read.
+pub fn default_memory_budget() -> u64 {
+    let total = std::fs::read_to_string("/proc/meminfo").ok().and_then(|m| {
+        m.lines()
+            .find_map(|l| l.strip_prefix("MemTotal:"))
+            .and_then(|v| v.trim().trim_end_matches("kB").trim().parse::<u64>().ok())
+            .map(|kib| kib * 1024)
+    });
+    total.map_or(8 << 30, |t| t / 2)
+}
+
+/// Refuses an image of `width`×`height` whose load (`decoded` bytes from the decoder plus the
+/// working copies) would exceed the memory budget, naming `path`, the size and the flag.
+pub fn check_image_budget(path: &Path, width: u32, height: u32, decoded: u64) -> Result<()> {
+    let texels = width as u64 * height as u64;
+    let need = decoded.saturating_add(texels.saturating_mul(WORKING_BYTES_PER_TEXEL));
+    let budget = memory_budget();
+    if need > budget {
+        return Err(CoreError::OverBudget {
+            path: path.to_owned(),
+            width,
+            height,
+            need,
+            budget,
+        });
+    }
+    Ok(())
+}
 
 /// Opens and decodes an image (PNG, JPEG, TGA, TIFF, EXR; the format is sniffed from the bytes, not trusted
 /// from the extension). Missing files and corrupt data get distinct messages naming the path.
+/// The header is read first: an image whose load would exceed the memory budget
+/// ([`check_image_budget`]) is refused before any pixel is decoded, and the decoder may
+/// allocate no more than the budget.
 pub fn load_image(path: &Path) -> Result<DynamicImage> {
     if !path.exists() {
         return Err(CoreError::NotFound {
             path: path.to_owned(),
         });
     }
-    let reader = image::ImageReader::open(path)
+    let mut reader = image::ImageReader::open(path)
         .map_err(|source| CoreError::Io {
             path: path.to_owned(),
             source,
@@ -28,10 +87,22 @@ pub fn load_image(path: &Path) -> Result<DynamicImage> {
             reason: "unrecognised format (expected PNG, JPEG, TGA, TIFF or EXR)".into(),
         });
     }
-    reader.decode().map_err(|e| CoreError::BadImage {
+    let mut limits = image::Limits::default();
+    limits.max_alloc = Some(memory_budget());
+    reader.limits(limits);
+    let bad = |e: image::ImageError| CoreError::BadImage {
         path: path.to_owned(),
         reason: e.to_string(),
-    })
+    };
+    let decoder = reader.into_decoder().map_err(bad)?;
+    let (width, height) = image::ImageDecoder::dimensions(&decoder);
+    check_image_budget(
+        path,
+        width,
+        height,
+        image::ImageDecoder::total_bytes(&decoder),
+    )?;
+    DynamicImage::from_decoder(decoder).map_err(bad)
 }
 
 /// [`load_image`] for a height map: also one-channel float (32 or 64 bit) and 32-bit integer
@@ -64,6 +135,8 @@ fn gray_tiff(path: &Path) -> std::result::Result<DynamicImage, String> {
     let file = std::fs::File::open(path).map_err(|e| e.to_string())?;
     let mut d = Decoder::new(std::io::BufReader::new(file)).map_err(|e| e.to_string())?;
     let (w, h) = d.dimensions().map_err(|e| e.to_string())?;
+    // Four bytes a sample as read, and the grey RGB floats it becomes.
+    check_image_budget(path, w, h, w as u64 * h as u64 * 16).map_err(|e| e.to_string())?;
     let ct = d.colortype().map_err(|e| e.to_string())?;
     if !matches!(ct, tiff::ColorType::Gray(_)) {
         return Err(format!("its samples are {ct:?}, not one grey channel"));

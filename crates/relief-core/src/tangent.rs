@@ -8,8 +8,9 @@
 //!   "Computing Tangent Space Basis Vectors for an Arbitrary Mesh", 2001), accumulated per vertex,
 //!   Gram-Schmidt orthogonalised against `N`, handedness from the sign of the UV area.
 //! * [`TangentMethod::MikkTSpace`]: Mikkelsen's algorithm (M. Mikkelsen, "Simulation of Wrinkled
-//!   Surfaces Revisited", 2008) via `bevy_mikktspace`, byte-identical to the reference
-//!   implementation that Blender, xNormal, Substance and glTF 2.0 use. The default.
+//!   Surfaces Revisited", 2008) via `bevy_mikktspace`, a port of the reference implementation
+//!   that Blender, xNormal, Substance and glTF 2.0 use, whose tangents are stored bit for bit as
+//!   it gives them (vertices split where its corners disagree). The default.
 //!
 //! **UV origin.** MikkTSpace, like Blender, works with OpenGL UVs (`v` up). Our UVs have a top-left
 //! origin (see the crate docs), so every method here works with `v_gl = 1 - v`. Feeding top-left
@@ -91,12 +92,13 @@ fn orthogonalise(t: Vec3, n: Vec3) -> Vec3 {
         .unwrap_or_else(|| any_perpendicular(n))
 }
 
-/// Generates tangents for `mesh` and stores them in `mesh.tangents`. MikkTSpace may split vertices
-/// (a vertex shared by faces of opposite handedness needs two tangents), so the mesh can grow.
+/// Generates tangents for `mesh` and stores them in `mesh.tangents`. MikkTSpace and the UV
+/// gradients may split vertices (a vertex shared by faces of opposite handedness needs two
+/// tangents), so the mesh can grow.
 pub fn generate(mesh: &mut Mesh, method: TangentMethod) {
     match method {
         TangentMethod::Edge => mesh.tangents = Some(edge(mesh)),
-        TangentMethod::UvGradient => mesh.tangents = Some(uv_gradient(mesh)),
+        TangentMethod::UvGradient => uv_gradient(mesh),
         TangentMethod::MikkTSpace => mikktspace(mesh, true),
     }
 }
@@ -118,11 +120,18 @@ fn edge(mesh: &Mesh) -> Vec<Vec4> {
         .collect()
 }
 
-fn uv_gradient(mesh: &Mesh) -> Vec<Vec4> {
+/// Lengyel's method, with one frame per vertex *and handedness*: a vertex shared by faces whose
+/// UVs are mirrored against each other (a seam of a mirrored layout welded into one vertex) is
+/// split, the copy taking the faces of the other handedness, as MikkTSpace splits it. Summing
+/// both sides' tangents into one vertex would point it along neither.
+fn uv_gradient(mesh: &mut Mesh) {
     let n = mesh.vertex_count();
-    let mut tan = vec![Vec3::ZERO; n];
-    let mut bit = vec![Vec3::ZERO; n];
-    for t in 0..mesh.triangle_count() {
+    // Per vertex, the sums of the faces with UV area of each sign: [positive, negative].
+    let mut tan = vec![[Vec3::ZERO; 2]; n];
+    let mut bit = vec![[Vec3::ZERO; 2]; n];
+    let mut used = vec![[false; 2]; n];
+    let mut face_side = vec![0usize; mesh.triangle_count()];
+    for (t, face) in face_side.iter_mut().enumerate() {
         let [a, b, c] = mesh.triangle(t);
         let (p0, p1, p2) = (mesh.positions[a], mesh.positions[b], mesh.positions[c]);
         let (w0, w1, w2) = (gl_uv(mesh.uvs[a]), gl_uv(mesh.uvs[b]), gl_uv(mesh.uvs[c]));
@@ -140,24 +149,51 @@ fn uv_gradient(mesh: &Mesh) -> Vec<Vec4> {
         if !sdir.is_finite() || !tdir.is_finite() {
             continue;
         }
+        let side = usize::from(r < 0.0);
+        *face = side;
         for v in [a, b, c] {
-            tan[v] += sdir;
-            bit[v] += tdir;
+            tan[v][side] += sdir;
+            bit[v][side] += tdir;
+            used[v][side] = true;
         }
     }
-    (0..n)
+    let frame = |nrm: Vec3, t: Vec3, b: Vec3| {
+        let t = orthogonalise(t, nrm);
+        // Handedness: does the accumulated bitangent agree with the right-handed cross(N, T)?
+        let w = if nrm.cross(t).dot(b) < 0.0 { -1.0 } else { 1.0 };
+        t.extend(w)
+    };
+    // A vertex keeps the side its faces of positive area gave it (or the only side it has); a
+    // vertex with both gets a copy for its negative faces.
+    let mut copy_of: Vec<Option<u32>> = vec![None; n];
+    let mut tangents: Vec<Vec4> = (0..n)
         .map(|i| {
-            let nrm = mesh.normals[i];
-            let t = orthogonalise(tan[i], nrm);
-            // Handedness: does the accumulated bitangent agree with the right-handed cross(N, T)?
-            let w = if nrm.cross(t).dot(bit[i]) < 0.0 {
-                -1.0
-            } else {
-                1.0
-            };
-            t.extend(w)
+            let side = usize::from(!used[i][0] && used[i][1]);
+            frame(mesh.normals[i], tan[i][side], bit[i][side])
         })
-        .collect()
+        .collect();
+    for i in 0..n {
+        if used[i][0] && used[i][1] {
+            copy_of[i] = Some(mesh.positions.len() as u32);
+            mesh.positions.push(mesh.positions[i]);
+            mesh.normals.push(mesh.normals[i]);
+            mesh.uvs.push(mesh.uvs[i]);
+            if let Some(u1) = &mut mesh.uvs1 {
+                u1.push(u1[i]);
+            }
+            tangents.push(frame(mesh.normals[i], tan[i][1], bit[i][1]));
+        }
+    }
+    for (t, &side) in face_side.iter().enumerate() {
+        if side == 1 {
+            for corner in &mut mesh.indices[t * 3..t * 3 + 3] {
+                if let Some(copy) = copy_of[*corner as usize] {
+                    *corner = copy;
+                }
+            }
+        }
+    }
+    mesh.tangents = Some(tangents);
 }
 
 struct MikkMesh<'a> {
@@ -205,27 +241,27 @@ fn mikktspace(mesh: &mut Mesh, flip_v: bool) {
         let _ = bevy_mikktspace::generate_tangents(&mut g);
         g.corners
     };
-    // MikkTSpace answers per face corner. Corners sharing an index usually agree; where they do
-    // not (a vertex on a mirror seam shared by faces of both handedness), split the vertex.
+    // MikkTSpace answers per face corner, and its answer is used as it is, bit for bit (what
+    // bakers match); only a corner it reports as degenerate (or a non-finite answer, from a NaN
+    // input) gets a fallback perpendicular to the normal. Corners sharing an index usually agree
+    // exactly; where they do not (a vertex on a mirror seam shared by faces of both handedness),
+    // the vertex is split, one copy per distinct answer.
     let n = mesh.vertex_count();
     let mut assigned: Vec<Option<Vec4>> = vec![None; n];
     let mut splits: std::collections::HashMap<(u32, [u32; 4]), u32> = Default::default();
     let mut tangents: Vec<Vec4> = vec![Vec4::ZERO; n];
     for (corner, ts) in corners.iter().enumerate() {
         let vi = mesh.indices[corner] as usize;
-        let nrm = mesh.normals[vi];
         let t = match ts {
-            Some(t) if Vec4::from(*t).is_finite() => {
-                orthogonalise(Vec3::new(t[0], t[1], t[2]), nrm).extend(t[3].signum())
-            }
-            _ => any_perpendicular(nrm).extend(1.0),
+            Some(t) if Vec4::from(*t).is_finite() => Vec4::from(*t),
+            _ => any_perpendicular(mesh.normals[vi]).extend(1.0),
         };
         match assigned[vi] {
             None => {
                 assigned[vi] = Some(t);
                 tangents[vi] = t;
             }
-            Some(prev) if (prev - t).abs().max_element() < 1e-4 => {}
+            Some(prev) if prev.to_array().map(f32::to_bits) == t.to_array().map(f32::to_bits) => {}
             Some(_) => {
                 let key = (vi as u32, t.to_array().map(f32::to_bits));
                 let new = *splits.entry(key).or_insert_with(|| {
@@ -300,6 +336,64 @@ mod tests {
                 }
             }
             assert!(ts.iter().any(|t| t.w < 0.0) && ts.iter().any(|t| t.w > 0.0));
+        }
+    }
+
+    #[test]
+    fn welded_mirror_seams_get_a_frame_per_side() {
+        // The grid's seam column is one vertex shared by faces of both handedness: each face's
+        // corners must carry that face's frame (u along +X left, -X right), never the sum of both.
+        for method in [TangentMethod::MikkTSpace, TangentMethod::UvGradient] {
+            let mut m = Mesh::grid(4, 2, 1.0);
+            m.mirror_uvs_right_half();
+            let before = m.vertex_count();
+            let m = with(m, method);
+            assert!(
+                m.vertex_count() > before,
+                "{method:?}: the seam was not split"
+            );
+            let ts = m.tangents.as_ref().unwrap();
+            for f in 0..m.triangle_count() {
+                let [a, b, c] = m.triangle(f);
+                let sign = uv_area_sign(m.uvs[a], m.uvs[b], m.uvs[c]).signum();
+                for v in [a, b, c] {
+                    let want = Vec3::X * sign;
+                    assert_eq!(ts[v].w, sign, "{method:?} face {f} vertex {v}");
+                    assert!(
+                        (ts[v].truncate() - want).length() < 1e-4,
+                        "{method:?} face {f}: {}",
+                        ts[v]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn mikktspace_tangents_are_the_reference_bits() {
+        // Every corner's tangent is bevy_mikktspace's answer for it, bit for bit, on a mirrored
+        // grid and a sphere (curved, with a UV seam).
+        let mut grid = Mesh::grid(6, 3, 1.0);
+        grid.mirror_uvs_right_half();
+        for mesh in [grid, Mesh::sphere(24, 12), Mesh::torus(1.0, 0.3, 16, 8)] {
+            let mut g = MikkMesh {
+                mesh: &mesh,
+                flip_v: true,
+                corners: vec![None; mesh.indices.len()],
+            };
+            let _ = bevy_mikktspace::generate_tangents(&mut g);
+            let reference = g.corners;
+            let out = with(mesh.clone(), TangentMethod::MikkTSpace);
+            let ts = out.tangents.as_ref().unwrap();
+            for (corner, r) in reference.iter().enumerate() {
+                let Some(r) = r else { continue };
+                let got = ts[out.indices[corner] as usize];
+                assert_eq!(
+                    got.to_array().map(f32::to_bits),
+                    r.map(f32::to_bits),
+                    "corner {corner}"
+                );
+            }
         }
     }
 

@@ -24,6 +24,47 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Command,
+    /// The most memory one image's load may take (e.g. 4G, 512M; default half of the machine's
+    /// memory): a map whose decoding and working copies would need more is refused before it
+    /// is decoded
+    #[arg(long, global = true, value_name = "SIZE", value_parser = parse_memory)]
+    max_memory: Option<u64>,
+}
+
+/// A size in bytes: a number with an optional K, M, G or T suffix (binary units; `B`, `iB`
+/// accepted after it).
+fn parse_memory(s: &str) -> Result<u64, String> {
+    let lower = s.trim().to_ascii_lowercase();
+    let t = lower
+        .strip_suffix("ib")
+        .or_else(|| lower.strip_suffix('b'))
+        .unwrap_or(&lower);
+    let (num, shift) = match t.char_indices().last() {
+        Some((i, c)) if c.is_ascii_alphabetic() => (
+            &t[..i],
+            match c {
+                'k' => 10,
+                'm' => 20,
+                'g' => 30,
+                't' => 40,
+                _ => {
+                    return Err(format!(
+                        "memory size `{s}`: unknown unit `{c}` (K, M, G or T)"
+                    ))
+                }
+            },
+        ),
+        _ => (t, 0),
+    };
+    let bytes = num
+        .trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite() && *v > 0.0)
+        .map(|v| v * (1u64 << shift) as f64)
+        .filter(|b| *b >= (1u64 << 20) as f64 && *b < 1e18)
+        .ok_or_else(|| format!("memory size `{s}` is not a size of at least 1M (e.g. 4G, 512M)"))?;
+    Ok(bytes as u64)
 }
 
 #[derive(Subcommand, Debug)]
@@ -101,6 +142,9 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    if let Some(bytes) = cli.max_memory {
+        relief_core::image_io::set_memory_budget(bytes);
+    }
     let result = match cli.command {
         Command::Render(a) => render::run(&a),
         Command::Bench(a) => bench::run(&a),
@@ -112,6 +156,22 @@ fn main() -> ExitCode {
         Err(e) => {
             eprintln!("error: {}", one_line(&e));
             ExitCode::from(2)
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn memory_sizes_parse_in_binary_units() {
+        use super::parse_memory;
+        assert_eq!(parse_memory("4G"), Ok(4 << 30));
+        assert_eq!(parse_memory("512M"), Ok(512 << 20));
+        assert_eq!(parse_memory("1.5GiB"), Ok(3 << 29));
+        assert_eq!(parse_memory("2097152"), Ok(2 << 20));
+        assert_eq!(parse_memory("8gb"), Ok(8 << 30));
+        for bad in ["", "G", "-1G", "4X", "100K", "nan", "1e30"] {
+            assert!(parse_memory(bad).is_err(), "{bad}");
         }
     }
 }

@@ -444,3 +444,110 @@ fn a_write_error_names_the_output_once() {
     assert_eq!(line.matches("os error").count(), 1, "{line}");
     assert_eq!(line.matches("no/such/dir/out.png").count(), 1, "{line}");
 }
+
+/// CRC-32 (ISO 3309, as PNG chunks carry it).
+fn crc32(bytes: &[u8]) -> u32 {
+    let mut c = !0u32;
+    for &b in bytes {
+        c ^= b as u32;
+        for _ in 0..8 {
+            c = if c & 1 != 0 {
+                0xedb8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
+        }
+    }
+    !c
+}
+
+/// A PNG whose header claims `w`×`h` grey texels, with one tiny IDAT: a few hundred bytes that a
+/// decoder would expand to `w · h` bytes and relief to many times that.
+fn png_claiming(path: &Path, w: u32, h: u32) {
+    let chunk = |kind: &[u8], data: &[u8]| {
+        let mut body = kind.to_vec();
+        body.extend_from_slice(data);
+        let mut c = (data.len() as u32).to_be_bytes().to_vec();
+        c.extend_from_slice(&body);
+        c.extend_from_slice(&crc32(&body).to_be_bytes());
+        c
+    };
+    let mut ihdr = w.to_be_bytes().to_vec();
+    ihdr.extend_from_slice(&h.to_be_bytes());
+    ihdr.extend_from_slice(&[8, 0, 0, 0, 0]); // 8-bit grey, deflate, no interlace
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    png.extend(chunk(b"IHDR", &ihdr));
+    png.extend(chunk(
+        b"IDAT",
+        &[0x78, 0x9c, 0x03, 0x00, 0x00, 0x00, 0x00, 0x01],
+    ));
+    png.extend(chunk(b"IEND", &[]));
+    std::fs::write(path, png).unwrap();
+}
+
+#[test]
+fn an_image_over_the_memory_budget_is_refused_before_it_is_decoded() {
+    // A 20000² grey PNG took a minute and 20 GB before it rendered downscaled; over the budget,
+    // its header alone refuses it, naming the file, its size and the flag.
+    let dir = Dir::new("budget");
+    png_claiming(&dir.path("bomb.png"), 20000, 20000);
+    for role in ["--height", "--albedo", "--normal"] {
+        must_fail(
+            &dir,
+            &[
+                "render",
+                role,
+                "bomb.png",
+                "--max-memory",
+                "4G",
+                "--size",
+                "32x32",
+                "-o",
+                "q.png",
+            ],
+            &["bomb.png", "20000×20000", "GiB", "--max-memory"],
+        );
+    }
+    must_fail(
+        &dir,
+        &["--max-memory", "4G", "texture", "check", "bomb.png"],
+        &["bomb.png", "20000×20000", "--max-memory"],
+    );
+    // The budget is what decides: a 512² map passes 64M and is refused under 16M.
+    write_png(&dir.path("h.png"), 512, 512, image::ColorType::L8);
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--height",
+            "h.png",
+            "--max-memory",
+            "64M",
+            "--size",
+            "32x32",
+            "-o",
+            "ok.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    must_fail(
+        &dir,
+        &[
+            "render",
+            "--height",
+            "h.png",
+            "--max-memory",
+            "8M",
+            "--size",
+            "32x32",
+            "-o",
+            "q.png",
+        ],
+        &["h.png", "512×512", "--max-memory"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--max-memory", "lots"],
+        &["memory size `lots`"],
+    );
+}
