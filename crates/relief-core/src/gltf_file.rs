@@ -231,12 +231,68 @@ impl Default for GltfLoad {
 
 /// [`load_gltf`] with options: the geometry alone, or without texture coordinates.
 pub fn load_gltf_with(path: &Path, load: GltfLoad) -> Result<GltfScene> {
-    let require_uvs = load.require_uvs;
     if !path.exists() {
         return Err(CoreError::NotFound {
             path: path.to_owned(),
         });
     }
+    // The gltf crate indexes and unwraps some fields of malformed files (an accessor index out
+    // of range in its own validation, an image with neither URI nor buffer view, indices of a
+    // float type) before or instead of reporting them: such a file is an error, not a crash.
+    crate::guard::contain(|| load_checked(path, load)).unwrap_or_else(|panic| {
+        Err(bad(
+            path,
+            format!("not a valid glTF 2.0 file (its reader failed: {panic})"),
+        ))
+    })
+}
+
+/// The accessor types glTF 2.0 §3.7.2.1 allows for the attributes relief reads (and the
+/// indices, §3.7.2.2): the reader trusts them, and reads a mistyped one wrongly.
+fn check_accessors(path: &Path, mesh: usize, prim: &gltf::Primitive) -> Result<()> {
+    use gltf::accessor::{DataType as T, Dimensions as D};
+    use gltf::mesh::Semantic as S;
+    let floats = |a: &gltf::Accessor, d: D| a.dimensions() == d && a.data_type() == T::F32;
+    let check = |what: String, a: &gltf::Accessor, ok: bool, want: &str| {
+        if ok {
+            Ok(())
+        } else {
+            Err(bad(
+                path,
+                format!(
+                    "mesh {mesh}: the {what} accessor {} is {:?} of {:?}, where glTF 2.0 allows {want}",
+                    a.index(),
+                    a.dimensions(),
+                    a.data_type()
+                ),
+            ))
+        }
+    };
+    for (semantic, a) in prim.attributes() {
+        match semantic {
+            S::Positions => check("POSITION".into(), &a, floats(&a, D::Vec3), "VEC3 of floats")?,
+            S::Normals => check("NORMAL".into(), &a, floats(&a, D::Vec3), "VEC3 of floats")?,
+            S::Tangents => check("TANGENT".into(), &a, floats(&a, D::Vec4), "VEC4 of floats")?,
+            S::TexCoords(n) => check(
+                format!("TEXCOORD_{n}"),
+                &a,
+                a.dimensions() == D::Vec2
+                    && (a.data_type() == T::F32
+                        || (a.normalized() && matches!(a.data_type(), T::U8 | T::U16))),
+                "VEC2 of floats or normalized unsigned bytes or shorts",
+            )?,
+            _ => {}
+        }
+    }
+    if let Some(a) = prim.indices() {
+        let ok = a.dimensions() == D::Scalar && matches!(a.data_type(), T::U8 | T::U16 | T::U32);
+        check("indices".into(), &a, ok, "SCALAR of unsigned integers")?;
+    }
+    Ok(())
+}
+
+fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
+    let require_uvs = load.require_uvs;
     let gltf::Gltf {
         document: doc,
         mut blob,
@@ -331,6 +387,7 @@ pub fn load_gltf_with(path: &Path, load: GltfLoad) -> Result<GltfScene> {
             let uv_set = primary.tex_coord;
             // The base colour's own coordinates, when its set or transform differs.
             let albedo_xf = albedo_xf.filter(|a| *a != primary);
+            check_accessors(path, gmesh.index(), &prim)?;
             let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
             let positions: Vec<Vec3> = reader
                 .read_positions()
@@ -1232,6 +1289,47 @@ mod tests {
             .iter()
             .all(|n| (*n - Vec3::Z).length() < 1e-6));
         assert!(s.report.iter().any(|l| l.contains("flat")));
+    }
+
+    #[test]
+    fn malformed_files_the_gltf_crate_would_panic_on_are_errors() {
+        // Found by tests/fuzz.rs: each of these made the gltf crate panic (a debug assertion on
+        // a mistyped accessor, `unreachable!` on float indices, an unwrap on an image without a
+        // source, an index out of range in its own validation). Each must be an error naming
+        // the file, and, where relief checks it itself, the accessor.
+        let good = quad_gltf(None, true);
+        let cases = [
+            (
+                "vec2pos.gltf",
+                good.replacen(r#""count": 4, "type": "VEC3""#, r#""count": 4, "type": "VEC2""#, 1),
+                "POSITION accessor 0 is Vec2",
+            ),
+            (
+                "floatidx.gltf",
+                good.replace(r#""componentType": 5123, "count": 6"#, r#""componentType": 5126, "count": 6"#),
+                "indices accessor 3",
+            ),
+            (
+                "noimage.gltf",
+                good.replace(
+                    r#""meshes": [{"primitives": [{"attributes""#,
+                    r#""materials": [{"normalTexture": {"index": 0}}], "textures": [{"source": 0}], "images": [{}],
+  "meshes": [{"primitives": [{"material": 0, "attributes""#,
+                ),
+                "noimage.gltf",
+            ),
+            (
+                "posindex.gltf",
+                good.replace(r#""POSITION": 0"#, r#""POSITION": 9"#),
+                "posindex.gltf",
+            ),
+        ];
+        for (name, text, want) in cases {
+            assert_ne!(text, good, "{name}: the edit did not apply");
+            let p = write(name, &text);
+            let e = load_gltf(&p).map(|_| ()).unwrap_err().to_string();
+            assert!(e.contains(name) && e.contains(want), "{name}: {e}");
+        }
     }
 
     #[test]

@@ -47,6 +47,7 @@ pub mod brdf;
 pub mod consistency;
 pub mod error;
 pub mod gltf_file;
+mod guard;
 pub mod heatmap;
 pub mod height;
 pub mod image_io;
