@@ -325,7 +325,7 @@ fn no_mutated_file_makes_a_loader_panic_hang_or_overallocate() {
     let seed: u64 = std::env::var("RELIEF_FUZZ_SEED")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(0x5eed_0f_2e11ef);
+        .unwrap_or(0x5eed_0f2e_11ef);
     let dir = dir();
     let mut rng = Rng(seed | 1);
     let mut failures = Vec::new();
