@@ -21,6 +21,7 @@ use crate::HeightMap;
 use glam::{Mat4, Vec2, Vec3, Vec4};
 use image::DynamicImage;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// A loaded glTF scene: one merged mesh and, when the file has one, its material.
 #[derive(Debug)]
@@ -310,6 +311,20 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
             }
             _ => format!("buffer {}", buffer.index()),
         };
+        // Its claimed length is what would be allocated: bounded before anything is read.
+        let budget = crate::image_io::memory_budget();
+        if buffer.length() as u64 > budget {
+            return Err(bad(
+                path,
+                format!(
+                    "{what}: {} bytes, over the memory budget of {budget} (--max-memory)",
+                    buffer.length()
+                ),
+            ));
+        }
+        if let gltf::buffer::Source::Uri(uri) = buffer.source() {
+            check_uri(path, base, &what, uri)?;
+        }
         let data = gltf::buffer::Data::from_source_and_blob(buffer.source(), Some(base), &mut blob)
             .map_err(|e| bad(path, format!("{what}: {}", resource_error(&e))))?;
         if data.len() < buffer.length() {
@@ -680,6 +695,72 @@ fn resource_error(e: &gltf::Error) -> String {
     }
 }
 
+/// Whether a glTF's URIs may name files outside its own folder (`--allow-outside`).
+static ALLOW_OUTSIDE: AtomicBool = AtomicBool::new(false);
+
+/// Lets a glTF's buffers and images be read from anywhere its URIs point (`--allow-outside`);
+/// by default only files in the glTF's folder or below it are read.
+pub fn set_allow_outside(allow: bool) {
+    ALLOW_OUTSIDE.store(allow, Ordering::Relaxed);
+}
+
+/// `%XX` escapes decoded (RFC 3986 §2.1), as glTF URIs are written.
+fn percent_decode(uri: &str) -> String {
+    let b = uri.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        let hex = |c: u8| (c as char).to_digit(16);
+        match (
+            b[i],
+            b.get(i + 1).copied().and_then(hex),
+            b.get(i + 2).copied().and_then(hex),
+        ) {
+            (b'%', Some(h), Some(l)) => {
+                out.push((h * 16 + l) as u8);
+                i += 3;
+            }
+            (c, _, _) => {
+                out.push(c);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+/// Refuses a URI (of `what`) that names a file outside the glTF's folder `base`, unless
+/// [`set_allow_outside`]: a file from elsewhere could make relief read any file the user can
+/// (`../../.ssh/id_rsa` as a "buffer"). Data URIs and files that do not exist pass (the loader
+/// names the latter).
+fn check_uri(path: &Path, base: &Path, what: &str, uri: &str) -> Result<()> {
+    if uri.starts_with("data:") || ALLOW_OUTSIDE.load(Ordering::Relaxed) {
+        return Ok(());
+    }
+    let decoded = percent_decode(uri);
+    if let Some(scheme) = decoded.split_once("://").map(|(s, _)| s) {
+        if !scheme.contains('/') {
+            return Err(bad(
+                path,
+                format!("{what}: a {scheme}:// URI; relief reads files beside the glTF only"),
+            ));
+        }
+    }
+    let (Ok(dir), Ok(file)) = (base.canonicalize(), base.join(&decoded).canonicalize()) else {
+        return Ok(());
+    };
+    if !file.starts_with(&dir) {
+        return Err(bad(
+            path,
+            format!(
+                "{what} lies outside the glTF's folder ({}); give --allow-outside to read it",
+                file.display()
+            ),
+        ));
+    }
+    Ok(())
+}
+
 /// The deepest node hierarchy a file may have: real scenes nest a few tens deep (a skeleton's
 /// joints), and a bound keeps a hostile file from making the walk's stack as long as the file.
 pub const MAX_NODE_DEPTH: usize = 1024;
@@ -794,6 +875,9 @@ impl Images<'_> {
             "image {} ({source}), the {what} of {material}",
             image.index()
         );
+        if let gltf::image::Source::Uri { uri, .. } = image.source() {
+            check_uri(path, self.base, &what, uri)?;
+        }
         // The decoder's own limit (512 MiB) bounds the decode; the budget, what follows.
         let data = gltf::image::Data::from_source(image.source(), Some(self.base), self.buffers)
             .map_err(|e| bad(path, format!("{what}: {}", resource_error(&e))))?;
@@ -1330,6 +1414,56 @@ mod tests {
             let e = load_gltf(&p).map(|_| ()).unwrap_err().to_string();
             assert!(e.contains(name) && e.contains(want), "{name}: {e}");
         }
+    }
+
+    #[test]
+    fn files_outside_the_gltfs_folder_are_refused_unless_allowed() {
+        // The buffer moved to the folder above, the glTF naming it as ../ (or %2E%2E/).
+        let good = quad_gltf(None, true);
+        let b64 = good
+            .split("base64,")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap();
+        let dir = write("outside-marker", "").parent().unwrap().join("inner");
+        std::fs::create_dir_all(&dir).unwrap();
+        let t = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+        let (mut bytes, mut acc, mut bits) = (Vec::new(), 0u32, 0);
+        for c in b64.bytes().filter(|c| *c != b'=') {
+            acc = acc << 6 | t.iter().position(|x| *x == c).unwrap() as u32;
+            bits += 6;
+            if bits >= 8 {
+                bits -= 8;
+                bytes.push((acc >> bits) as u8);
+            }
+        }
+        std::fs::write(dir.parent().unwrap().join("quad.bin"), &bytes).unwrap();
+        std::fs::write(dir.join("quad.bin"), &bytes).unwrap();
+        for uri in ["../quad.bin", "%2E%2E/quad.bin"] {
+            let p = dir.join("up.gltf");
+            let text = good.replace(&format!("data:application/octet-stream;base64,{b64}"), uri);
+            std::fs::write(&p, text).unwrap();
+            let e = load_gltf(&p).map(|_| ()).unwrap_err().to_string();
+            assert!(
+                e.contains("up.gltf") && e.contains("buffer 0") && e.contains("--allow-outside"),
+                "{e}"
+            );
+        }
+        // Beside it, the same buffer loads; and so does the outside one when allowed.
+        let p = dir.join("beside.gltf");
+        let text = good.replace(
+            &format!("data:application/octet-stream;base64,{b64}"),
+            "quad.bin",
+        );
+        std::fs::write(&p, text).unwrap();
+        assert_eq!(load_gltf(&p).unwrap().mesh.triangle_count(), 2);
+        set_allow_outside(true);
+        let allowed = load_gltf(&dir.join("up.gltf"));
+        set_allow_outside(false);
+        assert_eq!(allowed.unwrap().mesh.triangle_count(), 2);
+        assert_eq!(percent_decode("a%20b%2Fc%zz"), "a b/c%zz");
     }
 
     #[test]

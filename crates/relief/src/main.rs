@@ -29,6 +29,10 @@ struct Cli {
     /// is decoded
     #[arg(long, global = true, value_name = "SIZE", value_parser = parse_memory)]
     max_memory: Option<u64>,
+    /// Let a glTF's buffers and images be read from outside its folder (by default a URI that
+    /// leaves it, `../x.bin` or an absolute path, is refused)
+    #[arg(long, global = true)]
+    allow_outside: bool,
 }
 
 /// A size in bytes: a number with an optional K, M, G or T suffix (binary units; `B`, `iB`
@@ -142,6 +146,7 @@ fn main() -> ExitCode {
             return ExitCode::from(2);
         }
     };
+    relief_core::gltf_file::set_allow_outside(cli.allow_outside);
     if let Some(bytes) = cli.max_memory {
         relief_core::image_io::set_memory_budget(bytes);
     }
