@@ -551,3 +551,43 @@ fn an_image_over_the_memory_budget_is_refused_before_it_is_decoded() {
         &["memory size `lots`"],
     );
 }
+
+#[test]
+fn an_output_that_cannot_be_written_is_named_and_an_existing_one_is_kept() {
+    // A name that is a folder, a folder that cannot hold files (/proc on Linux), and a failing
+    // render over an existing output: exit 2, the path named, nothing left behind, the old
+    // file as it was.
+    let dir = Dir::new("outputs");
+    std::fs::create_dir(dir.path("taken.png")).unwrap();
+    must_fail(
+        &dir,
+        &["render", "--size", "16x16", "-o", "taken.png"],
+        &["taken.png", "cannot write"],
+    );
+    assert!(dir.path("taken.png").is_dir());
+    if cfg!(target_os = "linux") {
+        must_fail(
+            &dir,
+            &["render", "--size", "16x16", "-o", "/proc/relief-test.png"],
+            &["/proc/relief-test.png", "cannot write"],
+        );
+    }
+    std::fs::write(dir.path("keep.png"), b"an earlier render").unwrap();
+    must_fail(
+        &dir,
+        &[
+            "render",
+            "--size",
+            "16x16",
+            "--albedo",
+            "missing.png",
+            "-o",
+            "keep.png",
+        ],
+        &["missing.png"],
+    );
+    assert_eq!(
+        std::fs::read(dir.path("keep.png")).unwrap(),
+        b"an earlier render"
+    );
+}
