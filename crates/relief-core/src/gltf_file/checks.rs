@@ -1,0 +1,208 @@
+//! The checks a glTF passes before relief reads it: its node graph (trees, bounded depth), the
+//! types of the accessors read, and where its URIs lead. The `gltf` crate trusts all three.
+
+use super::bad;
+use crate::error::Result;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The accessor types glTF 2.0 §3.7.2.1 allows for the attributes relief reads (and the
+/// indices, §3.7.2.2): the reader trusts them, and reads a mistyped one wrongly.
+pub(super) fn check_accessors(path: &Path, mesh: usize, prim: &gltf::Primitive) -> Result<()> {
+    use gltf::accessor::{DataType as T, Dimensions as D};
+    use gltf::mesh::Semantic as S;
+    let floats = |a: &gltf::Accessor, d: D| a.dimensions() == d && a.data_type() == T::F32;
+    let check = |what: String, a: &gltf::Accessor, ok: bool, want: &str| {
+        if ok {
+            Ok(())
+        } else {
+            Err(bad(
+                path,
+                format!(
+                    "mesh {mesh}: the {what} accessor {} is {:?} of {:?}, where glTF 2.0 allows {want}",
+                    a.index(),
+                    a.dimensions(),
+                    a.data_type()
+                ),
+            ))
+        }
+    };
+    for (semantic, a) in prim.attributes() {
+        match semantic {
+            S::Positions => check("POSITION".into(), &a, floats(&a, D::Vec3), "VEC3 of floats")?,
+            S::Normals => check("NORMAL".into(), &a, floats(&a, D::Vec3), "VEC3 of floats")?,
+            S::Tangents => check("TANGENT".into(), &a, floats(&a, D::Vec4), "VEC4 of floats")?,
+            S::TexCoords(n) => check(
+                format!("TEXCOORD_{n}"),
+                &a,
+                a.dimensions() == D::Vec2
+                    && (a.data_type() == T::F32
+                        || (a.normalized() && matches!(a.data_type(), T::U8 | T::U16))),
+                "VEC2 of floats or normalized unsigned bytes or shorts",
+            )?,
+            _ => {}
+        }
+    }
+    if let Some(a) = prim.indices() {
+        let ok = a.dimensions() == D::Scalar && matches!(a.data_type(), T::U8 | T::U16 | T::U32);
+        check("indices".into(), &a, ok, "SCALAR of unsigned integers")?;
+    }
+    Ok(())
+}
+
+/// Whether a glTF's URIs may name files outside its own folder (`--allow-outside`).
+static ALLOW_OUTSIDE: AtomicBool = AtomicBool::new(false);
+
+/// Lets a glTF's buffers and images be read from anywhere its URIs point (`--allow-outside`);
+/// by default only files in the glTF's folder or below it are read.
+pub fn set_allow_outside(allow: bool) {
+    ALLOW_OUTSIDE.store(allow, Ordering::Relaxed);
+}
+
+/// `%XX` escapes decoded (RFC 3986 §2.1), as glTF URIs are written.
+pub(super) fn percent_decode(uri: &str) -> String {
+    let b = uri.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        let hex = |c: u8| (c as char).to_digit(16);
+        match (
+            b[i],
+            b.get(i + 1).copied().and_then(hex),
+            b.get(i + 2).copied().and_then(hex),
+        ) {
+            (b'%', Some(h), Some(l)) => {
+                out.push((h * 16 + l) as u8);
+                i += 3;
+            }
+            (c, _, _) => {
+                out.push(c);
+                i += 1;
+            }
+        }
+    }
+    String::from_utf8_lossy(&out).into_owned()
+}
+
+/// Refuses a URI (of `what`) that names a file outside the glTF's folder `base`, unless
+/// [`set_allow_outside`]: a file from elsewhere could make relief read any file the user can
+/// (`../../.ssh/id_rsa` as a "buffer"). Data URIs and files that do not exist pass (the loader
+/// names the latter).
+pub(super) fn check_uri(path: &Path, base: &Path, what: &str, uri: &str) -> Result<()> {
+    if uri.starts_with("data:") || ALLOW_OUTSIDE.load(Ordering::Relaxed) {
+        return Ok(());
+    }
+    let decoded = percent_decode(uri);
+    if let Some(scheme) = decoded.split_once("://").map(|(s, _)| s) {
+        if !scheme.contains('/') {
+            return Err(bad(
+                path,
+                format!("{what}: a {scheme}:// URI; relief reads files beside the glTF only"),
+            ));
+        }
+    }
+    let (Ok(dir), Ok(file)) = (base.canonicalize(), base.join(&decoded).canonicalize()) else {
+        return Ok(());
+    };
+    if !file.starts_with(&dir) {
+        return Err(bad(
+            path,
+            format!(
+                "{what} lies outside the glTF's folder ({}); give --allow-outside to read it",
+                file.display()
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The deepest node hierarchy a file may have: real scenes nest a few tens deep (a skeleton's
+/// joints), and a bound keeps a hostile file from making the walk's stack as long as the file.
+pub const MAX_NODE_DEPTH: usize = 1024;
+
+/// Checks that the scene's nodes form disjoint strict trees, as glTF 2.0 §3.5.2 requires (no
+/// node the child of two, none its own ancestor, no root a child), no deeper than
+/// [`MAX_NODE_DEPTH`]: the walk over them (below) would otherwise loop forever on a cycle.
+pub(super) fn check_node_trees(
+    path: &Path,
+    doc: &gltf::Document,
+    scene: &gltf::Scene,
+) -> Result<()> {
+    let count = doc.nodes().len();
+    let mut parent: Vec<Option<usize>> = vec![None; count];
+    for node in doc.nodes() {
+        for child in node.children() {
+            let c = child.index();
+            if c == node.index() {
+                return Err(bad(path, format!("node {c} is its own child")));
+            }
+            if let Some(p) = parent[c] {
+                return Err(bad(
+                    path,
+                    format!(
+                        "node {c} is a child of both node {p} and node {} (glTF nodes form trees)",
+                        node.index()
+                    ),
+                ));
+            }
+            parent[c] = Some(node.index());
+        }
+    }
+    for root in scene.nodes() {
+        if let Some(p) = parent[root.index()] {
+            return Err(bad(
+                path,
+                format!(
+                    "node {} is a root of scene {} and a child of node {p}",
+                    root.index(),
+                    scene.index()
+                ),
+            ));
+        }
+    }
+    // With one parent each, a node's ancestors are a chain: follow it up, remembering how deep
+    // each node already found lies, so every node is climbed past once.
+    let mut depth: Vec<Option<usize>> = vec![None; count];
+    for start in 0..count {
+        let mut chain = Vec::new();
+        let mut at = start;
+        let base = loop {
+            if let Some(d) = depth[at] {
+                break d;
+            }
+            if chain.contains(&at) || chain.len() > MAX_NODE_DEPTH {
+                break usize::MAX;
+            }
+            chain.push(at);
+            match parent[at] {
+                Some(p) => at = p,
+                None => break 0,
+            }
+        };
+        if base == usize::MAX {
+            return Err(bad(
+                path,
+                if chain.len() > MAX_NODE_DEPTH {
+                    format!("node {start} is nested more than {MAX_NODE_DEPTH} deep")
+                } else {
+                    format!("nodes {} form a cycle of children", {
+                        let i = chain.iter().position(|&n| n == at).unwrap_or(0);
+                        let cycle: Vec<String> = chain[i..].iter().map(|n| n.to_string()).collect();
+                        cycle.join(" -> ")
+                    })
+                },
+            ));
+        }
+        for (k, &n) in chain.iter().rev().enumerate() {
+            let d = base + k + 1;
+            if d > MAX_NODE_DEPTH {
+                return Err(bad(
+                    path,
+                    format!("node {n} is nested more than {MAX_NODE_DEPTH} deep"),
+                ));
+            }
+            depth[n] = Some(d);
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,544 @@
+//! Tests of the glTF loader, on files written here.
+
+use super::checks::percent_decode;
+use super::*;
+
+/// A minimal `.gltf` with an embedded buffer: one quad in the XY plane facing +Z, under a
+/// node with `matrix`.
+pub fn quad_gltf(matrix: Option<[f32; 16]>, with_normals: bool) -> String {
+    let pos: [[f32; 3]; 4] = [
+        [-1.0, -1.0, 0.0],
+        [1.0, -1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, 1.0, 0.0],
+    ];
+    let nrm = [[0.0f32, 0.0, 1.0]; 4];
+    let uv: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
+    let idx: [u16; 6] = [0, 1, 2, 0, 2, 3];
+    let mut bytes = Vec::new();
+    for p in pos {
+        for c in p {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for p in nrm {
+        for c in p {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for p in uv {
+        for c in p {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for i in idx {
+        bytes.extend_from_slice(&i.to_le_bytes());
+    }
+    let b64 = base64_encode(&bytes);
+    let node = match matrix {
+        Some(m) => format!(r#"{{"mesh": 0, "matrix": {:?}}}"#, m),
+        None => r#"{"mesh": 0}"#.into(),
+    };
+    let normal_attr = if with_normals { r#", "NORMAL": 1"# } else { "" };
+    format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}], "nodes": [{node}],
+  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0{normal_attr}, "TEXCOORD_0": 2}}, "indices": 3}}]}}],
+  "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{b64}"}}],
+  "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": 48}}, {{"buffer": 0, "byteOffset": 48, "byteLength": 48}},
+              {{"buffer": 0, "byteOffset": 96, "byteLength": 32}}, {{"buffer": 0, "byteOffset": 128, "byteLength": 12}}],
+  "accessors": [
+{{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-1, -1, 0], "max": [1, 1, 0]}},
+{{"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC3"}},
+{{"bufferView": 2, "componentType": 5126, "count": 4, "type": "VEC2"}},
+{{"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}}]}}"#,
+        len = bytes.len()
+    )
+}
+
+/// The bytes of standard base64 `text` (padding ignored).
+pub fn base64_decode(text: &str) -> Vec<u8> {
+    const T: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let (mut bytes, mut acc, mut bits) = (Vec::new(), 0u32, 0);
+    for c in text.bytes().filter(|c| *c != b'=') {
+        acc = acc << 6 | T.iter().position(|x| *x == c).unwrap() as u32;
+        bits += 6;
+        if bits >= 8 {
+            bits -= 8;
+            bytes.push((acc >> bits) as u8);
+        }
+    }
+    bytes
+}
+
+pub fn base64_encode(data: &[u8]) -> String {
+    const T: &[u8] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut s = String::new();
+    for c in data.chunks(3) {
+        let b = [c[0], *c.get(1).unwrap_or(&0), *c.get(2).unwrap_or(&0)];
+        let v = (b[0] as u32) << 16 | (b[1] as u32) << 8 | b[2] as u32;
+        for k in 0..4 {
+            if k <= c.len() {
+                s.push(T[(v >> (18 - 6 * k) & 63) as usize] as char);
+            } else {
+                s.push('=');
+            }
+        }
+    }
+    s
+}
+
+fn write(name: &str, text: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("relief-gltf-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+#[test]
+fn a_rotated_node_turns_the_quad_to_face_up() {
+    // -90° about X: the XY quad facing +Z comes to face +Y (like Mesh::quad).
+    let r = Mat4::from_rotation_x(-std::f32::consts::FRAC_PI_2).to_cols_array();
+    let s = load_gltf(&write("rot.gltf", &quad_gltf(Some(r), true))).unwrap();
+    for n in &s.mesh.normals {
+        assert!((*n - Vec3::Y).length() < 1e-5, "{n}");
+    }
+    // UVs as given (top-left origin): the far edge (z = -1) is v = 0, as in Mesh::quad.
+    let i = s
+        .mesh
+        .positions
+        .iter()
+        .position(|p| p.z < -0.5 && p.x < -0.5)
+        .unwrap();
+    assert!((s.mesh.uvs[i] - Vec2::new(0.0, 0.0)).length() < 1e-6);
+    assert!(!s.tangents_supplied && s.mesh.tangents.is_none());
+}
+
+#[test]
+fn a_non_uniformly_scaled_node_uses_the_normal_matrix() {
+    // Scale (1, 4, 1) after a 45° turn about Z: normals follow the inverse transpose, not
+    // the matrix itself.
+    let m = Mat4::from_scale(Vec3::new(1.0, 4.0, 1.0))
+        * Mat4::from_rotation_y(std::f32::consts::FRAC_PI_4);
+    let s = load_gltf(&write(
+        "scale.gltf",
+        &quad_gltf(Some(m.to_cols_array()), true),
+    ))
+    .unwrap();
+    let want = (Mat3::from_mat4(m).inverse().transpose() * Vec3::Z).normalize();
+    for n in &s.mesh.normals {
+        assert!((*n - want).length() < 1e-5, "{n} vs {want}");
+    }
+    // And it is perpendicular to the transformed surface.
+    let e = s.mesh.positions[1] - s.mesh.positions[0];
+    assert!(want.dot(e.normalize()).abs() < 1e-5);
+}
+
+/// `quad_gltf` with a material: a 2×2 normal map and base colour, each with its own
+/// `KHR_texture_transform` JSON (empty: none).
+fn transformed_quad(normal_xf: &str, albedo_xf: &str) -> String {
+    let mut png = Vec::new();
+    image::RgbImage::from_pixel(2, 2, image::Rgb([128, 128, 255]))
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    let uri = format!("data:image/png;base64,{}", base64_encode(&png));
+    let ext = |x: &str| {
+        if x.is_empty() {
+            String::new()
+        } else {
+            format!(r#", "extensions": {{"KHR_texture_transform": {x}}}"#)
+        }
+    };
+    let gltf = quad_gltf(None, true);
+    let gltf = gltf.replace(r#""indices": 3}"#, r#""indices": 3, "material": 0}"#);
+    let tail = format!(
+        r#", "extensionsUsed": ["KHR_texture_transform"],
+  "materials": [{{"normalTexture": {{"index": 0{}}}, "pbrMetallicRoughness": {{"baseColorTexture": {{"index": 0{}}}}}}}],
+  "textures": [{{"source": 0}}], "images": [{{"uri": "{uri}"}}]}}"#,
+        ext(normal_xf),
+        ext(albedo_xf)
+    );
+    gltf.trim_end().strip_suffix('}').unwrap().to_string() + &tail
+}
+
+/// [`quad_gltf`] with one material (`material`, JSON) whose texture 0 is a 2×2 embedded PNG
+/// of one colour.
+fn quad_with_texture(material: &str, rgb: [u8; 3]) -> String {
+    let mut png = Vec::new();
+    image::RgbImage::from_pixel(2, 2, image::Rgb(rgb))
+        .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .unwrap();
+    let uri = format!("data:image/png;base64,{}", base64_encode(&png));
+    let gltf = quad_gltf(None, true);
+    let gltf = gltf.replace(r#""indices": 3}"#, r#""indices": 3, "material": 0}"#);
+    let tail = format!(
+        r#", "materials": [{material}],
+  "textures": [{{"source": 0}}], "images": [{{"uri": "{uri}"}}]}}"#
+    );
+    gltf.trim_end().strip_suffix('}').unwrap().to_string() + &tail
+}
+
+#[test]
+fn occlusion_textures_are_read_from_red_with_their_strength() {
+    // Red 64 (green and blue 255, which must not count), at strength 0.5:
+    // 1 + 0.5 (64 / 255 - 1).
+    let text = quad_with_texture(
+        r#"{"occlusionTexture": {"index": 0, "strength": 0.5}}"#,
+        [64, 255, 255],
+    );
+    let s = load_gltf(&write("ao.gltf", &text)).unwrap();
+    let m = s.material.expect("the material");
+    let occ = m.occlusion.expect("its occlusion map");
+    let want = 1.0 + 0.5 * (64.0 / 255.0 - 1.0);
+    assert_eq!((occ.width, occ.height), (2, 2));
+    assert!(
+        occ.data.iter().all(|v| (v - want).abs() < 1e-6),
+        "{:?}",
+        occ.data
+    );
+    assert!(s
+        .report
+        .iter()
+        .any(|l| l.contains("occlusionTexture (strength 0.5)")));
+}
+
+#[test]
+fn metallic_roughness_textures_are_read_from_green_and_blue_with_their_factors() {
+    // Green 64 is roughness, blue 255 metalness, red (occlusion in ORM packings) unread;
+    // the factors are kept to multiply them.
+    let text = quad_with_texture(
+        r#"{"pbrMetallicRoughness": {"metallicRoughnessTexture": {"index": 0},
+  "roughnessFactor": 0.5, "metallicFactor": 0.25}}"#,
+        [10, 64, 255],
+    );
+    let s = load_gltf(&write("mr.gltf", &text)).unwrap();
+    let m = s.material.expect("the material");
+    assert_eq!(m.pbr_factors, Some([0.5, 0.25]));
+    let (r, mt) = (
+        m.roughness.expect("roughness"),
+        m.metallic.expect("metallic"),
+    );
+    assert!(
+        r.data.iter().all(|v| (v - 64.0 / 255.0).abs() < 1e-6),
+        "{:?}",
+        r.data
+    );
+    assert!(
+        mt.data.iter().all(|v| (v - 1.0).abs() < 1e-6),
+        "{:?}",
+        mt.data
+    );
+    assert!(s
+        .report
+        .iter()
+        .any(|l| l.contains("metallicRoughnessTexture × factors (roughness 0.5")));
+    // Without a texture: glTF's default factors, 1 and 1 (a rough metal), and no maps.
+    let plain = load_gltf(&write("plain.gltf", &quad_gltf(None, true))).unwrap();
+    if let Some(m) = plain.material {
+        assert_eq!(
+            (m.pbr_factors, m.roughness.is_none()),
+            (Some([1.0, 1.0]), true)
+        );
+    }
+}
+
+#[test]
+fn emission_is_its_texture_times_its_factor_and_strength() {
+    let text = quad_with_texture(
+        r#"{"emissiveTexture": {"index": 0}, "emissiveFactor": [1.0, 0.5, 0.25],
+  "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 4.0}}}"#,
+        [200, 100, 50],
+    );
+    let s = load_gltf(&write("glow.gltf", &text)).unwrap();
+    let e = s
+        .material
+        .expect("the material")
+        .emission
+        .expect("emission");
+    assert_eq!(e.factor, [4.0, 2.0, 1.0]);
+    let map = e.map.expect("its map");
+    assert_eq!(
+        map.get_pixel(1, 1).0,
+        [200, 100, 50, 255],
+        "kept as sRGB bytes"
+    );
+    assert!(s.report.iter().any(|l| l.contains("emissiveTexture")));
+    // A texture under the default factor (black) emits nothing; a factor alone, its colour.
+    let text = quad_with_texture(r#"{"emissiveTexture": {"index": 0}}"#, [200, 100, 50]);
+    let m = load_gltf(&write("dark.gltf", &text))
+        .unwrap()
+        .material
+        .unwrap();
+    assert_eq!(m.emission, None);
+    let text = quad_with_texture(r#"{"emissiveFactor": [0.0, 1.0, 0.0]}"#, [1, 2, 3]);
+    let m = load_gltf(&write("green.gltf", &text))
+        .unwrap()
+        .material
+        .unwrap();
+    assert_eq!(
+        m.emission,
+        Some(crate::material::Emission {
+            map: None,
+            factor: [0.0, 1.0, 0.0]
+        })
+    );
+}
+
+#[test]
+fn texture_transforms_are_baked_into_the_coordinates() {
+    let raw = [[0.0f32, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]].map(Vec2::from_array);
+    // The normal map's transform moves the main set; the base colour, untransformed, keeps
+    // the raw coordinates as its own set.
+    let s = load_gltf(&write(
+        "xf.gltf",
+        &transformed_quad(
+            r#"{"offset": [0.25, 0.5], "rotation": 0.3, "scale": [2, 3]}"#,
+            "",
+        ),
+    ))
+    .unwrap();
+    let (sin, cos) = 0.3f32.sin_cos();
+    for (uv, r) in s.mesh.uvs.iter().zip(raw) {
+        let want = Vec2::new(
+            cos * 2.0 * r.x + sin * 3.0 * r.y + 0.25,
+            -sin * 2.0 * r.x + cos * 3.0 * r.y + 0.5,
+        );
+        assert!((*uv - want).length() < 1e-5, "{uv} vs {want}");
+    }
+    assert_eq!(s.mesh.uvs1.as_deref(), Some(&raw[..]));
+    assert!(s.report.iter().any(|l| l.contains("KHR_texture_transform")));
+    // The extension's own example: offset (0, 1), a quarter turn, half scale picks the
+    // lower-left quadrant (v points down the image).
+    let s = load_gltf(&write(
+        "ll.gltf",
+        &transformed_quad(
+            r#"{"offset": [0, 1], "rotation": 1.57079632679, "scale": [0.5, 0.5]}"#,
+            r#"{"offset": [0, 1], "rotation": 1.57079632679, "scale": [0.5, 0.5]}"#,
+        ),
+    ))
+    .unwrap();
+    for uv in &s.mesh.uvs {
+        assert!(
+            (-1e-5..=0.5 + 1e-5).contains(&uv.x) && (0.5 - 1e-5..=1.0 + 1e-5).contains(&uv.y),
+            "{uv}"
+        );
+    }
+    // Same transform on both maps: one set.
+    assert!(s.mesh.uvs1.is_none());
+    // A texCoord override names a set the primitive lacks.
+    let e = load_gltf(&write(
+        "tc.gltf",
+        &transformed_quad(r#"{"texCoord": 1}"#, ""),
+    ))
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("TEXCOORD_1"), "{e}");
+    // Rotation and mirroring turn the tangent frame; offset and positive scale do not.
+    let t = |r: f32, sx: f32| UvTransform {
+        rotation: r,
+        scale: Vec2::new(sx, 1.0),
+        offset: Vec2::new(0.3, 0.1),
+        tex_coord: 0,
+    };
+    assert!(t(0.0, 2.0).keeps_tangents());
+    assert!(!t(0.1, 2.0).keeps_tangents() && !t(0.0, -1.0).keeps_tangents());
+}
+
+#[test]
+fn missing_normals_give_flat_ones() {
+    let s = load_gltf(&write("flat.gltf", &quad_gltf(None, false))).unwrap();
+    assert_eq!(s.mesh.vertex_count(), 6);
+    assert!(s
+        .mesh
+        .normals
+        .iter()
+        .all(|n| (*n - Vec3::Z).length() < 1e-6));
+    assert!(s.report.iter().any(|l| l.contains("flat")));
+}
+
+#[test]
+fn malformed_files_the_gltf_crate_would_panic_on_are_errors() {
+    // Found by tests/fuzz.rs: each of these made the gltf crate panic (a debug assertion on
+    // a mistyped accessor, `unreachable!` on float indices, an unwrap on an image without a
+    // source, an index out of range in its own validation). Each must be an error naming
+    // the file, and, where relief checks it itself, the accessor.
+    let good = quad_gltf(None, true);
+    let cases = [
+        (
+            "vec2pos.gltf",
+            good.replacen(r#""count": 4, "type": "VEC3""#, r#""count": 4, "type": "VEC2""#, 1),
+            "POSITION accessor 0 is Vec2",
+        ),
+        (
+            "floatidx.gltf",
+            good.replace(r#""componentType": 5123, "count": 6"#, r#""componentType": 5126, "count": 6"#),
+            "indices accessor 3",
+        ),
+        (
+            "noimage.gltf",
+            good.replace(
+                r#""meshes": [{"primitives": [{"attributes""#,
+                r#""materials": [{"normalTexture": {"index": 0}}], "textures": [{"source": 0}], "images": [{}],
+  "meshes": [{"primitives": [{"material": 0, "attributes""#,
+            ),
+            "noimage.gltf",
+        ),
+        (
+            "posindex.gltf",
+            good.replace(r#""POSITION": 0"#, r#""POSITION": 9"#),
+            "posindex.gltf",
+        ),
+    ];
+    for (name, text, want) in cases {
+        assert_ne!(text, good, "{name}: the edit did not apply");
+        let p = write(name, &text);
+        let e = load_gltf(&p).map(|_| ()).unwrap_err().to_string();
+        assert!(e.contains(name) && e.contains(want), "{name}: {e}");
+    }
+}
+
+#[test]
+fn files_outside_the_gltfs_folder_are_refused_unless_allowed() {
+    // The buffer moved to the folder above, the glTF naming it as ../ (or %2E%2E/).
+    let good = quad_gltf(None, true);
+    let b64 = good
+        .split("base64,")
+        .nth(1)
+        .unwrap()
+        .split('"')
+        .next()
+        .unwrap();
+    let dir = write("outside-marker", "").parent().unwrap().join("inner");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bytes = base64_decode(b64);
+    std::fs::write(dir.parent().unwrap().join("quad.bin"), &bytes).unwrap();
+    std::fs::write(dir.join("quad.bin"), &bytes).unwrap();
+    for uri in ["../quad.bin", "%2E%2E/quad.bin"] {
+        let p = dir.join("up.gltf");
+        let text = good.replace(&format!("data:application/octet-stream;base64,{b64}"), uri);
+        std::fs::write(&p, text).unwrap();
+        let e = load_gltf(&p).map(|_| ()).unwrap_err().to_string();
+        assert!(
+            e.contains("up.gltf") && e.contains("buffer 0") && e.contains("--allow-outside"),
+            "{e}"
+        );
+    }
+    // Beside it, the same buffer loads; and so does the outside one when allowed.
+    let p = dir.join("beside.gltf");
+    let text = good.replace(
+        &format!("data:application/octet-stream;base64,{b64}"),
+        "quad.bin",
+    );
+    std::fs::write(&p, text).unwrap();
+    assert_eq!(load_gltf(&p).unwrap().mesh.triangle_count(), 2);
+    set_allow_outside(true);
+    let allowed = load_gltf(&dir.join("up.gltf"));
+    set_allow_outside(false);
+    assert_eq!(allowed.unwrap().mesh.triangle_count(), 2);
+    assert_eq!(percent_decode("a%20b%2Fc%zz"), "a b/c%zz");
+}
+
+#[test]
+fn node_cycles_shared_children_and_deep_nesting_are_refused() {
+    // A cycle made the node walk loop forever; each of these must end in an error naming
+    // the nodes (glTF 2.0 §3.5.2: nodes form disjoint strict trees).
+    let good = quad_gltf(None, true);
+    let with = |name: &str, scenes: &str, nodes: &str| {
+        let text = good
+            .replace(r#""scenes": [{"nodes": [0]}]"#, scenes)
+            .replace(r#""nodes": [{"mesh": 0}]"#, nodes);
+        assert_ne!(text, good);
+        let p = write(name, &text);
+        load_gltf(&p)
+    };
+    let one = r#""scenes": [{"nodes": [0]}]"#;
+    let cases = [
+        (
+            "self.gltf",
+            one,
+            r#""nodes": [{"mesh": 0, "children": [0]}]"#,
+            "node 0 is its own child",
+        ),
+        (
+            "loop.gltf",
+            one,
+            r#""nodes": [{"mesh": 0, "children": [1]}, {"children": [0]}]"#,
+            "node 0 is a root of scene 0 and a child of node 1",
+        ),
+        (
+            "island.gltf",
+            one,
+            r#""nodes": [{"mesh": 0}, {"children": [2]}, {"children": [1]}]"#,
+            "form a cycle of children",
+        ),
+        (
+            "shared.gltf",
+            r#""scenes": [{"nodes": [0, 1]}]"#,
+            r#""nodes": [{"mesh": 0, "children": [2]}, {"children": [2]}, {}]"#,
+            "node 2 is a child of both node 0 and node 1",
+        ),
+    ];
+    for (name, scenes, nodes, want) in cases {
+        let e = with(name, scenes, nodes).unwrap_err().to_string();
+        assert!(e.contains(name) && e.contains(want), "{name}: {e}");
+    }
+    // A chain of nodes, each the child of the one before, the mesh at its end.
+    let chain = |n: usize| {
+        let mut v: Vec<String> = (0..n - 1)
+            .map(|i| format!(r#"{{"children": [{}]}}"#, i + 1))
+            .collect();
+        v.push(r#"{"mesh": 0}"#.into());
+        format!(r#""nodes": [{}]"#, v.join(", "))
+    };
+    let deep = with("deep.gltf", one, &chain(MAX_NODE_DEPTH + 2))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        deep.contains(&format!("more than {MAX_NODE_DEPTH} deep")),
+        "{deep}"
+    );
+    let fine = with("chain.gltf", one, &chain(50)).unwrap();
+    assert_eq!(fine.mesh.triangle_count(), 2);
+}
+
+#[test]
+fn bad_files_are_named() {
+    let e = |name: &str, text: &[u8]| {
+        let p = write(name, "");
+        std::fs::write(&p, text).unwrap();
+        load_gltf(&p).unwrap_err().to_string()
+    };
+    let msg = e("notgltf.gltf", br#"{"hello": "world"}"#);
+    assert!(
+        msg.contains("notgltf.gltf") && msg.contains("glTF"),
+        "{msg}"
+    );
+    let msg = e("trunc.glb", b"glTF\x02\x00\x00\x00\xff\x00\x00\x00JSON");
+    assert!(msg.contains("trunc.glb"), "{msg}");
+    let good = quad_gltf(None, true);
+    let missing = good.replace("data:application/octet-stream;base64,", "nothere.bin#");
+    let msg = e("missingbuf.gltf", missing.as_bytes());
+    assert!(msg.contains("missingbuf.gltf"), "{msg}");
+    // Index 9 of 4 vertices: patch the index buffer's last u16 (byte 138..140).
+    let b64 = good
+        .split("base64,")
+        .nth(1)
+        .unwrap()
+        .split('"')
+        .next()
+        .unwrap();
+    let mut bytes = base64_decode(b64);
+    bytes[138] = 9;
+    let bad_idx = good.replace(b64, &base64_encode(&bytes));
+    let msg = e("index.gltf", bad_idx.as_bytes());
+    assert!(
+        msg.contains("index.gltf") && msg.contains("out of range"),
+        "{msg}"
+    );
+    let msg = load_gltf(Path::new("/nonexistent/x.glb"))
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("not found"), "{msg}");
+}
+
+use glam::Mat3;
