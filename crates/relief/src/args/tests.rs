@@ -55,3 +55,91 @@ fn an_added_object_takes_a_colour_a_built_in_material_or_a_folder_after_its_shap
     assert!(e.contains("texture-set folder"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn no_mutated_option_value_makes_a_parser_panic() {
+    // Each parser gets valid values with characters flipped, deleted, repeated or replaced by
+    // ones that trip number parsing (signs, exponents, separators, non-ASCII): it must answer
+    // Ok or a message, never panic (the CLI turns a panic into exit 101 and a backtrace).
+    type Parser = fn(&str) -> bool;
+    let parsers: [(&str, Parser); 23] = [
+        ("cube@0,1,0*0.5", |s| s.parse::<PropSpec>().is_ok()),
+        ("sphere:ff8800", |s| s.parse::<PropSpec>().is_ok()),
+        ("quad", |s| s.parse::<MeshSpec>().is_ok()),
+        ("baked", |s| s.parse::<AoMode>().is_ok()),
+        ("24:40", |s| s.parse::<Turntable>().is_ok()),
+        ("-1.5,2e-3,0", |s| s.parse::<V3>().is_ok()),
+        ("dir:1,0.4,0.2:fff0d0@1.2", |s| {
+            s.parse::<LightSpec>().is_ok()
+        }),
+        ("1,2,3:ffffff@2", |s| parse_light(s).is_ok()),
+        ("4,2", |s| s.parse::<UvScale>().is_ok()),
+        ("404040@0.5", |s| s.parse::<Ambient>().is_ok()),
+        ("102030", |s| s.parse::<Background>().is_ok()),
+        ("1280x720", |s| s.parse::<Size>().is_ok()),
+        ("noise:256", |s| s.parse::<BuiltinSpec>().is_ok()),
+        ("8,32", |s| s.parse::<Layers>().is_ok()),
+        ("1024", |s| parse_map_size(s).is_ok()),
+        ("on", |s| parse_on_off(s).is_ok()),
+        ("4.5", |s| parse_light_angle(s).is_ok()),
+        ("0.05", |s| parse_ao_radius(s).is_ok()),
+        ("3", |s| parse_penumbra_planes(s).is_ok()),
+        ("0.08", |s| parse_height_scale(s).is_ok()),
+        ("32", |s| parse_shininess(s).is_ok()),
+        ("0.5", |s| {
+            parse_specular(s).is_ok() && parse_roughness(s).is_ok() && parse_metallic(s).is_ok()
+        }),
+        ("steps", |s| parse_debug(s).is_ok()),
+    ];
+    const ODD: [&str; 14] = [
+        "-",
+        "+",
+        "e",
+        "e99",
+        ".",
+        ",",
+        ":",
+        "@",
+        "x",
+        "*",
+        "é",
+        "\u{0}",
+        "999999999999",
+        "NaN",
+    ];
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut next = |n: usize| {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state % n.max(1) as u64) as usize
+    };
+    for (valid, parse) in parsers {
+        assert!(parse(valid), "the seed `{valid}` must parse");
+        for _ in 0..400 {
+            let mut s: Vec<char> = valid.chars().collect();
+            for _ in 0..1 + next(3) {
+                let i = next(s.len() + 1);
+                match next(4) {
+                    0 if i < s.len() => {
+                        s.remove(i);
+                    }
+                    1 if i < s.len() => {
+                        let c = s[i];
+                        s.insert(i, c);
+                    }
+                    _ => {
+                        let odd: Vec<char> = ODD[next(ODD.len())].chars().collect();
+                        s.splice(i..i, odd);
+                    }
+                }
+            }
+            let text: String = s.into_iter().collect();
+            let outcome = std::panic::catch_unwind(|| parse(&text));
+            assert!(
+                outcome.is_ok(),
+                "`{text}` (from `{valid}`) made the parser panic"
+            );
+        }
+    }
+}
