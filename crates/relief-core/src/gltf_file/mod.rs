@@ -339,7 +339,11 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
         }
         let Some(gmesh) = node.mesh() else { continue };
         for prim in gmesh.primitives() {
-            if prim.mode() != gltf::mesh::Mode::Triangles {
+            use gltf::mesh::Mode;
+            if !matches!(
+                prim.mode(),
+                Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+            ) {
                 report.push(format!(
                     "mesh {}: skipped a {:?} primitive (only triangles are drawn)",
                     gmesh.index(),
@@ -445,6 +449,7 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                 Some(i) => i.into_u32().collect(),
                 None => (0..n as u32).collect(),
             };
+            let indices = triangle_list(prim.mode(), indices);
             if let Some(i) = indices.iter().find(|&&i| i as usize >= n) {
                 return Err(bad(
                     path,
@@ -651,6 +656,24 @@ fn resource_error(e: &gltf::Error) -> String {
         gltf::Error::Image(e) => format!("cannot decode it ({e})"),
         gltf::Error::MissingBlob => "it is the GLB's binary chunk, which is missing".to_string(),
         e => e.to_string(),
+    }
+}
+
+/// A primitive's vertex order as a triangle list: strips and fans unrolled as glTF 2.0 §3.7.2.1
+/// defines them (strip triangle `i` is `v[i], v[i + 1 + i % 2], v[i + 2 - i % 2]`, which keeps
+/// the winding of alternate triangles; fan triangle `i` is `v[i + 1], v[i + 2], v[0]`).
+pub fn triangle_list(mode: gltf::mesh::Mode, v: Vec<u32>) -> Vec<u32> {
+    use gltf::mesh::Mode;
+    let n = v.len();
+    match mode {
+        Mode::TriangleStrip if n >= 3 => (0..n - 2)
+            .flat_map(|i| [v[i], v[i + 1 + i % 2], v[i + 2 - i % 2]])
+            .collect(),
+        Mode::TriangleFan if n >= 3 => (0..n - 2)
+            .flat_map(|i| [v[i + 1], v[i + 2], v[0]])
+            .collect(),
+        Mode::TriangleStrip | Mode::TriangleFan => Vec::new(),
+        _ => v,
     }
 }
 

@@ -439,6 +439,77 @@ fn files_outside_the_gltfs_folder_are_refused_unless_allowed() {
 }
 
 #[test]
+fn strips_and_fans_are_the_triangles_they_describe() {
+    use gltf::mesh::Mode;
+    // glTF 2.0 §3.7.2.1's definitions on five vertices.
+    let v: Vec<u32> = vec![10, 11, 12, 13, 14];
+    assert_eq!(
+        triangle_list(Mode::TriangleStrip, v.clone()),
+        [10, 11, 12, 11, 13, 12, 12, 13, 14]
+    );
+    assert_eq!(
+        triangle_list(Mode::TriangleFan, v.clone()),
+        [11, 12, 10, 12, 13, 10, 13, 14, 10]
+    );
+    assert!(triangle_list(Mode::TriangleFan, vec![1, 2]).is_empty());
+    assert_eq!(triangle_list(Mode::Triangles, v.clone()), v);
+    // The quad as a list, a strip (1, 2, 0, 3) and a fan (0, 1, 2, 3): the same two
+    // triangles, wound to face +Z, so lit alike.
+    let good = quad_gltf(None, true);
+    let strip = good
+        .replace(r#""indices": 3}"#, r#""indices": 3, "mode": 5}"#)
+        .replace(
+            r#""count": 6, "type": "SCALAR""#,
+            r#""count": 4, "type": "SCALAR""#,
+        );
+    let fan = strip.replace(r#""mode": 5"#, r#""mode": 6"#);
+    let with_indices = |text: &str, idx: [u16; 4]| {
+        let b64 = text
+            .split("base64,")
+            .nth(1)
+            .unwrap()
+            .split('"')
+            .next()
+            .unwrap();
+        let mut bytes = base64_decode(b64);
+        for (k, i) in idx.iter().enumerate() {
+            bytes[128 + 2 * k..130 + 2 * k].copy_from_slice(&i.to_le_bytes());
+        }
+        text.replace(b64, &base64_encode(&bytes))
+    };
+    for (name, text) in [
+        ("list.gltf", good.clone()),
+        ("strip.gltf", with_indices(&strip, [1, 2, 0, 3])),
+        ("fan.gltf", with_indices(&fan, [0, 1, 2, 3])),
+    ] {
+        assert_ne!(
+            name != "list.gltf",
+            text == good,
+            "{name}: the edit did not apply"
+        );
+        let m = load_gltf(&write(name, &text)).unwrap().mesh;
+        assert_eq!(m.triangle_count(), 2, "{name}");
+        for t in 0..2 {
+            let [a, b, c] = m.triangle(t);
+            let n = (m.positions[b] - m.positions[a]).cross(m.positions[c] - m.positions[a]);
+            assert!(
+                n.normalize().dot(Vec3::Z) > 0.999,
+                "{name} triangle {t}: {n}"
+            );
+        }
+        let mut corners: Vec<[i32; 2]> = (0..6)
+            .map(|k| {
+                let p = m.positions[m.indices[k] as usize];
+                [p.x as i32, p.y as i32]
+            })
+            .collect();
+        corners.sort();
+        corners.dedup();
+        assert_eq!(corners.len(), 4, "{name}: the quad's four corners");
+    }
+}
+
+#[test]
 fn node_cycles_shared_children_and_deep_nesting_are_refused() {
     // A cycle made the node walk loop forever; each of these must end in an error naming
     // the nodes (glTF 2.0 §3.5.2: nodes form disjoint strict trees).
