@@ -41,6 +41,9 @@ pub struct GltfScene {
     pub camera: Option<GltfCamera>,
     /// Lines for `-v`: what was found.
     pub report: Vec<String>,
+    /// What the picture leaves out: a required extension relief does not implement, one line
+    /// each (the CLI prints them as warnings; `--strict` refuses the file).
+    pub warnings: Vec<String>,
 }
 
 /// A glTF perspective camera placed by its node (glTF 2.0 §3.10: it looks down its local −Z
@@ -253,11 +256,29 @@ pub fn load_gltf_with(path: &Path, load: GltfLoad) -> Result<GltfScene> {
 
 fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
     let require_uvs = load.require_uvs;
+    let not_gltf = |e: gltf::Error| bad(path, format!("not a readable glTF 2.0 file ({e})"));
+    let file = std::fs::File::open(path).map_err(|source| CoreError::Io {
+        path: path.to_owned(),
+        source,
+    })?;
     let gltf::Gltf {
         document: doc,
         mut blob,
-    } = gltf::Gltf::open(path)
-        .map_err(|e| bad(path, format!("not a readable glTF 2.0 file ({e})")))?;
+    } = gltf::Gltf::from_reader_without_validation(std::io::BufReader::new(file))
+        .map_err(not_gltf)?;
+    // A required extension relief does not implement would make the gltf crate refuse the
+    // whole file: leave it out and draw the core material, saying so (glTF 2.0 §3.12 lets a
+    // client refuse such a file; `--strict` does).
+    let mut json = doc.into_json();
+    let (kept, dropped): (Vec<String>, Vec<String>) = std::mem::take(&mut json.extensions_required)
+        .into_iter()
+        .partition(|e| SUPPORTED_EXTENSIONS.contains(&e.as_str()));
+    json.extensions_required = kept;
+    let warnings: Vec<String> = dropped
+        .iter()
+        .map(|e| format!("{}: rendered without {e} (not supported)", path.display()))
+        .collect();
+    let doc = gltf::Document::from_json(json).map_err(not_gltf)?;
     let base = path.parent().unwrap_or_else(|| Path::new("."));
     // Buffers one by one, and images only when a material reads them (below), rather than
     // gltf::import, whose errors name neither the file that is missing nor the image that
@@ -618,6 +639,7 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
         tangents_supplied: all_tangents,
         camera,
         report,
+        warnings,
     })
 }
 
@@ -658,6 +680,11 @@ fn resource_error(e: &gltf::Error) -> String {
         e => e.to_string(),
     }
 }
+
+/// The glTF extensions relief implements: a file may require these (others it requires are
+/// left out, with a warning).
+pub const SUPPORTED_EXTENSIONS: &[&str] =
+    &["KHR_texture_transform", "KHR_materials_emissive_strength"];
 
 /// A primitive's vertex order as a triangle list: strips and fans unrolled as glTF 2.0 §3.7.2.1
 /// defines them (strip triangle `i` is `v[i], v[i + 1 + i % 2], v[i + 2 - i % 2]`, which keeps

@@ -510,6 +510,42 @@ fn strips_and_fans_are_the_triangles_they_describe() {
 }
 
 #[test]
+fn required_extensions_relief_lacks_are_left_out_with_a_warning() {
+    // KHR_materials_clearcoat required: the gltf crate alone refuses the file; relief draws
+    // the core material and says what it left out. A required extension it implements passes
+    // without a warning.
+    let good = quad_gltf(None, true);
+    let requiring = |exts: &str| {
+        good.replacen(
+            r#"{"asset": {"version": "2.0"},"#,
+            &format!(r#"{{"asset": {{"version": "2.0"}}, "extensionsUsed": [{exts}], "extensionsRequired": [{exts}],"#),
+            1,
+        )
+    };
+    let text = requiring(r#""KHR_materials_clearcoat", "KHR_texture_transform""#);
+    assert_ne!(text, good);
+    let p = write("clearcoat.gltf", &text);
+    assert!(
+        gltf::Gltf::open(&p).is_err(),
+        "the gltf crate now takes it: drop the workaround?"
+    );
+    let scene = load_gltf(&p).unwrap();
+    assert_eq!(scene.mesh.triangle_count(), 2);
+    assert_eq!(scene.warnings.len(), 1, "{:?}", scene.warnings);
+    let w = &scene.warnings[0];
+    assert!(
+        w.contains("clearcoat.gltf") && w.contains("rendered without KHR_materials_clearcoat"),
+        "{w}"
+    );
+    let fine = load_gltf(&write(
+        "transform.gltf",
+        &requiring(r#""KHR_texture_transform""#),
+    ))
+    .unwrap();
+    assert!(fine.warnings.is_empty(), "{:?}", fine.warnings);
+}
+
+#[test]
 fn node_cycles_shared_children_and_deep_nesting_are_refused() {
     // A cycle made the node walk loop forever; each of these must end in an error naming
     // the nodes (glTF 2.0 §3.5.2: nodes form disjoint strict trees).

@@ -260,6 +260,12 @@ impl SceneArgs {
             MeshSpec::Obj(p) => (relief_core::obj::load_obj(p)?, p.display().to_string()),
             MeshSpec::Gltf(p) => {
                 let mut g = relief_core::gltf_file::load_gltf(p)?;
+                for w in &g.warnings {
+                    if self.strict {
+                        bail!("{w}; --strict refuses a file drawn without what it requires");
+                    }
+                    eprintln!("warning: {w}");
+                }
                 report = g.report;
                 camera = g.camera;
                 if split && g.groups.len() > 1 {

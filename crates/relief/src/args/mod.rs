@@ -88,7 +88,9 @@ pub struct SceneArgs {
     /// --height-scale. It replaces a mesh file's own materials
     #[arg(long, value_name = "NAME[:SIZE]", conflicts_with_all = ["albedo", "normal", "height", "material"])]
     pub builtin: Option<BuiltinSpec>,
-    /// Refuse textures beyond the device's size limit instead of downscaling them with a warning
+    /// Refuse textures beyond the device's size limit instead of downscaling them with a warning,
+    /// and a glTF that requires an extension relief does not implement instead of drawing it
+    /// without
     #[arg(long)]
     pub strict: bool,
     /// Normal-map green channel convention: up (OpenGL) or down (DirectX)

@@ -1125,3 +1125,53 @@ fn a_gltf_camera_is_the_view_unless_eye_or_target_is_given() {
         "--fov 45 left the camera's fov"
     );
 }
+
+#[test]
+fn a_gltf_requiring_an_unsupported_extension_renders_with_a_warning_or_is_refused_strictly() {
+    let dir = Dir::new("required-ext");
+    let mut mesh = relief_core::Mesh::quad();
+    relief_core::tangent::generate(&mut mesh, relief_core::TangentMethod::MikkTSpace);
+    let quad = mesh_gltf(&mesh, false, None, true);
+    let text = quad.replacen(
+        r#""asset": {"version": "2.0"}"#,
+        r#""asset": {"version": "2.0"}, "extensionsUsed": ["KHR_materials_clearcoat"], "extensionsRequired": ["KHR_materials_clearcoat"]"#,
+        1,
+    );
+    assert_ne!(text, quad, "the edit did not apply");
+    std::fs::write(dir.path("coat.gltf"), text).unwrap();
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--mesh",
+            "coat.gltf",
+            "--size",
+            "32x32",
+            "-o",
+            "coat.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains(
+            "warning: coat.gltf: rendered without KHR_materials_clearcoat (not supported)"
+        ),
+        "{stderr}"
+    );
+    assert!(dir.path("coat.png").exists());
+    must_fail(
+        &dir,
+        &[
+            "render",
+            "--mesh",
+            "coat.gltf",
+            "--strict",
+            "--size",
+            "32x32",
+            "-o",
+            "strict.png",
+        ],
+        &["KHR_materials_clearcoat", "--strict"],
+    );
+}
