@@ -37,7 +37,7 @@ pub fn render_floats(
     width: u32,
     height: u32,
 ) -> Result<HitImage> {
-    if !renders_into(gpu, HIT_FORMAT) {
+    if !gpu.renders_into(HIT_FORMAT) {
         return Err(crate::error::RenderError::NoFloatTarget {
             backend: format!("{:?}", gpu.backend()),
             format: HIT_FORMAT,
@@ -55,7 +55,7 @@ pub const SAMPLES_FALLBACK_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rg
 /// into [`SAMPLES_FALLBACK_FORMAT`], whose half floats hold every count up to 2048 exactly but
 /// UVs only to about 1/2048 of the map, too coarse for hit errors: those need [`render_hits`].
 pub fn render_samples(gpu: &Gpu, scene: &Scene, width: u32, height: u32) -> Result<HitImage> {
-    if renders_into(gpu, HIT_FORMAT) || !renders_into(gpu, SAMPLES_FALLBACK_FORMAT) {
+    if gpu.renders_into(HIT_FORMAT) || !gpu.renders_into(SAMPLES_FALLBACK_FORMAT) {
         return render_hits(gpu, scene, width, height);
     }
     render_floats_as(
@@ -66,12 +66,6 @@ pub fn render_samples(gpu: &Gpu, scene: &Scene, width: u32, height: u32) -> Resu
         height,
         SAMPLES_FALLBACK_FORMAT,
     )
-}
-
-/// Whether the adapter can render into `format`: wgpu's GL backend cannot into RGBA32F, and
-/// would fail validation rather than say so.
-pub fn renders_into(gpu: &Gpu, format: wgpu::TextureFormat) -> bool {
-    gpu.renders_into(format)
 }
 
 fn render_floats_as(

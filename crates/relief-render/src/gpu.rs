@@ -201,7 +201,8 @@ impl Gpu {
         }
     }
 
-    /// Whether this device can render into `format`.
+    /// Whether this device can render into `format` (wgpu's GL backend cannot into RGBA32F, and
+    /// would fail validation rather than say so).
     pub fn renders_into(&self, format: wgpu::TextureFormat) -> bool {
         self.format_features(format)
             .allowed_usages

@@ -484,12 +484,6 @@ fn check_size(gpu: &Gpu, what: &str, w: u32, h: u32) -> Result<()> {
     Ok(())
 }
 
-/// Whether this adapter can render into `format` (GL's downlevel rules refuse some float
-/// formats): where it cannot, that map's mips are built on the CPU instead.
-fn renderable(gpu: &Gpu, format: wgpu::TextureFormat) -> bool {
-    gpu.renders_into(format)
-}
-
 fn f16_bytes(v: impl Iterator<Item = f32>) -> Vec<u8> {
     v.flat_map(|c| f32_to_f16(c).to_le_bytes()).collect()
 }
@@ -518,7 +512,7 @@ fn upload<B: AsRef<[u8]>>(
         usage: wgpu::TextureUsages::TEXTURE_BINDING
             | wgpu::TextureUsages::COPY_DST
             | wgpu::TextureUsages::COPY_SRC
-            | if renderable(gpu, format) && mip_count > levels.len() as u32 {
+            | if gpu.renders_into(format) && mip_count > levels.len() as u32 {
                 wgpu::TextureUsages::RENDER_ATTACHMENT
             } else {
                 wgpu::TextureUsages::empty()
@@ -656,7 +650,9 @@ impl GpuMaterial {
         // `relief render -v`.
         let mut cpu_chains = Vec::new();
         let mut on_gpu = |what: &'static str, format: F| {
-            let ok = renderable(gpu, format);
+            // GL's downlevel rules refuse rendering into some float formats: where the device
+            // cannot, that map's mips are built on the CPU instead.
+            let ok = gpu.renders_into(format);
             if !ok {
                 cpu_chains.push(what);
             }

@@ -7,8 +7,8 @@ use relief_core::procedural::Builtin;
 use relief_core::{Mesh, TangentMethod};
 use relief_render::accuracy::{
     angled_camera, compare, penumbra_disc_error, penumbra_error, reference_hits, reference_points,
-    render_floats, render_hits, render_samples, renders_into, shadow_agreement, ErrorStats,
-    HIT_FORMAT, PENUMBRA_TOLERANCE,
+    render_floats, render_hits, render_samples, shadow_agreement, ErrorStats, HIT_FORMAT,
+    PENUMBRA_TOLERANCE,
 };
 use relief_render::{
     Backend, DebugView, Gpu, GpuMaterial, GpuMesh, Light, Object, Offscreen, Scene, Shading,
@@ -182,7 +182,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     let gpu = Gpu::new(a.backend)?;
     let adapter = gpu.describe();
     eprintln!("{adapter}");
-    if !a.no_reference && !renders_into(&gpu, HIT_FORMAT) {
+    if !a.no_reference && !gpu.renders_into(HIT_FORMAT) {
         // Before minutes of CPU reference: the hit UVs it is compared with need RGBA32F.
         bail!(
             "the {:?} adapter cannot render into {HIT_FORMAT:?} targets, which the hit errors \

@@ -127,8 +127,7 @@ impl App {
         if self.args.verbose {
             eprintln!("{}", gpu.describe());
         }
-        self.model.hits_renderable =
-            relief_render::accuracy::renders_into(&gpu, relief_render::accuracy::HIT_FORMAT);
+        self.model.hits_renderable = gpu.renders_into(relief_render::accuracy::HIT_FORMAT);
         let size = window.inner_size();
         let caps = surface.get_capabilities(&gpu.adapter);
         let format = caps
