@@ -45,6 +45,7 @@
 
 pub mod brdf;
 pub mod consistency;
+pub mod env;
 pub mod error;
 pub mod gltf_file;
 mod guard;
@@ -67,7 +68,7 @@ pub use error::{CoreError, Result};
 pub use height::{Border, HeightMap};
 /// The `image` crate the maps are held in (`RgbaImage`), for crates that take them apart.
 pub use image;
-pub use material::Material;
+pub use material::{AlphaMode, Material, SurfaceMode};
 pub use mesh::Mesh;
 pub use normal_map::{NormalMap, NormalY};
 pub use tangent::TangentMethod;

@@ -40,8 +40,49 @@ pub struct Material {
     /// `emissiveTexture` × `emissiveFactor` (× `KHR_materials_emissive_strength`), a folder's
     /// `*_emissive` / `*_emission`, an MTL's `map_Ke` / `Ke`. `None`: none.
     pub emission: Option<Emission>,
+    /// How the surface is drawn beyond its maps: alpha, sidedness, lighting.
+    pub surface: SurfaceMode,
     /// Where each map came from, for messages (`None`: generated or derived).
     pub sources: MaterialSources,
+}
+
+/// What a material's alpha (the base colour's, times the vertex colour's) does: glTF 2.0
+/// §3.9.6's `alphaMode`.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum AlphaMode {
+    /// Ignored: the surface is opaque.
+    #[default]
+    Opaque,
+    /// Cut out: fragments whose alpha is below the cutoff are discarded (glTF's `alphaCutoff`,
+    /// default 0.5), the rest are opaque.
+    Mask(f32),
+    /// Blended over what lies behind, in linear light (`c · a + behind · (1 − a)`): drawn after
+    /// the opaque objects, back to front by object centre, without writing depth.
+    Blend,
+}
+
+/// How a material's surface is drawn beyond its maps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceMode {
+    /// What its alpha does.
+    pub alpha: AlphaMode,
+    /// Drawn from both sides, the back faces with the normal and tangent frame flipped (glTF's
+    /// `doubleSided`); otherwise back faces are culled. relief's own meshes and OBJ files are
+    /// double-sided (a single quad must show from below); a glTF material is as it says.
+    pub double_sided: bool,
+    /// Not lit: its base colour (times vertex colour) is what is seen, whatever the lights
+    /// (`KHR_materials_unlit`); emission still adds.
+    pub unlit: bool,
+}
+
+impl Default for SurfaceMode {
+    fn default() -> Self {
+        SurfaceMode {
+            alpha: AlphaMode::Opaque,
+            double_sided: true,
+            unlit: false,
+        }
+    }
 }
 
 /// Emitted radiance: `factor` (linear RGB, may exceed 1) times the map's colour (sRGB bytes,
@@ -255,6 +296,7 @@ impl Material {
             metallic,
             pbr_factors: None,
             emission,
+            surface: Default::default(),
             sources: MaterialSources {
                 albedo: own(files.albedo),
                 normal: own(files.normal),
@@ -336,6 +378,7 @@ impl Material {
             metallic: None,
             pbr_factors: None,
             emission: None,
+            surface: Default::default(),
             sources: MaterialSources::default(),
         }
     }
@@ -742,6 +785,7 @@ fn bricks(size: u32, height_scale: f32) -> Material {
         metallic: None,
         pbr_factors: None,
         emission: None,
+        surface: Default::default(),
         sources: MaterialSources::default(),
     }
 }

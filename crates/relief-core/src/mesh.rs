@@ -22,6 +22,9 @@ pub struct Mesh {
     pub uvs1: Option<Vec<Vec2>>,
     /// Per-vertex tangents `[T.xyz, w]`, `B = w · cross(N, T)` (glTF 2.0 §3.7.2.1); `None` until generated ([`crate::tangent::generate`]).
     pub tangents: Option<Vec<Vec4>>,
+    /// Per-vertex linear RGBA colours that multiply the base colour (a glTF's `COLOR_0`, glTF
+    /// 2.0 §3.7.2.1); `None`: white.
+    pub colors: Option<Vec<Vec4>>,
     /// Triangle list, three indices per triangle, counter-clockwise from the front.
     pub indices: Vec<u32>,
 }
@@ -69,6 +72,14 @@ impl Mesh {
             }
             if let Some(i) = u.iter().position(|v| !v.is_finite()) {
                 return bad(format!("second-set UV {i} is not finite"));
+            }
+        }
+        if let Some(c) = &self.colors {
+            if c.len() != n {
+                return bad(format!("{} vertex colours for {} vertices", c.len(), n));
+            }
+            if let Some(i) = c.iter().position(|c| !c.is_finite()) {
+                return bad(format!("colour of vertex {i} is NaN or infinite"));
             }
         }
         if let Some(t) = &self.tangents {
@@ -120,6 +131,21 @@ impl Mesh {
             }
         }
         (space, uv)
+    }
+
+    /// Appends a copy of vertex `i` (every attribute but the tangent, which the caller sets)
+    /// and returns its index: for splitting a vertex that two tangent frames share.
+    pub fn duplicate_vertex(&mut self, i: usize) -> u32 {
+        self.positions.push(self.positions[i]);
+        self.normals.push(self.normals[i]);
+        self.uvs.push(self.uvs[i]);
+        if let Some(u1) = &mut self.uvs1 {
+            u1.push(u1[i]);
+        }
+        if let Some(c) = &mut self.colors {
+            c.push(c[i]);
+        }
+        (self.positions.len() - 1) as u32
     }
 
     /// Area-weighted smooth vertex normals, for meshes that come without normals.

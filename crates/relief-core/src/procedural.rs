@@ -62,6 +62,7 @@ pub fn material_from_height(name: &str, height: HeightMap, height_scale: f32) ->
         metallic: None,
         pbr_factors: None,
         emission: None,
+        surface: Default::default(),
         sources: Default::default(),
     }
 }

@@ -174,13 +174,7 @@ fn uv_gradient(mesh: &mut Mesh) {
         .collect();
     for i in 0..n {
         if used[i][0] && used[i][1] {
-            copy_of[i] = Some(mesh.positions.len() as u32);
-            mesh.positions.push(mesh.positions[i]);
-            mesh.normals.push(mesh.normals[i]);
-            mesh.uvs.push(mesh.uvs[i]);
-            if let Some(u1) = &mut mesh.uvs1 {
-                u1.push(u1[i]);
-            }
+            copy_of[i] = Some(mesh.duplicate_vertex(i));
             tangents.push(frame(mesh.normals[i], tan[i][1], bit[i][1]));
         }
     }
@@ -265,14 +259,8 @@ fn mikktspace(mesh: &mut Mesh, flip_v: bool) {
             Some(_) => {
                 let key = (vi as u32, t.to_array().map(f32::to_bits));
                 let new = *splits.entry(key).or_insert_with(|| {
-                    mesh.positions.push(mesh.positions[vi]);
-                    mesh.normals.push(mesh.normals[vi]);
-                    mesh.uvs.push(mesh.uvs[vi]);
-                    if let Some(u1) = &mut mesh.uvs1 {
-                        u1.push(u1[vi]);
-                    }
                     tangents.push(t);
-                    (mesh.positions.len() - 1) as u32
+                    mesh.duplicate_vertex(vi)
                 });
                 mesh.indices[corner] = new;
             }
@@ -470,6 +458,7 @@ mod tests {
             uvs: uv.to_vec(),
             uvs1: None,
             tangents: None,
+            colors: None,
             indices: vec![0, 1, 2],
         }
     }

@@ -42,6 +42,7 @@ pub fn run(out: &Path) -> Result<(), Box<dyn Error>> {
         objects: &objects,
         camera: Camera::default_view(),
         lights: &lights,
+        environment: None,
         shading: shading(),
         clear: [0.02, 0.02, 0.03, 1.0],
         scissor: None,

@@ -85,6 +85,7 @@ fn render_floats_as(
         objects: scene.objects,
         camera: scene.camera,
         lights: scene.lights,
+        environment: None,
         shading,
         clear: [BACKGROUND; 4],
         scissor: None,

@@ -6,8 +6,8 @@
 //! joined by [`wgsl::compose`].
 //!
 //! The modules, from the bottom up; each uses only those before it (`tests/layers.rs` checks):
-//! [`error`], [`half`], [`wgsl`], [`passes`], [`mips`], [`gpu`], [`resources`], [`scene`],
-//! [`shadow`], [`readback`], [`renderer`], [`offscreen`], [`accuracy`], [`upscale`].
+//! [`error`], [`half`], [`wgsl`], [`passes`], [`mips`], [`gpu`], [`resources`], [`env`],
+//! [`scene`], [`shadow`], [`readback`], [`renderer`], [`offscreen`], [`accuracy`], [`upscale`].
 //!
 //! # Example
 //!
@@ -39,6 +39,7 @@
 //!     objects: &objects,
 //!     camera: Camera::default_view(),
 //!     lights: &[Light::default_light()],
+//!     environment: None,
 //!     shading: Shading { technique: Technique::Exact, ..Shading::default() },
 //!     clear: [0.0, 0.0, 0.0, 1.0],
 //!     scissor: None,
@@ -52,6 +53,7 @@
 //! ```
 
 pub mod accuracy;
+pub mod env;
 pub mod error;
 pub mod gpu;
 pub mod half;
@@ -66,6 +68,7 @@ pub mod shadow;
 pub mod upscale;
 pub mod wgsl;
 
+pub use env::GpuEnvironment;
 pub use error::{ParseError, RenderError, Result};
 pub use gpu::{Backend, Gpu};
 pub use offscreen::{
@@ -75,10 +78,10 @@ pub use offscreen::{
 pub use renderer::{BakePacing, BakeReport, Globals, PreparedDraws, Renderer, DEPTH_FORMAT};
 pub use resources::{GpuMaterial, GpuMesh, Vertex};
 pub use scene::{
-    Brdf, Camera, DebugView, Light, Object, Scene, Shading, Shadows, Technique, DEFAULT_AMBIENT,
-    DEFAULT_BACKGROUND, DEFAULT_EYE, DEFAULT_FOV, DEFAULT_LIGHT, DEFAULT_PENUMBRA_PLANES,
-    DEFAULT_ROUGHNESS, DEFAULT_SHININESS, DEFAULT_SPECULAR, DEFAULT_TARGET, MAX_LIGHTS,
-    MAX_LIGHT_ANGLE, MAX_PENUMBRA_PLANES, MIN_ROUGHNESS,
+    Brdf, Camera, DebugView, Light, Object, Scene, Shading, Shadows, Spot, Technique,
+    DEFAULT_AMBIENT, DEFAULT_BACKGROUND, DEFAULT_EYE, DEFAULT_FOV, DEFAULT_LIGHT,
+    DEFAULT_PENUMBRA_PLANES, DEFAULT_ROUGHNESS, DEFAULT_SHININESS, DEFAULT_SPECULAR,
+    DEFAULT_TARGET, MAX_LIGHTS, MAX_LIGHT_ANGLE, MAX_PENUMBRA_PLANES, MIN_ROUGHNESS,
 };
 pub use upscale::Upscaler;
 pub use wgsl::mesh_wgsl;

@@ -9,6 +9,7 @@ use crate::scene::{
 };
 use bytemuck::{Pod, Zeroable};
 use glam::{Mat3, Mat4, Vec4};
+use relief_core::AlphaMode;
 use wgpu::util::DeviceExt;
 
 /// Depth buffer format.
@@ -23,8 +24,14 @@ pub struct GpuLight {
     /// Linear colour times intensity (rgb).
     pub color: [f32; 4],
     /// x = angular radius in radians (half the light's angle), y = a point light's sphere
-    /// radius in world units (0: none; it then decides the angle per point), zw unused.
+    /// radius in world units (0: none; it then decides the angle per point), z = the spot
+    /// cone's offset ([`crate::Spot::scale_offset`]; 1 without a cone), w unused.
     pub params: [f32; 4],
+    /// xyz = the spot's axis (view space, the way it shines), w = its cone's scale (0 without).
+    pub cone: [f32; 4],
+    /// x = the fall-off's bias b in `I / (b + d²)` (1, or ~0 for [`crate::Light::inverse_square`]),
+    /// y = the range (0: unbounded), zw unused.
+    pub falloff: [f32; 4],
 }
 
 /// Mirrors `Globals` in mesh/bindings.wgsl (a test checks size and offsets against naga's reflection).
@@ -70,12 +77,21 @@ pub struct Globals {
     pub ao_radius: f32,
     /// [`crate::Shading::uv_scale`]: both UV sets are multiplied by it in the vertex shader.
     pub uv_scale: [f32; 2],
-    /// GGX ([`crate::Brdf::Ggx`]): x = roughness, y = metallic.
+    /// GGX ([`crate::Brdf::Ggx`]): x = roughness, y = metallic; z = the alpha cutoff
+    /// ([`relief_core::AlphaMode::Mask`]).
     pub pbr: [f32; 4],
     /// rgb = the material's emission factor ([`relief_core::Material::emission`]).
     pub emissive: [f32; 4],
+    /// View → world (image-based lighting looks the environment up in world space).
+    pub world_from_view: [[f32; 4]; 4],
+    /// The environment's irradiance as spherical-harmonic coefficients
+    /// ([`crate::GpuEnvironment::sh`]).
+    pub env_sh: [[f32; 4]; 9],
+    /// x = the environment's intensity, y, z = sin, cos of its rotation about +Y, w = the
+    /// specular cube's last level.
+    pub env: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<Globals>() == 768);
+const _: () = assert!(std::mem::size_of::<Globals>() == 1248);
 
 impl Globals {
     /// The uniforms of `material`'s ambient occlusion bake under `scene`'s shading: the
@@ -114,9 +130,24 @@ impl Globals {
             let w = if l.directional { 0.0 } else { 1.0 };
             g.position = (view * l.position.extend(w)).to_array();
             g.color = l.color.extend(l.intensity).to_array();
+            let (scale, offset, axis) = match (l.spot, l.directional) {
+                (Some(spot), false) => {
+                    let (scale, offset) = spot.scale_offset();
+                    let axis = view.transform_vector3(spot.direction).normalize_or_zero();
+                    (scale, offset, axis)
+                }
+                _ => (0.0, 1.0, glam::Vec3::ZERO),
+            };
             g.params = [
                 0.5 * l.angle_under(&scene.shading).to_radians(),
                 l.sphere_radius(),
+                offset,
+                0.0,
+            ];
+            g.cone = axis.extend(scale).to_array();
+            g.falloff = [
+                if l.inverse_square { 1e-6 } else { 1.0 },
+                l.range.filter(|r| *r > 0.0).unwrap_or(0.0),
                 0.0,
                 0.0,
             ];
@@ -143,7 +174,11 @@ impl Globals {
                     .material
                     .pbr_factors
                     .unwrap_or([s.roughness, s.metallic]);
-                [r.clamp(0.0, 1.0), m.clamp(0.0, 1.0), 0.0, 0.0]
+                let cutoff = match object.material.surface.alpha {
+                    AlphaMode::Mask(c) => c,
+                    _ => 0.0,
+                };
+                [r.clamp(0.0, 1.0), m.clamp(0.0, 1.0), cutoff, 0.0]
             },
             uv_scale: if object.tiles {
                 s.uv_scale.to_array()
@@ -153,6 +188,13 @@ impl Globals {
             emissive: {
                 let [r, g, b] = object.material.emission.unwrap_or([0.0; 3]);
                 [r, g, b, 0.0]
+            },
+            world_from_view: view.inverse().to_cols_array_2d(),
+            env_sh: scene.environment.map_or([[0.0; 4]; 9], |e| e.sh),
+            env: {
+                let (sin, cos) = s.env_rotation.to_radians().sin_cos();
+                let top = (crate::env::CUBE_LEVELS - 1) as f32;
+                [s.env_intensity.max(0.0), sin, cos, top]
             },
             ..Globals::zeroed()
         };
@@ -209,6 +251,15 @@ struct PipelineKey {
     brdf: crate::scene::Brdf,
     /// The material emits light (mesh/bindings.wgsl's `EMISSIVE`).
     emissive: bool,
+    /// What its alpha does (mesh/bindings.wgsl's `ALPHA_MODE`): 0 opaque, 1 cut out, 2 blended
+    /// (then the pipeline blends and does not write depth).
+    alpha: u32,
+    /// Back faces are culled (a single-sided glTF material).
+    cull_back: bool,
+    /// Drawn unlit (mesh/bindings.wgsl's `UNLIT`).
+    unlit: bool,
+    /// Image-based lighting (mesh/bindings.wgsl's `ENV`).
+    env: bool,
 }
 
 impl PipelineKey {
@@ -239,11 +290,19 @@ impl PipelineKey {
             object_shadows,
             brdf: s.brdf,
             emissive: object.material.emission.is_some(),
+            alpha: match object.material.surface.alpha {
+                AlphaMode::Opaque => 0,
+                AlphaMode::Mask(_) => 1,
+                AlphaMode::Blend => 2,
+            },
+            cull_back: !object.material.surface.double_sided,
+            unlit: object.material.surface.unlit,
+            env: scene.environment.is_some(),
         }
     }
 
     /// The values of the shader's overrides.
-    fn constants(&self) -> [(&'static str, f64); 15] {
+    fn constants(&self) -> [(&'static str, f64); 18] {
         let b = |on: bool| if on { 1.0 } else { 0.0 };
         [
             ("TECHNIQUE", self.technique.shader_id() as f64),
@@ -261,6 +320,9 @@ impl PipelineKey {
             ("OCCLUSION_MAP", b(self.occlusion_map)),
             ("BRDF", self.brdf.shader_id() as f64),
             ("EMISSIVE", b(self.emissive)),
+            ("ALPHA_MODE", self.alpha as f64),
+            ("UNLIT", b(self.unlit)),
+            ("ENV", b(self.env)),
         ]
     }
 }
@@ -287,6 +349,12 @@ pub struct Renderer {
     dfg: wgpu::TextureView,
     dfg_ready: bool,
     dfg_sampler: wgpu::Sampler,
+    /// The specular cube bound without an environment, and the environment's sampler.
+    no_env: wgpu::TextureView,
+    env_sampler: wgpu::Sampler,
+    /// The environment background's layout and pipeline (`env.wgsl`'s `fs_background`), made
+    /// on first use.
+    background: Option<(wgpu::BindGroupLayout, wgpu::RenderPipeline)>,
     material_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
     height_sampler: wgpu::Sampler,
@@ -399,6 +467,23 @@ impl Renderer {
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
                 },
+                // The environment's prefiltered specular cube and its trilinear sampler.
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::Cube,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 4,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
             ],
         });
         let tex = |binding| crate::passes::fragment_texture_entry(binding, true);
@@ -479,9 +564,39 @@ impl Renderer {
             min_filter: wgpu::FilterMode::Linear,
             ..Default::default()
         });
+        // One black texel a face, bound while no environment is.
+        let no_env = device
+            .create_texture(&wgpu::TextureDescriptor {
+                label: Some("relief no environment"),
+                size: wgpu::Extent3d {
+                    width: 1,
+                    height: 1,
+                    depth_or_array_layers: 6,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format: wgpu::TextureFormat::Rgba16Float,
+                usage: wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            })
+            .create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::Cube),
+                ..Default::default()
+            });
+        let env_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("relief environment cube"),
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            ..Default::default()
+        });
         Renderer {
             device: device.clone(),
             queue: gpu.queue.clone(),
+            no_env,
+            env_sampler,
+            background: None,
             dfg,
             dfg_ready: false,
             dfg_sampler,
@@ -741,7 +856,7 @@ impl Renderer {
         let pipeline = self.bake_pipelines[&key].clone();
         let size = (texture.width(), texture.height());
         let globals = Globals::for_bake(height_scale, radius, material, size);
-        let globals_bg = self.globals_group(&globals);
+        let globals_bg = self.globals_group(&globals, None);
         let material_bg = self.material_bind_group(material);
         let level0 = texture.create_view(&wgpu::TextureViewDescriptor {
             base_mip_level: 0,
@@ -916,11 +1031,11 @@ impl Renderer {
         // Per object: its pipeline (the UV-set flag belongs to the mesh), its uniforms (in a
         // buffer made for this call, so several calls may be recorded before one submit) and its
         // material's bind group.
-        let draws = scene
-            .objects
-            .iter()
+        let draws = draw_order(scene)
+            .into_iter()
             .map(|o| {
-                let globals_bg = self.globals_group(&Globals::new(scene, o, aspect));
+                let globals_bg =
+                    self.globals_group(&Globals::new(scene, o, aspect), scene.environment);
                 let material = if baked {
                     self.baked_group(encoder, scene, o.material)
                 } else {
@@ -944,7 +1059,9 @@ impl Renderer {
             let (x, y) = (x.min(size.0), y.min(size.1));
             [x, y, w.min(size.0 - x), h.min(size.1 - y)]
         });
+        let background = self.background_draw(scene, aspect);
         PreparedDraws {
+            background,
             objects: draws,
             shadows: shadow_bg,
             viewport,
@@ -966,6 +1083,11 @@ impl Renderer {
             }
             pass.set_scissor_rect(x, y, w, h);
         }
+        if let Some((pipeline, bg)) = &draws.background {
+            pass.set_pipeline(pipeline);
+            pass.set_bind_group(0, bg, &[]);
+            pass.draw(0..3, 0..1);
+        }
         for o in &draws.objects {
             pass.set_pipeline(&o.pipeline);
             pass.set_bind_group(0, &o.globals, &[]);
@@ -976,6 +1098,33 @@ impl Renderer {
             pass.draw_indexed(0..o.index_count, 0, 0..1);
         }
     }
+}
+
+/// The order `scene`'s objects are drawn in: the opaque and cut-out ones as given, then the
+/// blended ones back to front by the view depth of their bounds' centre (each blends over what
+/// lies behind it; glTF 2.0 §3.9.6 leaves the order to the client, and this is the usual one,
+/// exact for objects that do not overlap in depth).
+fn draw_order<'s>(scene: &'s Scene<'s>) -> Vec<&'s Object<'s>> {
+    let blended = |o: &Object| o.material.surface.alpha == AlphaMode::Blend;
+    let mut order: Vec<&Object> = scene.objects.iter().filter(|o| !blended(o)).collect();
+    let view = scene.camera.view();
+    let mut far_first: Vec<(f32, &Object)> = scene
+        .objects
+        .iter()
+        .filter(|o| blended(o))
+        .map(|o| {
+            let (lo, hi) = o.mesh.bounds;
+            (
+                view.transform_point3(o.model.transform_point3((lo + hi) * 0.5))
+                    .z,
+                o,
+            )
+        })
+        .collect();
+    // View space looks down −z: the farthest has the most negative z.
+    far_first.sort_by(|a, b| a.0.total_cmp(&b.0));
+    order.extend(far_first.into_iter().map(|(_, o)| o));
+    order
 }
 
 /// One object's draw: its pipeline, bind groups and buffers.
@@ -991,6 +1140,8 @@ struct ObjectDraw {
 /// A scene made ready to draw ([`Renderer::prepare_draws`]): what [`Renderer::draw`] records
 /// into a render pass.
 pub struct PreparedDraws {
+    /// The environment behind the scene, drawn first.
+    background: Option<(wgpu::RenderPipeline, wgpu::BindGroup)>,
     objects: Vec<ObjectDraw>,
     shadows: wgpu::BindGroup,
     viewport: Option<[u32; 4]>,
@@ -1024,14 +1175,16 @@ impl Renderer {
                 primitive: wgpu::PrimitiveState {
                     topology: wgpu::PrimitiveTopology::TriangleList,
                     front_face: wgpu::FrontFace::Ccw,
-                    // Not culled: a single quad must be visible from both sides (the shader flips the
-                    // normal of back faces).
-                    cull_mode: None,
+                    // Double-sided unless the material says otherwise: a single quad must be
+                    // visible from both sides (the shader flips the frame of back faces).
+                    cull_mode: key.cull_back.then_some(wgpu::Face::Back),
                     ..Default::default()
                 },
                 depth_stencil: Some(wgpu::DepthStencilState {
                     format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(true),
+                    // A blended surface is seen through: it must not hide what is drawn
+                    // behind it after it (blended objects are drawn back to front).
+                    depth_write_enabled: Some(key.alpha != 2),
                     depth_compare: Some(wgpu::CompareFunction::Less),
                     stencil: Default::default(),
                     bias: Default::default(),
@@ -1050,7 +1203,9 @@ impl Renderer {
                     },
                     targets: &[Some(wgpu::ColorTargetState {
                         format: self.format,
-                        blend: None,
+                        // `c · a + behind · (1 − a)` in linear light (the target is linear or
+                        // sRGB-encoded by the hardware after blending).
+                        blend: (key.alpha == 2).then_some(wgpu::BlendState::ALPHA_BLENDING),
                         write_mask: wgpu::ColorWrites::ALL,
                     })],
                 }),
@@ -1063,7 +1218,11 @@ impl Renderer {
 
     /// Group 0 holding `globals`, in a buffer of its own (so that several calls may be
     /// recorded before one submit).
-    fn globals_group(&self, globals: &Globals) -> wgpu::BindGroup {
+    fn globals_group(
+        &self,
+        globals: &Globals,
+        env: Option<&crate::GpuEnvironment>,
+    ) -> wgpu::BindGroup {
         let buffer = self
             .device
             .create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -1087,8 +1246,83 @@ impl Renderer {
                     binding: 2,
                     resource: wgpu::BindingResource::Sampler(&self.dfg_sampler),
                 },
+                wgpu::BindGroupEntry {
+                    binding: 3,
+                    resource: wgpu::BindingResource::TextureView(
+                        env.map_or(&self.no_env, |e| &e.cube),
+                    ),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 4,
+                    resource: wgpu::BindingResource::Sampler(&self.env_sampler),
+                },
             ],
         })
+    }
+
+    /// The environment background's draw for `scene` (`None` unless it has an environment
+    /// and asks for it as its background).
+    fn background_draw(
+        &mut self,
+        scene: &Scene,
+        aspect: f32,
+    ) -> Option<(wgpu::RenderPipeline, wgpu::BindGroup)> {
+        let env = scene.environment.filter(|_| scene.shading.env_background)?;
+        if self.background.is_none() {
+            let device = &self.device;
+            let layout = crate::env::layout(device);
+            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("env.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(crate::env::ENV_WGSL.into()),
+            });
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("relief environment background"),
+                bind_group_layouts: &[Some(&layout)],
+                immediate_size: 0,
+            });
+            let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("relief environment background"),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some("vs_fullscreen"),
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: Default::default(),
+                // Drawn first, behind everything, leaving the depth buffer as cleared.
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH_FORMAT,
+                    depth_write_enabled: Some(false),
+                    depth_compare: Some(wgpu::CompareFunction::Always),
+                    stencil: Default::default(),
+                    bias: Default::default(),
+                }),
+                multisample: wgpu::MultisampleState {
+                    count: self.samples,
+                    mask: !0,
+                    alpha_to_coverage_enabled: false,
+                },
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some("fs_background"),
+                    compilation_options: Default::default(),
+                    targets: &[Some(self.format.into())],
+                }),
+                multiview_mask: None,
+                cache: None,
+            });
+            self.background = Some((layout, pipeline));
+        }
+        let (layout, pipeline) = self.background.as_ref().unwrap();
+        let params = crate::env::background_params(
+            scene.camera.view(),
+            scene.camera.projection(aspect),
+            scene.shading.env_rotation,
+            scene.shading.env_intensity,
+        );
+        let bg = crate::env::bind_group(&self.device, layout, &env.source, &params);
+        Some((pipeline.clone(), bg))
     }
 
     /// The material's bind group, made once per material (cached by its id; a few live at a

@@ -23,13 +23,17 @@ pub struct Vertex {
     pub tangent: [f32; 4],
     /// The albedo's texture coordinate (= `uv` unless the mesh has a second set).
     pub uv1: [f32; 2],
+    /// Linear RGBA that multiplies the base colour (a glTF's `COLOR_0`; white without), as
+    /// 16-bit unorms: 8 bytes instead of 16, and finer than the 8-bit sRGB albedo it scales.
+    pub color: [u16; 4],
 }
-const _: () = assert!(std::mem::size_of::<Vertex>() == 56);
+const _: () = assert!(std::mem::size_of::<Vertex>() == 64);
 
 impl Vertex {
-    /// The vertex shader's inputs, locations 0-4.
-    pub const ATTRIBUTES: [wgpu::VertexAttribute; 5] = wgpu::vertex_attr_array![
-        0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4, 4 => Float32x2
+    /// The vertex shader's inputs, locations 0-5.
+    pub const ATTRIBUTES: [wgpu::VertexAttribute; 6] = wgpu::vertex_attr_array![
+        0 => Float32x3, 1 => Float32x3, 2 => Float32x2, 3 => Float32x4, 4 => Float32x2,
+        5 => Unorm16x4
     ];
     /// The vertex buffer layout of [`Vertex`].
     pub fn layout() -> wgpu::VertexBufferLayout<'static> {
@@ -199,6 +203,10 @@ impl GpuMesh {
                 uv: mesh.uvs[i].to_array(),
                 tangent: tangents[i].to_array(),
                 uv1: mesh.uvs1.as_ref().map_or(mesh.uvs[i], |u| u[i]).to_array(),
+                color: mesh.colors.as_ref().map_or([u16::MAX; 4], |c| {
+                    c[i].to_array()
+                        .map(|x| (x.clamp(0.0, 1.0) * 65535.0).round() as u16)
+                }),
             })
             .collect();
         let device = &gpu.device;
@@ -279,6 +287,8 @@ pub struct GpuMaterial {
     pub textures: MaterialTextures,
     /// Unique per material load (renderers cache bind groups by it).
     pub id: u64,
+    /// Alpha, sidedness and lighting ([`relief_core::Material::surface`]).
+    pub surface: relief_core::SurfaceMode,
 }
 
 /// The textures of a [`GpuMaterial`].
@@ -484,7 +494,7 @@ fn check_size(gpu: &Gpu, what: &str, w: u32, h: u32) -> Result<()> {
     Ok(())
 }
 
-fn f16_bytes(v: impl Iterator<Item = f32>) -> Vec<u8> {
+pub(crate) fn f16_bytes(v: impl Iterator<Item = f32>) -> Vec<u8> {
     v.flat_map(|c| f32_to_f16(c).to_le_bytes()).collect()
 }
 
@@ -832,6 +842,7 @@ impl GpuMaterial {
             size: (aw, ah),
             height_size: (hw, hh),
             pyramid_layout,
+            surface: material.surface,
             mip_ms,
             pyramid_ms,
             cpu_chains,

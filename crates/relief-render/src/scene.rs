@@ -217,6 +217,39 @@ pub struct Light {
     /// each shaded point, `2 asin(r / d)` (a nearer light casts wider penumbrae); overrides
     /// `angle`. Ignored for a directional light.
     pub radius: Option<f32>,
+    /// A spot light's cone (a glTF file's `KHR_lights_punctual` spot); `None`: it shines in
+    /// every direction. Ignored for a directional light.
+    pub spot: Option<Spot>,
+    /// The distance past which a point or spot light lights nothing, reached smoothly by the
+    /// window `clamp(1 − (d / range)⁴, 0, 1)` that `KHR_lights_punctual` recommends; `None`:
+    /// unbounded.
+    pub range: Option<f32>,
+    /// It falls off as `intensity / d²` (physical: a glTF file's lights, whose intensities are
+    /// candela) instead of relief's `intensity / (1 + d²)`, which has no singularity at the
+    /// light and keeps the CLI's unit-scale scenes' numbers simple.
+    pub inverse_square: bool,
+}
+
+/// A spot light's cone (`KHR_lights_punctual`): full intensity within `inner` radians of its
+/// axis, nothing past `outer`, and between them the square of a linear ramp in the cosine.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Spot {
+    /// The way it shines (world space, any length but zero).
+    pub direction: Vec3,
+    /// Where the fall-off begins, radians from the axis.
+    pub inner: f32,
+    /// Where it ends (the cone's half-angle).
+    pub outer: f32,
+}
+
+impl Spot {
+    /// The cone's (scale, offset): the attenuation is `clamp(cos θ · scale + offset, 0, 1)²`
+    /// for a direction `θ` off the axis, as `KHR_lights_punctual`'s implementation note has it.
+    pub fn scale_offset(&self) -> (f32, f32) {
+        let (ci, co) = (self.inner.cos(), self.outer.cos());
+        let scale = 1.0 / (ci - co).max(1e-3);
+        (scale, -co * scale)
+    }
 }
 
 impl Light {
@@ -234,6 +267,9 @@ impl Light {
             directional: false,
             angle: None,
             radius: None,
+            spot: None,
+            range: None,
+            inverse_square: false,
         }
     }
 
@@ -246,6 +282,9 @@ impl Light {
             directional: true,
             angle: None,
             radius: None,
+            spot: None,
+            range: None,
+            inverse_square: false,
         }
     }
 
@@ -435,6 +474,13 @@ pub struct Shading {
     /// that cannot render R16Float) the walks are made. The `steps` view counts the reads made
     /// per pixel: the walks, or none for a bake.
     pub ao_baked: bool,
+    /// The environment's radiance scale (image-based lighting, [`Scene::environment`]).
+    pub env_intensity: f32,
+    /// The environment's rotation about +Y, degrees.
+    pub env_rotation: f32,
+    /// Draw the environment behind the scene (where nothing is drawn) instead of the clear
+    /// colour.
+    pub env_background: bool,
 }
 
 impl Default for Shading {
@@ -463,6 +509,9 @@ impl Default for Shading {
             object_shadows: true,
             ao_radius: 0.0,
             ao_baked: false,
+            env_intensity: 1.0,
+            env_rotation: 0.0,
+            env_background: false,
         }
     }
 }
@@ -495,6 +544,10 @@ pub struct Scene<'a> {
     pub camera: Camera,
     /// At most [`crate::MAX_LIGHTS`] are used.
     pub lights: &'a [Light],
+    /// Image-based lighting: the environment that replaces the uniform ambient sky (its
+    /// diffuse irradiance and prefiltered specular, [`crate::env`]); `None`: the sky of
+    /// [`Shading::ambient`].
+    pub environment: Option<&'a crate::env::GpuEnvironment>,
     /// How (technique, height scale, shadows, BRDF, ...).
     pub shading: Shading,
     /// Linear RGBA background.

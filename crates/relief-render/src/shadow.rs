@@ -350,7 +350,7 @@ impl ShadowMaps {
                     Some(wgpu::VertexBufferLayout {
                         array_stride: 12,
                         step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &wgpu::vertex_attr_array![5 => Float32x3],
+                        attributes: &wgpu::vertex_attr_array![6 => Float32x3],
                     }),
                 ],
             },

@@ -16,7 +16,7 @@ struct Caster {
 fn vs_shadow(
     @location(0) position: vec3<f32>,
     // Where one texture-coordinate unit of depth moves this vertex (GpuMesh::shadow_offsets).
-    @location(5) offset: vec3<f32>,
+    @location(6) offset: vec3<f32>,
 ) -> @builtin(position) vec4<f32> {
     return caster.clip_from_model * vec4<f32>(position - offset * caster.push.x, 1.0);
 }

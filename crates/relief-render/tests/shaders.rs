@@ -183,6 +183,9 @@ fn globals_match_naga_layout() {
         ("uv_scale", offset_of!(Globals, uv_scale)),
         ("pbr", offset_of!(Globals, pbr)),
         ("emissive", offset_of!(Globals, emissive)),
+        ("world_from_view", offset_of!(Globals, world_from_view)),
+        ("env_sh", offset_of!(Globals, env_sh)),
+        ("env", offset_of!(Globals, env)),
     ];
     assert_eq!(members.len(), rust.len(), "member count");
     for ((wn, wo), (rn, ro)) in members.iter().zip(&rust) {
@@ -192,6 +195,69 @@ fn globals_match_naga_layout() {
     assert_eq!(lsize as usize, size_of::<GpuLight>());
     assert_eq!(lmembers[1].1 as usize, offset_of!(GpuLight, color));
     assert_eq!(lmembers[2].1 as usize, offset_of!(GpuLight, params));
+    assert_eq!(lmembers[3].1 as usize, offset_of!(GpuLight, cone));
+    assert_eq!(lmembers[4].1 as usize, offset_of!(GpuLight, falloff));
+}
+
+#[test]
+fn the_environment_params_match_naga_layout() {
+    use relief_render::env::EnvParams;
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("src/env.wgsl");
+    let (module, _) = parse(&path);
+    let (size, members) = layout_of(&module, "Params");
+    assert_eq!(size as usize, size_of::<EnvParams>(), "Params size");
+    let rust = [
+        ("prefilter", offset_of!(EnvParams, prefilter)),
+        ("world_from_clip", offset_of!(EnvParams, world_from_clip)),
+        ("env", offset_of!(EnvParams, env)),
+    ];
+    assert_eq!(members.len(), rust.len(), "member count");
+    for ((wn, wo), (rn, ro)) in members.iter().zip(&rust) {
+        assert_eq!((wn.as_str(), *wo as usize), (*rn, *ro), "member {rn}");
+    }
+}
+
+/// The surface modes (alpha, unlit) and image-based lighting, each with both BRDFs, for the
+/// techniques at either end (normal mapping and exact), through both entry points.
+#[test]
+fn every_surface_mode_and_the_environment_compile() {
+    use relief_render::Technique;
+    let (module, info) = mesh();
+    for name in ["ALPHA_MODE", "UNLIT", "ENV"] {
+        assert!(
+            module
+                .overrides
+                .iter()
+                .any(|(_, o)| o.name.as_deref() == Some(name)),
+            "the surface shader has no `override {name}`"
+        );
+    }
+    for t in [Technique::Normal, Technique::Exact] {
+        for fs in ["fs_main", "fs_depth"] {
+            for bits in 0..24u32 {
+                let (alpha, unlit, env, brdf) = (bits % 3, bits / 3 % 2, bits / 6 % 2, bits / 12);
+                let mut constants = naga::back::PipelineConstants::default();
+                constants.insert("TECHNIQUE".into(), t.shader_id() as f64);
+                constants.insert("ALPHA_MODE".into(), alpha as f64);
+                constants.insert("UNLIT".into(), unlit as f64);
+                constants.insert("ENV".into(), env as f64);
+                constants.insert("BRDF".into(), brdf as f64);
+                let what = format!(
+                    "{} {fs} alpha {alpha} unlit {unlit} env {env} brdf {brdf}",
+                    t.name()
+                );
+                let (m, i) = naga::back::pipeline_constants::process_overrides(
+                    &module,
+                    &info,
+                    Some((naga::ShaderStage::Fragment, fs)),
+                    &constants,
+                )
+                .unwrap_or_else(|e| panic!("{what}: {e:?}"));
+                naga::back::spv::write_vec(&m, &i, &Default::default(), None)
+                    .unwrap_or_else(|e| panic!("{what}: SPIR-V: {e:?}"));
+            }
+        }
+    }
 }
 
 #[test]

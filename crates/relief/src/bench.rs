@@ -223,6 +223,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                 objects: &objects,
                 camera,
                 lights: &lights,
+                environment: None,
                 shading: Shading {
                     height_scale: HEIGHT_SCALE,
                     layers: (a.layers.0, a.layers.1),

@@ -183,6 +183,24 @@ pub fn run(a: &RenderArgs) -> Result<()> {
     }
     let mesh = GpuMesh::new(&gpu, &cpu.mesh, &cpu.mesh_name)?;
     let material = GpuMaterial::new(&gpu, &cpu.material)?;
+    let environment = match &cpu.environment {
+        Some(env) => {
+            let e = relief_render::GpuEnvironment::new(&gpu, env)?;
+            if a.verbose {
+                eprintln!(
+                    "environment: {}×{}, prefiltered into a {}² cube of {} roughness levels and \
+                     9 SH coefficients in {:.1} ms",
+                    e.size.0,
+                    e.size.1,
+                    relief_render::env::CUBE_SIZE,
+                    relief_render::env::CUBE_LEVELS,
+                    e.prefilter_ms
+                );
+            }
+            Some(e)
+        }
+        None => None,
+    };
     if a.verbose {
         // Where the adapter cannot render a format, that chain came from the CPU reference.
         let where_built = if material.cpu_chains.is_empty() {
@@ -253,6 +271,7 @@ pub fn run(a: &RenderArgs) -> Result<()> {
         objects: &objects,
         camera: cpu.camera,
         lights: &cpu.lights,
+        environment: environment.as_ref(),
         shading: cpu.shading,
         clear: a.scene.clear_color(),
         scissor: None,

@@ -39,6 +39,11 @@ pub struct GltfScene {
     pub tangents_supplied: bool,
     /// The scene's first perspective camera (by node index), in world space.
     pub camera: Option<GltfCamera>,
+    /// Every camera of the scene, by node index: its node, its name (the camera's, else the
+    /// node's) and its view (`None`: orthographic, which relief does not draw).
+    pub cameras: Vec<(usize, Option<String>, Option<GltfCamera>)>,
+    /// The scene's `KHR_lights_punctual` lights, placed by their nodes (by node index).
+    pub lights: Vec<GltfLight>,
     /// Lines for `-v`: what was found.
     pub report: Vec<String>,
     /// What the picture leaves out: a required extension relief does not implement, one line
@@ -60,6 +65,39 @@ pub struct GltfCamera {
     pub yfov_deg: f32,
 }
 
+/// A `KHR_lights_punctual` light placed by its node: it shines down the node's local −Z.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GltfLight {
+    /// Point, spot or directional.
+    pub kind: GltfLightKind,
+    /// Its position (world space; unused for a directional light).
+    pub position: Vec3,
+    /// The unit direction it shines in (world space; a point light's is unused).
+    pub direction: Vec3,
+    /// Linear RGB.
+    pub color: [f32; 3],
+    /// Candela for point and spot lights, lux for directional ones.
+    pub intensity: f32,
+    /// The distance past which it lights nothing (`None`: unbounded).
+    pub range: Option<f32>,
+}
+
+/// What kind of light a [`GltfLight`] is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GltfLightKind {
+    /// In all directions from its position.
+    Point,
+    /// In a cone: full inside `inner` radians of its axis, fading to nothing at `outer`.
+    Spot {
+        /// Where the fall-off begins (radians from the axis).
+        inner: f32,
+        /// Where it ends.
+        outer: f32,
+    },
+    /// From infinitely far away, along its direction.
+    Directional,
+}
+
 /// The primitives of one material.
 #[derive(Debug)]
 pub struct GltfGroup {
@@ -67,6 +105,10 @@ pub struct GltfGroup {
     pub mesh: Mesh,
     /// Their material (`None`: glTF's default material).
     pub material: Option<Material>,
+    /// The primitives have no texture coordinates (their UVs are zeros): the material is its
+    /// factors alone, without textures, so they are drawn with their vertex normals and no
+    /// parallax.
+    pub untextured: bool,
 }
 
 fn bad(path: &Path, reason: impl Into<String>) -> CoreError {
@@ -218,9 +260,10 @@ pub fn load_gltf(path: &Path) -> Result<GltfScene> {
 /// What [`load_gltf_with`] reads.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct GltfLoad {
-    /// Refuse a primitive without texture coordinates. When false, one whose material reads
-    /// no texture (or any, without `materials`) gets zeros (an object drawn in its colour needs
-    /// none; its tangents are then a fallback frame), with a report line.
+    /// Refuse a primitive without texture coordinates (for a caller that puts its own textured
+    /// material on the mesh). When false, such a primitive is drawn with its vertex normals and
+    /// its material's factors alone: it gets zero UVs, a group of its own whose material has no
+    /// textures ([`GltfGroup::untextured`]) and a report line.
     pub require_uvs: bool,
     /// Read the materials (and their images). When false, every group's is `None`: the
     /// geometry alone.
@@ -230,7 +273,7 @@ pub struct GltfLoad {
 impl Default for GltfLoad {
     fn default() -> Self {
         GltfLoad {
-            require_uvs: true,
+            require_uvs: false,
             materials: true,
         }
     }
@@ -330,16 +373,21 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
     check_node_trees(path, &doc, &scene)?;
     let mut report = Vec::new();
     // Every triangle primitive, placed in world space, with its material index.
-    let mut parts: Vec<(Option<usize>, Mesh)> = Vec::new();
+    // (material index, drawn without its textures), mesh.
+    let mut parts: Vec<((Option<usize>, bool), Mesh)> = Vec::new();
     // Depth-first over the node tree with world matrices.
     let mut stack: Vec<(gltf::Node, Mat4)> = scene.nodes().map(|n| (n, Mat4::IDENTITY)).collect();
     let mut cameras: Vec<(usize, GltfCamera)> = Vec::new();
+    let mut lights: Vec<(usize, GltfLight)> = Vec::new();
+    let mut all_cameras: Vec<(usize, Option<String>, Option<GltfCamera>)> = Vec::new();
     while let Some((node, parent)) = stack.pop() {
         let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
         for child in node.children() {
             stack.push((child, world));
         }
         if let Some(cam) = node.camera() {
+            let name = cam.name().or(node.name()).map(str::to_string);
+            all_cameras.push((node.index(), name, None));
             match cam.projection() {
                 gltf::camera::Projection::Perspective(p) => cameras.push((
                     node.index(),
@@ -357,6 +405,9 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                     cam.index()
                 )),
             }
+        }
+        if let Some(light) = node.light() {
+            lights.push((node.index(), gltf_light(path, &light, world)?));
         }
         let Some(gmesh) = node.mesh() else { continue };
         for prim in gmesh.primitives() {
@@ -399,26 +450,36 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                 .map(Vec3::from_array)
                 .collect();
             let n = positions.len();
+            // COLOR_0 (float, unorm8 or unorm16; RGB or RGBA) multiplies the base colour, in
+            // linear light (glTF 2.0 §3.7.2.1).
+            let colors: Option<Vec<Vec4>> = reader
+                .read_colors(0)
+                .map(|c| c.into_rgba_f32().map(Vec4::from_array).collect());
+            if colors.as_ref().is_some_and(|c| c.len() != n) {
+                return Err(bad(
+                    path,
+                    format!(
+                        "mesh {}: COLOR_0 count differs from vertex count",
+                        gmesh.index()
+                    ),
+                ));
+            }
+            let mut untextured = false;
             let uvs: Vec<Vec2> = match reader.read_tex_coords(uv_set) {
                 Some(t) => t
                     .into_f32()
                     .map(|uv| primary.apply(Vec2::from_array(uv)))
                     .collect(),
-                None if !require_uvs
-                    && (!load.materials
-                        || (mat.normal_texture().is_none()
-                            && mat.occlusion_texture().is_none()
-                            && mat.pbr_metallic_roughness().base_color_texture().is_none()
-                            && mat
-                                .pbr_metallic_roughness()
-                                .metallic_roughness_texture()
-                                .is_none())) =>
-                {
-                    report.push(format!(
-                        "mesh {}: a primitive without TEXCOORD_{uv_set}, untextured: drawn in \
-                         its colour",
-                        gmesh.index()
-                    ));
+                None if !require_uvs => {
+                    if textured(&mat) {
+                        report.push(format!(
+                            "mesh {}: a primitive without TEXCOORD_{uv_set}: drawn with its \
+                             vertex normals and its material's factors (no textures, no normal \
+                             map, no parallax)",
+                            gmesh.index()
+                        ));
+                    }
+                    untextured = true;
                     vec![Vec2::ZERO; n]
                 }
                 None => {
@@ -431,6 +492,8 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                     ))
                 }
             };
+            // Without UVs, no texture is read: the albedo's own set is not needed either.
+            let albedo_xf = albedo_xf.filter(|_| !untextured);
             let uvs1: Option<Vec<Vec2>> = match albedo_xf {
                 None => None,
                 Some(xf) => Some(
@@ -526,6 +589,7 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                         uvs,
                         uvs1,
                         tangents,
+                        colors,
                         indices,
                     }
                 }
@@ -534,6 +598,7 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                     // tangents are ignored (glTF 2.0 §3.7.2.1).
                     let mut m = Mesh {
                         uvs1: uvs1.as_ref().map(|_| Vec::new()),
+                        colors: colors.as_ref().map(|_| Vec::new()),
                         ..Mesh::default()
                     };
                     for tri in indices.chunks_exact(3) {
@@ -549,6 +614,9 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                             if let (Some(dst), Some(src)) = (&mut m.uvs1, &uvs1) {
                                 dst.push(src[i]);
                             }
+                            if let (Some(dst), Some(src)) = (&mut m.colors, &colors) {
+                                dst.push(src[i]);
+                            }
                             m.normals.push(fn_);
                         }
                     }
@@ -560,7 +628,7 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                 }
             };
             part.transform(world);
-            parts.push((mat.index(), part));
+            parts.push(((mat.index(), untextured), part));
         }
     }
     if parts.is_empty() {
@@ -572,13 +640,13 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
     }
     // One group per material, in the order first met; and everything merged (for callers that
     // draw one mesh with one material, such as the viewer).
-    let mut order: Vec<Option<usize>> = Vec::new();
+    let mut order: Vec<(Option<usize>, bool)> = Vec::new();
     for (m, _) in &parts {
         if !order.contains(m) {
             order.push(*m);
         }
     }
-    let merge = |pick: &dyn Fn(Option<usize>) -> bool| -> Result<Mesh> {
+    let merge = |pick: &dyn Fn((Option<usize>, bool)) -> bool| -> Result<Mesh> {
         let mut mesh = Mesh::default();
         let mut tangents = Some(Vec::new());
         for (_, part) in parts.iter().filter(|(m, _)| pick(*m)) {
@@ -590,16 +658,17 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
     };
     let mesh = merge(&|_| true)?;
     let mut groups = Vec::new();
-    for m in &order {
-        let group_mesh = merge(&|x| x == *m)?;
+    for &(m, untextured) in &order {
+        let group_mesh = merge(&|x| x == (m, untextured))?;
         let group_material = match m.and_then(|i| doc.materials().nth(i)) {
             _ if !load.materials => None,
             None => None,
-            Some(mat) => Some(material(path, &mat, &images, &mut report)?),
+            Some(mat) => Some(material(path, &mat, &images, !untextured, &mut report)?),
         };
         groups.push(GltfGroup {
             mesh: group_mesh,
             material: group_material,
+            untextured,
         });
     }
     // The merged mesh's material: the first textured one (else the first).
@@ -617,6 +686,10 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
         ));
     }
     cameras.sort_by_key(|(node, _)| *node);
+    for (node, _, view) in &mut all_cameras {
+        *view = cameras.iter().find(|(n, _)| n == node).map(|(_, c)| *c);
+    }
+    all_cameras.sort_by_key(|(node, _, _)| *node);
     let camera = cameras.first().map(|(node, c)| {
         report.push(format!(
             "camera of node {node}: at ({:.3}, {:.3}, {:.3}), {:.1}° vertical field of view{}",
@@ -632,14 +705,75 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
         ));
         *c
     });
+    lights.sort_by_key(|(node, _)| *node);
+    for (node, l) in &lights {
+        report.push(format!(
+            "light of node {node}: {:?}, colour {:?}, intensity {}",
+            l.kind, l.color, l.intensity
+        ));
+    }
     Ok(GltfScene {
         mesh,
         material,
         groups,
         tangents_supplied: all_tangents,
         camera,
+        cameras: all_cameras,
+        lights: lights.into_iter().map(|(_, l)| l).collect(),
         report,
         warnings,
+    })
+}
+
+/// A node's `KHR_lights_punctual` light under the node's world matrix (glTF: it shines down
+/// the local −Z; scale does not change the cone).
+fn gltf_light(
+    path: &Path,
+    light: &gltf::khr_lights_punctual::Light,
+    world: Mat4,
+) -> Result<GltfLight> {
+    use gltf::khr_lights_punctual::Kind;
+    let bad_light = |what: &str| bad(path, format!("light {}: {what}", light.index()));
+    let kind = match light.kind() {
+        Kind::Point => GltfLightKind::Point,
+        Kind::Directional => GltfLightKind::Directional,
+        Kind::Spot {
+            inner_cone_angle,
+            outer_cone_angle,
+        } => {
+            // KHR_lights_punctual: 0 ≤ inner < outer ≤ π/2.
+            if !(0.0..=std::f32::consts::FRAC_PI_2).contains(&outer_cone_angle)
+                || !(0.0..outer_cone_angle).contains(&inner_cone_angle)
+            {
+                return Err(bad_light(&format!(
+                    "spot cone angles {inner_cone_angle}, {outer_cone_angle} are not 0 ≤ inner < \
+                     outer ≤ π/2"
+                )));
+            }
+            GltfLightKind::Spot {
+                inner: inner_cone_angle,
+                outer: outer_cone_angle,
+            }
+        }
+    };
+    let color = light.color();
+    let intensity = light.intensity();
+    if !color.iter().all(|c| c.is_finite() && *c >= 0.0)
+        || !intensity.is_finite()
+        || intensity < 0.0
+    {
+        return Err(bad_light("colour or intensity is negative or not a number"));
+    }
+    let range = light.range().filter(|r| r.is_finite() && *r > 0.0);
+    Ok(GltfLight {
+        kind,
+        position: world.transform_point3(Vec3::ZERO),
+        direction: world
+            .transform_vector3(Vec3::NEG_Z)
+            .normalize_or(Vec3::NEG_Z),
+        color,
+        intensity,
+        range,
     })
 }
 
@@ -658,6 +792,17 @@ fn append(dst: &mut Mesh, tangents: &mut Option<Vec<Vec4>>, part: &Mesh) {
             let mut all = dst.uvs[..before].to_vec();
             all.extend(src);
             dst.uvs1 = Some(all);
+        }
+        (None, None) => {}
+    }
+    // Colours: white where a part has none.
+    match (&mut dst.colors, &part.colors) {
+        (Some(d), Some(src)) => d.extend(src),
+        (Some(d), None) => d.extend(std::iter::repeat_n(Vec4::ONE, part.positions.len())),
+        (None, Some(src)) => {
+            let mut all = vec![Vec4::ONE; before];
+            all.extend(src);
+            dst.colors = Some(all);
         }
         (None, None) => {}
     }
@@ -683,8 +828,12 @@ fn resource_error(e: &gltf::Error) -> String {
 
 /// The glTF extensions relief implements: a file may require these (others it requires are
 /// left out, with a warning).
-pub const SUPPORTED_EXTENSIONS: &[&str] =
-    &["KHR_texture_transform", "KHR_materials_emissive_strength"];
+pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_texture_transform",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_unlit",
+    "KHR_lights_punctual",
+];
 
 /// A primitive's vertex order as a triangle list: strips and fans unrolled as glTF 2.0 §3.7.2.1
 /// defines them (strip triangle `i` is `v[i], v[i + 1 + i % 2], v[i + 2 - i % 2]`, which keeps
@@ -748,13 +897,29 @@ impl Images<'_> {
     }
 }
 
+/// Whether a material reads any texture.
+fn textured(mat: &gltf::Material) -> bool {
+    let pbr = mat.pbr_metallic_roughness();
+    mat.normal_texture().is_some()
+        || mat.occlusion_texture().is_some()
+        || mat.emissive_texture().is_some()
+        || pbr.base_color_texture().is_some()
+        || pbr.metallic_roughness_texture().is_some()
+}
+
+/// The material `mat`: its textures times its factors, or (`textured` false, for primitives
+/// without texture coordinates) its factors alone.
 fn material(
     path: &Path,
     mat: &gltf::Material,
     images: &Images,
+    textured: bool,
     report: &mut Vec<String>,
 ) -> Result<Material> {
-    let name = mat.name().unwrap_or("gltf material").to_string();
+    let mut name = mat.name().unwrap_or("gltf material").to_string();
+    if !textured && self::textured(mat) {
+        name.push_str(", untextured");
+    }
     let pbr = mat.pbr_metallic_roughness();
     let factor = Vec4::from_array(pbr.base_color_factor());
     let label = match (mat.index(), mat.name()) {
@@ -766,7 +931,7 @@ fn material(
         images.load(path, tex.source(), what, &label)
     };
     // Base colour: texture (sRGB) times factor (linear), multiplied in linear light.
-    let mut albedo = match pbr.base_color_texture() {
+    let mut albedo = match pbr.base_color_texture().filter(|_| textured) {
         Some(info) => image_of(info.texture(), "baseColorTexture")?.to_rgba8(),
         None => image::RgbaImage::from_pixel(1, 1, image::Rgba([255, 255, 255, 255])),
     };
@@ -780,7 +945,7 @@ fn material(
         }
     }
     // Normal map, OpenGL convention (glTF: +Y up), x and y scaled by `scale`.
-    let normal = match mat.normal_texture() {
+    let normal = match mat.normal_texture().filter(|_| textured) {
         Some(nt) => {
             let img = image_of(nt.texture(), "normalTexture")?;
             let mut n = NormalMap::from_image(&img, NormalY::Up, path)?;
@@ -800,14 +965,14 @@ fn material(
         }
         None => NormalMap::constant(1, 1, Vec3::Z),
     };
-    if pbr.base_color_texture().is_some() {
+    if pbr.base_color_texture().filter(|_| textured).is_some() {
         report.push(format!(
             "material {name}: baseColorTexture × factor {:?}",
             factor.to_array()
         ));
     }
     // Ambient occlusion from the red channel, 1 + strength (r - 1) (glTF 2.0 §3.9.3).
-    let occlusion = match mat.occlusion_texture() {
+    let occlusion = match mat.occlusion_texture().filter(|_| textured) {
         Some(ot) => {
             // The red channel, linear (to_rgba32f scales the bytes, with no transfer curve).
             let img = image_of(ot.texture(), "occlusionTexture")?.to_rgba32f();
@@ -828,7 +993,7 @@ fn material(
     };
     // GGX's roughness (green) and metalness (blue), times their factors (glTF 2.0 §3.9.2);
     // the factors alone without a texture.
-    let (roughness, metallic) = match pbr.metallic_roughness_texture() {
+    let (roughness, metallic) = match pbr.metallic_roughness_texture().filter(|_| textured) {
         Some(info) => {
             let img = image_of(info.texture(), "metallicRoughnessTexture")?;
             let channel = |c: usize| HeightMap::from_channel(&img, c);
@@ -852,7 +1017,7 @@ fn material(
         .unwrap_or(1.0) as f32;
     let factor = mat.emissive_factor().map(|c| c * strength);
     let emission = if factor.iter().any(|&c| c > 0.0) {
-        let map = match mat.emissive_texture() {
+        let map = match mat.emissive_texture().filter(|_| textured) {
             Some(t) => {
                 report.push(format!(
                     "material {name}: emissiveTexture × factor {factor:?}, TEXCOORD_{}",
@@ -871,8 +1036,34 @@ fn material(
     };
     let normal_label = mat
         .normal_texture()
+        .filter(|_| textured)
         .map(|_| format!("{}'s normalTexture (material {name})", path.display()));
+    // alphaMode, alphaCutoff and doubleSided (glTF 2.0 §3.9.6, §3.9.5); KHR_materials_unlit.
+    let alpha = match mat.alpha_mode() {
+        gltf::material::AlphaMode::Opaque => crate::material::AlphaMode::Opaque,
+        gltf::material::AlphaMode::Mask => {
+            crate::material::AlphaMode::Mask(mat.alpha_cutoff().unwrap_or(0.5))
+        }
+        gltf::material::AlphaMode::Blend => crate::material::AlphaMode::Blend,
+    };
+    let surface = crate::material::SurfaceMode {
+        alpha,
+        double_sided: mat.double_sided(),
+        unlit: mat.extension_value("KHR_materials_unlit").is_some(),
+    };
+    if surface != crate::material::SurfaceMode::default() {
+        report.push(format!(
+            "material {name}: alpha {alpha:?}{}{}",
+            if surface.double_sided {
+                ", double-sided"
+            } else {
+                ", back faces culled"
+            },
+            if surface.unlit { ", unlit" } else { "" }
+        ));
+    }
     Ok(Material {
+        surface,
         name,
         albedo,
         normal,

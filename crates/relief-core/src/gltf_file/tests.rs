@@ -325,13 +325,24 @@ fn texture_transforms_are_baked_into_the_coordinates() {
     }
     // Same transform on both maps: one set.
     assert!(s.mesh.uvs1.is_none());
-    // A texCoord override names a set the primitive lacks.
-    let e = load_gltf(&write(
-        "tc.gltf",
-        &transformed_quad(r#"{"texCoord": 1}"#, ""),
-    ))
-    .unwrap_err()
-    .to_string();
+    // A texCoord override names a set the primitive lacks: drawn without its textures (its
+    // factors alone, zero UVs), or refused by a caller that needs the UVs.
+    let tc = write("tc.gltf", &transformed_quad(r#"{"texCoord": 1}"#, ""));
+    let s = load_gltf(&tc).unwrap();
+    assert!(s.groups.iter().all(|g| g.untextured));
+    assert!(s.mesh.uvs.iter().all(|uv| *uv == Vec2::ZERO));
+    let m = s.groups[0].material.as_ref().unwrap();
+    assert_eq!((m.albedo.dimensions(), m.normal.width), ((1, 1), 1));
+    assert!(
+        s.report.iter().any(|l| l.contains("without TEXCOORD_1")),
+        "{:?}",
+        s.report
+    );
+    let load = GltfLoad {
+        require_uvs: true,
+        materials: true,
+    };
+    let e = load_gltf_with(&tc, load).unwrap_err().to_string();
     assert!(e.contains("TEXCOORD_1"), "{e}");
     // Rotation and mirroring turn the tangent frame; offset and positive scale do not.
     let t = |r: f32, sx: f32| UvTransform {
@@ -649,3 +660,104 @@ fn bad_files_are_named() {
 }
 
 use glam::Mat3;
+
+/// [`quad_gltf`] with COLOR_0 (`colors` as unorm8 RGBA or float RGB, one per corner) and a
+/// material of `material_json`.
+fn coloured_quad(colors: &[[f32; 4]; 4], unorm8: bool, material_json: &str) -> String {
+    let mut bytes = Vec::new();
+    for c in colors {
+        if unorm8 {
+            bytes.extend(c.map(|x| (x * 255.0).round() as u8));
+        } else {
+            c[..3]
+                .iter()
+                .for_each(|x| bytes.extend_from_slice(&x.to_le_bytes()));
+        }
+    }
+    let (ty, comp, norm) = if unorm8 {
+        ("VEC4", 5121, r#", "normalized": true"#)
+    } else {
+        ("VEC3", 5126, "")
+    };
+    let text = quad_gltf(None, true);
+    let edits = [
+        (
+            r#""TEXCOORD_0": 2}, "indices": 3"#.to_string(),
+            r#""TEXCOORD_0": 2, "COLOR_0": 4}, "indices": 3, "material": 0"#.to_string(),
+        ),
+        (
+            r#""byteOffset": 128, "byteLength": 12}]"#.to_string(),
+            format!(
+                r#""byteOffset": 128, "byteLength": 12}}, {{"buffer": 1, "byteOffset": 0, "byteLength": {}}}]"#,
+                bytes.len()
+            ),
+        ),
+        (
+            r#""count": 6, "type": "SCALAR"}]"#.to_string(),
+            format!(
+                r#""count": 6, "type": "SCALAR"}}, {{"bufferView": 4, "componentType": {comp}, "count": 4, "type": "{ty}"{norm}}}], "materials": [{material_json}]"#
+            ),
+        ),
+        (
+            r#""buffers": ["#.to_string(),
+            format!(
+                r#""buffers": [{{"byteLength": {}, "uri": "data:application/octet-stream;base64,{}"}}, "#,
+                bytes.len(),
+                base64_encode(&bytes)
+            ),
+        ),
+    ];
+    let mut out = text.clone();
+    for (from, to) in edits {
+        assert!(out.contains(&from), "no {from}");
+        out = out.replacen(&from, &to, 1);
+    }
+    // The COLOR_0 buffer went first: the geometry's buffer is now 1.
+    out.replace(r#"{"buffer": 0,"#, r#"{"buffer": 9,"#)
+        .replace(r#"{"buffer": 1,"#, r#"{"buffer": 0,"#)
+        .replace(r#"{"buffer": 9,"#, r#"{"buffer": 1,"#)
+}
+
+#[test]
+fn vertex_colours_and_surface_modes_are_read() {
+    let colors = [
+        [1.0, 0.0, 0.0, 1.0],
+        [0.0, 1.0, 0.0, 0.5],
+        [0.0, 0.0, 1.0, 1.0],
+        [0.2, 0.4, 0.6, 1.0],
+    ];
+    let dir = std::env::temp_dir().join(format!("relief-gltf-colour-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let material = r#"{"pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 1]}, "alphaMode": "MASK", "alphaCutoff": 0.3, "doubleSided": false, "extensions": {"KHR_materials_unlit": {}}}"#;
+    for unorm8 in [true, false] {
+        let path = dir.join(format!("c{unorm8}.gltf"));
+        std::fs::write(&path, coloured_quad(&colors, unorm8, material)).unwrap();
+        let s = load_gltf(&path).unwrap();
+        let got = s.mesh.colors.as_ref().expect("no colours");
+        for (g, want) in got.iter().zip(colors) {
+            // RGB accessors have alpha 1.
+            let want = Vec4::new(
+                want[0],
+                want[1],
+                want[2],
+                if unorm8 { want[3] } else { 1.0 },
+            );
+            assert!((*g - want).abs().max_element() < 2.5e-3, "{g} for {want}");
+        }
+        let surface = s.groups[0].material.as_ref().unwrap().surface;
+        assert_eq!(
+            surface,
+            crate::material::SurfaceMode {
+                alpha: crate::material::AlphaMode::Mask(0.3),
+                double_sided: false,
+                unlit: true,
+            }
+        );
+    }
+    // Without the fields: glTF's defaults (opaque, single-sided, lit), and no colours.
+    let path = dir.join("plain.gltf");
+    std::fs::write(&path, quad_gltf(None, true)).unwrap();
+    let s = load_gltf(&path).unwrap();
+    assert!(s.mesh.colors.is_none());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -52,6 +52,18 @@ override TILE_POW2: bool = false;
 // level per pixel quad (Gpu::fetches_one_level_per_quad), where lanes of a quad at different
 // levels would read wrong texels; otherwise level k is mip level k.
 override PYRAMID_ATLAS: bool = false;
+// What the material's alpha (the base colour's times the vertex colour's) does
+// (relief_core::AlphaMode, glTF 2.0 §3.9.6): ignored, a cutout at globals.pbr.z, or blended
+// (the pipeline blends and does not write depth).
+override ALPHA_MODE: u32 = ALPHA_OPAQUE;
+const ALPHA_OPAQUE: u32 = 0u;
+const ALPHA_MASK: u32 = 1u;
+const ALPHA_BLEND: u32 = 2u;
+// KHR_materials_unlit: the base colour is the colour seen, no light changes it.
+override UNLIT: bool = false;
+// Image-based lighting (env.rs): the environment's irradiance (spherical harmonics) and its
+// prefiltered specular cube replace the uniform ambient sky.
+override ENV: bool = false;
 // The specular model (Shading::brdf): Blinn-Phong or GGX metallic-roughness.
 override BRDF: u32 = BRDF_BLINN_PHONG;
 const BRDF_BLINN_PHONG: u32 = 0u;
@@ -117,8 +129,31 @@ struct Light {
     color: vec4<f32>,
     // x = angular radius as seen from the surface, radians (half its --light-angle): the
     // penumbrae of exact shadows; y = a point light's sphere radius in world units, which the rigid view keeps (0: none),
-    // which decides the angle per point instead (light_radius).
+    // which decides the angle per point instead (light_radius); z = the spot cone's offset
+    // (1 without a cone).
     params: vec4<f32>,
+    // xyz = a spot's axis (view space, the way it shines), w = its cone's scale (0 without).
+    cone: vec4<f32>,
+    // x = the fall-off's bias b in I / (b + d²), y = the range (0: unbounded).
+    falloff: vec4<f32>,
+}
+
+// A light's fall-off at `to_light` (view space, from the point; d2 = its squared length, 0
+// for a directional light): intensity over (b + d²), within its range by KHR_lights_punctual's
+// window clamp(1 − (d / range)⁴, 0, 1), inside a spot's cone by the square of
+// clamp(cos θ · scale + offset, 0, 1) (the extension's implementation note).
+fn light_falloff(light: Light, to_light: vec3<f32>, d2: f32) -> f32 {
+    var a = light.color.w / (light.falloff.x + d2);
+    if light.falloff.y > 0.0 && light.position.w > 0.0 {
+        let r = d2 / (light.falloff.y * light.falloff.y);
+        a *= clamp(1.0 - r * r, 0.0, 1.0);
+    }
+    if light.cone.w > 0.0 && light.position.w > 0.0 {
+        let cd = dot(light.cone.xyz, -normalize(to_light));
+        let s = clamp(cd * light.cone.w + light.params.z, 0.0, 1.0);
+        a *= s * s;
+    }
+    return a;
 }
 
 // A light's angular radius as seen from a point `to_light` away from it (view space): a
@@ -168,10 +203,17 @@ struct Globals {
     // here, before anything reads them, so every technique, the exact pyramid's tiling and the
     // screen-space gradients see the tiled coordinates.
     uv_scale: vec2<f32>,
-    // GGX (BRDF_GGX): x = perceptual roughness (MIN_ROUGHNESS..=1), y = metallic.
+    // GGX (BRDF_GGX): x = perceptual roughness (MIN_ROUGHNESS..=1), y = metallic; z = the
+    // alpha cutoff (ALPHA_MASK).
     pbr: vec4<f32>,
     // rgb = the material's emission factor (EMISSIVE).
     emissive: vec4<f32>,
+    // View → world, for the environment's lookups (ENV).
+    world_from_view: mat4x4<f32>,
+    // The irradiance's SH coefficients, band factors folded in (relief_core::env::Sh9).
+    env_sh: array<vec4<f32>, 9>,
+    // x = intensity, y, z = sin, cos of the rotation about +Y, w = the cube's last level.
+    env: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> globals: Globals;
@@ -180,6 +222,9 @@ struct Globals {
 // roughness j / (n − 1), through a clamped bilinear sampler (dfg_albedo).
 @group(0) @binding(1) var dfg_table: texture_2d<f32>;
 @group(0) @binding(2) var dfg_sampler: sampler;
+// The environment's specular cube: level k is GGX-prefiltered for roughness k / last level.
+@group(0) @binding(3) var env_cube: texture_cube<f32>;
+@group(0) @binding(4) var env_sampler: sampler;
 @group(1) @binding(0) var albedo_map: texture_2d<f32>;
 @group(1) @binding(1) var normal_map: texture_2d<f32>;
 @group(1) @binding(2) var height_map: texture_2d<f32>;

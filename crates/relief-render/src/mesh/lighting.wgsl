@@ -34,3 +34,41 @@ fn dfg_albedo(nv: f32, r: f32) -> vec2<f32> {
     let coord = (clamp(vec2<f32>(sqrt(nv), r), vec2<f32>(0.0), vec2<f32>(1.0)) * (n - 1.0) + 0.5) / n;
     return textureSampleLevel(dfg_table, dfg_sampler, coord, 0.0).rg;
 }
+
+// A view-space direction as the environment sees it: to world space, then turned by the
+// environment's rotation about +Y (world d sees R(−θ) d of the map; env.rs's env_direction).
+fn env_dir(d_view: vec3<f32>) -> vec3<f32> {
+    let w = (globals.world_from_view * vec4<f32>(d_view, 0.0)).xyz;
+    let s = globals.env.y;
+    let c = globals.env.z;
+    return normalize(vec3<f32>(c * w.x - s * w.z, w.y, s * w.x + c * w.z));
+}
+
+// The environment's irradiance at view-space normal `n` (Ramamoorthi & Hanrahan 2001, eq. 13,
+// the band factors already in the coefficients), times its intensity.
+fn env_irradiance(n_view: vec3<f32>) -> vec3<f32> {
+    let d = env_dir(n_view);
+    let x = d.x;
+    let y = d.y;
+    let z = d.z;
+    let c = globals.env_sh;
+    let e = c[0].rgb * 0.282095
+        + c[1].rgb * (0.488603 * y) + c[2].rgb * (0.488603 * z) + c[3].rgb * (0.488603 * x)
+        + c[4].rgb * (1.092548 * x * y) + c[5].rgb * (1.092548 * y * z)
+        + c[6].rgb * (0.315392 * (3.0 * z * z - 1.0)) + c[7].rgb * (1.092548 * x * z)
+        + c[8].rgb * (0.546274 * (x * x - y * y));
+    return max(e, vec3<f32>(0.0)) * globals.env.x;
+}
+
+// The prefiltered environment along view-space direction `r` for perceptual roughness `r_p`
+// (the split sum's first factor, Karis 2013), times its intensity.
+fn env_specular(r_view: vec3<f32>, r_p: f32) -> vec3<f32> {
+    let lod = clamp(r_p, 0.0, 1.0) * globals.env.w;
+    return textureSampleLevel(env_cube, env_sampler, env_dir(r_view), lod).rgb * globals.env.x;
+}
+
+// Specular occlusion from ambient occlusion `ao` (Lagarde & de Rousiers 2014, "Moving Frostbite
+// to PBR", eq. 54): how much of the reflected environment the occluder still lets through.
+fn specular_occlusion(nv: f32, ao: f32, roughness: f32) -> f32 {
+    return clamp(pow(nv + ao, exp2(-16.0 * roughness - 1.0)) - 1.0 + ao, 0.0, 1.0);
+}

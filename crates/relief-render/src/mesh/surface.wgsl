@@ -188,7 +188,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         default: {}
     }
 
-    var albedo: vec3<f32>;
+    var base: vec4<f32>;
     if ALBEDO_UV1 {
         // Its own set, shifted by the parallax offset found in the height / normal map's set,
         // carried over by the local Jacobian between the two sets: screen-space derivatives
@@ -201,9 +201,26 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
             let inv = mat2x2<f32>(vec2<f32>(dy.y, -dx.y), vec2<f32>(-dy.x, dx.x)) * (1.0 / det);
             offset1 = (mat2x2<f32>(dx1, dy1) * inv) * offset1;
         }
-        albedo = textureSampleGrad(albedo_map, material_sampler, in.uv1 + offset1, dx1, dy1).rgb;
+        base = textureSampleGrad(albedo_map, material_sampler, in.uv1 + offset1, dx1, dy1);
     } else {
-        albedo = textureSampleGrad(albedo_map, material_sampler, uv, dx, dy).rgb;
+        base = textureSampleGrad(albedo_map, material_sampler, uv, dx, dy);
+    }
+    // The vertex colour multiplies the base colour and its alpha (glTF 2.0 §3.7.2.1); the
+    // alpha, read at the traced texture coordinate, cuts or blends (ALPHA_MODE).
+    base *= in.color;
+    let albedo = base.rgb;
+    if ALPHA_MODE == ALPHA_MASK && base.a < globals.pbr.z {
+        discard;
+    }
+    let opacity = select(1.0, base.a, ALPHA_MODE == ALPHA_BLEND);
+    if UNLIT {
+        // KHR_materials_unlit: the base colour as it is; emission still adds.
+        var unlit = albedo;
+        if EMISSIVE {
+            unlit += globals.emissive.rgb * textureSampleGrad(emissive_map, material_sampler, uv, dx, dy).rgb;
+        }
+        out.color = vec4<f32>(unlit, opacity);
+        return out;
     }
     var shininess = globals.params.y;
     var spec_strength = globals.params.z;
@@ -249,13 +266,40 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         let dfg = dfg_albedo(max(dot(n_ts, eye_ts), 0.0), sqrt(alpha));
         ambient_albedo = diffuse_color + spec_strength * (f0 * dfg.x + dfg.y);
     }
-    var color = globals.ambient.rgb * ambient_albedo;
+    var ao = 1.0;
     if AO && TECHNIQUE >= TECH_PARALLAX {
-        color *= ambient_occlusion(uv).light;
+        ao *= ambient_occlusion(uv).light;
     }
     if OCCLUSION_MAP {
         // At the traced texture coordinate, as the albedo and normal are read.
-        color *= textureSampleGrad(occlusion_map, material_sampler, uv, dx, dy).r;
+        ao *= textureSampleGrad(occlusion_map, material_sampler, uv, dx, dy).r;
+    }
+    var color = globals.ambient.rgb * ambient_albedo * ao;
+    if ENV {
+        // Image-based lighting, the split sum (Karis 2013): the diffuse part lit by the
+        // environment's irradiance (its Lambert radiance irradiance / π, relief's convention for
+        // the uniform sky above), the lobe by the prefiltered environment along the reflected
+        // ray times its directional albedo F0 · A + B. Blinn-Phong's lobe takes a dielectric's
+        // F0 at the GGX roughness of the same width (Walter et al. 2007, §5.2). The height
+        // field's and the map's occlusion dim the diffuse part; the specular part by the
+        // specular occlusion they imply.
+        let n_view = normalize(tangent_to_view * n_ts);
+        let v_view = normalize(-in.view_pos);
+        let nv = max(dot(n_view, v_view), 0.0);
+        let r_view = reflect(-v_view, n_view);
+        var r_p = sqrt(alpha);
+        var spec_f0 = f0;
+        var diffuse_part = diffuse_color;
+        if BRDF != BRDF_GGX {
+            r_p = pow(2.0 / (shininess + 2.0), 0.25);
+            spec_f0 = vec3<f32>(0.04);
+            diffuse_part = albedo;
+        }
+        let dfg = dfg_albedo(nv, r_p);
+        let diffuse_env = diffuse_part * env_irradiance(n_view) / PI * ao;
+        let specular_env = spec_strength * env_specular(r_view, r_p) * (spec_f0 * dfg.x + dfg.y)
+            * specular_occlusion(nv, ao, r_p);
+        color = diffuse_env + specular_env;
     }
     for (var i = 0u; i < min(globals.light_count, MAX_LIGHTS); i++) {
         let light = globals.lights[i];
@@ -286,8 +330,8 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
             reflected = albedo * diffuse + spec_strength * specular;
         }
         // Intensity over (1 + d²): inverse-square fall-off without the singularity at d = 0
-        // (d = 0 for a directional light).
-        var attenuation = light.color.w / (1.0 + d2);
+        // (d = 0 for a directional light); a glTF light's over d², its range and spot cone.
+        var attenuation = light_falloff(light, to_light, d2);
         if SHADOWS != SHADOW_OFF && TECHNIQUE >= TECH_PARALLAX {
             attenuation *= light_visibility(uv, tr.depth, l, light_radius(light, to_light), dx, dy).light;
         }
@@ -302,7 +346,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         // §3.9.4: factor × texture); no light, shadow or occlusion changes it.
         color += globals.emissive.rgb * textureSampleGrad(emissive_map, material_sampler, uv, dx, dy).rgb;
     }
-    out.color = vec4<f32>(color, 1.0);
+    out.color = vec4<f32>(color, opacity);
     return out;
 }
 

@@ -11,6 +11,8 @@ struct VertexIn {
     @location(3) tangent: vec4<f32>,
     // The albedo's texture coordinate (equal to `uv` unless the mesh has a second set).
     @location(4) uv1: vec2<f32>,
+    // Linear RGBA multiplying the base colour (a glTF's COLOR_0; white without).
+    @location(5) color: vec4<f32>,
 }
 
 struct VertexOut {
@@ -21,6 +23,7 @@ struct VertexOut {
     // xyz = view-space tangent, w = handedness including the transform's mirror sign.
     @location(3) tangent: vec4<f32>,
     @location(4) uv1: vec2<f32>,
+    @location(5) color: vec4<f32>,
 }
 
 @vertex
@@ -31,6 +34,7 @@ fn vs_main(v: VertexIn) -> VertexOut {
     out.view_pos = p.xyz;
     out.uv = v.uv * globals.uv_scale;
     out.uv1 = v.uv1 * globals.uv_scale;
+    out.color = v.color;
     // MikkTSpace's rule (mikktspace.h, "vertex shader"): normalise N and T per vertex, do not
     // renormalise per fragment, and rebuild B per fragment from the interpolated N and T. That is
     // what makes a baked normal map come out exactly as the baker saw it.

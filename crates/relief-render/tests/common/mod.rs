@@ -101,6 +101,7 @@ impl TestScene {
             objects: &objects,
             camera: self.camera,
             lights: &self.lights,
+            environment: None,
             shading: self.shading,
             clear: self.clear,
             scissor: None,

@@ -7,8 +7,7 @@ use glam::{Mat4, Vec3};
 use relief_core::material::MaterialFiles;
 use relief_core::{tangent, Material, Mesh, NormalY, TangentMethod};
 use relief_render::{
-    Brdf, Camera, Light, Shading, Shadows, Technique, DEFAULT_EYE, DEFAULT_FOV, DEFAULT_LIGHT,
-    DEFAULT_TARGET,
+    Brdf, Camera, Light, Shading, Shadows, Technique, DEFAULT_EYE, DEFAULT_FOV, DEFAULT_TARGET,
 };
 use std::path::{Path, PathBuf};
 
@@ -166,15 +165,36 @@ impl SceneArgs {
             roughness: self.roughness.unwrap_or(relief_render::DEFAULT_ROUGHNESS),
             metallic: self.metallic.unwrap_or(0.0),
             specular: self.specular.unwrap_or_else(|| default_specular(self.brdf)),
+            env_intensity: self.env_intensity,
+            env_rotation: self.env_rotate,
+            env_background: self.background == Some(Background::Env),
             ..Shading::default()
         }
+    }
+
+    /// The environment `--env` names: a file's, the built-in studio, or none (the default
+    /// under Blinn-Phong; the studio is GGX's). `--background env` without one is an error.
+    pub fn environment(&self) -> Result<Option<relief_core::env::Environment>> {
+        let spec = self.env.clone().unwrap_or(match self.brdf {
+            Brdf::Ggx => EnvSpec::Studio,
+            Brdf::BlinnPhong => EnvSpec::None,
+        });
+        let env = match spec {
+            EnvSpec::None => None,
+            EnvSpec::Studio => Some(relief_core::env::Environment::studio(256)),
+            EnvSpec::File(p) => Some(relief_core::env::Environment::load(&p)?),
+        };
+        if env.is_none() && self.background == Some(Background::Env) {
+            bail!("--background env needs an environment: give --env PATH or --env studio");
+        }
+        Ok(env)
     }
 
     /// The background as a linear RGBA clear colour.
     pub fn clear_color(&self) -> [f64; 4] {
         match self.background {
-            Some(Background(c)) => [c.x as f64, c.y as f64, c.z as f64, 1.0],
-            None => relief_render::DEFAULT_BACKGROUND,
+            Some(Background::Colour(c)) => [c.x as f64, c.y as f64, c.z as f64, 1.0],
+            _ => relief_render::DEFAULT_BACKGROUND,
         }
     }
 
@@ -223,6 +243,9 @@ impl SceneArgs {
         let mut material = None;
         let mut supplied = false;
         let mut camera = None;
+        let mut untextured = false;
+        let mut notice = None;
+        let mut lights = Vec::new();
         // A glTF's own materials are kept unless --albedo, --normal or --material replace them;
         // --normal-y down flips their normals and --height adds a height map to each (glTF has
         // none).
@@ -259,7 +282,26 @@ impl SceneArgs {
             MeshSpec::Torus => (Shape::Torus.mesh(), "torus".into()),
             MeshSpec::Obj(p) => (relief_core::obj::load_obj(p)?, p.display().to_string()),
             MeshSpec::Gltf(p) => {
-                let mut g = relief_core::gltf_file::load_gltf(p)?;
+                // A primitive without UVs is drawn in its material's factors; the maps given
+                // to replace the file's materials need UVs.
+                let load = relief_core::gltf_file::GltfLoad {
+                    require_uvs: !keeps_gltf,
+                    materials: true,
+                };
+                let mut g = relief_core::gltf_file::load_gltf_with(p, load).map_err(|e| {
+                    let uvs = matches!(&e, relief_core::CoreError::BadMesh { reason, .. }
+                        if reason.contains("TEXCOORD"));
+                    let e = anyhow::Error::from(e);
+                    if uvs {
+                        e.context(
+                            "the maps given (--albedo, --normal, --material) replace the file's \
+                             materials and need texture coordinates (without them, each \
+                             primitive is drawn in its own material)",
+                        )
+                    } else {
+                        e
+                    }
+                })?;
                 for w in &g.warnings {
                     if self.strict {
                         bail!("{w}; --strict refuses a file drawn without what it requires");
@@ -267,7 +309,21 @@ impl SceneArgs {
                     eprintln!("warning: {w}");
                 }
                 report = g.report;
-                camera = g.camera;
+                camera = match &self.camera {
+                    None => g.camera,
+                    Some(want) => Some(pick_camera(p, &g.cameras, want)?),
+                };
+                lights = std::mem::take(&mut g.lights);
+                let bare = g.groups.iter().filter(|g| g.untextured).count();
+                if bare > 0 {
+                    notice = Some(format!(
+                        "{}: {bare} of its {} materials' primitives have no texture coordinates: \
+                         drawn with their vertex normals and their material's factors (no \
+                         textures, no normal map, no parallax)",
+                        p.display(),
+                        g.groups.len()
+                    ));
+                }
                 if split && g.groups.len() > 1 {
                     let mut groups = std::mem::take(&mut g.groups).into_iter();
                     let first = groups.next().unwrap();
@@ -277,20 +333,29 @@ impl SceneArgs {
                         self.prepare_tangents(&mut m, has, &mut Vec::new());
                         // glTF's default material: white, no maps.
                         let mut mat = group.material.unwrap_or_else(gltf_default_material);
-                        adapt(&mut mat, &mut report)?;
+                        if !group.untextured {
+                            adapt(&mut mat, &mut report)?;
+                        }
                         extra.push((m, mat));
                     }
                     supplied = first.mesh.tangents.is_some();
                     material = first.material;
+                    untextured = first.untextured;
                     (first.mesh, p.display().to_string())
                 } else {
                     supplied = g.tangents_supplied;
                     material = g.material;
+                    untextured = g.groups.iter().all(|g| g.untextured);
                     (g.mesh, p.display().to_string())
                 }
             }
         };
-        if let Some(m) = &mut material {
+        if untextured {
+            report.push(format!(
+                "mesh {name}: no texture coordinates, so no normal map and no parallax: drawn \
+                 with its vertex normals and its material's factors"
+            ));
+        } else if let Some(m) = &mut material {
             adapt(m, &mut report)?;
         }
         mesh.validate(&name)?;
@@ -310,6 +375,8 @@ impl SceneArgs {
             report,
             extra,
             camera,
+            notice,
+            lights,
         })
     }
 
@@ -411,6 +478,9 @@ impl SceneArgs {
         if let Some(fov) = self.fov.filter(|f| !(1.0..=170.0).contains(f)) {
             bail!("--fov {fov} is outside 1..=170 degrees");
         }
+        if self.camera.is_some() && !matches!(self.mesh, MeshSpec::Gltf(_)) {
+            bail!("--camera picks a glTF file's camera: give --mesh FILE.gltf or .glb");
+        }
         // A multi-material glTF that keeps its materials is drawn as one object per material.
         let split = self.keeps_gltf_materials();
         let MeshParts {
@@ -420,6 +490,8 @@ impl SceneArgs {
             report: mesh_report,
             extra,
             camera: gltf_camera,
+            notice,
+            lights: file_lights,
         } = self.load_mesh_parts(split)?;
         let (mut material, mut material_report) = match gltf_material {
             // A glTF's own material, unless maps were given for the whole mesh.
@@ -440,7 +512,15 @@ impl SceneArgs {
             let (a, b) = m.bounds();
             (lo.min(a), hi.max(b))
         });
-        let radius = ((hi - lo).length() * 0.5).max(1e-3);
+        // The bounding sphere about the bounds' centre (tighter than the box's half-diagonal:
+        // a sphere's own radius, not √3 of it).
+        let centre = (lo + hi) * 0.5;
+        let radius = std::iter::once(&mesh)
+            .chain(extra.iter().map(|(m, _)| m))
+            .flat_map(|m| m.positions.iter())
+            .map(|p| (*p - centre).length())
+            .fold(0.0f32, f32::max)
+            .max(1e-3);
         // A glTF's own camera unless --eye or --target is given (its target the point on its
         // axis nearest the scene's centre, so that the viewer orbits the scene); non-quad
         // meshes otherwise keep the default viewing direction, scaled to the mesh's size.
@@ -459,30 +539,33 @@ impl SceneArgs {
                 t.map_or(DEFAULT_TARGET, |v| v.0),
             ),
             (e, t, _) => {
+                // From the front (+Z, glTF's forward) a little above, far enough for the
+                // bounding sphere to fill the height of the view with a margin.
                 let c = (lo + hi) * 0.5;
                 let t = t.map_or(c, |v| v.0);
-                (
-                    e.map_or(t + DEFAULT_EYE.normalize() * radius * 2.2, |v| v.0),
-                    t,
-                )
+                let distance = 1.1 * radius / (0.5 * fov.to_radians()).sin();
+                // A flat, level mesh (a floor, a terrain tile) would be a sliver from the
+                // front: it is seen from the quad's 55° instead.
+                let level = (hi.y - lo.y) < 0.25 * (hi.x - lo.x).max(hi.z - lo.z);
+                let from = if level { DEFAULT_EYE } else { MODEL_VIEW };
+                (e.map_or(t + from.normalize() * distance, |v| v.0), t)
             }
         };
         if (eye - target).length() < 1e-6 {
             bail!("--eye and --target are the same point");
         }
-        let lights = if self.lights.is_empty() {
-            let scale = if self.mesh == MeshSpec::Quad {
-                1.0
-            } else {
-                radius * 1.6
-            };
-            vec![Light::point(
-                DEFAULT_LIGHT * scale,
-                Vec3::ONE,
-                Light::DEFAULT_INTENSITY * scale * scale,
-            )]
-        } else {
+        let lights = if !self.lights.is_empty() {
             self.lights.iter().map(|l| l.0).collect()
+        } else if !file_lights.is_empty() {
+            material_report.push(format!(
+                "lights: the file's {} (KHR_lights_punctual); --light replaces them",
+                file_lights.len()
+            ));
+            file_lights.iter().map(light_of_gltf).collect()
+        } else if self.mesh == MeshSpec::Quad {
+            vec![Light::default_light()]
+        } else {
+            model_rig(eye, target, radius)
         };
         Ok(CpuScene {
             mesh,
@@ -495,6 +578,8 @@ impl SceneArgs {
             material_report,
             extra,
             props: self.props()?,
+            notice,
+            environment: self.environment()?,
         })
     }
 
@@ -514,4 +599,108 @@ impl SceneArgs {
         }
         Ok(parts)
     }
+}
+
+/// Where a model (any mesh but the quad, unless it is flat and level) is seen from without
+/// `--eye`: its front (+Z, glTF's forward), 20° above.
+const MODEL_VIEW: Vec3 = Vec3::new(0.0, 0.364, 1.0);
+
+/// The lights of a model without `--light` or lights of its own: a key light above and to the
+/// right of the camera and a weaker fill from its left, so that the side facing the camera is
+/// lit whatever the model. Each lies 3 radii from the target, with the intensity that gives
+/// the target the key's full (and the fill's 35 %) irradiance under relief's `I / (1 + d²)`.
+pub fn model_rig(eye: Vec3, target: Vec3, radius: f32) -> Vec<Light> {
+    let back = (eye - target).normalize_or(Vec3::Z);
+    // The camera's right (looking straight down or up, +X, as `Camera::view` has it then).
+    let side = Vec3::Y.cross(back);
+    let right = if side.length() < 1e-3 {
+        Vec3::X
+    } else {
+        side.normalize()
+    };
+    let up = back.cross(right);
+    let d = 3.0 * radius;
+    let at = |dir: Vec3, share: f32| {
+        Light::point(
+            target + dir.normalize() * d,
+            Vec3::ONE,
+            share * Light::DEFAULT_DIRECTIONAL_INTENSITY * (1.0 + d * d),
+        )
+    };
+    vec![
+        at(back + 0.7 * right + 0.8 * up, 1.0),
+        at(back - 0.9 * right + 0.1 * up, 0.35),
+    ]
+}
+
+/// A file's `KHR_lights_punctual` light as relief draws it: candela (lux for a directional
+/// light) over π, since relief's Lambert term is `albedo · N·L · E` where the physical one is
+/// `albedo / π · N·L · E`; falling off as `1 / d²` within its range, in its cone.
+pub fn light_of_gltf(l: &relief_core::gltf_file::GltfLight) -> Light {
+    use relief_core::gltf_file::GltfLightKind as K;
+    let color = Vec3::from_array(l.color);
+    let intensity = l.intensity / std::f32::consts::PI;
+    match l.kind {
+        K::Directional => Light::directional(-l.direction, color, intensity),
+        K::Point | K::Spot { .. } => Light {
+            spot: match l.kind {
+                K::Spot { inner, outer } => Some(relief_render::Spot {
+                    direction: l.direction,
+                    inner,
+                    outer,
+                }),
+                _ => None,
+            },
+            range: l.range,
+            inverse_square: true,
+            ..Light::point(l.position, color, intensity)
+        },
+    }
+}
+
+/// The camera `--camera` names among a glTF's (`(node, name, view)`, in node order): by its
+/// index there or by name. Orthographic ones are refused (relief draws perspective only).
+fn pick_camera(
+    path: &Path,
+    cameras: &[(
+        usize,
+        Option<String>,
+        Option<relief_core::gltf_file::GltfCamera>,
+    )],
+    want: &str,
+) -> Result<relief_core::gltf_file::GltfCamera> {
+    let list = || {
+        if cameras.is_empty() {
+            return "it has none".to_string();
+        }
+        let names: Vec<String> = cameras
+            .iter()
+            .enumerate()
+            .map(|(i, (_, name, _))| match name {
+                Some(n) => format!("{i} ({n})"),
+                None => i.to_string(),
+            })
+            .collect();
+        format!("it has {}", names.join(", "))
+    };
+    let found = match want.parse::<usize>() {
+        Ok(i) => cameras.get(i),
+        Err(_) => cameras
+            .iter()
+            .find(|(_, name, _)| name.as_deref() == Some(want)),
+    };
+    let Some((node, _, view)) = found else {
+        bail!(
+            "--camera {want}: {} has no such camera; {}",
+            path.display(),
+            list()
+        );
+    };
+    view.ok_or_else(|| {
+        anyhow::anyhow!(
+            "--camera {want}: the camera of node {node} in {} is orthographic, which relief \
+             does not draw (perspective cameras only)",
+            path.display()
+        )
+    })
 }

@@ -218,9 +218,28 @@ pub struct SceneArgs {
     /// the albedo to none; a factor as --roughness is (an MTL's Pm) [default: 0]
     #[arg(long, allow_hyphen_values = true, value_parser = parse_metallic, value_name = "F")]
     pub metallic: Option<f32>,
-    /// Background colour, sRGB hex [default: a near-black blue-grey]
-    #[arg(long, value_name = "RRGGBB")]
+    /// View through the glTF file's camera N (0-based, in node order) or the one of that name
+    /// (the camera's or its node's); without it, the file's first perspective camera is the
+    /// view unless --eye or --target is given
+    #[arg(long, value_name = "N|NAME", conflicts_with_all = ["eye", "target"])]
+    pub camera: Option<String>,
+    /// Background colour, sRGB hex, or `env`: the environment (--env) behind the scene
+    /// [default: a near-black blue-grey]
+    #[arg(long, value_name = "RRGGBB|env")]
     pub background: Option<Background>,
+    /// Image-based lighting: an equirectangular environment (2:1; Radiance .hdr, float .exr,
+    /// or any image, 8-bit ones read as sRGB), `studio` (built in: a grey room with three soft
+    /// boxes) or `none` (the uniform --ambient sky). Its irradiance lights the diffuse part and
+    /// its GGX-prefiltered reflection the specular lobe (split sum) [default: studio under
+    /// --brdf ggx, none under blinn-phong]
+    #[arg(long, value_name = "PATH|studio|none")]
+    pub env: Option<EnvSpec>,
+    /// The environment's rotation about +Y, degrees
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0.0, value_parser = parse_env_rotate, value_name = "DEG")]
+    pub env_rotate: f32,
+    /// Scales the environment's radiance
+    #[arg(long, default_value_t = 1.0, value_parser = parse_env_intensity, value_name = "F")]
+    pub env_intensity: f32,
     /// Add an object to the scene: SHAPE[:RRGGBB|:MATERIAL|:DIR][@X,Y,Z][*SCALE], a plain cube,
     /// sphere, torus or quad of that sRGB colour (default light grey), or a PATH.obj / .gltf /
     /// .glb with its own materials (a glTF's, an OBJ's MTL textures; given a colour, its geometry
@@ -274,6 +293,11 @@ pub struct MeshParts {
     pub extra: Vec<(Mesh, Material)>,
     /// A glTF scene's first perspective camera.
     pub camera: Option<relief_core::gltf_file::GltfCamera>,
+    /// What is drawn otherwise than the file asks, for the viewer's panel (`-v` prints it with
+    /// the report): primitives without texture coordinates.
+    pub notice: Option<String>,
+    /// A glTF scene's `KHR_lights_punctual` lights.
+    pub lights: Vec<relief_core::gltf_file::GltfLight>,
 }
 
 pub struct CpuScene {
@@ -290,6 +314,10 @@ pub struct CpuScene {
     pub extra: Vec<(Mesh, Material)>,
     /// The --add objects: mesh, plain material, model matrix.
     pub props: Vec<Prop>,
+    /// [`MeshParts::notice`], for the viewer's panel.
+    pub notice: Option<String>,
+    /// The environment of `--env` (`None`: the uniform ambient sky).
+    pub environment: Option<relief_core::env::Environment>,
 }
 
 /// The scene options with every default, as `relief render` with no arguments has them.

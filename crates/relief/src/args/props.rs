@@ -114,10 +114,15 @@ pub(super) fn plain_material([r, g, b]: [u8; 3]) -> Material {
     Material::constant([r, g, b, 255], Vec3::Z)
 }
 /// glTF's default material, for a primitive without one (glTF 2.0 §3.9.1): white, no maps,
-/// metallic and roughness factors 1 (a rough metal under `--brdf ggx`, as engines draw it).
+/// metallic and roughness factors 1 (a rough metal under `--brdf ggx`, as engines draw it),
+/// opaque and single-sided.
 pub(super) fn gltf_default_material() -> Material {
     Material {
         pbr_factors: Some([1.0, 1.0]),
+        surface: relief_core::SurfaceMode {
+            double_sided: false,
+            ..Default::default()
+        },
         ..plain_material([255; 3])
     }
 }
@@ -196,7 +201,7 @@ impl PropSpec {
         };
         match MeshSpec::from_str(&file.to_string_lossy()) {
             Ok(MeshSpec::Gltf(p)) => {
-                // Untextured primitives need no UVs (textured ones are refused without).
+                // A primitive without UVs is drawn in its material's factors.
                 let load = relief_core::gltf_file::GltfLoad {
                     require_uvs: false,
                     materials: true,

@@ -299,14 +299,45 @@ pub(super) fn parse_specular(s: &str) -> Result<f32, String> {
         .ok_or_else(|| format!("specular strength `{s}` is not a number in 0..=10"))
 }
 
-/// `RRGGBB`: the background, sRGB.
+/// `RRGGBB` (the background's sRGB colour) or `env` (the environment, `--env`).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Background(pub Vec3);
+pub enum Background {
+    /// A colour, linear.
+    Colour(Vec3),
+    /// The environment along each pixel's view ray.
+    Env,
+}
 
 impl FromStr for Background {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
-        parse_hex_color(s, "background colour").map(Background)
+        if s.eq_ignore_ascii_case("env") {
+            return Ok(Background::Env);
+        }
+        parse_hex_color(s, "background colour (or `env`)").map(Background::Colour)
+    }
+}
+
+/// `--env`: what lights the scene besides its lights.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EnvSpec {
+    /// The uniform sky of `--ambient`.
+    None,
+    /// The built-in studio ([`relief_core::env::Environment::studio`]).
+    Studio,
+    /// An equirectangular map file.
+    File(std::path::PathBuf),
+}
+
+impl FromStr for EnvSpec {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Ok(match s {
+            "none" => EnvSpec::None,
+            "studio" => EnvSpec::Studio,
+            "" => return Err("an empty environment: give a PATH, studio or none".into()),
+            path => EnvSpec::File(path.into()),
+        })
     }
 }
 
@@ -438,4 +469,20 @@ pub(super) fn parse_height_scale(s: &str) -> Result<f32, String> {
         .ok()
         .filter(|x| x.is_finite() && (0.0..=1.0).contains(x))
         .ok_or_else(|| format!("height scale `{s}` is not a number in 0..=1 (UV units)"))
+}
+
+pub fn parse_env_rotate(s: &str) -> Result<f32, String> {
+    s.parse::<f32>()
+        .ok()
+        .filter(|x| x.is_finite() && (-3600.0..=3600.0).contains(x))
+        .ok_or_else(|| {
+            format!("environment rotation `{s}` is not a number of degrees in -3600..=3600")
+        })
+}
+
+pub fn parse_env_intensity(s: &str) -> Result<f32, String> {
+    s.parse::<f32>()
+        .ok()
+        .filter(|x| x.is_finite() && (0.0..=1000.0).contains(x))
+        .ok_or_else(|| format!("environment intensity `{s}` is not a number in 0..=1000"))
 }

@@ -41,6 +41,7 @@ pub(super) struct SceneKey {
     pub(super) split: Option<f32>,
     pub(super) size: (u32, u32),
     pub(super) uploads: u64,
+    pub(super) env_on: bool,
 }
 
 /// Everything that needs the window and the GPU.
@@ -77,6 +78,8 @@ pub(super) struct Running {
     pub(super) pacer: BakePacer,
     pub(super) mesh: Option<GpuMesh>,
     pub(super) material: Option<GpuMaterial>,
+    /// [`Model::environment`] uploaded.
+    pub(super) environment: Option<relief_render::GpuEnvironment>,
     /// The uploads of [`Model::extra`].
     pub(super) extra: Vec<(GpuMesh, GpuMaterial)>,
     /// The uploads of [`Model::props`] (once: they never change).
@@ -170,6 +173,10 @@ impl App {
             egui_wgpu::Renderer::new(&gpu.device, format, egui_wgpu::RendererOptions::default());
         let timer = GpuTimer::new(&gpu);
         let upscaler = relief_render::Upscaler::new(&gpu.device, format);
+        let environment = match &self.model.environment {
+            Some(e) => Some(relief_render::GpuEnvironment::new(&gpu, e)?),
+            None => None,
+        };
         self.running = Some(Running {
             window,
             surface,
@@ -199,6 +206,7 @@ impl App {
             pacer: BakePacer::default(),
             mesh: None,
             material: None,
+            environment,
             extra: Vec::new(),
             props: None,
             last: Instant::now(),
@@ -564,6 +572,7 @@ impl App {
                 split: m.split,
                 size: (dw, dh),
                 uploads: r.uploads,
+                env_on: m.env_on,
             };
             // An unfinished bake is drawn on (or its draft replaced) in another frame.
             r.scene_fresh = r.scene_key.as_ref() != Some(&key) || r.stats.baking;
@@ -571,6 +580,7 @@ impl App {
                 objects: &objects,
                 camera: m.orbit.camera(),
                 lights: &m.lights,
+                environment: r.environment.as_ref().filter(|_| m.env_on),
                 shading: m.a,
                 clear: m.background,
                 scissor: None,

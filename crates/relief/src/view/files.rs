@@ -198,6 +198,10 @@ impl Model {
                     self.seams = crate::args::seam_warnings(&self.material);
                     self.message = self.maps_disagree();
                 }
+                self.mesh_notice = parts.notice;
+                if self.mesh_notice.is_some() {
+                    self.message = self.mesh_notice.clone();
+                }
                 self.mesh_dirty = true;
                 self.remember_mtimes();
                 Ok(())
@@ -321,10 +325,12 @@ impl Model {
             self.gltf_height = None;
         }
         let loaded = format!("loaded {} as {}", path.display(), role.name());
-        self.message = Some(match self.maps_disagree() {
-            Some(w) => format!("{loaded}\n{w}"),
-            None => loaded,
-        });
+        let notice = self.mesh_notice.clone().filter(|_| role == Role::Mesh);
+        let lines: Vec<String> = [Some(loaded), self.maps_disagree(), notice]
+            .into_iter()
+            .flatten()
+            .collect();
+        self.message = Some(lines.join("\n"));
         Ok(role)
     }
 

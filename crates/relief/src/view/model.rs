@@ -57,6 +57,10 @@ pub struct Model {
     pub b: Shading,
     /// The linear clear colour (--background).
     pub background: [f64; 4],
+    /// The environment (`--env`), uploaded when the window opens; `env_on` switches it.
+    pub environment: Option<relief_core::env::Environment>,
+    /// Whether the environment lights the scene (the panel's checkbox).
+    pub env_on: bool,
     /// The maps that do not tile ([`crate::args::seam_warnings`]): shown while A or B tiles.
     pub seams: Vec<String>,
     /// Divider position as a fraction of the scene's width; `None`: no split.
@@ -65,6 +69,8 @@ pub struct Model {
     pub(super) home: Orbit,
     /// The last load error (shown in the panel), or an informational line.
     pub message: Option<String>,
+    /// What the mesh file's loader said should be seen ([`crate::args::MeshParts::notice`]).
+    pub(super) mesh_notice: Option<String>,
     /// The last dropped file and the role it was given (the panel can correct it).
     pub last_drop: Option<(PathBuf, Role)>,
     /// Set when the mesh or material changed and must be uploaded again.
@@ -112,6 +118,7 @@ impl Model {
             seen: Vec::new(),
         };
         let orbit = Orbit::from_camera(&cpu.camera);
+        let notice = cpu.notice.clone();
         let mut m = Model {
             mesh_spec: args.mesh.clone(),
             radius: radius_of(&cpu.mesh),
@@ -147,11 +154,14 @@ impl Model {
                 ..cpu.shading
             },
             background: args.clear_color(),
+            env_on: cpu.environment.is_some(),
+            environment: cpu.environment,
             seams: Vec::new(),
             split: None,
             orbit,
             home: orbit,
             message: None,
+            mesh_notice: notice.clone(),
             last_drop: None,
             mesh_dirty: true,
             material_dirty: true,
@@ -169,6 +179,9 @@ impl Model {
         m.seams = crate::args::seam_warnings(&m.material);
         if let Some(w) = m.maps_disagree() {
             m.message = Some(w);
+        }
+        if notice.is_some() {
+            m.message = notice;
         }
         Ok(m)
     }

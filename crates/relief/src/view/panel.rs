@@ -385,6 +385,20 @@ pub(super) fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
     ui.label("drop images or an OBJ on the window");
     ui.separator();
     ui.label(egui::RichText::new("Lights").strong());
+    if m.environment.is_some() {
+        ui.checkbox(&mut m.env_on, "environment (image-based lighting)")
+            .on_hover_text("--env: its irradiance and GGX-prefiltered reflection");
+        if m.env_on {
+            let mut rotation = m.a.env_rotation;
+            ui.add(egui::Slider::new(&mut rotation, -180.0..=180.0).text("environment rotation °"));
+            let mut background = m.a.env_background;
+            ui.checkbox(&mut background, "environment behind the scene");
+            for s in [&mut m.a, &mut m.b] {
+                s.env_rotation = rotation;
+                s.env_background = background;
+            }
+        }
+    }
     ui.checkbox(&mut m.orbit_lights, "orbit (animate)");
     ui.checkbox(&mut m.spin, "turntable (turn the camera)");
     let mut remove = None;

@@ -175,6 +175,7 @@ fn the_panel_measures_each_sides_hit_error_against_the_cpu_reference() {
         objects: &objects,
         camera: m.orbit.camera(),
         lights: &m.lights,
+        environment: None,
         shading: m.a,
         clear: [0.0; 4],
         scissor: None,
@@ -755,4 +756,23 @@ fn dragging_a_light_moves_it_under_the_cursor() {
     let to = (p - c.eye).normalize();
     let axis = (c.target - c.eye).normalize();
     assert!(to.dot(axis) > 0.9999, "{p}");
+}
+
+#[test]
+fn a_dropped_gltf_with_a_primitive_without_uvs_is_drawn_and_the_panel_says_so() {
+    let dir = std::env::temp_dir().join(format!("relief-view-nouv-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = write_two_material_gltf(&dir);
+    let text = std::fs::read_to_string(&path).unwrap();
+    let bare = text.replacen(r#", "TEXCOORD_0": 5"#, "", 1);
+    assert_ne!(bare, text, "the edit did not apply");
+    std::fs::write(&path, bare).unwrap();
+    let mut m = model();
+    assert_eq!(m.load_dropped(&path, None).unwrap(), Role::Mesh);
+    assert!(red(&m.material));
+    assert_eq!(m.extra.len(), 1);
+    assert!(green(&m.extra[0].1));
+    let message = m.message.clone().unwrap_or_default();
+    assert!(message.contains("no texture coordinates"), "{message}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }

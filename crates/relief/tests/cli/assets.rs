@@ -965,6 +965,8 @@ fn an_mtls_pr_and_pm_are_its_ggx_factors() {
             "0",
             "--ambient",
             "0",
+            "--env",
+            "none",
             "--technique",
             "normal",
             "--size",
@@ -1062,116 +1064,4 @@ fn tiff_maps_render_as_their_png_twins() {
     }
     let folder = render(&["--material", "tifs"], "f.png");
     assert_eq!(mean_diff(&png, &folder), 0.0);
-}
-
-#[test]
-fn a_gltf_camera_is_the_view_unless_eye_or_target_is_given() {
-    let dir = Dir::new("gltf-camera");
-    let mut quad = relief_core::Mesh::quad();
-    relief_core::tangent::generate(&mut quad, relief_core::TangentMethod::MikkTSpace);
-    // A camera node at (0, 1.5, 2) turned down toward the origin (about -X by atan(1.5 / 2)),
-    // with a 0.7 rad vertical field of view.
-    let a = (1.5f64).atan2(2.0);
-    let (s, c) = ((-a / 2.0).sin(), (-a / 2.0).cos());
-    let camera_node = format!(
-        r#"{{"mesh": 0}}, {{"camera": 0, "translation": [0, 1.5, 2], "rotation": [{s}, 0, 0, {c}]}}"#
-    );
-    let gltf = mesh_gltf(&quad, false, None, false)
-        .replace(r#""scenes": [{"nodes": [0]}]"#, r#""scenes": [{"nodes": [0, 1]}]"#)
-        .replace(r#""nodes": [{"mesh": 0}]"#, &format!(r#""nodes": [{camera_node}], "cameras": [{{"type": "perspective", "perspective": {{"yfov": 0.7, "znear": 0.05}}}}]"#));
-    std::fs::write(dir.path("cam.gltf"), gltf).unwrap();
-    let render = |args: &[&str], out: &str| {
-        let mut all = vec![
-            "render", "--mesh", "cam.gltf", "--height", "h.png", "--size", "96x64", "-o", out,
-        ];
-        all.extend_from_slice(args);
-        let o = relief(&dir.0, &all);
-        assert!(o.status.success(), "{all:?}: {}", error_line(&o));
-        (
-            image::open(dir.path(out)).unwrap().to_rgb8(),
-            String::from_utf8_lossy(&o.stderr).into_owned(),
-        )
-    };
-    image::GrayImage::from_fn(32, 32, |x, y| image::Luma([((x ^ y) * 8) as u8]))
-        .save(dir.path("h.png"))
-        .unwrap();
-    let (own, log) = render(&["-v"], "a.png");
-    assert!(
-        log.contains("camera of node 1: at (0.000, 1.500, 2.000), 40.1°"),
-        "{log}"
-    );
-    let fov = 0.7f64.to_degrees().to_string();
-    let (given, _) = render(
-        &["--eye", "0,1.5,2", "--target", "0,0,0", "--fov", &fov],
-        "b.png",
-    );
-    let d = mean_diff(&own, &given);
-    assert!(
-        d < 0.05,
-        "the glTF's camera draws {d} off the same view given by hand"
-    );
-    // --eye (or --target) takes over: the mesh is framed as without a camera.
-    let (framed, _) = render(&["--eye", "0,3,0.5"], "c.png");
-    assert!(mean_diff(&own, &framed) > 2.0);
-    // --fov given, even at its default 45, replaces the camera's 40.1° and keeps its place.
-    let (wide, _) = render(&["--fov", "45"], "d.png");
-    let (wide_by_hand, _) = render(
-        &["--eye", "0,1.5,2", "--target", "0,0,0", "--fov", "45"],
-        "e.png",
-    );
-    assert!(mean_diff(&wide, &wide_by_hand) < 0.05);
-    assert!(
-        mean_diff(&own, &wide) > 0.5,
-        "--fov 45 left the camera's fov"
-    );
-}
-
-#[test]
-fn a_gltf_requiring_an_unsupported_extension_renders_with_a_warning_or_is_refused_strictly() {
-    let dir = Dir::new("required-ext");
-    let mut mesh = relief_core::Mesh::quad();
-    relief_core::tangent::generate(&mut mesh, relief_core::TangentMethod::MikkTSpace);
-    let quad = mesh_gltf(&mesh, false, None, true);
-    let text = quad.replacen(
-        r#""asset": {"version": "2.0"}"#,
-        r#""asset": {"version": "2.0"}, "extensionsUsed": ["KHR_materials_clearcoat"], "extensionsRequired": ["KHR_materials_clearcoat"]"#,
-        1,
-    );
-    assert_ne!(text, quad, "the edit did not apply");
-    std::fs::write(dir.path("coat.gltf"), text).unwrap();
-    let o = relief(
-        &dir.0,
-        &[
-            "render",
-            "--mesh",
-            "coat.gltf",
-            "--size",
-            "32x32",
-            "-o",
-            "coat.png",
-        ],
-    );
-    assert!(o.status.success(), "{}", error_line(&o));
-    let stderr = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        stderr.contains(
-            "warning: coat.gltf: rendered without KHR_materials_clearcoat (not supported)"
-        ),
-        "{stderr}"
-    );
-    assert!(dir.path("coat.png").exists());
-    must_fail(
-        &dir,
-        &[
-            "render",
-            "--mesh",
-            "coat.gltf",
-            "--strict",
-            "--size",
-            "32x32",
-            "-o",
-            "strict.png",
-        ],
-        &["KHR_materials_clearcoat", "--strict"],
-    );
 }

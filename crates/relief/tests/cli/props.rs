@@ -5,8 +5,8 @@ use super::*;
 #[test]
 fn added_objects_in_a_plain_colour_need_no_texture_coordinates() {
     // A triangle without `vt` (OBJ) and a quad without TEXCOORD_0 whose material is a colour
-    // (glTF): as objects drawn in a colour they need none; as the relief mesh, or in a
-    // material with maps, they are refused.
+    // (glTF): as objects drawn in a colour they need none; in a material with maps, or as the
+    // relief mesh under maps that replace the file's material, they are refused.
     let dir = Dir::new("adduv");
     std::fs::write(
         dir.path("bare.obj"),
@@ -59,7 +59,7 @@ fn added_objects_in_a_plain_colour_need_no_texture_coordinates() {
     );
     must_fail(
         &dir,
-        &["render", "--mesh", "bare.gltf"],
+        &["render", "--mesh", "bare.gltf", "--material", "bricks"],
         &["bare.gltf", "TEXCOORD_0"],
     );
 }

@@ -979,6 +979,11 @@ fn exact_stays_exact_under_any_tiling() {
         "0.1",
         "--uv-scale",
         "1024",
+        // The 55° view the built-in quad has, 3.1 away (the first default of a level mesh).
+        "--eye",
+        "0,1.775,2.556",
+        "--target",
+        "0,0,0",
         "--debug",
         "error",
         "--size",

@@ -228,6 +228,8 @@ fn ggx_roughness_and_metallic_do_what_they_say() {
         "0.6,0.8,0.2@3",
         "--ambient",
         "0",
+        "--env",
+        "none",
         "--background",
         "000000",
     ];
@@ -341,7 +343,7 @@ fn ggx_roughness_and_metallic_do_what_they_say() {
     image::GrayImage::from_pixel(4, 4, image::Luma([51]))
         .save(dir.path("set/pipe_roughness.png"))
         .unwrap();
-    let ggx = ["--brdf", "ggx", "--light", "0.6,0.8,0.2@3"];
+    let ggx = ["--brdf", "ggx", "--env", "none", "--light", "0.6,0.8,0.2@3"];
     let (mapped, log) = render(&[&ggx[..], &["--material", "set", "-v"]].concat());
     assert!(log.contains("pipe_roughness.png -> roughness"), "{log}");
     std::fs::create_dir_all(dir.path("bare")).unwrap();
@@ -386,6 +388,8 @@ fn emission_maps_glow_in_the_dark() {
         "dir:0,1,0@0",
         "--ambient",
         "0",
+        "--env",
+        "none",
         "--size",
         "64x48",
         "-v",

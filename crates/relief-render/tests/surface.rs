@@ -1,0 +1,207 @@
+//! A material's surface modes on the GPU (Vulkan; lavapipe in CI): vertex colours, alpha
+//! cut-outs and blending, sidedness and unlit materials (glTF 2.0 §3.7.2.1, §3.9.5, §3.9.6,
+//! KHR_materials_unlit), each against the value it must give.
+
+mod common;
+
+use common::TestScene;
+use glam::{Mat4, Vec3, Vec4};
+use relief_core::material::srgb_to_linear;
+use relief_core::{AlphaMode, Material, Mesh, SurfaceMode};
+use relief_render::{Camera, Light, Offscreen, Technique};
+
+const W: u32 = 64;
+const H: u32 = 48;
+
+/// `s` (the quad seen from `eye`, above or below it) into a linear float target.
+fn draw(s: &TestScene) -> Vec<f32> {
+    let g = common::gpu();
+    let mut target = Offscreen::linear(g, W, H, 1).unwrap();
+    s.draw(g, |scene| target.render_linear(g, scene).unwrap())
+}
+
+fn px(img: &[f32], x: u32, y: u32) -> Vec4 {
+    let at = ((y * W + x) * 4) as usize;
+    Vec4::from_slice(&img[at..at + 4])
+}
+
+/// The quad from straight above (or below, `eye_y` < 0), under normal mapping, lit by one
+/// directional light from the same side, no specular.
+fn scene(material: Material, eye_y: f32) -> TestScene {
+    let mut s = TestScene::new(Mesh::quad(), material);
+    s.size = (W, H);
+    s.camera = Camera::new(Vec3::new(0.0, eye_y, 0.01), Vec3::ZERO, 50.0);
+    s.shading.technique = Technique::Normal;
+    s.shading.specular = 0.0;
+    s.shading.ambient = Vec3::splat(0.1);
+    s.lights = vec![Light::directional(
+        Vec3::new(0.2, eye_y.signum(), 0.1),
+        Vec3::ONE,
+        1.0,
+    )];
+    s.clear = [0.0, 0.0, 0.0, 1.0];
+    s
+}
+
+fn with_surface(mut m: Material, surface: SurfaceMode) -> Material {
+    m.surface = surface;
+    m
+}
+
+fn linear(c: [u8; 3]) -> Vec3 {
+    Vec3::from_array(c.map(|c| srgb_to_linear(c as f32 / 255.0)))
+}
+
+#[test]
+fn vertex_colours_multiply_the_base_colour_in_linear_light() {
+    let grey = Material::constant([200, 200, 200, 255], Vec3::Z);
+    let plain = draw(&scene(grey.clone(), 2.5));
+    let tint = Vec4::new(0.5, 1.0, 0.25, 1.0);
+    let mut s = scene(grey, 2.5);
+    s.mesh.colors = Some(vec![tint; s.mesh.vertex_count()]);
+    let tinted = draw(&s);
+    let (a, b) = (px(&plain, W / 2, H / 2), px(&tinted, W / 2, H / 2));
+    assert!(a.x > 0.1, "the quad is not lit: {a}");
+    for c in 0..3 {
+        let ratio = b[c] / a[c];
+        assert!(
+            (ratio - tint[c]).abs() < 0.01,
+            "channel {c}: {ratio} for {}",
+            tint[c]
+        );
+    }
+}
+
+#[test]
+fn a_mask_cuts_where_the_alpha_is_below_its_cutoff() {
+    // The left half of the albedo has alpha 0.2, the right half 0.8.
+    let mut m = Material::constant([200, 200, 200, 255], Vec3::Z);
+    m.albedo = relief_core::image::RgbaImage::from_fn(8, 1, |x, _| {
+        relief_core::image::Rgba([200, 200, 200, if x < 4 { 51 } else { 204 }])
+    });
+    let at = |surface: SurfaceMode| {
+        let img = draw(&scene(with_surface(m.clone(), surface), 2.5));
+        // The left and right quarters of the quad, away from the filtered boundary.
+        (px(&img, W / 2 - 10, H / 2).x, px(&img, W / 2 + 10, H / 2).x)
+    };
+    let mask = |c: f32| SurfaceMode {
+        alpha: AlphaMode::Mask(c),
+        ..SurfaceMode::default()
+    };
+    let (left, right) = at(mask(0.5));
+    assert!(left == 0.0 && right > 0.1, "cutoff 0.5: {left}, {right}");
+    let (left, right) = at(mask(0.9));
+    assert!(left == 0.0 && right == 0.0, "cutoff 0.9: {left}, {right}");
+    let (left, right) = at(mask(0.1));
+    assert!(
+        left > 0.1 && (left - right).abs() < 1e-3,
+        "cutoff 0.1: {left}, {right}"
+    );
+    // Opaque ignores the alpha.
+    let (left, right) = at(SurfaceMode::default());
+    assert!(
+        left > 0.1 && (left - right).abs() < 1e-3,
+        "opaque: {left}, {right}"
+    );
+}
+
+#[test]
+fn blended_planes_mix_over_what_lies_behind_them_in_any_order_given() {
+    // Unlit planes, so each contributes exactly its colour: opaque red at the bottom, green
+    // and blue at half alpha above it (blue on top).
+    let unlit = |rgba: [u8; 4], alpha: AlphaMode| {
+        with_surface(
+            Material::constant(rgba, Vec3::Z),
+            SurfaceMode {
+                alpha,
+                unlit: true,
+                ..SurfaceMode::default()
+            },
+        )
+    };
+    let red = unlit([255, 0, 0, 255], AlphaMode::Opaque);
+    let green = unlit([0, 255, 0, 128], AlphaMode::Blend);
+    let blue = unlit([0, 0, 255, 128], AlphaMode::Blend);
+    let up = |y: f32| Mat4::from_translation(Vec3::new(0.0, y, 0.0));
+    let a = 128.0 / 255.0;
+    // blue over (green over red).
+    let want = Vec3::new((1.0 - a) * (1.0 - a), (1.0 - a) * a, a);
+    // Each order of the objects' list: the blended ones are drawn far to near whatever it is.
+    let layers = [(red, 0.0), (green, 0.2), (blue, 0.4)];
+    for order in [[0, 1, 2], [2, 1, 0], [1, 2, 0]] {
+        let (m0, y0) = layers[order[0]].clone();
+        let mut s = scene(m0, 2.5);
+        s.model = up(y0);
+        for &i in &order[1..] {
+            let (m, y) = layers[i].clone();
+            s.extra.push((Mesh::quad(), m, up(y)));
+        }
+        let got = px(&draw(&s), W / 2, H / 2).truncate();
+        assert!(
+            (got - want).abs().max_element() < 0.01,
+            "order {order:?}: {got} for {want}"
+        );
+    }
+}
+
+#[test]
+fn a_single_sided_material_is_culled_from_behind_and_a_double_sided_one_lit_there() {
+    let m = Material::constant([200, 200, 200, 255], Vec3::Z);
+    let single = SurfaceMode {
+        double_sided: false,
+        ..SurfaceMode::default()
+    };
+    // From above both are drawn alike.
+    let above = |sm| {
+        px(
+            &draw(&scene(with_surface(m.clone(), sm), 2.5)),
+            W / 2,
+            H / 2,
+        )
+    };
+    let (a, b) = (above(SurfaceMode::default()), above(single));
+    assert!(a.x > 0.1 && (a - b).abs().max_element() < 1e-3, "{a} {b}");
+    // From below, lit from below: the double-sided back face is lit as the front is from
+    // above (its frame flipped); the single-sided one is not drawn.
+    let below = |sm| {
+        px(
+            &draw(&scene(with_surface(m.clone(), sm), -2.5)),
+            W / 2,
+            H / 2,
+        )
+    };
+    let back = below(SurfaceMode::default());
+    assert!(
+        (back - a).abs().max_element() < 0.01,
+        "back {back}, front {a}"
+    );
+    assert_eq!(below(single).truncate(), Vec3::ZERO);
+}
+
+#[test]
+fn an_unlit_material_shows_its_base_colour_whatever_lights_it() {
+    let colour = [180u8, 90, 40];
+    let m = with_surface(
+        Material::constant([colour[0], colour[1], colour[2], 255], Vec3::X),
+        SurfaceMode {
+            unlit: true,
+            ..SurfaceMode::default()
+        },
+    );
+    let want = linear(colour);
+    for (light, ambient) in [
+        (Vec3::new(0.0, 1.0, 0.0), 0.0),
+        (Vec3::new(1.0, 0.2, 0.0), 0.7),
+    ] {
+        let mut s = scene(m.clone(), 2.5);
+        s.lights = vec![Light::directional(light, Vec3::ONE, 3.0)];
+        s.shading.ambient = Vec3::splat(ambient);
+        let got = px(&draw(&s), W / 2, H / 2).truncate();
+        assert!((got - want).abs().max_element() < 2e-3, "{got} for {want}");
+    }
+    // Lit, the same material is not its base colour.
+    let mut lit = m.clone();
+    lit.surface.unlit = false;
+    let got = px(&draw(&scene(lit, 2.5)), W / 2, H / 2).truncate();
+    assert!((got - want).abs().max_element() > 0.05, "{got}");
+}
