@@ -6,7 +6,7 @@
 //! joined by [`wgsl::compose`].
 //!
 //! The modules, from the bottom up; each uses only those before it (`tests/layers.rs` checks):
-//! [`error`], [`half`], [`wgsl`], [`passes`], [`mips`], [`gpu`], [`resources`], [`env`],
+//! [`error`], [`half`], [`wgsl`], [`passes`], [`mips`], [`gpu`], [`resources`], [`env`](mod@env),
 //! [`scene`], [`shadow`], [`readback`], [`renderer`], [`offscreen`], [`accuracy`], [`upscale`].
 //!
 //! # Example

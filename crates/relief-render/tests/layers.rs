@@ -20,8 +20,11 @@ fn module_order(src: &Path) -> (Vec<String>, Vec<String>) {
     let listed = doc
         .split(',')
         .map(|m| {
-            m.trim()
-                .trim_end_matches('.')
+            // `[`name`](target)` where the name alone is ambiguous (`env`, also a macro).
+            let m = m.trim().trim_end_matches('.');
+            m.split("](")
+                .next()
+                .unwrap_or(m)
                 .trim_matches(|c| "[`]".contains(c))
         })
         .map(str::to_string)

@@ -279,6 +279,15 @@ impl App {
                 }
             }
         }
+        if std::mem::take(&mut m.env_dirty) {
+            if let Some(env) = &m.environment {
+                r.uploads += 1;
+                match relief_render::GpuEnvironment::new(&r.gpu, env) {
+                    Ok(g) => r.environment = Some(g),
+                    Err(e) => m.message = Some(e.to_string()),
+                }
+            }
+        }
         if m.material_dirty || r.material.is_none() {
             r.uploads += 1;
             let notes = if strict {

@@ -24,6 +24,8 @@ pub enum Role {
     /// An emission map: light the surface gives off itself.
     Emissive,
     Mesh,
+    /// An equirectangular environment (`--env`): image-based lighting.
+    Environment,
 }
 
 impl Role {
@@ -38,6 +40,7 @@ impl Role {
             Role::MetallicRoughness => "metallic-roughness map",
             Role::Emissive => "emission map",
             Role::Mesh => "mesh",
+            Role::Environment => "environment",
         }
     }
 }
@@ -49,6 +52,18 @@ pub fn guess_role(path: &Path) -> Option<Role> {
     let name = path.file_name()?.to_string_lossy().to_ascii_lowercase();
     if [".obj", ".gltf", ".glb"].iter().any(|e| name.ends_with(e)) {
         return Some(Role::Mesh);
+    }
+    // Radiance files are environments; so is an image no map role claims whose name has a
+    // word such as `hdri` or `sky` (`studio_hdri.exr`, `sky-4k.png`).
+    if name.ends_with(".hdr") {
+        return Some(Role::Environment);
+    }
+    let stem = name.rsplit_once('.').map_or(name.as_str(), |(s, _)| s);
+    let env_word = stem
+        .split(['_', '-', '.', ' '])
+        .any(|w| ["hdri", "env", "environment", "sky", "skybox", "panorama"].contains(&w));
+    if env_word && guess_map_role(path).is_none() {
+        return Some(Role::Environment);
     }
     guess_map_role(path).map(|r| match r {
         MapRole::Albedo => Role::Albedo,
@@ -263,6 +278,17 @@ impl Model {
             }
         };
         self.last_drop = Some((path.to_owned(), role));
+        if role == Role::Environment {
+            let env = relief_core::env::Environment::load(path).map_err(|e| {
+                self.message = Some(format!("{e:#}"));
+                anyhow::Error::from(e)
+            })?;
+            self.environment = Some(env);
+            self.env_on = true;
+            self.env_dirty = true;
+            self.message = Some(format!("loaded {} as the environment", path.display()));
+            return Ok(role);
+        }
         if role == Role::Mesh {
             let spec = if path
                 .extension()

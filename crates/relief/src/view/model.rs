@@ -61,6 +61,8 @@ pub struct Model {
     pub environment: Option<relief_core::env::Environment>,
     /// Whether the environment lights the scene (the panel's checkbox).
     pub env_on: bool,
+    /// A new environment was loaded (a drop): the window uploads it.
+    pub env_dirty: bool,
     /// The maps that do not tile ([`crate::args::seam_warnings`]): shown while A or B tiles.
     pub seams: Vec<String>,
     /// Divider position as a fraction of the scene's width; `None`: no split.
@@ -155,6 +157,7 @@ impl Model {
             },
             background: args.clear_color(),
             env_on: cpu.environment.is_some(),
+            env_dirty: false,
             environment: cpu.environment,
             seams: Vec::new(),
             split: None,

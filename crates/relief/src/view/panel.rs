@@ -374,6 +374,7 @@ pub(super) fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
                 Role::Roughness,
                 Role::Metallic,
                 Role::Emissive,
+                Role::Environment,
             ] {
                 ui.selectable_value(&mut r, c, c.name());
             }

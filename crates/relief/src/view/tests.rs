@@ -304,6 +304,12 @@ fn roles_are_guessed_from_names() {
     assert_eq!(g("model.OBJ"), Some(Role::Mesh));
     assert_eq!(g("scene.glb"), Some(Role::Mesh));
     assert_eq!(g("scene.gltf"), Some(Role::Mesh));
+    // Environments: Radiance files, and images named as one that no map role claims.
+    assert_eq!(g("venice_sunset_2k.HDR"), Some(Role::Environment));
+    assert_eq!(g("studio_hdri.exr"), Some(Role::Environment));
+    assert_eq!(g("sky-4k.png"), Some(Role::Environment));
+    assert_ne!(g("denver_albedo.png"), Some(Role::Environment));
+    assert_eq!(g("sky_albedo.png"), Some(Role::Albedo));
     assert_eq!(g("rock_albedo.png"), Some(Role::Albedo));
     assert_eq!(g("Wall_Normal_DX.png"), Some(Role::Normal));
     assert_eq!(g("wall_disp.png"), Some(Role::Height));
@@ -774,5 +780,31 @@ fn a_dropped_gltf_with_a_primitive_without_uvs_is_drawn_and_the_panel_says_so() 
     assert!(green(&m.extra[0].1));
     let message = m.message.clone().unwrap_or_default();
     assert!(message.contains("no texture coordinates"), "{message}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_dropped_environment_lights_the_scene_and_a_bad_one_keeps_the_old() {
+    let dir = std::env::temp_dir().join(format!("relief-view-env-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let good = dir.join("studio_hdri.exr");
+    relief_core::image_io::save_exr_rgba32f(&good, 16, 8, &[0.5; 16 * 8 * 4]).unwrap();
+    let mut m = model();
+    assert_eq!(m.load_dropped(&good, None).unwrap(), Role::Environment);
+    assert!(m.env_on && m.env_dirty);
+    assert_eq!(
+        m.environment.as_ref().map(|e| (e.width, e.height)),
+        Some((16, 8))
+    );
+    // Not 2:1: refused, naming it; the environment in use stays.
+    let square = dir.join("square_env.exr");
+    relief_core::image_io::save_exr_rgba32f(&square, 8, 8, &[1.0; 8 * 8 * 4]).unwrap();
+    assert!(m.load_dropped(&square, None).is_err());
+    assert!(m
+        .message
+        .as_deref()
+        .unwrap_or("")
+        .contains("square_env.exr"));
+    assert_eq!(m.environment.as_ref().map(|e| e.width), Some(16));
     std::fs::remove_dir_all(&dir).unwrap();
 }
