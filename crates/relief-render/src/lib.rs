@@ -78,7 +78,7 @@ pub use offscreen::{
 pub use renderer::{BakePacing, BakeReport, Globals, PreparedDraws, Renderer, DEPTH_FORMAT};
 pub use resources::{GpuMaterial, GpuMesh, Vertex};
 pub use scene::{
-    Brdf, Camera, DebugView, Light, Object, Scene, Shading, Shadows, Spot, Technique,
+    Brdf, Camera, DebugView, Light, Mapping, Object, Scene, Shading, Shadows, Spot, Technique,
     DEFAULT_AMBIENT, DEFAULT_BACKGROUND, DEFAULT_EYE, DEFAULT_FOV, DEFAULT_LIGHT,
     DEFAULT_PENUMBRA_PLANES, DEFAULT_ROUGHNESS, DEFAULT_SHININESS, DEFAULT_SPECULAR,
     DEFAULT_TARGET, MAX_LIGHTS, MAX_LIGHT_ANGLE, MAX_PENUMBRA_PLANES, MIN_ROUGHNESS,

@@ -90,8 +90,11 @@ pub struct Globals {
     /// x = the environment's intensity, y, z = sin, cos of its rotation about +Y, w = the
     /// specular cube's last level.
     pub env: [f32; 4],
+    /// Triplanar mapping ([`crate::Mapping::Triplanar`]): x = repeats per object unit, y = the
+    /// blend's sharpness.
+    pub mapping: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<Globals>() == 1248);
+const _: () = assert!(std::mem::size_of::<Globals>() == 1264);
 
 impl Globals {
     /// The uniforms of `material`'s ambient occlusion bake under `scene`'s shading: the
@@ -189,6 +192,12 @@ impl Globals {
                 let [r, g, b] = object.material.emission.unwrap_or([0.0; 3]);
                 [r, g, b, 0.0]
             },
+            mapping: match (s.mapping, object.tiles) {
+                (crate::Mapping::Triplanar { scale, sharpness }, true) => {
+                    [1.0 / scale.max(1e-6), sharpness.clamp(1.0, 64.0), 0.0, 0.0]
+                }
+                _ => [0.0; 4],
+            },
             world_from_view: view.inverse().to_cols_array_2d(),
             env_sh: scene.environment.map_or([[0.0; 4]; 9], |e| e.sh),
             env: {
@@ -260,12 +269,21 @@ struct PipelineKey {
     unlit: bool,
     /// Image-based lighting (mesh/bindings.wgsl's `ENV`).
     env: bool,
+    /// Triplanar mapping (mesh/bindings.wgsl's `TRIPLANAR`).
+    triplanar: bool,
 }
 
 impl PipelineKey {
     /// `baked`: the ambient occlusion is a bake bound as the occlusion map.
     fn new(scene: &Scene, object: &Object, object_shadows: u32, baked: bool) -> PipelineKey {
-        let s = &scene.shading;
+        // Triplanar mapping is drawn with normal mapping: the planes' relief is not traced.
+        let triplanar =
+            object.tiles && matches!(scene.shading.mapping, crate::Mapping::Triplanar { .. });
+        let mut shading = scene.shading;
+        if triplanar && shading.technique.uses_height() {
+            shading.technique = Technique::Normal;
+        }
+        let s = &shading;
         let shadows = s.shadows.for_technique(s.technique);
         let ao = s.ao_radius > 0.0 && s.technique.uses_height() && !baked;
         PipelineKey {
@@ -298,11 +316,12 @@ impl PipelineKey {
             cull_back: !object.material.surface.double_sided,
             unlit: object.material.surface.unlit,
             env: scene.environment.is_some(),
+            triplanar,
         }
     }
 
     /// The values of the shader's overrides.
-    fn constants(&self) -> [(&'static str, f64); 18] {
+    fn constants(&self) -> [(&'static str, f64); 19] {
         let b = |on: bool| if on { 1.0 } else { 0.0 };
         [
             ("TECHNIQUE", self.technique.shader_id() as f64),
@@ -323,6 +342,7 @@ impl PipelineKey {
             ("ALPHA_MODE", self.alpha as f64),
             ("UNLIT", b(self.unlit)),
             ("ENV", b(self.env)),
+            ("TRIPLANAR", b(self.triplanar)),
         ]
     }
 }

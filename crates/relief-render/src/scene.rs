@@ -481,6 +481,27 @@ pub struct Shading {
     /// Draw the environment behind the scene (where nothing is drawn) instead of the clear
     /// colour.
     pub env_background: bool,
+    /// How the relief mesh's objects ([`Object::tiles`]) read their material: through their
+    /// texture coordinates, or projected along the object-space axes.
+    pub mapping: Mapping,
+}
+
+/// How a material is laid on a mesh.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Mapping {
+    /// Through the mesh's texture coordinates.
+    #[default]
+    Uv,
+    /// Triplanar: projected along the three object-space axes, blended by the normal's
+    /// components to the power `sharpness`, `scale` object units per repeat of the material.
+    /// Drawn with normal mapping (a parallax technique falls back to it: the planes' relief
+    /// is not traced). See mesh/triplanar.wgsl.
+    Triplanar {
+        /// Object-space units per repeat.
+        scale: f32,
+        /// The blend's exponent (higher: sharper transitions between planes).
+        sharpness: f32,
+    },
 }
 
 impl Default for Shading {
@@ -512,6 +533,7 @@ impl Default for Shading {
             env_intensity: 1.0,
             env_rotation: 0.0,
             env_background: false,
+            mapping: Mapping::Uv,
         }
     }
 }

@@ -35,6 +35,7 @@ pub const MESH_MODULES: &[WgslModule] = mesh_modules![
     "ao",
     "object_shadows",
     "lighting",
+    "triplanar",
     "surface",
 ];
 

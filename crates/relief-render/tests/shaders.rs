@@ -186,6 +186,7 @@ fn globals_match_naga_layout() {
         ("world_from_view", offset_of!(Globals, world_from_view)),
         ("env_sh", offset_of!(Globals, env_sh)),
         ("env", offset_of!(Globals, env)),
+        ("mapping", offset_of!(Globals, mapping)),
     ];
     assert_eq!(members.len(), rust.len(), "member count");
     for ((wn, wo), (rn, ro)) in members.iter().zip(&rust) {
@@ -217,13 +218,13 @@ fn the_environment_params_match_naga_layout() {
     }
 }
 
-/// The surface modes (alpha, unlit) and image-based lighting, each with both BRDFs, for the
+/// The surface modes (alpha, unlit), image-based lighting and triplanar mapping, each with both BRDFs, for the
 /// techniques at either end (normal mapping and exact), through both entry points.
 #[test]
 fn every_surface_mode_and_the_environment_compile() {
     use relief_render::Technique;
     let (module, info) = mesh();
-    for name in ["ALPHA_MODE", "UNLIT", "ENV"] {
+    for name in ["ALPHA_MODE", "UNLIT", "ENV", "TRIPLANAR"] {
         assert!(
             module
                 .overrides
@@ -234,16 +235,19 @@ fn every_surface_mode_and_the_environment_compile() {
     }
     for t in [Technique::Normal, Technique::Exact] {
         for fs in ["fs_main", "fs_depth"] {
-            for bits in 0..24u32 {
-                let (alpha, unlit, env, brdf) = (bits % 3, bits / 3 % 2, bits / 6 % 2, bits / 12);
+            for bits in 0..48u32 {
+                let (alpha, unlit, env, brdf) =
+                    (bits % 3, bits / 3 % 2, bits / 6 % 2, bits / 12 % 2);
+                let triplanar = bits / 24;
                 let mut constants = naga::back::PipelineConstants::default();
                 constants.insert("TECHNIQUE".into(), t.shader_id() as f64);
                 constants.insert("ALPHA_MODE".into(), alpha as f64);
                 constants.insert("UNLIT".into(), unlit as f64);
                 constants.insert("ENV".into(), env as f64);
                 constants.insert("BRDF".into(), brdf as f64);
+                constants.insert("TRIPLANAR".into(), triplanar as f64);
                 let what = format!(
-                    "{} {fs} alpha {alpha} unlit {unlit} env {env} brdf {brdf}",
+                    "{} {fs} alpha {alpha} unlit {unlit} env {env} brdf {brdf} triplanar {triplanar}",
                     t.name()
                 );
                 let (m, i) = naga::back::pipeline_constants::process_overrides(

@@ -205,3 +205,62 @@ fn an_unlit_material_shows_its_base_colour_whatever_lights_it() {
     let got = px(&draw(&scene(lit, 2.5)), W / 2, H / 2).truncate();
     assert!((got - want).abs().max_element() > 0.05, "{got}");
 }
+
+#[test]
+fn triplanar_mapping_equals_uv_mapping_on_a_face_down_each_axis() {
+    // The quad turned to face +Y, +Z and +X (as a mesh: object space turns with it), with the
+    // UVs the quad has: projected along its axis, the material lands where those UVs put it,
+    // upright and unmirrored, and the whiteout-reoriented normals light it the same.
+    use glam::Mat4;
+    let turns = [
+        ("+Y", Mat4::IDENTITY),
+        ("+Z", Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2)),
+        (
+            "+X",
+            Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2)
+                * Mat4::from_rotation_z(-std::f32::consts::FRAC_PI_2),
+        ),
+        // X → −X, Y → −Z, Z → −Y: the face turned away, seen from behind the others.
+        (
+            "−Z",
+            Mat4::from_mat3(glam::Mat3::from_cols(Vec3::NEG_X, Vec3::NEG_Z, Vec3::NEG_Y)),
+        ),
+    ];
+    let bricks = Material::bricks(128);
+    for (name, turn) in turns {
+        let mut mesh = Mesh::quad();
+        mesh.transform(turn);
+        let n = turn.transform_vector3(Vec3::Y);
+        let mut s = TestScene::new(mesh, bricks.clone());
+        s.size = (W, H);
+        // Looking at the face from along its normal, a little off the axis.
+        let side = if n.y.abs() > 0.5 { Vec3::Z } else { Vec3::Y };
+        s.camera = Camera::new(n * 2.6 + side * 0.3, Vec3::ZERO, 50.0);
+        s.shading.technique = Technique::Normal;
+        s.lights = vec![Light::directional(
+            n + side * 0.5 + n.cross(side) * 0.4,
+            Vec3::ONE,
+            1.0,
+        )];
+        let uv = s.render();
+        s.shading.mapping = relief_render::Mapping::Triplanar {
+            scale: 2.0,
+            sharpness: 4.0,
+        };
+        let tri = s.render();
+        let (max, mean) = uv.diff(&tri);
+        assert!(
+            mean < 0.5 && max <= 8,
+            "face {name}: max {max}, mean {mean}"
+        );
+        // And a shifted projection does change the picture (the test can fail).
+        s.shading.mapping = relief_render::Mapping::Triplanar {
+            scale: 1.7,
+            sharpness: 4.0,
+        };
+        assert!(
+            s.render().diff(&uv).1 > 2.0,
+            "face {name}: scale changes nothing"
+        );
+    }
+}

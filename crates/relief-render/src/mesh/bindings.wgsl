@@ -64,6 +64,9 @@ override UNLIT: bool = false;
 // Image-based lighting (env.rs): the environment's irradiance (spherical harmonics) and its
 // prefiltered specular cube replace the uniform ambient sky.
 override ENV: bool = false;
+// Triplanar mapping (triplanar.wgsl) instead of the mesh's texture coordinates; the renderer
+// draws it with normal mapping (no parallax).
+override TRIPLANAR: bool = false;
 // The specular model (Shading::brdf): Blinn-Phong or GGX metallic-roughness.
 override BRDF: u32 = BRDF_BLINN_PHONG;
 const BRDF_BLINN_PHONG: u32 = 0u;
@@ -214,6 +217,8 @@ struct Globals {
     env_sh: array<vec4<f32>, 9>,
     // x = intensity, y, z = sin, cos of the rotation about +Y, w = the cube's last level.
     env: vec4<f32>,
+    // Triplanar mapping: x = repeats per object-space unit, y = the blend's sharpness.
+    mapping: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> globals: Globals;

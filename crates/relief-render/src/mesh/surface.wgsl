@@ -7,7 +7,7 @@
 //
 // The fragment shader: decode the maps at the traced texture coordinate, light in tangent
 // space, and the debug views.
-// #import bindings vertex height_field exact parallax shadows ao object_shadows lighting
+// #import bindings vertex height_field exact parallax shadows ao object_shadows lighting triplanar
 
 // The height reads the shadow rays of every light (and --ao's horizons) take at this point, as
 // the lit shading would take them (0 with neither): the `steps` view and `relief bench` count
@@ -54,6 +54,14 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     let dy1 = dpdy(in.uv1);
     let dpx = dpdx(in.view_pos);
     let dpy = dpdy(in.view_pos);
+    var tp: Triplanar;
+    var n_obj = normalize(in.obj_normal);
+    if !front {
+        n_obj = -n_obj;
+    }
+    if TRIPLANAR {
+        tp = triplanar_setup(in.obj_pos, n_obj);
+    }
 
     // The interpolated, unnormalised frame (MikkTSpace's per-fragment bitangent).
     var n_i = in.normal;
@@ -118,7 +126,13 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     // Length of the mean normal over the texel footprint (alpha of the normal map's mips): 1
     // where the footprint is flat, smaller where its normals disagree.
     var normal_length = 1.0;
-    if TECHNIQUE != TECH_FLAT {
+    if TECHNIQUE != TECH_FLAT && TRIPLANAR {
+        // Blended over the planes in object space, then into this frame.
+        let nm = mat3x3<f32>(globals.normal_matrix[0].xyz, globals.normal_matrix[1].xyz, globals.normal_matrix[2].xyz);
+        let blended = tri_normal(tp, n_obj);
+        n_ts = view_to_tangent * normalize(nm * blended.xyz);
+        normal_length = clamp(blended.w, 1e-3, 1.0);
+    } else if TECHNIQUE != TECH_FLAT {
         // The map was decoded from `rgb * 2 - 1` on the CPU (with the Y convention applied) and
         // stored as floats, so it is read back as the vector itself.
         let texel = textureSampleGrad(normal_map, material_sampler, uv, dx, dy);
@@ -203,7 +217,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         }
         base = textureSampleGrad(albedo_map, material_sampler, in.uv1 + offset1, dx1, dy1);
     } else {
-        base = textureSampleGrad(albedo_map, material_sampler, uv, dx, dy);
+        base = map_sample(albedo_map, uv, dx, dy, tp);
     }
     // The vertex colour multiplies the base colour and its alpha (glTF 2.0 §3.7.2.1); the
     // alpha, read at the traced texture coordinate, cuts or blends (ALPHA_MODE).
@@ -217,7 +231,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         // KHR_materials_unlit: the base colour as it is; emission still adds.
         var unlit = albedo;
         if EMISSIVE {
-            unlit += globals.emissive.rgb * textureSampleGrad(emissive_map, material_sampler, uv, dx, dy).rgb;
+            unlit += globals.emissive.rgb * map_sample(emissive_map, uv, dx, dy, tp).rgb;
         }
         out.color = vec4<f32>(unlit, opacity);
         return out;
@@ -231,8 +245,8 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     var metallic = globals.pbr.y;
     if BRDF == BRDF_GGX {
         // At the traced texture coordinate, as the albedo and normal are read.
-        roughness *= textureSampleGrad(roughness_map, material_sampler, uv, dx, dy).r;
-        metallic *= textureSampleGrad(metallic_map, material_sampler, uv, dx, dy).r;
+        roughness *= map_sample(roughness_map, uv, dx, dy, tp).r;
+        metallic *= map_sample(metallic_map, uv, dx, dy, tp).r;
     }
     roughness = max(roughness, MIN_ROUGHNESS);
     var alpha = roughness * roughness;
@@ -272,7 +286,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     }
     if OCCLUSION_MAP {
         // At the traced texture coordinate, as the albedo and normal are read.
-        ao *= textureSampleGrad(occlusion_map, material_sampler, uv, dx, dy).r;
+        ao *= map_sample(occlusion_map, uv, dx, dy, tp).r;
     }
     var color = globals.ambient.rgb * ambient_albedo * ao;
     if ENV {
@@ -344,7 +358,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     if EMISSIVE {
         // Emitted radiance, at the traced texture coordinate as the albedo is read (glTF 2.0
         // §3.9.4: factor × texture); no light, shadow or occlusion changes it.
-        color += globals.emissive.rgb * textureSampleGrad(emissive_map, material_sampler, uv, dx, dy).rgb;
+        color += globals.emissive.rgb * map_sample(emissive_map, uv, dx, dy, tp).rgb;
     }
     out.color = vec4<f32>(color, opacity);
     return out;

@@ -24,6 +24,9 @@ struct VertexOut {
     @location(3) tangent: vec4<f32>,
     @location(4) uv1: vec2<f32>,
     @location(5) color: vec4<f32>,
+    // Object-space position and normal (triplanar mapping).
+    @location(6) obj_pos: vec3<f32>,
+    @location(7) obj_normal: vec3<f32>,
 }
 
 @vertex
@@ -35,6 +38,8 @@ fn vs_main(v: VertexIn) -> VertexOut {
     out.uv = v.uv * globals.uv_scale;
     out.uv1 = v.uv1 * globals.uv_scale;
     out.color = v.color;
+    out.obj_pos = v.position;
+    out.obj_normal = v.normal;
     // MikkTSpace's rule (mikktspace.h, "vertex shader"): normalise N and T per vertex, do not
     // renormalise per fragment, and rebuild B per fragment from the interpolated N and T. That is
     // what makes a baked normal map come out exactly as the baker saw it.

@@ -246,6 +246,7 @@ impl SceneArgs {
         let mut untextured = false;
         let mut notice = None;
         let mut lights = Vec::new();
+        let mut no_uvs = false;
         // A glTF's own materials are kept unless --albedo, --normal or --material replace them;
         // --normal-y down flips their normals and --height adds a height map to each (glTF has
         // none).
@@ -280,12 +281,19 @@ impl SceneArgs {
             MeshSpec::Cube => (Shape::Cube.mesh(), "cube".into()),
             MeshSpec::Sphere => (Shape::Sphere.mesh(), "sphere".into()),
             MeshSpec::Torus => (Shape::Torus.mesh(), "torus".into()),
-            MeshSpec::Obj(p) => (relief_core::obj::load_obj(p)?, p.display().to_string()),
+            MeshSpec::Obj(p) => {
+                // Without `vt`, the material is mapped triplanar (unless --mapping uv refuses).
+                let uv = self.mapping == Some(MappingKind::Uv);
+                let m = relief_core::obj::load_obj_with(p, uv)?;
+                no_uvs = !uv && m.uvs.iter().all(|t| *t == glam::Vec2::ZERO);
+                (m, p.display().to_string())
+            }
             MeshSpec::Gltf(p) => {
                 // A primitive without UVs is drawn in its material's factors; the maps given
                 // to replace the file's materials need UVs.
+                let triplanar = self.mapping == Some(MappingKind::Triplanar);
                 let load = relief_core::gltf_file::GltfLoad {
-                    require_uvs: !keeps_gltf,
+                    require_uvs: !keeps_gltf && !triplanar,
                     materials: true,
                 };
                 let mut g = relief_core::gltf_file::load_gltf_with(p, load).map_err(|e| {
@@ -377,6 +385,7 @@ impl SceneArgs {
             camera,
             notice,
             lights,
+            no_uvs,
         })
     }
 
@@ -492,6 +501,7 @@ impl SceneArgs {
             camera: gltf_camera,
             notice,
             lights: file_lights,
+            no_uvs,
         } = self.load_mesh_parts(split)?;
         let (mut material, mut material_report) = match gltf_material {
             // A glTF's own material, unless maps were given for the whole mesh.
@@ -567,6 +577,32 @@ impl SceneArgs {
         } else {
             model_rig(eye, target, radius)
         };
+        // Triplanar where asked, or by default where the mesh has no texture coordinates.
+        let mut shading = self.shading();
+        let mut notice = notice;
+        if no_uvs && self.mapping.is_none() && notice.is_none() {
+            notice = Some(format!(
+                "{mesh_name} has no texture coordinates: the material is mapped triplanar \
+                 (--mapping-scale), with normal mapping and no parallax"
+            ));
+        }
+        if self.mapping == Some(MappingKind::Triplanar) || (no_uvs && self.mapping.is_none()) {
+            let scale = self.mapping_scale.unwrap_or(radius * 0.5);
+            shading.mapping = relief_render::Mapping::Triplanar {
+                scale,
+                sharpness: self.mapping_sharpness,
+            };
+            material_report.push(format!(
+                "mapping: triplanar, {scale:.4} object units per repeat, sharpness {}{}; drawn \
+                 with normal mapping (no parallax)",
+                self.mapping_sharpness,
+                if no_uvs && self.mapping.is_none() {
+                    " (the mesh has no texture coordinates)"
+                } else {
+                    ""
+                }
+            ));
+        }
         Ok(CpuScene {
             mesh,
             mesh_name,
@@ -574,7 +610,7 @@ impl SceneArgs {
             model: Mat4::IDENTITY,
             camera: Camera::new(eye, target, fov),
             lights,
-            shading: self.shading(),
+            shading,
             material_report,
             extra,
             props: self.props()?,

@@ -276,6 +276,20 @@ pub struct SceneArgs {
     // glTF camera's field of view as any other value does.
     #[arg(long, allow_hyphen_values = true, value_name = "DEG")]
     pub fov: Option<f32>,
+    /// How the material is laid on the mesh: uv (its texture coordinates) or triplanar
+    /// (projected along the object-space axes, normals reoriented per plane by the whiteout
+    /// blend; drawn with normal mapping, no parallax) [default: uv, or triplanar for an OBJ
+    /// without texture coordinates]
+    #[arg(long, value_name = "uv|triplanar")]
+    pub mapping: Option<MappingKind>,
+    /// Triplanar mapping: object-space units per repeat of the material [default: a quarter of
+    /// the mesh's bounding sphere's diameter]
+    #[arg(long, value_parser = parse_mapping_scale, value_name = "F")]
+    pub mapping_scale: Option<f32>,
+    /// Triplanar mapping: the blend's sharpness, the exponent of the normal's components that
+    /// weigh the planes (1..=64; higher: sharper transitions)
+    #[arg(long, default_value_t = 4.0, value_parser = parse_mapping_sharpness, value_name = "F")]
+    pub mapping_sharpness: f32,
     /// wgpu backend: auto, vulkan, gl, metal, dx12
     #[arg(long, default_value = "auto", value_name = "NAME")]
     pub backend: Backend,
@@ -298,6 +312,8 @@ pub struct MeshParts {
     pub notice: Option<String>,
     /// A glTF scene's `KHR_lights_punctual` lights.
     pub lights: Vec<relief_core::gltf_file::GltfLight>,
+    /// The mesh has no texture coordinates (an OBJ without `vt`): triplanar by default.
+    pub no_uvs: bool,
 }
 
 pub struct CpuScene {

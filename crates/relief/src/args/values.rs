@@ -486,3 +486,26 @@ pub fn parse_env_intensity(s: &str) -> Result<f32, String> {
         .filter(|x| x.is_finite() && (0.0..=1000.0).contains(x))
         .ok_or_else(|| format!("environment intensity `{s}` is not a number in 0..=1000"))
 }
+
+/// `--mapping`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum MappingKind {
+    /// The mesh's texture coordinates.
+    Uv,
+    /// Projected along the object-space axes.
+    Triplanar,
+}
+
+pub fn parse_mapping_scale(s: &str) -> Result<f32, String> {
+    s.parse::<f32>()
+        .ok()
+        .filter(|x| x.is_finite() && *x > 0.0 && *x <= 1e6)
+        .ok_or_else(|| format!("mapping scale `{s}` is not a positive number of object units"))
+}
+
+pub fn parse_mapping_sharpness(s: &str) -> Result<f32, String> {
+    s.parse::<f32>()
+        .ok()
+        .filter(|x| x.is_finite() && (1.0..=64.0).contains(x))
+        .ok_or_else(|| format!("mapping sharpness `{s}` is not a number in 1..=64"))
+}

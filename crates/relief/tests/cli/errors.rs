@@ -67,9 +67,10 @@ fn bad_meshes_are_named() {
         &["gone.obj", "not found"],
     );
     std::fs::write(dir.path("nouv.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+    // Without texture coordinates it is mapped triplanar, unless --mapping uv asks for them.
     must_fail(
         &dir,
-        &["render", "--mesh", "nouv.obj"],
+        &["render", "--mesh", "nouv.obj", "--mapping", "uv"],
         &["nouv.obj", "texture coordinates"],
     );
     std::fs::write(

@@ -348,3 +348,74 @@ fn camera_picks_a_files_camera_by_index_or_name() {
     );
     must_fail(&dir, &["render", "--camera", "0"], &["--camera", "glTF"]);
 }
+
+#[test]
+fn an_obj_without_uvs_is_mapped_triplanar_like_the_same_obj_with_them() {
+    // The built-in quad as an OBJ with its UVs and without: projected from above at 2 units a
+    // repeat, the bricks land where the UVs put them.
+    let dir = Dir::new("triplanar");
+    let v = "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nvn 0 1 0\n";
+    std::fs::write(
+        dir.path("uv.obj"),
+        format!("{v}vt 0 1\nvt 1 1\nvt 1 0\nvt 0 0\nf 1/1/1 4/4/1 3/3/1\nf 1/1/1 3/3/1 2/2/1\n"),
+    )
+    .unwrap();
+    std::fs::write(
+        dir.path("bare.obj"),
+        format!("{v}f 1//1 4//1 3//1\nf 1//1 3//1 2//1\n"),
+    )
+    .unwrap();
+    let render = |mesh: &str, more: &[&str]| {
+        let out = format!("{mesh}.png");
+        let args = [
+            "render",
+            "--mesh",
+            mesh,
+            "--builtin",
+            "bricks:256",
+            "--technique",
+            "normal",
+            "--eye",
+            "0,2.5,1",
+            "--target",
+            "0,0,0",
+            "--light",
+            "0.5,2,0.8@4",
+            "--size",
+            "64x48",
+            "-v",
+            "-o",
+            &out,
+        ];
+        let o = relief(&dir.0, &[&args[..], more].concat());
+        assert!(o.status.success(), "{mesh}: {}", error_line(&o));
+        (
+            image::open(dir.path(&out)).unwrap().to_rgb8(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let (uv, _) = render("uv.obj", &[]);
+    let lumas: Vec<u8> = uv.pixels().map(|p| p.0[1]).collect();
+    let (lo, hi) = (lumas.iter().min().unwrap(), lumas.iter().max().unwrap());
+    assert!(hi - lo > 40, "the bricks are not drawn ({lo}..{hi})");
+    let (tri, log) = render("bare.obj", &["--mapping-scale", "2"]);
+    assert!(log.contains("mapping: triplanar"), "{log}");
+    let d = mean_diff(&uv, &tri);
+    assert!(d < 0.5, "triplanar is {d} off the UV-mapped quad");
+    // --mapping triplanar on the mesh with UVs draws the same; --mapping uv refuses the bare one.
+    let (forced, _) = render(
+        "uv.obj",
+        &["--mapping", "triplanar", "--mapping-scale", "2"],
+    );
+    assert!(mean_diff(&uv, &forced) < 0.5);
+    must_fail(
+        &dir,
+        &["render", "--mesh", "bare.obj", "--mapping", "uv"],
+        &["bare.obj", "vt"],
+    );
+    must_fail(
+        &dir,
+        &["render", "--mesh", "bare.obj", "--mapping-scale", "0"],
+        &["mapping scale"],
+    );
+}

@@ -6,7 +6,8 @@ use super::*;
 fn added_objects_in_a_plain_colour_need_no_texture_coordinates() {
     // A triangle without `vt` (OBJ) and a quad without TEXCOORD_0 whose material is a colour
     // (glTF): as objects drawn in a colour they need none; in a material with maps, or as the
-    // relief mesh under maps that replace the file's material, they are refused.
+    // relief mesh under maps that replace the file's material (or `--mapping uv`), they are
+    // refused.
     let dir = Dir::new("adduv");
     std::fs::write(
         dir.path("bare.obj"),
@@ -49,7 +50,7 @@ fn added_objects_in_a_plain_colour_need_no_texture_coordinates() {
     );
     must_fail(
         &dir,
-        &["render", "--mesh", "bare.obj"],
+        &["render", "--mesh", "bare.obj", "--mapping", "uv"],
         &["bare.obj", "vt", "UVs"],
     );
     must_fail(
