@@ -592,6 +592,10 @@ impl SceneArgs {
                 scale,
                 sharpness: self.mapping_sharpness,
             };
+            // The renderer draws it with normal mapping; so say the outputs' labels.
+            if shading.technique.uses_height() {
+                shading.technique = Technique::Normal;
+            }
             material_report.push(format!(
                 "mapping: triplanar, {scale:.4} object units per repeat, sharpness {}{}; drawn \
                  with normal mapping (no parallax)",
@@ -631,7 +635,7 @@ impl SceneArgs {
         }
         let mut parts = Vec::new();
         for (i, p) in self.props.iter().enumerate() {
-            parts.extend(p.parts(i, self.height_scale, self.normal_y)?);
+            parts.extend(p.parts(i, self.height_scale, self.normal_y, self.strict)?);
         }
         Ok(parts)
     }

@@ -142,7 +142,15 @@ impl PropSpec {
     /// read at `height_scale` (a height map alone derives its normals for it), a texture-set
     /// folder's normal map in the `normal_y` convention (`--normal-y`, as `--material`'s),
     /// a mesh file's own in OpenGL's (glTF's).
-    pub fn parts(&self, index: usize, height_scale: f32, normal_y: NormalY) -> Result<Vec<Prop>> {
+    /// `strict`: a glTF requiring an extension relief lacks is refused (else drawn with a
+    /// warning on stderr), as for the mesh.
+    pub fn parts(
+        &self,
+        index: usize,
+        height_scale: f32,
+        normal_y: NormalY,
+        strict: bool,
+    ) -> Result<Vec<Prop>> {
         let label = format!("--add {} ({})", index + 1, self.shape.name());
         let model = self.model();
         let part = |mesh: Mesh, mut material: Material, what: Option<&str>| {
@@ -207,6 +215,14 @@ impl PropSpec {
                     materials: true,
                 };
                 let g = relief_core::gltf_file::load_gltf_with(&p, load).map_err(own)?;
+                for w in &g.warnings {
+                    if strict {
+                        anyhow::bail!(
+                            "{label}: {w}; --strict refuses a file drawn without what it requires"
+                        );
+                    }
+                    eprintln!("warning: {label}: {w}");
+                }
                 let count = g.groups.len();
                 let mut parts = Vec::with_capacity(count);
                 for (i, group) in g.groups.into_iter().enumerate() {

@@ -162,6 +162,30 @@ fn a_gltf_requiring_an_unsupported_extension_renders_with_a_warning_or_is_refuse
         ],
         &["KHR_materials_clearcoat", "--strict"],
     );
+    // The same for an object added with --add.
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--add",
+            "coat.gltf",
+            "--size",
+            "32x32",
+            "-o",
+            "add.png",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        stderr.contains("warning: --add 1") && stderr.contains("KHR_materials_clearcoat"),
+        "{stderr}"
+    );
+    must_fail(
+        &dir,
+        &["render", "--add", "coat.gltf", "--strict", "-o", "add2.png"],
+        &["--add 1", "KHR_materials_clearcoat", "--strict"],
+    );
 }
 
 /// The quad of [`mesh_gltf`] (base colour 0.55, no normal map) with `lights` (the extension's JSON
