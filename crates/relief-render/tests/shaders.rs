@@ -135,6 +135,14 @@ fn the_embedded_modules_are_the_files_on_disk() {
 }
 
 /// Size and member offsets of a named struct in a module, as naga lays it out for uniforms.
+/// A WGSL struct's members (name, offset) against the Rust mirror's, in order.
+fn assert_members(members: &[(String, u32)], rust: &[(&str, usize)]) {
+    assert_eq!(members.len(), rust.len(), "member count");
+    for ((wn, wo), (rn, ro)) in members.iter().zip(rust) {
+        assert_eq!((wn.as_str(), *wo as usize), (*rn, *ro), "member {rn}");
+    }
+}
+
 fn layout_of(module: &naga::Module, name: &str) -> (u32, Vec<(String, u32)>) {
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();
@@ -188,10 +196,7 @@ fn globals_match_naga_layout() {
         ("env", offset_of!(Globals, env)),
         ("mapping", offset_of!(Globals, mapping)),
     ];
-    assert_eq!(members.len(), rust.len(), "member count");
-    for ((wn, wo), (rn, ro)) in members.iter().zip(&rust) {
-        assert_eq!((wn.as_str(), *wo as usize), (*rn, *ro), "member {rn}");
-    }
+    assert_members(&members, &rust);
     let (lsize, lmembers) = layout_of(&module, "Light");
     assert_eq!(lsize as usize, size_of::<GpuLight>());
     assert_eq!(lmembers[1].1 as usize, offset_of!(GpuLight, color));
@@ -212,10 +217,7 @@ fn the_environment_params_match_naga_layout() {
         ("world_from_clip", offset_of!(EnvParams, world_from_clip)),
         ("env", offset_of!(EnvParams, env)),
     ];
-    assert_eq!(members.len(), rust.len(), "member count");
-    for ((wn, wo), (rn, ro)) in members.iter().zip(&rust) {
-        assert_eq!((wn.as_str(), *wo as usize), (*rn, *ro), "member {rn}");
-    }
+    assert_members(&members, &rust);
 }
 
 /// The surface modes (alpha, unlit), image-based lighting and triplanar mapping, each with both BRDFs, for the
@@ -280,10 +282,7 @@ fn shadow_globals_match_naga_layout() {
         ("views", offset_of!(ShadowGlobals, views)),
         ("params", offset_of!(ShadowGlobals, params)),
     ];
-    assert_eq!(members.len(), rust.len(), "member count");
-    for ((wn, wo), (rn, ro)) in members.iter().zip(&rust) {
-        assert_eq!((wn.as_str(), *wo as usize), (*rn, *ro), "member {rn}");
-    }
+    assert_members(&members, &rust);
     let views = format!(
         "const MAX_SHADOW_VIEWS: u32 = {}u;",
         relief_render::shadow::MAX_SHADOW_VIEWS
@@ -491,8 +490,5 @@ fn the_shadow_caster_matches_naga_layout() {
         ("clip_from_model", offset_of!(Caster, clip_from_model)),
         ("push", offset_of!(Caster, push)),
     ];
-    assert_eq!(members.len(), rust.len(), "member count");
-    for ((wn, wo), (rn, ro)) in members.iter().zip(&rust) {
-        assert_eq!((wn.as_str(), *wo as usize), (*rn, *ro), "member {rn}");
-    }
+    assert_members(&members, &rust);
 }
