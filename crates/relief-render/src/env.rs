@@ -27,6 +27,8 @@ pub struct GpuEnvironment {
     /// The equirectangular source, linear RGBA half floats with a full mip chain (the
     /// background reads it; the prefilter read it).
     pub source: wgpu::TextureView,
+    /// The source's sampler: trilinear, repeating across the seam in u, clamped at the poles.
+    pub sampler: wgpu::Sampler,
     /// The specular cube map ([`CUBE_LEVELS`] roughness levels).
     pub cube: wgpu::TextureView,
     /// The irradiance's spherical-harmonic coefficients, with the cosine lobe's band factors
@@ -90,11 +92,12 @@ pub struct EnvParams {
 }
 const _: () = assert!(std::mem::size_of::<EnvParams>() == 96);
 
-/// The bind group of `source` with `params`.
+/// The bind group of `source`, read through `sampler`, with `params`.
 pub(crate) fn bind_group(
     device: &wgpu::Device,
     layout: &wgpu::BindGroupLayout,
     source: &wgpu::TextureView,
+    sampler: &wgpu::Sampler,
     params: &EnvParams,
 ) -> wgpu::BindGroup {
     let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
@@ -112,7 +115,7 @@ pub(crate) fn bind_group(
             },
             wgpu::BindGroupEntry {
                 binding: 1,
-                resource: wgpu::BindingResource::Sampler(&sampler(device)),
+                resource: wgpu::BindingResource::Sampler(sampler),
             },
             wgpu::BindGroupEntry {
                 binding: 2,
@@ -201,6 +204,7 @@ impl GpuEnvironment {
             );
         }
         let source = source_tex.create_view(&Default::default());
+        let source_sampler = sampler(device);
         let cube_tex = device.create_texture(&wgpu::TextureDescriptor {
             label: Some("relief environment cube"),
             size: wgpu::Extent3d {
@@ -252,7 +256,7 @@ impl GpuEnvironment {
                     world_from_clip: Mat4::IDENTITY.to_cols_array_2d(),
                     env: [1.0, 0.0, 1.0, 0.0],
                 };
-                let bg = bind_group(device, &bgl, &source, &params);
+                let bg = bind_group(device, &bgl, &source, &source_sampler, &params);
                 let view = cube_tex.create_view(&wgpu::TextureViewDescriptor {
                     label: Some("relief cube face"),
                     dimension: Some(wgpu::TextureViewDimension::D2),
@@ -285,6 +289,7 @@ impl GpuEnvironment {
             })?;
         Ok(GpuEnvironment {
             source,
+            sampler: source_sampler,
             cube: cube_tex.create_view(&wgpu::TextureViewDescriptor {
                 label: Some("relief environment cube"),
                 dimension: Some(wgpu::TextureViewDimension::Cube),

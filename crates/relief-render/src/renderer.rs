@@ -1341,7 +1341,7 @@ impl Renderer {
             scene.shading.env_rotation,
             scene.shading.env_intensity,
         );
-        let bg = crate::env::bind_group(&self.device, layout, &env.source, &params);
+        let bg = crate::env::bind_group(&self.device, layout, &env.source, &env.sampler, &params);
         Some((pipeline.clone(), bg))
     }
 
