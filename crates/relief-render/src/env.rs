@@ -125,6 +125,59 @@ pub(crate) fn bind_group(
     })
 }
 
+/// The background's layout and pipeline (`fs_background`) for a render pass into `format`
+/// with `samples` and a `depth` attachment: drawn first, behind everything, leaving the depth
+/// buffer as cleared.
+pub(crate) fn background_pipeline(
+    device: &wgpu::Device,
+    format: wgpu::TextureFormat,
+    samples: u32,
+    depth: wgpu::TextureFormat,
+) -> (wgpu::BindGroupLayout, wgpu::RenderPipeline) {
+    let layout = layout(device);
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("env.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(ENV_WGSL.into()),
+    });
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("relief environment background"),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("relief environment background"),
+        layout: Some(&pipeline_layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs_fullscreen"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: depth,
+            depth_write_enabled: Some(false),
+            depth_compare: Some(wgpu::CompareFunction::Always),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: wgpu::MultisampleState {
+            count: samples,
+            mask: !0,
+            alpha_to_coverage_enabled: false,
+        },
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs_background"),
+            compilation_options: Default::default(),
+            targets: &[Some(format.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    (layout, pipeline)
+}
+
 /// The background's parameters for a camera of `view` and `projection`, an environment
 /// turned `rotation_deg` about +Y and scaled by `intensity`.
 pub(crate) fn background_params(

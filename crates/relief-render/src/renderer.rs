@@ -1289,50 +1289,12 @@ impl Renderer {
     ) -> Option<(wgpu::RenderPipeline, wgpu::BindGroup)> {
         let env = scene.environment.filter(|_| scene.shading.env_background)?;
         if self.background.is_none() {
-            let device = &self.device;
-            let layout = crate::env::layout(device);
-            let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("env.wgsl"),
-                source: wgpu::ShaderSource::Wgsl(crate::env::ENV_WGSL.into()),
-            });
-            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-                label: Some("relief environment background"),
-                bind_group_layouts: &[Some(&layout)],
-                immediate_size: 0,
-            });
-            let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("relief environment background"),
-                layout: Some(&pipeline_layout),
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: Some("vs_fullscreen"),
-                    compilation_options: Default::default(),
-                    buffers: &[],
-                },
-                primitive: Default::default(),
-                // Drawn first, behind everything, leaving the depth buffer as cleared.
-                depth_stencil: Some(wgpu::DepthStencilState {
-                    format: DEPTH_FORMAT,
-                    depth_write_enabled: Some(false),
-                    depth_compare: Some(wgpu::CompareFunction::Always),
-                    stencil: Default::default(),
-                    bias: Default::default(),
-                }),
-                multisample: wgpu::MultisampleState {
-                    count: self.samples,
-                    mask: !0,
-                    alpha_to_coverage_enabled: false,
-                },
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: Some("fs_background"),
-                    compilation_options: Default::default(),
-                    targets: &[Some(self.format.into())],
-                }),
-                multiview_mask: None,
-                cache: None,
-            });
-            self.background = Some((layout, pipeline));
+            self.background = Some(crate::env::background_pipeline(
+                &self.device,
+                self.format,
+                self.samples,
+                DEPTH_FORMAT,
+            ));
         }
         let (layout, pipeline) = self.background.as_ref().unwrap();
         let params = crate::env::background_params(
