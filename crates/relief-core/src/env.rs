@@ -61,10 +61,9 @@ impl Environment {
                 ),
             ));
         }
-        let srgb = !matches!(
-            img,
-            image::DynamicImage::ImageRgb32F(_) | image::DynamicImage::ImageRgba32F(_)
-        ) && img.color().bytes_per_pixel() <= 4;
+        // 8 bits a channel is display-referred (sRGB); 16-bit and float maps are linear.
+        use image::ColorType as C;
+        let srgb = matches!(img.color(), C::L8 | C::La8 | C::Rgb8 | C::Rgba8);
         let rgb = img.to_rgb32f();
         let texels = rgb
             .pixels()
@@ -343,6 +342,22 @@ mod tests {
         let env = Environment::load(&p).unwrap();
         assert_eq!((env.width, env.height), (16, 8));
         assert!((env.texels[0] - Vec3::splat(0.5)).length() < 1e-6);
+        // 8-bit images are sRGB-encoded; 16-bit ones (grey with alpha included) linear.
+        let p8 = dir.join("srgb.png");
+        image::GrayImage::from_pixel(16, 8, image::Luma([188]))
+            .save(&p8)
+            .unwrap();
+        let lin = Environment::load(&p8).unwrap().texels[0].x;
+        assert!(
+            (lin - crate::material::srgb_to_linear(188.0 / 255.0)).abs() < 1e-4,
+            "{lin}"
+        );
+        let p16 = dir.join("linear16.png");
+        image::ImageBuffer::<image::LumaA<u16>, _>::from_pixel(16, 8, image::LumaA([32768, 65535]))
+            .save(&p16)
+            .unwrap();
+        let lin = Environment::load(&p16).unwrap().texels[0].x;
+        assert!((lin - 32768.0 / 65535.0).abs() < 1e-4, "{lin}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
