@@ -19,7 +19,7 @@ pub fn level_count(w: u32, h: u32) -> u32 {
 }
 
 /// One 2×2 (or 3-wide at odd edges) box-filter step over any averageable texel type.
-fn downsample<T: Copy>(
+pub(crate) fn downsample<T: Copy>(
     src: &[T],
     w: u32,
     h: u32,

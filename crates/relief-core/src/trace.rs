@@ -486,12 +486,26 @@ pub fn quad_reference(
     map: &HeightMap,
     view_proj: DMat4,
     eye: DVec3,
-    (width, height): (u32, u32),
+    size: (u32, u32),
     height_scale: f64,
     uv_scale: DVec2,
 ) -> Vec<Option<Hit>> {
+    rays_reference(
+        map,
+        &quad_rays(view_proj, eye, size, height_scale, uv_scale),
+    )
+}
+
+/// The rays of [`quad_reference`]: per pixel the entry UV and the UV shift per unit depth.
+pub fn quad_rays(
+    view_proj: DMat4,
+    eye: DVec3,
+    (width, height): (u32, u32),
+    height_scale: f64,
+    uv_scale: DVec2,
+) -> Vec<Option<(DVec2, DVec2)>> {
     let inv = view_proj.inverse();
-    let pixel = |px: u32, py: u32| -> Option<Hit> {
+    let pixel = |px: u32, py: u32| -> Option<(DVec2, DVec2)> {
         let ndc_x = (px as f64 + 0.5) / width as f64 * 2.0 - 1.0;
         let ndc_y = 1.0 - (py as f64 + 0.5) / height as f64 * 2.0;
         let far = inv * DVec4::new(ndc_x, ndc_y, 1.0, 1.0);
@@ -510,11 +524,11 @@ pub fn quad_reference(
         let v = -dir;
         let v_ts = DVec3::new(v.x, -v.z, v.y);
         let shift = DVec2::new(-v_ts.x, v_ts.y) / v_ts.z.max(1e-3) * height_scale;
-        Some(trace(map, uv0, shift))
+        Some((uv0, shift))
     };
-    in_parallel((width * height) as usize, |i| {
-        pixel(i as u32 % width, i as u32 / width)
-    })
+    (0..width * height)
+        .map(|i| pixel(i % width, i / width))
+        .collect()
 }
 
 /// Reference hits for rays as a renderer traced them: per pixel its entry UV and UV shift per
@@ -523,6 +537,39 @@ pub fn quad_reference(
 pub fn rays_reference(map: &HeightMap, rays: &[Option<(DVec2, DVec2)>]) -> Vec<Option<Hit>> {
     in_parallel(rays.len(), |i| {
         rays[i].map(|(uv0, shift)| trace(map, uv0, shift))
+    })
+}
+
+/// One ray through the fields its footprint level `lod` selects ([`crate::field`]): the hit
+/// in field `L`, blended with the hit in field `L + 1` by the weight
+/// [`crate::field::level_weight`] gives, as the shader's `exact` blends them. `cells` counts
+/// both walks.
+pub fn trace_lod(fields: &[HeightMap], uv0: DVec2, shift: DVec2, lod: f32) -> Hit {
+    let (level, w) = crate::field::level_weight(lod, fields.len());
+    let a = trace(&fields[level], uv0, shift);
+    if w <= 0.0 {
+        return a;
+    }
+    let b = trace(&fields[level + 1], uv0, shift);
+    let w = w as f64;
+    Hit {
+        uv: a.uv + (b.uv - a.uv) * w,
+        depth: a.depth + (b.depth - a.depth) * w,
+        entry: uv0,
+        cells: a.cells + b.cells,
+    }
+}
+
+/// [`rays_reference`] through the fields of each ray's footprint level (`lods`, per ray as
+/// the shader computed it; `None` or a missing one: level 0).
+pub fn rays_reference_lod(
+    fields: &[HeightMap],
+    rays: &[Option<(DVec2, DVec2)>],
+    lods: &[Option<f32>],
+) -> Vec<Option<Hit>> {
+    in_parallel(rays.len(), |i| {
+        let lod = lods.get(i).copied().flatten().unwrap_or(f32::NEG_INFINITY);
+        rays[i].map(|(uv0, shift)| trace_lod(fields, uv0, shift, lod))
     })
 }
 
@@ -548,6 +595,33 @@ fn in_parallel<T: Send + Clone>(n: usize, f: impl Fn(usize) -> Option<T> + Sync)
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn footprint_traces_are_continuous_across_levels() {
+        // Just below an integer level the blend is nearly all the next level's trace, and at
+        // the integer it is that trace alone: no step where the footprint crosses a level
+        // (what LOD_BLEND is for). Without the blend the two sides would be different fields.
+        let fields = crate::field::exact_fields(&crate::procedural::noise(64));
+        let (mut worst, mut apart) = (0.0f64, 0.0f64);
+        for i in 0..200 {
+            let a = i as f64 * 0.618;
+            let uv0 = DVec2::new(a.fract(), (a * 1.7).fract());
+            let shift = DVec2::new(a.cos(), a.sin()) * 0.05;
+            for level in 1..4 {
+                let below = trace_lod(&fields, uv0, shift, level as f32 - 1e-5);
+                let at = trace_lod(&fields, uv0, shift, level as f32);
+                worst = worst.max((below.uv - at.uv).length() * 64.0);
+                // The finer field alone, for scale: the two fields' hits differ.
+                let finer = trace(&fields[level - 1], uv0, shift);
+                apart = apart.max((finer.uv - at.uv).length() * 64.0);
+            }
+        }
+        assert!(worst < 1e-3, "a step of {worst} texels at a level");
+        assert!(
+            apart > 0.5,
+            "the fields' hits differ by {apart} texels at most"
+        );
+    }
 
     fn close(a: f64, b: f64, eps: f64) -> bool {
         (a - b).abs() <= eps

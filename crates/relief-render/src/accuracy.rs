@@ -6,7 +6,7 @@ use crate::gpu::Gpu;
 use crate::offscreen::read_texture;
 use crate::scene::{DebugView, Scene};
 use glam::{DMat4, DVec2, DVec3};
-use relief_core::trace::{quad_reference, Hit};
+use relief_core::trace::Hit;
 use relief_core::HeightMap;
 
 /// Float target format of hit images.
@@ -100,7 +100,7 @@ fn render_floats_as(
     let floats: Vec<f32> = if format == wgpu::TextureFormat::Rgba16Float {
         bytes
             .chunks_exact(2)
-            .map(|h| crate::half::f16_to_f32(u16::from_le_bytes([h[0], h[1]])))
+            .map(|h| relief_core::half::f16_to_f32(u16::from_le_bytes([h[0], h[1]])))
             .collect()
     } else {
         bytemuck::cast_slice::<u8, f32>(&bytes).to_vec()
@@ -120,23 +120,76 @@ fn render_floats_as(
 /// depth, a count, a visibility), and binary16 holds it exactly (its most negative finite).
 const BACKGROUND: f64 = -65504.0;
 
-/// The CPU reference hits for the built-in quad drawn with identity model matrix by `scene`.
+/// The CPU reference hits for the built-in quad drawn with identity model matrix by `scene`,
+/// in the full-resolution field as `exact` stores it (the heights quantized to 16 bits,
+/// [`relief_core::field::quantized`]).
 pub fn reference_hits(
     scene: &Scene,
     height: &HeightMap,
     width_px: u32,
     height_px: u32,
 ) -> Vec<Option<Hit>> {
+    relief_core::trace::rays_reference(
+        &relief_core::field::quantized(height),
+        &quad_rays_of(scene, (width_px, height_px)),
+    )
+}
+
+/// The rays of [`reference_hits`].
+fn quad_rays_of(scene: &Scene, (width_px, height_px): (u32, u32)) -> Vec<Option<(DVec2, DVec2)>> {
     let aspect = width_px as f32 / height_px as f32;
     let vp = scene.camera.projection(aspect) * scene.camera.view();
-    quad_reference(
-        height,
+    relief_core::trace::quad_rays(
         DMat4::from_cols_array(&vp.to_cols_array().map(|x| x as f64)),
         scene.camera.eye.as_dvec3(),
         (width_px, height_px),
         scene.shading.height_scale as f64,
         scene.shading.uv_scale.as_dvec2(),
     )
+}
+
+/// Per pixel, the footprint level `exact` traced ([`render_levels`]; `None`: nothing drawn).
+pub type Levels = Vec<Option<f32>>;
+
+/// The footprint level `exact` traced at each pixel of `scene` (the `level` debug view: bias
+/// applied, before clamping), `None` where nothing is drawn.
+pub fn render_levels(gpu: &Gpu, scene: &Scene, size: (u32, u32)) -> Result<Levels> {
+    let img = render_floats(gpu, scene, DebugView::Level, size.0, size.1)?;
+    Ok(img.pixels.iter().map(|p| p.map(|p| p[0])).collect())
+}
+
+/// The CPU reference of `exact` in `scene` as it traces: each pixel's ray through the fields of
+/// its footprint level ([`relief_core::trace::trace_lod`]), with the levels read back from the
+/// GPU ([`render_levels`]). Returns the hits and the levels.
+pub fn footprint_reference(
+    gpu: &Gpu,
+    scene: &Scene,
+    height: &HeightMap,
+    size: (u32, u32),
+    rays: ReferenceRays,
+) -> Result<(Vec<Option<Hit>>, Levels)> {
+    let lods = render_levels(gpu, scene, size)?;
+    let fields = relief_core::field::exact_fields(height);
+    let rays = match rays {
+        ReferenceRays::Quad => quad_rays_of(scene, size),
+        ReferenceRays::Shader => shader_rays(gpu, scene, size)?,
+    };
+    Ok((
+        relief_core::trace::rays_reference_lod(&fields, &rays, &lods),
+        lods,
+    ))
+}
+
+/// The texel size of the field each pixel traced, in level-0 texels (`2^L`, L the finer of the
+/// two levels at its footprint `lods`, [`relief_core::field::level_weight`]): hit errors divided
+/// by it are in texels of that level.
+pub fn level_texels(lods: &[Option<f32>], fields: usize) -> Vec<f64> {
+    lods.iter()
+        .map(|l| {
+            let lod = l.unwrap_or(f32::NEG_INFINITY);
+            (relief_core::field::level_weight(lod, fields).0 as f64).exp2()
+        })
+        .collect()
 }
 
 /// How often the GPU's visibility of `light` (a [`render_floats`] image of the `shadow` debug
@@ -398,6 +451,17 @@ pub fn compare(
     reference: &[Option<Hit>],
     map: (u32, u32),
 ) -> (ErrorStats, Vec<f32>) {
+    compare_in(gpu, reference, map, &[])
+}
+
+/// [`compare`] with each pixel's error divided by `texel[i]` (level-0 texels per texel of the
+/// level it traced, [`level_texels`]; a missing one: 1), so that it is in texels of that level.
+pub fn compare_in(
+    gpu: &HitImage,
+    reference: &[Option<Hit>],
+    map: (u32, u32),
+    texel: &[f64],
+) -> (ErrorStats, Vec<f32>) {
     let size = DVec2::new(map.0 as f64, map.1 as f64);
     let mut errors = Vec::new();
     let mut per_pixel = vec![f32::NAN; gpu.pixels.len()];
@@ -409,7 +473,8 @@ pub fn compare(
         samples_sum += g[3] as f64;
         samples_max = samples_max.max(g[3] as f64);
         if let Some(Some(r)) = reference.get(i) {
-            let e = ((DVec2::new(g[0] as f64, g[1] as f64) - r.uv) * size).length();
+            let e = ((DVec2::new(g[0] as f64, g[1] as f64) - r.uv) * size).length()
+                / texel.get(i).copied().unwrap_or(1.0);
             per_pixel[i] = e as f32;
             errors.push(e);
         }
@@ -490,8 +555,9 @@ pub fn shader_rays(
 
 /// The hit error of `scene` drawn at `size`: the GPU's hits against the CPU reference's, which
 /// is traced into `reference` when that is `None` (one view and height scale may share it
-/// across techniques), from the `rays` given. Returns the statistics and the per-pixel error
-/// (for heatmaps).
+/// across techniques), from the `rays` given. `exact` is measured against the fields it traced
+/// instead ([`footprint_reference`], not cached), its errors in texels of the level each pixel
+/// traced. Returns the statistics and the per-pixel error (for heatmaps).
 pub fn hit_error(
     gpu: &Gpu,
     scene: &Scene,
@@ -501,16 +567,28 @@ pub fn hit_error(
     reference: &mut Option<Vec<Option<Hit>>>,
 ) -> Result<(ErrorStats, Vec<f32>)> {
     let hits = render_hits(gpu, scene, size.0, size.1)?;
+    let map = (height.width, height.height);
+    if scene.shading.technique == crate::scene::Technique::Exact {
+        let (reference, lods) = footprint_reference(gpu, scene, height, size, rays)?;
+        let fields = relief_core::mip::level_count(height.width, height.height) as usize;
+        return Ok(compare_in(
+            &hits,
+            &reference,
+            map,
+            &level_texels(&lods, fields),
+        ));
+    }
     if reference.is_none() {
         *reference = Some(match rays {
             ReferenceRays::Quad => reference_hits(scene, height, size.0, size.1),
-            ReferenceRays::Shader => {
-                relief_core::trace::rays_reference(height, &shader_rays(gpu, scene, size)?)
-            }
+            ReferenceRays::Shader => relief_core::trace::rays_reference(
+                &relief_core::field::quantized(height),
+                &shader_rays(gpu, scene, size)?,
+            ),
         });
     }
     let reference = reference.as_ref().expect("traced above");
-    Ok(compare(&hits, reference, (height.width, height.height)))
+    Ok(compare(&hits, reference, map))
 }
 
 /// A camera on the quad's `x = 0` plane, `angle_deg` from the normal, looking at the centre.

@@ -218,18 +218,6 @@ impl Gpu {
         )
     }
 
-    /// Whether the adapter reads `textureLoad` at one mip level per 2×2 pixel quad instead of
-    /// per pixel: Mesa's llvmpipe through OpenGL does (measured with Mesa 22.3: where a quad's
-    /// pixels asked for different levels of the mipmapped exact pyramid, some read another
-    /// level's coordinates and got zeros, and the exact tracer missed the field on 7.5 % of a
-    /// smooth map's pixels; the same driver through Vulkan, lavapipe, reads per pixel). Its
-    /// materials store the pyramid as an atlas read at level 0 only
-    /// ([`PyramidLayout::Atlas`](crate::resources::PyramidLayout)).
-    pub fn fetches_one_level_per_quad(&self) -> bool {
-        let i = self.adapter.get_info();
-        i.backend == wgpu::Backend::Gl && i.name.contains("llvmpipe")
-    }
-
     /// The adapter's backend.
     pub fn backend(&self) -> wgpu::Backend {
         self.adapter.get_info().backend

@@ -6,7 +6,7 @@
 //! joined by [`wgsl::compose`].
 //!
 //! The modules, from the bottom up; each uses only those before it (`tests/layers.rs` checks):
-//! [`error`], [`half`], [`wgsl`], [`passes`], [`mips`], [`gpu`], [`resources`], [`env`](mod@env),
+//! [`error`], [`wgsl`], [`passes`], [`mips`], [`gpu`], [`resources`], [`env`](mod@env),
 //! [`scene`], [`shadow`], [`readback`], [`renderer`], [`offscreen`], [`accuracy`], [`upscale`].
 //!
 //! # Example
@@ -56,7 +56,8 @@ pub mod accuracy;
 pub mod env;
 pub mod error;
 pub mod gpu;
-pub mod half;
+/// Half floats, for the float targets read back ([`relief_core::half`]).
+pub use relief_core::half;
 pub mod mips;
 pub mod offscreen;
 pub mod passes;

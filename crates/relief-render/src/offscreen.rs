@@ -76,7 +76,7 @@ impl Offscreen {
         let bytes = self.render_layers(gpu, &[*scene])?;
         Ok(bytes
             .chunks_exact(2)
-            .map(|h| crate::half::f16_to_f32(u16::from_le_bytes([h[0], h[1]])))
+            .map(|h| relief_core::half::f16_to_f32(u16::from_le_bytes([h[0], h[1]])))
             .collect())
     }
 

@@ -2,7 +2,7 @@
 //! viewer and the tests.
 
 use crate::gpu::Gpu;
-use crate::resources::{PyramidLayout, Vertex};
+use crate::resources::Vertex;
 use crate::scene::{
     DebugView, Object, Scene, Shadows, Technique, MAX_BAKED_AO_SIZE, MAX_LIGHTS,
     MAX_PENUMBRA_PLANES,
@@ -66,13 +66,15 @@ pub struct Globals {
     pub shadow_sharpness: f32,
     /// The strips a penumbra's disc is cut into.
     pub penumbra_planes: u32,
-    /// The exact pyramid's top level, and for an atlas ([`PyramidLayout::Atlas`]) its width and
-    /// its level 0's rows (`relief_core::mip::exact_pyramid_atlas_size`).
-    pub pyramid_width: u32,
-    /// An atlas's level-0 rows (see `pyramid_width`).
-    pub pyramid_rows: u32,
-    /// The pyramid's top level (see `pyramid_width`).
-    pub pyramid_top: u32,
+    /// How many of `fields` are used.
+    pub field_count: u32,
+    /// [`crate::Shading::lod_bias`].
+    pub lod_bias: f32,
+    /// Per field of the exact tracer ([`relief_core::field::atlas_layout`]): its atlas's corner
+    /// (x, y), its atlas's width, its level-0 rows | its top level << 16.
+    pub fields: [[u32; 4]; MAX_FIELDS],
+    /// [`relief_core::field::LOD_BLEND`].
+    pub lod_blend: f32,
     /// [`crate::Shading::ao_radius`] (UV units; 0: no ambient occlusion).
     pub ao_radius: f32,
     /// [`crate::Shading::uv_scale`]: both UV sets are multiplied by it in the vertex shader.
@@ -94,7 +96,11 @@ pub struct Globals {
     /// blend's sharpness.
     pub mapping: [f32; 4],
 }
-const _: () = assert!(std::mem::size_of::<Globals>() == 1264);
+const _: () = assert!(std::mem::size_of::<Globals>() == 1520);
+
+/// The most fields an exact atlas holds (mesh/bindings.wgsl's `MAX_FIELDS`): mip levels of a
+/// map up to 32768 texels a side.
+pub const MAX_FIELDS: usize = 16;
 
 impl Globals {
     /// The uniforms of `material`'s ambient occlusion bake under `scene`'s shading: the
@@ -170,6 +176,11 @@ impl Globals {
             refine_steps: s.refine.min(32),
             shadow_sharpness: s.shadow_sharpness,
             penumbra_planes: s.penumbra_planes.clamp(1, MAX_PENUMBRA_PLANES),
+            lod_bias: if s.lod_bias.is_finite() {
+                s.lod_bias
+            } else {
+                0.0
+            },
             ao_radius: s.ao_radius.max(0.0),
             // The material's own factors (a glTF's), else the scene's; its maps multiply them.
             pbr: {
@@ -210,20 +221,28 @@ impl Globals {
         g.with_height_field(object.material)
     }
 
-    /// These uniforms with `material`'s height field: its range and size, and where the exact
-    /// pyramid's levels lie (the padding is a function of the map's size).
+    /// These uniforms with `material`'s height field: its range and size, and where each of the
+    /// exact tracer's fields lies in its atlas (a function of the map's size).
     fn with_height_field(mut self, material: &crate::resources::GpuMaterial) -> Globals {
         let (hw, hh) = material.height_size;
-        let (pw, ph, levels) = relief_core::mip::exact_pyramid_size(hw, hh);
+        let (_, places) = relief_core::field::atlas_layout(hw, hh);
         self.material = [
-            material.height_range.1,
+            // The fields' highest point: the tracer starts there.
+            relief_core::field::quantize(material.height_range.1),
             material.height_range.0,
             hw as f32,
             hh as f32,
         ];
-        self.pyramid_width = 2 * pw;
-        self.pyramid_rows = ph.div_ceil(2);
-        self.pyramid_top = levels - 1;
+        self.field_count = places.len().min(MAX_FIELDS) as u32;
+        for (f, p) in self.fields.iter_mut().zip(&places) {
+            *f = [
+                p.origin.0,
+                p.origin.1,
+                2 * p.padded.0,
+                p.padded.1.div_ceil(2) | (p.levels - 1) << 16,
+            ];
+        }
+        self.lod_blend = relief_core::field::LOD_BLEND;
         self
     }
 }
@@ -244,9 +263,6 @@ struct PipelineKey {
     /// `exact` on a height map whose sides are powers of two (false for the other techniques,
     /// which ignore it, so that they share one pipeline per material size).
     tile_pow2: bool,
-    /// The exact pyramid is stored as an atlas ([`PyramidLayout::Atlas`]; false where nothing
-    /// reads it).
-    pyramid_atlas: bool,
     /// `fs_depth` (writes the traced point's depth, --depth-offset) instead of `fs_main`.
     depth_offset: bool,
     /// Height-field ambient occlusion (`--ao`).
@@ -302,8 +318,6 @@ impl PipelineKey {
                 let (w, h) = object.material.height_size;
                 w.is_power_of_two() && h.is_power_of_two()
             },
-            pyramid_atlas: object.material.pyramid_layout == PyramidLayout::Atlas
-                && (s.technique == Technique::Exact || shadows == Shadows::Exact || ao),
             depth_offset: s.depth_offset,
             object_shadows,
             brdf: s.brdf,
@@ -321,7 +335,7 @@ impl PipelineKey {
     }
 
     /// The values of the shader's overrides.
-    fn constants(&self) -> [(&'static str, f64); 19] {
+    fn constants(&self) -> [(&'static str, f64); 18] {
         let b = |on: bool| if on { 1.0 } else { 0.0 };
         [
             ("TECHNIQUE", self.technique.shader_id() as f64),
@@ -333,7 +347,6 @@ impl PipelineKey {
             ("TOKSVIG", b(self.toksvig)),
             ("ALBEDO_UV1", b(self.albedo_uv1)),
             ("TILE_POW2", b(self.tile_pow2)),
-            ("PYRAMID_ATLAS", b(self.pyramid_atlas)),
             ("OBJECT_SHADOWS", self.object_shadows as f64),
             ("AO", b(self.ao)),
             ("OCCLUSION_MAP", b(self.occlusion_map)),
@@ -384,12 +397,12 @@ pub struct Renderer {
     material_groups: std::collections::HashMap<u64, wgpu::BindGroup>,
     shadows: crate::shadow::ShadowMaps,
     /// Baked ambient occlusion ([`crate::Shading::ao_baked`]): whether the adapter can render
-    /// and filter the maps (R16Float), the bake's pipelines by (`TILE_POW2`, `PYRAMID_ATLAS`,
+    /// and filter the maps (R16Float), the bake's pipelines by (`TILE_POW2`,
     /// `OCCLUSION_MAP`), the bakes made and being made, by (material id, height scale, radius,
     /// width), how they are spread over frames, and whether the last render drew a draft.
     can_bake: bool,
     bake_pipelines:
-        std::collections::HashMap<(bool, bool, bool, wgpu::TextureFormat), wgpu::RenderPipeline>,
+        std::collections::HashMap<(bool, bool, wgpu::TextureFormat), wgpu::RenderPipeline>,
     bakes: std::collections::HashMap<BakeKey, Bake>,
     bake_pacing: Option<BakePacing>,
     bake_report: BakeReport,
@@ -507,8 +520,17 @@ impl Renderer {
             ],
         });
         let tex = |binding| crate::passes::fragment_texture_entry(binding, true);
-        // The exact tracer's f32 pyramid is read with textureLoad only.
-        let unfiltered = |binding| crate::passes::fragment_texture_entry(binding, false);
+        // The exact tracer's atlas (RGBA16Uint) is read with textureLoad only.
+        let unsigned = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Uint,
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        };
         let material_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("relief material"),
             entries: &[
@@ -527,7 +549,7 @@ impl Renderer {
                     ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
                     count: None,
                 },
-                unfiltered(5),
+                unsigned(5),
                 tex(6),
                 tex(7),
                 tex(8),
@@ -852,17 +874,12 @@ impl Renderer {
         let format = texture.format();
         let key = (
             w.is_power_of_two() && h.is_power_of_two(),
-            material.pyramid_layout == PyramidLayout::Atlas,
             material.has_occlusion,
             format,
         );
         if !self.bake_pipelines.contains_key(&key) {
             let b = |on: bool| if on { 1.0 } else { 0.0 };
-            let constants = [
-                ("TILE_POW2", b(key.0)),
-                ("PYRAMID_ATLAS", b(key.1)),
-                ("OCCLUSION_MAP", b(key.2)),
-            ];
+            let constants = [("TILE_POW2", b(key.0)), ("OCCLUSION_MAP", b(key.1))];
             let pipeline = crate::passes::fullscreen_pipeline_with(
                 &self.device,
                 &self.module,

@@ -2,10 +2,10 @@
 
 use crate::error::{RenderError, Result};
 use crate::gpu::Gpu;
-use crate::half::f32_to_f16;
 use crate::mips::{MipFilter, Mipmapper};
 use bytemuck::{Pod, Zeroable};
 use glam::Vec3;
+use relief_core::half::f32_to_f16;
 use relief_core::{mip, Material, Mesh};
 use wgpu::util::DeviceExt;
 
@@ -246,8 +246,9 @@ pub struct GpuMaterial {
     pub normal: wgpu::TextureView,
     /// The height map (linear, mipmapped).
     pub height: wgpu::TextureView,
-    /// The exact tracer's pyramid ([`relief_core::mip::exact_pyramid`]): the corner heights of
-    /// every bilinear cell at level 0, a bounding plane and thickness over its cells above.
+    /// The exact tracer's fields, one per mip level, with their pyramids
+    /// ([`relief_core::field::field_atlas`]): the corner heights of every bilinear cell at
+    /// level 0, bounding planes over its cells above.
     pub exact_pyramid: wgpu::TextureView,
     /// The ambient occlusion map ([`relief_core::Material::occlusion`]; 1×1 white without one).
     pub occlusion: wgpu::TextureView,
@@ -269,16 +270,14 @@ pub struct GpuMaterial {
     pub height_range: (f32, f32),
     /// The albedo's size in texels.
     pub size: (u32, u32),
-    /// The height map's size (the exact pyramid is padded:
+    /// The height map's size (the exact fields' pyramids are padded:
     /// `relief_core::mip::exact_pyramid_size`).
     pub height_size: (u32, u32),
-    /// How the exact pyramid is stored (the shader reads it accordingly).
-    pub pyramid_layout: PyramidLayout,
     /// Wall time of building the mip chains on the GPU, in milliseconds (submit to
     /// completion).
     pub mip_ms: f64,
-    /// Wall time of building the exact pyramid on the CPU and handing its levels to the queue
-    /// (the upload's copy), in milliseconds.
+    /// Wall time of building the exact fields' atlas on the CPU and handing it to the queue (the
+    /// upload's copy), in milliseconds.
     pub pyramid_ms: f64,
     /// The maps whose mip chain came from the CPU reference because the adapter cannot render
     /// their format (empty on Vulkan and Metal).
@@ -341,60 +340,14 @@ impl MaterialTextures {
     }
 }
 
-/// How a material's exact pyramid is stored ([`GpuMaterial::pyramid_layout`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum PyramidLayout {
-    /// Level `k` as mip level `k` ([`mip::exact_pyramid_texture_size`]), read at a per-pixel
-    /// level: the faster of the two on lavapipe, and the default.
-    Mipmapped,
-    /// Every level in one mip level ([`mip::exact_pyramid_atlas_size`]), for adapters that
-    /// fetch one mip level per 2×2 pixel quad, where lanes of a quad at different levels of a
-    /// mipmapped pyramid read wrong texels.
-    Atlas,
-}
-
-impl PyramidLayout {
-    /// The layout `gpu` reads correctly and fastest.
-    pub fn for_gpu(gpu: &Gpu) -> PyramidLayout {
-        if gpu.fetches_one_level_per_quad() {
-            PyramidLayout::Atlas
-        } else {
-            PyramidLayout::Mipmapped
-        }
-    }
-
-    /// The texture's size and mip level count for a `pw`×`ph` pyramid of `levels` levels.
-    pub fn texture_size(self, pw: u32, ph: u32, levels: u32) -> (u32, u32, u32) {
-        match self {
-            PyramidLayout::Mipmapped => {
-                let (w, h) = mip::exact_pyramid_texture_size(pw, ph, levels);
-                (w, h, levels)
-            }
-            PyramidLayout::Atlas => {
-                let (w, h) = mip::exact_pyramid_atlas_size(pw, ph, levels);
-                (w, h, 1)
-            }
-        }
-    }
-
-    /// Where level `k` is stored: its mip level and its origin there.
-    pub fn level_origin(self, pw: u32, ph: u32, k: u32) -> (u32, (u32, u32)) {
-        match self {
-            PyramidLayout::Mipmapped => (k, (0, 0)),
-            PyramidLayout::Atlas => (0, mip::exact_pyramid_atlas_origin(pw, ph, k)),
-        }
-    }
-}
-
 /// GPU memory a material's textures take, from its map sizes alone (before anything is
 /// created): albedo and emission RGBA8, normals RGBA16F and heights R16F with full mip chains, and the exact
-/// pyramid, RGBA32F, padded as [`mip::exact_pyramid_size`] says and stored in `layout`.
-pub fn material_bytes(material: &Material, layout: PyramidLayout) -> u64 {
+/// tracer's atlas of fields, RGBA16Uint ([`relief_core::field::atlas_layout`]).
+pub fn material_bytes(material: &Material) -> u64 {
     let (aw, ah) = material.albedo.dimensions();
     let (nw, nh) = (material.normal.width, material.normal.height);
     let (hw, hh) = (material.height.width, material.height.height);
-    let (pw, ph, pyramid_levels) = mip::exact_pyramid_size(hw, hh);
-    let (sw, sh, sl) = layout.texture_size(pw, ph, pyramid_levels);
+    let ((sw, sh), _) = relief_core::field::atlas_layout(hw, hh);
     let levels = mip::level_count;
     // The one-channel maps (R16F), or their one white texel.
     let one_channel: u64 = [&material.occlusion, &material.roughness, &material.metallic]
@@ -413,7 +366,7 @@ pub fn material_bytes(material: &Material, layout: PyramidLayout) -> u64 {
         + chain_bytes(ew, eh, levels(ew, eh), 4)
         + chain_bytes(nw, nh, levels(nw, nh), 8)
         + chain_bytes(hw, hh, levels(hw, hh), 2)
-        + chain_bytes(sw, sh, sl, 16)
+        + chain_bytes(sw, sh, 1, 8)
         + one_channel
 }
 
@@ -554,76 +507,59 @@ fn upload<B: AsRef<[u8]>>(
     texture
 }
 
-/// Uploads the exact pyramid (`mip::exact_pyramid`'s levels of a `pw`×`ph` padded map) in
-/// `layout`, each level in [`mip::exact_pyramid_position`]'s layout, a few rows at a time (the
-/// whole of it is 341 MiB at 4096², so no second copy is made).
-fn upload_pyramid(
-    gpu: &Gpu,
-    levels: &[Vec<[f32; 4]>],
-    pw: u32,
-    ph: u32,
-    layout: PyramidLayout,
-) -> wgpu::Texture {
-    let (sw, sh, mip_levels) = layout.texture_size(pw, ph, levels.len() as u32);
+/// Uploads the exact tracer's atlas of every field's pyramid
+/// ([`relief_core::field::field_atlas`]) as one RGBA16Uint texture, a band of rows at a time.
+fn upload_atlas(gpu: &Gpu, atlas: &relief_core::field::FieldAtlas) -> wgpu::Texture {
     let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("relief exact pyramid"),
+        label: Some("relief exact fields"),
         size: wgpu::Extent3d {
-            width: sw,
-            height: sh,
+            width: atlas.width,
+            height: atlas.height,
             depth_or_array_layers: 1,
         },
-        mip_level_count: mip_levels,
+        mip_level_count: 1,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,
-        format: wgpu::TextureFormat::Rgba32Float,
+        format: FIELD_FORMAT,
         usage: wgpu::TextureUsages::TEXTURE_BINDING
             | wgpu::TextureUsages::COPY_DST
             | wgpu::TextureUsages::COPY_SRC,
         view_formats: &[],
     });
-    for (k, level) in levels.iter().enumerate() {
-        let (w, h) = ((pw >> k).max(1), (ph >> k).max(1));
-        let (mip_level, (ox, oy)) = layout.level_origin(pw, ph, k as u32);
-        // The level's extent: two texels per entry, a row per pair of rows.
-        let lw = 2 * w;
-        // Texture rows per write: about 1 MiB.
-        let chunk = ((1 << 16) / lw).max(1);
-        for r0 in (0..h.div_ceil(2)).step_by(chunk as usize) {
-            let rows = chunk.min(h.div_ceil(2) - r0);
-            let mut out = vec![[0.0f32; 4]; (lw * rows) as usize];
-            for y in 2 * r0..(2 * (r0 + rows)).min(h) {
-                for x in 0..w {
-                    let (sx, sy) = mip::exact_pyramid_position(x, y);
-                    out[((sy - r0) * lw + sx) as usize] = level[(y * w + x) as usize];
-                }
-            }
-            gpu.queue.write_texture(
-                wgpu::TexelCopyTextureInfo {
-                    texture: &texture,
-                    mip_level,
-                    origin: wgpu::Origin3d {
-                        x: ox,
-                        y: oy + r0,
-                        z: 0,
-                    },
-                    aspect: wgpu::TextureAspect::All,
-                },
-                bytemuck::cast_slice(&out),
-                wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(lw * 16),
-                    rows_per_image: Some(rows),
-                },
-                wgpu::Extent3d {
-                    width: lw,
-                    height: rows,
-                    depth_or_array_layers: 1,
-                },
-            );
-        }
+    // Rows per write: about 4 MiB.
+    let chunk = ((1 << 19) / atlas.width).max(1);
+    for r0 in (0..atlas.height).step_by(chunk as usize) {
+        let rows = chunk.min(atlas.height - r0);
+        let (a, b) = (
+            (r0 * atlas.width) as usize,
+            ((r0 + rows) * atlas.width) as usize,
+        );
+        gpu.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d { x: 0, y: r0, z: 0 },
+                aspect: wgpu::TextureAspect::All,
+            },
+            bytemuck::cast_slice(&atlas.texels[a..b]),
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(atlas.width * 8),
+                rows_per_image: Some(rows),
+            },
+            wgpu::Extent3d {
+                width: atlas.width,
+                height: rows,
+                depth_or_array_layers: 1,
+            },
+        );
     }
     texture
 }
+
+/// The exact tracer's atlas format: 16-bit heights and bounds, 8 bytes an entry
+/// ([`relief_core::field`]).
+pub const FIELD_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Uint;
 
 impl GpuMaterial {
     /// Uploads a material and builds its mip chains and pyramid. A device that runs out of
@@ -634,8 +570,7 @@ impl GpuMaterial {
         gpu.catch_out_of_memory(|| Self::build(gpu, material))
             .map_err(|detail| RenderError::OutOfMemory {
                 what: format!("material {}", material.name),
-                mib: material_bytes(material, PyramidLayout::for_gpu(gpu)) as f64
-                    / (1024.0 * 1024.0),
+                mib: material_bytes(material) as f64 / (1024.0 * 1024.0),
                 detail,
             })?
     }
@@ -757,23 +692,22 @@ impl GpuMaterial {
         let metallic = one_channel("metallic map", &material.metallic)?;
         let gpu_chain = on_gpu("height map", F::R16Float);
         let height = upload_linear(gpu, "relief height map", &material.height, gpu_chain);
-        let (pw, ph, pyramid_levels) = mip::exact_pyramid_size(hw, hh);
-        let pyramid_layout = PyramidLayout::for_gpu(gpu);
-        let (sw, sh, _) = pyramid_layout.texture_size(pw, ph, pyramid_levels);
+        let ((sw, sh), _) = relief_core::field::atlas_layout(hw, hh);
         check_size(
             gpu,
-            &format!("{}'s exact pyramid", material.describe("height map")),
+            &format!("{}'s exact fields", material.describe("height map")),
             sw,
             sh,
         )?;
-        // The exact tracer's pyramid (relief_core::mip::exact_pyramid), built on the CPU: each
-        // coarse entry's bound is a plane fitted over all of its texels, which is no 2×2 mip
-        // filter. RGBA32F, because its level 0 holds the four f32 corner heights of each cell
-        // (the patch is solved from the heights as loaded, in full precision).
+        // The exact tracer's fields and their pyramids (relief_core::field), built on the CPU:
+        // each coarse entry's bound is a plane fitted over all of its texels, which is no 2×2
+        // mip filter.
         let start = std::time::Instant::now();
         let exact_pyramid = {
-            let (pyramid, pw, ph) = mip::exact_pyramid(&material.height.data, hw, hh);
-            upload_pyramid(gpu, &pyramid, pw, ph, pyramid_layout)
+            let atlas = relief_core::field::field_atlas(&relief_core::field::exact_fields(
+                &material.height,
+            ));
+            upload_atlas(gpu, &atlas)
         };
         let pyramid_ms = start.elapsed().as_secs_f64() * 1e3;
         for (t, f) in [
@@ -841,7 +775,6 @@ impl GpuMaterial {
                 }),
             size: (aw, ah),
             height_size: (hw, hh),
-            pyramid_layout,
             surface: material.surface,
             mip_ms,
             pyramid_ms,

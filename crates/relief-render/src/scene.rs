@@ -114,6 +114,12 @@ named_enum!(
         /// entry UV and UV displacement per unit depth, as the shader computed them (the CPU
         /// reference of meshes other than the built-in quad traces these).
         Ray = "ray",
+        /// The footprint's mip level that `exact` traces its field at (blue level 0, green 3,
+        /// red 6 or coarser; between integers two levels blend): what `--lod-bias` moves.
+        Lod = "lod",
+        /// Raw `(level, 0, 0, 0)` for a float target: the level [`DebugView::Lod`] shows, bias
+        /// applied, before clamping (the CPU reference traces the same fields).
+        Level = "level",
     }
 );
 
@@ -484,6 +490,10 @@ pub struct Shading {
     /// How the relief mesh's objects ([`Object::tiles`]) read their material: through their
     /// texture coordinates, or projected along the object-space axes.
     pub mapping: Mapping,
+    /// Added to the footprint's mip level before `exact` picks the fields it traces
+    /// ([`relief_core::field`]): negative sharper (level 0 sooner, more reads), positive
+    /// cheaper and smoother.
+    pub lod_bias: f32,
 }
 
 /// How a material is laid on a mesh.
@@ -532,6 +542,7 @@ impl Default for Shading {
             ao_baked: false,
             env_intensity: 1.0,
             env_rotation: 0.0,
+            lod_bias: 0.0,
             env_background: false,
             mapping: Mapping::Uv,
         }

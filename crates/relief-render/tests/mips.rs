@@ -1,14 +1,12 @@
 //! GPU-built mip chains against the CPU reference (relief_core::mip), and the uploaded exact
-//! pyramid against the CPU build.
+//! fields against the CPU build.
 
 mod common;
 
 use common::gpu;
 use glam::Vec3;
-use relief_core::mip::exact_pyramid_position;
 use relief_core::{mip, HeightMap, Material, NormalMap};
 use relief_render::half::f16_to_f32;
-use relief_render::resources::PyramidLayout;
 use relief_render::{read_texture_level, GpuMaterial};
 
 /// A deterministic pseudo-random value in [0, 1).
@@ -110,35 +108,18 @@ fn gpu_mips_match_the_cpu_reference() {
             );
         }
     }
-    // The exact pyramid (built on the CPU and uploaded): every level as built, padding included
-    // (37×23 pads to 48×32 with five levels).
-    let (levels, _, _) = mip::exact_pyramid(&m.height.data, w, h);
+    // The exact fields' atlas (built on the CPU and uploaded), padding included (37×23 pads to
+    // 48×32 with five levels), bit for bit.
     assert_eq!(mip::exact_pyramid_size(w, h), (48, 32, 5));
-    assert_eq!(
-        gm.textures.exact_pyramid.mip_level_count() as usize,
-        levels.len()
-    );
-    // Stored with row pairs side by side (mip::exact_pyramid_position): 96×16.
+    let atlas = relief_core::field::field_atlas(&relief_core::field::exact_fields(&m.height));
     let tex = &gm.textures.exact_pyramid;
-    assert_eq!((tex.width(), tex.height()), (96, 16));
-    for (k, want) in levels.iter().enumerate() {
-        let got = read_texture_level(g, tex, k as u32).unwrap();
-        let got: &[[f32; 4]] = bytemuck::cast_slice(&got);
-        let (lw, lh) = ((96 >> k).max(1), (16 >> k).max(1));
-        assert_eq!(got.len(), lw * lh, "exact pyramid level {k}");
-        let (w, h) = ((48 >> k).max(1), (32 >> k).max(1));
-        assert_eq!(want.len(), w * h, "exact pyramid level {k}");
-        for y in 0..h {
-            for x in 0..w {
-                let (sx, sy) = exact_pyramid_position(x as u32, y as u32);
-                assert_eq!(
-                    got[sy as usize * lw + sx as usize],
-                    want[y * w + x],
-                    "exact pyramid level {k} entry ({x}, {y})"
-                );
-            }
-        }
-    }
+    assert_eq!((tex.width(), tex.height()), (atlas.width, atlas.height));
+    let got = read_texture_level(g, tex, 0).unwrap();
+    let got: &[[u16; 4]] = bytemuck::cast_slice(&got);
+    assert!(
+        got == atlas.texels.as_slice(),
+        "the atlas differs from the CPU's"
+    );
 }
 
 #[test]
@@ -157,22 +138,20 @@ fn black_and_white_average_to_linear_half_on_the_gpu() {
 
 #[test]
 fn texture_memory_is_what_the_map_sizes_predict() {
-    // Square powers of two: every chain has (4^(n+1) - 1) / 3 texels; 4 + 8 + 2 + 16 bytes per
-    // texel for albedo, normals, heights and the exact pyramid, whose texture has one texel
-    // more (row pairs side by side: its 1×1 top level is stored 2×1); the 2 bytes of each
-    // white texel standing for no ambient occlusion, roughness or metallic map, and the 4 of
-    // the one standing for no emission map.
+    // Square powers of two: every chain has (4^(n+1) - 1) / 3 texels; 4 + 8 + 2 bytes per
+    // texel for albedo, normals and heights; the exact fields' atlas, 8 bytes a texel, is field
+    // 0's (row pairs side by side, 2w × h/2, its coarser levels in a band of h/4 below) and the
+    // coarser fields' below that, as tall as field 1's own (3h/8); the 2 bytes of each white
+    // texel standing for no ambient occlusion, roughness or metallic map, and the 4 of the one
+    // standing for no emission map.
     let m = Material::bricks(256);
     let texels = (4u64.pow(9) - 1) / 3;
-    let want = texels * 30 + 16 + 3 * 2 + 4;
-    assert_eq!(
-        relief_render::resources::material_bytes(&m, PyramidLayout::Mipmapped),
-        want
-    );
+    let want = texels * 14 + 512 * (128 + 64 + 96) * 8 + 3 * 2 + 4;
+    assert_eq!(relief_render::resources::material_bytes(&m), want);
     let g = GpuMaterial::new(gpu(), &m).unwrap();
     assert_eq!(g.textures.bytes(), want);
     // Odd sizes, different per map: the prediction from sizes alone matches what was created
-    // (the pyramid padded to 112×64, not the 128×64 of powers of two, and stored 224×32).
+    // (field 0's pyramid padded to 112×64, not the 128×64 of powers of two).
     let mut odd = random_material(37, 23);
     odd.height = HeightMap::new(100, 60, |x, y| rnd(x * 7 + y * 131));
     odd.normal = NormalMap::constant(50, 31, Vec3::Z);
@@ -184,13 +163,17 @@ fn texture_memory_is_what_the_map_sizes_predict() {
     let g = GpuMaterial::new(gpu(), &odd).unwrap();
     assert_eq!(
         g.textures.bytes(),
-        relief_render::resources::material_bytes(&odd, PyramidLayout::Mipmapped)
+        relief_render::resources::material_bytes(&odd)
     );
     assert_eq!(
         (
             g.textures.exact_pyramid.width(),
             g.textures.exact_pyramid.height()
         ),
-        (224, 32)
+        relief_core::field::atlas_layout(100, 60).0
+    );
+    assert_eq!(
+        relief_core::field::atlas_layout(100, 60).1[0].padded,
+        (112, 64)
     );
 }

@@ -94,11 +94,11 @@ fn exact_matches_the_cpu_reference_on_a_non_square_power_of_two_map() {
 
 #[test]
 fn exact_meets_a_straight_ramp_in_a_few_reads() {
-    // A ramp rising along v, h = 0.25 + v/512 (dyadic: exact in f32, so its texels lie on one
-    // plane exactly), and a tiling seam where it wraps. Away from the seam every coarse entry
-    // of the pyramid is that plane exactly (thickness 0), so a ray meets it in the first such
-    // entry it reads: where a flat (maximum) bound would descend to level 0 and solve the
-    // patches there.
+    // A ramp rising along v, h = 0.25 + v/512, and a tiling seam where it wraps. Away from the
+    // seam every coarse entry of the pyramid is that plane to within the 16-bit heights' and
+    // f16 slopes' rounding (a few unorm16 steps thick), so a ray meets it within an entry or
+    // two of where it enters it: where a flat (maximum) bound would descend to level 0 and
+    // solve the patches there.
     let map = HeightMap::new(256, 256, |_, y| 0.25 + y as f32 / 512.0);
     let m = procedural::material_from_height("ramp", map.clone(), SCALE);
     let g = gpu();
@@ -116,8 +116,9 @@ fn exact_meets_a_straight_ramp_in_a_few_reads() {
         );
         // Reads per pixel against the cells its ray crosses before the hit (what a tracer
         // that solves every cell reads): a ray descends from its starting entry (which holds
-        // the seam at 80°) to the first entry that is the plane, and meets it there. (Measured:
-        // 1.5 reads for 24 cells at 60°, 3.3 for 58 at 80°; with flat bounds only, 4.0 and 6.5.)
+        // the seam at 80°) to the plane's entries and meets the field there. (Measured: 2.9
+        // reads for 24 cells at 60°, 80°: see below; with f32 heights and bounds, exact planes:
+        // 1.5 and 3.3; with flat bounds only, 4.0 and 6.5.)
         let (mut reads, mut cells, mut n) = (0.0, 0.0, 0.0);
         for (g, r) in hit.pixels.iter().zip(&reference) {
             if let (Some(g), Some(r)) = (g, r) {
@@ -126,7 +127,7 @@ fn exact_meets_a_straight_ramp_in_a_few_reads() {
         }
         let (reads, cells) = (reads / n, cells / n);
         assert!(
-            reads * 12.0 < cells,
+            reads * 6.0 < cells,
             "{angle}°: {reads:.2} reads per pixel, {cells:.1} cells crossed"
         );
     }

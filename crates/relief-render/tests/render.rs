@@ -636,9 +636,9 @@ fn gl_and_vulkan_agree() {
         let g = s.render_on(&gl);
         let flip = g.flip_mean(&vk);
         let (_, mean) = g.diff(&vk);
-        // Measured: FLIP 4e-5 or less. (`exact` has 0.02 where llvmpipe's GL, which fetches
-        // one mip level per pixel quad, reads the mipmapped pyramid instead of the atlas,
-        // PyramidLayout::Atlas: a test that fails without it.)
+        // Measured: FLIP 4e-5 or less. (`exact` had 0.02 where llvmpipe's GL, which fetches
+        // one mip level per pixel quad, read a mipmapped pyramid: the atlas is read at level 0
+        // only.)
         assert!(
             flip < 0.001 && mean < 0.05,
             "{t} shadows {shadows}: flip {flip}, mean abs {mean}"
@@ -698,7 +698,7 @@ fn gl_and_vulkan_agree() {
             let (agree, dark) =
                 shadow_agreement(&vis, &points, &s.material.height, &s.lights[0], scale);
             // Measured: both agree on 99.98 % of the pixels or more (GL on 98.3 % when it read a
-            // mipmapped pyramid, see Gpu::fetches_one_level_per_quad).
+            // mipmapped pyramid, which llvmpipe's GL fetches at one level per pixel quad).
             let bound = 0.995;
             assert!(
                 dark > 0.02 && agree >= bound,
@@ -890,50 +890,35 @@ fn toksvig_changes_only_where_mipped_normals_disagree() {
 }
 
 #[test]
-fn the_exact_pyramid_reaches_each_backend_intact() {
-    // The exact tracer trusts every level's bounds: each backend's pyramid texture, read back,
-    // must hold the CPU's pyramid bit for bit, each level where the shader looks for it:
-    // mipmapped on Vulkan, an atlas on llvmpipe's GL (Gpu::fetches_one_level_per_quad).
+fn the_exact_fields_reach_each_backend_intact() {
+    // The exact tracer trusts every level's bounds: each backend's atlas of fields, read back,
+    // must hold the CPU's bit for bit (relief_core::field::field_atlas), on a power-of-two map
+    // and on one that is not.
     let gl =
         Gpu::new(Backend::Gl).unwrap_or_else(|e| {
             panic!("this test needs an OpenGL adapter (Mesa's llvmpipe through EGL; ./test installs it): {e}")
         });
-    let m = Material::bricks(256);
-    let (pyramid, pw, ph) =
-        relief_core::mip::exact_pyramid(&m.height.data, m.height.width, m.height.height);
-    use relief_render::resources::{material_bytes, PyramidLayout};
-    for (name, g, layout) in [
-        ("vulkan", common::gpu(), PyramidLayout::Mipmapped),
-        ("gl", &gl, PyramidLayout::Atlas),
-    ] {
-        let gm = relief_render::GpuMaterial::new(g, &m).unwrap();
-        assert_eq!(gm.pyramid_layout, layout, "{name}");
-        assert_eq!(
-            gm.textures.bytes(),
-            material_bytes(&m, layout),
-            "{name}: memory"
-        );
-        let tex = &gm.textures.exact_pyramid;
-        for (level, want) in pyramid.iter().enumerate() {
-            let want: &[[u32; 4]] = bytemuck::cast_slice(want);
-            let (mip, (ox, oy)) = layout.level_origin(pw, ph, level as u32);
-            let got = relief_render::offscreen::read_texture_level(g, tex, mip).unwrap();
-            let got: &[[u32; 4]] = bytemuck::cast_slice(&got);
-            let tw = (tex.width() >> mip).max(1);
-            // Each entry where relief_core::mip::exact_pyramid_position puts it in its level.
-            let (w, h) = ((pw >> level).max(1), (ph >> level).max(1));
-            let bad = (0..h)
-                .flat_map(|y| (0..w).map(move |x| (x, y)))
-                .filter(|&(x, y)| {
-                    let (sx, sy) = relief_core::mip::exact_pyramid_position(x, y);
-                    got[((oy + sy) * tw + ox + sx) as usize] != want[(y * w + x) as usize]
-                })
+    use relief_render::resources::material_bytes;
+    for m in [Material::bricks(256), Material::bricks(300)] {
+        let atlas = relief_core::field::field_atlas(&relief_core::field::exact_fields(&m.height));
+        for (name, g) in [("vulkan", common::gpu()), ("gl", &gl)] {
+            let gm = relief_render::GpuMaterial::new(g, &m).unwrap();
+            assert_eq!(gm.textures.bytes(), material_bytes(&m), "{name}: memory");
+            let tex = &gm.textures.exact_pyramid;
+            assert_eq!((tex.width(), tex.height()), (atlas.width, atlas.height));
+            let got = relief_render::offscreen::read_texture_level(g, tex, 0).unwrap();
+            let got: &[[u16; 4]] = bytemuck::cast_slice(&got);
+            let bad = got
+                .iter()
+                .zip(&atlas.texels)
+                .filter(|(a, b)| a != b)
                 .count();
             assert_eq!(
                 bad,
                 0,
-                "{name}: level {level}: {bad} of {} entries differ",
-                want.len()
+                "{name} {}²: {bad} of {} entries differ",
+                m.height.width,
+                atlas.texels.len()
             );
         }
     }

@@ -184,9 +184,10 @@ fn globals_match_naga_layout() {
         ("refine_steps", offset_of!(Globals, refine_steps)),
         ("shadow_sharpness", offset_of!(Globals, shadow_sharpness)),
         ("penumbra_planes", offset_of!(Globals, penumbra_planes)),
-        ("pyramid_width", offset_of!(Globals, pyramid_width)),
-        ("pyramid_rows", offset_of!(Globals, pyramid_rows)),
-        ("pyramid_top", offset_of!(Globals, pyramid_top)),
+        ("field_count", offset_of!(Globals, field_count)),
+        ("lod_bias", offset_of!(Globals, lod_bias)),
+        ("fields", offset_of!(Globals, fields)),
+        ("lod_blend", offset_of!(Globals, lod_blend)),
         ("ao_radius", offset_of!(Globals, ao_radius)),
         ("uv_scale", offset_of!(Globals, uv_scale)),
         ("pbr", offset_of!(Globals, pbr)),
@@ -374,7 +375,6 @@ fn every_technique_specialisation_compiles() {
         "TILE_POW2",
         "SHADOWS",
         "PENUMBRA",
-        "PYRAMID_ATLAS",
         "OBJECT_SHADOWS",
         "AO",
         "OCCLUSION_MAP",
@@ -394,8 +394,7 @@ fn every_technique_specialisation_compiles() {
     }
     // Every technique × debug view × entry point × shadow mode (none for `flat` and `normal`,
     // as the renderer draws them; exact ones with and without penumbrae) × combination of the four flags, and for `exact` (the only
-    // technique the renderer sets it for) with and without TILE_POW2, and wherever the exact
-    // pyramid is read (`exact`, exact shadows) with and without PYRAMID_ATLAS.
+    // technique the renderer sets it for) with and without TILE_POW2.
     for t in Technique::ALL {
         let pow2s: &[bool] = if *t == Technique::Exact {
             &[false, true]
@@ -420,16 +419,9 @@ fn every_technique_specialisation_compiles() {
                 .into_iter()
                 .flat_map(|fs| shadows.iter().map(move |s| (fs, s)))
             {
-                let atlases: &[bool] = if *t == Technique::Exact || *shadow == Shadows::Exact {
-                    &[false, true]
-                } else {
-                    &[false]
-                };
-                for (bits, &atlas) in
-                    (0..1u32 << FLAGS.len()).flat_map(|bits| atlases.iter().map(move |a| (bits, a)))
-                {
+                for bits in 0..1u32 << FLAGS.len() {
                     let what = format!(
-                        "{} {} {fs} shadows {} penumbra {penumbra} flags {bits:04b} (object shadows: ones mod 3) pow2 {pow2} atlas {atlas}",
+                        "{} {} {fs} shadows {} penumbra {penumbra} flags {bits:04b} (object shadows: ones mod 3) pow2 {pow2}",
                         t.name(),
                         d.name(),
                         shadow.name()
@@ -440,7 +432,6 @@ fn every_technique_specialisation_compiles() {
                     constants.insert("TILE_POW2".into(), pow2 as u8 as f64);
                     constants.insert("SHADOWS".into(), shadow.shader_id() as f64);
                     constants.insert("PENUMBRA".into(), *penumbra as u8 as f64);
-                    constants.insert("PYRAMID_ATLAS".into(), atlas as u8 as f64);
                     for (i, name) in FLAGS.iter().enumerate() {
                         constants.insert(name.to_string(), (bits >> i & 1) as f64);
                     }

@@ -97,7 +97,7 @@ fn snapshot_debug_views() {
     for d in DebugView::ALL.iter().copied().filter(|d| {
         !matches!(
             d,
-            DebugView::None | DebugView::Hit | DebugView::Error | DebugView::Ray
+            DebugView::None | DebugView::Hit | DebugView::Error | DebugView::Ray | DebugView::Level
         )
     }) {
         let mut s = default_scene();
@@ -108,6 +108,13 @@ fn snapshot_debug_views() {
             s.shading.technique = Technique::Exact;
             s.shading.shadows = Shadows::Exact;
             s.lights = vec![Light::directional(Vec3::new(1.0, 0.3, 0.5), Vec3::ONE, 1.0)];
+        }
+        if d == DebugView::Lod {
+            // The footprint's levels as `exact` picks them (not pinned at level 0): a
+            // 1024² map grows coarser toward the horizon.
+            s.shading.technique = Technique::Exact;
+            s.shading.lod_bias = 0.0;
+            s.material = Material::bricks(1024);
         }
         check(&format!("debug-{d}"), &s.render());
         if d == DebugView::Shadow {

@@ -40,14 +40,14 @@ pub struct BenchArgs {
     #[arg(long, allow_hyphen_values = true, value_parser = clap::value_parser!(u32).range(1..=10_000), value_name = "N")]
     frames: Option<u32>,
     /// Scenes to run, comma-separated: built-in materials (bricks, steps, dunes, noise), each
-    /// as `relief render --builtin NAME` draws it
-    #[arg(
-        long,
-        value_delimiter = ',',
-        default_value = "bricks,steps,dunes,noise",
-        value_name = "LIST"
-    )]
-    scenes: Vec<Builtin>,
+    /// as `relief render --builtin NAME` draws it (default: all four, or bricks and noise with
+    /// --scaling)
+    #[arg(long, value_delimiter = ',', value_name = "LIST")]
+    scenes: Option<Vec<Builtin>>,
+    /// Run every scene at 256², 1024² and 4096² maps and end with a table of each technique's
+    /// cost against the map size (the median over the views, and its ratio to 1024²'s)
+    #[arg(long, conflicts_with = "map_size")]
+    scaling: bool,
     /// View angles from the normal, degrees, comma-separated
     #[arg(
         long,
@@ -96,6 +96,11 @@ pub struct BenchArgs {
     /// dielectric; see `relief render --help`)
     #[arg(long, default_value = "blinn-phong", value_name = "blinn-phong|ggx")]
     brdf: relief_render::Brdf,
+    /// Added to the mip level `exact` traces at (see `relief render --help`); its rows also
+    /// give the mean level traced and the p99 error against the CPU reference of those fields,
+    /// in texels of each pixel's level
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0.0, value_parser = crate::args::parse_lod_bias, value_name = "LEVELS")]
+    lod_bias: f32,
     /// Skip the CPU reference (timing and samples only; error columns are empty)
     #[arg(long)]
     no_reference: bool,
@@ -122,13 +127,23 @@ struct Header<'a> {
     /// --ao-mode baked.
     ao_baked: bool,
     brdf: relief_render::Brdf,
+    lod_bias: f32,
+    /// `--scaling`: the rows are at every map size of [`SCALING_MAPS`].
+    scaling: bool,
 }
+
+/// A lod bias that keeps `exact` at level 0 whatever the footprint.
+const FULL_RESOLUTION: f32 = -64.0;
+
+/// The map sizes of `--scaling`.
+const SCALING_MAPS: [u32; 3] = [256, 1024, 4096];
 
 /// The bench's height scale (UV units), as the issue fixes it.
 const HEIGHT_SCALE: f32 = 0.1;
 
 struct Row {
-    scene: &'static str,
+    /// The scene's name, and with --scaling its map size (`bricks@4096`).
+    scene: String,
     angle: f32,
     technique: Technique,
     ms: f64,
@@ -142,6 +157,10 @@ struct Row {
     /// (relief_core::trace::disc_light_fraction) on a subsample of the pixels, and the share
     /// of them within PENUMBRA_TOLERANCE of it (NaN without the reference).
     disc: Option<(f64, f64)>,
+    /// `exact`: the mean footprint level its pixels traced (the finer of two where they blend),
+    /// and its p99 error against the CPU reference of those fields, in texels of each pixel's
+    /// level (NaN without the reference).
+    fields: Option<(f64, f64)>,
 }
 
 /// About how many pixels of a view the penumbrae are checked at against the brute-force disc,
@@ -207,8 +226,25 @@ pub fn run(a: &BenchArgs) -> Result<()> {
     };
     let mut rows = Vec::new();
     let mut method = None;
-    for &builtin in &a.scenes {
-        let (scene_name, material) = (builtin.name(), builtin.material(map, HEIGHT_SCALE));
+    let scenes = a.scenes.clone().unwrap_or_else(|| {
+        if a.scaling {
+            vec![Builtin::Bricks, Builtin::Noise]
+        } else {
+            Builtin::ALL.to_vec()
+        }
+    });
+    let maps = if a.scaling {
+        SCALING_MAPS.to_vec()
+    } else {
+        vec![map]
+    };
+    for (&map, &builtin) in maps.iter().flat_map(|m| scenes.iter().map(move |b| (m, b))) {
+        let scene_name = if a.scaling {
+            format!("{}@{map}", builtin.name())
+        } else {
+            builtin.name().to_string()
+        };
+        let material = builtin.material(map, HEIGHT_SCALE);
         let gmat = GpuMaterial::new(&gpu, &material)?;
         let objects = [Object {
             mesh: &mesh,
@@ -234,6 +270,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     ao_baked: a.ao_mode == crate::args::AoMode::Baked,
                     brdf: a.brdf,
                     specular: crate::args::default_specular(a.brdf),
+                    lod_bias: a.lod_bias,
                     ..Shading::default()
                 },
                 clear: [0.0, 0.0, 0.0, 1.0],
@@ -318,7 +355,17 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     if a.no_reference {
                         return Ok(f64::NAN);
                     }
-                    let vis = render_floats(&gpu, &scene, DebugView::Shadow, width, height)?;
+                    // Against the level-0 reference hits, so `exact` draws the shadow view at
+                    // level 0 too (its shadows walk the field it traced): what is measured is
+                    // the shadow tracer, as for the other techniques.
+                    let level0 = Scene {
+                        shading: Shading {
+                            lod_bias: FULL_RESOLUTION,
+                            ..scene.shading
+                        },
+                        ..scene
+                    };
+                    let vis = render_floats(&gpu, &level0, DebugView::Shadow, width, height)?;
                     let points = reference_points(&reference);
                     let (map, scale) = (&material.height, HEIGHT_SCALE as f64);
                     let agree = if light_angle > 0.0 {
@@ -342,8 +389,39 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     };
                     anyhow::Ok(agree)
                 });
+                // `exact` against the fields it traced (the level-0 columns above answer how
+                // far that is from the full-resolution field).
+                let fields = (technique == Technique::Exact).then(|| {
+                    let size = (width, height);
+                    if !gpu.renders_into(HIT_FORMAT) {
+                        // The levels are read back as floats, as the hits are.
+                        return anyhow::Ok((f64::NAN, f64::NAN));
+                    }
+                    let lods = relief_render::accuracy::render_levels(&gpu, &scene, size)?;
+                    let count = relief_core::field::exact_fields(&material.height).len();
+                    let levels: Vec<f64> = lods
+                        .iter()
+                        .flatten()
+                        .map(|&l| relief_core::field::level_weight(l, count).0 as f64)
+                        .collect();
+                    let mean = levels.iter().sum::<f64>() / levels.len().max(1) as f64;
+                    if a.no_reference {
+                        return anyhow::Ok((mean, f64::NAN));
+                    }
+                    let (reference, lods) = relief_render::accuracy::footprint_reference(
+                        &gpu,
+                        &scene,
+                        &material.height,
+                        size,
+                        relief_render::accuracy::ReferenceRays::Quad,
+                    )?;
+                    let texel = relief_render::accuracy::level_texels(&lods, count);
+                    let map = (material.height.width, material.height.height);
+                    let st = relief_render::accuracy::compare_in(&hits, &reference, map, &texel).0;
+                    anyhow::Ok((mean, st.p99))
+                });
                 let row = Row {
-                    scene: scene_name,
+                    scene: scene_name.clone(),
                     angle,
                     technique,
                     ms: timing.median_ms(),
@@ -351,6 +429,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     reference_cells,
                     shadow_agreement: shadow_agreement.transpose()?,
                     disc,
+                    fields: fields.transpose()?,
                 };
                 eprintln!("{}", markdown_row(&row));
                 rows.push(row);
@@ -372,6 +451,8 @@ pub fn run(a: &BenchArgs) -> Result<()> {
         ao_radius: a.ao,
         ao_baked: a.ao_mode == crate::args::AoMode::Baked,
         brdf: a.brdf,
+        lod_bias: a.lod_bias,
+        scaling: a.scaling,
     };
     let md = markdown(&rows, &header);
     println!("{md}");
@@ -420,6 +501,12 @@ fn markdown_row(r: &Row) -> String {
             " {} |",
             err(mean, format!("{mean:.4} / {:.1}%", within * 100.0))
         )
+    }) + &r.fields.map_or(" | |".to_string(), |(level, p99)| {
+        format!(
+            " {} | {} |",
+            err(level, format!("{level:.2}")),
+            err(p99, format!("{p99:.3}"))
+        )
     })
 }
 
@@ -438,7 +525,14 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
         ao_radius,
         ao_baked,
         brdf,
+        lod_bias,
+        scaling,
     } = *hd;
+    let maps = if scaling {
+        "256², 1024² and 4096² maps (the scene's `@N`)".to_string()
+    } else {
+        format!("{map}² maps")
+    };
     let reads = match (hd.shadows != Shadows::Off, ao_radius > 0.0 && !ao_baked) {
         (true, false) => ", the view ray's and the shadow ray's",
         (false, true) => ", the view ray's and the ambient occlusion's horizon walks",
@@ -470,12 +564,15 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
     let mut s = String::new();
     let _ = writeln!(
         s,
-        "relief bench: {w}×{h}, {map}² maps, height scale {HEIGHT_SCALE}, marching layers \
+        "relief bench: {w}×{h}, {maps}, height scale {HEIGHT_SCALE}, marching layers \
          {layers}, shadows {shadows}{ao}, BRDF {brdf}, median of {frames} frames interleaved across techniques ({method}); {adapter}. \
          Samples: height reads per pixel{reads}. Samples per group: the mean over 8×4 pixel blocks of the block's most samples, what a \
          32-lane SIMD group shading the block together pays (it loops until its last lane is \
          done). Reference cells: the mean number of cells the CPU reference ray crosses before \
-         its hit, the reads of a tracer that solves every cell.\n"
+         its hit, the reads of a tracer that solves every cell. Errors are against the \
+         full-resolution field (level 0); `exact` traces the field of each pixel's footprint \
+         level (lod bias {lod_bias}): its mean level and its p99 error against the CPU \
+         reference of those fields, in texels of the level, close its row.\n"
     );
     s.push_str(
         "| scene | view | technique | ms/frame | samples mean | samples max | samples per group | error mean (texels) | error p99 | > 1 texel | reference cells |\n",
@@ -488,6 +585,7 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
     if disc {
         s.insert_str(s.len() - 1, " against the disc (mean / within) |");
     }
+    s.insert_str(s.len() - 1, " exact's level | p99 at its level |");
     s.push_str("|---|---|---|---|---|---|---|---|---|---|---|");
     if hd.shadows != Shadows::Off {
         s.push_str("---|");
@@ -495,12 +593,58 @@ fn markdown(rows: &[Row], hd: &Header) -> String {
     if disc {
         s.push_str("---|");
     }
+    s.push_str("---|---|");
     s.push('\n');
     for r in rows {
         s.push_str(&markdown_row(r));
         s.push('\n');
     }
     s.push_str(&summary_markdown(rows));
+    if hd.scaling {
+        s.push_str(&scaling_markdown(rows));
+    }
+    s
+}
+
+/// With `--scaling`: per scene and technique, the median frame time over the views at each map
+/// size of [`SCALING_MAPS`], and the 4096² one's ratio to the 1024² one's.
+fn scaling_markdown(rows: &[Row]) -> String {
+    let mut s = String::from(
+        "\nScaling: each technique's median frame time over the views (ms) at each map size, and \
+         its time at 4096² as a multiple of its time at 1024².\n\n\
+         | scene | technique | 256² | 1024² | 4096² | 4096² / 1024² |\n\
+         |---|---|---|---|---|---|\n",
+    );
+    let mut pairs: Vec<(&str, Technique)> = Vec::new();
+    for r in rows {
+        let base = r.scene.split('@').next().unwrap_or(&r.scene);
+        if !pairs.contains(&(base, r.technique)) {
+            pairs.push((base, r.technique));
+        }
+    }
+    pairs.sort_by_key(|&(base, _)| rows.iter().position(|r| r.scene.starts_with(base)));
+    for (base, t) in pairs {
+        let median = |map: u32| {
+            let name = format!("{base}@{map}");
+            let mut ms: Vec<f64> = rows
+                .iter()
+                .filter(|r| r.technique == t && r.scene == name)
+                .map(|r| r.ms)
+                .collect();
+            ms.sort_by(f64::total_cmp);
+            match ms.len() {
+                0 => f64::NAN,
+                n if n % 2 == 1 => ms[n / 2],
+                n => 0.5 * (ms[n / 2 - 1] + ms[n / 2]),
+            }
+        };
+        let [a, b, c] = SCALING_MAPS.map(median);
+        let _ = writeln!(
+            s,
+            "| {base} | {t} | {a:.2} | {b:.2} | {c:.2} | {:.2}× |",
+            c / b
+        );
+    }
     s
 }
 
@@ -574,7 +718,9 @@ fn summary(rows: &[Row]) -> Vec<Summary> {
             worst_p99: rows
                 .iter()
                 .filter(|r| r.technique == t)
-                .map(|r| r.stats.p99)
+                // `exact` against the fields it traced (the row's level-0 error says how far
+                // those are from the full-resolution field).
+                .map(|r| r.fields.map_or(r.stats.p99, |f| f.1))
                 .try_fold(0.0f64, |m, x| x.is_finite().then_some(m.max(x)))
                 .unwrap_or(f64::NAN),
         })
@@ -590,7 +736,8 @@ fn summary_markdown(rows: &[Row]) -> String {
     let mut s = String::from(
         "\nSummary: each technique's frame time as a multiple of `normal`'s and `pom`'s on the \
          same view (lowest–highest over the views, and the median), on how many views it is \
-         cheaper than `pom`, and its worst p99 hit error.\n\n\
+         cheaper than `pom`, and its worst p99 hit error (`exact`'s against the fields it traced, in \
+         texels of their levels).\n\n\
          | technique | × normal | × pom | cheaper than pom | worst p99 error (texels) |\n\
          |---|---|---|---|---|\n",
     );
@@ -649,6 +796,8 @@ fn json(rows: &[Row], hd: &Header) -> String {
     let _ = writeln!(s, "  \"ao_baked\": {},", hd.ao_baked);
     let _ = writeln!(s, "  \"brdf\": {},", json_str(hd.brdf.name()));
     let _ = writeln!(s, "  \"penumbra_planes\": {},", hd.penumbra_planes);
+    let _ = writeln!(s, "  \"lod_bias\": {},", hd.lod_bias);
+    let _ = writeln!(s, "  \"scaling\": {},", hd.scaling);
     let _ = writeln!(
         s,
         "  \"width\": {},\n  \"height\": {},\n  \"map_size\": {},\n  \"height_scale\": {HEIGHT_SCALE},\n  \"frames\": {},",
@@ -664,8 +813,9 @@ fn json(rows: &[Row], hd: &Header) -> String {
              \"pixels\": {}, \"error_mean_texels\": {}, \
              \"error_p99_texels\": {}, \"error_max_texels\": {}, \"share_over_one_texel\": {}, \
              \"reference_cells_mean\": {}, \"shadow_agreement\": {}, \
-             \"disc_error_mean\": {}, \"disc_within\": {}}}",
-            json_str(r.scene),
+             \"disc_error_mean\": {}, \"disc_within\": {}, \"exact_level_mean\": {}, \
+             \"exact_p99_at_level\": {}}}",
+            json_str(&r.scene),
             r.angle,
             json_str(r.technique.name()),
             json_num(r.ms),
@@ -680,7 +830,9 @@ fn json(rows: &[Row], hd: &Header) -> String {
             json_num(r.reference_cells),
             r.shadow_agreement.map_or("null".into(), json_num),
             r.disc.map_or("null".into(), |d| json_num(d.0)),
-            r.disc.map_or("null".into(), |d| json_num(d.1))
+            r.disc.map_or("null".into(), |d| json_num(d.1)),
+            r.fields.map_or("null".into(), |f| json_num(f.0)),
+            r.fields.map_or("null".into(), |f| json_num(f.1))
         );
         s.push_str(if i + 1 < rows.len() { ",\n" } else { "\n" });
     }

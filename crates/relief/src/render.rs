@@ -211,15 +211,9 @@ pub fn run(a: &RenderArgs) -> Result<()> {
                 material.cpu_chains.join(", ")
             )
         };
-        let layout = match material.pyramid_layout {
-            relief_render::resources::PyramidLayout::Mipmapped => "",
-            relief_render::resources::PyramidLayout::Atlas => {
-                " (stored as an atlas: the adapter fetches one mip level per pixel quad)"
-            }
-        };
         eprintln!(
-            "material {}: {}×{} albedo, mip chains built in {:.1} ms {where_built}, exact pyramid \
-             built in {:.1} ms on the CPU{layout}; {:.1} MiB of textures",
+            "material {}: {}×{} albedo, mip chains built in {:.1} ms {where_built}, exact fields \
+             built in {:.1} ms on the CPU; {:.1} MiB of textures",
             cpu.material.name,
             material.size.0,
             material.size.1,

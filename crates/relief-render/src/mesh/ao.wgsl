@@ -13,7 +13,7 @@
 fn ambient_occlusion(uv: vec2<f32>) -> Visibility {
     let depth = 1.0 - field_at(uv);
     let scale = globals.params.x;
-    let size = globals.material.zw;
+    let size = field.size;
     let k = tan(MIN_HORIZON);
     var sum = 0.0;
     var reads = 1u;
@@ -51,6 +51,7 @@ fn fs_bake_ao(@builtin(position) pixel: vec4<f32>) -> @location(0) vec4<f32> {
     // The pixel's centre is the texel's: uv = (x + 0.5) / width (row 0 at v = 0, as textures),
     // the bake's size in params.yz (the height map's, or a fraction of it for large maps).
     let uv = pixel.xy / globals.params.yz;
+    use_field(0u);
     var ao = ambient_occlusion(uv).light;
     if OCCLUSION_MAP {
         ao *= textureSampleLevel(occlusion_map, material_sampler, uv, 0.0).r;

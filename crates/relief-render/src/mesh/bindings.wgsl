@@ -47,11 +47,8 @@ override ALBEDO_UV1: bool = false;
 // The height map's sides are powers of two, so `exact` finds its cells with shifts and masks
 // instead of locating the tile every step (4–10 % of exact's time on lavapipe, 1024² maps).
 override TILE_POW2: bool = false;
-// The exact pyramid is one texture level holding every level side by side (an atlas,
-// relief_core::mip::exact_pyramid_atlas_size), for an adapter that reads textureLoad at one mip
-// level per pixel quad (Gpu::fetches_one_level_per_quad), where lanes of a quad at different
-// levels would read wrong texels; otherwise level k is mip level k.
-override PYRAMID_ATLAS: bool = false;
+// The most fields (mip levels) an exact pyramid atlas holds (Globals::fields).
+const MAX_FIELDS: u32 = 16u;
 // What the material's alpha (the base colour's times the vertex colour's) does
 // (relief_core::AlphaMode, glTF 2.0 §3.9.6): ignored, a cutout at globals.pbr.z, or blended
 // (the pipeline blends and does not write depth).
@@ -99,6 +96,10 @@ const DEBUG_ERROR: u32 = 9u;
 const DEBUG_SHADOW: u32 = 10u;
 // Raw (u, v, shift) for a float target: the ray traced, for the CPU reference off the quad.
 const DEBUG_RAY: u32 = 11u;
+// The footprint's level `exact` traces, as a heat colour.
+const DEBUG_LOD: u32 = 12u;
+// Raw (level, 0, 0, 0) for a float target: the level as traced, bias applied, before clamping.
+const DEBUG_LEVEL: u32 = 13u;
 
 // Keep in sync with `Shadows` in scene.rs.
 const SHADOW_OFF: u32 = 0u;
@@ -194,12 +195,16 @@ struct Globals {
     // Vertical strips a light's disc is cut into for its penumbra, each behind its own
     // horizon (penumbra_share), 1..=MAX_PENUMBRA_PLANES.
     penumbra_planes: u32,
-    // The exact pyramid: as an atlas (PYRAMID_ATLAS, relief_core::mip::exact_pyramid_atlas_size)
-    // its width (twice the padded map's) and the rows of its level 0 (where the band of coarser
-    // levels starts); in either layout its top level.
-    pyramid_width: u32,
-    pyramid_rows: u32,
-    pyramid_top: u32,
+    field_count: u32,
+    // Added to the footprint's level before `exact` picks its fields (--lod-bias).
+    lod_bias: f32,
+    // The fields the exact tracer intersects, one per mip level (relief_core::field): per
+    // field (x, y) = its atlas's corner in the shared one, z = its atlas's width (twice its
+    // padded width), w = its level-0 rows | top level << 16; `field_count` of them.
+    fields: array<vec4<u32>, MAX_FIELDS>,
+    // Of each octave of footprint, the share over which `exact` blends two levels' traces
+    // (relief_core::field::LOD_BLEND).
+    lod_blend: f32,
     // --ao's radius in UV units: how far from a point the field can hide its sky.
     ao_radius: f32,
     // The material's repeats across the mesh's UVs (--uv-scale): both sets are multiplied by it
@@ -236,12 +241,11 @@ struct Globals {
 @group(1) @binding(3) var material_sampler: sampler;
 // Trilinear without anisotropy: see `height_sampler` in renderer.rs.
 @group(1) @binding(4) var height_sampler: sampler;
-// The exact tracer's input, read with textureLoad (no filtering): its pyramid
-// (relief_core::mip::exact_pyramid), padded to a multiple of its top cell (which may leave
-// several top cells: the walk treats them like any level's). Level 0 holds the four f32 corner
-// heights of every bilinear cell, each coarser level (c, sx, sy, thickness): a lower plane and
-// how far above it the field over its cells can reach.
-@group(1) @binding(5) var exact_pyramid: texture_2d<f32>;
+// The exact tracer's input, read with textureLoad (no filtering): every field's pyramid
+// (relief_core::field::field_atlas) in one RGBA16Uint texture. Level 0 of a field holds the four
+// 16-bit corner heights of every bilinear cell; each coarser level a lower plane's value at the
+// entry's corner (unorm16), its slopes (f16 bits) and the upper plane's value (unorm16).
+@group(1) @binding(5) var exact_pyramid: texture_2d<u32>;
 // The material's ambient occlusion map: linear, 1 = open sky (one white texel without one).
 @group(1) @binding(6) var occlusion_map: texture_2d<f32>;
 // GGX's roughness and metalness maps, multiplying globals.pbr's factors (one white texel

@@ -29,10 +29,10 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32, hz: Horizon) -> Tra
     r.ratio = 0.0;
     // Where the ray stops: depth 1 (the floor) for a first hit, above the point for a horizon.
     let t_end = select(1.0, hz.end - hz.gap, hz.on);
-    let size = globals.material.zw;
+    let size = field.size;
     let isize = vec2<i32>(size);
     let inv_size = 1.0 / size;
-    let top = i32(globals.pyramid_top);
+    let top = field.top;
     let p0 = uv0 * size - 0.5;
     let d = shift * size;
     // Per axis: which face of a cell the ray leaves by (+1: the high one), and 1/d (a huge value
@@ -97,17 +97,19 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32, hz: Horizon) -> Tra
         var advance = false;
         // One read per step, whatever the level: a software rasteriser runs both sides of a
         // branch for a whole SIMD group, so a second texture read there would cost every step.
-        let texel = pyramid_texel(cc, level);
+        let raw = pyramid_texel(cc, level);
         samples++;
         // Level 0 holds a cell's patch corners (h00, h10, h01, h11); a coarser level its bound
-        // (c, sx, sy, thickness), the upper plane c + thickness + s·(x − lo). Both are one
-        // bilinear form h00 + e1 x + e2 y + e3 x y over x = p − lo (a plane: e3 = 0), so one
-        // test serves every level (on lavapipe no faster than a test per kind of level, and
-        // simpler).
+        // (lower plane at the corner, sx, sy, upper plane at the corner), the upper plane
+        // upper + s·(x − lo). Both are one bilinear form h00 + e1 x + e2 y + e3 x y over
+        // x = p − lo (a plane: e3 = 0), so one test serves every level (on lavapipe no faster
+        // than a test per kind of level, and simpler).
         let coarse = level > 0;
-        let h00 = texel.r + select(0.0, texel.a, coarse);
-        let e1 = texel.g - select(texel.r, 0.0, coarse);
-        let e2 = texel.b - select(texel.r, 0.0, coarse);
+        let texel = unorm16(raw);
+        let slope = vec2<f32>(half_slope(raw.g), half_slope(raw.b));
+        let h00 = select(texel.r, texel.a, coarse);
+        let e1 = select(texel.g - texel.r, slope.x, coarse);
+        let e2 = select(texel.b - texel.r, slope.y, coarse);
         let e3 = select(texel.r - texel.g - texel.b + texel.a, 0.0, coarse);
         let q = p - lo;
         // f(τ) = ray depth − surface depth = (t + τ) − (1 − h(q + d τ)), a quadratic in τ
@@ -153,7 +155,7 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32, hz: Horizon) -> Tra
                 // The ray enters the bound: on to where it meets the upper plane (c < 0 <=
                 // f_end says b > 0), then down to finer bounds.
                 t = min(t + select(-c / b, 0.0, c >= 0.0), t_exit);
-                if texel.a == 0.0 && !hz.on {
+                if raw.a == raw.r && !hz.on {
                     // The field over the cell is that plane (a terrace, a straight ramp): the
                     // ray meets it here. Exact in one read, without descending.
                     break;

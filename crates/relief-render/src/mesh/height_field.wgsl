@@ -33,28 +33,68 @@ fn no_horizon() -> Horizon {
     return Horizon(false, 1.0, 0.0, 0.0);
 }
 
-// The exact pyramid's entry for cell cc of `level`. Within its level, each pair of rows is stored
-// as one row, the pair's two entries of a column side by side
-// (relief_core::mip::exact_pyramid_position), so that a 64-byte cache line of RGBA32F holds a
-// 2×2 block of cells and the cell beyond either face of the one just read is often in the same
-// line: in plain rows the cell below is a whole row away (16 KiB at 1024 wide: another line,
-// another page). Measured on lavapipe: 1–6 % less time for the exact tracer. In an atlas
-// (PYRAMID_ATLAS), level k >= 1 lies in the band below level 0, after levels 1..k, at
-// x = width - 2 (width >> k) (relief_core::mip::exact_pyramid_atlas_origin).
-fn pyramid_texel(cc: vec2<i32>, level: i32) -> vec4<f32> {
-    let local = vec2<i32>((cc.x << 1u) | (cc.y & 1), cc.y >> 1u);
-    if PYRAMID_ATLAS {
-        let width = i32(globals.pyramid_width);
-        let origin = vec2<i32>(width - 2 * (width >> u32(level)), i32(globals.pyramid_rows));
-        return textureLoad(exact_pyramid, local + select(vec2<i32>(0), origin, level > 0), 0);
-    }
-    return textureLoad(exact_pyramid, local, level);
+// The field the exact tracer and everything that reads the pyramid work on: one mip level's
+// bilinear field (relief_core::field), set by use_field before the first read. Private, so
+// that the walk, the shadows and the occlusion of one pixel share it without passing it on.
+struct Field {
+    // Its size in texels (its mip level's).
+    size: vec2<f32>,
+    // Its atlas's corner in the shared texture.
+    origin: vec2<i32>,
+    // Its atlas's width (twice its padded width) and level-0 rows (where the band of its
+    // coarser levels starts).
+    width: i32,
+    rows: i32,
+    // Its pyramid's top level.
+    top: i32,
 }
 
-// The bilinearly interpolated height at uv from the exact pyramid's level 0 (the field the exact
-// tracer intersects, in f32; the material tiles).
+var<private> field: Field;
+
+// Selects field `level` (clamped to the fields there are).
+fn use_field(level: u32) {
+    let l = min(level, max(globals.field_count, 1u) - 1u);
+    let f = globals.fields[l];
+    let base = vec2<u32>(globals.material.zw);
+    field.size = vec2<f32>(max(base >> vec2<u32>(l), vec2<u32>(1u)));
+    field.origin = vec2<i32>(f.xy);
+    field.width = i32(f.z);
+    field.rows = i32(f.w & 0xffffu);
+    field.top = i32(f.w >> 16u);
+}
+
+// The current field's pyramid entry for cell cc of `level`, as stored (see exact_pyramid). Within
+// a level, each pair of rows is stored as one row, the pair's two entries of a column side by
+// side (relief_core::mip::exact_pyramid_position), so that the cell beyond either face of the
+// one just read is often in the same cache line: in plain rows the cell below is a whole row
+// away. Level k >= 1 lies in the band below level 0, after levels 1..k, at
+// x = width - 2 (width >> k) (relief_core::mip::exact_pyramid_atlas_origin): the level is
+// picked by arithmetic on the coordinates, one mip level read everywhere, which adapters that
+// fetch one mip level per 2×2 pixel quad (llvmpipe's GL) also read right.
+fn pyramid_texel(cc: vec2<i32>, level: i32) -> vec4<u32> {
+    let local = vec2<i32>((cc.x << 1u) | (cc.y & 1), cc.y >> 1u);
+    let band = vec2<i32>(field.width - 2 * (field.width >> u32(level)), field.rows);
+    return textureLoad(exact_pyramid, field.origin + local + select(vec2<i32>(0), band, level > 0), 0);
+}
+
+// A unorm16 height as stored, as f32 (relief_core::field::quantize's value).
+fn unorm16(x: vec4<u32>) -> vec4<f32> {
+    return vec4<f32>(x) / 65535.0;
+}
+
+// A bound's slope as stored, an f16's bits (normal numbers or zero: the atlas flushes subnormal
+// slopes to zero, relief_core::field::encode_bound), as f32 by moving its fields over: exact, and
+// without unpack2x16float, which not every backend has.
+fn half_slope(h: u32) -> f32 {
+    let e = (h >> 10u) & 0x1fu;
+    let bits = ((h & 0x8000u) << 16u) | ((e + 112u) << 23u) | ((h & 0x3ffu) << 13u);
+    return select(0.0, bitcast<f32>(bits), e != 0u);
+}
+
+// The bilinearly interpolated height at uv from the current field's level 0 (the field the exact
+// tracer intersects; the material tiles).
 fn field_at(uv: vec2<f32>) -> f32 {
-    let size = globals.material.zw;
+    let size = field.size;
     // uv is first brought into the first tile, so that the cell index is at least -1 and wraps
     // with non-negative operands: a signed `%` of a negative number is undefined in GLSL, which
     // naga emits as is (llvmpipe's GL returns (-1 as u32) % n: right for a power of two, a
@@ -64,6 +104,6 @@ fn field_at(uv: vec2<f32>) -> f32 {
     let c = floor(p);
     let f = p - c;
     let n = vec2<i32>(size);
-    let corners = pyramid_texel((vec2<i32>(c) + n) % n, 0);
+    let corners = unorm16(pyramid_texel((vec2<i32>(c) + n) % n, 0));
     return mix(mix(corners.r, corners.g, f.x), mix(corners.b, corners.a, f.x), f.y);
 }

@@ -34,13 +34,7 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
     }
     let shift = dir / vz * scale;
     if tech == TECH_EXACT {
-        // Traced from the first tile, then moved back: trace_exact's boundary nudge is a few
-        // f32 ulps of texel coordinates in the thousands, and tiled UVs (--uv-scale 64 on a
-        // 4096² map: coordinates in the hundreds of thousands) would outgrow it.
-        let base = floor(uv0);
-        var r = trace_exact(uv0 - base, shift, 0.0, no_horizon());
-        r.uv += base;
-        return r;
+        return trace_exact_lod(uv0, shift, dx, dy);
     }
     // Steep parallax (McGuire & McGuire 2005): march equal depth layers, more when grazing.
     let n_layers = mix(f32(globals.layers_max), f32(globals.layers_min), clamp(v.z, 0.0, 1.0));
@@ -97,4 +91,55 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
     t.depth = depth;
     t.samples = samples;
     return t;
+}
+
+// The footprint's level that `exact` traced at the pixel (trace_exact_lod; the bias applied, not
+// yet clamped to the fields there are): the `lod` and `level` debug views show it.
+var<private> traced_lod: f32;
+
+// The level `exact` traces at a footprint of `footprint` texels per pixel (the larger axis's,
+// as the isotropic height sampler takes it: a sharper level would alias across the other axis's
+// texels it skips): the nearest mip level, the one a trilinear sample of these gradients weighs
+// most (log2 rounded: half a level up, then floored), plus --lod-bias. Half a level coarser than
+// flooring, on average, it cost `exact` 18 % less on lavapipe (4096² maps, 640×360).
+fn footprint_level(footprint: f32) -> f32 {
+    return log2(max(footprint, 1e-8)) + 0.5 + globals.lod_bias;
+}
+
+// `exact` at the pixel's footprint (relief_core::field): the bilinear field of the level
+// footprint_level picks, traced exactly; over the top `globals.lod_blend` of each octave the next level's trace is blended in, so a ramp
+// of footprints shows no step. Magnified pixels trace level 0, the full-resolution field. The
+// shadows and the occlusion that follow read the field that weighs more.
+fn trace_exact_lod(uv0: vec2<f32>, shift: vec2<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
+    let hsize = globals.material.zw;
+    let footprint = max(length(dx * hsize), length(dy * hsize));
+    let lod = footprint_level(footprint);
+    traced_lod = lod;
+    // relief_core::field::level_weight, in the same f32 steps.
+    let top = f32(max(globals.field_count, 1u) - 1u);
+    let l = clamp(lod, 0.0, top);
+    let base = floor(l);
+    let level = u32(base);
+    var w = clamp((l - base - (1.0 - globals.lod_blend)) / globals.lod_blend, 0.0, 1.0);
+    if level + 1u >= globals.field_count {
+        w = 0.0;
+    }
+    // Traced from the first tile, then moved back: trace_exact's boundary nudge is a few f32
+    // ulps of texel coordinates in the thousands, and tiled UVs (--uv-scale 64 on a 4096² map:
+    // coordinates in the hundreds of thousands) would outgrow it.
+    let tile = floor(uv0);
+    use_field(level);
+    var r = trace_exact(uv0 - tile, shift, 0.0, no_horizon());
+    if w > 0.0 {
+        use_field(level + 1u);
+        let r2 = trace_exact(uv0 - tile, shift, 0.0, no_horizon());
+        r.uv = mix(r.uv, r2.uv, w);
+        r.depth = mix(r.depth, r2.depth, w);
+        r.samples += r2.samples;
+        if w < 0.5 {
+            use_field(level);
+        }
+    }
+    r.uv += tile;
+    return r;
 }

@@ -51,7 +51,7 @@ fn exact_shadow(uv: vec2<f32>, l: vec3<f32>, light_radius: f32) -> Visibility {
         return penumbra_share(uv, depth, l, light_radius);
     }
     let scale = globals.params.x;
-    let size = globals.material.zw;
+    let size = field.size;
     // Toward the light, rising by Δ moves Δ·climb in texture coordinates (as in self_shadow).
     let climb = vec2<f32>(l.x, -l.y) / max(l.z, 1e-3) * scale;
     let s = light_ray(uv, depth, climb, no_horizon());
@@ -76,7 +76,7 @@ fn light_ray_from(uv: vec2<f32>, depth: f32, climb: vec2<f32>, t_start: f32, hz:
         // A non-tiling material has nothing outside [0, 1] ([0, uv_scale] tiled): the light's
         // ray starts where it enters that box (the point is inside it, or the pixel was discarded), inset by half
         // a texel, since the bilinear field's outer half-texel blends in the far edge's texels.
-        let inset = 0.5 / globals.material.zw;
+        let inset = 0.5 / field.size;
         // The entry into [0, uv_scale] found where it lies, the walk from the first tile (the
         // shadow needs only its depth; see trace()).
         let t0 = max(square_entry(top, -climb, inset, depth), t_start);
@@ -100,7 +100,7 @@ fn penumbra_share(uv: vec2<f32>, depth: f32, l: vec3<f32>, light_radius: f32) ->
     // to matter, 1e-5 rad, whose penumbra is the hard shadow's edge.
     let radius = max(light_radius, 1e-5);
     let scale = globals.params.x;
-    let size = globals.material.zw;
+    let size = field.size;
     let ln = normalize(l);
     // The disc's horizontal axis (toward increasing azimuth); any for a light at the zenith.
     var across = vec3<f32>(1.0, 0.0, 0.0);

@@ -47,6 +47,8 @@ struct Shaded {
 fn shade(in: VertexOut, front: bool) -> Shaded {
     var out: Shaded;
     out.depth = in.clip.z;
+    // Full resolution for whatever reads the pyramid, until `exact` picks its field.
+    use_field(0u);
     // Gradients once, in uniform control flow, before any branch or loop.
     let dx = dpdx(in.uv);
     let dy = dpdy(in.uv);
@@ -93,6 +95,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     let lod = max(log2(max(footprint, 1e-8)), 0.0);
     let max_shift = length(vec2<f32>(eye_ts.x, eye_ts.y) / max(eye_ts.z, 1e-3)) * globals.params.x;
     let fade = clamp(max_shift * max(hsize.x, hsize.y) / exp2(lod) - 1.0, 0.0, 1.0);
+    traced_lod = footprint_level(footprint);
     var tr: Trace;
     tr.uv = in.uv;
     tr.depth = 0.0;
@@ -183,6 +186,17 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
             // trace()'s ray: the entry UV and the displacement per unit of depth.
             let ray_shift = vec2<f32>(-eye_ts.x, eye_ts.y) / max(eye_ts.z, 1e-3) * globals.params.x;
             out.color = vec4<f32>(in.uv, ray_shift);
+            return out;
+        }
+        case DEBUG_LOD: {
+            // The footprint's level `exact` traces (its fields blend between integers): blue
+            // level 0, green 3, red 6 or coarser.
+            let top = f32(max(globals.field_count, 1u) - 1u);
+            out.color = vec4<f32>(srgb_to_linear(heat(clamp(traced_lod, 0.0, top) / 6.0)), 1.0);
+            return out;
+        }
+        case DEBUG_LEVEL: {
+            out.color = vec4<f32>(traced_lod, 0.0, 0.0, 0.0);
             return out;
         }
         case DEBUG_SHADOW: {

@@ -8,6 +8,9 @@ use relief_render::{
 };
 use std::sync::OnceLock;
 
+/// A `lod_bias` that keeps `exact` at level 0 whatever the footprint.
+pub const FULL_RESOLUTION: f32 = -64.0;
+
 /// The Vulkan device (lavapipe in CI). A missing adapter fails the test with the renderer's hint.
 pub fn gpu() -> &'static Gpu {
     static GPU: OnceLock<Gpu> = OnceLock::new();
@@ -48,7 +51,12 @@ impl TestScene {
             model: Mat4::IDENTITY,
             camera: Camera::default_view(),
             lights: vec![Light::default_light()],
-            shading: Shading::default(),
+            // Level 0 everywhere: most tests check the tracer against the full-resolution field;
+            // those of the footprint's fields (relief_core::field) set the bias back to 0.
+            shading: Shading {
+                lod_bias: FULL_RESOLUTION,
+                ..Shading::default()
+            },
             size: (160, 96),
             msaa: 1,
             clear: [0.0, 0.0, 0.0, 1.0],

@@ -153,6 +153,7 @@ impl SceneArgs {
             shadows: self.shadows,
             light_angle: self.light_angle,
             penumbra_planes: self.penumbra_planes,
+            lod_bias: self.lod_bias,
             depth_offset: self.depth_offset,
             toksvig: self.toksvig,
             object_shadows: self.object_shadows,

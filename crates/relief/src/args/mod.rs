@@ -150,6 +150,12 @@ pub struct SceneArgs {
     /// penumbra of an edge) to 8; each more costs a horizon walk per light and pixel
     #[arg(long, allow_hyphen_values = true, default_value_t = relief_render::DEFAULT_PENUMBRA_PLANES, value_parser = parse_penumbra_planes, value_name = "N")]
     pub penumbra_planes: u32,
+    /// Added to the mip level `exact` traces at: it intersects the bilinear field of the level
+    /// nearest the pixel's footprint (level 0 close up), blending two levels across each
+    /// switch; negative is sharper and reads more, positive smoother and cheaper (-16..=16;
+    /// see docs/techniques.md)
+    #[arg(long, allow_hyphen_values = true, default_value_t = 0.0, value_parser = parse_lod_bias, value_name = "LEVELS")]
+    pub lod_bias: f32,
     /// Write the traced point's depth, so relief intersects other geometry correctly
     #[arg(long)]
     pub depth_offset: bool,

@@ -62,7 +62,7 @@ fn no_mutated_option_value_makes_a_parser_panic() {
     // ones that trip number parsing (signs, exponents, separators, non-ASCII): it must answer
     // Ok or a message, never panic (the CLI turns a panic into exit 101 and a backtrace).
     type Parser = fn(&str) -> bool;
-    let parsers: [(&str, Parser); 23] = [
+    let parsers: [(&str, Parser); 24] = [
         ("cube@0,1,0*0.5", |s| s.parse::<PropSpec>().is_ok()),
         ("sphere:ff8800", |s| s.parse::<PropSpec>().is_ok()),
         ("quad", |s| s.parse::<MeshSpec>().is_ok()),
@@ -84,6 +84,7 @@ fn no_mutated_option_value_makes_a_parser_panic() {
         ("4.5", |s| parse_light_angle(s).is_ok()),
         ("0.05", |s| parse_ao_radius(s).is_ok()),
         ("3", |s| parse_penumbra_planes(s).is_ok()),
+        ("-0.5", |s| parse_lod_bias(s).is_ok()),
         ("0.08", |s| parse_height_scale(s).is_ok()),
         ("32", |s| parse_shininess(s).is_ok()),
         ("0.5", |s| {
@@ -141,5 +142,14 @@ fn no_mutated_option_value_makes_a_parser_panic() {
                 "`{text}` (from `{valid}`) made the parser panic"
             );
         }
+    }
+}
+
+#[test]
+fn a_lod_bias_is_a_bounded_number_of_levels() {
+    assert_eq!(parse_lod_bias("-0.5"), Ok(-0.5));
+    for bad in ["nan", "inf", "17", "-16.5", "one"] {
+        let e = parse_lod_bias(bad).unwrap_err();
+        assert!(e.contains(bad) && e.contains("-16..=16"), "{e}");
     }
 }

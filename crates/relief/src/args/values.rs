@@ -432,6 +432,7 @@ pub(super) fn parse_debug(s: &str) -> Result<DebugView, String> {
         // Raw floats: only meaningful on the float target `relief bench` reads back.
         DebugView::Hit => Err("debug view `hit` is internal to `relief bench`".into()),
         DebugView::Ray => Err("debug view `ray` is internal to `--debug error`".into()),
+        DebugView::Level => Err("debug view `level` is internal to `--debug error`".into()),
         d => Ok(d),
     }
 }
@@ -454,6 +455,13 @@ pub fn parse_ao_radius(s: &str) -> Result<f32, String> {
         .ok_or_else(|| {
             format!("ambient occlusion radius `{s}` is not a number in 0..=1 (UV units)")
         })
+}
+
+pub fn parse_lod_bias(s: &str) -> Result<f32, String> {
+    s.parse::<f32>()
+        .ok()
+        .filter(|x| x.is_finite() && (-16.0..=16.0).contains(x))
+        .ok_or_else(|| format!("lod bias `{s}` is not a number of levels in -16..=16"))
 }
 
 pub fn parse_penumbra_planes(s: &str) -> Result<u32, String> {

@@ -130,6 +130,10 @@ pub(super) fn shading_ui(ui: &mut egui::Ui, label: &str, s: &mut Shading, props:
             let planes = 1..=relief_render::MAX_PENUMBRA_PLANES;
             ui.add(egui::Slider::new(&mut s.penumbra_planes, planes).text("penumbra planes"));
         }
+        if s.technique == relief_render::Technique::Exact {
+            // The levels `exact` traces at, against the footprint's (the `lod` view shows them).
+            ui.add(egui::Slider::new(&mut s.lod_bias, -4.0..=4.0).text("lod bias"));
+        }
         ui.checkbox(&mut s.depth_offset, "depth offset");
         ui.checkbox(&mut s.silhouette, "silhouette");
         // Height-field ambient occlusion (--ao), and how far its occluders count.

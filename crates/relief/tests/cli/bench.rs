@@ -37,16 +37,22 @@ fn bench_writes_table_json_and_heatmaps() {
     for f in ["steps-steps-60-pom.png", "error-steps-60-exact.png"] {
         assert!(dir.path("b").join(f).exists(), "{f} missing");
     }
-    // The exact row's p99 error is reported and tiny; POM's is not.
+    // The exact row's p99 error against the fields it traced is reported and tiny, with the
+    // mean level traced (the level-0 error, column 9, is what those levels could not resolve).
     let exact_line = md.lines().find(|l| l.contains("| exact |")).unwrap();
-    let p99: f64 = exact_line
-        .split('|')
-        .nth(9)
-        .unwrap()
-        .trim()
-        .parse()
-        .unwrap();
-    assert!(p99 <= 0.5, "{exact_line}");
+    let col = |i: usize| -> f64 {
+        exact_line
+            .split('|')
+            .nth(i)
+            .unwrap()
+            .trim()
+            .parse()
+            .unwrap()
+    };
+    let (level, p99) = (col(12), col(13));
+    assert!(p99 <= 0.5 && level >= 0.0, "{exact_line}");
+    assert!(col(9) >= 0.0, "{exact_line}");
+    assert!(json.contains("\"exact_p99_at_level\": "), "{json}");
     // The reference's cells per ray belong to the scene: the same on every technique's row, and
     // at least the one cell a ray starts in.
     let cells = |technique: &str| -> f64 {
@@ -114,9 +120,14 @@ fn bench_writes_table_json_and_heatmaps() {
     assert!(o.status.success(), "{}", error_line(&o));
     let md = std::fs::read_to_string(dir.path("n/bench.md")).unwrap();
     assert!(md.contains("shadows exact"), "{md}");
+    // The error cells (and the shadow agreement) empty; the level traced is still there.
     let line = md.lines().find(|l| l.contains("| exact |")).unwrap();
+    let cells: Vec<&str> = line.split('|').map(str::trim).collect();
     assert!(
-        line.ends_with("|  |  |  |  |") && !line.contains("NaN"),
+        cells[8..=12].iter().all(|c| c.is_empty())
+            && cells[13].parse::<f64>().is_ok()
+            && cells[14].is_empty()
+            && !line.contains("NaN"),
         "{line}"
     );
     let json = std::fs::read_to_string(dir.path("n/bench.json")).unwrap();
@@ -297,4 +308,60 @@ fn shadow_agreement_column(line: &str) -> f64 {
         .trim_end_matches('%')
         .parse()
         .unwrap()
+}
+
+#[test]
+fn bench_scaling_reports_cost_against_map_size() {
+    // Every scene at 256², 1024² and 4096², then a table of each technique's median time per
+    // size and the 4096² one's ratio to 1024²'s, from the rows above it.
+    let dir = Dir::new("bench-scaling");
+    let o = relief(
+        &dir.0,
+        &[
+            "bench",
+            "--scaling",
+            "--scenes",
+            "bricks",
+            "--angles",
+            "60",
+            "--frames",
+            "1",
+            "--size",
+            "32x24",
+            "--techniques",
+            "exact",
+            "--no-reference",
+            "--out",
+            "s",
+        ],
+    );
+    assert!(o.status.success(), "{}", error_line(&o));
+    let md = std::fs::read_to_string(dir.path("s/bench.md")).unwrap();
+    let ms = |scene: &str| -> f64 {
+        let line = md
+            .lines()
+            .find(|l| l.starts_with(&format!("| {scene} | 60° | exact |")));
+        let line = line.unwrap_or_else(|| panic!("no row for {scene}: {md}"));
+        line.split('|').nth(4).unwrap().trim().parse().unwrap()
+    };
+    let (a, b, c) = (ms("bricks@256"), ms("bricks@1024"), ms("bricks@4096"));
+    let line = md
+        .lines()
+        .find(|l| l.starts_with("| bricks | exact |"))
+        .unwrap_or_else(|| panic!("no scaling row: {md}"));
+    let cells: Vec<f64> = line
+        .split('|')
+        .skip(3)
+        .filter_map(|c| c.trim().trim_end_matches('×').parse().ok())
+        .collect();
+    assert_eq!(cells.len(), 4, "{line}");
+    for (got, want) in cells.iter().zip([a, b, c, c / b]) {
+        assert!((got - want).abs() <= 0.006 + 0.005 * want, "{line}: {want}");
+    }
+    assert!(md.contains("256², 1024² and 4096² maps"), "{md}");
+    must_fail(
+        &dir,
+        &["bench", "--scaling", "--map-size", "64"],
+        &["--map-size"],
+    );
 }

@@ -46,13 +46,7 @@ fn verbose_render_says_where_mip_chains_and_the_pyramid_were_built() {
             "{name}: {line}"
         );
         assert!(
-            line.contains("exact pyramid built in") && line.contains("ms on the CPU"),
-            "{name}: {line}"
-        );
-        // llvmpipe's GL reads the pyramid from an atlas (Gpu::fetches_one_level_per_quad).
-        assert_eq!(
-            line.contains("stored as an atlas"),
-            gpu.fetches_one_level_per_quad(),
+            line.contains("exact fields built in") && line.contains("ms on the CPU"),
             "{name}: {line}"
         );
         // What follows "render into: " lists the chains built on the CPU.

@@ -1,0 +1,405 @@
+//! The height fields the exact tracer intersects, one per mip level, and the one texture (an
+//! atlas) that holds all their pyramids.
+//!
+//! A pixel whose footprint covers many texels cannot resolve the full-resolution field: tracing
+//! it there costs reads at every texel the ray passes and aliases. So `exact` traces the
+//! bilinear field of the mip level the pixel's footprint selects, the level a trilinear sample
+//! with the same UV gradients reads (POM's), and intersects *that* field exactly (the filtered
+//! surface the pixel can see; close up it is level 0, today's field). Field `L` is level `L` of
+//! the heights' mean chain ([`crate::mip`]'s 2×2 box filter), every level quantized to 16 bits as
+//! stored on the GPU; the CPU reference ([`crate::trace`]) traces the same [`HeightMap`]s.
+//! Between two levels the result is blended over the top [`LOD_BLEND`] of each octave
+//! ([`level_weight`]), so a ramp of footprints shows no step.
+//!
+//! Storage: each field's pyramid ([`crate::mip::exact_pyramid`], in its atlas layout
+//! [`crate::mip::exact_pyramid_atlas_size`]) is encoded as RGBA16Uint, 8 bytes an entry, half of
+//! the f32 pyramid's: level 0 holds a cell's four corner heights as 16-bit unorm values (the
+//! heights as traced, exactly), a coarser level its bound as `[lower plane at the corner (unorm16,
+//! rounded down), slope x (f16 bits), slope y (f16 bits), upper plane at the corner (unorm16,
+//! rounded up)]`, widened for the slopes' rounding so that it still bounds the field ([`encode_bound`]).
+//! Field 0's atlas lies at the origin, the coarser fields' side by side below it.
+
+use crate::half::{f16_to_f32, f32_to_f16};
+use crate::mip::{
+    downsample, exact_pyramid, exact_pyramid_atlas_origin, exact_pyramid_atlas_size,
+    exact_pyramid_position, exact_pyramid_size, level_count,
+};
+use crate::HeightMap;
+
+/// The share of each octave of footprint over which `exact` blends the traces of two adjacent
+/// levels (mesh/bindings.wgsl's `LOD_BLEND`): a quarter, so that three quarters of the pixels
+/// pay one trace and the rest two (the coarser one costs about a quarter of the finer).
+pub const LOD_BLEND: f32 = 0.25;
+
+/// A height as the exact tracer stores it: 16-bit unorm (`round(h · 65535) / 65535`, in f32 as
+/// the shader decodes it).
+pub fn quantize(h: f32) -> f32 {
+    unorm16(h) as f32 / 65535.0
+}
+
+fn unorm16(h: f32) -> u16 {
+    (h.clamp(0.0, 1.0) * 65535.0).round() as u16
+}
+
+/// The map as `exact` traces it at level 0: every height [`quantize`]d.
+pub fn quantized(map: &HeightMap) -> HeightMap {
+    HeightMap {
+        width: map.width,
+        height: map.height,
+        data: map.data.iter().map(|&h| quantize(h)).collect(),
+    }
+}
+
+/// The fields `exact` traces for a height map: level 0 (the map, quantized to 16 bits) and
+/// each level of its mean chain, the means of the quantized level below quantized again.
+pub fn exact_fields(map: &HeightMap) -> Vec<HeightMap> {
+    let mut out = vec![quantized(map)];
+    for _ in 1..level_count(map.width, map.height) {
+        let prev = out.last().expect("level 0 is there");
+        let (data, width, height) = downsample(
+            &prev.data,
+            prev.width,
+            prev.height,
+            0.0f32,
+            |a, b| a + b,
+            |a, n| a / n,
+        );
+        out.push(HeightMap {
+            width,
+            height,
+            data: data.into_iter().map(quantize).collect(),
+        });
+    }
+    out
+}
+
+/// Which fields a pixel traces at footprint level `lod` (log2 of texels per pixel, bias
+/// applied), among `fields`: `(L, w)`, the finer level and the weight of level `L + 1` in the
+/// blend (0: level `L` alone). The shader (mesh/parallax.wgsl, `exact_lod`) computes the same
+/// in f32.
+pub fn level_weight(lod: f32, fields: usize) -> (usize, f32) {
+    let top = fields.saturating_sub(1) as f32;
+    let l = lod.clamp(0.0, top);
+    let base = l.floor();
+    let w = ((l - base - (1.0 - LOD_BLEND)) / LOD_BLEND).clamp(0.0, 1.0);
+    let level = base as usize;
+    (level, if level + 1 < fields { w } else { 0.0 })
+}
+
+/// Where one field's pyramid lies in the atlas.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FieldPlace {
+    /// The field's size in texels (its mip level's).
+    pub size: (u32, u32),
+    /// Its pyramid's padded size ([`exact_pyramid_size`]).
+    pub padded: (u32, u32),
+    /// Its pyramid's levels.
+    pub levels: u32,
+    /// The corner of its own atlas ([`exact_pyramid_atlas_size`]) in the shared one.
+    pub origin: (u32, u32),
+}
+
+/// The size of the shared atlas and each field's place in it, from the map's size alone:
+/// field 0's atlas at the origin, every coarser field's side by side in one band below it.
+pub fn atlas_layout(w: u32, h: u32) -> ((u32, u32), Vec<FieldPlace>) {
+    let mut places = Vec::new();
+    let (mut fw, mut fh) = (w, h);
+    let (mut x, mut band, mut top) = (0u32, 0u32, 0u32);
+    let mut width = 0u32;
+    for l in 0..level_count(w, h) {
+        let (pw, ph, levels) = exact_pyramid_size(fw, fh);
+        let (aw, ah) = exact_pyramid_atlas_size(pw, ph, levels);
+        let origin = if l == 0 {
+            top = ah;
+            (0, 0)
+        } else {
+            let o = (x, top);
+            x += aw;
+            band = band.max(ah);
+            o
+        };
+        width = width.max(origin.0 + aw);
+        places.push(FieldPlace {
+            size: (fw, fh),
+            padded: (pw, ph),
+            levels,
+            origin,
+        });
+        (fw, fh) = ((fw / 2).max(1), (fh / 2).max(1));
+    }
+    ((width, top + band), places)
+}
+
+/// Every field's pyramid in one RGBA16Uint texture.
+pub struct FieldAtlas {
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// The texels, row by row.
+    pub texels: Vec<[u16; 4]>,
+    /// Each field's place ([`atlas_layout`]).
+    pub places: Vec<FieldPlace>,
+}
+
+/// Builds the atlas of `fields` ([`exact_fields`]).
+pub fn field_atlas(fields: &[HeightMap]) -> FieldAtlas {
+    let base = &fields[0];
+    let ((width, height), places) = atlas_layout(base.width, base.height);
+    let mut texels = vec![[0u16; 4]; width as usize * height as usize];
+    for (field, place) in fields.iter().zip(&places) {
+        let (levels, pw, ph) = exact_pyramid(&field.data, field.width, field.height);
+        debug_assert_eq!((pw, ph), place.padded);
+        for (k, level) in levels.iter().enumerate() {
+            let k = k as u32;
+            let lw = (pw >> k).max(1);
+            let (ox, oy) = exact_pyramid_atlas_origin(pw, ph, k);
+            for (i, entry) in level.iter().enumerate() {
+                let (x, y) = (i as u32 % lw, i as u32 / lw);
+                let (sx, sy) = exact_pyramid_position(x, y);
+                let (ax, ay) = (place.origin.0 + ox + sx, place.origin.1 + oy + sy);
+                texels[ay as usize * width as usize + ax as usize] = if k == 0 {
+                    entry.map(unorm16)
+                } else {
+                    encode_bound(*entry, 1 << k)
+                };
+            }
+        }
+    }
+    FieldAtlas {
+        width,
+        height,
+        texels,
+        places,
+    }
+}
+
+/// A coarse entry `[c, sx, sy, thick]` ([`exact_pyramid`]) of an entry `span` texels wide as
+/// the atlas stores it: the slopes rounded to f16 (subnormal ones to zero), the lower plane's value at the corner
+/// lowered and the upper one's raised by the most the rounded slopes depart from the exact ones
+/// across the entry (|Δs| · span per axis, each in the direction that could cut into the field),
+/// then both rounded outward to unorm16. An entry that is exactly a plane (`thick = 0`) stays
+/// one where its values are representable (a flat terrace always is: its height is a texel's).
+/// Where the planes leave `[0, 1]` at the corner the entry falls back to the flat bound of the
+/// planes' extremes over it (every height lies in `[0, 1]`, so clamping is safe).
+pub fn encode_bound([c, sx, sy, thick]: [f32; 4], span: u32) -> [u16; 4] {
+    // Subnormal halves are flushed to zero (the shader decodes normal ones only).
+    let half = |s: f32| {
+        let h = f32_to_f16(s);
+        if h & 0x7c00 == 0 {
+            0
+        } else {
+            h
+        }
+    };
+    let (hx, hy) = (half(sx), half(sy));
+    let (dx, dy) = (
+        f16_to_f32(hx) as f64 - sx as f64,
+        f16_to_f32(hy) as f64 - sy as f64,
+    );
+    let s = span as f64;
+    let (c, top) = (c as f64, c as f64 + thick as f64);
+    let lo = c - (dx.max(0.0) + dy.max(0.0)) * s;
+    let hi = top + ((-dx).max(0.0) + (-dy).max(0.0)) * s;
+    if lo >= 0.0 && hi <= 1.0 {
+        return [down(lo), hx, hy, up(hi)];
+    }
+    let corners = [(0.0, 0.0), (s, 0.0), (0.0, s), (s, s)];
+    let plane = |base: f64, (u, v): (f64, f64)| base + sx as f64 * u + sy as f64 * v;
+    let lo = corners
+        .iter()
+        .map(|&q| plane(c, q))
+        .fold(f64::MAX, f64::min);
+    let hi = corners
+        .iter()
+        .map(|&q| plane(top, q))
+        .fold(f64::MIN, f64::max);
+    [down(lo.max(0.0)), 0, 0, up(hi.min(1.0))]
+}
+
+/// `x` as unorm16 rounded down (a value within 1% of a step of one counts as that step: the heights
+/// and the bounds built from them are exact steps up to f32 rounding).
+fn down(x: f64) -> u16 {
+    let v = x.clamp(0.0, 1.0) * 65535.0;
+    let r = v.round();
+    (if (v - r).abs() < 1e-2 { r } else { v.floor() }) as u16
+}
+
+/// `x` as unorm16 rounded up (see [`down`]).
+fn up(x: f64) -> u16 {
+    let v = x.clamp(0.0, 1.0) * 65535.0;
+    let r = v.round();
+    (if (v - r).abs() < 1e-2 { r } else { v.ceil() }) as u16
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::height::Border;
+
+    fn noise(w: u32, h: u32, seed: u32) -> HeightMap {
+        let mut s = seed;
+        let data = (0..w * h)
+            .map(|_| {
+                s = s.wrapping_mul(1664525).wrapping_add(1013904223);
+                (s >> 8) as f32 / (1u32 << 24) as f32
+            })
+            .collect();
+        HeightMap {
+            width: w,
+            height: h,
+            data,
+        }
+    }
+
+    /// Decodes an atlas entry as the shader does: level 0 corners, or the bound's planes.
+    fn bound(t: [u16; 4]) -> (f64, f64, f64, f64) {
+        (
+            t[0] as f64 / 65535.0,
+            f16_to_f32(t[1]) as f64,
+            f16_to_f32(t[2]) as f64,
+            t[3] as f64 / 65535.0,
+        )
+    }
+
+    #[test]
+    fn every_encoded_bound_holds_the_field_it_covers() {
+        // Noise, a steep ramp (planes leave [0, 1]) and terraces, at a power of two and not.
+        let ramp = HeightMap {
+            width: 40,
+            height: 24,
+            data: (0..40 * 24).map(|i| (i % 40) as f32 / 39.0).collect(),
+        };
+        let terrace = HeightMap {
+            width: 32,
+            height: 32,
+            data: (0..32 * 32)
+                .map(|i| if (i % 32) / 8 % 2 == 0 { 0.75 } else { 0.25 })
+                .collect(),
+        };
+        for map in [noise(64, 64, 1), noise(37, 21, 2), ramp, terrace] {
+            let fields = exact_fields(&map);
+            let atlas = field_atlas(&fields);
+            for (field, place) in fields.iter().zip(&atlas.places) {
+                let (pw, ph) = place.padded;
+                for k in 1..place.levels {
+                    let span = 1u32 << k;
+                    let (lw, lh) = ((pw >> k).max(1), (ph >> k).max(1));
+                    let (ox, oy) = exact_pyramid_atlas_origin(pw, ph, k);
+                    for y in 0..lh {
+                        for x in 0..lw {
+                            if x * span >= field.width || y * span >= field.height {
+                                continue;
+                            }
+                            let (sx, sy) = exact_pyramid_position(x, y);
+                            let t = atlas.texels[((place.origin.1 + oy + sy) * atlas.width
+                                + place.origin.0
+                                + ox
+                                + sx) as usize];
+                            let (lo, gx, gy, hi) = bound(t);
+                            // Every texel of the entry, its far edges included (up to the f32
+                            // rounding of the decoded values, which the shader shares).
+                            for v in 0..=span {
+                                for u in 0..=span {
+                                    let (tx, ty) = (x * span + u, y * span + v);
+                                    if tx > field.width || ty > field.height {
+                                        continue;
+                                    }
+                                    let h = field.at(tx as i64, ty as i64, Border::Wrap) as f64;
+                                    let p = gx * u as f64 + gy * v as f64;
+                                    assert!(
+                                        lo + p <= h + 1e-7 && h <= hi + p + 1e-7,
+                                        "{}×{} field {}x{} level {k} entry ({x}, {y}) at \
+                                         ({u}, {v}): {h} outside [{}, {}]",
+                                        map.width,
+                                        map.height,
+                                        field.width,
+                                        field.height,
+                                        lo + p,
+                                        hi + p
+                                    );
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn level_zero_holds_the_quantized_corners() {
+        let map = noise(16, 8, 3);
+        let fields = exact_fields(&map);
+        let atlas = field_atlas(&fields);
+        for y in 0..8u32 {
+            for x in 0..16u32 {
+                let (sx, sy) = exact_pyramid_position(x, y);
+                let t = atlas.texels[(sy * atlas.width + sx) as usize];
+                let at = |dx: u32, dy: u32| {
+                    unorm16(fields[0].at((x + dx) as i64, (y + dy) as i64, Border::Wrap))
+                };
+                assert_eq!(t, [at(0, 0), at(1, 0), at(0, 1), at(1, 1)]);
+                assert_eq!(
+                    quantize(map.data[(y * 16 + x) as usize]),
+                    fields[0].data[(y * 16 + x) as usize]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_flat_terrace_keeps_a_thickness_of_zero() {
+        let fields = exact_fields(&HeightMap::constant(32, 32, 0.6));
+        let atlas = field_atlas(&fields);
+        let (pw, ph) = atlas.places[0].padded;
+        let (ox, oy) = exact_pyramid_atlas_origin(pw, ph, 2);
+        let t = atlas.texels[(oy * atlas.width + ox) as usize];
+        assert_eq!(t[0], t[3], "{t:?}");
+        assert_eq!(t[0], unorm16(0.6));
+    }
+
+    #[test]
+    fn fields_are_the_quantized_mean_chain_and_fit_side_by_side() {
+        let map = noise(300, 200, 4);
+        let fields = exact_fields(&map);
+        assert_eq!(fields.len() as u32, level_count(300, 200));
+        assert_eq!((fields[1].width, fields[1].height), (150, 100));
+        let mean =
+            (fields[0].data[0] + fields[0].data[1] + fields[0].data[300] + fields[0].data[301])
+                / 4.0;
+        assert_eq!(fields[1].data[0], quantize(mean));
+        let ((w, h), places) = atlas_layout(300, 200);
+        // No two fields' atlases overlap, and all lie inside.
+        let rects: Vec<_> = places
+            .iter()
+            .map(|p| {
+                let (aw, ah) = exact_pyramid_atlas_size(p.padded.0, p.padded.1, p.levels);
+                (p.origin.0, p.origin.1, p.origin.0 + aw, p.origin.1 + ah)
+            })
+            .collect();
+        for (i, a) in rects.iter().enumerate() {
+            assert!(a.2 <= w && a.3 <= h, "{a:?} outside {w}×{h}");
+            for b in &rects[i + 1..] {
+                assert!(
+                    a.2 <= b.0 || b.2 <= a.0 || a.3 <= b.1 || b.3 <= a.1,
+                    "{a:?} {b:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn levels_blend_only_over_the_top_of_each_octave() {
+        assert_eq!(level_weight(-3.0, 5), (0, 0.0));
+        assert_eq!(level_weight(0.5, 5), (0, 0.0));
+        assert_eq!(level_weight(1.875, 5), (1, 0.5));
+        assert_eq!(level_weight(2.0, 5), (2, 0.0));
+        // The coarsest field has nothing to blend into.
+        assert_eq!(level_weight(9.0, 5), (4, 0.0));
+        // Continuous: just below an integer the weight of the next level is nearly 1.
+        let (l, w) = level_weight(2.0 - 1e-4, 5);
+        assert_eq!(l, 1);
+        assert!(w > 0.999);
+    }
+}

@@ -1,0 +1,106 @@
+//! `exact` at the pixel's footprint (relief_core::field): the fields it picks, their accuracy
+//! against the CPU reference of the same fields, and the bias.
+
+mod common;
+
+use common::{gpu, TestScene};
+use relief_core::{field, procedural, Material, Mesh};
+use relief_render::accuracy::{
+    angled_camera, compare_in, footprint_reference, level_texels, render_hits, ReferenceRays,
+};
+use relief_render::Technique;
+
+const SIZE: u32 = 128;
+const SCALE: f32 = 0.1;
+
+fn scene(material: &Material, angle: f32, bias: f32) -> TestScene {
+    let mut s = TestScene::new(Mesh::quad(), material.clone());
+    s.camera = angled_camera(angle, 1.6, 50.0);
+    s.shading.technique = Technique::Exact;
+    s.shading.height_scale = SCALE;
+    s.shading.lod_bias = bias;
+    s.size = (SIZE, SIZE);
+    s
+}
+
+#[test]
+fn exact_is_exact_for_the_fields_of_its_footprint() {
+    // A 1024² map in a 128² view: several texels per pixel, so `exact` traces coarser fields;
+    // against the CPU reference of the same fields (the levels read back), each pixel within
+    // half a texel of its level at the 99th percentile. Some pixels blend two levels.
+    let g = gpu();
+    for (name, m) in [
+        (
+            "noise",
+            procedural::material_from_height("noise", procedural::noise(1024), SCALE),
+        ),
+        ("bricks", Material::bricks(1024)),
+    ] {
+        for angle in [30.0, 60.0, 80.0] {
+            let s = scene(&m, angle, 0.0);
+            let (hits, (reference, lods)) = s.draw(g, |scene| {
+                (
+                    render_hits(g, scene, SIZE, SIZE).unwrap(),
+                    footprint_reference(g, scene, &m.height, (SIZE, SIZE), ReferenceRays::Quad)
+                        .unwrap(),
+                )
+            });
+            let fields = field::exact_fields(&m.height).len();
+            let (st, _) = compare_in(
+                &hits,
+                &reference,
+                (1024, 1024),
+                &level_texels(&lods, fields),
+            );
+            let levels: Vec<(usize, f32)> = lods
+                .iter()
+                .flatten()
+                .map(|&l| field::level_weight(l, fields))
+                .collect();
+            let mean_level =
+                levels.iter().map(|l| l.0 as f64).sum::<f64>() / levels.len().max(1) as f64;
+            let blended = levels.iter().filter(|l| l.1 > 0.0 && l.1 < 1.0).count();
+            assert!(
+                st.pixels > 3000 && mean_level >= 2.0 && blended > 100,
+                "{name} {angle}°: {} pixels, mean level {mean_level}, {blended} blended",
+                st.pixels
+            );
+            assert!(
+                st.p99 <= 0.5 && st.mean <= 0.05,
+                "{name} {angle}°: error against its fields mean {} p99 {} texels of its level",
+                st.mean,
+                st.p99
+            );
+        }
+    }
+}
+
+#[test]
+fn the_bias_moves_the_level_and_the_cost() {
+    // --lod-bias adds to the level: a full level of bias raises every pixel's level by one
+    // (up to the clamp), and a coarser field costs fewer reads.
+    let g = gpu();
+    let m = Material::bricks(1024);
+    let run = |bias: f32| {
+        let s = scene(&m, 60.0, bias);
+        s.draw(g, |scene| {
+            let lods = relief_render::accuracy::render_levels(g, scene, (SIZE, SIZE)).unwrap();
+            let hits = render_hits(g, scene, SIZE, SIZE).unwrap();
+            let reads: f64 = hits.pixels.iter().flatten().map(|p| p[3] as f64).sum();
+            (lods, reads)
+        })
+    };
+    let (l0, r0) = run(0.0);
+    let (l1, r1) = run(1.0);
+    let (lf, rf) = run(common::FULL_RESOLUTION);
+    for ((a, b), f) in l0.iter().zip(&l1).zip(&lf) {
+        if let (Some(a), Some(b), Some(f)) = (a, b, f) {
+            assert!((b - a - 1.0).abs() < 1e-4, "{a} → {b}");
+            assert!(*f < 0.0, "{f}");
+        }
+    }
+    assert!(
+        r1 < r0 && r0 < rf,
+        "reads: bias 1 {r1}, 0 {r0}, level 0 {rf}"
+    );
+}
