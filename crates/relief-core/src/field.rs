@@ -14,9 +14,10 @@
 //! Storage: each field's pyramid ([`crate::mip::exact_pyramid`], in its atlas layout
 //! [`crate::mip::exact_pyramid_atlas_size`]) is encoded as RGBA16Uint, 8 bytes an entry, half of
 //! the f32 pyramid's: level 0 holds a cell's four corner heights as 16-bit unorm values (the
-//! heights as traced, exactly), a coarser level its bound as `[lower plane at the corner (unorm16,
-//! rounded down), slope x (f16 bits), slope y (f16 bits), upper plane at the corner (unorm16,
-//! rounded up)]`, widened for the slopes' rounding so that it still bounds the field ([`encode_bound`]).
+//! heights as traced, exactly), a coarser level its bound as `[lower plane at the corner, slope
+//! x (f16 bits), slope y (f16 bits), upper plane at the corner]`, the planes' values rounded
+//! outward (unorm16 for a flat bound, f16 for a tilted one) and widened for the slopes' rounding
+//! so that it still bounds the field ([`encode_bound`]).
 //! Field 0's atlas lies at the origin, the coarser fields' side by side below it.
 
 use crate::half::{f16_to_f32, f32_to_f16};
@@ -31,10 +32,16 @@ use crate::HeightMap;
 /// pay one trace and the rest two (the coarser one costs about a quarter of the finer).
 pub const LOD_BLEND: f32 = 0.25;
 
-/// A height as the exact tracer stores it: 16-bit unorm (`round(h · 65535) / 65535`, in f32 as
-/// the shader decodes it).
+/// A height as the exact tracer stores it: 16-bit unorm, `k = round(h · 65535)`, decoded as the
+/// shader does, `k · (1 / 65535)` in f32 (a multiply, correctly rounded on both sides: the GPU's
+/// and the CPU's fields are the same numbers; a division is not exact in every shading language).
 pub fn quantize(h: f32) -> f32 {
-    unorm16(h) as f32 / 65535.0
+    decode_unorm16(unorm16(h))
+}
+
+/// A stored unorm16 value as the shader decodes it (mesh/height_field.wgsl's `unorm16`).
+pub fn decode_unorm16(k: u16) -> f32 {
+    k as f32 * (1.0f32 / 65535.0)
 }
 
 fn unorm16(h: f32) -> u16 {
@@ -175,24 +182,15 @@ pub fn field_atlas(fields: &[HeightMap]) -> FieldAtlas {
 }
 
 /// A coarse entry `[c, sx, sy, thick]` ([`exact_pyramid`]) of an entry `span` texels wide as
-/// the atlas stores it: the slopes rounded to f16 (subnormal ones to zero), the lower plane's value at the corner
-/// lowered and the upper one's raised by the most the rounded slopes depart from the exact ones
-/// across the entry (|Δs| · span per axis, each in the direction that could cut into the field),
-/// then both rounded outward to unorm16. An entry that is exactly a plane (`thick = 0`) stays
-/// one where its values are representable (a flat terrace always is: its height is a texel's).
-/// Where the planes leave `[0, 1]` at the corner the entry falls back to the flat bound of the
-/// planes' extremes over it (every height lies in `[0, 1]`, so clamping is safe).
+/// the atlas stores it: the slopes rounded to f16 (subnormal ones to zero), the lower plane's
+/// value at the corner lowered and the upper one's raised by the most the rounded slopes depart
+/// from the exact ones across the entry (|Δs| · span per axis, each in the direction that could
+/// cut into the field), then both rounded outward. A flat bound (both slopes zero) stores them
+/// as unorm16, exact for a terrace (its height is a texel's), clamped to `[0, 1]` where every
+/// height lies; a tilted one as f16 (normal numbers or zero), since a tilted plane's value at
+/// the corner may leave `[0, 1]`. The shader tells them apart by the slopes.
 pub fn encode_bound([c, sx, sy, thick]: [f32; 4], span: u32) -> [u16; 4] {
-    // Subnormal halves are flushed to zero (the shader decodes normal ones only).
-    let half = |s: f32| {
-        let h = f32_to_f16(s);
-        if h & 0x7c00 == 0 {
-            0
-        } else {
-            h
-        }
-    };
-    let (hx, hy) = (half(sx), half(sy));
+    let (hx, hy) = (half_slope(sx), half_slope(sy));
     let (dx, dy) = (
         f16_to_f32(hx) as f64 - sx as f64,
         f16_to_f32(hy) as f64 - sy as f64,
@@ -201,20 +199,61 @@ pub fn encode_bound([c, sx, sy, thick]: [f32; 4], span: u32) -> [u16; 4] {
     let (c, top) = (c as f64, c as f64 + thick as f64);
     let lo = c - (dx.max(0.0) + dy.max(0.0)) * s;
     let hi = top + ((-dx).max(0.0) + (-dy).max(0.0)) * s;
-    if lo >= 0.0 && hi <= 1.0 {
-        return [down(lo), hx, hy, up(hi)];
+    if hx == 0 && hy == 0 {
+        [down(lo), 0, 0, up(hi)]
+    } else {
+        [f16_down(lo), hx, hy, f16_up(hi)]
     }
-    let corners = [(0.0, 0.0), (s, 0.0), (0.0, s), (s, s)];
-    let plane = |base: f64, (u, v): (f64, f64)| base + sx as f64 * u + sy as f64 * v;
-    let lo = corners
-        .iter()
-        .map(|&q| plane(c, q))
-        .fold(f64::MAX, f64::min);
-    let hi = corners
-        .iter()
-        .map(|&q| plane(top, q))
-        .fold(f64::MIN, f64::max);
-    [down(lo.max(0.0)), 0, 0, up(hi.min(1.0))]
+}
+
+/// A slope as f16, to nearest, subnormal and negative zero flushed to zero (the shader decodes
+/// normal halves and zero only).
+fn half_slope(s: f32) -> u16 {
+    let h = f32_to_f16(s);
+    if h & 0x7c00 == 0 {
+        0
+    } else {
+        h
+    }
+}
+
+/// The largest normal f16 (or zero) at or below `x`.
+fn f16_down(x: f64) -> u16 {
+    let mut h = f32_to_f16(x as f32);
+    if f16_to_f32(h) as f64 > x {
+        // One step toward -∞: down in magnitude for a positive half, up for a negative one.
+        h = match h {
+            0 | 0x8000 => 0x8001,
+            h if h & 0x8000 == 0 => h - 1,
+            h => h + 1,
+        };
+    }
+    match h {
+        // A positive subnormal rounds down to zero, a negative one to -2^-14.
+        h if h & 0x7c00 == 0 && h & 0x8000 == 0 => 0,
+        h if h & 0x7c00 == 0 && h & 0x3ff != 0 => 0x8400,
+        h if h & 0x7c00 == 0 => 0,
+        h => h,
+    }
+}
+
+/// The smallest normal f16 (or zero) at or above `x`.
+fn f16_up(x: f64) -> u16 {
+    let mut h = f32_to_f16(x as f32);
+    if (f16_to_f32(h) as f64) < x {
+        h = match h {
+            0 | 0x8000 => 0x0001,
+            h if h & 0x8000 == 0 => h + 1,
+            h => h - 1,
+        };
+    }
+    match h {
+        // A negative subnormal rounds up to zero, a positive one to 2^-14.
+        h if h & 0x7c00 == 0 && h & 0x8000 != 0 => 0,
+        h if h & 0x7c00 == 0 && h & 0x3ff != 0 => 0x0400,
+        h if h & 0x7c00 == 0 => 0,
+        h => h,
+    }
 }
 
 /// `x` as unorm16 rounded down (a value within 1% of a step of one counts as that step: the heights
@@ -254,12 +293,47 @@ mod tests {
 
     /// Decodes an atlas entry as the shader does: level 0 corners, or the bound's planes.
     fn bound(t: [u16; 4]) -> (f64, f64, f64, f64) {
+        let flat = t[1] == 0 && t[2] == 0;
+        let value = |v: u16| {
+            if flat {
+                decode_unorm16(v)
+            } else {
+                f16_to_f32(v)
+            }
+        };
         (
-            t[0] as f64 / 65535.0,
+            value(t[0]) as f64,
             f16_to_f32(t[1]) as f64,
             f16_to_f32(t[2]) as f64,
-            t[3] as f64 / 65535.0,
+            value(t[3]) as f64,
         )
+    }
+
+    #[test]
+    fn halves_round_outward_and_stay_normal() {
+        for x in [
+            0.3, -0.3, 1.0, 1e-6, -1e-6, 0.0, 2.5e-5, -2.5e-5, 0.999_99, 1.000_01,
+        ] {
+            let (d, u) = (f16_to_f32(f16_down(x)) as f64, f16_to_f32(f16_up(x)) as f64);
+            assert!(d <= x && x <= u, "{x}: {d} {u}");
+            assert!(u - d <= 2e-3 * x.abs().max(1e-4) + 1.3e-4, "{x}: {d} {u}");
+            for h in [f16_down(x), f16_up(x)] {
+                assert!(h & 0x7c00 != 0 || h == 0, "{x}: {h:#x} is subnormal");
+            }
+        }
+    }
+
+    #[test]
+    fn tilted_bounds_whose_planes_leave_the_unit_range_stay_tilted() {
+        // A steep ramp: the lower plane is below 0 at an entry's corner, yet the bound keeps
+        // its slope (it once fell back to a flat [0, 1]-wide bound there).
+        let t = encode_bound([-0.25, 0.125, 0.0, 0.01], 8);
+        let (lo, sx, _, hi) = bound(t);
+        assert_eq!(sx, 0.125);
+        assert!(
+            lo <= -0.25 && lo > -0.2502 && hi >= -0.24 && hi < -0.2398,
+            "{t:?}"
+        );
     }
 
     #[test]

@@ -106,8 +106,10 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32, hz: Horizon) -> Tra
         // than a test per kind of level, and simpler).
         let coarse = level > 0;
         let texel = unorm16(raw);
-        let slope = vec2<f32>(half_slope(raw.g), half_slope(raw.b));
-        let h00 = select(texel.r, texel.a, coarse);
+        let slope = vec2<f32>(half_bits(raw.g), half_bits(raw.b));
+        // A flat bound's planes are unorm16 (a terrace exactly), a tilted one's f16.
+        let upper = select(half_bits(raw.a), texel.a, (raw.g | raw.b) == 0u);
+        let h00 = select(texel.r, upper, coarse);
         let e1 = select(texel.g - texel.r, slope.x, coarse);
         let e2 = select(texel.b - texel.r, slope.y, coarse);
         let e3 = select(texel.r - texel.g - texel.b + texel.a, 0.0, coarse);

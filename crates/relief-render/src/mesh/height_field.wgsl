@@ -77,15 +77,16 @@ fn pyramid_texel(cc: vec2<i32>, level: i32) -> vec4<u32> {
     return textureLoad(exact_pyramid, field.origin + local + select(vec2<i32>(0), band, level > 0), 0);
 }
 
-// A unorm16 height as stored, as f32 (relief_core::field::quantize's value).
+// Unorm16 heights as stored, as f32: k · (1 / 65535), a multiply, correctly rounded, so these
+// are the CPU's numbers (relief_core::field::decode_unorm16; a division need not be exact).
 fn unorm16(x: vec4<u32>) -> vec4<f32> {
-    return vec4<f32>(x) / 65535.0;
+    return vec4<f32>(x) * (1.0 / 65535.0);
 }
 
-// A bound's slope as stored, an f16's bits (normal numbers or zero: the atlas flushes subnormal
-// slopes to zero, relief_core::field::encode_bound), as f32 by moving its fields over: exact, and
-// without unpack2x16float, which not every backend has.
-fn half_slope(h: u32) -> f32 {
+// An f16 as the atlas stores it (a bound's slope, a tilted bound's plane values: normal numbers
+// or zero, relief_core::field::encode_bound flushes the rest), as f32 by moving its fields
+// over: exact, and without unpack2x16float, which not every backend has.
+fn half_bits(h: u32) -> f32 {
     let e = (h >> 10u) & 0x1fu;
     let bits = ((h & 0x8000u) << 16u) | ((e + 112u) << 23u) | ((h & 0x3ffu) << 13u);
     return select(0.0, bitcast<f32>(bits), e != 0u);
