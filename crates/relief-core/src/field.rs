@@ -331,7 +331,7 @@ mod tests {
         let (lo, sx, _, hi) = bound(t);
         assert_eq!(sx, 0.125);
         assert!(
-            lo <= -0.25 && lo > -0.2502 && hi >= -0.24 && hi < -0.2398,
+            lo <= -0.25 && lo > -0.2502 && (-0.24..-0.2398).contains(&hi),
             "{t:?}"
         );
     }

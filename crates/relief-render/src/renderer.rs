@@ -394,7 +394,7 @@ pub struct Renderer {
     format: wgpu::TextureFormat,
     samples: u32,
     attachments: Option<Attachments>,
-    material_groups: std::collections::HashMap<u64, wgpu::BindGroup>,
+    material_groups: std::collections::HashMap<(u64, bool), wgpu::BindGroup>,
     shadows: crate::shadow::ShadowMaps,
     /// Baked ambient occlusion ([`crate::Shading::ao_baked`]): whether the adapter can render
     /// and filter the maps (R16Float), the bake's pipelines by (`TILE_POW2`,
@@ -1064,6 +1064,14 @@ impl Renderer {
         }
         // The casters' shadow maps first (their own passes), then the surface pass reads them.
         let (shadow_bg, object_shadows) = self.shadows.record(encoder, scene);
+        // A material loaded without its exact fields (GpuMaterial::deferred) gets them before
+        // the first draw that reads them, the ambient occlusion's bake included.
+        for o in scene.objects {
+            let key = PipelineKey::new(scene, o, 0, false);
+            if key.technique == Technique::Exact || key.shadows == Shadows::Exact || key.ao {
+                o.material.ensure_exact_fields(&self.device, &self.queue);
+            }
+        }
         let baked = self.bakes_ao(scene);
         // Per object: its pipeline (the UV-set flag belongs to the mesh), its uniforms (in a
         // buffer made for this call, so several calls may be recorded before one submit) and its
@@ -1327,14 +1335,17 @@ impl Renderer {
     /// The material's bind group, made once per material (cached by its id; a few live at a
     /// time, so the cache is simply cleared when it grows).
     fn material_bind_group(&mut self, m: &crate::resources::GpuMaterial) -> wgpu::BindGroup {
-        if let Some(bg) = self.material_groups.get(&m.id) {
+        // Keyed by whether the exact fields are built too: a group made with their
+        // placeholder is not the one to draw them with.
+        let key = (m.id, m.exact_fields().is_some());
+        if let Some(bg) = self.material_groups.get(&key) {
             return bg.clone();
         }
         if self.material_groups.len() >= 16 {
             self.material_groups.clear();
         }
         let bg = self.make_material_bind_group(m);
-        self.material_groups.insert(m.id, bg.clone());
+        self.material_groups.insert(key, bg.clone());
         bg
     }
 
@@ -1367,7 +1378,7 @@ impl Renderer {
                     binding: 4,
                     resource: wgpu::BindingResource::Sampler(&self.height_sampler),
                 },
-                view(5, &m.exact_pyramid),
+                view(5, m.fields_view()),
                 view(6, occlusion),
                 view(7, &m.roughness),
                 view(8, &m.metallic),

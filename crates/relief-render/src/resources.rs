@@ -248,8 +248,14 @@ pub struct GpuMaterial {
     pub height: wgpu::TextureView,
     /// The exact tracer's fields, one per mip level, with their pyramids
     /// ([`relief_core::field::field_atlas`]): the corner heights of every bilinear cell at
-    /// level 0, bounding planes over its cells above.
-    pub exact_pyramid: wgpu::TextureView,
+    /// level 0, bounding planes over its cells above. Built when the material loads
+    /// ([`GpuMaterial::new`]) or when a technique first reads them
+    /// ([`GpuMaterial::deferred`], [`GpuMaterial::ensure_exact_fields`]).
+    fields: std::sync::OnceLock<ExactFields>,
+    /// Until the fields are built: the heights to build them from.
+    pending_heights: std::sync::Mutex<Option<relief_core::HeightMap>>,
+    /// A 1×1 atlas bound in the fields' place until they are built (nothing reads it).
+    placeholder: (wgpu::Texture, wgpu::TextureView),
     /// The ambient occlusion map ([`relief_core::Material::occlusion`]; 1×1 white without one).
     pub occlusion: wgpu::TextureView,
     /// Whether the material has an ambient occlusion map (pipelines without one skip it).
@@ -276,9 +282,6 @@ pub struct GpuMaterial {
     /// Wall time of building the mip chains on the GPU, in milliseconds (submit to
     /// completion).
     pub mip_ms: f64,
-    /// Wall time of building the exact fields' atlas on the CPU and handing it to the queue (the
-    /// upload's copy), in milliseconds.
-    pub pyramid_ms: f64,
     /// The maps whose mip chain came from the CPU reference because the adapter cannot render
     /// their format (empty on Vulkan and Metal).
     pub cpu_chains: Vec<&'static str>,
@@ -298,8 +301,6 @@ pub struct MaterialTextures {
     pub normal: wgpu::Texture,
     /// The height map texture.
     pub height: wgpu::Texture,
-    /// The exact tracer's pyramid.
-    pub exact_pyramid: wgpu::Texture,
     /// The ambient occlusion map.
     pub occlusion: wgpu::Texture,
     /// The roughness map.
@@ -319,25 +320,28 @@ fn chain_bytes(w: u32, h: u32, levels: u32, texel: u64) -> u64 {
 }
 
 impl MaterialTextures {
-    /// GPU memory of the textures with all their mip levels, from their descriptors.
+    /// GPU memory of the textures with all their mip levels, from their descriptors (the exact
+    /// fields apart: [`GpuMaterial::bytes`]).
     pub fn bytes(&self) -> u64 {
         [
             &self.albedo,
             &self.normal,
             &self.height,
-            &self.exact_pyramid,
             &self.occlusion,
             &self.roughness,
             &self.metallic,
             &self.emissive,
         ]
         .iter()
-        .map(|t| {
-            let texel = t.format().block_copy_size(None).unwrap_or(0) as u64;
-            chain_bytes(t.width(), t.height(), t.mip_level_count(), texel)
-        })
+        .map(|t| texture_bytes(t))
         .sum()
     }
+}
+
+/// A texture's bytes with all its mip levels, from its descriptor.
+fn texture_bytes(t: &wgpu::Texture) -> u64 {
+    let texel = t.format().block_copy_size(None).unwrap_or(0) as u64;
+    chain_bytes(t.width(), t.height(), t.mip_level_count(), texel)
 }
 
 /// GPU memory a material's textures take, from its map sizes alone (before anything is
@@ -509,8 +513,12 @@ fn upload<B: AsRef<[u8]>>(
 
 /// Uploads the exact tracer's atlas of every field's pyramid
 /// ([`relief_core::field::field_atlas`]) as one RGBA16Uint texture, a band of rows at a time.
-fn upload_atlas(gpu: &Gpu, atlas: &relief_core::field::FieldAtlas) -> wgpu::Texture {
-    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+fn upload_atlas(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    atlas: &relief_core::field::FieldAtlas,
+) -> wgpu::Texture {
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
         label: Some("relief exact fields"),
         size: wgpu::Extent3d {
             width: atlas.width,
@@ -534,7 +542,7 @@ fn upload_atlas(gpu: &Gpu, atlas: &relief_core::field::FieldAtlas) -> wgpu::Text
             (r0 * atlas.width) as usize,
             ((r0 + rows) * atlas.width) as usize,
         );
-        gpu.queue.write_texture(
+        queue.write_texture(
             wgpu::TexelCopyTextureInfo {
                 texture: &texture,
                 mip_level: 0,
@@ -561,13 +569,50 @@ fn upload_atlas(gpu: &Gpu, atlas: &relief_core::field::FieldAtlas) -> wgpu::Text
 /// ([`relief_core::field`]).
 pub const FIELD_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Uint;
 
+/// A material's exact fields on the GPU ([`GpuMaterial::exact_fields`]).
+pub struct ExactFields {
+    /// The atlas ([`relief_core::field::field_atlas`]).
+    pub texture: wgpu::Texture,
+    /// Its view.
+    pub view: wgpu::TextureView,
+    /// Wall time of building it on the CPU and handing it to the queue (the upload's copy), in
+    /// milliseconds.
+    pub ms: f64,
+}
+
+impl ExactFields {
+    fn build(device: &wgpu::Device, queue: &wgpu::Queue, height: &relief_core::HeightMap) -> Self {
+        let start = std::time::Instant::now();
+        let atlas = relief_core::field::field_atlas(&relief_core::field::exact_fields(height));
+        let texture = upload_atlas(device, queue, &atlas);
+        let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
+        ExactFields {
+            texture,
+            view,
+            ms: start.elapsed().as_secs_f64() * 1e3,
+        }
+    }
+}
+
 impl GpuMaterial {
-    /// Uploads a material and builds its mip chains and pyramid. A device that runs out of
+    /// Uploads a material and builds its mip chains and exact fields. A device that runs out of
     /// memory on the way is reported as an error naming the material and its size, rather than
     /// wgpu's default of a panic.
     pub fn new(gpu: &Gpu, material: &Material) -> Result<GpuMaterial> {
+        Self::load(gpu, material, true)
+    }
+
+    /// As [`GpuMaterial::new`], but the exact fields (18 bytes per height texel, and most of
+    /// the load's time) are built only when a technique first reads them: the renderer builds
+    /// them before such a draw ([`GpuMaterial::ensure_exact_fields`]). For callers that may
+    /// never draw `exact`, exact shadows or height-field occlusion (`--technique normal`).
+    pub fn deferred(gpu: &Gpu, material: &Material) -> Result<GpuMaterial> {
+        Self::load(gpu, material, false)
+    }
+
+    fn load(gpu: &Gpu, material: &Material, fields: bool) -> Result<GpuMaterial> {
         material.validate()?;
-        gpu.catch_out_of_memory(|| Self::build(gpu, material))
+        gpu.catch_out_of_memory(|| Self::build(gpu, material, fields))
             .map_err(|detail| RenderError::OutOfMemory {
                 what: format!("material {}", material.name),
                 mib: material_bytes(material) as f64 / (1024.0 * 1024.0),
@@ -575,7 +620,41 @@ impl GpuMaterial {
             })?
     }
 
-    fn build(gpu: &Gpu, material: &Material) -> Result<GpuMaterial> {
+    /// The exact fields, if built.
+    pub fn exact_fields(&self) -> Option<&ExactFields> {
+        self.fields.get()
+    }
+
+    /// The exact fields, built now if they were not (on the CPU, then uploaded through `queue`).
+    pub fn ensure_exact_fields(&self, device: &wgpu::Device, queue: &wgpu::Queue) -> &ExactFields {
+        self.fields.get_or_init(|| {
+            let heights = self
+                .pending_heights
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .take()
+                .expect("a material without fields keeps its heights until they are built");
+            ExactFields::build(device, queue, &heights)
+        })
+    }
+
+    /// What the shader binds as the exact fields: the atlas, or a 1×1 placeholder before it is
+    /// built.
+    pub fn fields_view(&self) -> &wgpu::TextureView {
+        self.fields.get().map_or(&self.placeholder.1, |f| &f.view)
+    }
+
+    /// GPU memory of the material's textures with all their mip levels, the exact fields'
+    /// (or their placeholder's) included, from their descriptors.
+    pub fn bytes(&self) -> u64 {
+        let fields = self
+            .fields
+            .get()
+            .map_or(&self.placeholder.0, |f| &f.texture);
+        self.textures.bytes() + texture_bytes(fields)
+    }
+
+    fn build(gpu: &Gpu, material: &Material, build_fields: bool) -> Result<GpuMaterial> {
         let (aw, ah) = material.albedo.dimensions();
         let (nw, nh) = (material.normal.width, material.normal.height);
         let (hw, hh) = (material.height.width, material.height.height);
@@ -702,14 +781,28 @@ impl GpuMaterial {
         // The exact tracer's fields and their pyramids (relief_core::field), built on the CPU:
         // each coarse entry's bound is a plane fitted over all of its texels, which is no 2×2
         // mip filter.
-        let start = std::time::Instant::now();
-        let exact_pyramid = {
-            let atlas = relief_core::field::field_atlas(&relief_core::field::exact_fields(
+        let fields = std::sync::OnceLock::new();
+        let mut pending_heights = None;
+        if build_fields {
+            let _ = fields.set(ExactFields::build(
+                &gpu.device,
+                &gpu.queue,
                 &material.height,
             ));
-            upload_atlas(gpu, &atlas)
-        };
-        let pyramid_ms = start.elapsed().as_secs_f64() * 1e3;
+        } else {
+            pending_heights = Some(material.height.clone());
+        }
+        let placeholder = upload_atlas(
+            &gpu.device,
+            &gpu.queue,
+            &relief_core::field::FieldAtlas {
+                width: 1,
+                height: 1,
+                texels: vec![[0; 4]],
+                places: Vec::new(),
+            },
+        );
+        let placeholder_view = placeholder.create_view(&wgpu::TextureViewDescriptor::default());
         for (t, f) in [
             (&albedo, MipFilter::Mean),
             (&emissive, MipFilter::Mean),
@@ -740,24 +833,16 @@ impl GpuMaterial {
         let _ = gpu.device.poll(wgpu::PollType::wait_indefinitely());
         let mip_ms = start.elapsed().as_secs_f64() * 1e3;
         let view = |t: &wgpu::Texture| t.create_view(&wgpu::TextureViewDescriptor::default());
-        let (albedo_tex, normal_tex, height_tex, exact_pyramid_tex) = (
-            albedo.clone(),
-            normal.clone(),
-            height.clone(),
-            exact_pyramid.clone(),
-        );
-        let (albedo, normal, height, exact_pyramid) = (
-            view(&albedo),
-            view(&normal),
-            view(&height),
-            view(&exact_pyramid),
-        );
+        let (albedo_tex, normal_tex, height_tex) = (albedo.clone(), normal.clone(), height.clone());
+        let (albedo, normal, height) = (view(&albedo), view(&normal), view(&height));
         let occlusion_tex = occlusion.clone();
         Ok(GpuMaterial {
             albedo,
             normal,
             height,
-            exact_pyramid,
+            fields,
+            pending_heights: std::sync::Mutex::new(pending_heights),
+            placeholder: (placeholder, placeholder_view),
             occlusion: view(&occlusion),
             has_occlusion,
             roughness: view(&roughness),
@@ -777,7 +862,6 @@ impl GpuMaterial {
             height_size: (hw, hh),
             surface: material.surface,
             mip_ms,
-            pyramid_ms,
             cpu_chains,
             id: {
                 static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
@@ -787,7 +871,6 @@ impl GpuMaterial {
                 albedo: albedo_tex,
                 normal: normal_tex,
                 height: height_tex,
-                exact_pyramid: exact_pyramid_tex,
                 occlusion: occlusion_tex,
                 roughness,
                 metallic,

@@ -514,6 +514,17 @@ pub enum Mapping {
     },
 }
 
+impl Shading {
+    /// Whether drawing with this shading reads a material's exact fields (`exact`, exact
+    /// shadows, height-field ambient occlusion): materials loaded with
+    /// [`crate::GpuMaterial::deferred`] build them before such a draw.
+    pub fn reads_exact_fields(&self) -> bool {
+        let t = self.technique;
+        t == Technique::Exact
+            || (t.uses_height() && (self.shadows == Shadows::Exact || self.ao_radius > 0.0))
+    }
+}
+
 impl Default for Shading {
     fn default() -> Self {
         Shading {

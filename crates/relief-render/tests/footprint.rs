@@ -104,3 +104,44 @@ fn the_bias_moves_the_level_and_the_cost() {
         "reads: bias 1 {r1}, 0 {r0}, level 0 {rf}"
     );
 }
+
+#[test]
+fn deferred_fields_are_built_only_when_a_technique_reads_them() {
+    // A material loaded with GpuMaterial::deferred holds no exact fields (a 1×1 placeholder,
+    // 8 bytes, instead of 18 bytes per height texel) while it is drawn with normal mapping or
+    // POM; the first `exact` draw builds them, and it draws what an eagerly loaded one does.
+    let g = gpu();
+    let m = Material::bricks(256);
+    let mut s = scene(&m, 60.0, 0.0);
+    s.deferred = true;
+    let atlas = relief_core::field::atlas_layout(256, 256).0;
+    let atlas_bytes = atlas.0 as u64 * atlas.1 as u64 * 8;
+    let full = relief_render::resources::material_bytes(&m);
+    s.draw(g, |scene| {
+        let mut target = relief_render::Offscreen::new(g, SIZE, SIZE, 1).unwrap();
+        let material = scene.objects[0].material;
+        assert!(material.exact_fields().is_none());
+        assert_eq!(material.bytes(), full - atlas_bytes + 8);
+        for technique in [Technique::Normal, Technique::Pom] {
+            let mut sc = *scene;
+            sc.shading.technique = technique;
+            assert!(!sc.shading.reads_exact_fields());
+            target.render(g, &sc).unwrap();
+            assert!(
+                material.exact_fields().is_none(),
+                "{technique} built the fields"
+            );
+        }
+        assert!(scene.shading.reads_exact_fields());
+        target.render(g, scene).unwrap();
+        assert!(material.exact_fields().is_some());
+        assert_eq!(material.bytes(), full);
+    });
+    let deferred = s.render_on(g);
+    s.deferred = false;
+    let eager = s.render_on(g);
+    assert!(
+        deferred.rgba == eager.rgba,
+        "the deferred fields draw another picture"
+    );
+}

@@ -112,7 +112,7 @@ fn gpu_mips_match_the_cpu_reference() {
     // 48×32 with five levels), bit for bit.
     assert_eq!(mip::exact_pyramid_size(w, h), (48, 32, 5));
     let atlas = relief_core::field::field_atlas(&relief_core::field::exact_fields(&m.height));
-    let tex = &gm.textures.exact_pyramid;
+    let tex = &gm.exact_fields().unwrap().texture;
     assert_eq!((tex.width(), tex.height()), (atlas.width, atlas.height));
     let got = read_texture_level(g, tex, 0).unwrap();
     let got: &[[u16; 4]] = bytemuck::cast_slice(&got);
@@ -149,7 +149,7 @@ fn texture_memory_is_what_the_map_sizes_predict() {
     let want = texels * 14 + 512 * (128 + 64 + 96) * 8 + 3 * 2 + 4;
     assert_eq!(relief_render::resources::material_bytes(&m), want);
     let g = GpuMaterial::new(gpu(), &m).unwrap();
-    assert_eq!(g.textures.bytes(), want);
+    assert_eq!(g.bytes(), want);
     // Odd sizes, different per map: the prediction from sizes alone matches what was created
     // (field 0's pyramid padded to 112×64, not the 128×64 of powers of two).
     let mut odd = random_material(37, 23);
@@ -161,14 +161,11 @@ fn texture_memory_is_what_the_map_sizes_predict() {
         factor: [1.0; 3],
     });
     let g = GpuMaterial::new(gpu(), &odd).unwrap();
-    assert_eq!(
-        g.textures.bytes(),
-        relief_render::resources::material_bytes(&odd)
-    );
+    assert_eq!(g.bytes(), relief_render::resources::material_bytes(&odd));
     assert_eq!(
         (
-            g.textures.exact_pyramid.width(),
-            g.textures.exact_pyramid.height()
+            g.exact_fields().unwrap().texture.width(),
+            g.exact_fields().unwrap().texture.height()
         ),
         relief_core::field::atlas_layout(100, 60).0
     );

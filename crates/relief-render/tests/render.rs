@@ -903,8 +903,8 @@ fn the_exact_fields_reach_each_backend_intact() {
         let atlas = relief_core::field::field_atlas(&relief_core::field::exact_fields(&m.height));
         for (name, g) in [("vulkan", common::gpu()), ("gl", &gl)] {
             let gm = relief_render::GpuMaterial::new(g, &m).unwrap();
-            assert_eq!(gm.textures.bytes(), material_bytes(&m), "{name}: memory");
-            let tex = &gm.textures.exact_pyramid;
+            assert_eq!(gm.bytes(), material_bytes(&m), "{name}: memory");
+            let tex = &gm.exact_fields().unwrap().texture;
             assert_eq!((tex.width(), tex.height()), (atlas.width, atlas.height));
             let got = relief_render::offscreen::read_texture_level(g, tex, 0).unwrap();
             let got: &[[u16; 4]] = bytemuck::cast_slice(&got);

@@ -182,7 +182,23 @@ pub fn run(a: &RenderArgs) -> Result<()> {
         }
     }
     let mesh = GpuMesh::new(&gpu, &cpu.mesh, &cpu.mesh_name)?;
-    let material = GpuMaterial::new(&gpu, &cpu.material)?;
+    // The exact fields only where a technique drawn reads them (18 bytes per height texel and
+    // most of a large map's load time); the renderer would build them anyway if one did.
+    let reads_fields = techniques.iter().any(|&technique| {
+        relief_render::Shading {
+            technique,
+            ..cpu.shading
+        }
+        .reads_exact_fields()
+    });
+    let load = |m: &relief_core::Material| {
+        if reads_fields {
+            GpuMaterial::new(&gpu, m)
+        } else {
+            GpuMaterial::deferred(&gpu, m)
+        }
+    };
+    let material = load(&cpu.material)?;
     let environment = match &cpu.environment {
         Some(env) => {
             let e = relief_render::GpuEnvironment::new(&gpu, env)?;
@@ -211,15 +227,18 @@ pub fn run(a: &RenderArgs) -> Result<()> {
                 material.cpu_chains.join(", ")
             )
         };
+        let fields = material.exact_fields().map_or(
+            "exact fields not built (no technique drawn reads them)".to_string(),
+            |f| format!("exact fields built in {:.1} ms on the CPU", f.ms),
+        );
         eprintln!(
-            "material {}: {}×{} albedo, mip chains built in {:.1} ms {where_built}, exact fields \
-             built in {:.1} ms on the CPU; {:.1} MiB of textures",
+            "material {}: {}×{} albedo, mip chains built in {:.1} ms {where_built}, {fields}; \
+             {:.1} MiB of textures",
             cpu.material.name,
             material.size.0,
             material.size.1,
             material.mip_ms,
-            material.pyramid_ms,
-            material.textures.bytes() as f64 / (1024.0 * 1024.0)
+            material.bytes() as f64 / (1024.0 * 1024.0)
         );
     }
     let mut target = if exr {
@@ -231,7 +250,7 @@ pub fn run(a: &RenderArgs) -> Result<()> {
     for (i, (m, mat)) in cpu.extra.iter().enumerate() {
         extra.push((
             GpuMesh::new(&gpu, m, &format!("{} (material {})", cpu.mesh_name, i + 2))?,
-            GpuMaterial::new(&gpu, mat)?,
+            load(mat)?,
         ));
     }
     // Every object casts shadows, the relief mesh's parts from the bottom of their relief

@@ -37,6 +37,8 @@ pub struct TestScene {
     pub extra: Vec<(Mesh, Material, Mat4)>,
     /// Whether the main object casts object shadows (the extra ones do).
     pub main_casts_shadow: bool,
+    /// Load the materials with GpuMaterial::deferred (the exact fields built when drawn).
+    pub deferred: bool,
 }
 
 impl TestScene {
@@ -62,6 +64,7 @@ impl TestScene {
             clear: [0.0, 0.0, 0.0, 1.0],
             extra: Vec::new(),
             main_casts_shadow: false,
+            deferred: false,
         }
     }
 
@@ -74,11 +77,19 @@ impl TestScene {
         }
     }
 
+    fn load(&self, gpu: &Gpu, m: &Material) -> GpuMaterial {
+        if self.deferred {
+            GpuMaterial::deferred(gpu, m).unwrap()
+        } else {
+            GpuMaterial::new(gpu, m).unwrap()
+        }
+    }
+
     /// Uploads the scene's objects and hands the assembled [`Scene`] to `f`.
     pub fn draw<R>(&self, gpu: &Gpu, f: impl FnOnce(&Scene) -> R) -> R {
         let mut parts = vec![(
             GpuMesh::new(gpu, &self.mesh, "test mesh").unwrap(),
-            GpuMaterial::new(gpu, &self.material).unwrap(),
+            self.load(gpu, &self.material),
             self.model,
         )];
         for (m, mat, model) in &self.extra {
@@ -88,7 +99,7 @@ impl TestScene {
             }
             parts.push((
                 GpuMesh::new(gpu, &m, "extra mesh").unwrap(),
-                GpuMaterial::new(gpu, mat).unwrap(),
+                self.load(gpu, mat),
                 *model,
             ));
         }

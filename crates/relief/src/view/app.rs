@@ -257,7 +257,7 @@ impl App {
                     material.fit_within(r.gpu.max_texture_size());
                 }
                 match GpuMesh::new(&r.gpu, mesh, &name)
-                    .and_then(|g| Ok((g, GpuMaterial::new(&r.gpu, material)?)))
+                    .and_then(|g| Ok((g, GpuMaterial::deferred(&r.gpu, material)?)))
                 {
                     Ok(g) => r.extra.push(g),
                     Err(e) => m.message = Some(e.to_string()),
@@ -298,7 +298,7 @@ impl App {
             if !notes.is_empty() {
                 m.message = Some(format!("warning: {}", notes.join("; ")));
             }
-            match GpuMaterial::new(&r.gpu, &m.material) {
+            match GpuMaterial::deferred(&r.gpu, &m.material) {
                 Ok(g) => r.material = Some(g),
                 Err(e) => m.message = Some(e.to_string()),
             }

@@ -8,7 +8,7 @@ use relief_core::{NormalY, TangentMethod};
 use relief_render::{Brdf, DebugView, Light, Shading, Shadows, Technique};
 
 /// The debug views the `D` key cycles through.
-pub(super) const CYCLED_VIEWS: [DebugView; 9] = [
+pub(super) const CYCLED_VIEWS: [DebugView; 10] = [
     DebugView::None,
     DebugView::Normals,
     DebugView::Tangents,
@@ -18,6 +18,7 @@ pub(super) const CYCLED_VIEWS: [DebugView; 9] = [
     DebugView::Steps,
     DebugView::Depth,
     DebugView::Shadow,
+    DebugView::Lod,
 ];
 
 /// The button that measures the view's hit error against the CPU reference, and its result.

@@ -7,7 +7,8 @@ use super::*;
 fn verbose_render_says_where_mip_chains_and_the_pyramid_were_built() {
     // Lavapipe's Vulkan renders every format relief's mip chains use: -v says they were all
     // drawn on the GPU; where an adapter cannot render a chain's format, -v names it. The exact
-    // pyramid is always built on the CPU, and -v says so with its time, and how it is stored.
+    // fields are built on the CPU, and -v says so with their time; a run whose techniques do
+    // not read them (normal mapping) does not build them, and says so.
     let dir = Dir::new("verbose");
     for (name, backend) in [
         ("vulkan", relief_render::Backend::Vulkan),
@@ -65,6 +66,27 @@ fn verbose_render_says_where_mip_chains_and_the_pyramid_were_built() {
         if name == "vulkan" {
             assert!(!line.contains("render into"), "{name}: {line}");
         }
+        let o = relief(
+            &dir.0,
+            &[
+                "render",
+                "--backend",
+                name,
+                "--size",
+                "32x32",
+                "-v",
+                "--technique",
+                "normal",
+                "-o",
+                "n.png",
+            ],
+        );
+        assert!(o.status.success(), "{name}: {}", error_line(&o));
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            stderr.contains("exact fields not built (no technique drawn reads them)"),
+            "{name}: {stderr}"
+        );
     }
 }
 
