@@ -57,8 +57,8 @@ fn maps(c: &mut Criterion) {
     g.finish();
 }
 
-/// The exact tracer's pyramid (built on the CPU when a material loads: it runs on every core)
-/// and the CPU mirror of the height mip chain (the renderer draws that one on the GPU).
+/// The exact tracer's pyramid and fields (built on the CPU when a material loads: on every
+/// core) and the CPU mirror of the height mip chain (the renderer draws that one on the GPU).
 fn mips(c: &mut Criterion) {
     let mut g = c.benchmark_group("mips");
     g.sample_size(10).measurement_time(Duration::from_secs(3));
@@ -69,6 +69,15 @@ fn mips(c: &mut Criterion) {
     });
     g.bench_function("height-chain-1024", |b| {
         b.iter(|| mip::height_chain(black_box(&h.data), 1024, 1024))
+    });
+    // What a material's load spends on `exact`: its fields (the quantized mean chain), then
+    // every field's pyramid encoded into the atlas (relief_core::field).
+    g.bench_function("exact-fields-1024", |b| {
+        b.iter(|| relief_core::field::exact_fields(black_box(&h)))
+    });
+    let fields = relief_core::field::exact_fields(&h);
+    g.bench_function("field-atlas-1024", |b| {
+        b.iter(|| relief_core::field::field_atlas(black_box(&fields)))
     });
     g.finish();
 }

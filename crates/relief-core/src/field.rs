@@ -161,15 +161,13 @@ pub fn field_atlas(fields: &[HeightMap]) -> FieldAtlas {
             let k = k as u32;
             let lw = (pw >> k).max(1);
             let (ox, oy) = exact_pyramid_atlas_origin(pw, ph, k);
-            for (i, entry) in level.iter().enumerate() {
+            // Encoded on every core (most of the atlas's time after the pyramids), then placed.
+            let encoded = encode_level(level, k);
+            for (i, entry) in encoded.into_iter().enumerate() {
                 let (x, y) = (i as u32 % lw, i as u32 / lw);
                 let (sx, sy) = exact_pyramid_position(x, y);
                 let (ax, ay) = (place.origin.0 + ox + sx, place.origin.1 + oy + sy);
-                texels[ay as usize * width as usize + ax as usize] = if k == 0 {
-                    entry.map(unorm16)
-                } else {
-                    encode_bound(*entry, 1 << k)
-                };
+                texels[ay as usize * width as usize + ax as usize] = entry;
             }
         }
     }
@@ -179,6 +177,28 @@ pub fn field_atlas(fields: &[HeightMap]) -> FieldAtlas {
         texels,
         places,
     }
+}
+
+/// Level `k`'s entries as the atlas stores them (level 0's corners as unorm16, a coarser
+/// level's bounds by [`encode_bound`]), split over the cores.
+fn encode_level(level: &[[f32; 4]], k: u32) -> Vec<[u16; 4]> {
+    let mut out = vec![[0u16; 4]; level.len()];
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let per = level.len().div_ceil(threads).max(4096);
+    std::thread::scope(|scope| {
+        for (dst, src) in out.chunks_mut(per).zip(level.chunks(per)) {
+            scope.spawn(move || {
+                for (d, e) in dst.iter_mut().zip(src) {
+                    *d = if k == 0 {
+                        e.map(unorm16)
+                    } else {
+                        encode_bound(*e, 1 << k)
+                    };
+                }
+            });
+        }
+    });
+    out
 }
 
 /// A coarse entry `[c, sx, sy, thick]` ([`exact_pyramid`]) of an entry `span` texels wide as
