@@ -15,12 +15,12 @@
 //! [`crate::mip::exact_pyramid_atlas_size`]) is encoded as RGBA16Uint, 8 bytes an entry, half of
 //! the f32 pyramid's: level 0 holds a cell's four corner heights as 16-bit unorm values (the
 //! heights as traced, exactly), a coarser level its bound as `[lower plane at the corner, slope
-//! x (f16 bits), slope y (f16 bits), upper plane at the corner]`, the planes' values rounded
-//! outward (unorm16 for a flat bound, f16 for a tilted one) and widened for the slopes' rounding
+//! x, slope y, upper plane at the corner]`, the slopes in 16-bit fixed point scaled to the
+//! entry's size, the planes' values rounded outward (unorm16 for a flat bound, fixed point for
+//! a tilted one) and widened for the slopes' rounding
 //! so that it still bounds the field ([`encode_bound`]).
 //! Field 0's atlas lies at the origin, the coarser fields' side by side below it.
 
-use crate::half::{f16_to_f32, f32_to_f16};
 use crate::mip::{
     downsample, exact_pyramid, exact_pyramid_atlas_origin, exact_pyramid_atlas_size,
     exact_pyramid_position, exact_pyramid_size, level_count,
@@ -202,78 +202,65 @@ fn encode_level(level: &[[f32; 4]], k: u32) -> Vec<[u16; 4]> {
 }
 
 /// A coarse entry `[c, sx, sy, thick]` ([`exact_pyramid`]) of an entry `span` texels wide as
-/// the atlas stores it: the slopes rounded to f16 (subnormal ones to zero), the lower plane's
-/// value at the corner lowered and the upper one's raised by the most the rounded slopes depart
-/// from the exact ones across the entry (|Δs| · span per axis, each in the direction that could
-/// cut into the field), then both rounded outward. A flat bound (both slopes zero) stores them
-/// as unorm16, exact for a terrace (its height is a texel's), clamped to `[0, 1]` where every
-/// height lies; a tilted one as f16 (normal numbers or zero), since a tilted plane's value at
-/// the corner may leave `[0, 1]`. The shader tells them apart by the slopes.
+/// the atlas stores it. The slopes are 16-bit fixed point in units of [`slope_unit`]`(span)`
+/// (the mean gradient over an entry is at most 1 / span, heights being in `[0, 1]`, so every
+/// level keeps the same relative precision); the lower plane's value at the corner is lowered
+/// and the upper one's raised by the most the rounded slopes depart from the exact ones across
+/// the entry (|Δs| · span per axis, each in the direction that could cut into the field), then
+/// both rounded outward. A flat bound (both slopes zero) stores them as unorm16, exact for a
+/// terrace (its height is a texel's), clamped to `[0, 1]` where every height lies; a tilted one
+/// in units of [`PLANE_UNIT`], since a tilted plane's value at the corner may leave `[0, 1]`.
+/// The shader tells them apart by the slopes.
 pub fn encode_bound([c, sx, sy, thick]: [f32; 4], span: u32) -> [u16; 4] {
-    let (hx, hy) = (half_slope(sx), half_slope(sy));
-    let (dx, dy) = (
-        f16_to_f32(hx) as f64 - sx as f64,
-        f16_to_f32(hy) as f64 - sy as f64,
-    );
+    let unit = slope_unit(span) as f64;
+    let fixed = |s: f32| (s as f64 / unit).round().clamp(-32767.0, 32767.0) as i16;
+    let (qx, qy) = (fixed(sx), fixed(sy));
+    let (dx, dy) = (qx as f64 * unit - sx as f64, qy as f64 * unit - sy as f64);
     let s = span as f64;
     let (c, top) = (c as f64, c as f64 + thick as f64);
     let lo = c - (dx.max(0.0) + dy.max(0.0)) * s;
     let hi = top + ((-dx).max(0.0) + (-dy).max(0.0)) * s;
-    if hx == 0 && hy == 0 {
-        [down(lo), 0, 0, up(hi)]
-    } else {
-        [f16_down(lo), hx, hy, f16_up(hi)]
+    let plane = PLANE_UNIT as f64;
+    let (lo_q, hi_q) = ((lo / plane).floor(), (hi / plane).ceil());
+    if qx == 0 && qy == 0 {
+        return [down(lo), 0, 0, up(hi)];
     }
+    if lo_q < -32767.0 || hi_q > 32767.0 {
+        // Planes beyond the fixed point's range (not met on real maps): the flat bound of
+        // their extremes over the entry.
+        let (fx, fy) = (qx as f64 * unit, qy as f64 * unit);
+        let corners = [(0.0, 0.0), (s, 0.0), (0.0, s), (s, s)];
+        let lo = corners
+            .iter()
+            .map(|&(u, v)| lo + fx * u + fy * v)
+            .fold(f64::MAX, f64::min);
+        let hi = corners
+            .iter()
+            .map(|&(u, v)| hi + fx * u + fy * v)
+            .fold(f64::MIN, f64::max);
+        return [down(lo), 0, 0, up(hi)];
+    }
+    [lo_q as i16 as u16, qx as u16, qy as u16, hi_q as i16 as u16]
 }
 
-/// A slope as f16, to nearest, subnormal and negative zero flushed to zero (the shader decodes
-/// normal halves and zero only).
-fn half_slope(s: f32) -> u16 {
-    let h = f32_to_f16(s);
-    if h & 0x7c00 == 0 {
-        0
-    } else {
-        h
-    }
+/// The step of a tilted bound's plane values (their 16-bit fixed point): 2^-13, so that they
+/// span `[-4, 4)`.
+pub const PLANE_UNIT: f32 = 1.0 / 8192.0;
+
+/// The step of a bound's slopes for an entry `span` texels wide: 2^-15 / span (a power of two,
+/// so that the shader's decoding, a multiply, is exact).
+pub fn slope_unit(span: u32) -> f32 {
+    (2.0f32).powi(-15) / span as f32
 }
 
-/// The largest normal f16 (or zero) at or below `x`.
-fn f16_down(x: f64) -> u16 {
-    let mut h = f32_to_f16(x as f32);
-    if f16_to_f32(h) as f64 > x {
-        // One step toward -∞: down in magnitude for a positive half, up for a negative one.
-        h = match h {
-            0 | 0x8000 => 0x8001,
-            h if h & 0x8000 == 0 => h - 1,
-            h => h + 1,
-        };
-    }
-    match h {
-        // A positive subnormal rounds down to zero, a negative one to -2^-14.
-        h if h & 0x7c00 == 0 && h & 0x8000 == 0 => 0,
-        h if h & 0x7c00 == 0 && h & 0x3ff != 0 => 0x8400,
-        h if h & 0x7c00 == 0 => 0,
-        h => h,
-    }
+/// An entry's slope as the shader decodes it.
+pub fn decode_slope(raw: u16, span: u32) -> f32 {
+    raw as i16 as f32 * slope_unit(span)
 }
 
-/// The smallest normal f16 (or zero) at or above `x`.
-fn f16_up(x: f64) -> u16 {
-    let mut h = f32_to_f16(x as f32);
-    if (f16_to_f32(h) as f64) < x {
-        h = match h {
-            0 | 0x8000 => 0x0001,
-            h if h & 0x8000 == 0 => h + 1,
-            h => h - 1,
-        };
-    }
-    match h {
-        // A negative subnormal rounds up to zero, a positive one to 2^-14.
-        h if h & 0x7c00 == 0 && h & 0x8000 != 0 => 0,
-        h if h & 0x7c00 == 0 && h & 0x3ff != 0 => 0x0400,
-        h if h & 0x7c00 == 0 => 0,
-        h => h,
-    }
+/// A tilted bound's plane value as the shader decodes it.
+pub fn decode_plane(raw: u16) -> f32 {
+    raw as i16 as f32 * PLANE_UNIT
 }
 
 /// `x` as unorm16 rounded down (a value within 1% of a step of one counts as that step: the heights
@@ -312,46 +299,32 @@ mod tests {
     }
 
     /// Decodes an atlas entry as the shader does: level 0 corners, or the bound's planes.
-    fn bound(t: [u16; 4]) -> (f64, f64, f64, f64) {
+    fn bound(t: [u16; 4], span: u32) -> (f64, f64, f64, f64) {
         let flat = t[1] == 0 && t[2] == 0;
         let value = |v: u16| {
             if flat {
                 decode_unorm16(v)
             } else {
-                f16_to_f32(v)
+                decode_plane(v)
             }
         };
         (
             value(t[0]) as f64,
-            f16_to_f32(t[1]) as f64,
-            f16_to_f32(t[2]) as f64,
+            decode_slope(t[1], span) as f64,
+            decode_slope(t[2], span) as f64,
             value(t[3]) as f64,
         )
-    }
-
-    #[test]
-    fn halves_round_outward_and_stay_normal() {
-        for x in [
-            0.3, -0.3, 1.0, 1e-6, -1e-6, 0.0, 2.5e-5, -2.5e-5, 0.999_99, 1.000_01,
-        ] {
-            let (d, u) = (f16_to_f32(f16_down(x)) as f64, f16_to_f32(f16_up(x)) as f64);
-            assert!(d <= x && x <= u, "{x}: {d} {u}");
-            assert!(u - d <= 2e-3 * x.abs().max(1e-4) + 1.3e-4, "{x}: {d} {u}");
-            for h in [f16_down(x), f16_up(x)] {
-                assert!(h & 0x7c00 != 0 || h == 0, "{x}: {h:#x} is subnormal");
-            }
-        }
     }
 
     #[test]
     fn tilted_bounds_whose_planes_leave_the_unit_range_stay_tilted() {
         // A steep ramp: the lower plane is below 0 at an entry's corner, yet the bound keeps
         // its slope (it once fell back to a flat [0, 1]-wide bound there).
-        let t = encode_bound([-0.25, 0.125, 0.0, 0.01], 8);
-        let (lo, sx, _, hi) = bound(t);
-        assert_eq!(sx, 0.125);
+        let t = encode_bound([-0.25, 0.1, 0.0, 0.01], 8);
+        let (lo, sx, _, hi) = bound(t, 8);
+        assert!((sx - 0.1).abs() <= slope_unit(8) as f64, "{sx}");
         assert!(
-            lo <= -0.25 && lo > -0.2502 && (-0.24..-0.2398).contains(&hi),
+            lo <= -0.25 && lo > -0.2505 && (-0.24..-0.2394).contains(&hi),
             "{t:?}"
         );
     }
@@ -390,7 +363,7 @@ mod tests {
                                 + place.origin.0
                                 + ox
                                 + sx) as usize];
-                            let (lo, gx, gy, hi) = bound(t);
+                            let (lo, gx, gy, hi) = bound(t, span);
                             // Every texel of the entry, its far edges included (up to the f32
                             // rounding of the decoded values, which the shader shares).
                             for v in 0..=span {

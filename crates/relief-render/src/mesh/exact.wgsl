@@ -106,9 +106,11 @@ fn trace_exact(uv0: vec2<f32>, shift: vec2<f32>, t_min: f32, hz: Horizon) -> Tra
         // than a test per kind of level, and simpler).
         let coarse = level > 0;
         let texel = unorm16(raw);
-        let slope = vec2<f32>(half_bits(raw.g), half_bits(raw.b));
-        // A flat bound's planes are unorm16 (a terrace exactly), a tilted one's f16.
-        let upper = select(half_bits(raw.a), texel.a, (raw.g | raw.b) == 0u);
+        // A bound's slopes in fixed point scaled to its level; its planes' values unorm16 where
+        // it is flat (a terrace exactly), fixed point where it is tilted.
+        let fixed = signed16(raw);
+        let slope = fixed.yz * slope_unit(level);
+        let upper = select(fixed.w * PLANE_UNIT, texel.a, (raw.g | raw.b) == 0u);
         let h00 = select(texel.r, upper, coarse);
         let e1 = select(texel.g - texel.r, slope.x, coarse);
         let e2 = select(texel.b - texel.r, slope.y, coarse);

@@ -83,14 +83,19 @@ fn unorm16(x: vec4<u32>) -> vec4<f32> {
     return vec4<f32>(x) * (1.0 / 65535.0);
 }
 
-// An f16 as the atlas stores it (a bound's slope, a tilted bound's plane values: normal numbers
-// or zero, relief_core::field::encode_bound flushes the rest), as f32 by moving its fields
-// over: exact, and without unpack2x16float, which not every backend has.
-fn half_bits(h: u32) -> f32 {
-    let e = (h >> 10u) & 0x1fu;
-    let bits = ((h & 0x8000u) << 16u) | ((e + 112u) << 23u) | ((h & 0x3ffu) << 13u);
-    return select(0.0, bitcast<f32>(bits), e != 0u);
+// 16-bit two's-complement values as stored, as f32 (a bound's fixed point values).
+fn signed16(x: vec4<u32>) -> vec4<f32> {
+    return vec4<f32>(bitcast<vec4<i32>>(x << vec4<u32>(16u)) >> vec4<u32>(16u));
 }
+
+// The step of a level-`level` bound's slopes, 2^-15 / 2^level (relief_core::field::slope_unit),
+// built from its exponent: exact.
+fn slope_unit(level: i32) -> f32 {
+    return bitcast<f32>(u32(112 - level) << 23u);
+}
+
+// The step of a tilted bound's plane values (relief_core::field::PLANE_UNIT).
+const PLANE_UNIT: f32 = 1.0 / 8192.0;
 
 // The bilinearly interpolated height at uv from the current field's level 0 (the field the exact
 // tracer intersects; the material tiles).
