@@ -222,19 +222,30 @@ impl Material {
     /// derived from the height map by Sobel (strength matched to `height_scale`, so lighting and
     /// parallax agree) or is flat; a missing height map is flat (parallax does nothing).
     pub fn from_files(files: &MaterialFiles, height_scale: f32) -> Result<Material> {
-        let albedo = match files.albedo {
-            Some(p) => load_image(p)?.to_rgba8(),
+        // The three large maps are decoded at once, one per core where there are several (a
+        // 4096² set spends most of its load decoding PNGs); their errors are reported in the
+        // order albedo, height, normal, as when they were read one after another.
+        let (albedo, height, normal_image) = std::thread::scope(|scope| {
+            let albedo = scope.spawn(|| files.albedo.map(|p| load_image(p).map(|i| i.to_rgba8())));
+            let normal = scope.spawn(|| files.normal.map(load_image));
+            let height = files.height.map(|p| HeightMap::load(p, false));
+            let (albedo, normal) = (albedo.join(), normal.join());
+            let (albedo, normal) = (
+                albedo.unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+                normal.unwrap_or_else(|panic| std::panic::resume_unwind(panic)),
+            );
+            (albedo, height, normal)
+        });
+        let albedo = match albedo {
+            Some(img) => img?,
             None => RgbaImage::from_pixel(1, 1, image::Rgba([188, 188, 188, 255])),
         };
-        let mut height = match files.height {
-            Some(p) => Some(HeightMap::load(p, false)?),
-            None => None,
-        };
+        let mut height = height.transpose()?;
         let mut height_in_normal_alpha = false;
         let mut alpha_not_height = None;
-        let normal = match files.normal {
-            Some(p) => {
-                let img = load_image(p)?;
+        let normal = match (files.normal, normal_image) {
+            (Some(p), Some(img)) => {
+                let img = img?;
                 let normal = NormalMap::from_image(&img, files.normal_y, p)?;
                 let alpha = match (&height, files.normal_alpha) {
                     (None, NormalAlpha::Auto | NormalAlpha::Height) => HeightMap::from_alpha(&img),
@@ -252,7 +263,7 @@ impl Material {
                 }
                 Some(normal)
             }
-            None => None,
+            _ => None,
         };
         if files.invert_height {
             if let Some(h) = &mut height {

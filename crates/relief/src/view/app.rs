@@ -71,6 +71,9 @@ pub(super) struct Running {
     pub(super) slow: bool,
     /// Whether the last frame was drawn at the chosen render scale.
     pub(super) at_chosen_scale: bool,
+    /// Whether the last frame built a material's exact fields (GpuMaterial::deferred): its
+    /// time says nothing of the view's, so it does not make the view count as slow.
+    pub(super) built_fields: bool,
     /// The height scales and ambient occlusion radii (A, B) of the last frame, when they last
     /// changed, and the bakes' pacing.
     pub(super) last_ao: [(f32, f32); 2],
@@ -198,6 +201,7 @@ impl App {
             moved_at: Instant::now(),
             slow: false,
             at_chosen_scale: true,
+            built_fields: false,
             last_ao: [
                 (self.model.a.height_scale, self.model.a.ao_radius),
                 (self.model.b.height_scale, self.model.b.ao_radius),
@@ -533,7 +537,7 @@ impl App {
                 r.moved_at = now;
                 r.last_view = view_now;
             }
-            if r.at_chosen_scale && r.scene_fresh && !r.stats.baking {
+            if r.at_chosen_scale && r.scene_fresh && !r.stats.baking && !r.built_fields {
                 // The last frame drew the scene at the chosen resolution: was that slow?
                 r.slow = r.stats.frame_ms.max(r.stats.gpu_ms.unwrap_or(0.0)) > ADAPTIVE_FRAME_MS;
             }
@@ -585,6 +589,10 @@ impl App {
             };
             // An unfinished bake is drawn on (or its draft replaced) in another frame.
             r.scene_fresh = r.scene_key.as_ref() != Some(&key) || r.stats.baking;
+            // Whether this frame will build the material's exact fields (the renderer does, on
+            // the first draw that reads them).
+            r.built_fields = (m.a.reads_exact_fields() || m.b.reads_exact_fields())
+                && objects.iter().any(|o| o.material.exact_fields().is_none());
             let base = Scene {
                 objects: &objects,
                 camera: m.orbit.camera(),
