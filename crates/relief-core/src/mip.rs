@@ -154,9 +154,8 @@ pub fn exact_pyramid_size(w: u32, h: u32) -> (u32, u32, u32) {
     (0..full)
         .rev()
         .map(|k| (pad(w, k), pad(h, k), k + 1))
-        // A top level at least one cell wide: the GPU's layouts (exact_pyramid_texture_size,
-        // exact_pyramid_atlas_size) store row pairs side by side, which needs two texels per
-        // entry in every level.
+        // A top level at least one cell wide: the GPU's layout (exact_pyramid_atlas_size)
+        // stores row pairs side by side, which needs two texels per entry in every level.
         .find(|&(pw, ph, levels)| small(w, pw) && small(h, ph) && pw >= 1 << (levels - 1))
         // k = 0 pads nothing, so the search always ends.
         .unwrap_or((w, h, 1))
@@ -164,8 +163,8 @@ pub fn exact_pyramid_size(w: u32, h: u32) -> (u32, u32, u32) {
 
 /// Where the exact pyramid's entry `(x, y)` of any level is stored in its texture (relief-render's
 /// mesh/height_field.wgsl, `pyramid_texel`, reads it there): each pair of rows `2r, 2r + 1` as texture row `r`, the
-/// pair's entries of column `x` side by side at `2x` and `2x + 1`. A 64-byte cache line of
-/// RGBA32F then holds a 2×2 block of cells, so the cell a ray enters across either face of the
+/// pair's entries of column `x` side by side at `2x` and `2x + 1`. A 64-byte cache line
+/// (RGBA16Uint, relief_core::field's atlas) then holds a 4×2 block of cells, so the cell a ray enters across either face of the
 /// one it leaves is often in the line just read, where plain rows put the cell below a whole row
 /// away (16 KiB at 1024 wide: another line, and another page). On lavapipe this took 1–6 % off
 /// the exact tracer's frame time.
@@ -173,34 +172,15 @@ pub fn exact_pyramid_position(x: u32, y: u32) -> (u32, u32) {
     ((x << 1) | (y & 1), y >> 1)
 }
 
-/// The size of the mipmapped texture that holds an exact pyramid of `levels` levels padded to
-/// `pw`×`ph` ([`exact_pyramid_size`]), level `k` as mip level `k`, in
-/// [`exact_pyramid_position`]'s layout: twice as wide, half as
-/// tall, and taller where a level's row count is odd (a mip level of the texture is then
-/// `max(1, h >> k)` rows, which must still hold that level's row pairs). The levels are at least
-/// one cell wide (`pw >= 2^(levels - 1)`), so each texture level is wide enough.
-pub fn exact_pyramid_texture_size(pw: u32, ph: u32, levels: u32) -> (u32, u32) {
-    debug_assert!(pw >= 1 << (levels - 1), "{pw}×{ph} in {levels} levels");
-    let mut sh = ph.div_ceil(2);
-    for k in 0..levels {
-        let pairs = (ph >> k).max(1).div_ceil(2);
-        if (sh >> k).max(1) < pairs {
-            sh = pairs << k;
-        }
-    }
-    (2 * pw, sh)
-}
-
 /// The size of the one-level texture (an atlas) that holds an exact pyramid of `levels` levels
 /// padded to `pw`×`ph` ([`exact_pyramid_size`]), each level in [`exact_pyramid_position`]'s
 /// layout at [`exact_pyramid_atlas_origin`]: level 0's row pairs on top (twice as wide as the
 /// padded map, half as tall), every coarser level side by side in one band below, as tall as
 /// level 1. Every read is then a read of mip level 0, the level picked by arithmetic on the
-/// coordinates, for an adapter that fetches one mip level per 2×2 pixel quad (llvmpipe's
-/// OpenGL: lanes of a quad at different levels of the mipmapped layout read wrong texels).
-/// 1.5 times the padded map's area against [`exact_pyramid_texture_size`]'s 1.33, and 5–10 %
-/// slower than it for the exact tracer on lavapipe (every level's rows as far apart as level
-/// 0's), so it is used only where needed.
+/// coordinates, which an adapter that fetches one mip level per 2×2 pixel quad (llvmpipe's
+/// OpenGL) reads right too. 1.5 times the padded map's area (a mip chain's 1.33), and on
+/// lavapipe 5–10 % slower for the exact tracer than the mipmapped layout it replaced (every
+/// level's rows as far apart as level 0's); `relief_core::field` puts every field's in one.
 pub fn exact_pyramid_atlas_size(pw: u32, ph: u32, levels: u32) -> (u32, u32) {
     debug_assert!(pw >= 1 << (levels - 1), "{pw}×{ph} in {levels} levels");
     let band = if levels > 1 {
@@ -474,10 +454,9 @@ mod tests {
     }
 
     #[test]
-    fn both_gpu_layouts_hold_every_entry_once() {
-        // Every level's entries land inside the texture, each at its own texel, whatever the
-        // map's shape: mipmapped, inside that level of a mip chain of the texture's size; as an
-        // atlas, inside its one level, where no two levels overlap.
+    fn the_atlas_holds_every_entry_once() {
+        // Every level's entries land inside the atlas, each at its own texel, whatever the
+        // map's shape: no two levels overlap.
         for (w, h) in [
             (1024, 1024),
             (1024, 4),
@@ -491,31 +470,24 @@ mod tests {
             (3, 97),
         ] {
             let (pw, ph, levels) = exact_pyramid_size(w, h);
-            let (sw, sh) = exact_pyramid_texture_size(pw, ph, levels);
             let (aw, ah) = exact_pyramid_atlas_size(pw, ph, levels);
             let mut in_atlas = std::collections::HashSet::new();
             for k in 0..levels {
                 let mut in_level = std::collections::HashSet::new();
                 let (lw, lh) = ((pw >> k).max(1), (ph >> k).max(1));
-                let (tw, th) = ((sw >> k).max(1), (sh >> k).max(1));
                 let (ox, oy) = exact_pyramid_atlas_origin(pw, ph, k);
                 for (x, y) in (0..lh).flat_map(|y| (0..lw).map(move |x| (x, y))) {
                     let (sx, sy) = exact_pyramid_position(x, y);
                     let (ax, ay) = (ox + sx, oy + sy);
                     let at = format!("{w}×{h} level {k} ({x}, {y})");
-                    assert!(sx < tw && sy < th, "{at} → ({sx}, {sy}) outside {tw}×{th}");
                     assert!(ax < aw && ay < ah, "{at} → ({ax}, {ay}) outside the atlas");
                     assert!(in_level.insert((sx, sy)), "{at}: ({sx}, {sy}) twice");
+                    assert!(sx < 2 * lw, "{at} → ({sx}, {sy}) outside its level");
                     assert!(in_atlas.insert((ax, ay)), "{at}: atlas ({ax}, {ay}) twice");
                 }
             }
-            // Twice as wide; no taller than half plus one top cell, or as an atlas three
-            // quarters plus a row per band.
-            assert_eq!((sw, aw), (2 * pw, 2 * pw));
-            assert!(
-                sh <= ph.div_ceil(2) + (1 << (levels - 1)),
-                "{w}×{h}: {sh} rows for {ph}"
-            );
+            // Twice as wide, three quarters as tall plus a row per band.
+            assert_eq!(aw, 2 * pw);
             assert!(ah <= 3 * ph / 4 + 2, "{w}×{h}: {ah} atlas rows for {ph}");
         }
     }

@@ -24,6 +24,10 @@ pub const MAX_PENUMBRA_PLANES: u32 = 8;
 /// The penumbra planes a scene uses unless it says otherwise ([`MAX_PENUMBRA_PLANES`]).
 pub const DEFAULT_PENUMBRA_PLANES: u32 = 3;
 
+/// A [`Shading::lod_bias`] that keeps `exact` at level 0, the full-resolution field, whatever
+/// the footprint (no footprint is 2^64 texels a pixel).
+pub const FULL_RESOLUTION: f32 = -64.0;
+
 /// The most texels a side of a sampled ambient occlusion bake has: larger height maps are
 /// baked at their size halved until it fits (a 4096² map at 1024², each bake then costing what
 /// a 1024² one does, about 1.3 s on lavapipe, instead of sixteen times that). The occlusion

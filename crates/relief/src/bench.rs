@@ -132,9 +132,6 @@ struct Header<'a> {
     scaling: bool,
 }
 
-/// A lod bias that keeps `exact` at level 0 whatever the footprint.
-const FULL_RESOLUTION: f32 = -64.0;
-
 /// The map sizes of `--scaling`.
 const SCALING_MAPS: [u32; 3] = [256, 1024, 4096];
 
@@ -360,7 +357,7 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                     // the shadow tracer, as for the other techniques.
                     let level0 = Scene {
                         shading: Shading {
-                            lod_bias: FULL_RESOLUTION,
+                            lod_bias: relief_render::FULL_RESOLUTION,
                             ..scene.shading
                         },
                         ..scene

@@ -8,8 +8,7 @@ use relief_render::{
 };
 use std::sync::OnceLock;
 
-/// A `lod_bias` that keeps `exact` at level 0 whatever the footprint.
-pub const FULL_RESOLUTION: f32 = -64.0;
+pub use relief_render::FULL_RESOLUTION;
 
 /// The Vulkan device (lavapipe in CI). A missing adapter fails the test with the renderer's hint.
 pub fn gpu() -> &'static Gpu {
