@@ -395,7 +395,8 @@ pub fn run(a: &BenchArgs) -> Result<()> {
                         return anyhow::Ok((f64::NAN, f64::NAN));
                     }
                     let lods = relief_render::accuracy::render_levels(&gpu, &scene, size)?;
-                    let count = relief_core::field::exact_fields(&material.height).len();
+                    let (hw, hh) = (material.height.width, material.height.height);
+                    let count = relief_core::mip::level_count(hw, hh) as usize;
                     let levels: Vec<f64> = lods
                         .iter()
                         .flatten()

@@ -244,7 +244,8 @@ struct Globals {
 // The exact tracer's input, read with textureLoad (no filtering): every field's pyramid
 // (relief_core::field::field_atlas) in one RGBA16Uint texture. Level 0 of a field holds the four
 // 16-bit corner heights of every bilinear cell; each coarser level a lower plane's value at the
-// entry's corner (unorm16), its slopes (f16 bits) and the upper plane's value (unorm16).
+// entry's corner, its slopes and the upper plane's value, in fixed point
+// (relief_core::field::encode_bound; exact.wgsl decodes them).
 @group(1) @binding(5) var exact_pyramid: texture_2d<u32>;
 // The material's ambient occlusion map: linear, 1 = open sky (one white texel without one).
 @group(1) @binding(6) var occlusion_map: texture_2d<f32>;
