@@ -172,11 +172,39 @@ pub fn temp_path_for(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.tmp-{}", std::process::id()))
 }
 
+/// The temp files being written now ([`write_atomic`]), for [`remove_partial_outputs`].
+static IN_PROGRESS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+fn in_progress() -> std::sync::MutexGuard<'static, Vec<PathBuf>> {
+    // A writer that panicked leaves the list as it was; it is still the right list.
+    IN_PROGRESS.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Removes the temp files of every [`write_atomic`] under way, returning how many were there:
+/// what an interrupt handler (Ctrl-C) calls before the process exits, so an interrupted write
+/// leaves neither a partial output nor a hidden temp file. The list stays locked until the
+/// process ends (`hold`), so no write starts or renames in between.
+pub fn remove_partial_outputs(hold: bool) -> usize {
+    let mut list = in_progress();
+    let removed = list
+        .iter()
+        .filter(|tmp| std::fs::remove_file(tmp).is_ok())
+        .count();
+    list.clear();
+    if hold {
+        std::mem::forget(list);
+    }
+    removed
+}
+
 /// Writes `bytes` to `path` atomically: into a temp file beside it, then renamed over it. On any
-/// failure the temp file is removed, so no partial output is ever left.
+/// failure the temp file is removed, so no partial output is ever left; an interrupt while it
+/// writes removes it too ([`remove_partial_outputs`]).
 pub fn write_atomic(path: &Path, write: impl FnOnce(&Path) -> std::io::Result<()>) -> Result<()> {
     let tmp = temp_path_for(path);
+    in_progress().push(tmp.clone());
     let result = write(&tmp).and_then(|_| std::fs::rename(&tmp, path));
+    in_progress().retain(|t| *t != tmp);
     if let Err(source) = result {
         let _ = std::fs::remove_file(&tmp);
         return Err(CoreError::Write {

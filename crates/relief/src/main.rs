@@ -129,8 +129,23 @@ fn one_line(e: &anyhow::Error) -> String {
     line
 }
 
+/// Ctrl-C (and SIGTERM, SIGHUP): the temp files of the writes under way are removed, a line
+/// says so, and the process exits with 130 (128 + SIGINT, as shells report an interrupt), so an
+/// interrupted `bench`, `render --turntable` or texture tool leaves no partial file behind.
+fn clean_up_on_interrupt() {
+    let _ = ctrlc::set_handler(|| {
+        let removed = relief_core::image_io::remove_partial_outputs(true);
+        match removed {
+            0 => eprintln!("interrupted"),
+            n => eprintln!("interrupted: removed {n} partial output file(s)"),
+        }
+        std::process::exit(130);
+    });
+}
+
 fn main() -> ExitCode {
     quiet_wayland_probe();
+    clean_up_on_interrupt();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) if !e.use_stderr() => {

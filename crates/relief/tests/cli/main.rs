@@ -6,6 +6,7 @@ mod assets;
 mod bench;
 mod docs;
 mod errors;
+mod faults;
 mod models;
 mod props;
 mod render;
