@@ -301,6 +301,14 @@ pub fn ambient_occlusion(
     ambient_occlusion_directions(map, uv, depth, height_scale, radius, AO_DIRECTIONS)
 }
 
+/// About how many cells [`ambient_occlusion_map`] walks for a `w`×`h` map: every texel, in each
+/// of `directions` azimuths, walks its horizon out to `radius` (UV units) of the longer side,
+/// a cell a texel. What bounds a bake's time (`relief texture ao`).
+pub fn ao_bake_cells(w: u32, h: u32, radius: f64, directions: u32) -> f64 {
+    let side = w.max(h) as f64;
+    w as f64 * h as f64 * directions.max(1) as f64 * (radius.max(0.0) * side + 1.0)
+}
+
 /// [`ambient_occlusion_directions`] at every texel centre of `map` (row by row, first row
 /// first), the surface point there being the map's own height: an ambient occlusion map, which
 /// tiles as the field does. Rows are shared among the available threads.

@@ -180,6 +180,11 @@ pub fn run(a: &BenchArgs) -> Result<()> {
             bail!("bench angle {angle} is outside 0..89.5 degrees");
         }
     }
+    crate::args::check_bench_work(
+        (width, height),
+        !a.no_reference,
+        relief_core::image_io::memory_budget(),
+    )?;
     let frames = a.frames.unwrap_or(if a.quick { 5 } else { 20 });
     if a.techniques.is_empty() {
         bail!("--techniques is empty");

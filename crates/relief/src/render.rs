@@ -93,6 +93,15 @@ pub fn run(a: &RenderArgs) -> Result<()> {
             a.output.display()
         );
     }
+    // Before loading anything: a size or frame count the memory cannot hold.
+    args::check_render_work(
+        (a.size.0, a.size.1),
+        a.msaa,
+        a.turntable.map_or(1, |t| t.frames),
+        a.compare.len() as u32,
+        exr,
+        relief_core::image_io::memory_budget(),
+    )?;
     let t0 = Instant::now();
     let mut cpu = a.scene.build()?;
     // Before the GPU work: what the error view cannot measure.

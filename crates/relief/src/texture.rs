@@ -247,6 +247,9 @@ pub fn run(a: &TextureArgs) -> Result<()> {
                 );
             }
             let h = HeightMap::load(input, *invert_height)?;
+            if !*gpu {
+                crate::args::check_ao_bake_work(h.width, h.height, *radius as f64, directions)?;
+            }
             let start = std::time::Instant::now();
             let (ao, on) = if *gpu {
                 (bake_on_gpu(&h, *height_scale, *radius)?, "the GPU")

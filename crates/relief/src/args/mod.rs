@@ -1,7 +1,7 @@
 //! Scene options shared by `relief render`, `relief view` and (in part) `relief bench`, and the
 //! scene they build. The parts: [`values`] (the options' value parsers), [`props`] (`--add`
 //! objects), [`build`] (loading and building the scene), [`checks`] (notes, warnings and
-//! output checks).
+//! output checks), [`work`] (bounds on the work an option asks for).
 
 mod build;
 mod checks;
@@ -9,6 +9,7 @@ mod props;
 #[cfg(test)]
 mod tests;
 mod values;
+mod work;
 
 use anyhow::Result;
 pub use checks::*;
@@ -21,6 +22,7 @@ use relief_render::{Backend, Brdf, Camera, DebugView, Light, Shading, Shadows, T
 use std::path::PathBuf;
 use std::str::FromStr;
 pub use values::*;
+pub use work::*;
 
 /// Which mesh to draw.
 #[derive(Clone, Debug, PartialEq)]

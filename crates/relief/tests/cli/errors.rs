@@ -592,3 +592,46 @@ fn an_output_that_cannot_be_written_is_named_and_an_existing_one_is_kept() {
         b"an earlier render"
     );
 }
+
+#[test]
+fn work_that_would_exhaust_memory_or_take_hours_is_refused_at_once() {
+    // Refused before anything is loaded or rendered: a turntable whose frames the memory
+    // cannot hold, a bench reference of 8K pixels a view, a CPU bake of hours.
+    let dir = Dir::new("work-bounds");
+    let start = std::time::Instant::now();
+    must_fail(
+        &dir,
+        &[
+            "--max-memory",
+            "2G",
+            "render",
+            "--turntable",
+            "720",
+            "--size",
+            "3840x2160",
+        ],
+        &["--turntable 720", "--size 3840x2160", "--max-memory"],
+    );
+    must_fail(
+        &dir,
+        &["bench", "--size", "7680x4320", "--out", "b"],
+        &["--size 7680x4320", "--no-reference"],
+    );
+    assert!(start.elapsed().as_secs() < 10, "{:?}", start.elapsed());
+    write_png(&dir.path("h.png"), 1024, 1024, image::ColorType::L16);
+    must_fail(
+        &dir,
+        &[
+            "texture",
+            "ao",
+            "h.png",
+            "-o",
+            "ao.png",
+            "--radius",
+            "1",
+            "--directions",
+            "256",
+        ],
+        &["--radius 1", "256 azimuths", "--gpu"],
+    );
+}
