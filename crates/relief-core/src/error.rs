@@ -51,6 +51,21 @@ pub enum CoreError {
         /// The budget, in bytes.
         budget: u64,
     },
+    /// Images loaded together (a material's maps) whose loads would take more memory than the
+    /// budget, though each alone fits.
+    #[error(
+        "{maps} would together take about {:.1} GiB to load, over the memory budget of {:.1}          GiB; use smaller maps, or raise --max-memory",
+        *.need as f64 / (1u64 << 30) as f64,
+        *.budget as f64 / (1u64 << 30) as f64
+    )]
+    SetOverBudget {
+        /// The images and their sizes, as `a.png (4096×4096), b.png (4096×4096)`.
+        maps: String,
+        /// The bytes their loads would take.
+        need: u64,
+        /// The budget, in bytes.
+        budget: u64,
+    },
     /// A mesh file that does not parse, or whose geometry cannot be drawn.
     #[error("{path}: {reason}")]
     BadMesh {

@@ -60,6 +60,44 @@ pub fn check_image_budget(path: &Path, width: u32, height: u32, decoded: u64) ->
     Ok(())
 }
 
+/// What one image's load takes, as its header tells: its width, height and the bytes
+/// [`check_image_budget`] counts. `None` where the header cannot be read (the load itself then
+/// says why).
+pub fn image_need(path: &Path) -> Option<(u32, u32, u64)> {
+    let decoder = image::ImageReader::open(path)
+        .ok()?
+        .with_guessed_format()
+        .ok()?
+        .into_decoder()
+        .ok()?;
+    let (w, h) = image::ImageDecoder::dimensions(&decoder);
+    let texels = w as u64 * h as u64;
+    let need = image::ImageDecoder::total_bytes(&decoder)
+        .saturating_add(texels.saturating_mul(WORKING_BYTES_PER_TEXEL));
+    Some((w, h, need))
+}
+
+/// Refuses images loaded together (a material's maps, decoded at once) whose loads would
+/// together exceed the memory budget, though each may fit alone ([`check_image_budget`]
+/// checks each one). Only the headers are read.
+pub fn check_set_budget(paths: &[&Path]) -> Result<()> {
+    let needs: Vec<(&Path, u32, u32, u64)> = paths
+        .iter()
+        .filter_map(|p| image_need(p).map(|(w, h, n)| (*p, w, h, n)))
+        .collect();
+    let need = needs.iter().fold(0u64, |sum, m| sum.saturating_add(m.3));
+    let budget = memory_budget();
+    if needs.len() > 1 && need > budget {
+        let maps = needs
+            .iter()
+            .map(|(p, w, h, _)| format!("{} ({w}×{h})", p.display()))
+            .collect::<Vec<_>>()
+            .join(", ");
+        return Err(CoreError::SetOverBudget { maps, need, budget });
+    }
+    Ok(())
+}
+
 /// Opens and decodes an image (PNG, JPEG, TGA, TIFF, EXR; the format is sniffed from the bytes, not trusted
 /// from the extension). Missing files and corrupt data get distinct messages naming the path.
 /// The header is read first: an image whose load would exceed the memory budget

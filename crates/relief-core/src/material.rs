@@ -222,6 +222,21 @@ impl Material {
     /// derived from the height map by Sobel (strength matched to `height_scale`, so lighting and
     /// parallax agree) or is flat; a missing height map is flat (parallax does nothing).
     pub fn from_files(files: &MaterialFiles, height_scale: f32) -> Result<Material> {
+        // Decoded together, the maps share one budget (--max-memory): refused from their
+        // headers where they would exceed it together.
+        let maps: Vec<&Path> = [
+            files.albedo,
+            files.normal,
+            files.height,
+            files.occlusion,
+            files.roughness,
+            files.metallic,
+            files.emissive,
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
+        crate::image_io::check_set_budget(&maps)?;
         // The three large maps are decoded at once, one per core where there are several (a
         // 4096² set spends most of its load decoding PNGs); their errors are reported in the
         // order albedo, height, normal, as when they were read one after another.

@@ -514,6 +514,42 @@ fn an_image_over_the_memory_budget_is_refused_before_it_is_decoded() {
         &["--max-memory", "4G", "texture", "check", "bomb.png"],
         &["bomb.png", "20000×20000", "--max-memory"],
     );
+    // A material's maps share the budget: three 512² maps (about 11 MiB each to load) pass
+    // 64M together, and under 24M each would fit alone but the three are refused, named.
+    write_png(&dir.path("a.png"), 512, 512, image::ColorType::Rgb8);
+    write_png(&dir.path("n.png"), 512, 512, image::ColorType::Rgb8);
+    write_png(&dir.path("hh.png"), 512, 512, image::ColorType::L8);
+    let set = |budget: &'static str| {
+        [
+            "--max-memory",
+            budget,
+            "render",
+            "--albedo",
+            "a.png",
+            "--normal",
+            "n.png",
+            "--height",
+            "hh.png",
+            "--size",
+            "32x32",
+            "-o",
+            "set.png",
+        ]
+    };
+    let o = relief(&dir.0, &set("64M"));
+    assert!(o.status.success(), "{}", error_line(&o));
+    std::fs::remove_file(dir.path("set.png")).unwrap();
+    must_fail(
+        &dir,
+        &set("24M"),
+        &[
+            "a.png (512×512)",
+            "n.png (512×512)",
+            "hh.png (512×512)",
+            "together",
+            "--max-memory",
+        ],
+    );
     // The budget is what decides: a 512² map passes 64M and is refused under 16M.
     write_png(&dir.path("h.png"), 512, 512, image::ColorType::L8);
     let o = relief(
