@@ -26,6 +26,7 @@ pub fn load_obj_with(path: &Path, require_uvs: bool) -> Result<Mesh> {
         path: path.to_owned(),
         reason,
     };
+    scan_obj(path)?;
     let opts = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
@@ -44,6 +45,103 @@ pub fn load_obj_with(path: &Path, require_uvs: bool) -> Result<Mesh> {
         })
         .map_err(|e| bad(format!("not a valid OBJ file ({e})")))?;
     mesh_from_models(path, &models, require_uvs)
+}
+
+/// The longest line relief reads from an OBJ or MTL file: 4 MiB, room for a face of
+/// [`MAX_FACE_VERTICES`] corners with 7-digit indices (tobj holds a line whole).
+pub const MAX_LINE_BYTES: usize = 4 << 20;
+
+/// The most corners an OBJ face may have (it is triangulated as a fan; real polygons have a
+/// handful).
+pub const MAX_FACE_VERTICES: usize = 65_536;
+
+/// Bytes of memory a byte of OBJ text may become as relief's mesh, at most: a face line of
+/// about 20 bytes becomes three corners of 64-byte vertices and their indices.
+pub const MESH_BYTES_PER_OBJ_BYTE: u64 = 16;
+
+/// The largest MTL file read (a real one is a few KiB).
+pub const MAX_MTL_BYTES: u64 = 64 << 20;
+
+/// Reads an OBJ or MTL file's lines one by one, within [`MAX_LINE_BYTES`], calling `line` with
+/// each (its number from 1, and its text, lossily UTF-8); an I/O error or a longer line is an
+/// error naming the file and the line.
+fn for_each_line(path: &Path, mut line: impl FnMut(usize, &str) -> Result<()>) -> Result<()> {
+    use std::io::{BufRead, Read};
+    let io = |source| CoreError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let mut reader = std::io::BufReader::new(std::fs::File::open(path).map_err(io)?);
+    let mut buf = Vec::new();
+    for n in 1.. {
+        buf.clear();
+        let read = (&mut reader)
+            .take(MAX_LINE_BYTES as u64 + 1)
+            .read_until(b'\n', &mut buf)
+            .map_err(io)?;
+        if read == 0 {
+            break;
+        }
+        if buf.len() > MAX_LINE_BYTES {
+            return Err(CoreError::BadMesh {
+                path: path.to_owned(),
+                reason: format!(
+                    "line {n} is longer than {} MiB (relief reads lines of up to that)",
+                    MAX_LINE_BYTES >> 20
+                ),
+            });
+        }
+        line(n, &String::from_utf8_lossy(&buf))?;
+    }
+    Ok(())
+}
+
+/// Checks an OBJ before it is parsed: its size against the memory budget
+/// ([`MESH_BYTES_PER_OBJ_BYTE`]), its lines' lengths and its faces' corners
+/// ([`MAX_FACE_VERTICES`]); returns the material libraries it names (`mtllib`).
+fn scan_obj(path: &Path) -> Result<Vec<String>> {
+    let len = std::fs::metadata(path)
+        .map_err(|source| CoreError::Io {
+            path: path.to_owned(),
+            source,
+        })?
+        .len();
+    let need = len.saturating_mul(MESH_BYTES_PER_OBJ_BYTE);
+    let budget = crate::image_io::memory_budget();
+    if need > budget {
+        return Err(CoreError::BadMesh {
+            path: path.to_owned(),
+            reason: format!(
+                "{:.0} MiB of OBJ may take about {:.1} GiB as a mesh, over the memory budget of                  {:.1} GiB; raise --max-memory, or split the file",
+                len as f64 / (1u64 << 20) as f64,
+                need as f64 / (1u64 << 30) as f64,
+                budget as f64 / (1u64 << 30) as f64
+            ),
+        });
+    }
+    let mut libs = Vec::new();
+    for_each_line(path, |n, line| {
+        let mut words = line.split_ascii_whitespace();
+        match words.next() {
+            Some("f") => {
+                let corners = words.count();
+                if corners > MAX_FACE_VERTICES {
+                    return Err(CoreError::BadMesh {
+                        path: path.to_owned(),
+                        reason: format!(
+                            "line {n}: a face of {corners} corners (at most \
+                             {MAX_FACE_VERTICES})"
+                        ),
+                    });
+                }
+            }
+            // The rest of the line, spaces and all (as before: names with spaces occur).
+            Some("mtllib") => libs.push(line.trim()["mtllib".len()..].trim().to_owned()),
+            _ => {}
+        }
+        Ok(())
+    })?;
+    Ok(libs)
 }
 
 /// What an OBJ's MTL library gives its first textured material: the texture files, and the
@@ -95,17 +193,9 @@ impl MtlMaterial {
 /// or no textures; a texture that is named but missing, or a `Pr`/`Pm` that is not a number in
 /// 0..=1, is an error naming the MTL.
 pub fn mtl_textures(path: &Path) -> Result<MtlMaterial> {
-    let text = std::fs::read_to_string(path).map_err(|source| CoreError::Io {
-        path: path.to_owned(),
-        source,
-    })?;
     let obj_dir = path.parent().unwrap_or(Path::new("."));
-    for lib in text
-        .lines()
-        .filter_map(|l| l.trim().strip_prefix("mtllib "))
-        .map(str::trim)
-    {
-        let mtl = obj_dir.join(lib);
+    for lib in scan_obj(path)? {
+        let mtl = obj_dir.join(&lib);
         // tobj says only "open file failed": the OS's reason comes from opening it here.
         let unreadable = |reason: String| CoreError::BadMesh {
             path: path.to_owned(),
@@ -115,6 +205,16 @@ pub fn mtl_textures(path: &Path) -> Result<MtlMaterial> {
                 mtl.display()
             ),
         };
+        let size = std::fs::metadata(&mtl)
+            .map_err(|e| unreadable(e.to_string()))?
+            .len();
+        if size > MAX_MTL_BYTES {
+            return Err(unreadable(format!(
+                "{:.0} MiB, over the {} MiB an MTL may be",
+                size as f64 / (1u64 << 20) as f64,
+                MAX_MTL_BYTES >> 20
+            )));
+        }
         let text = std::fs::read_to_string(&mtl).map_err(|e| unreadable(e.to_string()))?;
         // tobj panics on a colour of fewer than three numbers (tobj 4.0.5's parse_float3
         // unwraps): such lines are refused here first, naming the line.
@@ -413,5 +513,39 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.contains("not found"), "{e}");
+    }
+
+    #[test]
+    fn long_lines_and_huge_faces_are_refused_naming_the_line() {
+        let quad = "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 0 1\n";
+        // A comment line one byte over the bound, and one exactly at it (newline included).
+        let long = format!("{quad}# {}\nf 1/1 2/2 3/3\n", "x".repeat(MAX_LINE_BYTES));
+        let e = load_obj(&write("long.obj", &long)).unwrap_err().to_string();
+        assert!(e.contains("long.obj") && e.contains("line 7"), "{e}");
+        let fits = format!("{quad}#{}\nf 1/1 2/2 3/3\n", "x".repeat(MAX_LINE_BYTES - 2));
+        assert_eq!(
+            load_obj(&write("fits.obj", &fits))
+                .unwrap()
+                .triangle_count(),
+            1
+        );
+        // No newline at all: the bound holds for a file of one endless line too.
+        let endless = "v".repeat(MAX_LINE_BYTES + 10);
+        let e = load_obj(&write("endless.obj", &endless))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 1"), "{e}");
+        let corners = |n: usize| {
+            let f: String = (0..n)
+                .map(|i| format!(" {}/{}", i % 3 + 1, i % 3 + 1))
+                .collect();
+            format!("{quad}f{f}\n")
+        };
+        let e = load_obj(&write("huge.obj", &corners(MAX_FACE_VERTICES + 1)))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("line 7") && e.contains("65537 corners"), "{e}");
+        let m = load_obj(&write("big.obj", &corners(MAX_FACE_VERTICES))).unwrap();
+        assert_eq!(m.triangle_count(), MAX_FACE_VERTICES - 2);
     }
 }

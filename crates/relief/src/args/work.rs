@@ -28,8 +28,12 @@ const BENCH_BYTES_PER_PIXEL: u64 = 96;
 /// 2.8·10¹⁰: 7 minutes).
 pub const MAX_AO_BAKE_CELLS: f64 = 1e11;
 
-fn gib(bytes: u64) -> String {
-    format!("{:.1} GiB", bytes as f64 / (1u64 << 30) as f64)
+/// Bytes in GiB, or MiB below one.
+fn size(bytes: u64) -> String {
+    match bytes as f64 / (1u64 << 30) as f64 {
+        g if g >= 1.0 => format!("{g:.1} GiB"),
+        _ => format!("{:.1} MiB", bytes as f64 / (1u64 << 20) as f64),
+    }
 }
 
 /// Refuses a render whose targets and held frames would exceed the memory budget: `frames`
@@ -52,25 +56,25 @@ pub fn check_render_work(
         frames as u64 * tiles.max(1) as u64 * px * 4
     };
     let need = targets.saturating_add(held);
-    if need > budget {
-        let what = if frames > 1 {
-            format!(
-                "--turntable {frames} at --size {w}x{h} holds {frames} frames of {:.1} MiB \
-                 until its animated PNG is written",
-                (tiles.max(1) as u64 * px * 4) as f64 / (1u64 << 20) as f64
-            )
-        } else {
-            format!("--size {w}x{h} ({samples} samples a pixel) takes")
-        };
+    if need <= budget {
+        return Ok(());
+    }
+    if frames > 1 {
         bail!(
-            "{what}: {} in all, over the memory budget of {} (--max-memory); give a smaller \
-             --size{}",
-            gib(need),
-            gib(budget),
-            if frames > 1 { " or fewer frames" } else { "" }
+            "--turntable {frames} at --size {w}x{h} holds {frames} frames of {} until its \
+             animated PNG is written, {} in all, over the memory budget of {} (--max-memory); \
+             give fewer frames or a smaller --size",
+            size(tiles.max(1) as u64 * px * 4),
+            size(need),
+            size(budget)
         );
     }
-    Ok(())
+    bail!(
+        "--size {w}x{h} ({samples} samples a pixel) takes {}, over the memory budget of {} \
+         (--max-memory); give a smaller --size",
+        size(need),
+        size(budget)
+    );
 }
 
 /// Refuses a bench size whose CPU reference would take hours ([`MAX_REFERENCE_PIXELS`], unless
@@ -90,8 +94,8 @@ pub fn check_bench_work((w, h): (u32, u32), reference: bool, budget: u64) -> Res
         bail!(
             "--size {w}x{h} takes {} of targets and read-backs, over the memory budget of {} \
              (--max-memory); give a smaller --size",
-            gib(need),
-            gib(budget)
+            size(need),
+            size(budget)
         );
     }
     Ok(())

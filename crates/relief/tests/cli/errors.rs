@@ -653,6 +653,28 @@ fn work_that_would_exhaust_memory_or_take_hours_is_refused_at_once() {
         &["bench", "--size", "7680x4320", "--out", "b"],
         &["--size 7680x4320", "--no-reference"],
     );
+    // An OBJ of 128 KiB may become 2 MiB of mesh: over a 1 MiB budget, refused unparsed.
+    let mut obj = String::from("vt 0 0\nvt 1 0\nvt 0 1\n");
+    while obj.len() < 128 << 10 {
+        obj.push_str("v 0.1234567 0.1234567 0.1234567\n");
+    }
+    obj.push_str("f 1/1 2/2 3/3\n");
+    std::fs::write(dir.path("big.obj"), obj).unwrap();
+    must_fail(
+        &dir,
+        &[
+            "--max-memory",
+            "1M",
+            "render",
+            "--mesh",
+            "big.obj",
+            "--size",
+            "64x64",
+            "--msaa",
+            "1",
+        ],
+        &["big.obj", "MiB of OBJ", "--max-memory"],
+    );
     assert!(start.elapsed().as_secs() < 10, "{:?}", start.elapsed());
     write_png(&dir.path("h.png"), 1024, 1024, image::ColorType::L16);
     must_fail(
