@@ -1,5 +1,6 @@
 //! The checks a glTF passes before relief reads it: its node graph (trees, bounded depth), the
-//! types of the accessors read, and where its URIs lead. The `gltf` crate trusts all three.
+//! types and the bounds of the accessors read, its buffer views, and where its URIs lead. The
+//! `gltf` crate, read without its validation, trusts them all.
 
 use super::bad;
 use crate::error::Result;
@@ -28,6 +29,7 @@ pub(super) fn check_accessors(path: &Path, mesh: usize, prim: &gltf::Primitive) 
         }
     };
     for (semantic, a) in prim.attributes() {
+        check_accessor_bounds(path, &format!("mesh {mesh}: {}", semantic.to_string()), &a)?;
         match semantic {
             S::Positions => check("POSITION".into(), &a, floats(&a, D::Vec3), "VEC3 of floats")?,
             S::Normals => check("NORMAL".into(), &a, floats(&a, D::Vec3), "VEC3 of floats")?,
@@ -44,8 +46,116 @@ pub(super) fn check_accessors(path: &Path, mesh: usize, prim: &gltf::Primitive) 
         }
     }
     if let Some(a) = prim.indices() {
+        check_accessor_bounds(path, &format!("mesh {mesh}: indices"), &a)?;
         let ok = a.dimensions() == D::Scalar && matches!(a.data_type(), T::U8 | T::U16 | T::U32);
         check("indices".into(), &a, ok, "SCALAR of unsigned integers")?;
+    }
+    Ok(())
+}
+
+/// Every buffer view within its buffer, and its stride as glTF 2.0 §3.6.2.3 allows (4 to 252
+/// bytes, a multiple of 4): the reader slices views unchecked. `lengths`: each buffer's bytes.
+pub(super) fn check_views(path: &Path, doc: &gltf::Document, lengths: &[usize]) -> Result<()> {
+    for view in doc.views() {
+        let b = view.buffer().index();
+        let len = lengths.get(b).copied().unwrap_or(0);
+        let end = view.offset().checked_add(view.length());
+        if end.is_none_or(|end| end > len) {
+            return Err(bad(
+                path,
+                format!(
+                    "buffer view {}: bytes {}..{} lie outside buffer {b} of {len} bytes",
+                    view.index(),
+                    view.offset(),
+                    end.map_or("overflow".into(), |e| e.to_string())
+                ),
+            ));
+        }
+        if let Some(stride) = view.stride() {
+            if !(4..=252).contains(&stride) || stride % 4 != 0 {
+                return Err(bad(
+                    path,
+                    format!(
+                        "buffer view {}: byteStride {stride}, where glTF 2.0 allows a multiple \
+                         of 4 in 4..=252",
+                        view.index()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// An accessor's elements within its buffer view (glTF 2.0 §3.6.2.4): the last element, at
+/// `byteOffset + (count − 1) × stride`, ends inside the view, and a view's stride is no
+/// shorter than an element; the same for a sparse accessor's indices and values. Views are
+/// already within their buffers ([`check_views`]).
+pub(super) fn check_accessor_bounds(path: &Path, what: &str, a: &gltf::Accessor) -> Result<()> {
+    let fits =
+        |offset: usize, count: usize, size: usize, stride: usize, view: &gltf::buffer::View| {
+            count == 0
+                || (count - 1)
+                    .checked_mul(stride)
+                    .and_then(|x| x.checked_add(offset))
+                    .and_then(|x| x.checked_add(size))
+                    .is_some_and(|end| end <= view.length())
+        };
+    let (count, size) = (a.count(), a.size());
+    if let Some(view) = a.view() {
+        let stride = view.stride().unwrap_or(size);
+        if stride < size {
+            return Err(bad(
+                path,
+                format!(
+                    "the {what} accessor {}: elements of {size} bytes in buffer view {} of \
+                     stride {stride}",
+                    a.index(),
+                    view.index()
+                ),
+            ));
+        }
+        if !fits(a.offset(), count, size, stride, &view) {
+            return Err(bad(
+                path,
+                format!(
+                    "the {what} accessor {}: {count} elements of {size} bytes, {stride} apart \
+                     from byte {}, overrun buffer view {} of {} bytes",
+                    a.index(),
+                    a.offset(),
+                    view.index(),
+                    view.length()
+                ),
+            ));
+        }
+    }
+    if let Some(sparse) = a.sparse() {
+        let n = sparse.count();
+        let (indices, values) = (sparse.indices(), sparse.values());
+        let index_size = match indices.index_type() {
+            gltf::accessor::sparse::IndexType::U8 => 1,
+            gltf::accessor::sparse::IndexType::U16 => 2,
+            gltf::accessor::sparse::IndexType::U32 => 4,
+        };
+        let ok = n <= count
+            && fits(
+                indices.offset() as usize,
+                n,
+                index_size,
+                index_size,
+                &indices.view(),
+            )
+            && fits(values.offset() as usize, n, size, size, &values.view());
+        if !ok {
+            return Err(bad(
+                path,
+                format!(
+                    "the {what} accessor {}: its {n} sparse indices or values overrun their \
+                     buffer views (or outnumber its {count} elements)",
+                    a.index()
+                ),
+            ));
+        }
     }
     Ok(())
 }

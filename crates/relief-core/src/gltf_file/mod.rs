@@ -23,7 +23,7 @@ use image::DynamicImage;
 use std::path::{Path, PathBuf};
 
 mod checks;
-use checks::{check_accessors, check_node_trees, check_uri};
+use checks::{check_accessors, check_node_trees, check_uri, check_views};
 pub use checks::{set_allow_outside, MAX_NODE_DEPTH};
 
 /// A loaded glTF scene: one merged mesh and, when the file has one, its material.
@@ -362,6 +362,8 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
         }
         buffers.push(data);
     }
+    let lengths: Vec<usize> = buffers.iter().map(|d| d.0.len()).collect();
+    check_views(path, &doc, &lengths)?;
     let images = Images {
         base,
         buffers: &buffers,

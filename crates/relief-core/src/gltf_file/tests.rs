@@ -761,3 +761,48 @@ fn vertex_colours_and_surface_modes_are_read() {
     assert!(s.mesh.colors.is_none());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn accessors_and_views_outside_their_buffers_are_refused_naming_them() {
+    // Read without the gltf crate's validation, whose reader slices views unchecked: every
+    // view within its buffer, every accessor within its view, strides as §3.6.2.3 allows.
+    let good = quad_gltf(None, true);
+    load_gltf(&write("bounds-good.gltf", &good)).unwrap();
+    let view0 = r#"{"buffer": 0, "byteOffset": 0, "byteLength": 48}"#;
+    let acc0 = r#"{"bufferView": 0, "componentType": 5126, "count": 4,"#;
+    let cases = [
+        (
+            acc0,
+            r#"{"bufferView": 0, "componentType": 5126, "count": 400,"#,
+            "POSITION accessor 0: 400 elements of 12 bytes, 12 apart from byte 0, overrun buffer view 0 of 48 bytes",
+        ),
+        (
+            acc0,
+            r#"{"bufferView": 0, "byteOffset": 4294967295, "componentType": 5126, "count": 4,"#,
+            "overrun buffer view 0",
+        ),
+        (
+            view0,
+            r#"{"buffer": 0, "byteOffset": 0, "byteLength": 4800}"#,
+            "buffer view 0: bytes 0..4800 lie outside buffer 0 of 140 bytes",
+        ),
+        (
+            view0,
+            r#"{"buffer": 0, "byteOffset": 0, "byteLength": 48, "byteStride": 8}"#,
+            "elements of 12 bytes in buffer view 0 of stride 8",
+        ),
+        (
+            view0,
+            r#"{"buffer": 0, "byteOffset": 0, "byteLength": 48, "byteStride": 6}"#,
+            "byteStride 6, where glTF 2.0 allows a multiple of 4 in 4..=252",
+        ),
+    ];
+    for (i, (from, to, want)) in cases.iter().enumerate() {
+        assert!(good.contains(from));
+        let text = good.replacen(from, to, 1);
+        let e = load_gltf(&write(&format!("bounds-{i}.gltf"), &text))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(want), "case {i}: {e}");
+    }
+}
