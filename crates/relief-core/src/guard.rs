@@ -1,6 +1,7 @@
 //! A last line of defence around third-party parsers: a panic inside one (the `gltf` crate
 //! indexes and unwraps some malformed files' fields before its validation sees them) becomes an
 //! error naming the file, printed as relief's one line instead of a panic message and a crash.
+//! The renderer uses it the same way around wgpu, whose calls panic on a lost device.
 
 use std::cell::Cell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
@@ -13,7 +14,7 @@ thread_local! {
 
 /// Runs `f`; a panic in it is returned as its message instead of unwinding further, and is not
 /// printed (the hook installed once here defers to the previous one outside `contain`).
-pub(crate) fn contain<T>(f: impl FnOnce() -> T) -> Result<T, String> {
+pub fn contain<T>(f: impl FnOnce() -> T) -> Result<T, String> {
     static HOOK: Once = Once::new();
     HOOK.call_once(|| {
         let previous = std::panic::take_hook();

@@ -49,7 +49,7 @@ pub mod env;
 pub mod error;
 pub mod field;
 pub mod gltf_file;
-mod guard;
+pub mod guard;
 pub mod half;
 pub mod heatmap;
 pub mod height;

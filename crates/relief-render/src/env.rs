@@ -199,6 +199,10 @@ pub(crate) fn background_params(
 impl GpuEnvironment {
     /// Uploads `env` and prefilters its cube map on the GPU (a render pass per face and level).
     pub fn new(gpu: &Gpu, env: &Environment) -> crate::Result<GpuEnvironment> {
+        gpu.guarded("uploading the environment", || Self::upload(gpu, env))
+    }
+
+    fn upload(gpu: &Gpu, env: &Environment) -> crate::Result<GpuEnvironment> {
         let start = std::time::Instant::now();
         let device = &gpu.device;
         let max = device.limits().max_texture_dimension_2d;

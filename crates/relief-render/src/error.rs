@@ -27,6 +27,25 @@ pub enum RenderError {
         /// This system.
         os: &'static str,
     },
+    /// The device was lost (a driver reset, a removed GPU) before or while doing `what`.
+    #[error(
+        "the GPU device was lost while {what} ({reason}); nothing more can be drawn on it: run \
+         relief again"
+    )]
+    DeviceLost {
+        /// What was being done: "rendering a frame", "uploading material bricks", ...
+        what: String,
+        /// wgpu's reason.
+        reason: String,
+    },
+    /// wgpu failed while doing `what` (its panic, caught: [`crate::Gpu::guarded`]).
+    #[error("the GPU failed while {what}: {detail}")]
+    Gpu {
+        /// What was being done.
+        what: String,
+        /// wgpu's message.
+        detail: String,
+    },
     /// The adapter was found but its device could not be opened (wgpu's reason).
     #[error("cannot open the GPU device ({0})")]
     Device(String),

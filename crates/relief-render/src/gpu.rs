@@ -107,6 +107,8 @@ pub struct Gpu {
     /// The mip builder, made on the first material load and kept: its shader module and
     /// pipelines cost far more to create (a driver compile each) than the passes they draw.
     pub(crate) mipmapper: std::sync::Mutex<Option<crate::mips::Mipmapper>>,
+    /// Why the device was lost (wgpu's device-lost callback), once it has been.
+    lost: std::sync::Arc<std::sync::Mutex<Option<String>>>,
 }
 
 impl Gpu {
@@ -180,12 +182,66 @@ impl Gpu {
         device: wgpu::Device,
         queue: wgpu::Queue,
     ) -> Gpu {
+        let lost = std::sync::Arc::new(std::sync::Mutex::new(None));
+        let record = lost.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            *record.lock().unwrap_or_else(|e| e.into_inner()) = Some(match message.trim() {
+                "" => format!("{reason:?}"),
+                m => format!("{reason:?}: {m}"),
+            });
+        });
         Gpu {
             instance,
             adapter,
             device,
             queue,
             mipmapper: std::sync::Mutex::new(None),
+            lost,
+        }
+    }
+
+    /// Why the device was lost, once it has been (a driver reset, a removed GPU, or
+    /// `Device::destroy`): from then on every upload, target and frame is an error naming it
+    /// ([`RenderError::DeviceLost`]).
+    pub fn lost(&self) -> Option<String> {
+        self.lost.lock().unwrap_or_else(|e| e.into_inner()).clone()
+    }
+
+    /// Runs `f` (uploads, targets, a frame) so that a lost device, before or during it, is an
+    /// error naming `what` was being done rather than wgpu's panic: wgpu panics on some calls
+    /// to a lost device (a buffer created mapped cannot be mapped) and, by default, on every
+    /// error no scope catches. A panic of another cause is an error too ([`RenderError::Gpu`]).
+    pub fn guarded<T>(&self, what: &str, f: impl FnOnce() -> Result<T>) -> Result<T> {
+        self.check_lost(what)?;
+        let outcome = relief_core::guard::contain(f);
+        if !matches!(outcome, Ok(Ok(_))) {
+            // wgpu reports a loss (its callback) when the device is next maintained.
+            let _ = self.device.poll(wgpu::PollType::Poll);
+        }
+        if let Some(reason) = self.lost() {
+            if !matches!(outcome, Ok(Ok(_))) {
+                return Err(RenderError::DeviceLost {
+                    what: what.to_owned(),
+                    reason,
+                });
+            }
+        }
+        outcome.unwrap_or_else(|detail| {
+            Err(RenderError::Gpu {
+                what: what.to_owned(),
+                detail,
+            })
+        })
+    }
+
+    /// An error naming `what` was being done if the device has been lost.
+    pub fn check_lost(&self, what: &str) -> Result<()> {
+        match self.lost() {
+            Some(reason) => Err(RenderError::DeviceLost {
+                what: what.to_owned(),
+                reason,
+            }),
+            None => Ok(()),
         }
     }
 

@@ -52,8 +52,9 @@ impl Offscreen {
         if width == 0 || height == 0 || width > max || height > max {
             return Err(RenderError::BadSize { width, height, max });
         }
-        let (texture, renderer) =
-            prepared_target(gpu, "render target", (width, height), format, samples)?;
+        let (texture, renderer) = gpu.guarded("making the render target", || {
+            prepared_target(gpu, "render target", (width, height), format, samples)
+        })?;
         let view = texture.create_view(&Default::default());
         Ok(Offscreen {
             renderer,
@@ -83,6 +84,10 @@ impl Offscreen {
     /// Renders several scenes in order into the same target (later ones usually with a
     /// `scissor`, as the viewer's A/B split does), then reads the result back.
     pub fn render_layers(&mut self, gpu: &Gpu, scenes: &[Scene]) -> Result<Vec<u8>> {
+        gpu.guarded("rendering a frame", || self.draw_and_read(gpu, scenes))
+    }
+
+    fn draw_and_read(&mut self, gpu: &Gpu, scenes: &[Scene]) -> Result<Vec<u8>> {
         let mut encoder = gpu
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {

@@ -192,6 +192,12 @@ impl GpuMesh {
     /// Uploads a validated mesh that has tangents. `what` names it in errors.
     pub fn new(gpu: &Gpu, mesh: &Mesh, what: &str) -> Result<GpuMesh> {
         mesh.validate(what)?;
+        gpu.guarded(&format!("uploading mesh {what}"), || {
+            Self::upload(gpu, mesh, what)
+        })
+    }
+
+    fn upload(gpu: &Gpu, mesh: &Mesh, what: &str) -> Result<GpuMesh> {
         let tangents = mesh
             .tangents
             .as_ref()
@@ -612,12 +618,14 @@ impl GpuMaterial {
 
     fn load(gpu: &Gpu, material: &Material, fields: bool) -> Result<GpuMaterial> {
         material.validate()?;
-        gpu.catch_out_of_memory(|| Self::build(gpu, material, fields))
-            .map_err(|detail| RenderError::OutOfMemory {
-                what: format!("material {}", material.name),
-                mib: material_bytes(material) as f64 / (1024.0 * 1024.0),
-                detail,
-            })?
+        gpu.guarded(&format!("uploading material {}", material.name), || {
+            gpu.catch_out_of_memory(|| Self::build(gpu, material, fields))
+                .map_err(|detail| RenderError::OutOfMemory {
+                    what: format!("material {}", material.name),
+                    mib: material_bytes(material) as f64 / (1024.0 * 1024.0),
+                    detail,
+                })?
+        })
     }
 
     /// The exact fields, if built.
