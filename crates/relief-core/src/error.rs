@@ -54,7 +54,8 @@ pub enum CoreError {
     /// Images loaded together (a material's maps) whose loads would take more memory than the
     /// budget, though each alone fits.
     #[error(
-        "{maps} would together take about {:.1} GiB to load, over the memory budget of {:.1}          GiB; use smaller maps, or raise --max-memory",
+        "{maps} would together take about {:.1} GiB to load, over the memory budget of {:.1} \
+        GiB; use smaller maps, or raise --max-memory",
         *.need as f64 / (1u64 << 30) as f64,
         *.budget as f64 / (1u64 << 30) as f64
     )]

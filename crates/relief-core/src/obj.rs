@@ -112,7 +112,8 @@ fn scan_obj(path: &Path) -> Result<Vec<String>> {
         return Err(CoreError::BadMesh {
             path: path.to_owned(),
             reason: format!(
-                "{:.0} MiB of OBJ may take about {:.1} GiB as a mesh, over the memory budget of                  {:.1} GiB; raise --max-memory, or split the file",
+                "{:.0} MiB of OBJ may take about {:.1} GiB as a mesh, over the memory budget of \
+                {:.1} GiB; raise --max-memory, or split the file",
                 len as f64 / (1u64 << 20) as f64,
                 need as f64 / (1u64 << 30) as f64,
                 budget as f64 / (1u64 << 30) as f64

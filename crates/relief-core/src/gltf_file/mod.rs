@@ -304,6 +304,19 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
         path: path.to_owned(),
         source,
     })?;
+    // The reader holds the whole file (JSON, or GLB with its binary chunk): bounded first.
+    let len = file.metadata().map_or(0, |m| m.len());
+    let budget = crate::image_io::memory_budget();
+    if len > budget {
+        return Err(bad(
+            path,
+            format!(
+                "{:.1} GiB, over the memory budget of {:.1} GiB (--max-memory)",
+                len as f64 / (1u64 << 30) as f64,
+                budget as f64 / (1u64 << 30) as f64
+            ),
+        ));
+    }
     let gltf::Gltf {
         document: doc,
         mut blob,

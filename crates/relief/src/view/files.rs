@@ -26,6 +26,8 @@ pub enum Role {
     Mesh,
     /// An equirectangular environment (`--env`): image-based lighting.
     Environment,
+    /// A texture-set folder (`--material DIR`): its maps, roles from their names.
+    TextureSet,
 }
 
 impl Role {
@@ -41,6 +43,7 @@ impl Role {
             Role::Emissive => "emission map",
             Role::Mesh => "mesh",
             Role::Environment => "environment",
+            Role::TextureSet => "texture set",
         }
     }
 }
@@ -264,6 +267,12 @@ impl Model {
     /// Loads a dropped file in the role its name suggests (or `role` when given). A bad file
     /// leaves the scene as it was and puts the error in [`Model::message`].
     pub fn load_dropped(&mut self, path: &Path, role: Option<Role>) -> Result<Role> {
+        // A folder is a texture set whatever role was chosen for it.
+        let role = if path.is_dir() {
+            Some(Role::TextureSet)
+        } else {
+            role.filter(|r| *r != Role::TextureSet)
+        };
         let role = match role.or_else(|| guess_role(path)) {
             Some(r) => r,
             None => {
@@ -289,7 +298,28 @@ impl Model {
             self.message = Some(format!("loaded {} as the environment", path.display()));
             return Ok(role);
         }
-        if role == Role::Mesh {
+        if role == Role::TextureSet {
+            let (maps, _) = relief_core::material::maps_in_dir(path).map_err(|e| {
+                self.message = Some(format!("{e:#}"));
+                anyhow::Error::from(e)
+            })?;
+            let old = self.files.clone();
+            self.files.albedo = maps.albedo;
+            self.files.normal = maps.normal;
+            self.files.height = maps.height;
+            self.files.occlusion = maps.occlusion;
+            self.files.roughness = maps.roughness;
+            self.files.metallic = maps.metallic;
+            self.files.emissive = maps.emissive;
+            // As --material: its maps replace the mesh's own materials.
+            let from_mesh = std::mem::replace(&mut self.material_from_mesh, false);
+            if let Err(e) = self.reload_material() {
+                self.files = old;
+                self.material_from_mesh = from_mesh;
+                return Err(e);
+            }
+            self.gltf_height = None;
+        } else if role == Role::Mesh {
             let spec = if path
                 .extension()
                 .is_some_and(|e| e.eq_ignore_ascii_case("obj"))

@@ -808,3 +808,89 @@ fn a_dropped_environment_lights_the_scene_and_a_bad_one_keeps_the_old() {
     assert_eq!(m.environment.as_ref().map(|e| e.width), Some(16));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn hot_reload_and_drops_survive_half_written_deleted_huge_and_folder_files() {
+    let dir = std::env::temp_dir().join(format!("relief-view-faults-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = |rgb: [u8; 3]| {
+        let mut bytes = Vec::new();
+        image::RgbImage::from_pixel(2, 2, image::Rgb(rgb))
+            .write_to(
+                &mut std::io::Cursor::new(&mut bytes),
+                image::ImageFormat::Png,
+            )
+            .unwrap();
+        bytes
+    };
+    // Each write gets a later mtime, even on coarse file systems.
+    let mut tick = 0;
+    let mut write = |p: &Path, bytes: &[u8]| {
+        std::fs::write(p, bytes).unwrap();
+        tick += 5;
+        let t = SystemTime::now() + std::time::Duration::from_secs(tick);
+        std::fs::File::options()
+            .write(true)
+            .open(p)
+            .unwrap()
+            .set_modified(t)
+            .unwrap();
+    };
+    let p = dir.join("a_albedo.png");
+    write(&p, &png([1, 2, 3]));
+    let mut m = model();
+    m.load_dropped(&p, None).unwrap();
+    let albedo = |m: &Model| m.material.albedo.get_pixel(0, 0).0;
+    // Caught half-written: the old map stays and the panel says why; once the write is done
+    // the new one loads.
+    let new = png([9, 8, 7]);
+    write(&p, &new[..new.len() / 2]);
+    m.reload_changed();
+    assert_eq!(albedo(&m), [1, 2, 3, 255]);
+    let msg = m.message.clone().unwrap();
+    assert!(msg.contains("a_albedo.png"), "{msg}");
+    write(&p, &new);
+    m.reload_changed();
+    assert_eq!(albedo(&m), [9, 8, 7, 255]);
+    // Deleted: kept, and said.
+    std::fs::remove_file(&p).unwrap();
+    m.reload_changed();
+    assert_eq!(albedo(&m), [9, 8, 7, 255]);
+    let msg = m.message.clone().unwrap();
+    assert!(
+        msg.contains("a_albedo.png") && msg.contains("not found"),
+        "{msg}"
+    );
+    // A dropped folder is a texture set (as --material DIR); one without maps is refused.
+    let set = dir.join("wall");
+    std::fs::create_dir(&set).unwrap();
+    write(&set.join("wall_albedo.png"), &png([50, 60, 70]));
+    assert_eq!(m.load_dropped(&set, None).unwrap(), Role::TextureSet);
+    assert_eq!(albedo(&m), [50, 60, 70, 255]);
+    let empty = dir.join("empty");
+    std::fs::create_dir(&empty).unwrap();
+    assert!(m.load_dropped(&empty, Some(Role::Normal)).is_err());
+    assert!(m.message.clone().unwrap().contains("no albedo"));
+    assert_eq!(albedo(&m), [50, 60, 70, 255]);
+    // Dropped 2 GiB files (sparse: no disk used) are refused at once, the scene kept.
+    let mesh_before = m.mesh.clone();
+    for name in ["huge.obj", "huge.glb", "huge_normal.png"] {
+        let huge = dir.join(name);
+        std::fs::File::create(&huge)
+            .unwrap()
+            .set_len(2 << 30)
+            .unwrap();
+        let start = std::time::Instant::now();
+        assert!(m.load_dropped(&huge, None).is_err(), "{name}");
+        assert!(
+            start.elapsed().as_secs() < 5,
+            "{name}: {:?}",
+            start.elapsed()
+        );
+        assert!(m.message.clone().unwrap().contains(name));
+        assert_eq!(m.mesh, mesh_before);
+        assert_eq!(albedo(&m), [50, 60, 70, 255]);
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
