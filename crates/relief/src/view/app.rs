@@ -109,6 +109,21 @@ pub(super) struct App {
     pub(super) running: Option<Running>,
     pub(super) result: Result<()>,
     pub(super) screenshots: u32,
+    /// Devices lost so far (each replaced by a new one, up to [`MAX_DEVICE_LOSSES`]).
+    pub(super) device_losses: u32,
+}
+
+/// The GPU devices the viewer replaces before it gives up (a driver that keeps resetting).
+const MAX_DEVICE_LOSSES: u32 = 3;
+
+/// Fault injection for the tests: `RELIEF_TEST_LOSE_DEVICE_AT_FRAME=N` destroys the device
+/// once, after the N-th frame, as a driver reset would lose it.
+fn lose_device_for_test(frames: u32) -> bool {
+    static DONE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+    let at = std::env::var("RELIEF_TEST_LOSE_DEVICE_AT_FRAME")
+        .ok()
+        .and_then(|v| v.parse::<u32>().ok());
+    at == Some(frames) && !DONE.swap(true, std::sync::atomic::Ordering::Relaxed)
 }
 
 impl App {
@@ -120,6 +135,16 @@ impl App {
                 self.args.size.1 as f64,
             ));
         let window = Arc::new(el.create_window(attrs).context("cannot open a window")?);
+        self.start_on(el, window)
+    }
+
+    /// Opens a device for `window` and everything drawn with it; the scene's uploads follow on
+    /// the first frame. Also what replaces a lost device ([`App::replace_lost_device`]).
+    fn start_on(
+        &mut self,
+        el: &winit::event_loop::ActiveEventLoop,
+        window: Arc<winit::window::Window>,
+    ) -> Result<()> {
         let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
         desc.backends = self.args.scene.backend.backends();
         // GL presents through the window system's EGL display: without the window's display
@@ -231,6 +256,13 @@ impl App {
     pub(super) fn frame(&mut self) -> Result<bool> {
         let strict = self.args.scene.strict;
         let r = self.running.as_mut().unwrap();
+        if r.gpu.lost().is_some() {
+            // Nothing can be drawn on it: the event loop replaces it.
+            return Ok(false);
+        }
+        if lose_device_for_test(r.frames) {
+            r.gpu.device.destroy();
+        }
         let m = &mut self.model;
         let now = Instant::now();
         // The ambient occlusion bakes' work this frame, if it drew the scene (BakePacer).
@@ -829,6 +861,33 @@ impl App {
     }
 }
 
+impl App {
+    /// After the GPU device was lost (`reason`): the window stays, a new device is opened for
+    /// it and the scene uploaded again, and the panel says so; after [`MAX_DEVICE_LOSSES`] the
+    /// viewer ends with the error.
+    fn replace_lost_device(
+        &mut self,
+        el: &winit::event_loop::ActiveEventLoop,
+        reason: String,
+    ) -> Result<()> {
+        self.device_losses += 1;
+        if self.device_losses > MAX_DEVICE_LOSSES {
+            anyhow::bail!(
+                "the GPU device was lost {} times (last: {reason}); giving up",
+                self.device_losses
+            );
+        }
+        let window = self.running.take().expect("running").window;
+        self.start_on(el, window)?;
+        let msg = format!(
+            "the GPU device was lost ({reason}); a new one was opened and the scene uploaded again"
+        );
+        eprintln!("warning: {msg}");
+        self.model.message = Some(msg);
+        Ok(())
+    }
+}
+
 impl winit::application::ApplicationHandler for App {
     fn resumed(&mut self, el: &winit::event_loop::ActiveEventLoop) {
         if self.running.is_none() {
@@ -860,14 +919,34 @@ impl winit::application::ApplicationHandler for App {
                 r.surface.configure(&r.gpu.device, &r.config);
                 r.window.request_redraw();
             }
-            winit::event::WindowEvent::RedrawRequested => match self.frame() {
-                Ok(true) => el.exit(),
-                Ok(false) => {}
-                Err(e) => {
-                    self.result = Err(e);
-                    el.exit();
+            winit::event::WindowEvent::RedrawRequested => {
+                // wgpu panics on some calls to a lost device: caught, and the device replaced.
+                let outcome = relief_core::guard::contain(|| self.frame());
+                let lost = self.running.as_ref().and_then(|r| {
+                    let _ = r.gpu.device.poll(wgpu::PollType::Poll);
+                    r.gpu.lost()
+                });
+                let outcome = match (outcome, lost) {
+                    (_, Some(reason)) => self.replace_lost_device(el, reason).map(|()| {
+                        if let Some(r) = &self.running {
+                            r.window.request_redraw();
+                        }
+                        false
+                    }),
+                    (Ok(frame), None) => frame,
+                    (Err(panic), None) => {
+                        Err(anyhow!("the viewer failed drawing a frame: {panic}"))
+                    }
+                };
+                match outcome {
+                    Ok(true) => el.exit(),
+                    Ok(false) => {}
+                    Err(e) => {
+                        self.result = Err(e);
+                        el.exit();
+                    }
                 }
-            },
+            }
             _ => {}
         }
     }

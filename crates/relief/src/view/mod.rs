@@ -144,6 +144,7 @@ pub fn run(args: ViewArgs) -> Result<()> {
         running: None,
         result: Ok(()),
         screenshots: 0,
+        device_losses: 0,
     };
     event_loop.run_app(&mut app).context("window event loop")?;
     app.result

@@ -7,6 +7,11 @@ static XVFB: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 /// Runs `program args...` under a private Xvfb server (xvfb-run), as CI does.
 fn under_xvfb(dir: &Path, program: &str, args: &[&str]) -> Output {
+    under_xvfb_with(dir, program, args, &[])
+}
+
+/// [`under_xvfb`] with environment variables set.
+fn under_xvfb_with(dir: &Path, program: &str, args: &[&str], env: &[(&str, &str)]) -> Output {
     let _one = XVFB.lock().unwrap_or_else(|e| e.into_inner());
     let which = Command::new("sh")
         .args(["-c", "command -v xvfb-run"])
@@ -21,6 +26,7 @@ fn under_xvfb(dir: &Path, program: &str, args: &[&str]) -> Output {
         .args(args)
         .current_dir(dir)
         .env_remove("WAYLAND_DISPLAY")
+        .envs(env.iter().copied())
         .output()
         .unwrap()
 }
@@ -489,4 +495,43 @@ fn the_viewer_turntable_turns_the_view() {
         same < 0.01 && turned > 1.0,
         "still {same} off itself, spun {turned} off it"
     );
+}
+
+#[test]
+fn a_lost_device_is_replaced_and_the_viewer_keeps_its_window() {
+    // The device destroyed after the second frame (RELIEF_TEST_LOSE_DEVICE_AT_FRAME, as a
+    // driver reset would lose it): the viewer opens a new one for the same window, uploads the
+    // scene again, says so, and its screenshot shows the lit surface.
+    let dir = Dir::new("view-lost");
+    let o = under_xvfb_with(
+        &dir.0,
+        env!("CARGO_BIN_EXE_relief"),
+        &[
+            "view",
+            "--frames",
+            "5",
+            "--screenshot",
+            "shot.png",
+            "--size",
+            "800x500",
+            "--msaa",
+            "1",
+        ],
+        &[("RELIEF_TEST_LOSE_DEVICE_AT_FRAME", "2")],
+    );
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("the GPU device was lost") && stderr.contains("a new one was opened"),
+        "{stderr}"
+    );
+    let img = image::open(dir.path("shot.png")).unwrap().to_rgb8();
+    let lum = img
+        .get_pixel(250, 380)
+        .0
+        .iter()
+        .map(|&c| c as u32)
+        .sum::<u32>();
+    assert!(lum > 150, "surface not lit: {:?}", img.get_pixel(250, 380));
+    assert!(detail(&img, 100, 400, 300, 450) > 2.0);
 }
