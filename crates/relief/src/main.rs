@@ -24,9 +24,9 @@ use std::process::ExitCode;
 struct Cli {
     #[command(subcommand)]
     command: Command,
-    /// The most memory one image's load may take (e.g. 4G, 512M; default half of the machine's
-    /// memory): a map whose decoding and working copies would need more is refused before it
-    /// is decoded
+    /// The most memory a load may take (e.g. 4G, 512M; default half of the machine's memory):
+    /// a map, a material's maps together, a mesh file, or a render's targets and frames that
+    /// would need more are refused before anything is decoded
     #[arg(long, global = true, value_name = "SIZE", value_parser = parse_memory)]
     max_memory: Option<u64>,
     /// Let a glTF's buffers and images be read from outside its folder (by default a URI that
