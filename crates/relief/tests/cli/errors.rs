@@ -145,8 +145,27 @@ fn a_target_the_device_cannot_hold_is_an_error_not_a_panic() {
     // The largest size --size accepts, with 4× MSAA: 10 GiB of target, attachments and
     // readback. lavapipe cannot allocate it (wgpu's default handler panicked with exit 101);
     // a device that can must render it.
+    // Under the default budget (half of this machine's memory, or less) it is refused before
+    // the device is asked; with the budget raised, the device's own failure is named.
     let dir = Dir::new("target-memory");
+    if relief_core::image_io::default_memory_budget() < 17 << 30 {
+        must_fail(
+            &dir,
+            &[
+                "render",
+                "--size",
+                "16384x16384",
+                "--msaa",
+                "4",
+                "-o",
+                "big.png",
+            ],
+            &["--size 16384x16384", "--max-memory"],
+        );
+    }
     let args = [
+        "--max-memory",
+        "64G",
         "render",
         "--size",
         "16384x16384",
