@@ -303,22 +303,16 @@ impl Model {
                 self.message = Some(format!("{e:#}"));
                 anyhow::Error::from(e)
             })?;
-            let old = self.files.clone();
-            self.files.albedo = maps.albedo;
-            self.files.normal = maps.normal;
-            self.files.height = maps.height;
-            self.files.occlusion = maps.occlusion;
-            self.files.roughness = maps.roughness;
-            self.files.metallic = maps.metallic;
-            self.files.emissive = maps.emissive;
-            // As --material: its maps replace the mesh's own materials.
-            let from_mesh = std::mem::replace(&mut self.material_from_mesh, false);
-            if let Err(e) = self.reload_material() {
-                self.files = old;
-                self.material_from_mesh = from_mesh;
-                return Err(e);
-            }
-            self.gltf_height = None;
+            // As --material: its maps replace the mesh's own materials and the maps in use.
+            self.with_file_maps(|f| {
+                f.albedo = maps.albedo;
+                f.normal = maps.normal;
+                f.height = maps.height;
+                f.occlusion = maps.occlusion;
+                f.roughness = maps.roughness;
+                f.metallic = maps.metallic;
+                f.emissive = maps.emissive;
+            })?;
         } else if role == Role::Mesh {
             let spec = if path
                 .extension()
@@ -357,28 +351,22 @@ impl Model {
                 return Err(e);
             }
         } else {
-            let old = self.files.clone();
-            let slot = match role {
-                Role::Albedo => &mut self.files.albedo,
-                Role::Normal => &mut self.files.normal,
-                Role::Roughness => &mut self.files.roughness,
-                Role::Metallic => &mut self.files.metallic,
-                Role::Emissive => &mut self.files.emissive,
-                Role::MetallicRoughness => {
-                    self.files.roughness = Some(path.to_owned());
-                    &mut self.files.metallic
-                }
-                _ => &mut self.files.height,
-            };
-            *slot = Some(path.to_owned());
             // A dropped map replaces the mesh's own materials with file maps.
-            let from_mesh = std::mem::replace(&mut self.material_from_mesh, false);
-            if let Err(e) = self.reload_material() {
-                self.files = old;
-                self.material_from_mesh = from_mesh;
-                return Err(e);
-            }
-            self.gltf_height = None;
+            self.with_file_maps(|f| {
+                let slot = match role {
+                    Role::Albedo => &mut f.albedo,
+                    Role::Normal => &mut f.normal,
+                    Role::Roughness => &mut f.roughness,
+                    Role::Metallic => &mut f.metallic,
+                    Role::Emissive => &mut f.emissive,
+                    Role::MetallicRoughness => {
+                        f.roughness = Some(path.to_owned());
+                        &mut f.metallic
+                    }
+                    _ => &mut f.height,
+                };
+                *slot = Some(path.to_owned());
+            })?;
         }
         let loaded = format!("loaded {} as {}", path.display(), role.name());
         let notice = self.mesh_notice.clone().filter(|_| role == Role::Mesh);
@@ -388,6 +376,21 @@ impl Model {
             .collect();
         self.message = Some(lines.join("\n"));
         Ok(role)
+    }
+
+    /// Draws the material of the file maps `change` makes of the current ones, in place of the
+    /// mesh's own materials; on error the maps and the material in use stay as they were.
+    fn with_file_maps(&mut self, change: impl FnOnce(&mut Files)) -> Result<()> {
+        let old = self.files.clone();
+        change(&mut self.files);
+        let from_mesh = std::mem::replace(&mut self.material_from_mesh, false);
+        if let Err(e) = self.reload_material() {
+            self.files = old;
+            self.material_from_mesh = from_mesh;
+            return Err(e);
+        }
+        self.gltf_height = None;
+        Ok(())
     }
 
     /// Files on disk that changed since they were loaded.
