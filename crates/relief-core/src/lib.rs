@@ -63,6 +63,7 @@ pub mod normal_map;
 pub mod obj;
 pub mod procedural;
 pub mod tangent;
+pub mod texfile;
 pub mod tiling;
 pub mod trace;
 

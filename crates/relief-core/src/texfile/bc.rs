@@ -1,0 +1,66 @@
+//! BC1/BC4/BC5/BC7 blocks: encoded by `block_compression`'s CPU path (a Rust port of Intel's
+//! ISPC Texture Compressor kernels), decoded by `bcdec_rs`. A level whose sides are not
+//! multiples of 4 (and the 2×2 and 1×1 ends of a chain) is padded by repeating its last row and
+//! column, as the block formats require whole blocks (the padding is never sampled: the GPU
+//! clamps to the level's size).
+
+use super::Codec;
+use block_compression::{BC7Settings, CompressionVariant};
+
+/// Encodes `texels` (`codec.channels()` bytes each, tightly packed) of a `w`×`h` level.
+pub(super) fn encode(codec: Codec, texels: &[u8], w: u32, h: u32) -> Vec<u8> {
+    let c = codec.channels();
+    let (pw, ph) = (w.div_ceil(4) * 4, h.div_ceil(4) * 4);
+    // RGBA8 with the edges repeated: the encoder reads R for BC4 and R, G for BC5.
+    let mut rgba = Vec::with_capacity((pw * ph) as usize * 4);
+    for y in 0..ph {
+        let sy = y.min(h - 1);
+        for x in 0..pw {
+            let i = (sy * w + x.min(w - 1)) as usize * c;
+            let t = &texels[i..i + c];
+            rgba.extend_from_slice(&match c {
+                4 => [t[0], t[1], t[2], t[3]],
+                2 => [t[0], t[1], 0, 255],
+                _ => [t[0], 0, 0, 255],
+            });
+        }
+    }
+    let variant = match codec {
+        // The ISPC kernels' "basic" BC7 profile, with alpha.
+        Codec::Bc7 => CompressionVariant::BC7(BC7Settings::alpha_basic()),
+        Codec::Bc1 => CompressionVariant::BC1,
+        Codec::Bc5 => CompressionVariant::BC5,
+        Codec::Bc4 => CompressionVariant::BC4,
+        _ => unreachable!("{codec} is not a block codec"),
+    };
+    let mut blocks = vec![0u8; variant.blocks_byte_size(pw, ph)];
+    block_compression::encode::compress_rgba8(variant, &rgba, &mut blocks, pw, ph, pw * 4);
+    blocks
+}
+
+/// Decodes a `w`×`h` level's blocks to `codec.channels()` bytes a texel, tightly packed.
+pub(super) fn decode(codec: Codec, blocks: &[u8], w: u32, h: u32) -> Vec<u8> {
+    let c = codec.channels();
+    let (bw, bh) = (w.div_ceil(4) as usize, h.div_ceil(4) as usize);
+    let pitch = bw * 4 * c;
+    let mut padded = vec![0u8; pitch * bh * 4];
+    let unit = codec.unit_bytes();
+    for by in 0..bh {
+        for bx in 0..bw {
+            let block = &blocks[(by * bw + bx) * unit..][..unit];
+            let out = &mut padded[by * 4 * pitch + bx * 4 * c..];
+            match codec {
+                Codec::Bc7 => bcdec_rs::bc7(block, out, pitch),
+                Codec::Bc1 => bcdec_rs::bc1(block, out, pitch),
+                Codec::Bc5 => bcdec_rs::bc5(block, out, pitch, false),
+                Codec::Bc4 => bcdec_rs::bc4(block, out, pitch, false),
+                _ => unreachable!("{codec} is not a block codec"),
+            }
+        }
+    }
+    let mut out = Vec::with_capacity(w as usize * h as usize * c);
+    for y in 0..h as usize {
+        out.extend_from_slice(&padded[y * pitch..][..w as usize * c]);
+    }
+    out
+}
