@@ -98,8 +98,39 @@ pub fn check_set_budget(paths: &[&Path]) -> Result<()> {
     Ok(())
 }
 
-/// Opens and decodes an image (PNG, JPEG, TGA, TIFF, EXR; the format is sniffed from the bytes, not trusted
-/// from the extension). Missing files and corrupt data get distinct messages naming the path.
+/// A KTX2 or DDS file (sniffed from its first bytes), read whole and checked
+/// ([`crate::texfile::read`]); `None` for any other file. Its level 0 is what relief draws
+/// (decoded on the CPU; relief builds its own mip chain from it).
+pub fn read_texture_file(path: &Path) -> Result<Option<crate::texfile::Texture>> {
+    let io = |source| CoreError::Io {
+        path: path.to_owned(),
+        source,
+    };
+    let mut magic = [0u8; 12];
+    let mut file = std::fs::File::open(path).map_err(io)?;
+    let n = std::io::Read::read(&mut file, &mut magic).map_err(io)?;
+    if crate::texfile::sniff(&magic[..n]).is_none() {
+        return Ok(None);
+    }
+    let len = file.metadata().map_err(io)?.len();
+    if len > memory_budget() {
+        return Err(CoreError::BadImage {
+            path: path.to_owned(),
+            reason: format!(
+                "a texture file of {:.1} GiB, over the memory budget of {:.1} GiB; raise \
+                 --max-memory",
+                len as f64 / (1u64 << 30) as f64,
+                memory_budget() as f64 / (1u64 << 30) as f64
+            ),
+        });
+    }
+    let bytes = std::fs::read(path).map_err(io)?;
+    crate::texfile::read(path, &bytes).map(Some)
+}
+
+/// Opens and decodes an image (PNG, JPEG, TGA, TIFF, EXR, and level 0 of a KTX2 or DDS texture;
+/// the format is sniffed from the bytes, not trusted from the extension). Missing files and
+/// corrupt data get distinct messages naming the path.
 /// The header is read first: an image whose load would exceed the memory budget
 /// ([`check_image_budget`]) is refused before any pixel is decoded, and the decoder may
 /// allocate no more than the budget.
@@ -108,6 +139,9 @@ pub fn load_image(path: &Path) -> Result<DynamicImage> {
         return Err(CoreError::NotFound {
             path: path.to_owned(),
         });
+    }
+    if let Some(texture) = read_texture_file(path)? {
+        return Ok(texture.to_image());
     }
     let mut reader = image::ImageReader::open(path)
         .map_err(|source| CoreError::Io {

@@ -552,7 +552,10 @@ pub fn maps_in_dir(dir: &Path) -> Result<(MaterialSources, Vec<String>)> {
                 .and_then(|e| e.to_str())
                 .map(|e| e.to_ascii_lowercase())
                 .is_some_and(|e| {
-                    ["png", "jpg", "jpeg", "tga", "tif", "tiff", "exr"].contains(&e.as_str())
+                    [
+                        "png", "jpg", "jpeg", "tga", "tif", "tiff", "exr", "ktx2", "dds",
+                    ]
+                    .contains(&e.as_str())
                 })
         })
         .collect();

@@ -115,7 +115,7 @@ fn quiet_wayland_probe() {}
 /// The chain of causes joined by ": ", in one line. A cause whose text the line already holds is
 /// left out: errors that print their source (as `std::io::Error::other` around an image error
 /// does) would otherwise repeat it, e.g. "No such file or directory" twice.
-fn one_line(e: &anyhow::Error) -> String {
+pub(crate) fn one_line(e: &anyhow::Error) -> String {
     let mut line = String::new();
     for cause in e.chain() {
         let text = cause.to_string();

@@ -138,14 +138,8 @@ pub(super) fn check_accessor_bounds(path: &Path, what: &str, a: &gltf::Accessor)
             gltf::accessor::sparse::IndexType::U32 => 4,
         };
         let ok = n <= count
-            && fits(
-                indices.offset() as usize,
-                n,
-                index_size,
-                index_size,
-                &indices.view(),
-            )
-            && fits(values.offset() as usize, n, size, size, &values.view());
+            && fits(indices.offset(), n, index_size, index_size, &indices.view())
+            && fits(values.offset(), n, size, size, &values.view());
         if !ok {
             return Err(bad(
                 path,

@@ -33,8 +33,29 @@ pub(super) fn encode(codec: Codec, texels: &[u8], w: u32, h: u32) -> Vec<u8> {
         Codec::Bc4 => CompressionVariant::BC4,
         _ => unreachable!("{codec} is not a block codec"),
     };
+    // Bands of block rows encoded on every core: blocks are stored row by row, so the bands'
+    // blocks follow each other.
     let mut blocks = vec![0u8; variant.blocks_byte_size(pw, ph)];
-    block_compression::encode::compress_rgba8(variant, &rgba, &mut blocks, pw, ph, pw * 4);
+    let rows = (ph / 4) as usize;
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let band = rows.div_ceil(threads).max(1);
+    let row_bytes = variant.blocks_byte_size(pw, 4);
+    std::thread::scope(|scope| {
+        for (i, out) in blocks.chunks_mut(band * row_bytes).enumerate() {
+            let n = out.len() / row_bytes;
+            let src = &rgba[i * band * 4 * pw as usize * 4..][..n * 4 * pw as usize * 4];
+            scope.spawn(move || {
+                block_compression::encode::compress_rgba8(
+                    variant,
+                    src,
+                    out,
+                    pw,
+                    n as u32 * 4,
+                    pw * 4,
+                )
+            });
+        }
+    });
     blocks
 }
 

@@ -102,7 +102,7 @@ pub fn data_format_descriptor(codec: Codec, srgb: bool) -> Vec<u8> {
 }
 
 fn pad4(v: &mut Vec<u8>) {
-    while v.len() % 4 != 0 {
+    while !v.len().is_multiple_of(4) {
         v.push(0);
     }
 }
@@ -138,7 +138,7 @@ pub fn write(t: &Texture, zstd: Option<i32>) -> Result<Vec<u8>> {
     let mut index = vec![(0u64, 0u64, 0u64); n];
     data_start = data_start.div_ceil(align) * align;
     for k in (0..n).rev() {
-        while (data_start + body.len()) % align != 0 {
+        while !(data_start + body.len()).is_multiple_of(align) {
             body.push(0);
         }
         index[k] = (

@@ -4,6 +4,7 @@
 
 mod assets;
 mod bench;
+mod compress;
 mod docs;
 mod errors;
 mod faults;

@@ -2,8 +2,11 @@
 //! map the way the renderer does, integrate a normal map back into a height map, convert a
 //! normal map between the OpenGL and DirectX green conventions, pack a height map into a normal
 //! map's alpha, check a normal map (channels, unnormalised or inward texels, which
-//! convention it follows, and whether a height map agrees with it), and export a built-in
-//! material as a texture set.
+//! convention it follows, and whether a height map agrees with it), export a built-in
+//! material as a texture set, and compress maps to KTX2 / DDS ([`compress`]).
+
+mod batch;
+mod compress;
 
 use crate::args::check_png_output;
 use anyhow::{bail, Result};
@@ -21,6 +24,10 @@ pub struct TextureArgs {
 
 #[derive(Subcommand, Debug)]
 pub enum Tool {
+    /// Compress maps to KTX2 or DDS for engines: BC7 (sRGB albedo, data), BC5 (normals), BC4 or
+    /// R16 (heights), with mip chains by relief's rules; reports each level 0's PSNR (and a
+    /// normal map's mean angular error); takes files, folders and globs
+    Compress(compress::CompressArgs),
     /// Derive a tangent-space normal map from a height map (Sobel), exactly as `relief render`
     /// does when given --height alone, so lighting and parallax agree at the same height scale
     NormalFromHeight {
@@ -197,6 +204,7 @@ fn save(path: &Path, img: &image::DynamicImage) -> Result<()> {
 
 pub fn run(a: &TextureArgs) -> Result<()> {
     match &a.tool {
+        Tool::Compress(c) => compress::run(c)?,
         Tool::NormalFromHeight {
             input,
             output,

@@ -1,0 +1,148 @@
+//! `relief texture compress`: maps to engine-ready KTX2 or DDS files, BC-compressed with their
+//! mip chains ([`relief_core::texfile`]), in a batch.
+
+use super::batch;
+use anyhow::{bail, Result};
+use relief_core::texfile::{Codec, Container, MapKind};
+use relief_core::NormalY;
+use std::path::{Path, PathBuf};
+
+/// `relief texture compress`'s options.
+#[derive(clap::Args, Debug)]
+pub struct CompressArgs {
+    /// Maps to compress: files, folders (their images) or globs (`maps/*_normal.png`)
+    #[arg(required = true, value_name = "INPUT")]
+    pub inputs: Vec<PathBuf>,
+    /// Output file for a single input: .ktx2 or .dds
+    #[arg(short, long, value_name = "PATH")]
+    pub output: Option<PathBuf>,
+    /// Folder to write each input into, as NAME.ktx2 or NAME.dds (made if missing)
+    #[arg(long, value_name = "DIR")]
+    pub out_dir: Option<PathBuf>,
+    /// Container with --out-dir: ktx2 (Khronos KTX 2.0) or dds (DX10 header)
+    #[arg(long, default_value = "ktx2", value_name = "ktx2|dds")]
+    pub format: Container,
+    /// What the maps are: albedo (sRGB colour), normal, height or data (ORM and other linear
+    /// maps); default: guessed from each name as --material does (_albedo, _normal, _height...),
+    /// data otherwise
+    #[arg(long = "as", value_name = "KIND")]
+    pub kind: Option<MapKind>,
+    /// Codec: bc7, bc5, bc4, bc1, rgba8, rg8 or r16; default by kind: albedo bc7 (sRGB),
+    /// normal bc5 (X, Y; Z rebuilt), height bc4, data bc7
+    #[arg(long, value_name = "CODEC")]
+    pub codec: Option<Codec>,
+    /// Level 0 only (by default the whole mip chain, by relief's rules: colour in linear light,
+    /// normals averaged and renormalised, heights averaged)
+    #[arg(long)]
+    pub no_mips: bool,
+    /// Zstandard-supercompress the KTX2 levels at this level (1..=22)
+    #[arg(long, value_name = "LEVEL", value_parser = clap::value_parser!(i32).range(1..=22))]
+    pub zstd: Option<i32>,
+    /// Green channel convention of input normal maps: up (OpenGL) or down (DirectX)
+    #[arg(long, default_value = "up", value_name = "up|down")]
+    pub normal_y: NormalY,
+    /// Green channel convention to write normal maps in (default: the input's)
+    #[arg(long, value_name = "up|down")]
+    pub out_normal_y: Option<NormalY>,
+    /// Print what would be written, and write nothing
+    #[arg(long)]
+    pub dry_run: bool,
+}
+
+pub fn run(a: &CompressArgs) -> Result<()> {
+    let inputs = batch::expand(&a.inputs)?;
+    let container = match &a.output {
+        Some(o) => Container::of_path(o)
+            .ok_or_else(|| anyhow::anyhow!("output {} must end in .ktx2 or .dds", o.display()))?,
+        None => a.format,
+    };
+    if a.zstd.is_some() && container != Container::Ktx2 {
+        bail!("--zstd supercompresses KTX2 levels; DDS has no supercompression");
+    }
+    let outputs = batch::outputs(
+        &inputs,
+        a.output.as_deref(),
+        a.out_dir.as_deref(),
+        container.extension(),
+    )?;
+    let jobs: Vec<(PathBuf, PathBuf, MapKind, Codec)> = inputs
+        .into_iter()
+        .zip(outputs)
+        .map(|(i, o)| {
+            let kind = a.kind.unwrap_or_else(|| MapKind::guess(&i));
+            let codec = a.codec.unwrap_or(kind.default_codec());
+            (i, o, kind, codec)
+        })
+        .collect();
+    if a.dry_run {
+        for (i, o, kind, codec) in &jobs {
+            println!(
+                "would write {} from {} ({}, {codec}{})",
+                o.display(),
+                i.display(),
+                kind.name(),
+                if a.no_mips {
+                    ", level 0 only"
+                } else {
+                    ", mips"
+                }
+            );
+        }
+        return Ok(());
+    }
+    if let Some(dir) = &a.out_dir {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| anyhow::anyhow!("{}: cannot create the folder ({e})", dir.display()))?;
+    }
+    let y = (a.normal_y, a.out_normal_y.unwrap_or(a.normal_y));
+    batch::run(
+        &jobs,
+        |(i, ..)| i.display().to_string(),
+        |(input, output, kind, codec)| {
+            compress_one(
+                input, output, *kind, *codec, !a.no_mips, y, container, a.zstd,
+            )
+        },
+    )
+}
+
+/// Compresses one map and says what it wrote, how close level 0 came, and how fast.
+#[allow(clippy::too_many_arguments)]
+fn compress_one(
+    input: &Path,
+    output: &Path,
+    kind: MapKind,
+    codec: Codec,
+    mips: bool,
+    y: (NormalY, NormalY),
+    container: Container,
+    zstd: Option<i32>,
+) -> Result<String> {
+    let img = relief_core::image_io::load_image(input)?;
+    let start = std::time::Instant::now();
+    let (texture, quality) = relief_core::texfile::encode(&img, kind, codec, mips, y, input)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let bytes = relief_core::texfile::write(&texture, container, zstd)?;
+    relief_core::image_io::write_atomic(output, |tmp| std::fs::write(tmp, &bytes))?;
+    let psnr = if quality.psnr.is_finite() {
+        format!("PSNR {:.1} dB", quality.psnr)
+    } else {
+        "exact".to_string()
+    };
+    let angle = quality
+        .mean_angle
+        .map_or(String::new(), |a| format!(", mean normal error {a:.2}°"));
+    let mpx = texture.width as f64 * texture.height as f64 / 1e6;
+    Ok(format!(
+        "wrote {} ({}x{}, {}, {codec}{}, {} levels, {:.1} MiB): level 0 {psnr}{angle}; encoded in \
+         {seconds:.2} s ({:.1} Mpx/s)",
+        output.display(),
+        texture.width,
+        texture.height,
+        kind.name(),
+        if texture.srgb { " sRGB" } else { "" },
+        texture.levels.len(),
+        bytes.len() as f64 / (1u64 << 20) as f64,
+        mpx / seconds.max(1e-9)
+    ))
+}
