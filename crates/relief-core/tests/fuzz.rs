@@ -271,7 +271,28 @@ fn loaders() -> Vec<(Loader, Vec<u8>, bool)> {
         let _ = load_height_image(p);
         let _ = HeightMap::load(p, false);
     };
+    // GPU texture files: a BC5 normal map with its mips as KTX2 (and Zstandard-compressed
+    // KTX2), a BC7 albedo as DDS.
+    use relief_core::texfile::{self, Codec, Container, MapKind};
+    let texture = |kind: MapKind, codec: Codec, container: Container, zstd: Option<i32>| {
+        let (t, _) = texfile::encode(
+            &rgb,
+            kind,
+            codec,
+            true,
+            (NormalY::Up, NormalY::Up),
+            Path::new("seed"),
+        )
+        .unwrap();
+        texfile::write(&t, container, zstd).unwrap()
+    };
+    let ktx2 = texture(MapKind::Normal, Codec::Bc5, Container::Ktx2, None);
+    let ktx2_zstd = texture(MapKind::Data, Codec::Bc4, Container::Ktx2, Some(3));
+    let dds = texture(MapKind::Albedo, Codec::Bc7, Container::Dds, None);
     vec![
+        (("n.ktx2", image), ktx2, false),
+        (("h.ktx2", height), ktx2_zstd, false),
+        (("a.dds", image), dds, false),
         (("q.gltf", gltf), quad_gltf(), true),
         (("q.glb", gltf), quad_glb(), false),
         (

@@ -201,8 +201,15 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Texture> {
         path: path.to_owned(),
         reason,
     };
-    let reader =
-        ::ktx2::Reader::new(bytes).map_err(|e| bad(format!("not a valid KTX2 file ({e:?})")))?;
+    // The parser panics on some malformed descriptors (a texel block dimension of 255
+    // overflows its `dim + 1`): contained, as the glTF reader is.
+    let reader = crate::guard::contain(|| ::ktx2::Reader::new(bytes))
+        .map_err(|panic| {
+            bad(format!(
+                "not a valid KTX2 file (its reader failed: {panic})"
+            ))
+        })?
+        .map_err(|e| bad(format!("not a valid KTX2 file ({e:?})")))?;
     let h = reader.header();
     let vk = h.format.map_or(0, |f| f.value());
     let (codec, srgb) = codec_of(vk).ok_or_else(|| {
