@@ -56,6 +56,7 @@ pub mod height;
 pub mod image_io;
 pub mod integrate;
 pub mod label;
+pub mod maptools;
 pub mod material;
 pub mod mesh;
 pub mod mip;
