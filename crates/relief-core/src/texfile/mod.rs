@@ -230,8 +230,8 @@ impl Texture {
     }
 
     /// Level 0 decoded to an image relief reads as a map: RGBA8 (BC7, BC1, RGBA8), the two
-    /// channels of BC5 and RG8 as grey + alpha (which [`NormalMap::from_image`] takes as X, Y
-    /// with Z rebuilt), one channel as 8- or 16-bit grey.
+    /// channels of BC5 and RG8 as a normal map's X and Y with Z rebuilt (RGB8), one channel as
+    /// 8- or 16-bit grey.
     pub fn to_image(&self) -> DynamicImage {
         let (w, h) = (self.width, self.height);
         let texels = self.decode_level(0);
@@ -245,7 +245,17 @@ impl Texture {
             }
             (4, _) => DynamicImage::ImageRgba8(image::ImageBuffer::from_raw(w, h, texels).unwrap()),
             (2, _) => {
-                DynamicImage::ImageLumaA8(image::ImageBuffer::from_raw(w, h, texels).unwrap())
+                // Two channels are a normal map's X and Y (what BC5 and RG8 hold in engines):
+                // Z rebuilt, as an RGB normal map.
+                let rgb = texels
+                    .chunks_exact(2)
+                    .flat_map(|t| {
+                        let (x, y) = (t[0] as f32 / 127.5 - 1.0, t[1] as f32 / 127.5 - 1.0);
+                        let z = (1.0 - x * x - y * y).max(0.0).sqrt();
+                        [t[0], t[1], ((z * 0.5 + 0.5) * 255.0).round() as u8]
+                    })
+                    .collect();
+                DynamicImage::ImageRgb8(image::ImageBuffer::from_raw(w, h, rgb).unwrap())
             }
             _ => DynamicImage::ImageLuma8(image::ImageBuffer::from_raw(w, h, texels).unwrap()),
         }

@@ -78,7 +78,10 @@ fn a_folder_compresses_to_ktx2_and_renders_as_its_pngs_do() {
     assert!(mean_diff(&png, &m) <= 3.0, "{}", mean_diff(&png, &m));
     // The checker reads a KTX2 normal map (two channels, Z rebuilt).
     let check = ok(&dir, &["texture", "check", "out/bricks_normal.ktx2"]);
-    assert!(check.contains("bricks_normal.ktx2"), "{check}");
+    assert!(
+        check.contains("bricks_normal.ktx2") && check.contains("green convention: Y up"),
+        "{check}"
+    );
 }
 
 #[test]
