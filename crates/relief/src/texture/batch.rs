@@ -140,13 +140,14 @@ pub fn run<T>(
     Ok(())
 }
 
-/// Where an input's output goes: `-o` for a single input, else `DIR/STEM.EXT`. Two inputs
-/// that would write the same name are refused before anything is written.
+/// Where an input's output goes: `-o` for a single input, else `DIR/` + `name(input)`. Two
+/// inputs that would write the same name, and an output that is an input, are refused before
+/// anything is written.
 pub fn outputs(
     inputs: &[PathBuf],
     output: Option<&Path>,
     out_dir: Option<&Path>,
-    ext: &str,
+    name: impl Fn(&Path) -> String,
 ) -> Result<Vec<PathBuf>> {
     let outs: Vec<PathBuf> = match (output, out_dir) {
         (Some(_), Some(_)) => bail!("give -o for one input or --out-dir for several, not both"),
@@ -155,13 +156,7 @@ pub fn outputs(
             "{} inputs and one -o: give --out-dir DIR to write each beside its name",
             inputs.len()
         ),
-        (None, Some(dir)) => inputs
-            .iter()
-            .map(|i| {
-                let stem = i.file_stem().unwrap_or_default().to_string_lossy();
-                dir.join(format!("{stem}.{ext}"))
-            })
-            .collect(),
+        (None, Some(dir)) => inputs.iter().map(|i| dir.join(name(i))).collect(),
         (None, None) => bail!("give -o OUT (one input) or --out-dir DIR"),
     };
     for (i, o) in outs.iter().enumerate() {
@@ -179,6 +174,45 @@ pub fn outputs(
         crate::args::check_output_is_not_input(o, &sources)?;
     }
     Ok(outs)
+}
+
+/// With `--dry-run`: prints what each job would write (`describe` adds a note) and returns
+/// true, for the caller to write nothing.
+pub fn dry_run(
+    on: bool,
+    jobs: &[(PathBuf, PathBuf)],
+    describe: impl Fn(&(PathBuf, PathBuf)) -> String,
+) -> bool {
+    if on {
+        for job in jobs {
+            println!(
+                "would write {} from {} ({})",
+                job.1.display(),
+                job.0.display(),
+                describe(job)
+            );
+        }
+    }
+    on
+}
+
+/// Makes `--out-dir`'s folder where one is given.
+pub fn make_dir(dir: Option<&Path>) -> Result<()> {
+    if let Some(dir) = dir {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| anyhow!("{}: cannot create the folder ({e})", dir.display()))?;
+    }
+    Ok(())
+}
+
+/// `NAME.ext` for an input `NAME.png`.
+pub fn with_extension(ext: &'static str) -> impl Fn(&Path) -> String {
+    move |i| {
+        format!(
+            "{}.{ext}",
+            i.file_stem().unwrap_or_default().to_string_lossy()
+        )
+    }
 }
 
 #[cfg(test)]
@@ -208,11 +242,11 @@ mod tests {
         assert_eq!(got, [dir.join("b_normal.png")]);
         assert!(expand(&[dir.join("*.exr")]).is_err());
         assert!(expand(&[dir.join("missing.png")]).is_err());
-        let outs = outputs(&got, None, Some(Path::new("out")), "ktx2").unwrap();
+        let outs = outputs(&got, None, Some(Path::new("out")), with_extension("ktx2")).unwrap();
         assert_eq!(outs, [PathBuf::from("out/b_normal.ktx2")]);
         let two = [dir.join("a.png"), dir.join("sub/a.png")];
-        assert!(outputs(&two, None, Some(Path::new("out")), "dds").is_err());
-        assert!(outputs(&two, Some(Path::new("x.dds")), None, "dds").is_err());
+        assert!(outputs(&two, None, Some(Path::new("out")), with_extension("dds")).is_err());
+        assert!(outputs(&two, Some(Path::new("x.dds")), None, with_extension("dds")).is_err());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -63,7 +63,7 @@ pub fn run(a: &CompressArgs) -> Result<()> {
         &inputs,
         a.output.as_deref(),
         a.out_dir.as_deref(),
-        container.extension(),
+        batch::with_extension(container.extension()),
     )?;
     let jobs: Vec<(PathBuf, PathBuf, MapKind, Codec)> = inputs
         .into_iter()
@@ -90,10 +90,7 @@ pub fn run(a: &CompressArgs) -> Result<()> {
         }
         return Ok(());
     }
-    if let Some(dir) = &a.out_dir {
-        std::fs::create_dir_all(dir)
-            .map_err(|e| anyhow::anyhow!("{}: cannot create the folder ({e})", dir.display()))?;
-    }
+    batch::make_dir(a.out_dir.as_deref())?;
     let y = (a.normal_y, a.out_normal_y.unwrap_or(a.normal_y));
     batch::run(
         &jobs,

@@ -7,6 +7,7 @@
 
 mod batch;
 mod compress;
+mod make;
 
 use crate::args::check_png_output;
 use anyhow::{bail, Result};
@@ -28,6 +29,18 @@ pub enum Tool {
     /// R16 (heights), with mip chains by relief's rules; reports each level 0's PSNR (and a
     /// normal map's mean angular error); takes files, folders and globs
     Compress(compress::CompressArgs),
+    /// Make maps tile: cross-fade with an offset copy (histogram-preserving by default, Heitz &
+    /// Neyret 2018) or mirror; colour in linear light, normals as vectors
+    Seamless(make::SeamlessArgs),
+    /// Lay a detail normal map over a base one: RNM, UDN, whiteout or linear (Barré-Brisebois &
+    /// Hill 2012), the detail tiled where the sizes differ
+    BlendNormals(make::BlendNormalsArgs),
+    /// Pack channels into one image (ORM, MRA, roughness <-> smoothness): each from a file's
+    /// luma or channel, a constant, or either inverted
+    Pack(make::PackArgs),
+    /// Estimate a normal map (and height map) from a photo or albedo, for materials without a
+    /// height map: its luma high-passed, then derived as normal-from-height does (an estimate)
+    NormalFromAlbedo(make::NormalFromAlbedoArgs),
     /// Derive a tangent-space normal map from a height map (Sobel), exactly as `relief render`
     /// does when given --height alone, so lighting and parallax agree at the same height scale
     NormalFromHeight {
@@ -205,6 +218,10 @@ fn save(path: &Path, img: &image::DynamicImage) -> Result<()> {
 pub fn run(a: &TextureArgs) -> Result<()> {
     match &a.tool {
         Tool::Compress(c) => compress::run(c)?,
+        Tool::Seamless(c) => make::seamless(c)?,
+        Tool::BlendNormals(c) => make::blend_normals(c)?,
+        Tool::Pack(c) => make::pack(c)?,
+        Tool::NormalFromAlbedo(c) => make::normal_from_albedo(c)?,
         Tool::NormalFromHeight {
             input,
             output,

@@ -8,6 +8,7 @@ mod compress;
 mod docs;
 mod errors;
 mod faults;
+mod maptools;
 mod models;
 mod props;
 mod render;
