@@ -7,6 +7,62 @@
 use anyhow::{anyhow, bail, Result};
 use std::path::{Path, PathBuf};
 
+/// The inputs and outputs of a one-map-in, one-map-out tool.
+#[derive(clap::Args, Debug)]
+pub struct Io {
+    /// Input maps: files, folders (their images) or globs (`maps/*_height.png`)
+    #[arg(required = true, value_name = "INPUT")]
+    pub inputs: Vec<PathBuf>,
+    /// Output PNG for a single input (written to a temp file, then renamed)
+    #[arg(short, long, value_name = "PATH")]
+    pub output: Option<PathBuf>,
+    /// Folder to write each input's output into (made if missing)
+    #[arg(long, value_name = "DIR")]
+    pub out_dir: Option<PathBuf>,
+    /// Print what would be written, and write nothing
+    #[arg(long)]
+    pub dry_run: bool,
+}
+
+/// Runs `one(input, output)` over `io`'s inputs and outputs (named by `name` in `--out-dir`),
+/// PNG outputs checked first, with `--dry-run` and a batch's progress and failures.
+pub fn each(
+    io: &Io,
+    name: impl Fn(&Path) -> String,
+    mut one: impl FnMut(&Path, &Path) -> Result<String>,
+) -> Result<()> {
+    let inputs = expand(&io.inputs)?;
+    let outputs = outputs(&inputs, io.output.as_deref(), io.out_dir.as_deref(), name)?;
+    let sources: Vec<&Path> = inputs.iter().map(|p| p.as_path()).collect();
+    for o in &outputs {
+        crate::args::check_png_output(o, &sources)?;
+    }
+    let jobs: Vec<(PathBuf, PathBuf)> = inputs.into_iter().zip(outputs).collect();
+    if dry_run(io.dry_run, &jobs, |_| "PNG".into()) {
+        return Ok(());
+    }
+    make_dir(io.out_dir.as_deref())?;
+    run(&jobs, |(i, _)| i.display().to_string(), |(i, o)| one(i, o))
+}
+
+/// `NAME_role.png` for an input `NAME_other.png`: the name without one of `strip` (its own
+/// role's suffix), then `_role`.
+pub fn named(role: &'static str, strip: &'static [&'static str]) -> impl Fn(&Path) -> String {
+    move |i| {
+        let stem = i
+            .file_stem()
+            .unwrap_or_default()
+            .to_string_lossy()
+            .into_owned();
+        let lower = stem.to_ascii_lowercase();
+        let base = strip
+            .iter()
+            .find(|s| lower.ends_with(*s))
+            .map_or(stem.as_str(), |s| &stem[..stem.len() - s.len()]);
+        format!("{base}_{role}.png")
+    }
+}
+
 /// File extensions a batch takes from a folder or a glob.
 const IMAGE_EXTENSIONS: [&str; 9] = [
     "png", "jpg", "jpeg", "tga", "tif", "tiff", "exr", "ktx2", "dds",
@@ -116,9 +172,12 @@ pub fn run<T>(
         };
         match &bar {
             Some(bar) => {
-                bar.println(&text);
+                if !text.is_empty() {
+                    bar.println(&text);
+                }
                 bar.inc(1);
             }
+            None if text.is_empty() => {}
             None if line.is_ok() => println!("{text}"),
             None => eprintln!("{text}"),
         }

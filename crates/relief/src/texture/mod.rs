@@ -43,12 +43,12 @@ pub enum Tool {
     NormalFromAlbedo(make::NormalFromAlbedoArgs),
     /// Derive a tangent-space normal map from a height map (Sobel), exactly as `relief render`
     /// does when given --height alone, so lighting and parallax agree at the same height scale
+    ///
+    /// Inputs: height maps, grayscale PNG / JPEG / TGA / TIFF (8 or 16 bit) or float EXR /
+    /// TIFF, 1 = top; --out-dir writes NAME_normal.png
     NormalFromHeight {
-        /// Height map: grayscale PNG / JPEG / TGA / TIFF (8 or 16 bit) or float EXR / TIFF, 1 = top
-        input: PathBuf,
-        /// Output PNG (written to a temp file, then renamed)
-        #[arg(short, long, value_name = "PATH")]
-        output: PathBuf,
+        #[command(flatten)]
+        io: batch::Io,
         /// Depth of the height field in texture-coordinate units (as render's --height-scale)
         #[arg(long, allow_hyphen_values = true, default_value_t = relief_core::material::DEFAULT_HEIGHT_SCALE, value_name = "F")]
         height_scale: f32,
@@ -68,12 +68,12 @@ pub enum Tool {
     /// Integrate a normal map into a height map (least squares, exact Poisson solve on the tiling
     /// grid) for parallax with assets that ship only normals; prints the --height-scale that
     /// reproduces the map's slopes
+    ///
+    /// Inputs: normal maps, 2 to 4 channels, 8 or 16 bit; outputs 16-bit grayscale, 1 = top;
+    /// --out-dir writes NAME_height.png
     HeightFromNormal {
-        /// Normal map: PNG / JPEG / TGA / TIFF, 2 to 4 channels, 8 or 16 bit
-        input: PathBuf,
-        /// Output PNG, 16-bit grayscale, 1 = top (written to a temp file, then renamed)
-        #[arg(short, long, value_name = "PATH")]
-        output: PathBuf,
+        #[command(flatten)]
+        io: batch::Io,
         /// Green channel convention of the input: up (OpenGL) or down (DirectX)
         #[arg(long, default_value = "up", value_name = "up|down")]
         normal_y: NormalY,
@@ -95,12 +95,11 @@ pub enum Tool {
     /// Bake a height map's ambient occlusion into a grayscale map (1 = open sky), as `relief
     /// render --ao` shades it: each texel's exact horizon in 8 azimuths, counting the relief
     /// within --radius. Linear values; the map tiles as the height map does
+    ///
+    /// Inputs: height maps, 1 = top; --out-dir writes NAME_ao.png
     Ao {
-        /// Height map: grayscale PNG / JPEG / TGA / TIFF (8 or 16 bit) or float EXR / TIFF, 1 = top
-        input: PathBuf,
-        /// Output PNG, grayscale (written to a temp file, then renamed)
-        #[arg(short, long, value_name = "PATH")]
-        output: PathBuf,
+        #[command(flatten)]
+        io: batch::Io,
         /// Depth of the height field in texture-coordinate units (as render's --height-scale)
         #[arg(long, allow_hyphen_values = true, default_value_t = relief_core::material::DEFAULT_HEIGHT_SCALE, value_name = "F")]
         height_scale: f32,
@@ -123,12 +122,12 @@ pub enum Tool {
         gpu: bool,
     },
     /// Invert the green channel of a normal map, losslessly: OpenGL (Y up) <-> DirectX (Y down)
+    ///
+    /// Inputs: normal maps; the same channels and bit depth are written; --out-dir keeps each
+    /// name
     FlipY {
-        /// Normal map: PNG / JPEG / TGA / TIFF, 2 to 4 channels, 8 or 16 bit
-        input: PathBuf,
-        /// Output PNG (same channels and bit depth; written to a temp file, then renamed)
-        #[arg(short, long, value_name = "PATH")]
-        output: PathBuf,
+        #[command(flatten)]
+        io: batch::Io,
     },
     /// Write a built-in material's maps (albedo, normal, height) as PNGs named for
     /// `--material DIR` (NAME_albedo.png, NAME_normal.png, NAME_height.png), to use them
@@ -155,8 +154,10 @@ pub enum Tool {
     /// whether it tiles; with --height, whether that height map agrees with it or is inverted
     /// (a depth map). Given a height map (one channel), its range, levels and tiling
     Check {
-        /// Normal map: PNG / JPEG / TGA / TIFF, 2 to 4 channels, 8 or 16 bit; or a height map
-        input: PathBuf,
+        /// Normal maps (PNG / JPEG / TGA / TIFF / KTX2 / DDS, 2 to 4 channels, 8 or 16 bit) or
+        /// height maps: files, folders or globs
+        #[arg(required = true, value_name = "INPUT")]
+        inputs: Vec<PathBuf>,
         /// The material's height map, to compare its relief with the normal map's slopes
         #[arg(long, value_name = "PATH")]
         height: Option<PathBuf>,
@@ -223,94 +224,110 @@ pub fn run(a: &TextureArgs) -> Result<()> {
         Tool::Pack(c) => make::pack(c)?,
         Tool::NormalFromAlbedo(c) => make::normal_from_albedo(c)?,
         Tool::NormalFromHeight {
-            input,
-            output,
+            io,
             height_scale,
             border,
             normal_y,
             bits,
             invert_height,
-        } => {
-            check_png_output(output, &[input])?;
-            check_height_scale(*height_scale)?;
-            let h = HeightMap::load(input, *invert_height)?;
-            let n = h.normals_at(*height_scale, *border);
-            save(output, &normal_image(&n, *normal_y, *bits))?;
-            println!(
-                "wrote {} ({}x{}, {bits}-bit, height scale {height_scale}, Y {})",
-                output.display(),
-                n.width,
-                n.height,
-                if *normal_y == NormalY::Up {
-                    "up (OpenGL)"
-                } else {
-                    "down (DirectX)"
+        } => batch::each(
+            io,
+            batch::named("normal", &["_height", "_disp", "_displacement", "_depth"]),
+            |input, output| {
+                let mut lines: Vec<String> = Vec::new();
+                macro_rules! say {
+                    ($($t:tt)*) => { lines.push(format!($($t)*)) };
                 }
-            );
-        }
+                check_png_output(output, &[input])?;
+                check_height_scale(*height_scale)?;
+                let h = HeightMap::load(input, *invert_height)?;
+                let n = h.normals_at(*height_scale, *border);
+                save(output, &normal_image(&n, *normal_y, *bits))?;
+                say!(
+                    "wrote {} ({}x{}, {bits}-bit, height scale {height_scale}, Y {})",
+                    output.display(),
+                    n.width,
+                    n.height,
+                    if *normal_y == NormalY::Up {
+                        "up (OpenGL)"
+                    } else {
+                        "down (DirectX)"
+                    }
+                );
+                Ok(lines.join("\n"))
+            },
+        )?,
         Tool::Ao {
-            input,
-            output,
+            io,
             height_scale,
             radius,
             directions,
             bits,
             invert_height,
             gpu,
-        } => {
-            check_png_output(output, &[input])?;
-            check_height_scale(*height_scale)?;
-            if *radius <= 0.0 {
-                bail!("--radius {radius} leaves nothing to occlude: give a radius in (0, 1]");
-            }
-            let directions = *directions;
-            if *gpu && directions != relief_core::trace::AO_DIRECTIONS {
-                bail!(
+        } => batch::each(
+            io,
+            batch::named("ao", &["_height", "_disp", "_displacement", "_depth"]),
+            |input, output| {
+                let mut lines: Vec<String> = Vec::new();
+                macro_rules! say {
+                    ($($t:tt)*) => { lines.push(format!($($t)*)) };
+                }
+                check_png_output(output, &[input])?;
+                check_height_scale(*height_scale)?;
+                if *radius <= 0.0 {
+                    bail!("--radius {radius} leaves nothing to occlude: give a radius in (0, 1]");
+                }
+                let directions = *directions;
+                if *gpu && directions != relief_core::trace::AO_DIRECTIONS {
+                    bail!(
                     "--gpu bakes {} azimuths, as render's --ao does: drop --directions {directions} \
                      or --gpu",
                     relief_core::trace::AO_DIRECTIONS
                 );
-            }
-            let h = HeightMap::load(input, *invert_height)?;
-            if !*gpu {
-                crate::args::check_ao_bake_work(h.width, h.height, *radius as f64, directions)?;
-            }
-            let start = std::time::Instant::now();
-            let (ao, on) = if *gpu {
-                (bake_on_gpu(&h, *height_scale, *radius)?, "the GPU")
-            } else {
-                let ao = relief_core::trace::ambient_occlusion_map(
-                    &h,
-                    *height_scale as f64,
-                    *radius as f64,
-                    directions,
-                );
-                (ao, "the CPU")
-            };
-            let seconds = start.elapsed().as_secs_f64();
-            let img = if *bits == 16 {
-                let data = ao
-                    .iter()
-                    .map(|v| (v.clamp(0.0, 1.0) * 65535.0).round() as u16);
-                image::DynamicImage::ImageLuma16(
-                    image::ImageBuffer::from_raw(h.width, h.height, data.collect()).unwrap(),
-                )
-            } else {
-                let data = ao.iter().map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8);
-                image::DynamicImage::ImageLuma8(
-                    image::ImageBuffer::from_raw(h.width, h.height, data.collect()).unwrap(),
-                )
-            };
-            save(output, &img)?;
-            let mean = ao.iter().map(|&v| v as f64).sum::<f64>() / ao.len() as f64;
-            let least = ao.iter().copied().fold(1.0f32, f32::min);
-            println!(
+                }
+                let h = HeightMap::load(input, *invert_height)?;
+                if !*gpu {
+                    crate::args::check_ao_bake_work(h.width, h.height, *radius as f64, directions)?;
+                }
+                let start = std::time::Instant::now();
+                let (ao, on) = if *gpu {
+                    (bake_on_gpu(&h, *height_scale, *radius)?, "the GPU")
+                } else {
+                    let ao = relief_core::trace::ambient_occlusion_map(
+                        &h,
+                        *height_scale as f64,
+                        *radius as f64,
+                        directions,
+                    );
+                    (ao, "the CPU")
+                };
+                let seconds = start.elapsed().as_secs_f64();
+                let img = if *bits == 16 {
+                    let data = ao
+                        .iter()
+                        .map(|v| (v.clamp(0.0, 1.0) * 65535.0).round() as u16);
+                    image::DynamicImage::ImageLuma16(
+                        image::ImageBuffer::from_raw(h.width, h.height, data.collect()).unwrap(),
+                    )
+                } else {
+                    let data = ao.iter().map(|v| (v.clamp(0.0, 1.0) * 255.0).round() as u8);
+                    image::DynamicImage::ImageLuma8(
+                        image::ImageBuffer::from_raw(h.width, h.height, data.collect()).unwrap(),
+                    )
+                };
+                save(output, &img)?;
+                let mean = ao.iter().map(|&v| v as f64).sum::<f64>() / ao.len() as f64;
+                let least = ao.iter().copied().fold(1.0f32, f32::min);
+                say!(
                 "wrote {} ({}x{}, {bits}-bit, height scale {height_scale}, radius {radius}, {directions} azimuths): ambient occlusion mean {mean:.3}, least {least:.3}, in {seconds:.1} s on {on}",
                 output.display(),
                 h.width,
                 h.height
             );
-        }
+                Ok(lines.join("\n"))
+            },
+        )?,
         Tool::Export {
             builtin,
             out,
@@ -354,31 +371,36 @@ pub fn run(a: &TextureArgs) -> Result<()> {
                 }
             );
         }
-        Tool::HeightFromNormal {
-            input,
-            output,
-            normal_y,
-        } => {
-            check_png_output(output, &[input])?;
-            let map = relief_core::NormalMap::from_image(&load_image(input)?, *normal_y, input)?;
-            let r = relief_core::integrate::height_from_normals(&map);
-            let img = image::DynamicImage::ImageLuma16(
-                image::ImageBuffer::from_raw(map.width, map.height, r.height.to_luma16()).unwrap(),
-            );
-            save(output, &img)?;
-            println!(
+        Tool::HeightFromNormal { io, normal_y } => batch::each(
+            io,
+            batch::named("height", &["_normal", "_nrm", "_norm"]),
+            |input, output| {
+                let mut lines: Vec<String> = Vec::new();
+                macro_rules! say {
+                    ($($t:tt)*) => { lines.push(format!($($t)*)) };
+                }
+                check_png_output(output, &[input])?;
+                let map =
+                    relief_core::NormalMap::from_image(&load_image(input)?, *normal_y, input)?;
+                let r = relief_core::integrate::height_from_normals(&map);
+                let img = image::DynamicImage::ImageLuma16(
+                    image::ImageBuffer::from_raw(map.width, map.height, r.height.to_luma16())
+                        .unwrap(),
+                );
+                save(output, &img)?;
+                say!(
                 "wrote {} ({}x{}, 16-bit); its slopes match the normal map at --height-scale {:.4}",
                 output.display(),
                 map.width,
                 map.height,
                 r.height_scale
             );
-            println!(
-                "unmatched slope: {:.1}% of the RMS slope",
-                r.residual * 100.0
-            );
-            if r.residual > 0.3 {
-                println!(
+                say!(
+                    "unmatched slope: {:.1}% of the RMS slope",
+                    r.residual * 100.0
+                );
+                if r.residual > 0.3 {
+                    say!(
                     "warning: the normals are far from those of any height field; is the green \
                      convention right? (`relief texture check` tells; try --normal-y {})",
                     if *normal_y == NormalY::Up {
@@ -387,15 +409,17 @@ pub fn run(a: &TextureArgs) -> Result<()> {
                         "up"
                     }
                 );
-            }
-            let (mx, my) = r.mean_slope;
-            if mx.hypot(my) > 0.02 {
-                println!(
+                }
+                let (mx, my) = r.mean_slope;
+                if mx.hypot(my) > 0.02 {
+                    say!(
                     "warning: the map tilts as a whole (mean slope {mx:.3}, {my:.3}); a tiling \
                      height field cannot, so the tilt was dropped"
                 );
-            }
-        }
+                }
+                Ok(lines.join("\n"))
+            },
+        )?,
         Tool::PackHeight {
             normal,
             height,
@@ -447,84 +471,100 @@ pub fn run(a: &TextureArgs) -> Result<()> {
                 if sixteen { 16 } else { 8 }
             );
         }
-        Tool::FlipY { input, output } => {
+        Tool::FlipY { io } => batch::each(io, batch::with_extension("png"), |input, output| {
+            let mut lines: Vec<String> = Vec::new();
+            macro_rules! say {
+                    ($($t:tt)*) => { lines.push(format!($($t)*)) };
+                }
             check_png_output(output, &[input])?;
             let img = load_image(input)?;
             // Decoding checks the channel count with the usual message (a height map is refused).
             relief_core::NormalMap::from_image(&img, NormalY::Up, input)?;
             let flipped = flip_green(img);
             save(output, &flipped)?;
-            println!(
+            say!(
                 "wrote {} (green inverted: OpenGL <-> DirectX)",
                 output.display()
             );
-        }
-        Tool::Check { input, height } => {
-            let img = relief_core::image_io::load_height_image(input)?;
-            if is_height_image(&img) {
-                if height.is_some() {
-                    anyhow::bail!(
-                        "{} is a height map (one channel): give the normal map first, \
+            Ok(lines.join("\n"))
+        })?,
+        Tool::Check { inputs, height } => {
+            let inputs = batch::expand(inputs)?;
+            batch::run(
+                &inputs,
+                |i| i.display().to_string(),
+                |input| {
+                    let input = input.as_path();
+                    let img = relief_core::image_io::load_height_image(input)?;
+                    if is_height_image(&img) {
+                        if height.is_some() {
+                            anyhow::bail!(
+                                "{} is a height map (one channel): give the normal map first, \
                          `relief texture check NORMAL --height {}`",
+                                input.display(),
+                                input.display()
+                            );
+                        }
+                        return check_height(&img, input).map(|()| String::new());
+                    }
+                    let s = inspect(&img, input)?;
+                    let pct = |x: f64| format!("{:.2}%", x * 100.0);
+                    println!(
+                        "{}: {}x{}, {} channels, {}-bit",
                         input.display(),
-                        input.display()
+                        s.width,
+                        s.height,
+                        s.channels,
+                        s.bits
                     );
-                }
-                return check_height(&img, input);
-            }
-            let s = inspect(&img, input)?;
-            let pct = |x: f64| format!("{:.2}%", x * 100.0);
-            println!(
-                "{}: {}x{}, {} channels, {}-bit",
-                input.display(),
-                s.width,
-                s.height,
-                s.channels,
-                s.bits
-            );
-            println!(
-                "mean normal ({:.3}, {:.3}, {:.3})",
-                s.mean.x, s.mean.y, s.mean.z
-            );
-            // The test `relief render` warns with (a steep tangent-space map's mean z may be
-            // small; its mean does not lean).
-            if let Some(why) = &s.suspicion {
-                println!("warning: {why}");
-            }
-            if s.channels >= 3 {
-                println!("off unit length by > 0.1: {}", pct(s.not_unit));
-                println!("pointing into the surface (z < 0): {}", pct(s.inward));
-            } else {
-                println!("two channels: z is rebuilt from x and y (always unit, facing out)");
-            }
-            let e = s.evidence;
-            let verdict = match e.verdict() {
+                    println!(
+                        "mean normal ({:.3}, {:.3}, {:.3})",
+                        s.mean.x, s.mean.y, s.mean.z
+                    );
+                    // The test `relief render` warns with (a steep tangent-space map's mean z may be
+                    // small; its mean does not lean).
+                    if let Some(why) = &s.suspicion {
+                        println!("warning: {why}");
+                    }
+                    if s.channels >= 3 {
+                        println!("off unit length by > 0.1: {}", pct(s.not_unit));
+                        println!("pointing into the surface (z < 0): {}", pct(s.inward));
+                    } else {
+                        println!(
+                            "two channels: z is rebuilt from x and y (always unit, facing out)"
+                        );
+                    }
+                    let e = s.evidence;
+                    let verdict = match e.verdict() {
                 Some(NormalY::Up) => "Y up (OpenGL, glTF, Blender): use --normal-y up",
                 Some(NormalY::Down) => {
                     "Y down (DirectX, Unreal): use --normal-y down, or convert with `relief texture flip-y`"
                 }
                 None => "cannot tell (too flat, or its slopes vary along one axis only)",
             };
-            println!(
+                    println!(
                 "green convention: {verdict} (integrability residual: up {:.3e}, down {:.3e})",
                 e.residual_up, e.residual_down
             );
-            let normals = relief_core::NormalMap::from_image(&img, NormalY::Up, input)?;
-            print_tiling(
-                relief_core::tiling::normal_seams(&normals),
-                relief_core::tiling::NORMAL_FLOOR,
-                "",
-            );
-            if let Some(hp) = height {
-                check_against_height(&img, input, hp)?;
-                let h = HeightMap::load(hp, false)?;
-                let what = format!("height map {}: ", hp.display());
-                print_tiling(
-                    relief_core::tiling::height_seams(&h),
-                    relief_core::tiling::HEIGHT_FLOOR,
-                    &what,
-                );
-            }
+                    let normals = relief_core::NormalMap::from_image(&img, NormalY::Up, input)?;
+                    print_tiling(
+                        relief_core::tiling::normal_seams(&normals),
+                        relief_core::tiling::NORMAL_FLOOR,
+                        "",
+                    );
+                    if let Some(hp) = height {
+                        check_against_height(&img, input, hp)?;
+                        let h = HeightMap::load(hp, false)?;
+                        let what = format!("height map {}: ", hp.display());
+                        print_tiling(
+                            relief_core::tiling::height_seams(&h),
+                            relief_core::tiling::HEIGHT_FLOOR,
+                            &what,
+                        );
+                    }
+                    Ok(String::new())
+                },
+            )?;
         }
     }
     Ok(())

@@ -209,3 +209,57 @@ fn normal_from_albedo_writes_a_normal_map_and_its_height_estimate() {
         ],
     );
 }
+
+#[test]
+fn the_one_map_tools_take_folders_and_name_their_outputs() {
+    let dir = Dir::new("tool-batches");
+    ok(&dir, &["texture", "export", "steps:32", "--out", "a"]);
+    ok(&dir, &["texture", "export", "dunes:32", "--out", "b"]);
+    let out = ok(
+        &dir,
+        &[
+            "texture",
+            "normal-from-height",
+            "a/*_height.png",
+            "b/*_height.png",
+            "--out-dir",
+            "n",
+        ],
+    );
+    assert_eq!(out.lines().count(), 2, "{out}");
+    for f in ["n/steps_normal.png", "n/dunes_normal.png"] {
+        assert!(dir.path(f).exists(), "{f}: {out}");
+    }
+    ok(
+        &dir,
+        &["texture", "height-from-normal", "n", "--out-dir", "h"],
+    );
+    assert!(dir.path("h/steps_height.png").exists() && dir.path("h/dunes_height.png").exists());
+    ok(&dir, &["texture", "flip-y", "n", "--out-dir", "dx"]);
+    assert!(dir.path("dx/steps_normal.png").exists());
+    // Several inputs need --out-dir; flip-y into the inputs' own folder would overwrite them.
+    must_fail(
+        &dir,
+        &["texture", "flip-y", "n", "-o", "x.png"],
+        &["--out-dir"],
+    );
+    must_fail(
+        &dir,
+        &["texture", "flip-y", "n", "--out-dir", "n"],
+        &["also an input"],
+    );
+    // check reports on each; one unreadable among them ends in exit 2 naming it.
+    std::fs::write(dir.path("n/broken_normal.png"), b"not a png").unwrap();
+    let o = relief(&dir.0, &["texture", "check", "n"]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stdout.contains("steps_normal.png: 32x32") && stdout.contains("dunes_normal.png: 32x32"),
+        "{stdout}"
+    );
+    let line = error_line(&o);
+    assert!(
+        line.contains("1 of 3 files failed") && line.contains("broken_normal.png"),
+        "{line}"
+    );
+}
