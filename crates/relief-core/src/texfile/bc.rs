@@ -4,11 +4,11 @@
 //! column, as the block formats require whole blocks (the padding is never sampled: the GPU
 //! clamps to the level's size).
 
-use super::Codec;
+use super::{Bc7Quality, Codec};
 use block_compression::{BC7Settings, CompressionVariant};
 
 /// Encodes `texels` (`codec.channels()` bytes each, tightly packed) of a `w`×`h` level.
-pub(super) fn encode(codec: Codec, texels: &[u8], w: u32, h: u32) -> Vec<u8> {
+pub(super) fn encode(codec: Codec, texels: &[u8], w: u32, h: u32, bc7: Bc7Quality) -> Vec<u8> {
     let c = codec.channels();
     let (pw, ph) = (w.div_ceil(4) * 4, h.div_ceil(4) * 4);
     // RGBA8 with the edges repeated: the encoder reads R for BC4 and R, G for BC5.
@@ -26,8 +26,22 @@ pub(super) fn encode(codec: Codec, texels: &[u8], w: u32, h: u32) -> Vec<u8> {
         }
     }
     let variant = match codec {
-        // The ISPC kernels' "basic" BC7 profile, with alpha.
-        Codec::Bc7 => CompressionVariant::BC7(BC7Settings::alpha_basic()),
+        Codec::Bc7 => {
+            // The opaque profiles where every alpha is 255: they skip the alpha modes' search.
+            let opaque = texels.chunks_exact(4).all(|t| t[3] == 255);
+            CompressionVariant::BC7(match (bc7, opaque) {
+                (Bc7Quality::UltraFast, true) => BC7Settings::opaque_ultra_fast(),
+                (Bc7Quality::UltraFast, false) => BC7Settings::alpha_ultrafast(),
+                (Bc7Quality::VeryFast, true) => BC7Settings::opaque_very_fast(),
+                (Bc7Quality::VeryFast, false) => BC7Settings::alpha_very_fast(),
+                (Bc7Quality::Fast, true) => BC7Settings::opaque_fast(),
+                (Bc7Quality::Fast, false) => BC7Settings::alpha_fast(),
+                (Bc7Quality::Basic, true) => BC7Settings::opaque_basic(),
+                (Bc7Quality::Basic, false) => BC7Settings::alpha_basic(),
+                (Bc7Quality::Slow, true) => BC7Settings::opaque_slow(),
+                (Bc7Quality::Slow, false) => BC7Settings::alpha_slow(),
+            })
+        }
         Codec::Bc1 => CompressionVariant::BC1,
         Codec::Bc5 => CompressionVariant::BC5,
         Codec::Bc4 => CompressionVariant::BC4,

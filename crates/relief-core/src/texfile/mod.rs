@@ -282,6 +282,41 @@ pub struct Quality {
     pub mean_angle: Option<f64>,
 }
 
+/// How hard the BC7 encoder searches (the ISPC kernels' profiles): each step about doubles
+/// the time for under 1 dB. Measured on a 1024² albedo, one core of the 2-core build VM
+/// (release): ultra-fast 17 Mpx/s at 53.9 dB, very fast 0.88 Mpx/s at 55.7 dB, fast 0.59 at
+/// 56.5, basic 0.27 at 57.8. The other codecs have one profile.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Bc7Quality {
+    /// The quickest: for iterating.
+    UltraFast,
+    /// The default: near the best for a fraction of its time.
+    #[default]
+    VeryFast,
+    /// Between.
+    Fast,
+    /// The most thorough profile kept (a 4096² map takes a minute on 2 cores).
+    Basic,
+    /// Basic with more refinement.
+    Slow,
+}
+
+impl FromStr for Bc7Quality {
+    type Err = String;
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s.to_ascii_lowercase().as_str() {
+            "ultrafast" => Ok(Bc7Quality::UltraFast),
+            "veryfast" => Ok(Bc7Quality::VeryFast),
+            "fast" => Ok(Bc7Quality::Fast),
+            "basic" => Ok(Bc7Quality::Basic),
+            "slow" => Ok(Bc7Quality::Slow),
+            _ => Err(format!(
+                "quality `{s}` is not one of ultrafast, veryfast, fast, basic, slow"
+            )),
+        }
+    }
+}
+
 /// A map's texels as each kind filters them, one chain per level before encoding: RGBA8 bytes
 /// (sRGB for albedo), unit normals, or linear channels.
 enum Chain {
@@ -292,13 +327,26 @@ enum Chain {
 
 /// Encodes `img` as a map of `kind` with `codec`, with its whole mip chain unless `mips` is
 /// false. Normal maps are read in the `y_in` convention and written in `y_out`. Returns the
-/// texture and level 0's [`Quality`].
+/// texture and level 0's [`Quality`]. BC7 at [`Bc7Quality::default`]; see [`encode_at`].
 pub fn encode(
     img: &DynamicImage,
     kind: MapKind,
     codec: Codec,
     mips: bool,
+    y: (NormalY, NormalY),
+    what: &Path,
+) -> Result<(Texture, Quality)> {
+    encode_at(img, kind, codec, mips, y, Bc7Quality::default(), what)
+}
+
+/// [`encode`] with the BC7 encoder's search at `bc7`.
+pub fn encode_at(
+    img: &DynamicImage,
+    kind: MapKind,
+    codec: Codec,
+    mips: bool,
     (y_in, y_out): (NormalY, NormalY),
+    bc7: Bc7Quality,
     what: &Path,
 ) -> Result<(Texture, Quality)> {
     let refuse = |reason: String| {
@@ -396,7 +444,7 @@ pub fn encode(
         let (lw, lh) = ((w >> k).max(1), (h >> k).max(1));
         let texels = channel_bytes(k);
         levels.push(if codec.is_block() {
-            bc::encode(codec, &texels, lw, lh)
+            bc::encode(codec, &texels, lw, lh, bc7)
         } else {
             texels.clone()
         });

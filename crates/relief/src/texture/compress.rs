@@ -35,6 +35,10 @@ pub struct CompressArgs {
     /// normals averaged and renormalised, heights averaged)
     #[arg(long)]
     pub no_mips: bool,
+    /// BC7's search: ultrafast, veryfast, fast, basic or slow (each about twice the time of
+    /// the one before for under 1 dB more)
+    #[arg(long, default_value = "veryfast", value_name = "PROFILE")]
+    pub quality: relief_core::texfile::Bc7Quality,
     /// Zstandard-supercompress the KTX2 levels at this level (1..=22)
     #[arg(long, value_name = "LEVEL", value_parser = clap::value_parser!(i32).range(1..=22))]
     pub zstd: Option<i32>,
@@ -97,7 +101,7 @@ pub fn run(a: &CompressArgs) -> Result<()> {
         |(i, ..)| i.display().to_string(),
         |(input, output, kind, codec)| {
             compress_one(
-                input, output, *kind, *codec, !a.no_mips, y, container, a.zstd,
+                input, output, *kind, *codec, !a.no_mips, y, a.quality, container, a.zstd,
             )
         },
     )
@@ -112,12 +116,14 @@ fn compress_one(
     codec: Codec,
     mips: bool,
     y: (NormalY, NormalY),
+    quality: relief_core::texfile::Bc7Quality,
     container: Container,
     zstd: Option<i32>,
 ) -> Result<String> {
     let img = relief_core::image_io::load_image(input)?;
     let start = std::time::Instant::now();
-    let (texture, quality) = relief_core::texfile::encode(&img, kind, codec, mips, y, input)?;
+    let (texture, quality) =
+        relief_core::texfile::encode_at(&img, kind, codec, mips, y, quality, input)?;
     let seconds = start.elapsed().as_secs_f64();
     let bytes = relief_core::texfile::write(&texture, container, zstd)?;
     relief_core::image_io::write_atomic(output, |tmp| std::fs::write(tmp, &bytes))?;
