@@ -894,3 +894,46 @@ fn hot_reload_and_drops_survive_half_written_deleted_huge_and_folder_files() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn dropped_ktx2_and_dds_maps_join_the_material() {
+    use relief_core::texfile::{self, Codec, Container, MapKind};
+    let dir = std::env::temp_dir().join(format!("relief-view-ktx2-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bricks = relief_core::procedural::Builtin::Dunes.material(64, 0.05);
+    let rgb: Vec<u8> = bricks
+        .normal
+        .texels
+        .iter()
+        .flat_map(|&n| {
+            relief_core::normal_map::encode_texel(n, NormalY::Up).map(|c| (c * 255.0).round() as u8)
+        })
+        .collect();
+    let img = image::DynamicImage::ImageRgb8(image::RgbImage::from_raw(64, 64, rgb).unwrap());
+    let y = (NormalY::Up, NormalY::Up);
+    for (name, container) in [
+        ("wall_normal.ktx2", Container::Ktx2),
+        ("wall_normal.dds", Container::Dds),
+    ] {
+        let (t, _) =
+            texfile::encode(&img, MapKind::Normal, Codec::Bc5, true, y, Path::new(name)).unwrap();
+        let path = dir.join(name);
+        std::fs::write(&path, texfile::write(&t, container, None).unwrap()).unwrap();
+        let mut m = model();
+        assert_eq!(m.load_dropped(&path, None).unwrap(), Role::Normal, "{name}");
+        assert_eq!(
+            (m.material.normal.width, m.material.normal.height),
+            (64, 64)
+        );
+        let worst = m
+            .material
+            .normal
+            .texels
+            .iter()
+            .zip(&bricks.normal.texels)
+            .map(|(a, b)| a.angle_between(*b))
+            .fold(0.0f32, f32::max);
+        assert!(worst.to_degrees() < 3.0, "{name}: {}°", worst.to_degrees());
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
