@@ -1,8 +1,8 @@
 //! Batches of the texture tools: inputs given as files, folders (their images) and globs
 //! (`*` and `?` in the file name, matched in its folder, for shells that do not expand them);
 //! outputs named after their inputs in `--out-dir`; a progress bar with counts and ETA on a
-//! terminal (plain lines otherwise); one file failing does not stop the others, and the run ends
-//! with the list of failures (exit 2).
+//! terminal (plain lines otherwise); several files at once; one file failing does not stop the
+//! others, and the run ends with the list of failures (exit 2).
 
 use anyhow::{anyhow, bail, Result};
 use std::path::{Path, PathBuf};
@@ -29,7 +29,7 @@ pub struct Io {
 pub fn each(
     io: &Io,
     name: impl Fn(&Path) -> String,
-    mut one: impl FnMut(&Path, &Path) -> Result<String>,
+    one: impl Fn(&Path, &Path) -> Result<String> + Sync,
 ) -> Result<()> {
     let inputs = expand(&io.inputs)?;
     let outputs = outputs(&inputs, io.output.as_deref(), io.out_dir.as_deref(), name)?;
@@ -140,15 +140,21 @@ pub fn expand(inputs: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-/// Runs `one` on every item (its label: the input's path), with a progress bar on a terminal;
-/// `one` returns the line to print for its item. Failures are collected: the run goes on, and
-/// ends with an error listing them.
-pub fn run<T>(
+/// The files a batch works on at once: every core, at most 4 (each file's own work may use
+/// every core too, as compress's encoder does, and each holds its maps in memory).
+const MAX_WORKERS: usize = 4;
+
+/// Runs `one` on every item (its label: the input's path), several at once, with a progress
+/// bar on a terminal; `one` returns the line to print for its item (printed as each ends).
+/// Failures are collected: the run goes on, and ends with an error listing them in the
+/// items' order.
+pub fn run<T: Sync>(
     items: &[T],
-    label: impl Fn(&T) -> String,
-    mut one: impl FnMut(&T) -> Result<String>,
+    label: impl Fn(&T) -> String + Sync,
+    one: impl Fn(&T) -> Result<String> + Sync,
 ) -> Result<()> {
     use std::io::IsTerminal;
+    use std::sync::atomic::{AtomicUsize, Ordering};
     let bar = if std::io::stderr().is_terminal() && items.len() > 1 {
         let bar = indicatif::ProgressBar::new(items.len() as u64);
         if let Ok(style) = indicatif::ProgressStyle::with_template(
@@ -160,40 +166,58 @@ pub fn run<T>(
     } else {
         None
     };
-    let mut failed = Vec::new();
-    for item in items {
-        if let Some(bar) = &bar {
-            bar.set_message(label(item));
-        }
-        let line = one(item);
-        let text = match &line {
-            Ok(line) => line.clone(),
-            Err(e) => format!("error: {}", crate::one_line(e)),
-        };
-        match &bar {
-            Some(bar) => {
-                if !text.is_empty() {
-                    bar.println(&text);
+    let next = AtomicUsize::new(0);
+    let failed = std::sync::Mutex::new(Vec::new());
+    let workers = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .clamp(1, MAX_WORKERS)
+        .min(items.len().max(1));
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| loop {
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                let Some(item) = items.get(k) else { break };
+                if let Some(bar) = &bar {
+                    bar.set_message(label(item));
                 }
-                bar.inc(1);
-            }
-            None if text.is_empty() => {}
-            None if line.is_ok() => println!("{text}"),
-            None => eprintln!("{text}"),
+                let line = one(item);
+                let text = match &line {
+                    Ok(line) => line.clone(),
+                    Err(e) => format!("error: {}", crate::one_line(e)),
+                };
+                match &bar {
+                    Some(bar) => {
+                        if !text.is_empty() {
+                            bar.println(&text);
+                        }
+                        bar.inc(1);
+                    }
+                    None if text.is_empty() => {}
+                    None if line.is_ok() => println!("{text}"),
+                    None => eprintln!("{text}"),
+                }
+                if let Err(e) = line {
+                    let mut f = failed.lock().unwrap_or_else(|e| e.into_inner());
+                    f.push((k, format!("{}: {}", label(item), crate::one_line(&e))));
+                }
+            });
         }
-        if let Err(e) = line {
-            failed.push(format!("{}: {}", label(item), crate::one_line(&e)));
-        }
-    }
+    });
     if let Some(bar) = bar {
         bar.finish_and_clear();
     }
+    let mut failed = failed.into_inner().unwrap_or_else(|e| e.into_inner());
+    failed.sort();
     if !failed.is_empty() {
         bail!(
             "{} of {} files failed (the others were written): {}",
             failed.len(),
             items.len(),
-            failed.join("; ")
+            failed
+                .into_iter()
+                .map(|(_, f)| f)
+                .collect::<Vec<_>>()
+                .join("; ")
         );
     }
     Ok(())
