@@ -469,6 +469,23 @@ impl SceneArgs {
             return Ok((builtin(BuiltinSpec::default())?, report));
         }
         let mut material = Material::from_files(&files, self.height_scale)?;
+        // GPU texture files are decoded here, and relief builds its own chain from level 0.
+        for p in [files.albedo, files.normal, files.height]
+            .into_iter()
+            .flatten()
+        {
+            if let Ok(Some(t)) = relief_core::image_io::read_texture_file(p) {
+                report.push(format!(
+                    "{}: {} {}×{} with {} level(s), level 0 decoded on the CPU (relief builds its \
+                     own mip chain from it)",
+                    p.display(),
+                    t.codec,
+                    t.width,
+                    t.height,
+                    t.levels.len()
+                ));
+            }
+        }
         material.pbr_factors = mtl_factors;
         if let Some(mtl) = mtl_emission {
             mtl.apply_emission(&mut material);

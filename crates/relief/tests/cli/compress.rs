@@ -59,6 +59,25 @@ fn a_folder_compresses_to_ktx2_and_renders_as_its_pngs_do() {
     let ktx = render("out/bricks_normal.ktx2", "ktx.png");
     let d = mean_diff(&png, &ktx);
     assert!(d <= 1.5, "mean difference {d}/255");
+    // -v says how it was read.
+    let o = relief(
+        &dir.0,
+        &[
+            "render",
+            "--normal",
+            "out/bricks_normal.ktx2",
+            "--size",
+            "32x32",
+            "-o",
+            "v.png",
+            "-v",
+        ],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("bc5 256×256 with 9 level(s), level 0 decoded on the CPU"),
+        "{err}"
+    );
     // So does --material on the folder of KTX2 files (the roles from their names).
     ok(
         &dir,
