@@ -44,6 +44,32 @@ pub struct Material {
     pub surface: SurfaceMode,
     /// Where each map came from, for messages (`None`: generated or derived).
     pub sources: MaterialSources,
+    /// The maps a GPU texture file gave in a block format, to upload as they are where the
+    /// device samples BC formats (the decoded copies above are used everywhere else).
+    pub native: NativeMaps,
+}
+
+/// The block-compressed levels of a material's maps, read from KTX2 or DDS files
+/// ([`crate::texfile`]): an sRGB BC7 or BC1 albedo and a BC5 normal map in the OpenGL
+/// convention. Used by the renderer only where they match the decoded map's size (a map
+/// downscaled to a device's limit no longer does) and the device has BC formats.
+#[derive(Clone, Debug, Default)]
+pub struct NativeMaps {
+    /// The albedo's levels (BC7 or BC1, sRGB).
+    pub albedo: Option<std::sync::Arc<crate::texfile::Texture>>,
+    /// The normal map's levels (BC5: X and Y, Z rebuilt by the shader).
+    pub normal: Option<std::sync::Arc<crate::texfile::Texture>>,
+}
+
+impl NativeMaps {
+    /// The block levels of `path` if it is a texture file and `keep` takes its format.
+    fn of(
+        path: Option<&Path>,
+        keep: impl Fn(&crate::texfile::Texture) -> bool,
+    ) -> Option<std::sync::Arc<crate::texfile::Texture>> {
+        let t = crate::image_io::read_texture_file(path?).ok()??;
+        keep(&t).then(|| std::sync::Arc::new(t))
+    }
 }
 
 /// What a material's alpha (the base colour's, times the vertex colour's) does: glTF 2.0
@@ -312,6 +338,16 @@ impl Material {
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "custom".into());
         let own = |p: Option<&Path>| p.map(Path::to_path_buf);
+        use crate::texfile::Codec;
+        let native = NativeMaps {
+            albedo: NativeMaps::of(files.albedo, |t| {
+                t.srgb && matches!(t.codec, Codec::Bc7 | Codec::Bc1)
+            }),
+            // The shader rebuilds Z from X and Y as stored: in the OpenGL convention only.
+            normal: NativeMaps::of(files.normal, |t| {
+                t.codec == Codec::Bc5 && files.normal_y == NormalY::Up
+            }),
+        };
         Ok(Material {
             name,
             albedo,
@@ -335,6 +371,7 @@ impl Material {
                 alpha_not_height,
                 normal_label: None,
             },
+            native,
         })
     }
 
@@ -390,11 +427,14 @@ impl Material {
     /// Negates the normal map's y: for a map in the other green convention than it was read as.
     pub fn flip_normal_y(&mut self) {
         self.normal.texels.iter_mut().for_each(|n| n.y = -n.y);
+        // The file's own levels no longer hold these normals.
+        self.native.normal = None;
     }
 
     /// A material of flat colour with a constant normal and flat height: the analytic test case.
     pub fn constant(albedo: [u8; 4], normal: Vec3) -> Material {
         Material {
+            native: Default::default(),
             name: "constant".into(),
             albedo: RgbaImage::from_pixel(1, 1, image::Rgba(albedo)),
             normal: NormalMap::constant(1, 1, normal),
@@ -805,6 +845,7 @@ fn bricks(size: u32, height_scale: f32) -> Material {
     };
     let normal = height.normals_at(height_scale, Border::Wrap);
     Material {
+        native: Default::default(),
         name: "bricks".into(),
         albedo,
         normal,

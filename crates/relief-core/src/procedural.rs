@@ -53,6 +53,7 @@ pub fn material_from_height(name: &str, height: HeightMap, height_scale: f32) ->
         image::Rgba([c(0.80), c(0.78), c(0.66), 255])
     });
     Material {
+        native: Default::default(),
         name: name.into(),
         albedo,
         normal,

@@ -157,7 +157,9 @@ impl Gpu {
         // the adapter reports, which is what the accuracy harness checks before it renders into
         // RGBA32F (`accuracy::render_floats`; wgpu's GL backend on llvmpipe reports no
         // rendering into it, and gets a clear error instead of a validation panic).
+        // BC formats where the adapter has them: KTX2 / DDS maps are then uploaded as they are.
         let wanted = wgpu::Features::TIMESTAMP_QUERY
+            | wgpu::Features::TEXTURE_COMPRESSION_BC
             | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES;
         let required_features = adapter.features() & wanted;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
@@ -272,6 +274,14 @@ impl Gpu {
             "adapter: {} ({:?}, backend {:?}, driver {} {})",
             i.name, i.device_type, i.backend, i.driver, i.driver_info
         )
+    }
+
+    /// Whether the device samples BC1–BC7 textures (`TEXTURE_COMPRESSION_BC`): a material's
+    /// block-compressed maps ([`relief_core::material::NativeMaps`]) are uploaded as they are.
+    pub fn has_bc(&self) -> bool {
+        self.device
+            .features()
+            .contains(wgpu::Features::TEXTURE_COMPRESSION_BC)
     }
 
     /// The adapter's backend.

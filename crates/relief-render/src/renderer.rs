@@ -287,6 +287,8 @@ struct PipelineKey {
     env: bool,
     /// Triplanar mapping (mesh/bindings.wgsl's `TRIPLANAR`).
     triplanar: bool,
+    /// The normal map holds X and Y (BC5; mesh/bindings.wgsl's `NORMAL_RG`).
+    normal_rg: bool,
 }
 
 impl PipelineKey {
@@ -331,11 +333,12 @@ impl PipelineKey {
             unlit: object.material.surface.unlit,
             env: scene.environment.is_some(),
             triplanar,
+            normal_rg: object.material.normal_rg,
         }
     }
 
     /// The values of the shader's overrides.
-    fn constants(&self) -> [(&'static str, f64); 18] {
+    fn constants(&self) -> [(&'static str, f64); 19] {
         let b = |on: bool| if on { 1.0 } else { 0.0 };
         [
             ("TECHNIQUE", self.technique.shader_id() as f64),
@@ -356,6 +359,7 @@ impl PipelineKey {
             ("UNLIT", b(self.unlit)),
             ("ENV", b(self.env)),
             ("TRIPLANAR", b(self.triplanar)),
+            ("NORMAL_RG", b(self.normal_rg)),
         ]
     }
 }

@@ -293,6 +293,10 @@ pub struct GpuMaterial {
     pub cpu_chains: Vec<&'static str>,
     /// The textures behind the views (for reading mip levels back in tests).
     pub textures: MaterialTextures,
+    /// The normal map holds X and Y only (BC5 from a texture file; the shader's `NORMAL_RG`).
+    pub normal_rg: bool,
+    /// The maps uploaded as a texture file gave them, block-compressed (`albedo bc7`, ...).
+    pub native: Vec<String>,
     /// Unique per material load (renderers cache bind groups by it).
     pub id: u64,
     /// Alpha, sidedness and lighting ([`relief_core::Material::surface`]).
@@ -346,8 +350,86 @@ impl MaterialTextures {
 
 /// A texture's bytes with all its mip levels, from its descriptor.
 fn texture_bytes(t: &wgpu::Texture) -> u64 {
-    let texel = t.format().block_copy_size(None).unwrap_or(0) as u64;
-    chain_bytes(t.width(), t.height(), t.mip_level_count(), texel)
+    let block = t.format().block_copy_size(None).unwrap_or(0) as u64;
+    // Per block of texels (one texel for the uncompressed formats, 4×4 for BC).
+    let (bw, bh) = t.format().block_dimensions();
+    (0..t.mip_level_count())
+        .map(|l| {
+            let (w, h) = ((t.width() >> l).max(1), (t.height() >> l).max(1));
+            w.div_ceil(bw) as u64 * h.div_ceil(bh) as u64 * block
+        })
+        .sum()
+}
+
+/// A map's block-compressed levels ([`relief_core::material::NativeMaps`]) if the device can
+/// sample them as they are and they hold this map: its size, a whole chain, sides a multiple
+/// of 4 (WebGPU's rule for block-compressed textures).
+fn native_map<'a>(
+    gpu: &Gpu,
+    t: Option<&'a relief_core::texfile::Texture>,
+    (w, h): (u32, u32),
+) -> Option<&'a relief_core::texfile::Texture> {
+    t.filter(|t| {
+        gpu.has_bc()
+            && (t.width, t.height) == (w, h)
+            && w % 4 == 0
+            && h % 4 == 0
+            && t.levels.len() == mip::level_count(w, h) as usize
+    })
+}
+
+/// Uploads block-compressed levels as they are (no mip chain is drawn: the file has it).
+fn upload_blocks(gpu: &Gpu, label: &str, t: &relief_core::texfile::Texture) -> wgpu::Texture {
+    use relief_core::texfile::Codec;
+    let format = match (t.codec, t.srgb) {
+        (Codec::Bc7, true) => wgpu::TextureFormat::Bc7RgbaUnormSrgb,
+        (Codec::Bc7, false) => wgpu::TextureFormat::Bc7RgbaUnorm,
+        (Codec::Bc1, true) => wgpu::TextureFormat::Bc1RgbaUnormSrgb,
+        (Codec::Bc1, false) => wgpu::TextureFormat::Bc1RgbaUnorm,
+        (Codec::Bc5, _) => wgpu::TextureFormat::Bc5RgUnorm,
+        (Codec::Bc4, _) => wgpu::TextureFormat::Bc4RUnorm,
+        (c, _) => unreachable!("{c} is not a block codec"),
+    };
+    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: t.width,
+            height: t.height,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: t.levels.len() as u32,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    let unit = t.codec.unit_bytes() as u32;
+    for (k, level) in t.levels.iter().enumerate() {
+        let (w, h) = t.level_size(k);
+        let (bw, bh) = (w.div_ceil(4), h.div_ceil(4));
+        gpu.queue.write_texture(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: k as u32,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
+            },
+            level,
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(bw * unit),
+                rows_per_image: Some(bh),
+            },
+            // The level's physical size: whole blocks.
+            wgpu::Extent3d {
+                width: bw * 4,
+                height: bh * 4,
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+    texture
 }
 
 /// GPU memory a material's textures take, from its map sizes alone (before anything is
@@ -711,7 +793,16 @@ impl GpuMaterial {
                 )
             }
         };
-        let albedo = colour("albedo", &material.albedo);
+        // A BC albedo or normal map from a texture file goes up as it is, where it can.
+        let mut native = Vec::new();
+        let albedo = match native_map(gpu, material.native.albedo.as_deref(), (aw, ah)) {
+            Some(t) => {
+                native.push(format!("albedo {}", t.codec));
+                upload_blocks(gpu, "albedo", t)
+            }
+            None => colour("albedo", &material.albedo),
+        };
+        let native_normal = native_map(gpu, material.native.normal.as_deref(), (nw, nh));
         // The emission map, or one white texel (the factor alone, or nothing: EMISSIVE off).
         let white_rgba =
             relief_core::image::RgbaImage::from_pixel(1, 1, relief_core::image::Rgba([255; 4]));
@@ -727,7 +818,11 @@ impl GpuMaterial {
         // stored as floats: a flat map is exactly (0, 0, 1), which 8-bit `rgb * 2 - 1` cannot
         // represent (128 decodes to +1/255). Alpha is the length of the mean normal (1 at level
         // 0), lower in the mips where normals disagree (Toksvig's input).
-        let normal = if on_gpu("normal map", NORMAL_FORMAT) {
+        let normal = if let Some(t) = native_normal {
+            // X and Y: the shader rebuilds Z (NORMAL_RG), and Toksvig sees unit normals.
+            native.push(format!("normal map {}", t.codec));
+            upload_blocks(gpu, "relief normal map", t)
+        } else if on_gpu("normal map", NORMAL_FORMAT) {
             let bytes = f16_bytes(
                 material
                     .normal
@@ -871,6 +966,8 @@ impl GpuMaterial {
             surface: material.surface,
             mip_ms,
             cpu_chains,
+            normal_rg: native_normal.is_some(),
+            native,
             id: {
                 static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
                 NEXT.fetch_add(1, std::sync::atomic::Ordering::Relaxed)

@@ -250,6 +250,29 @@ pub fn run(a: &RenderArgs) -> Result<()> {
             material.bytes() as f64 / (1024.0 * 1024.0)
         );
     }
+    if a.verbose {
+        let m = &cpu.material;
+        if !material.native.is_empty() {
+            eprintln!(
+                "material {}: uploaded block-compressed as its files hold them: {}",
+                m.name,
+                material.native.join(", ")
+            );
+        }
+        let has_native = m.native.albedo.is_some() || m.native.normal.is_some();
+        if has_native && material.native.is_empty() {
+            eprintln!(
+                "material {}: its BC maps were decoded on the CPU ({}); relief built its own mip \
+                 chains from level 0",
+                m.name,
+                if gpu.has_bc() {
+                    "their size is not the decoded map's, or not a multiple of 4"
+                } else {
+                    "this adapter has no BC formats"
+                }
+            );
+        }
+    }
     let mut target = if exr {
         Offscreen::linear(&gpu, a.size.0, a.size.1, a.msaa)?
     } else {

@@ -1078,6 +1078,7 @@ fn material(
         ));
     }
     Ok(Material {
+        native: Default::default(),
         surface,
         name,
         albedo,

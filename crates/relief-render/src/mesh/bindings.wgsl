@@ -64,6 +64,8 @@ override ENV: bool = false;
 // Triplanar mapping (triplanar.wgsl) instead of the mesh's texture coordinates; the renderer
 // draws it with normal mapping (no parallax).
 override TRIPLANAR: bool = false;
+// The normal map holds X and Y as unorm (BC5 uploaded as a texture file gave it): Z is rebuilt.
+override NORMAL_RG: bool = false;
 // The specular model (Shading::brdf): Blinn-Phong or GGX metallic-roughness.
 override BRDF: u32 = BRDF_BLINN_PHONG;
 const BRDF_BLINN_PHONG: u32 = 0u;
@@ -237,6 +239,17 @@ struct Globals {
 @group(0) @binding(4) var env_sampler: sampler;
 @group(1) @binding(0) var albedo_map: texture_2d<f32>;
 @group(1) @binding(1) var normal_map: texture_2d<f32>;
+
+// A normal map texel as (the normal, the length of the mean normal): the floats relief decoded
+// on the CPU as they are, or for NORMAL_RG a BC5 texel's X and Y (`rg * 2 - 1`) with Z rebuilt as
+// `sqrt(1 - x² - y²)`, the length 1 (its mips hold unit normals: Toksvig sees no spread).
+fn normal_texel(t: vec4<f32>) -> vec4<f32> {
+    if NORMAL_RG {
+        let xy = t.xy * 2.0 - 1.0;
+        return vec4<f32>(xy, sqrt(max(0.0, 1.0 - dot(xy, xy))), 1.0);
+    }
+    return t;
+}
 @group(1) @binding(2) var height_map: texture_2d<f32>;
 @group(1) @binding(3) var material_sampler: sampler;
 // Trilinear without anisotropy: see `height_sampler` in renderer.rs.

@@ -137,8 +137,9 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         normal_length = clamp(blended.w, 1e-3, 1.0);
     } else if TECHNIQUE != TECH_FLAT {
         // The map was decoded from `rgb * 2 - 1` on the CPU (with the Y convention applied) and
-        // stored as floats, so it is read back as the vector itself.
-        let texel = textureSampleGrad(normal_map, material_sampler, uv, dx, dy);
+        // stored as floats, so it is read back as the vector itself (or rebuilt from a BC5
+        // file's X and Y: normal_texel).
+        let texel = normal_texel(textureSampleGrad(normal_map, material_sampler, uv, dx, dy));
         let m = texel.xyz;
         normal_length = clamp(texel.w, 1e-3, 1.0);
         // Build it as MikkTSpace does, from the unnormalised frame, then express it in the

@@ -88,17 +88,17 @@ fn tri_normal(tp: Triplanar, n: vec3<f32>) -> vec4<f32> {
     var sum = vec3<f32>(0.0);
     var length = 0.0;
     if tp.w.x > 0.0 {
-        let m = textureSampleGrad(normal_map, material_sampler, tp.uv_x, tp.dx_x, tp.dy_x);
+        let m = normal_texel(textureSampleGrad(normal_map, material_sampler, tp.uv_x, tp.dx_x, tp.dy_x));
         sum += tri_whiteout(m.xyz, n, tri_t_x(tp.s), TRI_B_X, vec3<f32>(1.0, 0.0, 0.0)) * tp.w.x;
         length += m.w * tp.w.x;
     }
     if tp.w.y > 0.0 {
-        let m = textureSampleGrad(normal_map, material_sampler, tp.uv_y, tp.dx_y, tp.dy_y);
+        let m = normal_texel(textureSampleGrad(normal_map, material_sampler, tp.uv_y, tp.dx_y, tp.dy_y));
         sum += tri_whiteout(m.xyz, n, tri_t_y(tp.s), TRI_B_Y, vec3<f32>(0.0, 1.0, 0.0)) * tp.w.y;
         length += m.w * tp.w.y;
     }
     if tp.w.z > 0.0 {
-        let m = textureSampleGrad(normal_map, material_sampler, tp.uv_z, tp.dx_z, tp.dy_z);
+        let m = normal_texel(textureSampleGrad(normal_map, material_sampler, tp.uv_z, tp.dx_z, tp.dy_z));
         sum += tri_whiteout(m.xyz, n, tri_t_z(tp.s), TRI_B_Z, vec3<f32>(0.0, 0.0, 1.0)) * tp.w.z;
         length += m.w * tp.w.z;
     }

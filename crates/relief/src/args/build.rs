@@ -469,15 +469,14 @@ impl SceneArgs {
             return Ok((builtin(BuiltinSpec::default())?, report));
         }
         let mut material = Material::from_files(&files, self.height_scale)?;
-        // GPU texture files are decoded here, and relief builds its own chain from level 0.
+        // GPU texture files: what they hold (render -v says how each was uploaded).
         for p in [files.albedo, files.normal, files.height]
             .into_iter()
             .flatten()
         {
             if let Ok(Some(t)) = relief_core::image_io::read_texture_file(p) {
                 report.push(format!(
-                    "{}: {} {}×{} with {} level(s), level 0 decoded on the CPU (relief builds its \
-                     own mip chain from it)",
+                    "{}: {} {}×{} with {} level(s)",
                     p.display(),
                     t.codec,
                     t.width,

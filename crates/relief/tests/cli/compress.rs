@@ -74,8 +74,11 @@ fn a_folder_compresses_to_ktx2_and_renders_as_its_pngs_do() {
         ],
     );
     let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("bc5 256×256 with 9 level(s)"), "{err}");
+    // lavapipe samples BC formats: the file's own levels are uploaded.
     assert!(
-        err.contains("bc5 256×256 with 9 level(s), level 0 decoded on the CPU"),
+        err.contains("uploaded block-compressed as its files hold them: normal map bc5")
+            || err.contains("this adapter has no BC formats"),
         "{err}"
     );
     // So does --material on the folder of KTX2 files (the roles from their names).
