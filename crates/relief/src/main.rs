@@ -79,7 +79,7 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Open the interactive viewer (same scene options as render), with A/B split comparison
     View(view::ViewArgs),
-    /// Texture tools: normal map from a height map and back, OpenGL <-> DirectX conversion, height packing into alpha, checks, built-in material export, ambient occlusion baking
+    /// Texture tools, in batches: KTX2 / DDS compression (BC7, BC5, BC4), seamless tiling, detail-normal blending, channel packing, normal maps from height maps, photos and back, OpenGL <-> DirectX conversion, checks, built-in material export, ambient occlusion baking
     Texture(texture::TextureArgs),
 }
 

@@ -224,6 +224,13 @@ pub fn read(path: &Path, bytes: &[u8]) -> Result<Texture> {
         )));
     }
     let (w, hh) = (h.pixel_width, h.pixel_height);
+    let most = crate::mip::level_count(w, hh);
+    if h.level_count > most {
+        return Err(bad(format!(
+            "{} levels, more than a {w}×{hh} chain has ({most})",
+            h.level_count
+        )));
+    }
     let expected: u64 = (0..h.level_count.max(1))
         .map(|k| codec.level_bytes((w >> k).max(1), (hh >> k).max(1)) as u64)
         .sum();

@@ -350,6 +350,12 @@ fn what_a_kind_cannot_keep_is_refused_and_bad_files_are_errors() {
             b[12..16].copy_from_slice(&1000u32.to_le_bytes());
             b
         },
+        // More levels than the size has (a shift past the width's bits, unchecked).
+        {
+            let mut b = good.clone();
+            b[40..44].copy_from_slice(&40u32.to_le_bytes());
+            b
+        },
         // A texel block dimension of 255, which the ktx2 crate's parser overflowed on
         // (found by the fuzz suite): an error, not a panic.
         {

@@ -1,4 +1,4 @@
-//! `relief texture`: tools for the maps themselves (no GPU): derive a normal map from a height
+//! `relief texture`: tools for the maps themselves (no GPU but `ao --gpu`): derive a normal map from a height
 //! map the way the renderer does, integrate a normal map back into a height map, convert a
 //! normal map between the OpenGL and DirectX green conventions, pack a height map into a normal
 //! map's alpha, check a normal map (channels, unnormalised or inward texels, which
