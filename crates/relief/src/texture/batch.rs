@@ -13,7 +13,7 @@ pub struct Io {
     /// Input maps: files, folders (their images) or globs (`maps/*_height.png`)
     #[arg(required = true, value_name = "INPUT")]
     pub inputs: Vec<PathBuf>,
-    /// Output PNG for a single input (written to a temp file, then renamed)
+    /// Output file for a single input (written to a temp file, then renamed)
     #[arg(short, long, value_name = "PATH")]
     pub output: Option<PathBuf>,
     /// Folder to write each input's output into (made if missing)

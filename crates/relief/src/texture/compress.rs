@@ -10,15 +10,8 @@ use std::path::{Path, PathBuf};
 /// `relief texture compress`'s options.
 #[derive(clap::Args, Debug)]
 pub struct CompressArgs {
-    /// Maps to compress: files, folders (their images) or globs (`maps/*_normal.png`)
-    #[arg(required = true, value_name = "INPUT")]
-    pub inputs: Vec<PathBuf>,
-    /// Output file for a single input: .ktx2 or .dds
-    #[arg(short, long, value_name = "PATH")]
-    pub output: Option<PathBuf>,
-    /// Folder to write each input into, as NAME.ktx2 or NAME.dds (made if missing)
-    #[arg(long, value_name = "DIR")]
-    pub out_dir: Option<PathBuf>,
+    #[command(flatten)]
+    pub io: batch::Io,
     /// Container with --out-dir: ktx2 (Khronos KTX 2.0) or dds (DX10 header)
     #[arg(long, default_value = "ktx2", value_name = "ktx2|dds")]
     pub format: Container,
@@ -48,14 +41,11 @@ pub struct CompressArgs {
     /// Green channel convention to write normal maps in (default: the input's)
     #[arg(long, value_name = "up|down")]
     pub out_normal_y: Option<NormalY>,
-    /// Print what would be written, and write nothing
-    #[arg(long)]
-    pub dry_run: bool,
 }
 
 pub fn run(a: &CompressArgs) -> Result<()> {
-    let inputs = batch::expand(&a.inputs)?;
-    let container = match &a.output {
+    let inputs = batch::expand(&a.io.inputs)?;
+    let container = match &a.io.output {
         Some(o) => Container::of_path(o)
             .ok_or_else(|| anyhow::anyhow!("output {} must end in .ktx2 or .dds", o.display()))?,
         None => a.format,
@@ -65,8 +55,8 @@ pub fn run(a: &CompressArgs) -> Result<()> {
     }
     let outputs = batch::outputs(
         &inputs,
-        a.output.as_deref(),
-        a.out_dir.as_deref(),
+        a.io.output.as_deref(),
+        a.io.out_dir.as_deref(),
         batch::with_extension(container.extension()),
     )?;
     let jobs: Vec<(PathBuf, PathBuf, MapKind, Codec)> = inputs
@@ -78,7 +68,7 @@ pub fn run(a: &CompressArgs) -> Result<()> {
             (i, o, kind, codec)
         })
         .collect();
-    if a.dry_run {
+    if a.io.dry_run {
         for (i, o, kind, codec) in &jobs {
             println!(
                 "would write {} from {} ({}, {codec}{})",
@@ -94,7 +84,7 @@ pub fn run(a: &CompressArgs) -> Result<()> {
         }
         return Ok(());
     }
-    batch::make_dir(a.out_dir.as_deref())?;
+    batch::make_dir(a.io.out_dir.as_deref())?;
     let y = (a.normal_y, a.out_normal_y.unwrap_or(a.normal_y));
     batch::run(
         &jobs,

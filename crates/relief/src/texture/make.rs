@@ -185,15 +185,8 @@ pub fn pack(a: &PackArgs) -> Result<()> {
 /// `relief texture seamless`.
 #[derive(clap::Args, Debug)]
 pub struct SeamlessArgs {
-    /// Maps to make tile: files, folders or globs
-    #[arg(required = true, value_name = "INPUT")]
-    pub inputs: Vec<PathBuf>,
-    /// Output PNG for a single input
-    #[arg(short, long, value_name = "PATH")]
-    pub output: Option<PathBuf>,
-    /// Folder to write each input into under its own name (made if missing)
-    #[arg(long, value_name = "DIR")]
-    pub out_dir: Option<PathBuf>,
+    #[command(flatten)]
+    pub io: batch::Io,
     /// blend (cross-fade with a copy offset by half), histogram (the same cross-fade keeping
     /// the contrast: Heitz & Neyret 2018) or mirror (the map and its mirror images, 2x each
     /// side)
@@ -209,9 +202,6 @@ pub struct SeamlessArgs {
     /// Green channel convention of normal maps: up (OpenGL) or down (DirectX)
     #[arg(long, default_value = "up", value_name = "up|down")]
     pub normal_y: NormalY,
-    /// Print what would be written, and write nothing
-    #[arg(long)]
-    pub dry_run: bool,
 }
 
 pub fn seamless(a: &SeamlessArgs) -> Result<()> {
@@ -221,23 +211,28 @@ pub fn seamless(a: &SeamlessArgs) -> Result<()> {
             a.width
         );
     }
-    let inputs = batch::expand(&a.inputs)?;
-    let outputs = batch::outputs(&inputs, a.output.as_deref(), a.out_dir.as_deref(), |i| {
-        format!(
-            "{}.png",
-            i.file_stem().unwrap_or_default().to_string_lossy()
-        )
-    })?;
+    let inputs = batch::expand(&a.io.inputs)?;
+    let outputs = batch::outputs(
+        &inputs,
+        a.io.output.as_deref(),
+        a.io.out_dir.as_deref(),
+        |i| {
+            format!(
+                "{}.png",
+                i.file_stem().unwrap_or_default().to_string_lossy()
+            )
+        },
+    )?;
     let jobs: Vec<(PathBuf, PathBuf)> = inputs.into_iter().zip(outputs).collect();
     let kind_of = |i: &Path| match a.kind.unwrap_or_else(|| MapKind::guess(i)) {
         MapKind::Albedo => SeamlessKind::Color,
         MapKind::Normal => SeamlessKind::Normal(a.normal_y),
         MapKind::Height | MapKind::Data => SeamlessKind::Data,
     };
-    if batch::dry_run(a.dry_run, &jobs, |(i, _)| format!("{:?}", kind_of(i))) {
+    if batch::dry_run(a.io.dry_run, &jobs, |(i, _)| format!("{:?}", kind_of(i))) {
         return Ok(());
     }
-    batch::make_dir(a.out_dir.as_deref())?;
+    batch::make_dir(a.io.out_dir.as_deref())?;
     batch::run(
         &jobs,
         |(i, _)| i.display().to_string(),
@@ -260,15 +255,8 @@ pub fn seamless(a: &SeamlessArgs) -> Result<()> {
 /// `relief texture normal-from-albedo`.
 #[derive(clap::Args, Debug)]
 pub struct NormalFromAlbedoArgs {
-    /// Photographs or albedo maps: files, folders or globs
-    #[arg(required = true, value_name = "INPUT")]
-    pub inputs: Vec<PathBuf>,
-    /// Output normal map PNG for a single input
-    #[arg(short, long, value_name = "PATH")]
-    pub output: Option<PathBuf>,
-    /// Folder to write NAME_normal.png (and NAME_height.png) into (made if missing)
-    #[arg(long, value_name = "DIR")]
-    pub out_dir: Option<PathBuf>,
+    #[command(flatten)]
+    pub io: batch::Io,
     /// Detail larger than this many texels is taken for lighting, not relief (the high-pass)
     #[arg(long, default_value_t = 8, value_parser = clap::value_parser!(u32).range(1..=1024), value_name = "TEXELS")]
     pub radius: u32,
@@ -284,9 +272,6 @@ pub struct NormalFromAlbedoArgs {
     /// Also write the estimated height map beside each normal map (NAME_height.png)
     #[arg(long)]
     pub with_height: bool,
-    /// Print what would be written, and write nothing
-    #[arg(long)]
-    pub dry_run: bool,
 }
 
 /// `wall_albedo.png` → `wall`: the name without a colour-map suffix.
@@ -315,10 +300,13 @@ fn material_stem(input: &Path) -> String {
 
 pub fn normal_from_albedo(a: &NormalFromAlbedoArgs) -> Result<()> {
     super::check_height_scale(a.height_scale)?;
-    let inputs = batch::expand(&a.inputs)?;
-    let outputs = batch::outputs(&inputs, a.output.as_deref(), a.out_dir.as_deref(), |i| {
-        format!("{}_normal.png", material_stem(i))
-    })?;
+    let inputs = batch::expand(&a.io.inputs)?;
+    let outputs = batch::outputs(
+        &inputs,
+        a.io.output.as_deref(),
+        a.io.out_dir.as_deref(),
+        |i| format!("{}_normal.png", material_stem(i)),
+    )?;
     let height_path = |normal: &Path| {
         let name = normal.file_name().unwrap_or_default().to_string_lossy();
         let name = name.strip_suffix("_normal.png").map_or_else(
@@ -333,7 +321,7 @@ pub fn normal_from_albedo(a: &NormalFromAlbedoArgs) -> Result<()> {
         normal.with_file_name(name)
     };
     let jobs: Vec<(PathBuf, PathBuf)> = inputs.into_iter().zip(outputs).collect();
-    if batch::dry_run(a.dry_run, &jobs, |(_, o)| {
+    if batch::dry_run(a.io.dry_run, &jobs, |(_, o)| {
         if a.with_height {
             format!("and {}", height_path(o).display())
         } else {
@@ -342,7 +330,7 @@ pub fn normal_from_albedo(a: &NormalFromAlbedoArgs) -> Result<()> {
     }) {
         return Ok(());
     }
-    batch::make_dir(a.out_dir.as_deref())?;
+    batch::make_dir(a.io.out_dir.as_deref())?;
     batch::run(
         &jobs,
         |(i, _)| i.display().to_string(),

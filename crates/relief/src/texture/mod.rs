@@ -9,6 +9,11 @@ mod batch;
 mod compress;
 mod make;
 
+/// A tool's report line, kept in `lines` (a batch prints each file's lines as it ends).
+macro_rules! say {
+    ($lines:ident, $($t:tt)*) => { $lines.push(format!($($t)*)) };
+}
+
 use crate::args::check_png_output;
 use anyhow::{bail, Result};
 use clap::Subcommand;
@@ -28,9 +33,13 @@ pub enum Tool {
     /// Compress maps to KTX2 or DDS for engines: BC7 (sRGB albedo, data), BC5 (normals), BC4 or
     /// R16 (heights), with mip chains by relief's rules; reports each level 0's PSNR (and a
     /// normal map's mean angular error); takes files, folders and globs
+    ///
+    /// --out-dir writes NAME.ktx2 (or NAME.dds with --format dds)
     Compress(compress::CompressArgs),
     /// Make maps tile: cross-fade with an offset copy (histogram-preserving by default, Heitz &
     /// Neyret 2018) or mirror; colour in linear light, normals as vectors
+    ///
+    /// --out-dir keeps each name (NAME.png)
     Seamless(make::SeamlessArgs),
     /// Lay a detail normal map over a base one: RNM, UDN, whiteout or linear (Barré-Brisebois &
     /// Hill 2012), the detail tiled where the sizes differ
@@ -40,6 +49,8 @@ pub enum Tool {
     Pack(make::PackArgs),
     /// Estimate a normal map (and height map) from a photo or albedo, for materials without a
     /// height map: its luma high-passed, then derived as normal-from-height does (an estimate)
+    ///
+    /// --out-dir writes NAME_normal.png (and NAME_height.png), NAME without _albedo, _color...
     NormalFromAlbedo(make::NormalFromAlbedoArgs),
     /// Derive a tangent-space normal map from a height map (Sobel), exactly as `relief render`
     /// does when given --height alone, so lighting and parallax agree at the same height scale
@@ -235,15 +246,13 @@ pub fn run(a: &TextureArgs) -> Result<()> {
             batch::named("normal", &["_height", "_disp", "_displacement", "_depth"]),
             |input, output| {
                 let mut lines: Vec<String> = Vec::new();
-                macro_rules! say {
-                    ($($t:tt)*) => { lines.push(format!($($t)*)) };
-                }
                 check_png_output(output, &[input])?;
                 check_height_scale(*height_scale)?;
                 let h = HeightMap::load(input, *invert_height)?;
                 let n = h.normals_at(*height_scale, *border);
                 save(output, &normal_image(&n, *normal_y, *bits))?;
                 say!(
+                    lines,
                     "wrote {} ({}x{}, {bits}-bit, height scale {height_scale}, Y {})",
                     output.display(),
                     n.width,
@@ -270,9 +279,6 @@ pub fn run(a: &TextureArgs) -> Result<()> {
             batch::named("ao", &["_height", "_disp", "_displacement", "_depth"]),
             |input, output| {
                 let mut lines: Vec<String> = Vec::new();
-                macro_rules! say {
-                    ($($t:tt)*) => { lines.push(format!($($t)*)) };
-                }
                 check_png_output(output, &[input])?;
                 check_height_scale(*height_scale)?;
                 if *radius <= 0.0 {
@@ -319,7 +325,7 @@ pub fn run(a: &TextureArgs) -> Result<()> {
                 save(output, &img)?;
                 let mean = ao.iter().map(|&v| v as f64).sum::<f64>() / ao.len() as f64;
                 let least = ao.iter().copied().fold(1.0f32, f32::min);
-                say!(
+                say!(lines,
                 "wrote {} ({}x{}, {bits}-bit, height scale {height_scale}, radius {radius}, {directions} azimuths): ambient occlusion mean {mean:.3}, least {least:.3}, in {seconds:.1} s on {on}",
                 output.display(),
                 h.width,
@@ -376,9 +382,6 @@ pub fn run(a: &TextureArgs) -> Result<()> {
             batch::named("height", &["_normal", "_nrm", "_norm"]),
             |input, output| {
                 let mut lines: Vec<String> = Vec::new();
-                macro_rules! say {
-                    ($($t:tt)*) => { lines.push(format!($($t)*)) };
-                }
                 check_png_output(output, &[input])?;
                 let map =
                     relief_core::NormalMap::from_image(&load_image(input)?, *normal_y, input)?;
@@ -388,7 +391,7 @@ pub fn run(a: &TextureArgs) -> Result<()> {
                         .unwrap(),
                 );
                 save(output, &img)?;
-                say!(
+                say!(lines,
                 "wrote {} ({}x{}, 16-bit); its slopes match the normal map at --height-scale {:.4}",
                 output.display(),
                 map.width,
@@ -396,11 +399,12 @@ pub fn run(a: &TextureArgs) -> Result<()> {
                 r.height_scale
             );
                 say!(
+                    lines,
                     "unmatched slope: {:.1}% of the RMS slope",
                     r.residual * 100.0
                 );
                 if r.residual > 0.3 {
-                    say!(
+                    say!(lines,
                     "warning: the normals are far from those of any height field; is the green \
                      convention right? (`relief texture check` tells; try --normal-y {})",
                     if *normal_y == NormalY::Up {
@@ -412,7 +416,7 @@ pub fn run(a: &TextureArgs) -> Result<()> {
                 }
                 let (mx, my) = r.mean_slope;
                 if mx.hypot(my) > 0.02 {
-                    say!(
+                    say!(lines,
                     "warning: the map tilts as a whole (mean slope {mx:.3}, {my:.3}); a tiling \
                      height field cannot, so the tilt was dropped"
                 );
@@ -473,9 +477,6 @@ pub fn run(a: &TextureArgs) -> Result<()> {
         }
         Tool::FlipY { io } => batch::each(io, batch::with_extension("png"), |input, output| {
             let mut lines: Vec<String> = Vec::new();
-            macro_rules! say {
-                    ($($t:tt)*) => { lines.push(format!($($t)*)) };
-                }
             check_png_output(output, &[input])?;
             let img = load_image(input)?;
             // Decoding checks the channel count with the usual message (a height map is refused).
@@ -483,6 +484,7 @@ pub fn run(a: &TextureArgs) -> Result<()> {
             let flipped = flip_green(img);
             save(output, &flipped)?;
             say!(
+                lines,
                 "wrote {} (green inverted: OpenGL <-> DirectX)",
                 output.display()
             );
