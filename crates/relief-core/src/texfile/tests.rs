@@ -83,8 +83,8 @@ fn bc7_albedo_keeps_its_colour_and_its_mips_average_in_linear_light() {
     assert!(t.srgb);
     assert!(q.psnr > 35.0, "{q:?}");
     let chain = crate::mip::srgb_chain(m.albedo.as_raw(), 64, 64);
-    for k in 1..3 {
-        let worst = max_diff(&chain[k].0, &t.decode_level(k), 4, 3);
+    for (k, level) in chain.iter().enumerate().take(3).skip(1) {
+        let worst = max_diff(&level.0, &t.decode_level(k), 4, 3);
         assert!(worst <= 12, "level {k} off by {worst}/255");
     }
     // A flat colour is exact (BC7 has modes for it), and its mips stay that colour.

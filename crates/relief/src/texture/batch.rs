@@ -319,7 +319,7 @@ mod tests {
         for f in ["b_normal.png", "a_albedo.png", "notes.txt"] {
             std::fs::write(dir.join(f), b"x").unwrap();
         }
-        let got = expand(&[dir.clone()]).unwrap();
+        let got = expand(std::slice::from_ref(&dir)).unwrap();
         assert_eq!(got, [dir.join("a_albedo.png"), dir.join("b_normal.png")]);
         let got = expand(&[dir.join("*_normal.png")]).unwrap();
         assert_eq!(got, [dir.join("b_normal.png")]);
