@@ -153,20 +153,24 @@ impl Environment {
         }
     }
 
-    /// The map at half its size (each texel the mean of four).
+    /// The map at half its size: each texel the mean of four, its two rows weighted by their
+    /// solid angle (`sin θ`): a plain mean would give the small texels near the poles the
+    /// weight of the equator's, and a coarse level read in their direction (the prefilter reads
+    /// coarse levels for wide lobes) would misstate the light there.
     pub fn halved(&self) -> Environment {
         let (w, h) = ((self.width / 2).max(2), (self.height / 2).max(1));
         let at = |x: u32, y: u32| {
             self.texels[(y.min(self.height - 1) * self.width + x.min(self.width - 1)) as usize]
         };
+        let row_weight =
+            |y: u32| (PI * (y.min(self.height - 1) as f32 + 0.5) / self.height as f32).sin();
         let texels = (0..h)
             .flat_map(|y| (0..w).map(move |x| (x, y)))
             .map(|(x, y)| {
-                (at(2 * x, 2 * y)
-                    + at(2 * x + 1, 2 * y)
-                    + at(2 * x, 2 * y + 1)
-                    + at(2 * x + 1, 2 * y + 1))
-                    * 0.25
+                let (w0, w1) = (row_weight(2 * y), row_weight(2 * y + 1));
+                ((at(2 * x, 2 * y) + at(2 * x + 1, 2 * y)) * w0
+                    + (at(2 * x, 2 * y + 1) + at(2 * x + 1, 2 * y + 1)) * w1)
+                    / (2.0 * (w0 + w1))
             })
             .collect();
         Environment {

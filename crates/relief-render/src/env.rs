@@ -31,6 +31,9 @@ pub struct GpuEnvironment {
     pub sampler: wgpu::Sampler,
     /// The specular cube map ([`CUBE_LEVELS`] roughness levels).
     pub cube: wgpu::TextureView,
+    /// The texture behind `cube`: six RGBA16F layers (+X, −X, +Y, −Y, +Z, −Z), for reading
+    /// levels back in tests.
+    pub cube_texture: wgpu::Texture,
     /// The irradiance's spherical-harmonic coefficients, with the cosine lobe's band factors
     /// folded in (`Σ c_k Y_k(n)` is the irradiance at `n`; [`relief_core::env::Sh9`]).
     pub sh: [[f32; 4]; 9],
@@ -352,6 +355,7 @@ impl GpuEnvironment {
                 dimension: Some(wgpu::TextureViewDimension::Cube),
                 ..Default::default()
             }),
+            cube_texture: cube_tex,
             sh,
             size: (w, h),
             prefilter_ms: start.elapsed().as_secs_f64() * 1e3,

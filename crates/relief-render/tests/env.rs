@@ -114,3 +114,104 @@ fn the_environment_is_drawn_behind_the_scene_when_asked() {
         "{corner}"
     );
 }
+
+/// One layer of a texture's mip `level` (RGBA16F) as linear RGB, read back.
+fn read_layer(texture: &wgpu::Texture, level: u32, layer: u32) -> Vec<Vec3> {
+    let g = common::gpu();
+    let size = (texture.width() >> level).max(1);
+    let row = relief_render::offscreen::padded_bytes_per_row(size, 8);
+    let buffer = g.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("cube layer"),
+        size: (row * size) as u64,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = g.device.create_command_encoder(&Default::default());
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture,
+            mip_level: level,
+            origin: wgpu::Origin3d {
+                x: 0,
+                y: 0,
+                z: layer,
+            },
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(row),
+                rows_per_image: Some(size),
+            },
+        },
+        wgpu::Extent3d {
+            width: size,
+            height: size,
+            depth_or_array_layers: 1,
+        },
+    );
+    g.queue.submit([encoder.finish()]);
+    buffer
+        .slice(..)
+        .map_async(wgpu::MapMode::Read, |r| r.unwrap());
+    g.device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+    let data = buffer.slice(..).get_mapped_range().unwrap().to_vec();
+    let half = |i: usize| relief_core::half::f16_to_f32(u16::from_le_bytes([data[i], data[i + 1]]));
+    (0..size)
+        .flat_map(|y| (0..size).map(move |x| (x, y)))
+        .map(|(x, y)| {
+            let at = (y * row + x * 8) as usize;
+            Vec3::new(half(at), half(at + 2), half(at + 4))
+        })
+        .collect()
+}
+
+#[test]
+fn the_roughest_level_and_the_sh_irradiance_keep_the_environments_mean() {
+    // Both are normalised convolutions over the sphere (GGX at roughness 1 about N = V = R,
+    // whose reflected directions are uniform and weighted by n·l: the cosine lobe; and the
+    // cosine lobe over π), so each keeps the mean radiance of what it convolves: the studio's,
+    // computed on the CPU. (Before the source's mips weighted their rows by solid angle, the
+    // roughest level, which reads coarse mips, was 5.6 % dark; now within 0.2 %.)
+    let g = common::gpu();
+    let studio = Environment::studio(128);
+    let env = GpuEnvironment::new(g, &studio).unwrap();
+    let want = studio.mean();
+    // The cube's roughest level, each texel weighted by its solid angle (the same on every
+    // face: dω ∝ (1 + u² + v²)^(−3/2) at face coordinates u, v).
+    let level = relief_render::env::CUBE_LEVELS - 1;
+    let n = (relief_render::env::CUBE_SIZE >> level).max(1);
+    let (mut sum, mut weight) = (Vec3::ZERO, 0.0);
+    for layer in 0..6 {
+        for (i, l) in read_layer(&env.cube_texture, level, layer)
+            .into_iter()
+            .enumerate()
+        {
+            let (x, y) = ((i as u32 % n) as f32, (i as u32 / n) as f32);
+            let (u, v) = (
+                2.0 * (x + 0.5) / n as f32 - 1.0,
+                2.0 * (y + 0.5) / n as f32 - 1.0,
+            );
+            let w = (1.0 + u * u + v * v).powf(-1.5);
+            sum += l * w;
+            weight += w;
+        }
+    }
+    let cube_mean = sum / weight;
+    // The SH irradiance's mean over the sphere is its band-0 term alone: c₀ Y₀, over π.
+    let sh_mean =
+        Vec3::new(env.sh[0][0], env.sh[0][1], env.sh[0][2]) * 0.282_095 / std::f32::consts::PI;
+    for (what, got) in [
+        ("roughness-1 level", cube_mean),
+        ("SH irradiance / π", sh_mean),
+    ] {
+        let err = ((got - want) / want).abs().max_element();
+        assert!(
+            err < 0.02,
+            "{what}: {got} against the mean {want} ({:.1} %)",
+            err * 100.0
+        );
+    }
+}
