@@ -115,7 +115,7 @@ fn reference(c: &mut Criterion) {
         let proj = DMat4::perspective_rh(45f64.to_radians(), 1.0, 0.05, 20.0);
         g.throughput(Throughput::Elements(128 * 128));
         g.bench_function(format!("quad-view-128px-noise-256-{deg}deg"), |b| {
-            b.iter(|| trace::quad_reference(&map, proj * view, eye, (128, 128), 0.1, DVec2::ONE))
+            b.iter(|| trace::quad_reference(&map, proj * view, (128, 128), 0.1, DVec2::ONE))
         });
     }
     g.finish();

@@ -487,27 +487,22 @@ pub fn disc_share_above(x: f64) -> f64 {
 
 /// Per-pixel reference hits for the built-in quad (`Mesh::quad`: XZ plane, `-1..1`, facing +Y,
 /// `u = (x + 1) / 2`, `v = (z + 1) / 2`, tangent frame `T = +X`, `B = -Z`, `N = +Y`) seen
-/// through `view_proj` from `eye`, rays through pixel centres of a `width × height` image, its
+/// through `view_proj` (perspective or orthographic), rays through pixel centres of a `width × height` image, its
 /// texture coordinates multiplied by `uv_scale` (the material tiled that many times: the shift
 /// per unit depth is unchanged, being in UV units). `None` where the pixel's ray misses the quad.
 pub fn quad_reference(
     map: &HeightMap,
     view_proj: DMat4,
-    eye: DVec3,
     size: (u32, u32),
     height_scale: f64,
     uv_scale: DVec2,
 ) -> Vec<Option<Hit>> {
-    rays_reference(
-        map,
-        &quad_rays(view_proj, eye, size, height_scale, uv_scale),
-    )
+    rays_reference(map, &quad_rays(view_proj, size, height_scale, uv_scale))
 }
 
 /// The rays of [`quad_reference`]: per pixel the entry UV and the UV shift per unit depth.
 pub fn quad_rays(
     view_proj: DMat4,
-    eye: DVec3,
     (width, height): (u32, u32),
     height_scale: f64,
     uv_scale: DVec2,
@@ -516,14 +511,19 @@ pub fn quad_rays(
     let pixel = |px: u32, py: u32| -> Option<(DVec2, DVec2)> {
         let ndc_x = (px as f64 + 0.5) / width as f64 * 2.0 - 1.0;
         let ndc_y = 1.0 - (py as f64 + 0.5) / height as f64 * 2.0;
-        let far = inv * DVec4::new(ndc_x, ndc_y, 1.0, 1.0);
-        let far = far.truncate() / far.w;
-        let dir = (far - eye).normalize();
-        if dir.y.abs() < 1e-12 || (eye.y > 0.0) == (dir.y > 0.0) {
+        // The pixel's ray from its point on the near plane to the far one: through the eye for
+        // a perspective projection, parallel to the view axis for an orthographic one.
+        let at = |depth: f64| {
+            let p = inv * DVec4::new(ndc_x, ndc_y, depth, 1.0);
+            p.truncate() / p.w
+        };
+        let (near, far) = (at(0.0), at(1.0));
+        let dir = (far - near).normalize();
+        if dir.y.abs() < 1e-12 || (near.y > 0.0) == (dir.y > 0.0) {
             return None;
         }
-        let s = -eye.y / dir.y;
-        let p = eye + dir * s;
+        let s = -near.y / dir.y;
+        let p = near + dir * s;
         if p.x.abs() > 1.0 || p.z.abs() > 1.0 {
             return None;
         }
@@ -1031,8 +1031,8 @@ mod tests {
                 map.data[((y % 16) * 16 + x % 16) as usize]
             });
             let kk = DVec2::splat(k as f64);
-            let scaled = quad_reference(&map, proj * view, eye, (24, 24), h, kk);
-            let once = quad_reference(&tiled, proj * view, eye, (24, 24), h / k as f64, DVec2::ONE);
+            let scaled = quad_reference(&map, proj * view, (24, 24), h, kk);
+            let once = quad_reference(&tiled, proj * view, (24, 24), h / k as f64, DVec2::ONE);
             let mut hits = 0;
             for (s, o) in scaled.iter().zip(&once) {
                 assert_eq!(s.is_some(), o.is_some());
@@ -1046,7 +1046,7 @@ mod tests {
             }
             assert!(hits > 300, "{hits} pixels hit the quad");
             // And it is not the untiled quad's relief.
-            let plain = quad_reference(&map, proj * view, eye, (24, 24), h, DVec2::ONE);
+            let plain = quad_reference(&map, proj * view, (24, 24), h, DVec2::ONE);
             let moved = scaled.iter().zip(&plain).filter(|(s, p)| match (s, p) {
                 (Some(s), Some(p)) => ((s.uv - p.uv * kk) * 16.0).length() > 1.0,
                 _ => false,

@@ -141,7 +141,6 @@ fn quad_rays_of(scene: &Scene, (width_px, height_px): (u32, u32)) -> Vec<Option<
     let vp = scene.camera.projection(aspect) * scene.camera.view();
     relief_core::trace::quad_rays(
         DMat4::from_cols_array(&vp.to_cols_array().map(|x| x as f64)),
-        scene.camera.eye.as_dvec3(),
         (width_px, height_px),
         scene.shading.height_scale as f64,
         scene.shading.uv_scale.as_dvec2(),

@@ -353,7 +353,7 @@ pub const DEFAULT_LIGHT: Vec3 = Vec3::new(0.7, 0.6, 0.5);
 /// The default vertical field of view, degrees.
 pub const DEFAULT_FOV: f32 = 45.0;
 
-/// A perspective camera (right-handed, Y up, depth 0..1 as wgpu wants).
+/// A perspective or orthographic camera (right-handed, Y up, depth 0..1 as wgpu wants).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Camera {
     /// Where it is (world space).
@@ -366,6 +366,11 @@ pub struct Camera {
     pub near: f32,
     /// Far clip distance.
     pub far: f32,
+    /// Orthographic, with this half-height of the view in world units (a glTF camera's
+    /// `ymag`); `None`: perspective at `fov_y_deg`. Every pixel then looks along the view axis,
+    /// so the eye vector in tangent space is the same across a flat surface (the shader tells
+    /// the two apart by the projection's last row).
+    pub ortho: Option<f32>,
 }
 
 impl Camera {
@@ -378,6 +383,16 @@ impl Camera {
             fov_y_deg,
             near: d * 0.01,
             far: d * 100.0,
+            ortho: None,
+        }
+    }
+
+    /// An orthographic camera at `eye` looking at `target`, showing `half_height` world units
+    /// above and below the view axis.
+    pub fn orthographic(eye: Vec3, target: Vec3, half_height: f32) -> Camera {
+        Camera {
+            ortho: Some(half_height),
+            ..Camera::new(eye, target, DEFAULT_FOV)
         }
     }
 
@@ -399,7 +414,10 @@ impl Camera {
 
     /// View → clip for `aspect` (width / height), depth 0..1.
     pub fn projection(&self, aspect: f32) -> Mat4 {
-        Mat4::perspective_rh(self.fov_y_deg.to_radians(), aspect, self.near, self.far)
+        match self.ortho {
+            Some(h) => Mat4::orthographic_rh(-h * aspect, h * aspect, -h, h, self.near, self.far),
+            None => Mat4::perspective_rh(self.fov_y_deg.to_radians(), aspect, self.near, self.far),
+        }
     }
 }
 

@@ -75,6 +75,43 @@ fn exact_matches_the_cpu_reference_on_every_scene() {
 }
 
 #[test]
+fn exact_under_an_orthographic_camera_matches_the_reference_s_parallel_rays() {
+    // An orthographic view 60° off the normal: every pixel looks along the view axis, so the
+    // eye vector in tangent space is one vector for the whole quad, and the CPU reference
+    // shoots parallel rays from the near plane (relief_core::trace::quad_rays).
+    let g = gpu();
+    for (name, m) in scenes() {
+        let mut s = scene(&m, Technique::Exact, 60.0);
+        let a = angled_camera(60.0, 1.6, 50.0);
+        s.camera = relief_render::Camera::orthographic(a.eye, a.target, 1.1);
+        let h = hits(&s);
+        let reference = s.draw(g, |scene| reference_hits(scene, &m.height, SIZE, SIZE));
+        let st = compare(&h, &reference, (m.height.width, m.height.height)).0;
+        assert!(
+            st.pixels > 3000 && st.p99 <= 0.5 && st.mean <= 0.05,
+            "{name}: {} pixels, exact error mean {} p99 {} texels",
+            st.pixels,
+            st.mean,
+            st.p99
+        );
+    }
+    // The rays are parallel: the parallax shift per unit depth is the same at every pixel.
+    let s = scene(&Material::bricks(64), Technique::Exact, 60.0);
+    let a = angled_camera(60.0, 1.6, 50.0);
+    let cam = relief_render::Camera::orthographic(a.eye, a.target, 1.1);
+    let vp = cam.projection(1.0) * cam.view();
+    let rays = relief_core::trace::quad_rays(
+        glam::DMat4::from_cols_array(&vp.to_cols_array().map(|x| x as f64)),
+        (SIZE, SIZE),
+        s.shading.height_scale as f64,
+        glam::DVec2::ONE,
+    );
+    let shifts: Vec<glam::DVec2> = rays.iter().flatten().map(|r| r.1).collect();
+    assert!(shifts.len() > 3000);
+    assert!(shifts.iter().all(|d| (*d - shifts[0]).length() < 1e-9));
+}
+
+#[test]
 fn exact_matches_the_cpu_reference_on_a_non_power_of_two_map() {
     // 200×120 texels: the pyramid is padded to 224×128 (six levels, the top one 7×4 cells of
     // 32 texels, which 80° rays cross several of) and each tile of the map ends inside a coarse

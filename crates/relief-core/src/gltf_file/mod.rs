@@ -37,10 +37,11 @@ pub struct GltfScene {
     pub groups: Vec<GltfGroup>,
     /// Whether every primitive supplied TANGENT (then `mesh.tangents` holds them).
     pub tangents_supplied: bool,
-    /// The scene's first perspective camera (by node index), in world space.
+    /// The scene's first perspective camera (by node index), in world space (an orthographic
+    /// one is used only when `--camera` names it).
     pub camera: Option<GltfCamera>,
     /// Every camera of the scene, by node index: its node, its name (the camera's, else the
-    /// node's) and its view (`None`: orthographic, which relief does not draw).
+    /// node's) and its view.
     pub cameras: Vec<(usize, Option<String>, Option<GltfCamera>)>,
     /// The scene's `KHR_lights_punctual` lights, placed by their nodes (by node index).
     pub lights: Vec<GltfLight>,
@@ -61,8 +62,11 @@ pub struct GltfCamera {
     pub forward: Vec3,
     /// Unit up direction (relief's cameras keep world +Y up: a rolled camera loses its roll).
     pub up: Vec3,
-    /// Vertical field of view, degrees.
+    /// Vertical field of view, degrees (perspective cameras).
     pub yfov_deg: f32,
+    /// An orthographic camera's half-height of view, `ymag` (glTF 2.0 §5.13), in world units
+    /// (the node's scale applied); `None`: perspective.
+    pub ortho: Option<f32>,
 }
 
 /// A `KHR_lights_punctual` light placed by its node: it shines down the node's local −Z.
@@ -413,12 +417,36 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                             .normalize_or(Vec3::NEG_Z),
                         up: world.transform_vector3(Vec3::Y).normalize_or(Vec3::Y),
                         yfov_deg: p.yfov().to_degrees(),
+                        ortho: None,
                     },
                 )),
-                gltf::camera::Projection::Orthographic(_) => report.push(format!(
-                    "camera {}: orthographic, not used (relief draws perspective)",
-                    cam.index()
-                )),
+                gltf::camera::Projection::Orthographic(o) => {
+                    // ymag in the camera's own units: the node's scale along its Y applies.
+                    let scale = world.transform_vector3(Vec3::Y).length();
+                    let ymag = o.ymag().abs() * scale;
+                    if !(ymag.is_finite() && ymag > 0.0) {
+                        return Err(bad(
+                            path,
+                            format!(
+                                "camera {}: orthographic with ymag {}",
+                                cam.index(),
+                                o.ymag()
+                            ),
+                        ));
+                    }
+                    cameras.push((
+                        node.index(),
+                        GltfCamera {
+                            eye: world.transform_point3(Vec3::ZERO),
+                            forward: world
+                                .transform_vector3(Vec3::NEG_Z)
+                                .normalize_or(Vec3::NEG_Z),
+                            up: world.transform_vector3(Vec3::Y).normalize_or(Vec3::Y),
+                            yfov_deg: 45.0,
+                            ortho: Some(ymag),
+                        },
+                    ))
+                }
             }
         }
         if let Some(light) = node.light() {
@@ -705,21 +733,25 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
         *view = cameras.iter().find(|(n, _)| n == node).map(|(_, c)| *c);
     }
     all_cameras.sort_by_key(|(node, _, _)| *node);
-    let camera = cameras.first().map(|(node, c)| {
-        report.push(format!(
-            "camera of node {node}: at ({:.3}, {:.3}, {:.3}), {:.1}° vertical field of view{}",
-            c.eye.x,
-            c.eye.y,
-            c.eye.z,
-            c.yfov_deg,
-            if cameras.len() > 1 {
-                " (the first of the scene's cameras)"
-            } else {
-                ""
-            }
-        ));
-        *c
-    });
+    // The view without --camera: the first perspective camera.
+    let camera = cameras
+        .iter()
+        .find(|(_, c)| c.ortho.is_none())
+        .map(|(node, c)| {
+            report.push(format!(
+                "camera of node {node}: at ({:.3}, {:.3}, {:.3}), {:.1}° vertical field of view{}",
+                c.eye.x,
+                c.eye.y,
+                c.eye.z,
+                c.yfov_deg,
+                if cameras.len() > 1 {
+                    " (the first of the scene's cameras)"
+                } else {
+                    ""
+                }
+            ));
+            *c
+        });
     lights.sort_by_key(|(node, _)| *node);
     for (node, l) in &lights {
         report.push(format!(

@@ -240,6 +240,15 @@ struct Globals {
 @group(1) @binding(0) var albedo_map: texture_2d<f32>;
 @group(1) @binding(1) var normal_map: texture_2d<f32>;
 
+// The unit vector from a view-space point toward the eye: along the view axis for an
+// orthographic projection (its last row is (0, 0, 0, 1)), else toward the origin.
+fn to_eye(view_pos: vec3<f32>) -> vec3<f32> {
+    if globals.projection[3][3] > 0.5 {
+        return vec3<f32>(0.0, 0.0, 1.0);
+    }
+    return normalize(-view_pos);
+}
+
 // A normal map texel as (the normal, the length of the mean normal): the floats relief decoded
 // on the CPU as they are, or for NORMAL_RG a BC5 texel's X and Y (`rg * 2 - 1`) with Z rebuilt as
 // `sqrt(1 - x² - y²)`, the length 1 (its mips hold unit normals: Toksvig sees no spread).

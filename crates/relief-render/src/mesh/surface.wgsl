@@ -86,7 +86,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     let tangent_to_view = mat3x3<f32>(t, b, n);
     let view_to_tangent = transpose(tangent_to_view);
 
-    let eye_ts = normalize(view_to_tangent * (-in.view_pos));
+    let eye_ts = normalize(view_to_tangent * to_eye(in.view_pos));
 
     // Parallax fades out where its largest offset is under a texel at the sampled mip level:
     // there it cannot be seen, only alias (and it costs the whole march).
@@ -120,7 +120,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     let world_area = length(cross(dpx, dpy));
     let k = sqrt(world_area / max(uv_area, 1e-20));
     let along = tr.depth * globals.params.x * k / max(eye_ts.z, 1e-3);
-    let hit_view = in.view_pos + normalize(in.view_pos) * along;
+    let hit_view = in.view_pos - to_eye(in.view_pos) * along;
     let hit_clip = globals.projection * vec4<f32>(hit_view, 1.0);
     out.depth = clamp(hit_clip.z / hit_clip.w, 0.0, 1.0);
 
@@ -313,7 +313,7 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         // field's and the map's occlusion dim the diffuse part; the specular part by the
         // specular occlusion they imply.
         let n_view = normalize(tangent_to_view * n_ts);
-        let v_view = normalize(-in.view_pos);
+        let v_view = to_eye(in.view_pos);
         let nv = max(dot(n_view, v_view), 0.0);
         let r_view = reflect(-v_view, n_view);
         var r_p = sqrt(alpha);

@@ -552,12 +552,15 @@ impl SceneArgs {
         // axis nearest the scene's centre, so that the viewer orbits the scene); non-quad
         // meshes otherwise keep the default viewing direction, scaled to the mesh's size.
         let mut fov = self.fov.unwrap_or(DEFAULT_FOV);
+        // An orthographic file camera's half-height of view.
+        let mut ortho = None;
         let (eye, target) = match (self.eye, self.target, &self.mesh) {
             (None, None, MeshSpec::Gltf(_)) if gltf_camera.is_some() => {
                 let cam = gltf_camera.unwrap();
                 if self.fov.is_none() {
                     fov = cam.yfov_deg.clamp(1.0, 170.0);
                 }
+                ortho = cam.ortho;
                 let along = (((lo + hi) * 0.5 - cam.eye).dot(cam.forward)).max(radius * 0.1);
                 (cam.eye, cam.eye + cam.forward * along)
             }
@@ -629,7 +632,10 @@ impl SceneArgs {
             mesh_name,
             material,
             model: Mat4::IDENTITY,
-            camera: Camera::new(eye, target, fov),
+            camera: Camera {
+                ortho,
+                ..Camera::new(eye, target, fov)
+            },
             lights,
             shading,
             material_report,
@@ -716,7 +722,7 @@ pub fn light_of_gltf(l: &relief_core::gltf_file::GltfLight) -> Light {
 }
 
 /// The camera `--camera` names among a glTF's (`(node, name, view)`, in node order): by its
-/// index there or by name. Orthographic ones are refused (relief draws perspective only).
+/// index there or by name, perspective or orthographic.
 fn pick_camera(
     path: &Path,
     cameras: &[(
@@ -755,8 +761,7 @@ fn pick_camera(
     };
     view.ok_or_else(|| {
         anyhow::anyhow!(
-            "--camera {want}: the camera of node {node} in {} is orthographic, which relief \
-             does not draw (perspective cameras only)",
+            "--camera {want}: the camera of node {node} in {} has no view relief can draw",
             path.display()
         )
     })

@@ -12,6 +12,9 @@ pub struct Orbit {
     pub pitch: f32,
     pub distance: f32,
     pub fov: f32,
+    /// An orthographic view's half-height (a glTF file's orthographic camera); `None`:
+    /// perspective.
+    pub ortho: Option<f32>,
 }
 
 impl Orbit {
@@ -24,6 +27,7 @@ impl Orbit {
             pitch: (d.y / distance).clamp(-1.0, 1.0).asin(),
             distance,
             fov: c.fov_y_deg,
+            ortho: c.ortho,
         }
     }
 
@@ -34,7 +38,10 @@ impl Orbit {
     }
 
     pub fn camera(&self) -> Camera {
-        Camera::new(self.eye(), self.target, self.fov)
+        Camera {
+            ortho: self.ortho,
+            ..Camera::new(self.eye(), self.target, self.fov)
+        }
     }
 
     /// Left-drag: turn around the target (pixels to radians).
@@ -50,14 +57,21 @@ impl Orbit {
         let view = c.view();
         let right = Vec3::new(view.x_axis.x, view.y_axis.x, view.z_axis.x);
         let up = Vec3::new(view.x_axis.y, view.y_axis.y, view.z_axis.y);
-        let per_pixel =
-            2.0 * self.distance * (self.fov.to_radians() * 0.5).tan() / viewport_height.max(1.0);
+        let half_height = self
+            .ortho
+            .unwrap_or(self.distance * (self.fov.to_radians() * 0.5).tan());
+        let per_pixel = 2.0 * half_height / viewport_height.max(1.0);
         self.target += (-right * delta.x + up * delta.y) * per_pixel;
     }
 
     /// Wheel: zoom toward the target.
     pub fn zoom(&mut self, scroll: f32) {
+        let before = self.distance;
         self.distance = (self.distance * (-scroll * 0.002).exp()).clamp(0.05, 500.0);
+        // An orthographic view zooms by its size: the distance alone would not change it.
+        if let Some(h) = &mut self.ortho {
+            *h *= self.distance / before;
+        }
     }
 }
 

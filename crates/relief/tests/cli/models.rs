@@ -314,13 +314,14 @@ fn camera_picks_a_files_camera_by_index_or_name() {
     let dir = Dir::new("gltf-cameras");
     let mut quad = relief_core::Mesh::quad();
     relief_core::tangent::generate(&mut quad, relief_core::TangentMethod::MikkTSpace);
-    // Camera 0 in front, "top" straight above (turned −90° about X), "flat" orthographic.
+    // Camera 0 in front, "top" straight above (turned −90° about X), "flat" orthographic,
+    // straight above too, showing 1.2 units above and below its axis.
     let nodes = r#"{"mesh": 0}, {"camera": 0, "translation": [0, 1.5, 2]},
  {"camera": 1, "name": "top", "translation": [0, 3, 0], "rotation": [-0.7071068, 0, 0, 0.7071068]},
- {"camera": 2, "name": "flat", "translation": [0, 3, 0]}"#;
+ {"camera": 2, "name": "flat", "translation": [0, 3, 0], "rotation": [-0.7071068, 0, 0, 0.7071068]}"#;
     let cameras = r#""cameras": [{"type": "perspective", "perspective": {"yfov": 0.7, "znear": 0.05}},
  {"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.05}},
- {"type": "orthographic", "orthographic": {"xmag": 1, "ymag": 1, "znear": 0.1, "zfar": 10}}]"#;
+ {"type": "orthographic", "orthographic": {"xmag": 1.6, "ymag": 1.2, "znear": 0.1, "zfar": 10}}]"#;
     let gltf = mesh_gltf(&quad, false, None, false)
         .replace(
             r#""scenes": [{"nodes": [0]}]"#,
@@ -360,10 +361,36 @@ fn camera_picks_a_files_camera_by_index_or_name() {
         assert!(d < 0.05, "--camera {pick}: {d} off the view given by hand");
     }
     assert!(mean_diff(&render(&["--camera", "0"], "0.png"), &by_hand) > 1.0);
-    must_fail(
-        &dir,
-        &["render", "--mesh", "cams.gltf", "--camera", "flat"],
-        &["--camera flat", "orthographic"],
+    // The orthographic camera draws the 2×2 quad at its true size: 2 / 3.2 of the 64-pixel
+    // width (xmag = ymag · aspect = 1.6) and 2 / 2.4 of the 48-pixel height, centred, whatever
+    // its distance.
+    let flat = render(&["--camera", "flat"], "flat.png");
+    // The background's colour: the corner, which the orthographic view leaves empty.
+    let bg = flat.get_pixel(0, 0).0;
+    let lit_box = |img: &image::RgbImage| {
+        let lit: Vec<(u32, u32)> = img
+            .enumerate_pixels()
+            .filter(|(_, _, p)| (0..3).map(|c| p[c].abs_diff(bg[c]) as u32).sum::<u32>() > 30)
+            .map(|(x, y, _)| (x, y))
+            .collect();
+        let (x0, x1) = (
+            lit.iter().map(|p| p.0).min().unwrap(),
+            lit.iter().map(|p| p.0).max().unwrap(),
+        );
+        let (y0, y1) = (
+            lit.iter().map(|p| p.1).min().unwrap(),
+            lit.iter().map(|p| p.1).max().unwrap(),
+        );
+        (x0, x1 + 1, y0, y1 + 1)
+    };
+    let (x0, x1, y0, y1) = lit_box(&flat);
+    assert!(
+        (x1 - x0).abs_diff(40) <= 1 && (y1 - y0).abs_diff(40) <= 1,
+        "{x0}..{x1}, {y0}..{y1}"
+    );
+    assert!(
+        (x0 + x1).abs_diff(64) <= 1 && (y0 + y1).abs_diff(48) <= 1,
+        "{x0}..{x1}, {y0}..{y1}"
     );
     must_fail(
         &dir,
