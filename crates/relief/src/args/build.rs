@@ -247,6 +247,7 @@ impl SceneArgs {
         let mut untextured = false;
         let mut notice = None;
         let mut lights = Vec::new();
+        let mut cameras = Vec::new();
         let mut no_uvs = false;
         // A glTF's own materials are kept unless --albedo, --normal or --material replace them;
         // --normal-y down flips their normals and --height adds a height map to each (glTF has
@@ -322,6 +323,18 @@ impl SceneArgs {
                     None => g.camera,
                     Some(want) => Some(pick_camera(p, &g.cameras, want)?),
                 };
+                cameras = g
+                    .cameras
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(i, (_, name, view))| {
+                        let label = match name {
+                            Some(n) => format!("{i} ({n})"),
+                            None => i.to_string(),
+                        };
+                        view.map(|v| (label, v))
+                    })
+                    .collect();
                 lights = std::mem::take(&mut g.lights);
                 let bare = g.groups.iter().filter(|g| g.untextured).count();
                 if bare > 0 {
@@ -384,6 +397,7 @@ impl SceneArgs {
             report,
             extra,
             camera,
+            cameras,
             notice,
             lights,
             no_uvs,
@@ -516,6 +530,7 @@ impl SceneArgs {
             report: mesh_report,
             extra,
             camera: gltf_camera,
+            cameras: gltf_cameras,
             notice,
             lights: file_lights,
             no_uvs,
@@ -556,13 +571,9 @@ impl SceneArgs {
         let mut ortho = None;
         let (eye, target) = match (self.eye, self.target, &self.mesh) {
             (None, None, MeshSpec::Gltf(_)) if gltf_camera.is_some() => {
-                let cam = gltf_camera.unwrap();
-                if self.fov.is_none() {
-                    fov = cam.yfov_deg.clamp(1.0, 170.0);
-                }
-                ortho = cam.ortho;
-                let along = (((lo + hi) * 0.5 - cam.eye).dot(cam.forward)).max(radius * 0.1);
-                (cam.eye, cam.eye + cam.forward * along)
+                let cam = camera_of_gltf(&gltf_camera.unwrap(), centre, radius, self.fov);
+                (fov, ortho) = (cam.fov_y_deg, cam.ortho);
+                (cam.eye, cam.target)
             }
             (e, t, MeshSpec::Quad) => (
                 e.map_or(DEFAULT_EYE, |v| v.0),
@@ -643,6 +654,10 @@ impl SceneArgs {
             props: self.props()?,
             notice,
             environment: self.environment()?,
+            file_cameras: gltf_cameras
+                .iter()
+                .map(|(label, c)| (label.clone(), camera_of_gltf(c, centre, radius, self.fov)))
+                .collect(),
         })
     }
 
@@ -718,6 +733,26 @@ pub fn light_of_gltf(l: &relief_core::gltf_file::GltfLight) -> Light {
             inverse_square: true,
             ..Light::point(l.position, color, intensity)
         },
+    }
+}
+
+/// A glTF camera as a view of a scene centred at `centre` of `radius`: its position, its axis
+/// (the target the point on it nearest the centre, which the viewer then orbits), its field of
+/// view unless `fov` replaces it, its orthographic size.
+pub fn camera_of_gltf(
+    cam: &relief_core::gltf_file::GltfCamera,
+    centre: Vec3,
+    radius: f32,
+    fov: Option<f32>,
+) -> Camera {
+    let along = ((centre - cam.eye).dot(cam.forward)).max(radius * 0.1);
+    Camera {
+        ortho: cam.ortho,
+        ..Camera::new(
+            cam.eye,
+            cam.eye + cam.forward * along,
+            fov.unwrap_or(cam.yfov_deg.clamp(1.0, 170.0)),
+        )
     }
 }
 

@@ -12,6 +12,7 @@ mod values;
 mod work;
 
 use anyhow::Result;
+pub use build::camera_of_gltf;
 pub use checks::*;
 use clap::Args;
 use glam::Mat4;
@@ -315,6 +316,8 @@ pub struct MeshParts {
     pub extra: Vec<(Mesh, Material)>,
     /// A glTF scene's first perspective camera.
     pub camera: Option<relief_core::gltf_file::GltfCamera>,
+    /// Every camera of a glTF scene, as `--camera` lists them (`0`, `1 (top)`, ...).
+    pub cameras: Vec<(String, relief_core::gltf_file::GltfCamera)>,
     /// What is drawn otherwise than the file asks, for the viewer's panel (`-v` prints it with
     /// the report): primitives without texture coordinates.
     pub notice: Option<String>,
@@ -342,6 +345,9 @@ pub struct CpuScene {
     pub notice: Option<String>,
     /// The environment of `--env` (`None`: the uniform ambient sky).
     pub environment: Option<relief_core::env::Environment>,
+    /// A glTF file's cameras as views of this scene, labelled as `--camera` names them (the
+    /// viewer's cameras menu).
+    pub file_cameras: Vec<(String, Camera)>,
 }
 
 /// The scene options with every default, as `relief render` with no arguments has them.

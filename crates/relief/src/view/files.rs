@@ -195,6 +195,16 @@ impl Model {
         match args.load_mesh_parts(split) {
             Ok(parts) => {
                 self.radius = radius_of(&parts.mesh);
+                let (lo, hi) = parts.mesh.bounds();
+                self.file_cameras = parts
+                    .cameras
+                    .iter()
+                    .map(|(label, c)| {
+                        let view =
+                            crate::args::camera_of_gltf(c, (lo + hi) * 0.5, self.radius, None);
+                        (label.clone(), view)
+                    })
+                    .collect();
                 self.mesh_is_plane = relief_render::resources::plane_of(&parts.mesh).is_some();
                 self.mesh = parts.mesh;
                 self.mesh_name = parts.name;

@@ -69,6 +69,8 @@ pub struct Model {
     pub split: Option<f32>,
     pub orbit: Orbit,
     pub(super) home: Orbit,
+    /// A glTF file's cameras, labelled as `--camera` names them (the panel's cameras menu).
+    pub file_cameras: Vec<(String, relief_render::Camera)>,
     /// The last load error (shown in the panel), or an informational line.
     pub message: Option<String>,
     /// What the mesh file's loader said should be seen ([`crate::args::MeshParts::notice`]).
@@ -163,6 +165,7 @@ impl Model {
             split: None,
             orbit,
             home: orbit,
+            file_cameras: cpu.file_cameras,
             message: None,
             mesh_notice: notice.clone(),
             last_drop: None,
@@ -279,6 +282,22 @@ impl Model {
 
     pub fn reset_view(&mut self) {
         self.orbit = self.home;
+    }
+
+    /// Views through the file's camera `i` ([`Model::file_cameras`]): the orbit starts from
+    /// it (an orthographic one stays orthographic).
+    pub fn use_file_camera(&mut self, i: usize) {
+        if let Some((label, c)) = self.file_cameras.get(i) {
+            self.orbit = Orbit::from_camera(c);
+            self.message = Some(format!(
+                "camera {label}{}",
+                if c.ortho.is_some() {
+                    ", orthographic"
+                } else {
+                    ""
+                }
+            ));
+        }
     }
 
     /// Frames the mesh: target its centre, back off to fit its bounding sphere.

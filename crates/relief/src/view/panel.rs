@@ -407,6 +407,30 @@ pub(super) fn panel_ui(ui: &mut egui::Ui, m: &mut Model, stats: &Stats) {
     }
     ui.checkbox(&mut m.orbit_lights, "orbit (animate)");
     ui.checkbox(&mut m.spin, "turntable (turn the camera)");
+    // A glTF file's own cameras: the view starts from the one chosen.
+    if !m.file_cameras.is_empty() {
+        let mut chosen = None;
+        egui::ComboBox::from_label("file's cameras")
+            .selected_text("view through…")
+            .show_ui(ui, |ui| {
+                for (i, (label, c)) in m.file_cameras.iter().enumerate() {
+                    let kind = if c.ortho.is_some() {
+                        " (orthographic)"
+                    } else {
+                        ""
+                    };
+                    if ui
+                        .selectable_label(false, format!("camera {label}{kind}"))
+                        .clicked()
+                    {
+                        chosen = Some(i);
+                    }
+                }
+            });
+        if let Some(i) = chosen {
+            m.use_file_camera(i);
+        }
+    }
     let mut remove = None;
     let mut make_directional = None;
     for (i, l) in m.lights.iter_mut().enumerate() {

@@ -937,3 +937,44 @@ fn dropped_ktx2_and_dds_maps_join_the_material() {
     }
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn the_files_cameras_are_offered_and_an_orthographic_one_stays_orthographic() {
+    let dir = std::env::temp_dir().join(format!("relief-view-cams-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let plain = std::fs::read_to_string(write_two_material_gltf(&dir)).unwrap();
+    let gltf = plain
+        .replace(
+            r#""scenes": [{"nodes": [0]}], "nodes": [{"mesh": 0}],"#,
+            r#""scenes": [{"nodes": [0, 1, 2]}], "nodes": [{"mesh": 0},
+ {"camera": 0, "translation": [0, 1, 3]},
+ {"camera": 1, "name": "plan", "translation": [0, 4, 0], "rotation": [-0.7071068, 0, 0, 0.7071068]}],
+ "cameras": [{"type": "perspective", "perspective": {"yfov": 0.6, "znear": 0.05}},
+ {"type": "orthographic", "orthographic": {"xmag": 2, "ymag": 1.5, "znear": 0.1, "zfar": 10}}],"#,
+        );
+    assert_ne!(gltf, plain, "the cameras were not added");
+    let path = dir.join("cams.gltf");
+    std::fs::write(&path, gltf).unwrap();
+    let args = SceneArgs {
+        mesh: MeshSpec::Gltf(path),
+        ..crate::args::default_scene_args()
+    };
+    let mut m = Model::new(&args).unwrap();
+    let labels: Vec<&str> = m.file_cameras.iter().map(|(l, _)| l.as_str()).collect();
+    assert_eq!(labels, ["0", "1 (plan)"]);
+    // The first perspective camera is the starting view; the plan view is orthographic, from
+    // above, and stays so as the orbit zooms.
+    assert!((m.orbit.eye() - Vec3::new(0.0, 1.0, 3.0)).length() < 1e-3);
+    m.use_file_camera(1);
+    let c = m.orbit.camera();
+    assert!((c.ortho.unwrap() - 1.5).abs() < 1e-4, "{:?}", c.ortho);
+    assert!(
+        (c.eye - Vec3::new(0.0, 4.0, 0.0)).length() < 1e-3,
+        "{}",
+        c.eye
+    );
+    m.orbit.zoom(500.0);
+    assert!(m.orbit.camera().ortho.unwrap() < 1.5);
+    assert!(m.message.clone().unwrap().contains("orthographic"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}
