@@ -69,7 +69,8 @@ pub struct Caster {
     /// Model space → the view's clip space.
     pub clip_from_model: [f32; 16],
     /// x = how far each vertex is pushed inward ([`caster_push`], times the vertex's
-    /// [`crate::GpuMesh::shadow_offsets`]), yzw unused.
+    /// [`crate::GpuMesh::shadow_offsets`]); y = a cut-out caster's alpha cutoff, zw = its UV
+    /// scale ([`cutoff_of`]).
     pub push: [f32; 4],
 }
 /// The size of [`Caster`].
@@ -297,9 +298,25 @@ fn up_for(dir: Vec3) -> Vec3 {
 
 /// The casters' depth pass and the maps it draws into, and the surface shader's bind group
 /// (group 2) that reads them.
+/// The alpha below which a caster's fragments cast no shadow: glTF's `alphaCutoff` for MASK,
+/// one half for BLEND (a blended surface shadows where it is more than half opaque); `None`
+/// for an opaque caster, drawn without reading its albedo.
+pub fn cutoff_of(surface: &relief_core::SurfaceMode) -> Option<f32> {
+    match surface.alpha {
+        relief_core::material::AlphaMode::Opaque => None,
+        relief_core::material::AlphaMode::Mask(c) => Some(c),
+        relief_core::material::AlphaMode::Blend => Some(0.5),
+    }
+}
+
 pub(crate) struct ShadowMaps {
     device: wgpu::Device,
     pipeline: wgpu::RenderPipeline,
+    /// Cut-out casters' pipeline: their albedo's alpha read per fragment ([`cutoff_of`]).
+    cutout: wgpu::RenderPipeline,
+    /// Its group 1: the caster's albedo and a sampler.
+    albedo_layout: wgpu::BindGroupLayout,
+    albedo_sampler: wgpu::Sampler,
     caster_layout: wgpu::BindGroupLayout,
     /// mesh/object_shadows.wgsl's group 2: the maps, their comparison sampler, [`ShadowGlobals`] and the maps
     /// again as floats (raw depths for the penumbrae's blocker search).
@@ -324,7 +341,7 @@ impl ShadowMaps {
             label: Some("relief shadow caster"),
             entries: &[wgpu::BindGroupLayoutEntry {
                 binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX,
+                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
                 ty: wgpu::BindingType::Buffer {
                     ty: wgpu::BufferBindingType::Uniform,
                     has_dynamic_offset: true,
@@ -333,53 +350,100 @@ impl ShadowMaps {
                 count: None,
             }],
         });
-        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("relief shadow caster"),
-            bind_group_layouts: &[Some(&caster_layout)],
-            immediate_size: 0,
-        });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("relief shadow caster"),
-            layout: Some(&pipeline_layout),
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_shadow"),
-                compilation_options: Default::default(),
-                buffers: &[
-                    Some(Vertex::layout()),
-                    Some(wgpu::VertexBufferLayout {
-                        array_stride: 12,
-                        step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &wgpu::vertex_attr_array![6 => Float32x3],
-                    }),
-                ],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                // Both sides: a caster may be an open quad.
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                // Pushes the stored depths back so that a caster's lit faces do not shadow
-                // themselves (shadow acne), more where a face is steep to the light: by the
-                // depth its slope spans over the filter's reach (the 3×3 taps' bilinear
-                // comparisons read 2 texels out; 2.5 left a faint moiré on a cube's faces).
-                bias: wgpu::DepthBiasState {
-                    constant: 8,
-                    slope_scale: 4.0,
-                    clamp: 0.0,
+        let albedo_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("relief cut-out caster"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
                 },
-            }),
-            multisample: Default::default(),
-            fragment: None,
-            multiview_mask: None,
-            cache: None,
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
         });
+        // The surface's own sampling: repeating, trilinear.
+        let albedo_sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("relief cut-out caster"),
+            address_mode_u: wgpu::AddressMode::Repeat,
+            address_mode_v: wgpu::AddressMode::Repeat,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            ..Default::default()
+        });
+        let caster_pipeline = |layouts: &[Option<&wgpu::BindGroupLayout>],
+                               vs: &str,
+                               fs: Option<&str>| {
+            let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+                label: Some("relief shadow caster"),
+                bind_group_layouts: layouts,
+                immediate_size: 0,
+            });
+            device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("relief shadow caster"),
+                layout: Some(&pipeline_layout),
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: Some(vs),
+                    compilation_options: Default::default(),
+                    buffers: &[
+                        Some(Vertex::layout()),
+                        Some(wgpu::VertexBufferLayout {
+                            array_stride: 12,
+                            step_mode: wgpu::VertexStepMode::Vertex,
+                            attributes: &wgpu::vertex_attr_array![6 => Float32x3],
+                        }),
+                    ],
+                },
+                primitive: wgpu::PrimitiveState {
+                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    // Both sides: a caster may be an open quad.
+                    cull_mode: None,
+                    ..Default::default()
+                },
+                depth_stencil: Some(wgpu::DepthStencilState {
+                    format: DEPTH,
+                    depth_write_enabled: Some(true),
+                    depth_compare: Some(wgpu::CompareFunction::Less),
+                    stencil: Default::default(),
+                    // Pushes the stored depths back so that a caster's lit faces do not
+                    // shadow themselves (shadow acne), more where a face is steep to the
+                    // light: by the depth its slope spans over the filter's reach (the 3×3
+                    // taps' bilinear comparisons read 2 texels out; 2.5 left a faint moiré on
+                    // a cube's faces).
+                    bias: wgpu::DepthBiasState {
+                        constant: 8,
+                        slope_scale: 4.0,
+                        clamp: 0.0,
+                    },
+                }),
+                multisample: Default::default(),
+                fragment: fs.map(|entry| wgpu::FragmentState {
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    targets: &[],
+                }),
+                multiview_mask: None,
+                cache: None,
+            })
+        };
+        let pipeline = caster_pipeline(&[Some(&caster_layout)], "vs_shadow", None);
+        let cutout = caster_pipeline(
+            &[Some(&caster_layout), Some(&albedo_layout)],
+            "vs_cutout",
+            Some("fs_cutout"),
+        );
         let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
             label: Some("relief shadows"),
             entries: &[
@@ -443,6 +507,9 @@ impl ShadowMaps {
         ShadowMaps {
             device: device.clone(),
             pipeline,
+            cutout,
+            albedo_layout,
+            albedo_sampler,
             caster_layout,
             layout,
             sampler,
@@ -487,9 +554,15 @@ impl ShadowMaps {
         for v in 0..views as usize {
             let clip_from_view = Mat4::from_cols_array_2d(&globals.clip_from_view[v]);
             for (c, (o, push)) in casters.iter().enumerate() {
+                let uv_scale = if o.tiles {
+                    scene.shading.uv_scale.to_array()
+                } else {
+                    [1.0; 2]
+                };
+                let cutoff = cutoff_of(&o.material.surface).unwrap_or(0.0);
                 let caster = Caster {
                     clip_from_model: (clip_from_view * camera_view * o.model).to_cols_array(),
-                    push: [*push, 0.0, 0.0, 0.0],
+                    push: [*push, cutoff, uv_scale[0], uv_scale[1]],
                 };
                 let at = (v * casters.len() + c) * stride;
                 bytes[at..at + CASTER_BYTES].copy_from_slice(bytemuck::bytes_of(&caster));
@@ -514,6 +587,28 @@ impl ShadowMaps {
                 }),
             }],
         });
+        // A cut-out caster's albedo, once a frame for all views.
+        let albedo_groups: Vec<Option<wgpu::BindGroup>> = casters
+            .iter()
+            .map(|(o, _)| {
+                cutoff_of(&o.material.surface).map(|_| {
+                    self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                        label: Some("relief cut-out caster"),
+                        layout: &self.albedo_layout,
+                        entries: &[
+                            wgpu::BindGroupEntry {
+                                binding: 0,
+                                resource: wgpu::BindingResource::TextureView(&o.material.albedo),
+                            },
+                            wgpu::BindGroupEntry {
+                                binding: 1,
+                                resource: wgpu::BindingResource::Sampler(&self.albedo_sampler),
+                            },
+                        ],
+                    })
+                })
+            })
+            .collect();
         for v in 0..views {
             let layer = maps.create_view(&wgpu::TextureViewDescriptor {
                 dimension: Some(wgpu::TextureViewDimension::D2),
@@ -536,9 +631,15 @@ impl ShadowMaps {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            pass.set_pipeline(&self.pipeline);
             for (c, (o, _)) in casters.iter().enumerate() {
                 let offset = ((v as usize * casters.len() + c) * stride) as u32;
+                match &albedo_groups[c] {
+                    Some(group) => {
+                        pass.set_pipeline(&self.cutout);
+                        pass.set_bind_group(1, group, &[]);
+                    }
+                    None => pass.set_pipeline(&self.pipeline),
+                }
                 pass.set_bind_group(0, &caster_bg, &[offset]);
                 pass.set_vertex_buffer(0, o.mesh.vertices.slice(..));
                 pass.set_vertex_buffer(1, o.mesh.shadow_offsets.slice(..));

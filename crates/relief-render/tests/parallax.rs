@@ -956,6 +956,69 @@ fn objects_cast_the_shadows_their_geometry_predicts() {
     );
 }
 
+#[test]
+fn a_cut_out_caster_shadows_only_where_it_is_opaque() {
+    // A plane floating at 0.3 over the floor, 0.6 wide, its albedo transparent on its left half
+    // (alpha 0) and opaque on its right: MASK at 0.5 (and BLEND, which casts where over half
+    // opaque). A light along (1, 0.5, 0) throws the plane's shadow 0.6 to the left: the opaque
+    // half's onto x in −0.6..−0.3, the transparent half's (none) onto x in −0.9..−0.6, both
+    // clear of the plane as the camera above sees it (its edge hides the floor from x = −0.34
+    // on: the debug view draws the plane whole).
+    let plane = |alpha: relief_core::material::AlphaMode| {
+        let mut s = shadow_floor(1.0);
+        let mut m = Material::constant([200, 200, 200, 255], Vec3::Z);
+        m.albedo = image::RgbaImage::from_fn(8, 1, |x, _| {
+            image::Rgba([200, 200, 200, if x < 4 { 0 } else { 255 }])
+        });
+        m.surface.alpha = alpha;
+        s.extra.push((
+            Mesh::quad(),
+            m,
+            Mat4::from_translation(Vec3::new(0.0, 0.3, 0.0)) * Mat4::from_scale(Vec3::splat(0.3)),
+        ));
+        s.lights = vec![Light::directional(Vec3::new(1.0, 0.5, 0.0), Vec3::ONE, 1.0)];
+        s.shading.debug = DebugView::Shadow;
+        s
+    };
+    // The shadow view's mean over a band of the floor (x0..x1, |z| < 0.15).
+    let band = |s: &TestScene, img: &Image, x0: f32, x1: f32| {
+        let aspect = s.size.0 as f32 / s.size.1 as f32;
+        let vp = s.camera.projection(aspect) * s.camera.view();
+        let (mut sum, mut n) = (0.0, 0.0);
+        for i in 0..20 {
+            for k in 0..10 {
+                let p = Vec3::new(
+                    x0 + (x1 - x0) * (i as f32 + 0.5) / 20.0,
+                    0.0,
+                    -0.15 + 0.3 * (k as f32 + 0.5) / 10.0,
+                );
+                let c = vp * p.extend(1.0);
+                let (nx, ny) = (c.x / c.w, c.y / c.w);
+                let px = ((nx * 0.5 + 0.5) * s.size.0 as f32) as u32;
+                let py = ((0.5 - ny * 0.5) * s.size.1 as f32) as u32;
+                sum += img.px(px, py)[0] as f32;
+                n += 1.0;
+            }
+        }
+        sum / n
+    };
+    use relief_core::material::AlphaMode;
+    for alpha in [AlphaMode::Mask(0.5), AlphaMode::Blend] {
+        let s = plane(alpha);
+        let img = s.render();
+        let (under_opaque, under_clear) =
+            (band(&s, &img, -0.55, -0.38), band(&s, &img, -0.85, -0.65));
+        assert!(
+            under_opaque < 20.0 && under_clear > 235.0,
+            "{alpha:?}: the opaque half's shadow {under_opaque}, the clear half's {under_clear}"
+        );
+    }
+    // The same plane opaque shadows both bands: the cut is the albedo's alpha, not the plane.
+    let s = plane(AlphaMode::Opaque);
+    let img = s.render();
+    assert!(band(&s, &img, -0.85, -0.65) < 20.0);
+}
+
 /// The objects `s` draws into its shadow maps (`relief_render::shadow::casters`), by index.
 fn caster_indices(s: &TestScene) -> Vec<usize> {
     s.draw(gpu(), |scene| {
