@@ -8,6 +8,11 @@ fn none() -> &'static Path {
     Path::new("test")
 }
 
+/// `img` encoded as `kind` with `codec`, its whole chain, Y up in and out.
+fn enc(img: &DynamicImage, kind: MapKind, codec: Codec) -> Result<(Texture, Quality)> {
+    encode(img, kind, codec, true, (NormalY::Up, NormalY::Up), none())
+}
+
 fn builtin(b: Builtin, size: u32) -> crate::Material {
     b.material(size, 0.1)
 }
@@ -37,15 +42,7 @@ fn bc5_normals_decode_within_two_levels_and_mip_one_is_the_renormalised_mean() {
     // the most 8 steps between a block's two endpoints can).
     let m = builtin(Builtin::Dunes, 256);
     let img = normal_image(&m.normal);
-    let (t, q) = encode(
-        &img,
-        MapKind::Normal,
-        Codec::Bc5,
-        true,
-        (NormalY::Up, NormalY::Up),
-        none(),
-    )
-    .unwrap();
+    let (t, q) = enc(&img, MapKind::Normal, Codec::Bc5).unwrap();
     assert_eq!(t.levels.len(), 9);
     let source: Vec<u8> = img.to_rgb8().pixels().flat_map(|p| [p[0], p[1]]).collect();
     let level0 = t.decode_level(0);
@@ -71,15 +68,7 @@ fn bc5_normals_decode_within_two_levels_and_mip_one_is_the_renormalised_mean() {
 fn bc7_albedo_keeps_its_colour_and_its_mips_average_in_linear_light() {
     let m = builtin(Builtin::Bricks, 64);
     let img = DynamicImage::ImageRgba8(m.albedo.clone());
-    let (t, q) = encode(
-        &img,
-        MapKind::Albedo,
-        Codec::Bc7,
-        true,
-        (NormalY::Up, NormalY::Up),
-        none(),
-    )
-    .unwrap();
+    let (t, q) = enc(&img, MapKind::Albedo, Codec::Bc7).unwrap();
     assert!(t.srgb);
     assert!(q.psnr > 35.0, "{q:?}");
     let chain = crate::mip::srgb_chain(m.albedo.as_raw(), 64, 64);
@@ -93,15 +82,7 @@ fn bc7_albedo_keeps_its_colour_and_its_mips_average_in_linear_light() {
         8,
         image::Rgba([200, 40, 90, 255]),
     ));
-    let (t, q) = encode(
-        &flat,
-        MapKind::Albedo,
-        Codec::Bc7,
-        true,
-        (NormalY::Up, NormalY::Up),
-        none(),
-    )
-    .unwrap();
+    let (t, q) = enc(&flat, MapKind::Albedo, Codec::Bc7).unwrap();
     assert!(q.psnr > 45.0, "{q:?}");
     assert_eq!(&t.decode_level(3)[..4], &[200, 40, 90, 255]);
 }
@@ -112,15 +93,7 @@ fn heights_in_r16_are_exact_and_bc4_is_close() {
     let luma: Vec<u16> = m.height.to_luma16();
     let img =
         DynamicImage::ImageLuma16(image::ImageBuffer::from_raw(64, 64, luma.clone()).unwrap());
-    let (t, q) = encode(
-        &img,
-        MapKind::Height,
-        Codec::R16,
-        true,
-        (NormalY::Up, NormalY::Up),
-        none(),
-    )
-    .unwrap();
+    let (t, q) = enc(&img, MapKind::Height, Codec::R16).unwrap();
     assert_eq!(q.psnr, f64::INFINITY);
     let back: Vec<u16> = t.levels[0]
         .chunks_exact(2)
@@ -138,15 +111,7 @@ fn heights_in_r16_are_exact_and_bc4_is_close() {
     let img = DynamicImage::ImageLuma16(
         image::ImageBuffer::from_raw(128, 128, d.height.to_luma16()).unwrap(),
     );
-    let (_, q) = encode(
-        &img,
-        MapKind::Height,
-        Codec::Bc4,
-        true,
-        (NormalY::Up, NormalY::Up),
-        none(),
-    )
-    .unwrap();
+    let (_, q) = enc(&img, MapKind::Height, Codec::Bc4).unwrap();
     assert!(q.psnr > 42.0, "{q:?}");
 }
 
@@ -161,7 +126,7 @@ fn odd_sizes_pad_their_blocks_and_every_codec_round_trips_through_both_container
         } else {
             MapKind::Data
         };
-        let (t, _) = encode(&img, kind, codec, true, (NormalY::Up, NormalY::Up), none()).unwrap();
+        let (t, _) = enc(&img, kind, codec).unwrap();
         assert_eq!(t.levels.len(), 6, "{codec}");
         t.check(none()).unwrap();
         for (container, zstd) in [
@@ -188,15 +153,7 @@ fn u64_at(b: &[u8], at: usize) -> u64 {
 #[test]
 fn ktx2_fields_follow_the_specification() {
     let m = builtin(Builtin::Bricks, 64);
-    let (t, _) = encode(
-        &normal_image(&m.normal),
-        MapKind::Normal,
-        Codec::Bc5,
-        true,
-        (NormalY::Up, NormalY::Up),
-        none(),
-    )
-    .unwrap();
+    let (t, _) = enc(&normal_image(&m.normal), MapKind::Normal, Codec::Bc5).unwrap();
     let b = ktx2::write(&t, None).unwrap();
     // §3.1 identifier; §3.2–3.7 header.
     assert_eq!(&b[..12], &ktx2::IDENTIFIER);
@@ -254,15 +211,7 @@ fn ktx2_fields_follow_the_specification() {
     assert_eq!(reader.writer().map(|w| w.starts_with("relief")), Some(true));
     // sRGB BC7 says so; supercompressed levels say their full size.
     let img = DynamicImage::ImageRgba8(m.albedo.clone());
-    let (t, _) = encode(
-        &img,
-        MapKind::Albedo,
-        Codec::Bc7,
-        true,
-        (NormalY::Up, NormalY::Up),
-        none(),
-    )
-    .unwrap();
+    let (t, _) = enc(&img, MapKind::Albedo, Codec::Bc7).unwrap();
     let b = ktx2::write(&t, Some(10)).unwrap();
     assert_eq!(u32_at(&b, 12), 146, "VK_FORMAT_BC7_SRGB_BLOCK");
     assert_eq!(u32_at(&b, 44), ktx2::ZSTANDARD);
@@ -283,15 +232,7 @@ fn ktx2_fields_follow_the_specification() {
 fn dds_fields_follow_the_dx10_layout() {
     let m = builtin(Builtin::Bricks, 32);
     let img = DynamicImage::ImageRgba8(m.albedo.clone());
-    let (t, _) = encode(
-        &img,
-        MapKind::Albedo,
-        Codec::Bc7,
-        true,
-        (NormalY::Up, NormalY::Up),
-        none(),
-    )
-    .unwrap();
+    let (t, _) = enc(&img, MapKind::Albedo, Codec::Bc7).unwrap();
     let b = dds::write(&t).unwrap();
     assert_eq!(&b[..4], b"DDS ");
     assert_eq!(u32_at(&b, 4), 124, "dwSize");
@@ -307,35 +248,11 @@ fn dds_fields_follow_the_dx10_layout() {
 #[test]
 fn what_a_kind_cannot_keep_is_refused_and_bad_files_are_errors() {
     let img = DynamicImage::ImageRgba8(image::RgbaImage::new(8, 8));
-    let e = encode(
-        &img,
-        MapKind::Albedo,
-        Codec::Bc5,
-        true,
-        (NormalY::Up, NormalY::Up),
-        none(),
-    )
-    .unwrap_err();
+    let e = enc(&img, MapKind::Albedo, Codec::Bc5).unwrap_err();
     assert!(e.to_string().contains("bc7, bc1 or rgba8"), "{e}");
-    let e = encode(
-        &img,
-        MapKind::Normal,
-        Codec::Bc4,
-        true,
-        (NormalY::Up, NormalY::Up),
-        none(),
-    )
-    .unwrap_err();
+    let e = enc(&img, MapKind::Normal, Codec::Bc4).unwrap_err();
     assert!(e.to_string().contains("bc5 or rg8"), "{e}");
-    let (t, _) = encode(
-        &img,
-        MapKind::Data,
-        Codec::Bc7,
-        true,
-        (NormalY::Up, NormalY::Up),
-        none(),
-    )
-    .unwrap();
+    let (t, _) = enc(&img, MapKind::Data, Codec::Bc7).unwrap();
     let good = ktx2::write(&t, None).unwrap();
     // Cut short, a level index past the end, an unknown format: errors naming the file.
     for (i, bytes) in [
