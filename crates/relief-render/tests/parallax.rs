@@ -962,8 +962,7 @@ fn a_cut_out_caster_shadows_only_where_it_is_opaque() {
     // (alpha 0) and opaque on its right: MASK at 0.5 (and BLEND, which casts where over half
     // opaque). A light along (1, 0.5, 0) throws the plane's shadow 0.6 to the left: the opaque
     // half's onto x in −0.6..−0.3, the transparent half's (none) onto x in −0.9..−0.6, both
-    // clear of the plane as the camera above sees it (its edge hides the floor from x = −0.34
-    // on: the debug view draws the plane whole).
+    // clear of the plane as the camera above sees it (its edge is over x = −0.34).
     let plane = |alpha: relief_core::material::AlphaMode| {
         let mut s = shadow_floor(1.0);
         let mut m = Material::constant([200, 200, 200, 255], Vec3::Z);

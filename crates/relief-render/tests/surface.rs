@@ -103,6 +103,15 @@ fn a_mask_cuts_where_the_alpha_is_below_its_cutoff() {
         left > 0.1 && (left - right).abs() < 1e-3,
         "opaque: {left}, {right}"
     );
+    // The debug views show the surface as it is drawn: cut where it is cut.
+    let mut normals = scene(with_surface(m.clone(), mask(0.5)), 2.5);
+    normals.shading.debug = relief_render::DebugView::Normals;
+    let img = draw(&normals);
+    let (left, right) = (px(&img, W / 2 - 10, H / 2), px(&img, W / 2 + 10, H / 2));
+    assert!(
+        left.x == 0.0 && right.z > 0.1,
+        "normals view: {left}, {right}"
+    );
 }
 
 #[test]

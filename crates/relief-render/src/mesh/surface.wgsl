@@ -148,6 +148,32 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         n_ts = view_to_tangent * nv;
     }
 
+    var base: vec4<f32>;
+    if ALBEDO_UV1 {
+        // Its own set, shifted by the parallax offset found in the height / normal map's set,
+        // carried over by the local Jacobian between the two sets: screen-space derivatives
+        // give [dx1 dy1] = J [dx dy], so J = [dx1 dy1] [dx dy]^-1. It is exact where one set is
+        // an affine function of the other (one TEXCOORD under two KHR_texture_transforms:
+        // scaled, rotated or mirrored), and the first-order map between unrelated sets.
+        let det = dx.x * dy.y - dx.y * dy.x;
+        var offset1 = uv - in.uv;
+        if abs(det) > 1e-30 {
+            let inv = mat2x2<f32>(vec2<f32>(dy.y, -dx.y), vec2<f32>(-dy.x, dx.x)) * (1.0 / det);
+            offset1 = (mat2x2<f32>(dx1, dy1) * inv) * offset1;
+        }
+        base = textureSampleGrad(albedo_map, material_sampler, in.uv1 + offset1, dx1, dy1);
+    } else {
+        base = map_sample(albedo_map, uv, dx, dy, tp);
+    }
+    // The vertex colour multiplies the base colour and its alpha (glTF 2.0 §3.7.2.1); the
+    // alpha, read at the traced texture coordinate, cuts or blends (ALPHA_MODE). Before the
+    // debug views, so that they show a cut-out surface as it is drawn.
+    base *= in.color;
+    let albedo = base.rgb;
+    if ALPHA_MODE == ALPHA_MASK && base.a < globals.pbr.z {
+        discard;
+    }
+
     switch DEBUG_VIEW {
         case DEBUG_NORMALS: {
             out.color = vec4<f32>(srgb_to_linear(normalize(tangent_to_view * n_ts) * 0.5 + 0.5), 1.0);
@@ -217,30 +243,6 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
         default: {}
     }
 
-    var base: vec4<f32>;
-    if ALBEDO_UV1 {
-        // Its own set, shifted by the parallax offset found in the height / normal map's set,
-        // carried over by the local Jacobian between the two sets: screen-space derivatives
-        // give [dx1 dy1] = J [dx dy], so J = [dx1 dy1] [dx dy]^-1. It is exact where one set is
-        // an affine function of the other (one TEXCOORD under two KHR_texture_transforms:
-        // scaled, rotated or mirrored), and the first-order map between unrelated sets.
-        let det = dx.x * dy.y - dx.y * dy.x;
-        var offset1 = uv - in.uv;
-        if abs(det) > 1e-30 {
-            let inv = mat2x2<f32>(vec2<f32>(dy.y, -dx.y), vec2<f32>(-dy.x, dx.x)) * (1.0 / det);
-            offset1 = (mat2x2<f32>(dx1, dy1) * inv) * offset1;
-        }
-        base = textureSampleGrad(albedo_map, material_sampler, in.uv1 + offset1, dx1, dy1);
-    } else {
-        base = map_sample(albedo_map, uv, dx, dy, tp);
-    }
-    // The vertex colour multiplies the base colour and its alpha (glTF 2.0 §3.7.2.1); the
-    // alpha, read at the traced texture coordinate, cuts or blends (ALPHA_MODE).
-    base *= in.color;
-    let albedo = base.rgb;
-    if ALPHA_MODE == ALPHA_MASK && base.a < globals.pbr.z {
-        discard;
-    }
     let opacity = select(1.0, base.a, ALPHA_MODE == ALPHA_BLEND);
     if UNLIT {
         // KHR_materials_unlit: the base colour as it is; emission still adds.
