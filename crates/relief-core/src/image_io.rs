@@ -98,6 +98,15 @@ pub fn check_set_budget(paths: &[&Path]) -> Result<()> {
     Ok(())
 }
 
+/// Whether `path` begins as a KTX2 or DDS file (its first 12 bytes; false where it cannot be
+/// read).
+pub fn is_texture_file(path: &Path) -> bool {
+    let mut magic = [0u8; 12];
+    std::fs::File::open(path)
+        .and_then(|mut f| std::io::Read::read(&mut f, &mut magic))
+        .is_ok_and(|n| crate::texfile::sniff(&magic[..n]).is_some())
+}
+
 /// A KTX2 or DDS file (sniffed from its first bytes), read whole and checked
 /// ([`crate::texfile::read`]); `None` for any other file. Its level 0 is what relief draws
 /// (decoded on the CPU; relief builds its own mip chain from it).
@@ -106,13 +115,10 @@ pub fn read_texture_file(path: &Path) -> Result<Option<crate::texfile::Texture>>
         path: path.to_owned(),
         source,
     };
-    let mut magic = [0u8; 12];
-    let mut file = std::fs::File::open(path).map_err(io)?;
-    let n = std::io::Read::read(&mut file, &mut magic).map_err(io)?;
-    if crate::texfile::sniff(&magic[..n]).is_none() {
+    if !is_texture_file(path) {
         return Ok(None);
     }
-    let len = file.metadata().map_err(io)?.len();
+    let len = std::fs::metadata(path).map_err(io)?.len();
     if len > memory_budget() {
         return Err(CoreError::BadImage {
             path: path.to_owned(),

@@ -14,16 +14,9 @@ use std::path::{Path, PathBuf};
 /// those files decode to (so the two materials differ only in how they reach the GPU).
 fn files(dir: &Path) -> ([PathBuf; 2], [PathBuf; 2]) {
     let m = relief_core::procedural::Builtin::Dunes.material(128, 0.05);
-    let normal_rgb: Vec<u8> = m
-        .normal
-        .texels
-        .iter()
-        .flat_map(|&n| {
-            relief_core::normal_map::encode_texel(n, NormalY::Up).map(|c| (c * 255.0).round() as u8)
-        })
-        .collect();
-    let normal =
-        image::DynamicImage::ImageRgb8(image::RgbImage::from_raw(128, 128, normal_rgb).unwrap());
+    let normal = image::DynamicImage::ImageRgba8(
+        image::RgbaImage::from_raw(128, 128, m.normal.encode_rgba8(NormalY::Up)).unwrap(),
+    );
     let albedo = image::DynamicImage::ImageRgba8(m.albedo.clone());
     let y = (NormalY::Up, NormalY::Up);
     let mut ktx = Vec::new();

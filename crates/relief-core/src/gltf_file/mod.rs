@@ -407,23 +407,12 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
         if let Some(cam) = node.camera() {
             let name = cam.name().or(node.name()).map(str::to_string);
             all_cameras.push((node.index(), name, None));
-            match cam.projection() {
-                gltf::camera::Projection::Perspective(p) => cameras.push((
-                    node.index(),
-                    GltfCamera {
-                        eye: world.transform_point3(Vec3::ZERO),
-                        forward: world
-                            .transform_vector3(Vec3::NEG_Z)
-                            .normalize_or(Vec3::NEG_Z),
-                        up: world.transform_vector3(Vec3::Y).normalize_or(Vec3::Y),
-                        yfov_deg: p.yfov().to_degrees(),
-                        ortho: None,
-                    },
-                )),
+            // Placed by its node; a perspective camera has a field of view, an orthographic one
+            // a half-height (ymag in its own units: the node's scale along its Y applies).
+            let (yfov_deg, ortho) = match cam.projection() {
+                gltf::camera::Projection::Perspective(p) => (p.yfov().to_degrees(), None),
                 gltf::camera::Projection::Orthographic(o) => {
-                    // ymag in the camera's own units: the node's scale along its Y applies.
-                    let scale = world.transform_vector3(Vec3::Y).length();
-                    let ymag = o.ymag().abs() * scale;
+                    let ymag = o.ymag().abs() * world.transform_vector3(Vec3::Y).length();
                     if !(ymag.is_finite() && ymag > 0.0) {
                         return Err(bad(
                             path,
@@ -434,20 +423,21 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                             ),
                         ));
                     }
-                    cameras.push((
-                        node.index(),
-                        GltfCamera {
-                            eye: world.transform_point3(Vec3::ZERO),
-                            forward: world
-                                .transform_vector3(Vec3::NEG_Z)
-                                .normalize_or(Vec3::NEG_Z),
-                            up: world.transform_vector3(Vec3::Y).normalize_or(Vec3::Y),
-                            yfov_deg: 45.0,
-                            ortho: Some(ymag),
-                        },
-                    ))
+                    (45.0, Some(ymag))
                 }
-            }
+            };
+            cameras.push((
+                node.index(),
+                GltfCamera {
+                    eye: world.transform_point3(Vec3::ZERO),
+                    forward: world
+                        .transform_vector3(Vec3::NEG_Z)
+                        .normalize_or(Vec3::NEG_Z),
+                    up: world.transform_vector3(Vec3::Y).normalize_or(Vec3::Y),
+                    yfov_deg,
+                    ortho,
+                },
+            ));
         }
         if let Some(light) = node.light() {
             lights.push((node.index(), gltf_light(path, &light, world)?));

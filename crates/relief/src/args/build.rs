@@ -483,21 +483,30 @@ impl SceneArgs {
             return Ok((builtin(BuiltinSpec::default())?, report));
         }
         let mut material = Material::from_files(&files, self.height_scale)?;
-        // GPU texture files: what they hold (render -v says how each was uploaded).
-        for p in [files.albedo, files.normal, files.height]
+        // GPU texture files: what they hold (render -v says how each was uploaded), from the
+        // levels the material kept; the others were decoded on the CPU.
+        let native = [&material.native.albedo, &material.native.normal, &None];
+        for (p, kept) in [files.albedo, files.normal, files.height]
             .into_iter()
-            .flatten()
+            .zip(native)
         {
-            if let Ok(Some(t)) = relief_core::image_io::read_texture_file(p) {
-                report.push(format!(
+            let Some(p) = p.filter(|p| relief_core::image_io::is_texture_file(p)) else {
+                continue;
+            };
+            report.push(match kept {
+                Some(t) => format!(
                     "{}: {} {}×{} with {} level(s)",
                     p.display(),
                     t.codec,
                     t.width,
                     t.height,
                     t.levels.len()
-                ));
-            }
+                ),
+                None => format!(
+                    "{}: a texture file, level 0 decoded on the CPU",
+                    p.display()
+                ),
+            });
         }
         material.pbr_factors = mtl_factors;
         if let Some(mtl) = mtl_emission {

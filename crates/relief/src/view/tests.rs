@@ -901,15 +901,9 @@ fn dropped_ktx2_and_dds_maps_join_the_material() {
     let dir = std::env::temp_dir().join(format!("relief-view-ktx2-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let bricks = relief_core::procedural::Builtin::Dunes.material(64, 0.05);
-    let rgb: Vec<u8> = bricks
-        .normal
-        .texels
-        .iter()
-        .flat_map(|&n| {
-            relief_core::normal_map::encode_texel(n, NormalY::Up).map(|c| (c * 255.0).round() as u8)
-        })
-        .collect();
-    let img = image::DynamicImage::ImageRgb8(image::RgbImage::from_raw(64, 64, rgb).unwrap());
+    let img = image::DynamicImage::ImageRgba8(
+        image::RgbaImage::from_raw(64, 64, bricks.normal.encode_rgba8(NormalY::Up)).unwrap(),
+    );
     let y = (NormalY::Up, NormalY::Up);
     for (name, container) in [
         ("wall_normal.ktx2", Container::Ktx2),
