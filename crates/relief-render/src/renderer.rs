@@ -294,16 +294,18 @@ struct PipelineKey {
 impl PipelineKey {
     /// `baked`: the ambient occlusion is a bake bound as the occlusion map.
     fn new(scene: &Scene, object: &Object, object_shadows: u32, baked: bool) -> PipelineKey {
-        // Triplanar mapping is drawn with normal mapping: the planes' relief is not traced.
+        // Triplanar mapping traces each plane's parallax (mesh/triplanar.wgsl), but what reads
+        // the height field at one texture coordinate is not drawn: the relief's self-shadows,
+        // its ambient occlusion and the silhouette cut.
         let triplanar =
             object.tiles && matches!(scene.shading.mapping, crate::Mapping::Triplanar { .. });
-        let mut shading = scene.shading;
-        if triplanar && shading.technique.uses_height() {
-            shading.technique = Technique::Normal;
-        }
-        let s = &shading;
-        let shadows = s.shadows.for_technique(s.technique);
-        let ao = s.ao_radius > 0.0 && s.technique.uses_height() && !baked;
+        let s = &scene.shading;
+        let shadows = if triplanar {
+            Shadows::Off
+        } else {
+            s.shadows.for_technique(s.technique)
+        };
+        let ao = s.ao_radius > 0.0 && s.technique.uses_height() && !baked && !triplanar;
         PipelineKey {
             ao,
             occlusion_map: object.material.has_occlusion || baked,
@@ -313,7 +315,7 @@ impl PipelineKey {
             penumbra: shadows == Shadows::Exact
                 && scene.lights.iter().take(MAX_LIGHTS).any(|l| l.has_size(s)),
             offset_limit: s.offset_limit,
-            silhouette: s.silhouette,
+            silhouette: s.silhouette && !triplanar,
             toksvig: s.toksvig,
             albedo_uv1: object.mesh.has_uv1,
             tile_pow2: s.technique == Technique::Exact && {

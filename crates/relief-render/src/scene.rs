@@ -526,8 +526,9 @@ pub enum Mapping {
     Uv,
     /// Triplanar: projected along the three object-space axes, blended by the normal's
     /// components to the power `sharpness`, `scale` object units per repeat of the material.
-    /// Drawn with normal mapping (a parallax technique falls back to it: the planes' relief
-    /// is not traced). See mesh/triplanar.wgsl.
+    /// A parallax technique traces each plane of weight at least 0.05 in the plane's own
+    /// tangent frame; the relief's self-shadows, `--ao` and the silhouette are not drawn.
+    /// See mesh/triplanar.wgsl.
     Triplanar {
         /// Object-space units per repeat.
         scale: f32,

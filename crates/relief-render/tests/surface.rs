@@ -219,8 +219,11 @@ fn an_unlit_material_shows_its_base_colour_whatever_lights_it() {
 fn triplanar_mapping_equals_uv_mapping_on_a_face_down_each_axis() {
     // The quad turned to face +Y, +Z and +X (as a mesh: object space turns with it), with the
     // UVs the quad has: projected along its axis, the material lands where those UVs put it,
-    // upright and unmirrored, and the whiteout-reoriented normals light it the same.
+    // upright and unmirrored, the whiteout-reoriented normals light it the same, and each
+    // plane's parallax, traced in the plane's own tangent frame, moves it as the UV-mapped
+    // face's does (the relief's self-shadows are off: triplanar mapping does not draw them).
     use glam::Mat4;
+    use relief_render::Shadows;
     let turns = [
         ("+Y", Mat4::IDENTITY),
         ("+Z", Mat4::from_rotation_x(std::f32::consts::FRAC_PI_2)),
@@ -242,34 +245,47 @@ fn triplanar_mapping_equals_uv_mapping_on_a_face_down_each_axis() {
         let n = turn.transform_vector3(Vec3::Y);
         let mut s = TestScene::new(mesh, bricks.clone());
         s.size = (W, H);
-        // Looking at the face from along its normal, a little off the axis.
+        // Looking at the face from well off its normal, so that the parallax shows.
         let side = if n.y.abs() > 0.5 { Vec3::Z } else { Vec3::Y };
-        s.camera = Camera::new(n * 2.6 + side * 0.3, Vec3::ZERO, 50.0);
-        s.shading.technique = Technique::Normal;
+        s.camera = Camera::new(n * 2.2 + side * 1.2, Vec3::ZERO, 50.0);
+        s.shading.shadows = Shadows::Off;
         s.lights = vec![Light::directional(
             n + side * 0.5 + n.cross(side) * 0.4,
             Vec3::ONE,
             1.0,
         )];
-        let uv = s.render();
-        s.shading.mapping = relief_render::Mapping::Triplanar {
-            scale: 2.0,
-            sharpness: 4.0,
-        };
-        let tri = s.render();
-        let (max, mean) = uv.diff(&tri);
-        assert!(
-            mean < 0.5 && max <= 8,
-            "face {name}: max {max}, mean {mean}"
-        );
-        // And a shifted projection does change the picture (the test can fail).
-        s.shading.mapping = relief_render::Mapping::Triplanar {
-            scale: 1.7,
-            sharpness: 4.0,
-        };
-        assert!(
-            s.render().diff(&uv).1 > 2.0,
-            "face {name}: scale changes nothing"
-        );
+        let mut flat = None;
+        for technique in [Technique::Normal, Technique::Pom, Technique::Exact] {
+            s.shading.technique = technique;
+            s.shading.mapping = relief_render::Mapping::Uv;
+            let uv = s.render();
+            s.shading.mapping = relief_render::Mapping::Triplanar {
+                scale: 2.0,
+                sharpness: 4.0,
+            };
+            let tri = s.render();
+            let (max, mean) = uv.diff(&tri);
+            assert!(
+                mean < 0.05 && max <= 4,
+                "face {name}, {technique:?}: max {max}, mean {mean}"
+            );
+            // And a shifted projection does change the picture (the test can fail).
+            s.shading.mapping = relief_render::Mapping::Triplanar {
+                scale: 1.7,
+                sharpness: 4.0,
+            };
+            assert!(
+                s.render().diff(&uv).1 > 2.0,
+                "face {name}, {technique:?}: scale changes nothing"
+            );
+            // The parallax is drawn: it moves the picture away from normal mapping's.
+            match &flat {
+                None => flat = Some(tri),
+                Some(f) => assert!(
+                    tri.diff(f).1 > 0.2,
+                    "face {name}, {technique:?}: triplanar draws no parallax"
+                ),
+            }
+        }
     }
 }

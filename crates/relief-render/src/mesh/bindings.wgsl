@@ -61,8 +61,9 @@ override UNLIT: bool = false;
 // Image-based lighting (env.rs): the environment's irradiance (spherical harmonics) and its
 // prefiltered specular cube replace the uniform ambient sky.
 override ENV: bool = false;
-// Triplanar mapping (triplanar.wgsl) instead of the mesh's texture coordinates; the renderer
-// draws it with normal mapping (no parallax).
+// Triplanar mapping (triplanar.wgsl) instead of the mesh's texture coordinates; a parallax
+// technique traces each plane in its own tangent frame. The renderer turns off what reads the
+// height field at one texture coordinate (its self-shadows, --ao, the silhouette cut).
 override TRIPLANAR: bool = false;
 // The normal map holds X and Y as unorm (BC5 uploaded as a texture file gave it): Z is rebuilt.
 override NORMAL_RG: bool = false;

@@ -93,6 +93,29 @@ fn trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
     return t;
 }
 
+// trace(), faded out where the largest offset is under a texel at the sampled mip level: there
+// it cannot be seen, only alias (and it costs the whole march). `exact` is never faded: it is
+// the field's own surface at any footprint.
+fn faded_trace(uv0: vec2<f32>, v: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>) -> Trace {
+    let hsize = vec2<f32>(textureDimensions(height_map, 0));
+    let footprint = max(length(dx * hsize), length(dy * hsize));
+    let lod = max(log2(max(footprint, 1e-8)), 0.0);
+    let max_shift = length(vec2<f32>(v.x, v.y) / max(v.z, 1e-3)) * globals.params.x;
+    let fade = clamp(max_shift * max(hsize.x, hsize.y) / exp2(lod) - 1.0, 0.0, 1.0);
+    var tr: Trace;
+    tr.uv = uv0;
+    tr.depth = 0.0;
+    tr.samples = 0u;
+    if fade > 0.0 || TECHNIQUE == TECH_EXACT {
+        tr = trace(uv0, v, dx, dy);
+        if TECHNIQUE != TECH_EXACT {
+            tr.uv = mix(uv0, tr.uv, fade);
+            tr.depth = tr.depth * fade;
+        }
+    }
+    return tr;
+}
+
 // The footprint's level that `exact` traced at the pixel (trace_exact_lod; the bias applied, not
 // yet clamped to the fields there are): the `lod` and `level` debug views show it.
 var<private> traced_lod: f32;

@@ -88,24 +88,23 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
 
     let eye_ts = normalize(view_to_tangent * to_eye(in.view_pos));
 
-    // Parallax fades out where its largest offset is under a texel at the sampled mip level:
-    // there it cannot be seen, only alias (and it costs the whole march).
+    let nm = mat3x3<f32>(globals.normal_matrix[0].xyz, globals.normal_matrix[1].xyz, globals.normal_matrix[2].xyz);
     let hsize = vec2<f32>(textureDimensions(height_map, 0));
-    let footprint = max(length(dx * hsize), length(dy * hsize));
-    let lod = max(log2(max(footprint, 1e-8)), 0.0);
-    let max_shift = length(vec2<f32>(eye_ts.x, eye_ts.y) / max(eye_ts.z, 1e-3)) * globals.params.x;
-    let fade = clamp(max_shift * max(hsize.x, hsize.y) / exp2(lod) - 1.0, 0.0, 1.0);
-    traced_lod = footprint_level(footprint);
+    traced_lod = footprint_level(max(length(dx * hsize), length(dy * hsize)));
     var tr: Trace;
     tr.uv = in.uv;
     tr.depth = 0.0;
     tr.samples = 0u;
-    if fade > 0.0 || TECHNIQUE == TECH_EXACT {
-        tr = trace(in.uv, eye_ts, dx, dy);
-        if TECHNIQUE != TECH_EXACT {
-            tr.uv = mix(in.uv, tr.uv, fade);
-            tr.depth = tr.depth * fade;
-        }
+    // The eye in object space (for triplanar parallax): the normal matrix's transpose is the
+    // inverse of the model-view's linear part, which carries directions back.
+    let eye_obj = normalize(transpose(nm) * to_eye(in.view_pos));
+    if TRIPLANAR {
+        // Each plane traced in its own tangent frame (triplanar.wgsl).
+        let r = tri_trace(&tp, n_obj, eye_obj);
+        tr.depth = r.depth;
+        tr.samples = r.samples;
+    } else {
+        tr = faded_trace(in.uv, eye_ts, dx, dy);
     }
     let uv = tr.uv;
     // The mesh's [0, 1] UV range, tiled: [0, uv_scale].
@@ -120,7 +119,15 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     let world_area = length(cross(dpx, dpy));
     let k = sqrt(world_area / max(uv_area, 1e-20));
     let along = tr.depth * globals.params.x * k / max(eye_ts.z, 1e-3);
-    let hit_view = in.view_pos - to_eye(in.view_pos) * along;
+    var hit_view = in.view_pos - to_eye(in.view_pos) * along;
+    if TRIPLANAR {
+        // A repeat is 1 / mapping.x object units: the depth below the surface in object space,
+        // along the eye ray there, back to view space by the model-view.
+        let mv = mat3x3<f32>(globals.model_view[0].xyz, globals.model_view[1].xyz, globals.model_view[2].xyz);
+        let along_obj = tr.depth * globals.params.x / max(globals.mapping.x, 1e-6)
+            / max(dot(eye_obj, n_obj), 1e-3);
+        hit_view = in.view_pos - mv * (eye_obj * along_obj);
+    }
     let hit_clip = globals.projection * vec4<f32>(hit_view, 1.0);
     out.depth = clamp(hit_clip.z / hit_clip.w, 0.0, 1.0);
 
@@ -131,7 +138,6 @@ fn shade(in: VertexOut, front: bool) -> Shaded {
     var normal_length = 1.0;
     if TECHNIQUE != TECH_FLAT && TRIPLANAR {
         // Blended over the planes in object space, then into this frame.
-        let nm = mat3x3<f32>(globals.normal_matrix[0].xyz, globals.normal_matrix[1].xyz, globals.normal_matrix[2].xyz);
         let blended = tri_normal(tp, n_obj);
         n_ts = view_to_tangent * normalize(nm * blended.xyz);
         normal_length = clamp(blended.w, 1e-3, 1.0);

@@ -6,7 +6,7 @@
 // plane by the whiteout blend (Golus 2017, "Normal Mapping for a Triplanar Shader"): the map's
 // xy plus the surface normal's components along T and B, its z times the normal's along the
 // axis, so that where one plane dominates the lighting is that of the same map UV-mapped.
-// #import bindings
+// #import bindings height_field parallax
 
 struct Triplanar {
     uv_x: vec2<f32>,
@@ -103,4 +103,58 @@ fn tri_normal(tp: Triplanar, n: vec3<f32>) -> vec4<f32> {
         length += m.w * tp.w.z;
     }
     return vec4<f32>(normalize(sum), length);
+}
+
+// Planes of less weight than this are not traced (their texture coordinate is the projection's);
+// from it to twice it their traced offset fades in, so no seam shows where one starts.
+const TRI_TRACE_MIN: f32 = 0.05;
+
+// Eye vector `e` (object space) in a plane's tangent frame at the surface: the plane's T and
+// image-up B made tangent to the surface (Gram-Schmidt against the unit normal `n`), `n` as the
+// frame's normal. Where the surface faces down the plane's axis this is the plane's own frame,
+// the frame a UV-mapped face would have.
+fn tri_plane_eye(e: vec3<f32>, n: vec3<f32>, t: vec3<f32>, b: vec3<f32>) -> vec3<f32> {
+    let tt = normalize(t - n * dot(n, t));
+    let bb = normalize(b - n * dot(n, b) - tt * dot(tt, b));
+    return vec3<f32>(dot(e, tt), dot(e, bb), dot(e, n));
+}
+
+// One plane's parallax: its projected texture coordinate moved to the traced one.
+fn tri_trace_plane(uv: ptr<function, vec2<f32>>, w: f32, e: vec3<f32>, dx: vec2<f32>, dy: vec2<f32>, acc: ptr<function, Trace>) {
+    if w < TRI_TRACE_MIN {
+        return;
+    }
+    let r = faded_trace(*uv, e, dx, dy);
+    let k = clamp(w / TRI_TRACE_MIN - 1.0, 0.0, 1.0);
+    *uv = mix(*uv, r.uv, k);
+    (*acc).depth += r.depth * k * w;
+    (*acc).samples += r.samples;
+}
+
+// Parallax per plane (a parallax technique under TRIPLANAR): every plane of weight at least
+// TRI_TRACE_MIN traced by the technique in its own tangent frame (tri_plane_eye), the planes'
+// coordinates replaced by the traced ones (so every map is read where each plane's ray hit),
+// and the depth their weighted mean. It costs one trace per plane drawn: one where a plane
+// dominates, up to three at the corners. `n`: the unit object-space normal, `e` the unit
+// object-space eye vector.
+fn tri_trace(tp: ptr<function, Triplanar>, n: vec3<f32>, e: vec3<f32>) -> Trace {
+    var acc: Trace;
+    acc.uv = vec2<f32>(0.0);
+    acc.depth = 0.0;
+    acc.samples = 0u;
+    if TECHNIQUE < TECH_PARALLAX {
+        return acc;
+    }
+    let s = (*tp).s;
+    let w = (*tp).w;
+    var uv = (*tp).uv_x;
+    tri_trace_plane(&uv, w.x, tri_plane_eye(e, n, tri_t_x(s), TRI_B_X), (*tp).dx_x, (*tp).dy_x, &acc);
+    (*tp).uv_x = uv;
+    uv = (*tp).uv_y;
+    tri_trace_plane(&uv, w.y, tri_plane_eye(e, n, tri_t_y(s), TRI_B_Y), (*tp).dx_y, (*tp).dy_y, &acc);
+    (*tp).uv_y = uv;
+    uv = (*tp).uv_z;
+    tri_trace_plane(&uv, w.z, tri_plane_eye(e, n, tri_t_z(s), TRI_B_Z), (*tp).dx_z, (*tp).dy_z, &acc);
+    (*tp).uv_z = uv;
+    return acc;
 }

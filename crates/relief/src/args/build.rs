@@ -381,7 +381,11 @@ impl SceneArgs {
             adapt(m, &mut report)?;
         }
         mesh.validate(&name)?;
-        let (space, uv) = mesh.degenerate_triangles();
+        let (space, mut uv) = mesh.degenerate_triangles();
+        if untextured {
+            // No UVs at all: every triangle has zero UV area, and no normal map needs them.
+            uv = 0;
+        }
         if space + uv > 0 {
             report.push(format!(
                 "mesh {name}: of {} triangles, {space} have zero area (they draw nothing) and \
@@ -623,7 +627,7 @@ impl SceneArgs {
         if no_uvs && self.mapping.is_none() && notice.is_none() {
             notice = Some(format!(
                 "{mesh_name} has no texture coordinates: the material is mapped triplanar \
-                 (--mapping-scale), with normal mapping and no parallax"
+                 (--mapping-scale), each plane's parallax traced in its own tangent frame"
             ));
         }
         if self.mapping == Some(MappingKind::Triplanar) || (no_uvs && self.mapping.is_none()) {
@@ -632,16 +636,17 @@ impl SceneArgs {
                 scale,
                 sharpness: self.mapping_sharpness,
             };
-            // The renderer draws it with normal mapping; so say the outputs' labels.
-            if shading.technique.uses_height() {
-                shading.technique = Technique::Normal;
-            }
             material_report.push(format!(
-                "mapping: triplanar, {scale:.4} object units per repeat, sharpness {}{}; drawn \
-                 with normal mapping (no parallax)",
+                "mapping: triplanar, {scale:.4} object units per repeat, sharpness {}{}{}",
                 self.mapping_sharpness,
                 if no_uvs && self.mapping.is_none() {
                     " (the mesh has no texture coordinates)"
+                } else {
+                    ""
+                },
+                if shading.technique.uses_height() {
+                    "; parallax traced per plane (planes of weight 0.05 or more), without the \
+                     relief's self-shadows, --ao or the silhouette"
                 } else {
                     ""
                 }

@@ -287,8 +287,8 @@ pub struct SceneArgs {
     pub fov: Option<f32>,
     /// How the material is laid on the mesh: uv (its texture coordinates) or triplanar
     /// (projected along the object-space axes, normals reoriented per plane by the whiteout
-    /// blend; drawn with normal mapping, no parallax) [default: uv, or triplanar for an OBJ
-    /// without texture coordinates]
+    /// blend, parallax traced per plane; no self-shadows of the relief, --ao or silhouette)
+    /// [default: uv, or triplanar for an OBJ without texture coordinates]
     #[arg(long, value_name = "uv|triplanar")]
     pub mapping: Option<MappingKind>,
     /// Triplanar mapping: object-space units per repeat of the material [default: a quarter of
