@@ -217,11 +217,16 @@ fn quad_glb() -> Vec<u8> {
         &format!(r#", "uri": "data:application/octet-stream;base64,{b64}""#),
         "",
     );
+    glb(json, bin)
+}
+
+/// A GLB of `json` and its BIN chunk `bin` (both padded to 4 bytes).
+fn glb(json: String, mut bin: Vec<u8>) -> Vec<u8> {
     let mut json = json.into_bytes();
-    while json.len() % 4 != 0 {
+    while !json.len().is_multiple_of(4) {
         json.push(b' ');
     }
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let mut glb = b"glTF".to_vec();
@@ -234,6 +239,72 @@ fn quad_glb() -> Vec<u8> {
     glb.extend_from_slice(b"BIN\0");
     glb.extend_from_slice(&bin);
     glb
+}
+
+/// A GLB of an 8×8 grid whose primitive is a KHR_draco_mesh_compression stream (positions,
+/// normals, UVs quantized to 14, 10 and 12 bits, EdgeBreaker): mutations reach the decoder.
+fn draco_glb() -> Vec<u8> {
+    use draco_core::{
+        DataType, EncoderBuffer, EncoderOptions, FaceIndex, GeometryAttributeType, MeshEncoder,
+        PointAttribute, PointIndex,
+    };
+    let grid = relief_core::Mesh::grid(8, 8, 1.0);
+    let n = grid.positions.len();
+    let mut d = draco_core::Mesh::new();
+    d.set_num_points(n);
+    let mut add = |kind, values: Vec<f32>, dims: u8| {
+        let mut a = PointAttribute::new();
+        a.init(kind, dims, DataType::Float32, false, n);
+        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        a.buffer_mut().write(0, &bytes);
+        d.add_attribute(a)
+    };
+    let pos = add(
+        GeometryAttributeType::Position,
+        grid.positions.iter().flat_map(|p| p.to_array()).collect(),
+        3,
+    );
+    let nrm = add(
+        GeometryAttributeType::Normal,
+        grid.normals.iter().flat_map(|p| p.to_array()).collect(),
+        3,
+    );
+    let uv = add(
+        GeometryAttributeType::TexCoord,
+        grid.uvs.iter().flat_map(|p| p.to_array()).collect(),
+        2,
+    );
+    d.set_num_faces(grid.indices.len() / 3);
+    for (i, t) in grid.indices.chunks_exact(3).enumerate() {
+        d.set_face(FaceIndex(i as u32), [t[0], t[1], t[2]].map(PointIndex));
+    }
+    let mut options = EncoderOptions::new();
+    for (a, bits) in [(pos, 14), (nrm, 10), (uv, 12)] {
+        options.set_attribute_quantization(a, bits);
+    }
+    let ids = [pos, nrm, uv].map(|a| d.attribute(a).unique_id());
+    let mut encoder = MeshEncoder::new();
+    encoder.set_mesh(d);
+    let mut out = EncoderBuffer::new();
+    encoder.encode(&options, &mut out).unwrap();
+    let bin = out.data().to_vec();
+    let json = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "extensionsUsed": ["KHR_draco_mesh_compression"],
+"extensionsRequired": ["KHR_draco_mesh_compression"], "scene": 0, "scenes": [{{"nodes": [0]}}],
+"nodes": [{{"mesh": 0}}],
+"meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}}, "indices": 3,
+  "extensions": {{"KHR_draco_mesh_compression": {{"bufferView": 0, "attributes": {{"POSITION": {}, "NORMAL": {}, "TEXCOORD_0": {}}}}}}}}}]}}],
+"buffers": [{{"byteLength": {len}}}], "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": {len}}}],
+"accessors": [{{"componentType": 5126, "count": {n}, "type": "VEC3", "min": [-1, 0, -1], "max": [1, 0, 1]}},
+  {{"componentType": 5126, "count": {n}, "type": "VEC3"}}, {{"componentType": 5126, "count": {n}, "type": "VEC2"}},
+  {{"componentType": 5125, "count": {i}, "type": "SCALAR"}}]}}"#,
+        ids[0],
+        ids[1],
+        ids[2],
+        len = bin.len(),
+        i = grid.indices.len()
+    );
+    glb(json, bin)
 }
 
 fn encoded(format: image::ImageFormat, img: image::DynamicImage) -> Vec<u8> {
@@ -295,6 +366,7 @@ fn loaders() -> Vec<(Loader, Vec<u8>, bool)> {
         (("a.dds", image), dds, false),
         (("q.gltf", gltf), quad_gltf(), true),
         (("q.glb", gltf), quad_glb(), false),
+        (("draco.glb", gltf), draco_glb(), false),
         (
             ("q.obj", |p| {
                 let _ = obj::load_obj(p);
@@ -397,6 +469,12 @@ fn the_seed_files_load() {
     let glb = dir.join("q.glb");
     std::fs::write(&glb, quad_glb()).unwrap();
     assert_eq!(gltf_file::load_gltf(&glb).unwrap().mesh.triangle_count(), 2);
+    let draco = dir.join("draco.glb");
+    std::fs::write(&draco, draco_glb()).unwrap();
+    assert_eq!(
+        gltf_file::load_gltf(&draco).unwrap().mesh.triangle_count(),
+        relief_core::Mesh::grid(8, 8, 1.0).triangle_count()
+    );
     for ((name, _), bytes, _) in loaders() {
         if name.ends_with("png") || name.ends_with("jpg") || name.ends_with("tga") {
             let p = dir.join(name.replace('/', "-"));

@@ -8,11 +8,16 @@ use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// The accessor types glTF 2.0 §3.7.2.1 allows for the attributes relief reads (and the
-/// indices, §3.7.2.2): the reader trusts them, and reads a mistyped one wrongly.
-pub(super) fn check_accessors(path: &Path, mesh: usize, prim: &gltf::Primitive) -> Result<()> {
+/// indices, §3.7.2.2), widened by KHR_mesh_quantization's where the file uses it
+/// (`quantized`): the reader trusts them, and reads a mistyped one wrongly.
+pub(super) fn check_accessors(
+    path: &Path,
+    mesh: usize,
+    prim: &gltf::Primitive,
+    quantized: bool,
+) -> Result<()> {
     use gltf::accessor::{DataType as T, Dimensions as D};
     use gltf::mesh::Semantic as S;
-    let floats = |a: &gltf::Accessor, d: D| a.dimensions() == d && a.data_type() == T::F32;
     let check = |what: String, a: &gltf::Accessor, ok: bool, want: &str| {
         if ok {
             Ok(())
@@ -20,27 +25,54 @@ pub(super) fn check_accessors(path: &Path, mesh: usize, prim: &gltf::Primitive) 
             Err(bad(
                 path,
                 format!(
-                    "mesh {mesh}: the {what} accessor {} is {:?} of {:?}, where glTF 2.0 allows {want}",
+                    "mesh {mesh}: the {what} accessor {} is {:?} of {:?}{}, where glTF 2.0 allows {want}",
                     a.index(),
                     a.dimensions(),
-                    a.data_type()
+                    a.data_type(),
+                    if a.normalized() { " (normalized)" } else { "" }
                 ),
             ))
         }
     };
     for (semantic, a) in prim.attributes() {
         check_accessor_bounds(path, &format!("mesh {mesh}: {}", semantic.to_string()), &a)?;
+        let (t, normalized) = (a.data_type(), a.normalized());
+        let floats = t == T::F32;
+        // KHR_mesh_quantization's integers: any byte or short, normalized or not.
+        let integers = quantized && matches!(t, T::I8 | T::U8 | T::I16 | T::U16);
+        // ... and for directions, signed normalized ones.
+        let directions = quantized && normalized && matches!(t, T::I8 | T::I16);
+        let with = if quantized {
+            " (or the integer types KHR_mesh_quantization lists)"
+        } else {
+            " (integer types only under KHR_mesh_quantization, which the file's extensionsUsed \
+             does not list)"
+        };
         match semantic {
-            S::Positions => check("POSITION".into(), &a, floats(&a, D::Vec3), "VEC3 of floats")?,
-            S::Normals => check("NORMAL".into(), &a, floats(&a, D::Vec3), "VEC3 of floats")?,
-            S::Tangents => check("TANGENT".into(), &a, floats(&a, D::Vec4), "VEC4 of floats")?,
+            S::Positions => check(
+                "POSITION".into(),
+                &a,
+                a.dimensions() == D::Vec3 && (floats || integers),
+                &format!("VEC3 of floats{with}"),
+            )?,
+            S::Normals => check(
+                "NORMAL".into(),
+                &a,
+                a.dimensions() == D::Vec3 && (floats || directions),
+                &format!("VEC3 of floats{with}"),
+            )?,
+            S::Tangents => check(
+                "TANGENT".into(),
+                &a,
+                a.dimensions() == D::Vec4 && (floats || directions),
+                &format!("VEC4 of floats{with}"),
+            )?,
             S::TexCoords(n) => check(
                 format!("TEXCOORD_{n}"),
                 &a,
                 a.dimensions() == D::Vec2
-                    && (a.data_type() == T::F32
-                        || (a.normalized() && matches!(a.data_type(), T::U8 | T::U16))),
-                "VEC2 of floats or normalized unsigned bytes or shorts",
+                    && (floats || integers || (normalized && matches!(t, T::U8 | T::U16))),
+                &format!("VEC2 of floats or normalized unsigned bytes or shorts{with}"),
             )?,
             _ => {}
         }

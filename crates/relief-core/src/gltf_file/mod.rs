@@ -22,6 +22,7 @@ use glam::{Mat4, Vec2, Vec3, Vec4};
 use image::DynamicImage;
 use std::path::{Path, PathBuf};
 
+mod attrs;
 mod checks;
 use checks::{check_accessors, check_node_trees, check_uri, check_views};
 pub use checks::{set_allow_outside, MAX_NODE_DEPTH};
@@ -113,6 +114,34 @@ pub struct GltfGroup {
     /// factors alone, without textures, so they are drawn with their vertex normals and no
     /// parallax.
     pub untextured: bool,
+}
+
+/// The document, validated as the gltf crate validates it, less two of its demands: an
+/// accessor's missing bufferView in a file that uses KHR_draco_mesh_compression (the
+/// extension's accessors have none: their data is in the stream), and POSITION's min and max
+/// (glTF 2.0 requires them, exporters leave them out, and relief computes its own bounds).
+fn validated(json: gltf::json::Root) -> std::result::Result<gltf::Document, gltf::Error> {
+    use gltf::json::validation::{Error as E, Validate};
+    let draco = json
+        .extensions_used
+        .iter()
+        .any(|e| e == "KHR_draco_mesh_compression");
+    let mut errors = Vec::new();
+    json.validate(&json, gltf::json::Path::new, &mut |path, e| {
+        let p = path().to_string();
+        let waived = e == E::Missing
+            && ((draco && p.starts_with("accessors[") && p.ends_with("].bufferView"))
+                || p.ends_with(r#"["POSITION"].min"#)
+                || p.ends_with(r#"["POSITION"].max"#));
+        if !waived {
+            errors.push((path(), e));
+        }
+    });
+    if errors.is_empty() {
+        Ok(gltf::Document::from_json_without_validation(json))
+    } else {
+        Err(gltf::Error::Validation(errors))
+    }
 }
 
 fn bad(path: &Path, reason: impl Into<String>) -> CoreError {
@@ -333,12 +362,20 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
     let (kept, dropped): (Vec<String>, Vec<String>) = std::mem::take(&mut json.extensions_required)
         .into_iter()
         .partition(|e| SUPPORTED_EXTENSIONS.contains(&e.as_str()));
-    json.extensions_required = kept;
+    // KHR_mesh_quantization and KHR_draco_mesh_compression are relief's (attrs.rs), not the
+    // gltf crate's, which would refuse them as required.
+    json.extensions_required = kept
+        .into_iter()
+        .filter(|e| e != "KHR_mesh_quantization" && e != "KHR_draco_mesh_compression")
+        .collect();
     let warnings: Vec<String> = dropped
         .iter()
         .map(|e| format!("{}: rendered without {e} (not supported)", path.display()))
         .collect();
-    let doc = gltf::Document::from_json(json).map_err(not_gltf)?;
+    let doc = validated(json).map_err(not_gltf)?;
+    // Integer positions, normals, tangents and texture coordinates are allowed where the file
+    // uses KHR_mesh_quantization.
+    let quantized = doc.extensions_used().any(|e| e == "KHR_mesh_quantization");
     let base = path.parent().unwrap_or_else(|| Path::new("."));
     // Buffers one by one, and images only when a material reads them (below), rather than
     // gltf::import, whose errors name neither the file that is missing nor the image that
@@ -470,24 +507,27 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
             let uv_set = primary.tex_coord;
             // The base colour's own coordinates, when its set or transform differs.
             let albedo_xf = albedo_xf.filter(|a| *a != primary);
-            check_accessors(path, gmesh.index(), &prim)?;
-            let reader = prim.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
-            let positions: Vec<Vec3> = reader
-                .read_positions()
+            check_accessors(path, gmesh.index(), &prim, quantized)?;
+            let get = |b: gltf::Buffer| buffers.get(b.index()).map(|d| &d.0[..]);
+            let reader = prim.reader(get);
+            let draco = attrs::Draco::decode(path, gmesh.index(), &prim, &doc, &buffers)?;
+            let draco = draco.as_ref();
+            use gltf::mesh::Semantic;
+            let positions: Vec<Vec3> = attrs::read::<3, _>(&prim, draco, &Semantic::Positions, get)
                 .ok_or_else(|| {
                     bad(
                         path,
                         format!("mesh {}: a primitive has no POSITION", gmesh.index()),
                     )
                 })?
+                .into_iter()
                 .map(Vec3::from_array)
                 .collect();
             let n = positions.len();
             // COLOR_0 (float, unorm8 or unorm16; RGB or RGBA) multiplies the base colour, in
             // linear light (glTF 2.0 §3.7.2.1).
-            let colors: Option<Vec<Vec4>> = reader
-                .read_colors(0)
-                .map(|c| c.into_rgba_f32().map(Vec4::from_array).collect());
+            let colors: Option<Vec<Vec4>> = attrs::colors(&prim, draco, get)
+                .map(|c| c.into_iter().map(Vec4::from_array).collect());
             if colors.as_ref().is_some_and(|c| c.len() != n) {
                 return Err(bad(
                     path,
@@ -498,9 +538,11 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                 ));
             }
             let mut untextured = false;
-            let uvs: Vec<Vec2> = match reader.read_tex_coords(uv_set) {
+            let tex_coords =
+                |set: u32| attrs::read::<2, _>(&prim, draco, &Semantic::TexCoords(set), get);
+            let uvs: Vec<Vec2> = match tex_coords(uv_set) {
                 Some(t) => t
-                    .into_f32()
+                    .into_iter()
                     .map(|uv| primary.apply(Vec2::from_array(uv)))
                     .collect(),
                 None if !require_uvs => {
@@ -530,8 +572,7 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
             let uvs1: Option<Vec<Vec2>> = match albedo_xf {
                 None => None,
                 Some(xf) => Some(
-                    reader
-                        .read_tex_coords(xf.tex_coord)
+                    tex_coords(xf.tex_coord)
                         .ok_or_else(|| {
                             bad(
                                 path,
@@ -542,7 +583,7 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                                 ),
                             )
                         })?
-                        .into_f32()
+                        .into_iter()
                         .map(|uv| xf.apply(Vec2::from_array(uv)))
                         .collect(),
                 ),
@@ -562,11 +603,27 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                     ),
                 ));
             }
-            let indices: Vec<u32> = match reader.read_indices() {
-                Some(i) => i.into_u32().collect(),
-                None => (0..n as u32).collect(),
+            let indices: Vec<u32> = match draco {
+                // Draco's connectivity is a list of triangles whatever the mode says.
+                Some(d) => d.indices(),
+                None => triangle_list(
+                    prim.mode(),
+                    match reader.read_indices() {
+                        Some(i) => i.into_u32().collect(),
+                        None => (0..n as u32).collect(),
+                    },
+                ),
             };
-            let indices = triangle_list(prim.mode(), indices);
+            if let Some(d) = draco.filter(|d| d.points() != n) {
+                return Err(bad(
+                    path,
+                    format!(
+                        "mesh {}: its Draco stream decodes {} points where POSITION has {n}",
+                        gmesh.index(),
+                        d.points()
+                    ),
+                ));
+            }
             if let Some(i) = indices.iter().find(|&&i| i as usize >= n) {
                 return Err(bad(
                     path,
@@ -582,9 +639,16 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                     format!("mesh {}: {} UVs for {n} vertices", gmesh.index(), uvs.len()),
                 ));
             }
-            let mut part = match reader.read_normals() {
+            // Quantized normals and tangents (bytes, shorts) renormalised: their components
+            // are rounded apart, and MikkTSpace's frame wants unit vectors.
+            let unit = |v: Vec3| v.try_normalize().unwrap_or(v);
+            let normals = attrs::read::<3, _>(&prim, draco, &Semantic::Normals, get);
+            let mut part = match normals {
                 Some(normals) => {
-                    let normals: Vec<Vec3> = normals.map(Vec3::from_array).collect();
+                    let normals: Vec<Vec3> = normals
+                        .into_iter()
+                        .map(|n| unit(Vec3::from_array(n)))
+                        .collect();
                     if normals.len() != n {
                         return Err(bad(
                             path,
@@ -595,9 +659,12 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                             ),
                         ));
                     }
-                    let mut tangents: Option<Vec<Vec4>> = reader
-                        .read_tangents()
-                        .map(|t| t.map(Vec4::from_array).collect());
+                    let mut tangents: Option<Vec<Vec4>> =
+                        attrs::read::<4, _>(&prim, draco, &Semantic::Tangents, get).map(|t| {
+                            t.into_iter()
+                                .map(|[x, y, z, w]| unit(Vec3::new(x, y, z)).extend(w))
+                                .collect()
+                        });
                     if tangents.is_some() && !primary.keeps_tangents() {
                         // A rotated or mirrored UV transform turns the directions of u and v on
                         // the surface, which the supplied tangents follow: derive them again.
@@ -866,6 +933,8 @@ fn resource_error(e: &gltf::Error) -> String {
 /// The glTF extensions relief implements: a file may require these (others it requires are
 /// left out, with a warning).
 pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "KHR_draco_mesh_compression",
+    "KHR_mesh_quantization",
     "KHR_texture_transform",
     "KHR_materials_emissive_strength",
     "KHR_materials_unlit",

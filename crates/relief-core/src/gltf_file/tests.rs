@@ -806,3 +806,247 @@ fn accessors_and_views_outside_their_buffers_are_refused_naming_them() {
         assert!(e.contains(want), "case {i}: {e}");
     }
 }
+
+/// `quad_gltf`'s quad as `gltfpack` quantizes it (KHR_mesh_quantization): positions as
+/// shorts that are not normalized under a node scale of 1/1000, normals and tangents as
+/// normalized bytes (padded to 4-byte elements), texture coordinates as normalized shorts.
+/// `used`: whether the file says it uses the extension.
+fn quantized_quad(used: bool) -> String {
+    let pos: [[i16; 3]; 4] = [
+        [-1000, -1000, 0],
+        [1000, -1000, 0],
+        [1000, 1000, 0],
+        [-1000, 1000, 0],
+    ];
+    // A normal tilted off +Z, and a tangent along +X with handedness −1.
+    let nrm: [i8; 4] = [0, 64, 110, 0];
+    let tan: [i8; 4] = [127, 0, 0, -127];
+    let uv: [[i16; 2]; 4] = [[0, 32767], [32767, 32767], [32767, 0], [0, 0]];
+    let idx: [u16; 6] = [0, 1, 2, 0, 2, 3];
+    let mut bytes = Vec::new();
+    for p in pos {
+        for c in p {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+        bytes.extend_from_slice(&[0, 0]); // 6 bytes padded to 8
+    }
+    for _ in 0..4 {
+        bytes.extend(nrm.map(|c| c as u8));
+    }
+    for _ in 0..4 {
+        bytes.extend(tan.map(|c| c as u8));
+    }
+    for p in uv {
+        for c in p {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for i in idx {
+        bytes.extend_from_slice(&i.to_le_bytes());
+    }
+    let used = if used {
+        r#""extensionsUsed": ["KHR_mesh_quantization"], "extensionsRequired": ["KHR_mesh_quantization"],"#
+    } else {
+        ""
+    };
+    format!(
+        r#"{{"asset": {{"version": "2.0"}}, {used} "scene": 0, "scenes": [{{"nodes": [0]}}],
+  "nodes": [{{"mesh": 0, "scale": [0.001, 0.001, 0.001]}}],
+  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TANGENT": 2, "TEXCOORD_0": 3}}, "indices": 4}}]}}],
+  "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{b64}"}}],
+  "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": 32, "byteStride": 8}},
+    {{"buffer": 0, "byteOffset": 32, "byteLength": 16, "byteStride": 4}},
+    {{"buffer": 0, "byteOffset": 48, "byteLength": 16, "byteStride": 4}},
+    {{"buffer": 0, "byteOffset": 64, "byteLength": 16}}, {{"buffer": 0, "byteOffset": 80, "byteLength": 12}}],
+  "accessors": [
+{{"bufferView": 0, "componentType": 5122, "count": 4, "type": "VEC3", "min": [-1000, -1000, 0], "max": [1000, 1000, 0]}},
+{{"bufferView": 1, "componentType": 5120, "normalized": true, "count": 4, "type": "VEC3"}},
+{{"bufferView": 2, "componentType": 5120, "normalized": true, "count": 4, "type": "VEC4"}},
+{{"bufferView": 3, "componentType": 5122, "normalized": true, "count": 4, "type": "VEC2"}},
+{{"bufferView": 4, "componentType": 5123, "count": 6, "type": "SCALAR"}}]}}"#,
+        b64 = base64_encode(&bytes),
+        len = bytes.len()
+    )
+}
+
+#[test]
+fn quantized_attributes_decode_as_khr_mesh_quantization_specifies() {
+    let s = load_gltf(&write("quantized.gltf", &quantized_quad(true))).unwrap();
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let m = &s.mesh;
+    // Shorts that are not normalized keep their values; the node's scale brings them to ±1.
+    let mut corners: Vec<[i32; 2]> = m
+        .positions
+        .iter()
+        .map(|p| {
+            assert!(p.z.abs() < 1e-6, "{p}");
+            [(p.x * 1e4).round() as i32, (p.y * 1e4).round() as i32]
+        })
+        .collect();
+    corners.sort();
+    assert_eq!(
+        corners,
+        [
+            [-10000, -10000],
+            [-10000, 10000],
+            [10000, -10000],
+            [10000, 10000]
+        ]
+    );
+    // Normalized bytes: c / 127, then made unit.
+    let want_n = Vec3::new(0.0, 64.0, 110.0).normalize();
+    for n in &m.normals {
+        assert!((*n - want_n).length() < 1e-5, "{n} vs {want_n}");
+    }
+    let t = m.tangents.as_ref().expect("the supplied tangents");
+    assert!(s.tangents_supplied);
+    for t in t {
+        assert!(
+            (t.truncate() - Vec3::X).length() < 1e-5 && t.w == -1.0,
+            "{t}"
+        );
+    }
+    // Normalized shorts: c / 32767, so 32767 is exactly 1.
+    let i = m
+        .positions
+        .iter()
+        .position(|p| p.x > 0.5 && p.y > 0.5)
+        .unwrap();
+    assert_eq!(m.uvs[i], Vec2::new(1.0, 0.0));
+    // The same accessors in a file that does not use the extension are refused, naming the
+    // accessor and the extension that would allow it.
+    let e = load_gltf(&write("unquantized.gltf", &quantized_quad(false)))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("POSITION accessor 0") && e.contains("KHR_mesh_quantization"),
+        "{e}"
+    );
+}
+
+/// `mesh` (positions, normals, UVs) as a glTF whose one primitive is a
+/// KHR_draco_mesh_compression stream, encoded by draco-core at 14/10/12 quantization bits
+/// (positions, normals, UVs); the accessors have no buffer views, as the extension has them.
+/// `stream` edits the encoded bytes.
+fn draco_gltf(mesh: &Mesh, stream: impl FnOnce(&mut Vec<u8>)) -> String {
+    use draco_core::{
+        DataType, EncoderBuffer, EncoderOptions, FaceIndex, GeometryAttributeType, MeshEncoder,
+        PointAttribute, PointIndex,
+    };
+    let n = mesh.positions.len();
+    let mut d = draco_core::Mesh::new();
+    d.set_num_points(n);
+    let mut attribute = |kind, values: Vec<f32>, dims: u8| {
+        let mut a = PointAttribute::new();
+        a.init(kind, dims, DataType::Float32, false, n);
+        let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+        a.buffer_mut().write(0, &bytes);
+        d.add_attribute(a)
+    };
+    let flat3 = |v: &[Vec3]| v.iter().flat_map(|p| p.to_array()).collect::<Vec<f32>>();
+    let pos = attribute(GeometryAttributeType::Position, flat3(&mesh.positions), 3);
+    let nrm = attribute(GeometryAttributeType::Normal, flat3(&mesh.normals), 3);
+    let uv = attribute(
+        GeometryAttributeType::TexCoord,
+        mesh.uvs.iter().flat_map(|p| p.to_array()).collect(),
+        2,
+    );
+    d.set_num_faces(mesh.indices.len() / 3);
+    for (i, t) in mesh.indices.chunks_exact(3).enumerate() {
+        d.set_face(FaceIndex(i as u32), [t[0], t[1], t[2]].map(PointIndex));
+    }
+    let mut options = EncoderOptions::new();
+    options.set_attribute_quantization(pos, 14);
+    options.set_attribute_quantization(nrm, 10);
+    options.set_attribute_quantization(uv, 12);
+    let mut encoder = MeshEncoder::new();
+    encoder.set_mesh(d.clone());
+    let mut out = EncoderBuffer::new();
+    encoder.encode(&options, &mut out).unwrap();
+    let mut bytes = out.data().to_vec();
+    stream(&mut bytes);
+    let ids = [pos, nrm, uv].map(|a| d.attribute(a).unique_id());
+    format!(
+        r#"{{"asset": {{"version": "2.0"}}, "extensionsUsed": ["KHR_draco_mesh_compression"],
+  "extensionsRequired": ["KHR_draco_mesh_compression"], "scene": 0, "scenes": [{{"nodes": [0]}}],
+  "nodes": [{{"mesh": 0}}],
+  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}}, "indices": 3,
+    "extensions": {{"KHR_draco_mesh_compression": {{"bufferView": 0,
+      "attributes": {{"POSITION": {}, "NORMAL": {}, "TEXCOORD_0": {}}}}}}}}}]}}],
+  "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{b64}"}}],
+  "bufferViews": [{{"buffer": 0, "byteOffset": 0, "byteLength": {len}}}],
+  "accessors": [
+{{"componentType": 5126, "count": {n}, "type": "VEC3"}},
+{{"componentType": 5126, "count": {n}, "type": "VEC3"}},
+{{"componentType": 5126, "count": {n}, "type": "VEC2"}},
+{{"componentType": 5125, "count": {i}, "type": "SCALAR"}}]}}"#,
+        ids[0],
+        ids[1],
+        ids[2],
+        b64 = base64_encode(&bytes),
+        len = bytes.len(),
+        i = mesh.indices.len()
+    )
+}
+
+#[test]
+fn draco_compressed_primitives_decode_to_the_mesh_that_was_encoded() {
+    // The torus (seams in u and v): every triangle comes back, each corner within its
+    // quantization step of the vertex it was (Draco may reorder the points).
+    let torus = Mesh::torus(1.0, 0.35, 24, 12);
+    let s = load_gltf(&write("draco.gltf", &draco_gltf(&torus, |_| {}))).unwrap();
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let m = &s.mesh;
+    assert_eq!(m.indices.len(), torus.indices.len());
+    // 14 bits over the torus's 2.7 units: a step of 1.6e-4.
+    let (pos_tol, uv_tol, n_tol) = (3e-4, 5e-4, 4e-3);
+    let corner = |m: &Mesh, i: u32| {
+        let i = i as usize;
+        (m.positions[i], m.uvs[i], m.normals[i])
+    };
+    let mut want: Vec<_> = torus.indices.chunks_exact(3).collect();
+    let key = |p: Vec3| {
+        (
+            (p.x * 100.0).round() as i32,
+            (p.y * 100.0).round() as i32,
+            (p.z * 100.0).round() as i32,
+        )
+    };
+    want.sort_by_key(|t| {
+        key(torus.positions[t[0] as usize]
+            + torus.positions[t[1] as usize]
+            + torus.positions[t[2] as usize])
+    });
+    let mut got: Vec<_> = m.indices.chunks_exact(3).collect();
+    got.sort_by_key(|t| {
+        key(m.positions[t[0] as usize] + m.positions[t[1] as usize] + m.positions[t[2] as usize])
+    });
+    let mut matched = 0;
+    for g in &got {
+        // The triangle it was: the one whose corners all lie within the steps, in some rotation.
+        let found = want.iter().any(|w| {
+            (0..3).any(|r| {
+                (0..3).all(|k| {
+                    let (p, uv, n) = corner(m, g[k]);
+                    let (p0, uv0, n0) = corner(&torus, w[(k + r) % 3]);
+                    (p - p0).abs().max_element() < pos_tol
+                        && (uv - uv0).abs().max_element() < uv_tol
+                        && (n - n0).length() < n_tol
+                })
+            })
+        });
+        matched += found as usize;
+    }
+    assert_eq!(matched, got.len(), "triangles that match the encoded mesh");
+    // A damaged stream is an error naming the file and the extension, never a panic.
+    for cut in [4usize, 40, 400] {
+        let text = draco_gltf(&torus, |b| b.truncate(cut));
+        let e = load_gltf(&write("draco-cut.gltf", &text))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("draco-cut.gltf") && e.contains("KHR_draco_mesh_compression"),
+            "{e}"
+        );
+    }
+}
