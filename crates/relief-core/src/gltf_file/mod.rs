@@ -24,6 +24,7 @@ use std::path::{Path, PathBuf};
 
 mod attrs;
 mod checks;
+mod meshopt;
 use checks::{check_accessors, check_node_trees, check_uri, check_views};
 pub use checks::{set_allow_outside, MAX_NODE_DEPTH};
 
@@ -362,11 +363,11 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
     let (kept, dropped): (Vec<String>, Vec<String>) = std::mem::take(&mut json.extensions_required)
         .into_iter()
         .partition(|e| SUPPORTED_EXTENSIONS.contains(&e.as_str()));
-    // KHR_mesh_quantization and KHR_draco_mesh_compression are relief's (attrs.rs), not the
-    // gltf crate's, which would refuse them as required.
+    // The geometry extensions are relief's (attrs.rs, meshopt.rs), not the gltf crate's,
+    // which would refuse them as required.
     json.extensions_required = kept
         .into_iter()
-        .filter(|e| e != "KHR_mesh_quantization" && e != "KHR_draco_mesh_compression")
+        .filter(|e| !GEOMETRY_EXTENSIONS.contains(&e.as_str()))
         .collect();
     let warnings: Vec<String> = dropped
         .iter()
@@ -399,6 +400,11 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                 ),
             ));
         }
+        if meshopt::is_fallback(&buffer) {
+            // EXT_meshopt_compression's: no data of its own, its views decoded into it below.
+            buffers.push(gltf::buffer::Data(vec![0; buffer.length()]));
+            continue;
+        }
         if let gltf::buffer::Source::Uri(uri) = buffer.source() {
             check_uri(path, base, &what, uri)?;
         }
@@ -418,6 +424,7 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
     }
     let lengths: Vec<usize> = buffers.iter().map(|d| d.0.len()).collect();
     check_views(path, &doc, &lengths)?;
+    meshopt::decode_views(path, &doc, &mut buffers)?;
     let images = Images {
         base,
         buffers: &buffers,
@@ -930,11 +937,19 @@ fn resource_error(e: &gltf::Error) -> String {
     }
 }
 
+/// The extensions of [`SUPPORTED_EXTENSIONS`] that relief reads itself, below the `gltf` crate.
+const GEOMETRY_EXTENSIONS: &[&str] = &[
+    "KHR_draco_mesh_compression",
+    "KHR_mesh_quantization",
+    "EXT_meshopt_compression",
+];
+
 /// The glTF extensions relief implements: a file may require these (others it requires are
 /// left out, with a warning).
 pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_draco_mesh_compression",
     "KHR_mesh_quantization",
+    "EXT_meshopt_compression",
     "KHR_texture_transform",
     "KHR_materials_emissive_strength",
     "KHR_materials_unlit",

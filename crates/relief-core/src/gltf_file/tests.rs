@@ -1050,3 +1050,102 @@ fn draco_compressed_primitives_decode_to_the_mesh_that_was_encoded() {
         );
     }
 }
+
+/// `quad_gltf`'s quad as `gltfpack -c` writes it (EXT_meshopt_compression over
+/// KHR_mesh_quantization): positions and UVs as float streams (filter NONE), normals as
+/// octahedral bytes (filter OCTAHEDRAL, tilted 45° towards +X), indices as a TRIANGLES
+/// stream; the views decode into a fallback buffer with no data of its own. `stream` edits
+/// the compressed bytes.
+fn meshopt_quad(stream: impl FnOnce(&mut Vec<u8>)) -> String {
+    use meshopt_rs::index::buffer::encode_index_buffer;
+    use meshopt_rs::vertex::buffer::encode_vertex_buffer;
+    let pos: [[f32; 3]; 4] = [
+        [-1.0, -1.0, 0.0],
+        [1.0, -1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [-1.0, 1.0, 0.0],
+    ];
+    let uv: [[f32; 2]; 4] = [[0.0, 1.0], [1.0, 1.0], [1.0, 0.0], [0.0, 0.0]];
+    // Octahedral (x, y) of normalize(1, 0, 1) is (½, 0), in 8 bits with 1.0 = 127.
+    let oct: [[u8; 4]; 4] = [[64, 0, 127, 0]; 4];
+    let idx = [0u32, 1, 2, 0, 2, 3];
+    let mut compressed = Vec::new();
+    let mut streams = Vec::new();
+    let mut push = |bytes: Vec<u8>| {
+        streams.push((compressed.len(), bytes.len()));
+        compressed.extend(bytes);
+        while compressed.len() % 4 != 0 {
+            compressed.push(0);
+        }
+    };
+    let mut buf = vec![0u8; 4096];
+    let n = encode_vertex_buffer(&mut buf, &pos, Default::default()).unwrap();
+    push(buf[..n].to_vec());
+    let n = encode_vertex_buffer(&mut buf, &uv, Default::default()).unwrap();
+    push(buf[..n].to_vec());
+    let n = encode_vertex_buffer(&mut buf, &oct, Default::default()).unwrap();
+    push(buf[..n].to_vec());
+    let n = encode_index_buffer(&mut buf, &idx, Default::default()).unwrap();
+    push(buf[..n].to_vec());
+    stream(&mut compressed);
+    let ext = |i: usize, stride: usize, count: usize, mode: &str, filter: &str| {
+        let (offset, length) = streams[i];
+        format!(
+            r#""extensions": {{"EXT_meshopt_compression": {{"buffer": 0, "byteOffset": {offset}, "byteLength": {length}, "byteStride": {stride}, "count": {count}, "mode": "{mode}", "filter": "{filter}"}}}}"#
+        )
+    };
+    format!(
+        r#"{{"asset": {{"version": "2.0"}}, "scene": 0, "scenes": [{{"nodes": [0]}}], "nodes": [{{"mesh": 0}}],
+  "extensionsUsed": ["EXT_meshopt_compression", "KHR_mesh_quantization"],
+  "extensionsRequired": ["EXT_meshopt_compression", "KHR_mesh_quantization"],
+  "meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "TEXCOORD_0": 1, "NORMAL": 2}}, "indices": 3}}]}}],
+  "buffers": [{{"byteLength": {len}, "uri": "data:application/octet-stream;base64,{b64}"}},
+    {{"byteLength": 108, "extensions": {{"EXT_meshopt_compression": {{"fallback": true}}}}}}],
+  "bufferViews": [{{"buffer": 1, "byteOffset": 0, "byteLength": 48, "byteStride": 12, {e0}}},
+    {{"buffer": 1, "byteOffset": 48, "byteLength": 32, "byteStride": 8, {e1}}},
+    {{"buffer": 1, "byteOffset": 80, "byteLength": 16, "byteStride": 4, {e2}}},
+    {{"buffer": 1, "byteOffset": 96, "byteLength": 12, {e3}}}],
+  "accessors": [
+{{"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [-1, -1, 0], "max": [1, 1, 0]}},
+{{"bufferView": 1, "componentType": 5126, "count": 4, "type": "VEC2"}},
+{{"bufferView": 2, "componentType": 5120, "normalized": true, "count": 4, "type": "VEC3"}},
+{{"bufferView": 3, "componentType": 5123, "count": 6, "type": "SCALAR"}}]}}"#,
+        e0 = ext(0, 12, 4, "ATTRIBUTES", "NONE"),
+        e1 = ext(1, 8, 4, "ATTRIBUTES", "NONE"),
+        e2 = ext(2, 4, 4, "ATTRIBUTES", "OCTAHEDRAL"),
+        e3 = ext(3, 2, 6, "TRIANGLES", "NONE"),
+        len = compressed.len(),
+        b64 = base64_encode(&compressed)
+    )
+}
+
+#[test]
+fn meshopt_compressed_views_decode_to_the_quad_that_was_encoded() {
+    let s = load_gltf(&write("meshopt.gltf", &meshopt_quad(|_| {}))).unwrap();
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    let plain = load_gltf(&write("plain.gltf", &quad_gltf(None, true))).unwrap();
+    // The float streams come back bit for bit, the triangles as they were.
+    assert_eq!(s.mesh.positions, plain.mesh.positions);
+    assert_eq!(s.mesh.uvs, plain.mesh.uvs);
+    assert_eq!(s.mesh.indices, plain.mesh.indices);
+    // The octahedral normal: normalize(1, 0, 1), within the 8 bits' rounding.
+    let want = Vec3::new(1.0, 0.0, 1.0).normalize();
+    for n in &s.mesh.normals {
+        assert!((*n - want).length() < 0.02, "{n} vs {want}");
+    }
+    // A damaged stream is an error naming the file, the view and the extension.
+    for cut in [1usize, 9, 30] {
+        let e = load_gltf(&write(
+            "meshopt-cut.gltf",
+            &meshopt_quad(|b| b.truncate(cut)),
+        ))
+        .unwrap_err()
+        .to_string();
+        assert!(
+            e.contains("meshopt-cut.gltf")
+                && e.contains("EXT_meshopt_compression")
+                && e.contains("buffer view"),
+            "{e}"
+        );
+    }
+}
