@@ -117,10 +117,11 @@ pub struct GltfGroup {
     pub untextured: bool,
 }
 
-/// The document, validated as the gltf crate validates it, less two of its demands: an
-/// accessor's missing bufferView in a file that uses KHR_draco_mesh_compression (the
-/// extension's accessors have none: their data is in the stream), and POSITION's min and max
-/// (glTF 2.0 requires them, exporters leave them out, and relief computes its own bounds).
+/// The document, validated as the gltf crate validates it, less three of its demands: a
+/// texture's source where EXT_texture_webp gives its image, an accessor's bufferView in a
+/// file that uses KHR_draco_mesh_compression (the extension's accessors have none: their data
+/// is in the stream), and POSITION's min and max (glTF 2.0 requires them, exporters leave them
+/// out, and relief computes its own bounds).
 fn validated(json: gltf::json::Root) -> std::result::Result<gltf::Document, gltf::Error> {
     use gltf::json::validation::{Error as E, Validate};
     let draco = json
@@ -130,8 +131,19 @@ fn validated(json: gltf::json::Root) -> std::result::Result<gltf::Document, gltf
     let mut errors = Vec::new();
     json.validate(&json, gltf::json::Path::new, &mut |path, e| {
         let p = path().to_string();
+        // A texture whose image is EXT_texture_webp's may have no source of its own.
+        let webp_only = p.starts_with("textures[")
+            && p.ends_with("].source")
+            && p[9..p.len() - 8].parse::<usize>().ok().is_some_and(|i| {
+                json.textures.get(i).is_some_and(|t| {
+                    t.extensions
+                        .as_ref()
+                        .is_some_and(|x| x.others.contains_key("EXT_texture_webp"))
+                })
+            });
         let waived = e == E::Missing
-            && ((draco && p.starts_with("accessors[") && p.ends_with("].bufferView"))
+            && (webp_only
+                || (draco && p.starts_with("accessors[") && p.ends_with("].bufferView"))
                 || p.ends_with(r#"["POSITION"].min"#)
                 || p.ends_with(r#"["POSITION"].max"#));
         if !waived {
@@ -428,6 +440,7 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
     let images = Images {
         base,
         buffers: &buffers,
+        doc: &doc,
     };
     let scene = doc
         .default_scene()
@@ -929,7 +942,8 @@ fn resource_error(e: &gltf::Error) -> String {
     match e {
         gltf::Error::Io(e) => format!("cannot read it ({e})"),
         gltf::Error::UnsupportedImageEncoding => "its encoding is not PNG or JPEG, the two glTF \
-             2.0 allows (KTX2 and WebP images need extensions relief does not read)"
+             2.0 allows, nor WebP (EXT_texture_webp); KTX2 images (KHR_texture_basisu) are not \
+             read"
             .to_string(),
         gltf::Error::Image(e) => format!("cannot decode it ({e})"),
         gltf::Error::MissingBlob => "it is the GLB's binary chunk, which is missing".to_string(),
@@ -942,6 +956,7 @@ const GEOMETRY_EXTENSIONS: &[&str] = &[
     "KHR_draco_mesh_compression",
     "KHR_mesh_quantization",
     "EXT_meshopt_compression",
+    "EXT_texture_webp",
 ];
 
 /// The glTF extensions relief implements: a file may require these (others it requires are
@@ -950,6 +965,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_draco_mesh_compression",
     "KHR_mesh_quantization",
     "EXT_meshopt_compression",
+    "EXT_texture_webp",
     "KHR_texture_transform",
     "KHR_materials_emissive_strength",
     "KHR_materials_unlit",
@@ -979,9 +995,68 @@ pub fn triangle_list(mode: gltf::mesh::Mode, v: Vec<u32>) -> Vec<u32> {
 struct Images<'a> {
     base: &'a Path,
     buffers: &'a [gltf::buffer::Data],
+    doc: &'a gltf::Document,
 }
 
 impl Images<'_> {
+    /// The image texture `tex` shows: its `EXT_texture_webp` source where it has one (the
+    /// extension's image is the one meant; `source` is then a PNG or JPEG fallback, or
+    /// absent), else its `source`.
+    fn of<'d>(&'d self, path: &Path, tex: &gltf::Texture<'d>) -> Result<gltf::Image<'d>> {
+        if let Some(i) = tex
+            .extension_value("EXT_texture_webp")
+            .and_then(|e| e.get("source"))
+        {
+            return i
+                .as_u64()
+                .and_then(|i| self.doc.images().nth(i as usize))
+                .ok_or_else(|| {
+                    bad(
+                        path,
+                        format!(
+                            "texture {}: EXT_texture_webp names image {i}, which does not exist",
+                            tex.index()
+                        ),
+                    )
+                });
+        }
+        // Validated: a texture without the extension has a source that exists.
+        Ok(tex.source())
+    }
+
+    /// The bytes of a WebP `image` (its URI's, data or file, or its buffer view's), or None
+    /// for an image of another type.
+    fn webp_bytes(&self, path: &Path, image: &gltf::Image, what: &str) -> Result<Option<Vec<u8>>> {
+        let (mime, uri) = match image.source() {
+            gltf::image::Source::Uri { uri, mime_type } => (mime_type, Some(uri)),
+            gltf::image::Source::View { mime_type, .. } => (Some(mime_type), None),
+        };
+        let webp = mime == Some("image/webp")
+            || uri.is_some_and(|u| {
+                u.starts_with("data:image/webp") || u.to_ascii_lowercase().ends_with(".webp")
+            });
+        if !webp {
+            return Ok(None);
+        }
+        let bytes = match image.source() {
+            gltf::image::Source::Uri { uri, .. } => {
+                gltf::buffer::Data::from_source_and_blob(
+                    gltf::buffer::Source::Uri(uri),
+                    Some(self.base),
+                    &mut None,
+                )
+                .map_err(|e| bad(path, format!("{what}: {}", resource_error(&e))))?
+                .0
+            }
+            gltf::image::Source::View { view, .. } => {
+                // Views lie within their buffers (check_views).
+                let b = &self.buffers[view.buffer().index()].0;
+                b[view.offset()..view.offset() + view.length()].to_vec()
+            }
+        };
+        Ok(Some(bytes))
+    }
+
     /// Decodes `image` (the texture of `what` in `material`), naming it on failure.
     fn load(
         &self,
@@ -1003,6 +1078,22 @@ impl Images<'_> {
         );
         if let gltf::image::Source::Uri { uri, .. } = image.source() {
             check_uri(path, self.base, &what, uri)?;
+        }
+        if let Some(bytes) = self.webp_bytes(path, &image, &what)? {
+            // EXT_texture_webp: image's WebP decoder, its size checked against the budget
+            // from the header before the pixels are decoded.
+            let named = PathBuf::from(format!("{}, {what}", path.display()));
+            let undecodable =
+                |e: image::ImageError| bad(path, format!("{what}: cannot decode it ({e})"));
+            let reader = || {
+                image::ImageReader::with_format(
+                    std::io::Cursor::new(&bytes[..]),
+                    image::ImageFormat::WebP,
+                )
+            };
+            let (w, h) = reader().into_dimensions().map_err(undecodable)?;
+            crate::image_io::check_image_budget(&named, w, h, w as u64 * h as u64 * 4)?;
+            return reader().decode().map_err(undecodable);
         }
         // The decoder's own limit (512 MiB) bounds the decode; the budget, what follows.
         let data = gltf::image::Data::from_source(image.source(), Some(self.base), self.buffers)
@@ -1049,7 +1140,7 @@ fn material(
         (None, _) => "the default material".to_string(),
     };
     let image_of = |tex: gltf::Texture, what: &str| -> Result<DynamicImage> {
-        images.load(path, tex.source(), what, &label)
+        images.load(path, images.of(path, &tex)?, what, &label)
     };
     // Base colour: texture (sRGB) times factor (linear), multiplied in linear light.
     let mut albedo = match pbr.base_color_texture().filter(|_| textured) {

@@ -1149,3 +1149,60 @@ fn meshopt_compressed_views_decode_to_the_quad_that_was_encoded() {
         );
     }
 }
+
+#[test]
+fn webp_textures_are_read_through_ext_texture_webp() {
+    // A 3×2 base colour as a lossless WebP, the texture's only image (no PNG fallback), in a
+    // data URI and in a buffer view: the albedo is the image's pixels, as the PNG's would be.
+    let img = image::RgbImage::from_fn(3, 2, |x, y| {
+        image::Rgb([40 * x as u8, 200 - 90 * y as u8, 77])
+    });
+    let mut webp = Vec::new();
+    image::DynamicImage::ImageRgb8(img.clone())
+        .write_to(
+            &mut std::io::Cursor::new(&mut webp),
+            image::ImageFormat::WebP,
+        )
+        .unwrap();
+    let with_texture = |image_json: &str| {
+        let gltf =
+            quad_gltf(None, true).replace(r#""indices": 3}"#, r#""indices": 3, "material": 0}"#);
+        let tail = format!(
+            r#", "extensionsUsed": ["EXT_texture_webp"], "extensionsRequired": ["EXT_texture_webp"],
+  "materials": [{{"pbrMetallicRoughness": {{"baseColorTexture": {{"index": 0}}}}}}],
+  "textures": [{{"extensions": {{"EXT_texture_webp": {{"source": 0}}}}}}], "images": [{image_json}]}}"#
+        );
+        gltf.trim_end().strip_suffix('}').unwrap().to_string() + &tail
+    };
+    let uri = format!(
+        r#"{{"uri": "data:image/webp;base64,{}"}}"#,
+        base64_encode(&webp)
+    );
+    let file = std::env::temp_dir().join(format!("relief-gltf-{}", std::process::id()));
+    std::fs::create_dir_all(&file).unwrap();
+    std::fs::write(file.join("albedo.webp"), &webp).unwrap();
+    for (name, image_json) in [
+        ("webp-data.gltf", uri),
+        ("webp-file.gltf", r#"{"uri": "albedo.webp"}"#.to_string()),
+    ] {
+        let s = load_gltf(&write(name, &with_texture(&image_json))).unwrap();
+        assert!(s.warnings.is_empty(), "{name}: {:?}", s.warnings);
+        let a = s.material.expect("the material").albedo;
+        assert_eq!(a.dimensions(), (3, 2), "{name}");
+        for (x, y, p) in img.enumerate_pixels() {
+            assert_eq!(a.get_pixel(x, y).0[..3], p.0, "{name} at {x},{y}");
+        }
+    }
+    // A damaged WebP is an error naming the image and its texture's role.
+    let bad = format!(
+        r#"{{"uri": "data:image/webp;base64,{}"}}"#,
+        base64_encode(&webp[..20])
+    );
+    let e = load_gltf(&write("webp-bad.gltf", &with_texture(&bad)))
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("image 0") && e.contains("baseColorTexture") && e.contains("decode"),
+        "{e}"
+    );
+}

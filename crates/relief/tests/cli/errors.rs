@@ -408,7 +408,7 @@ fn bad_gltf_files_exit_2_naming_the_file() {
     must_fail(
         &dir,
         &["render", "--mesh", "webp.gltf"],
-        &["webp.gltf", "image 0 (pic.webp)", "not PNG or JPEG"],
+        &["webp.gltf", "image 0 (pic.webp)", "cannot decode"],
     );
     // An image no material reads is not loaded (as a KTX2 variant beside a PNG would be).
     let unused = mirror_gltf(false)
