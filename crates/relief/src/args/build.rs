@@ -336,7 +336,13 @@ impl SceneArgs {
                     })
                     .collect();
                 lights = std::mem::take(&mut g.lights);
-                let bare = g.groups.iter().filter(|g| g.untextured).count();
+                // (A primitive without a material of its own takes relief's, mapped triplanar
+                // below when it has no UVs.)
+                let bare = g
+                    .groups
+                    .iter()
+                    .filter(|g| g.untextured && g.material.is_some())
+                    .count();
                 if bare > 0 {
                     notice = Some(format!(
                         "{}: {bare} of its {} materials' primitives have no texture coordinates: \
@@ -372,6 +378,12 @@ impl SceneArgs {
                 }
             }
         };
+        if untextured && material.is_none() && self.mapping != Some(MappingKind::Uv) {
+            // No UVs and no material of its own: relief's material (the bricks, or the one
+            // given), mapped triplanar as an OBJ without `vt` is.
+            untextured = false;
+            no_uvs = true;
+        }
         if untextured {
             report.push(format!(
                 "mesh {name}: no texture coordinates, so no normal map and no parallax: drawn \

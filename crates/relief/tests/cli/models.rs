@@ -470,3 +470,61 @@ fn an_obj_without_uvs_is_mapped_triplanar_like_the_same_obj_with_them() {
         &["mapping scale"],
     );
 }
+
+#[test]
+fn a_gltf_without_uvs_or_materials_gets_relief_material_mapped_triplanar() {
+    // A glTF primitive with neither TEXCOORD_0 nor a material of its own (Khronos'
+    // TriangleWithoutIndices, SimpleSparseAccessor): relief's material, the bricks, projected
+    // as on an OBJ without `vt` (not read at one texture coordinate), and -v says so.
+    let dir = Dir::new("gltf-triplanar");
+    let v = "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nvn 0 1 0\n";
+    std::fs::write(
+        dir.path("bare.obj"),
+        format!("{v}f 1//1 4//1 3//1\nf 1//1 3//1 2//1\n"),
+    )
+    .unwrap();
+    let mut quad = relief_core::Mesh::quad();
+    relief_core::tangent::generate(&mut quad, relief_core::TangentMethod::MikkTSpace);
+    let text = mesh_gltf(&quad, false, None, false);
+    let bare = text.replacen(r#", "TEXCOORD_0": 2"#, "", 1);
+    assert!(bare != text, "the edit did not apply");
+    std::fs::write(dir.path("bare.gltf"), bare).unwrap();
+    let render = |mesh: &str| {
+        let out = format!("{mesh}.png");
+        let args = [
+            "render",
+            "--mesh",
+            mesh,
+            "--technique",
+            "normal",
+            "--eye",
+            "0,2.5,1",
+            "--target",
+            "0,0,0",
+            "--light",
+            "0.5,2,0.8@4",
+            "--mapping-scale",
+            "2",
+            "--size",
+            "64x48",
+            "-v",
+            "-o",
+            &out,
+        ];
+        let o = relief(&dir.0, &args);
+        assert!(o.status.success(), "{mesh}: {}", error_line(&o));
+        (
+            image::open(dir.path(&out)).unwrap().to_rgb8(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
+    let (obj, _) = render("bare.obj");
+    let (gltf, log) = render("bare.gltf");
+    assert!(log.contains("mapping: triplanar"), "{log}");
+    assert!(!log.contains("material's factors"), "{log}");
+    let lumas: Vec<u8> = gltf.pixels().map(|p| p.0[1]).collect();
+    let (lo, hi) = (lumas.iter().min().unwrap(), lumas.iter().max().unwrap());
+    assert!(hi - lo > 40, "the bricks are not drawn ({lo}..{hi})");
+    let d = mean_diff(&obj, &gltf);
+    assert!(d < 0.5, "the glTF is {d} off the OBJ");
+}
