@@ -118,7 +118,7 @@ pub struct GltfGroup {
 }
 
 /// The document, validated as the gltf crate validates it, less three of its demands: a
-/// texture's source where EXT_texture_webp gives its image, an accessor's bufferView in a
+/// texture's source where EXT_texture_webp or KHR_texture_basisu gives its image, an accessor's bufferView in a
 /// file that uses KHR_draco_mesh_compression (the extension's accessors have none: their data
 /// is in the stream), and POSITION's min and max (glTF 2.0 requires them, exporters leave them
 /// out, and relief computes its own bounds).
@@ -131,14 +131,16 @@ fn validated(json: gltf::json::Root) -> std::result::Result<gltf::Document, gltf
     let mut errors = Vec::new();
     json.validate(&json, gltf::json::Path::new, &mut |path, e| {
         let p = path().to_string();
-        // A texture whose image is EXT_texture_webp's may have no source of its own.
+        // A texture whose image is an extension's (EXT_texture_webp, or KHR_texture_basisu,
+        // which relief does not read) may have no source of its own.
         let webp_only = p.starts_with("textures[")
             && p.ends_with("].source")
             && p[9..p.len() - 8].parse::<usize>().ok().is_some_and(|i| {
                 json.textures.get(i).is_some_and(|t| {
-                    t.extensions
-                        .as_ref()
-                        .is_some_and(|x| x.others.contains_key("EXT_texture_webp"))
+                    t.extensions.as_ref().is_some_and(|x| {
+                        x.others.contains_key("EXT_texture_webp")
+                            || x.others.contains_key("KHR_texture_basisu")
+                    })
                 })
             });
         let waived = e == E::Missing
@@ -1002,7 +1004,8 @@ impl Images<'_> {
     /// The image texture `tex` shows: its `EXT_texture_webp` source where it has one (the
     /// extension's image is the one meant; `source` is then a PNG or JPEG fallback, or
     /// absent), else its `source`.
-    fn of<'d>(&'d self, path: &Path, tex: &gltf::Texture<'d>) -> Result<gltf::Image<'d>> {
+    /// None where the texture has neither: a KHR_texture_basisu texture without a fallback.
+    fn of<'d>(&'d self, path: &Path, tex: &gltf::Texture<'d>) -> Result<Option<gltf::Image<'d>>> {
         if let Some(i) = tex
             .extension_value("EXT_texture_webp")
             .and_then(|e| e.get("source"))
@@ -1010,6 +1013,7 @@ impl Images<'_> {
             return i
                 .as_u64()
                 .and_then(|i| self.doc.images().nth(i as usize))
+                .map(Some)
                 .ok_or_else(|| {
                     bad(
                         path,
@@ -1020,8 +1024,9 @@ impl Images<'_> {
                     )
                 });
         }
-        // Validated: a texture without the extension has a source that exists.
-        Ok(tex.source())
+        // Validated: a texture without a source of its own is an extension's (validated()).
+        let own = self.doc.as_json().textures[tex.index()].source.value();
+        Ok((own != u32::MAX as usize).then(|| tex.source()))
     }
 
     /// The bytes of a WebP `image` (its URI's, data or file, or its buffer view's), or None
@@ -1139,8 +1144,30 @@ fn material(
         (Some(i), None) => format!("material {i}"),
         (None, _) => "the default material".to_string(),
     };
+    // A texture with no image relief can read (a KHR_texture_basisu one without a fallback
+    // source) is drawn as its neutral texel, its factor alone, and said so.
+    let unread = std::cell::RefCell::new(Vec::new());
     let image_of = |tex: gltf::Texture, what: &str| -> Result<DynamicImage> {
-        images.load(path, images.of(path, &tex)?, what, &label)
+        match images.of(path, &tex)? {
+            Some(image) => images.load(path, image, what, &label),
+            None => {
+                unread.borrow_mut().push(format!(
+                    "{label}: the {what} (texture {}) has no image relief reads \
+                     (KHR_texture_basisu without a PNG or JPEG fallback): its factor alone",
+                    tex.index()
+                ));
+                let texel = if what == "normalTexture" {
+                    [128, 128, 255]
+                } else {
+                    [255, 255, 255]
+                };
+                Ok(DynamicImage::ImageRgb8(image::RgbImage::from_pixel(
+                    1,
+                    1,
+                    image::Rgb(texel),
+                )))
+            }
+        }
     };
     // Base colour: texture (sRGB) times factor (linear), multiplied in linear light.
     let mut albedo = match pbr.base_color_texture().filter(|_| textured) {
@@ -1274,6 +1301,7 @@ fn material(
             if surface.unlit { ", unlit" } else { "" }
         ));
     }
+    report.extend(unread.into_inner());
     Ok(Material {
         native: Default::default(),
         surface,

@@ -1206,3 +1206,32 @@ fn webp_textures_are_read_through_ext_texture_webp() {
         "{e}"
     );
 }
+
+#[test]
+fn a_basisu_texture_without_a_fallback_is_drawn_as_its_factor() {
+    // KHR_texture_basisu required, the normal texture's only image a KTX2 one: the file loads
+    // with a warning naming the extension, the normal map is flat, and -v says why.
+    let gltf = quad_gltf(None, true).replace(r#""indices": 3}"#, r#""indices": 3, "material": 0}"#);
+    let tail = r#", "extensionsUsed": ["KHR_texture_basisu"], "extensionsRequired": ["KHR_texture_basisu"],
+  "materials": [{"normalTexture": {"index": 0}}],
+  "textures": [{"extensions": {"KHR_texture_basisu": {"source": 0}}}],
+  "images": [{"uri": "normal.ktx2", "mimeType": "image/ktx2"}]}"#;
+    let text = gltf.trim_end().strip_suffix('}').unwrap().to_string() + tail;
+    let s = load_gltf(&write("basisu.gltf", &text)).unwrap();
+    assert!(
+        s.warnings.iter().any(|w| w.contains("KHR_texture_basisu")),
+        "{:?}",
+        s.warnings
+    );
+    assert!(
+        s.report
+            .iter()
+            .any(|l| l.contains("normalTexture (texture 0) has no image")),
+        "{:?}",
+        s.report
+    );
+    let m = s.material.expect("the material");
+    for n in &m.normal.texels {
+        assert!((*n - Vec3::Z).length() < 0.01, "{n}");
+    }
+}
