@@ -145,6 +145,18 @@ pub struct MaterialSources {
     pub alpha_not_height: Option<String>,
     /// Names a normal map that has no file of its own (a glTF's, often embedded), for messages.
     pub normal_label: Option<String>,
+    /// The normal map was read from an image of 8 bits a channel: the renderer stores it so
+    /// (RGBA8) rather than as half floats, losing nothing the file held.
+    pub normal_8bit: bool,
+}
+
+/// Whether `img` holds 8 bits a channel (what [`MaterialSources::normal_8bit`] records).
+pub fn is_8bit(img: &image::DynamicImage) -> bool {
+    use image::DynamicImage as D;
+    matches!(
+        img,
+        D::ImageLuma8(_) | D::ImageLumaA8(_) | D::ImageRgb8(_) | D::ImageRgba8(_)
+    )
 }
 
 /// What an RGBA normal map's alpha channel is when no height map is given.
@@ -284,9 +296,11 @@ impl Material {
         let mut height = height.transpose()?;
         let mut height_in_normal_alpha = false;
         let mut alpha_not_height = None;
+        let mut normal_8bit = false;
         let normal = match (files.normal, normal_image) {
             (Some(p), Some(img)) => {
                 let img = img?;
+                normal_8bit = is_8bit(&img);
                 let normal = NormalMap::from_image(&img, files.normal_y, p)?;
                 let alpha = match (&height, files.normal_alpha) {
                     (None, NormalAlpha::Auto | NormalAlpha::Height) => HeightMap::from_alpha(&img),
@@ -370,6 +384,7 @@ impl Material {
                 height_in_normal_alpha,
                 alpha_not_height,
                 normal_label: None,
+                normal_8bit,
             },
             native,
         })

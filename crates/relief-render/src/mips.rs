@@ -18,10 +18,13 @@ pub enum MipFilter {
 }
 
 impl MipFilter {
-    fn entry(self) -> &'static str {
-        match self {
-            MipFilter::Mean => "fs_mean",
-            MipFilter::Normal => "fs_normal",
+    /// The fragment entry for a target of `format`: an 8-bit normal map stores its directions
+    /// as unorms (resources.rs).
+    fn entry(self, format: wgpu::TextureFormat) -> &'static str {
+        match (self, format) {
+            (MipFilter::Mean, _) => "fs_mean",
+            (MipFilter::Normal, wgpu::TextureFormat::Rgba8Unorm) => "fs_normal8",
+            (MipFilter::Normal, _) => "fs_normal",
         }
     }
 }
@@ -93,7 +96,7 @@ impl Mipmapper {
                     device,
                     module,
                     layout,
-                    ("vs_fullscreen", filter.entry()),
+                    ("vs_fullscreen", filter.entry(format)),
                     format,
                 )
             })

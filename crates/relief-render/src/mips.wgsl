@@ -5,6 +5,7 @@
 //    re-encodes: the average is taken in linear light;
 //  * normals: rgb = unit direction, a = length of the mean before normalising; the next level
 //    averages dir·length (the unnormalised means) and stores its direction and length;
+//    an 8-bit normal map (fs_normal8) stores the direction as `dir · ½ + ½`;
 //  * heights: the mean.
 // (The exact tracer's pyramid is built on the CPU: relief_core::mip::exact_pyramid.)
 // Footprints follow the CPU rule: 2×2, and the last row / column of an odd-sized level folds into
@@ -72,4 +73,26 @@ fn fs_normal(v: VsOut) -> @location(0) vec4<f32> {
         return vec4<f32>(0.0, 0.0, 1.0, 0.0);
     }
     return vec4<f32>(mean / len, min(len, 1.0));
+}
+
+// fs_normal for an 8-bit unorm normal map: xyz = dir · ½ + ½ read and written.
+@fragment
+fn fs_normal8(v: VsOut) -> @location(0) vec4<f32> {
+    let f = footprint(vec2<u32>(v.pos.xy), size.out_size);
+    var acc = vec3<f32>(0.0);
+    var n = 0.0;
+    for (var y = f[0].y; y <= f[1].y; y++) {
+        for (var x = f[0].x; x <= f[1].x; x++) {
+            let t = textureLoad(src, vec2<u32>(x, y), 0);
+            let d = t.xyz * 2.0 - 1.0;
+            acc += d / max(length(d), 1e-8) * t.w;
+            n += 1.0;
+        }
+    }
+    let mean = acc / n;
+    let len = length(mean);
+    if len < 1e-8 {
+        return vec4<f32>(0.5, 0.5, 1.0, 0.0);
+    }
+    return vec4<f32>(mean / len * 0.5 + 0.5, min(len, 1.0));
 }

@@ -289,6 +289,8 @@ struct PipelineKey {
     triplanar: bool,
     /// The normal map holds X and Y (BC5; mesh/bindings.wgsl's `NORMAL_RG`).
     normal_rg: bool,
+    /// The normal map is 8-bit unorm (mesh/bindings.wgsl's `NORMAL_UNORM8`).
+    normal_unorm8: bool,
 }
 
 impl PipelineKey {
@@ -336,11 +338,12 @@ impl PipelineKey {
             env: scene.environment.is_some(),
             triplanar,
             normal_rg: object.material.normal_rg,
+            normal_unorm8: object.material.normal_unorm8,
         }
     }
 
     /// The values of the shader's overrides.
-    fn constants(&self) -> [(&'static str, f64); 19] {
+    fn constants(&self) -> [(&'static str, f64); 20] {
         let b = |on: bool| if on { 1.0 } else { 0.0 };
         [
             ("TECHNIQUE", self.technique.shader_id() as f64),
@@ -362,6 +365,7 @@ impl PipelineKey {
             ("ENV", b(self.env)),
             ("TRIPLANAR", b(self.triplanar)),
             ("NORMAL_RG", b(self.normal_rg)),
+            ("NORMAL_UNORM8", b(self.normal_unorm8)),
         ]
     }
 }

@@ -295,6 +295,8 @@ pub struct GpuMaterial {
     pub textures: MaterialTextures,
     /// The normal map holds X and Y only (BC5 from a texture file; the shader's `NORMAL_RG`).
     pub normal_rg: bool,
+    /// The normal map is 8-bit RGBA (from an 8-bit file; the shader's `NORMAL_UNORM8`).
+    pub normal_unorm8: bool,
     /// The maps uploaded as a texture file gave them, block-compressed (`albedo bc7`, ...).
     pub native: Vec<String>,
     /// Unique per material load (renderers cache bind groups by it).
@@ -346,10 +348,28 @@ impl MaterialTextures {
         .map(|t| texture_bytes(t))
         .sum()
     }
+
+    /// Each texture's name, format and bytes with its mips (for `relief render -v`), the
+    /// one-texel stand-ins for absent maps left out.
+    pub fn split(&self) -> Vec<(&'static str, wgpu::TextureFormat, u64)> {
+        [
+            ("albedo", &self.albedo),
+            ("normals", &self.normal),
+            ("heights", &self.height),
+            ("occlusion", &self.occlusion),
+            ("roughness", &self.roughness),
+            ("metalness", &self.metallic),
+            ("emission", &self.emissive),
+        ]
+        .into_iter()
+        .filter(|(_, t)| t.width() * t.height() > 1)
+        .map(|(name, t)| (name, t.format(), texture_bytes(t)))
+        .collect()
+    }
 }
 
 /// A texture's bytes with all its mip levels, from its descriptor.
-fn texture_bytes(t: &wgpu::Texture) -> u64 {
+pub fn texture_bytes(t: &wgpu::Texture) -> u64 {
     let block = t.format().block_copy_size(None).unwrap_or(0) as u64;
     // Per block of texels (one texel for the uncompressed formats, 4×4 for BC).
     let (bw, bh) = t.format().block_dimensions();
@@ -433,8 +453,9 @@ fn upload_blocks(gpu: &Gpu, label: &str, t: &relief_core::texfile::Texture) -> w
 }
 
 /// GPU memory a material's textures take, from its map sizes alone (before anything is
-/// created): albedo and emission RGBA8, normals RGBA16F and heights R16F with full mip chains, and the exact
-/// tracer's atlas of fields, RGBA16Uint ([`relief_core::field::atlas_layout`]).
+/// created): albedo and emission RGBA8, normals RGBA16F (RGBA8 from an 8-bit file) and heights
+/// R16F with full mip chains, and the exact tracer's atlas of fields, RGBA16Uint
+/// ([`relief_core::field::atlas_layout`]).
 pub fn material_bytes(material: &Material) -> u64 {
     let (aw, ah) = material.albedo.dimensions();
     let (nw, nh) = (material.normal.width, material.normal.height);
@@ -456,7 +477,12 @@ pub fn material_bytes(material: &Material) -> u64 {
         .map_or((1, 1), |m| m.dimensions());
     chain_bytes(aw, ah, levels(aw, ah), 4)
         + chain_bytes(ew, eh, levels(ew, eh), 4)
-        + chain_bytes(nw, nh, levels(nw, nh), 8)
+        + chain_bytes(
+            nw,
+            nh,
+            levels(nw, nh),
+            if material.sources.normal_8bit { 4 } else { 8 },
+        )
         + chain_bytes(hw, hh, levels(hw, hh), 2)
         + chain_bytes(sw, sh, 1, 8)
         + one_channel
@@ -818,10 +844,43 @@ impl GpuMaterial {
         // stored as floats: a flat map is exactly (0, 0, 1), which 8-bit `rgb * 2 - 1` cannot
         // represent (128 decodes to +1/255). Alpha is the length of the mean normal (1 at level
         // 0), lower in the mips where normals disagree (Toksvig's input).
+        // A normal map read from an 8-bit file is stored in 8 bits (NORMAL_UNORM8: `dir · ½ + ½`
+        // and the length), half the bytes of the floats, and its level 0 is the file's values
+        // again: `c / 255 · 2 − 1` encodes back to `c` (before normalising, which moves it
+        // by under half a step).
+        let normal_unorm8 = native_normal.is_none() && material.sources.normal_8bit;
+        let unorm = |v: f32| ((v * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8;
         let normal = if let Some(t) = native_normal {
             // X and Y: the shader rebuilds Z (NORMAL_RG), and Toksvig sees unit normals.
             native.push(format!("normal map {}", t.codec));
             upload_blocks(gpu, "relief normal map", t)
+        } else if normal_unorm8 && on_gpu("normal map", F::Rgba8Unorm) {
+            let bytes: Vec<u8> = (material.normal.texels.iter())
+                .flat_map(|n| [unorm(n.x), unorm(n.y), unorm(n.z), 255])
+                .collect();
+            upload(
+                gpu,
+                "relief normal map",
+                F::Rgba8Unorm,
+                &[(bytes, nw, nh)],
+                levels(nw, nh),
+            )
+        } else if normal_unorm8 {
+            let chain: Vec<_> = mip::normal_chain(&material.normal.texels, nw, nh)
+                .into_iter()
+                .map(|(d, l, w, h)| {
+                    let bytes = d.iter().zip(&l).flat_map(|(n, l)| {
+                        [
+                            unorm(n.x),
+                            unorm(n.y),
+                            unorm(n.z),
+                            (l.clamp(0.0, 1.0) * 255.0).round() as u8,
+                        ]
+                    });
+                    (bytes.collect::<Vec<u8>>(), w, h)
+                })
+                .collect();
+            upload(gpu, "relief normal map", F::Rgba8Unorm, &chain, 1)
         } else if on_gpu("normal map", NORMAL_FORMAT) {
             let bytes = f16_bytes(
                 material
@@ -967,6 +1026,7 @@ impl GpuMaterial {
             mip_ms,
             cpu_chains,
             normal_rg: native_normal.is_some(),
+            normal_unorm8,
             native,
             id: {
                 static NEXT: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);

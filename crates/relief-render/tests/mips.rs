@@ -174,3 +174,58 @@ fn texture_memory_is_what_the_map_sizes_predict() {
         (112, 64)
     );
 }
+
+#[test]
+fn an_8bit_normal_map_is_stored_in_8_bits_with_the_float_chains_values() {
+    // The same normals marked as read from an 8-bit file: RGBA8 unorm (half the bytes of the
+    // half floats), level 0 the encoded file values again, and every level's direction and
+    // length within 8-bit rounding of the CPU reference chain.
+    let (w, h) = (37, 23);
+    let mut m = random_material(w, h);
+    let floats = GpuMaterial::new(gpu(), &m).unwrap();
+    m.sources.normal_8bit = true;
+    let g = gpu();
+    let gm = GpuMaterial::new(g, &m).unwrap();
+    assert!(gm.normal_unorm8 && !floats.normal_unorm8);
+    assert_eq!(gm.textures.normal.format(), wgpu::TextureFormat::Rgba8Unorm);
+    assert_eq!(gm.bytes(), relief_render::resources::material_bytes(&m));
+    let normal_bytes = |t: &GpuMaterial| {
+        let n = &t.textures.normal;
+        (0..n.mip_level_count())
+            .map(|l| read_texture_level(g, n, l).unwrap().len() as u64)
+            .sum::<u64>()
+    };
+    assert_eq!(normal_bytes(&floats), 2 * normal_bytes(&gm));
+    assert!(
+        gm.textures
+            .normal
+            .usage()
+            .contains(wgpu::TextureUsages::RENDER_ATTACHMENT),
+        "the 8-bit chain was built on the CPU"
+    );
+    let unorm = |v: f32| ((v * 0.5 + 0.5).clamp(0.0, 1.0) * 255.0).round() as u8;
+    for (level, (dirs, lens, _, _)) in mip::normal_chain(&m.normal.texels, w, h).iter().enumerate()
+    {
+        let got = read_texture_level(g, &gm.textures.normal, level as u32).unwrap();
+        for (i, (d, l)) in dirs.iter().zip(lens).enumerate() {
+            let t = &got[4 * i..4 * i + 4];
+            if level == 0 {
+                assert_eq!(
+                    t[..3],
+                    [unorm(d.x), unorm(d.y), unorm(d.z)],
+                    "level 0 texel {i}"
+                );
+            }
+            let gd = Vec3::new(t[0] as f32, t[1] as f32, t[2] as f32) / 255.0 * 2.0 - 1.0;
+            assert!(
+                gd.normalize().dot(*d) > 0.9995,
+                "normal level {level} texel {i}: {gd} vs {d}"
+            );
+            assert!(
+                (t[3] as f32 / 255.0 - l).abs() <= 1.5 / 255.0,
+                "length level {level} texel {i}: {} vs {l}",
+                t[3]
+            );
+        }
+    }
+}

@@ -39,6 +39,39 @@ fn flat_normal_map_renders_like_flat() {
     }
 }
 
+#[test]
+fn an_8bit_normal_map_renders_as_its_float_copy_does() {
+    // The bricks' normals stored as 8-bit unorms (as from an 8-bit file) light the torus as the
+    // half floats do, within the 8-bit rounding of the directions (under a step on average),
+    // and a flat 8-bit map nearly equals vertex lighting: 8 bits hold no 0 (`128 / 255 · 2 − 1`
+    // is 1/255, a tilt of 0.3°, as in an 8-bit file's own flat texels).
+    let mut s = TestScene::new(Mesh::torus(1.0, 0.4, 48, 24), Material::bricks(256));
+    s.camera = Camera::new(Vec3::new(0.5, 1.6, 3.0), Vec3::ZERO, 45.0);
+    s.lights[0].position = Vec3::new(1.5, 2.0, 2.0);
+    s.lights[0].intensity = 8.0;
+    s.shading.technique = Technique::Normal;
+    let floats = s.render();
+    s.material.sources.normal_8bit = true;
+    let unorms = s.render();
+    let (max, mean) = floats.diff(&unorms);
+    assert!(max <= 6 && mean < 0.5, "max {max}, mean {mean}");
+    let mut flat = TestScene::new(
+        Mesh::sphere(32, 16),
+        Material::constant([200, 160, 120, 255], Vec3::Z),
+    );
+    flat.material.sources.normal_8bit = true;
+    flat.camera = s.camera;
+    flat.lights = s.lights.clone();
+    flat.shading.technique = Technique::Flat;
+    let vertex = flat.render();
+    flat.shading.technique = Technique::Normal;
+    let (max, mean) = vertex.diff(&flat.render());
+    assert!(
+        max <= 3 && mean < 0.2,
+        "flat 8-bit map: max {max}, mean {mean}"
+    );
+}
+
 /// Blinn-Phong exactly as the shader evaluates it, for one light, on the CPU.
 fn blinn_phong(
     albedo_srgb: [u8; 3],

@@ -240,14 +240,26 @@ pub fn run(a: &RenderArgs) -> Result<()> {
             "exact fields not built (no technique drawn reads them)".to_string(),
             |f| format!("exact fields built in {:.1} ms on the CPU", f.ms),
         );
+        let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
+        let mut split: Vec<String> = (material.textures.split().iter())
+            .map(|(name, format, bytes)| format!("{name} {format:?} {:.1}", mib(*bytes)))
+            .collect();
+        if let Some(f) = material.exact_fields() {
+            split.push(format!(
+                "exact fields {:?} {:.1}",
+                f.texture.format(),
+                mib(relief_render::resources::texture_bytes(&f.texture))
+            ));
+        }
         eprintln!(
             "material {}: {}×{} albedo, mip chains built in {:.1} ms {where_built}, {fields}; \
-             {:.1} MiB of textures",
+             {:.1} MiB of textures ({})",
             cpu.material.name,
             material.size.0,
             material.size.1,
             material.mip_ms,
-            material.bytes() as f64 / (1024.0 * 1024.0)
+            mib(material.bytes()),
+            split.join(", ")
         );
     }
     if a.verbose {

@@ -1184,9 +1184,11 @@ fn material(
         }
     }
     // Normal map, OpenGL convention (glTF: +Y up), x and y scaled by `scale`.
+    let mut normal_8bit = false;
     let normal = match mat.normal_texture().filter(|_| textured) {
         Some(nt) => {
             let img = image_of(nt.texture(), "normalTexture")?;
+            normal_8bit = crate::material::is_8bit(&img);
             let mut n = NormalMap::from_image(&img, NormalY::Up, path)?;
             let s = nt.scale();
             if s != 1.0 {
@@ -1316,6 +1318,7 @@ fn material(
         height: HeightMap::constant(1, 1, 1.0),
         sources: MaterialSources {
             normal_label,
+            normal_8bit,
             ..MaterialSources::default()
         },
     })

@@ -67,6 +67,8 @@ override ENV: bool = false;
 override TRIPLANAR: bool = false;
 // The normal map holds X and Y as unorm (BC5 uploaded as a texture file gave it): Z is rebuilt.
 override NORMAL_RG: bool = false;
+// The normal map is 8-bit (RGBA8 unorm, from an 8-bit file): xyz = direction · ½ + ½.
+override NORMAL_UNORM8: bool = false;
 // The specular model (Shading::brdf): Blinn-Phong or GGX metallic-roughness.
 override BRDF: u32 = BRDF_BLINN_PHONG;
 const BRDF_BLINN_PHONG: u32 = 0u;
@@ -251,12 +253,17 @@ fn to_eye(view_pos: vec3<f32>) -> vec3<f32> {
 }
 
 // A normal map texel as (the normal, the length of the mean normal): the floats relief decoded
-// on the CPU as they are, or for NORMAL_RG a BC5 texel's X and Y (`rg * 2 - 1`) with Z rebuilt as
-// `sqrt(1 - x² - y²)`, the length 1 (its mips hold unit normals: Toksvig sees no spread).
+// on the CPU as they are, for NORMAL_UNORM8 the same as 8-bit unorms (`xyz * 2 - 1`; the
+// shading normalises, as it does the filtered floats), or for NORMAL_RG a BC5 texel's X and Y
+// (`rg * 2 - 1`) with Z rebuilt as `sqrt(1 - x² - y²)`, the length 1 (its mips hold unit
+// normals: Toksvig sees no spread).
 fn normal_texel(t: vec4<f32>) -> vec4<f32> {
     if NORMAL_RG {
         let xy = t.xy * 2.0 - 1.0;
         return vec4<f32>(xy, sqrt(max(0.0, 1.0 - dot(xy, xy))), 1.0);
+    }
+    if NORMAL_UNORM8 {
+        return vec4<f32>(t.xyz * 2.0 - 1.0, t.w);
     }
     return t;
 }
