@@ -72,7 +72,7 @@ pub use error::{CoreError, Result};
 pub use height::{Border, HeightMap};
 /// The `image` crate the maps are held in (`RgbaImage`), for crates that take them apart.
 pub use image;
-pub use material::{AlphaMode, Material, SurfaceMode};
+pub use material::{AlphaMode, Material, SurfaceMode, Wrap};
 pub use mesh::Mesh;
 pub use normal_map::{NormalMap, NormalY};
 pub use tangent::TangentMethod;

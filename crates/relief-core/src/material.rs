@@ -99,6 +99,21 @@ pub struct SurfaceMode {
     /// Not lit: its base colour (times vertex colour) is what is seen, whatever the lights
     /// (`KHR_materials_unlit`); emission still adds.
     pub unlit: bool,
+    /// How its maps are read outside [0, 1] along u and v (a glTF sampler's `wrapS` and
+    /// `wrapT`, glTF 2.0 §3.8.4.2; relief's own materials tile).
+    pub wrap: [Wrap; 2],
+}
+
+/// A texture coordinate's wrap outside [0, 1] (glTF 2.0 §3.8.4.2, OpenGL's modes).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Wrap {
+    /// The map repeats (tiles).
+    #[default]
+    Repeat,
+    /// The edge texels extend.
+    Clamp,
+    /// The map repeats mirrored every other tile.
+    Mirror,
 }
 
 impl Default for SurfaceMode {
@@ -107,6 +122,7 @@ impl Default for SurfaceMode {
             alpha: AlphaMode::Opaque,
             double_sided: true,
             unlit: false,
+            wrap: [Wrap::Repeat; 2],
         }
     }
 }

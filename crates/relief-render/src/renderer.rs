@@ -399,7 +399,8 @@ pub struct Renderer {
     /// on first use.
     background: Option<(wgpu::BindGroupLayout, wgpu::RenderPipeline)>,
     material_layout: wgpu::BindGroupLayout,
-    sampler: wgpu::Sampler,
+    /// The material samplers by wrap along u and v.
+    samplers: std::collections::HashMap<[relief_core::Wrap; 2], wgpu::Sampler>,
     height_sampler: wgpu::Sampler,
     format: wgpu::TextureFormat,
     samples: u32,
@@ -576,24 +577,40 @@ impl Renderer {
             ],
             immediate_size: 0,
         });
-        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
-            label: Some("relief material"),
-            address_mode_u: wgpu::AddressMode::Repeat,
-            address_mode_v: wgpu::AddressMode::Repeat,
-            address_mode_w: wgpu::AddressMode::Repeat,
-            mag_filter: wgpu::FilterMode::Linear,
-            min_filter: wgpu::FilterMode::Linear,
-            mipmap_filter: wgpu::MipmapFilterMode::Linear,
-            // 8× anisotropic filtering keeps grazing views sharp on GPUs. Software rasterisers
-            // get plain trilinear: lavapipe's anisotropic path speckles isolated pixels where the
-            // traced UV jumps between layers (seen on `steep`).
-            anisotropy_clamp: if gpu.adapter.get_info().device_type == wgpu::DeviceType::Cpu {
-                1
-            } else {
-                8
-            },
-            ..Default::default()
-        });
+        // One material sampler per pair of wraps a material can ask for (SurfaceMode::wrap,
+        // a glTF sampler's wrapS × wrapT).
+        use relief_core::Wrap;
+        let mode = |w: Wrap| match w {
+            Wrap::Repeat => wgpu::AddressMode::Repeat,
+            Wrap::Clamp => wgpu::AddressMode::ClampToEdge,
+            Wrap::Mirror => wgpu::AddressMode::MirrorRepeat,
+        };
+        let all = [Wrap::Repeat, Wrap::Clamp, Wrap::Mirror];
+        let pairs = all.iter().flat_map(|&u| all.iter().map(move |&v| [u, v]));
+        let samplers = pairs
+            .map(|[u, v]| {
+                let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+                    label: Some("relief material"),
+                    address_mode_u: mode(u),
+                    address_mode_v: mode(v),
+                    address_mode_w: wgpu::AddressMode::Repeat,
+                    mag_filter: wgpu::FilterMode::Linear,
+                    min_filter: wgpu::FilterMode::Linear,
+                    mipmap_filter: wgpu::MipmapFilterMode::Linear,
+                    // 8× anisotropic filtering keeps grazing views sharp on GPUs. Software rasterisers
+                    // get plain trilinear: lavapipe's anisotropic path speckles isolated pixels where the
+                    // traced UV jumps between layers (seen on `steep`).
+                    anisotropy_clamp: if gpu.adapter.get_info().device_type == wgpu::DeviceType::Cpu
+                    {
+                        1
+                    } else {
+                        8
+                    },
+                    ..Default::default()
+                });
+                ([u, v], sampler)
+            })
+            .collect();
         // Height samples inside a march must be point estimates of the field at one LOD:
         // anisotropic filtering averages along the footprint's long axis (smearing steps), and
         // on lavapipe it adds per-pixel noise that shows as speckles on steep and relief.
@@ -657,7 +674,7 @@ impl Renderer {
             pipelines: std::collections::HashMap::new(),
             globals_layout,
             material_layout,
-            sampler,
+            samplers,
             height_sampler,
             format,
             samples,
@@ -1382,7 +1399,7 @@ impl Renderer {
                 view(2, &m.height),
                 wgpu::BindGroupEntry {
                     binding: 3,
-                    resource: wgpu::BindingResource::Sampler(&self.sampler),
+                    resource: wgpu::BindingResource::Sampler(&self.samplers[&m.surface.wrap]),
                 },
                 wgpu::BindGroupEntry {
                     binding: 4,

@@ -289,3 +289,51 @@ fn triplanar_mapping_equals_uv_mapping_on_a_face_down_each_axis() {
         }
     }
 }
+
+#[test]
+fn a_materials_wrap_repeats_clamps_or_mirrors_its_maps_outside_the_unit_square() {
+    // An unlit left-to-right ramp on the quad with its UVs doubled (u in [0, 2]), seen from
+    // above: at the quarters of the quad (u = ¼, ¾, 1¼, 1¾) a repeat shows the ramp twice,
+    // a clamp the ramp and then its last texel, a mirror the ramp and then the ramp reversed
+    // (glTF 2.0 §3.8.4.2's REPEAT, CLAMP_TO_EDGE and MIRRORED_REPEAT).
+    use relief_core::Wrap;
+    let mut ramp = Material::constant([255; 4], Vec3::Z);
+    ramp.albedo = image::RgbaImage::from_fn(16, 1, |x, _| image::Rgba([x as u8 * 16, 0, 0, 255]));
+    let at = |wrap: Wrap| {
+        let m = with_surface(
+            ramp.clone(),
+            SurfaceMode {
+                unlit: true,
+                wrap: [wrap, Wrap::Repeat],
+                ..SurfaceMode::default()
+            },
+        );
+        let mut s = scene(m, 2.5);
+        s.shading.uv_scale = glam::Vec2::new(2.0, 1.0);
+        let img = draw(&s);
+        // World x to pixel column: the view's half-width at the quad is 2.5 tan 25° · 4/3.
+        let half = 2.5 * 25f32.to_radians().tan() * W as f32 / H as f32;
+        let col = |x: f32| (W as f32 / 2.0 * (1.0 + x / half)) as u32;
+        [-0.75f32, -0.25, 0.25, 0.75].map(|x| px(&img, col(x), H / 2).x)
+    };
+    // (A column off a quarter by a pixel moves along the steep linear ramp: 0.05.)
+    let close = |a: f32, b: f32| (a - b).abs() < 0.05;
+    let [a, b, c, d] = at(Wrap::Repeat);
+    assert!(
+        close(a, c) && close(b, d) && !close(a, b),
+        "repeat: {a} {b} {c} {d}"
+    );
+    let [a, b, c, d] = at(Wrap::Mirror);
+    assert!(
+        close(a, d) && close(b, c) && !close(a, b),
+        "mirror: {a} {b} {c} {d}"
+    );
+    // The clamped half is the ramp's end texel, on whichever side u passes 1.
+    let [a, b, c, d] = at(Wrap::Clamp);
+    let end = srgb_to_linear(240.0 / 255.0);
+    let clamped = (close(a, end) && close(b, end)) || (close(c, end) && close(d, end));
+    assert!(
+        clamped && !close(a, d),
+        "clamp: {a} {b} {c} {d} (end {end})"
+    );
+}

@@ -1287,20 +1287,45 @@ fn material(
         }
         gltf::material::AlphaMode::Blend => crate::material::AlphaMode::Blend,
     };
+    // The wrap of the normal texture's sampler (what the relief follows), else the base
+    // colour's: relief reads all of a material's maps through one sampler.
+    let wrap = {
+        use crate::material::Wrap;
+        use gltf::texture::WrappingMode as M;
+        let of = |m: M| match m {
+            M::Repeat => Wrap::Repeat,
+            M::ClampToEdge => Wrap::Clamp,
+            M::MirroredRepeat => Wrap::Mirror,
+        };
+        let sampler = mat
+            .normal_texture()
+            .map(|t| t.texture().sampler())
+            .or_else(|| pbr.base_color_texture().map(|t| t.texture().sampler()));
+        sampler.map_or([Wrap::Repeat; 2], |s| [of(s.wrap_s()), of(s.wrap_t())])
+    };
     let surface = crate::material::SurfaceMode {
         alpha,
         double_sided: mat.double_sided(),
         unlit: mat.extension_value("KHR_materials_unlit").is_some(),
+        wrap,
     };
     if surface != crate::material::SurfaceMode::default() {
         report.push(format!(
-            "material {name}: alpha {alpha:?}{}{}",
+            "material {name}: alpha {alpha:?}{}{}{}",
             if surface.double_sided {
                 ", double-sided"
             } else {
                 ", back faces culled"
             },
-            if surface.unlit { ", unlit" } else { "" }
+            if surface.unlit { ", unlit" } else { "" },
+            if surface.wrap != [crate::material::Wrap::Repeat; 2] {
+                format!(
+                    ", maps wrapped {:?} × {:?}",
+                    surface.wrap[0], surface.wrap[1]
+                )
+            } else {
+                String::new()
+            }
         ));
     }
     report.extend(unread.into_inner());

@@ -751,6 +751,7 @@ fn vertex_colours_and_surface_modes_are_read() {
                 alpha: crate::material::AlphaMode::Mask(0.3),
                 double_sided: false,
                 unlit: true,
+                wrap: [crate::material::Wrap::Repeat; 2],
             }
         );
     }
@@ -1234,4 +1235,33 @@ fn a_basisu_texture_without_a_fallback_is_drawn_as_its_factor() {
     for n in &m.normal.texels {
         assert!((*n - Vec3::Z).length() < 0.01, "{n}");
     }
+}
+
+#[test]
+fn a_samplers_wrap_modes_are_the_materials() {
+    // wrapS CLAMP_TO_EDGE (33071), wrapT MIRRORED_REPEAT (33648); without a sampler, REPEAT.
+    use crate::material::Wrap;
+    let text = quad_with_texture(
+        r#"{"pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}}"#,
+        [9, 9, 9],
+    );
+    let with = text.replace(
+        r#""textures": [{"source": 0}]"#,
+        r#""textures": [{"source": 0, "sampler": 0}], "samplers": [{"wrapS": 33071, "wrapT": 33648}]"#,
+    );
+    assert!(with != text, "the edit did not apply");
+    let s = load_gltf(&write("wrap.gltf", &with)).unwrap();
+    assert_eq!(
+        s.material.unwrap().surface.wrap,
+        [Wrap::Clamp, Wrap::Mirror]
+    );
+    assert!(
+        s.report
+            .iter()
+            .any(|l| l.contains("wrapped Clamp × Mirror")),
+        "{:?}",
+        s.report
+    );
+    let s = load_gltf(&write("nowrap.gltf", &text)).unwrap();
+    assert_eq!(s.material.unwrap().surface.wrap, [Wrap::Repeat; 2]);
 }
