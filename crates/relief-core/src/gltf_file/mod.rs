@@ -24,6 +24,7 @@ use std::path::{Path, PathBuf};
 
 mod attrs;
 mod checks;
+mod instancing;
 mod meshopt;
 use checks::{check_accessors, check_node_trees, check_uri, check_views};
 pub use checks::{set_allow_outside, MAX_NODE_DEPTH};
@@ -502,6 +503,16 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
             lights.push((node.index(), gltf_light(path, &light, world)?));
         }
         let Some(gmesh) = node.mesh() else { continue };
+        let instances = instancing::transforms(path, &doc, &node, &buffers)?;
+        if let Some(m) = &instances {
+            instancing::check_budget(path, &node, &gmesh, m.len())?;
+            report.push(format!(
+                "node {}: {} instances (EXT_mesh_gpu_instancing), each a copy of mesh {}",
+                node.index(),
+                m.len(),
+                gmesh.index()
+            ));
+        }
         for prim in gmesh.primitives() {
             use gltf::mesh::Mode;
             if !matches!(
@@ -749,8 +760,21 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                     m
                 }
             };
-            part.transform(world);
-            parts.push(((mat.index(), untextured), part));
+            let key = (mat.index(), untextured);
+            match &instances {
+                // EXT_mesh_gpu_instancing: one copy per instance, under world · its TRS.
+                Some(m) => {
+                    for t in m {
+                        let mut copy = part.clone();
+                        copy.transform(world * *t);
+                        parts.push((key, copy));
+                    }
+                }
+                None => {
+                    part.transform(world);
+                    parts.push((key, part));
+                }
+            }
         }
     }
     if parts.is_empty() {
@@ -955,6 +979,7 @@ fn resource_error(e: &gltf::Error) -> String {
 
 /// The extensions of [`SUPPORTED_EXTENSIONS`] that relief reads itself, below the `gltf` crate.
 const GEOMETRY_EXTENSIONS: &[&str] = &[
+    "EXT_mesh_gpu_instancing",
     "KHR_draco_mesh_compression",
     "KHR_mesh_quantization",
     "EXT_meshopt_compression",
@@ -964,6 +989,7 @@ const GEOMETRY_EXTENSIONS: &[&str] = &[
 /// The glTF extensions relief implements: a file may require these (others it requires are
 /// left out, with a warning).
 pub const SUPPORTED_EXTENSIONS: &[&str] = &[
+    "EXT_mesh_gpu_instancing",
     "KHR_draco_mesh_compression",
     "KHR_mesh_quantization",
     "EXT_meshopt_compression",

@@ -1265,3 +1265,98 @@ fn a_samplers_wrap_modes_are_the_materials() {
     let s = load_gltf(&write("nowrap.gltf", &text)).unwrap();
     assert_eq!(s.material.unwrap().surface.wrap, [Wrap::Repeat; 2]);
 }
+
+/// `quad_gltf` whose node draws the quad `n` times (EXT_mesh_gpu_instancing): instance `i`
+/// moved by (3i, 0, 0), and turned 90° about +Z when `rotate`. The instances' data is a second
+/// buffer, with views 4 and 5 and accessors 4 and 5 after the quad's.
+fn instanced_quad(n: usize, rotate: bool) -> String {
+    let mut bytes = Vec::new();
+    for i in 0..n {
+        for c in [3.0 * i as f32, 0.0, 0.0] {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    let q = glam::Quat::from_rotation_z(std::f32::consts::FRAC_PI_2);
+    for _ in 0..n {
+        for c in q.to_array() {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    let rotation = if rotate { r#", "ROTATION": 5"# } else { "" };
+    quad_gltf(None, true)
+        .replace(
+            r#""nodes": [{"mesh": 0}]"#,
+            &format!(
+                r#""nodes": [{{"mesh": 0, "extensions": {{"EXT_mesh_gpu_instancing": {{"attributes": {{"TRANSLATION": 4{rotation}}}}}}}}}],
+  "extensionsUsed": ["EXT_mesh_gpu_instancing"]"#
+            ),
+        )
+        .replacen(
+            r#""}],
+  "bufferViews""#,
+            &format!(
+                r#""}}, {{"byteLength": {}, "uri": "data:application/octet-stream;base64,{}"}}],
+  "bufferViews""#,
+                bytes.len(),
+                base64_encode(&bytes)
+            ),
+            1,
+        )
+        .replacen(
+            r#""byteLength": 12}],"#,
+            &format!(
+                r#""byteLength": 12}}, {{"buffer": 1, "byteOffset": 0, "byteLength": {}}}, {{"buffer": 1, "byteOffset": {}, "byteLength": {}}}],"#,
+                12 * n,
+                12 * n,
+                16 * n
+            ),
+            1,
+        )
+        .replacen(
+            r#""type": "SCALAR"}]}"#,
+            &format!(
+                r#""type": "SCALAR"}}, {{"bufferView": 4, "componentType": 5126, "count": {n}, "type": "VEC3"}}, {{"bufferView": 5, "componentType": 5126, "count": {n}, "type": "VEC4"}}]}}"#
+            ),
+            1,
+        )
+}
+
+#[test]
+fn gpu_instancing_copies_the_mesh_under_each_instances_transform() {
+    let text = instanced_quad(3, false);
+    let s = load_gltf(&write("instanced.gltf", &text)).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    assert!(s.warnings.is_empty(), "{:?}", s.warnings);
+    assert_eq!(s.mesh.triangle_count(), 6);
+    let max_x = s
+        .mesh
+        .positions
+        .iter()
+        .map(|p| p.x)
+        .fold(f32::MIN, f32::max);
+    assert!(
+        (max_x - 7.0).abs() < 1e-5,
+        "the third copy ends at x = 6 + 1: {max_x}"
+    );
+    assert!(
+        s.report.iter().any(|l| l.contains("3 instances")),
+        "{:?}",
+        s.report
+    );
+    // Turned 90° about +Z: the quad's +Z normal stays, its +X edge becomes +Y.
+    let s = load_gltf(&write("instanced-rot.gltf", &instanced_quad(2, true))).unwrap();
+    for n in &s.mesh.normals {
+        assert!((*n - Vec3::Z).length() < 1e-5, "{n}");
+    }
+    let second: Vec<Vec3> = s.mesh.positions[4..].to_vec();
+    assert!(
+        second.iter().all(|p| (p.x - 3.0).abs() <= 1.0 + 1e-5),
+        "{second:?}"
+    );
+    // Copies are counted before anything is copied: a million of a million-vertex mesh is
+    // 80 TB, which no budget holds (and the count saturates rather than wraps).
+    assert_eq!(
+        super::instancing::copies_bytes(1_000_000, 1_000_000),
+        80_000_000_000_000
+    );
+    assert_eq!(super::instancing::copies_bytes(u64::MAX, 2), u64::MAX);
+}
