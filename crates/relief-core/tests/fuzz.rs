@@ -307,6 +307,71 @@ fn draco_glb() -> Vec<u8> {
     glb(json, bin)
 }
 
+/// A GLB of the 8×8 grid as `gltfpack -c` writes it (EXT_meshopt_compression): positions,
+/// normals and UVs as meshopt attribute streams and the indices as a TRIANGLES stream, decoded
+/// into a fallback buffer: mutations reach the meshopt decoders.
+fn meshopt_glb() -> Vec<u8> {
+    use meshopt_rs::index::buffer::encode_index_buffer;
+    use meshopt_rs::vertex::buffer::encode_vertex_buffer;
+    let grid = relief_core::Mesh::grid(8, 8, 1.0);
+    let n = grid.positions.len();
+    let pos: Vec<[f32; 3]> = grid.positions.iter().map(|p| p.to_array()).collect();
+    let nrm: Vec<[f32; 3]> = grid.normals.iter().map(|p| p.to_array()).collect();
+    let uv: Vec<[f32; 2]> = grid.uvs.iter().map(|p| p.to_array()).collect();
+    let mut bin = Vec::new();
+    let mut streams = Vec::new();
+    let mut buf = vec![0u8; 1 << 16];
+    let mut push = |len: usize, buf: &[u8]| {
+        streams.push((bin.len(), len));
+        bin.extend_from_slice(&buf[..len]);
+        while !bin.len().is_multiple_of(4) {
+            bin.push(0);
+        }
+    };
+    let len = encode_vertex_buffer(&mut buf, &pos, Default::default()).unwrap();
+    push(len, &buf);
+    let len = encode_vertex_buffer(&mut buf, &nrm, Default::default()).unwrap();
+    push(len, &buf);
+    let len = encode_vertex_buffer(&mut buf, &uv, Default::default()).unwrap();
+    push(len, &buf);
+    let len = encode_index_buffer(&mut buf, &grid.indices, Default::default()).unwrap();
+    push(len, &buf);
+    let i = grid.indices.len();
+    let sizes = [12 * n, 12 * n, 8 * n, 4 * i];
+    let offsets: Vec<usize> = sizes
+        .iter()
+        .scan(0, |o, s| {
+            let at = *o;
+            *o += s;
+            Some(at)
+        })
+        .collect();
+    let view = |k: usize, stride: usize, count: usize, mode: &str| {
+        format!(
+            r#"{{"buffer": 1, "byteOffset": {}, "byteLength": {}, "extensions": {{"EXT_meshopt_compression": {{"buffer": 0, "byteOffset": {}, "byteLength": {}, "byteStride": {stride}, "count": {count}, "mode": "{mode}"}}}}}}"#,
+            offsets[k], sizes[k], streams[k].0, streams[k].1
+        )
+    };
+    let json = format!(
+        r#"{{"asset": {{"version": "2.0"}}, "extensionsUsed": ["EXT_meshopt_compression"],
+"extensionsRequired": ["EXT_meshopt_compression"], "scene": 0, "scenes": [{{"nodes": [0]}}],
+"nodes": [{{"mesh": 0}}],
+"meshes": [{{"primitives": [{{"attributes": {{"POSITION": 0, "NORMAL": 1, "TEXCOORD_0": 2}}, "indices": 3}}]}}],
+"buffers": [{{"byteLength": {}}}, {{"byteLength": {}, "extensions": {{"EXT_meshopt_compression": {{"fallback": true}}}}}}],
+"bufferViews": [{}, {}, {}, {}],
+"accessors": [{{"bufferView": 0, "componentType": 5126, "count": {n}, "type": "VEC3", "min": [-1, 0, -1], "max": [1, 0, 1]}},
+  {{"bufferView": 1, "componentType": 5126, "count": {n}, "type": "VEC3"}}, {{"bufferView": 2, "componentType": 5126, "count": {n}, "type": "VEC2"}},
+  {{"bufferView": 3, "componentType": 5125, "count": {i}, "type": "SCALAR"}}]}}"#,
+        bin.len(),
+        sizes.iter().sum::<usize>(),
+        view(0, 12, n, "ATTRIBUTES"),
+        view(1, 12, n, "ATTRIBUTES"),
+        view(2, 8, n, "ATTRIBUTES"),
+        view(3, 4, i, "TRIANGLES"),
+    );
+    glb(json, bin)
+}
+
 fn encoded(format: image::ImageFormat, img: image::DynamicImage) -> Vec<u8> {
     let mut out = Vec::new();
     img.write_to(&mut std::io::Cursor::new(&mut out), format)
@@ -367,6 +432,7 @@ fn loaders() -> Vec<(Loader, Vec<u8>, bool)> {
         (("q.gltf", gltf), quad_gltf(), true),
         (("q.glb", gltf), quad_glb(), false),
         (("draco.glb", gltf), draco_glb(), false),
+        (("meshopt.glb", gltf), meshopt_glb(), false),
         (
             ("q.obj", |p| {
                 let _ = obj::load_obj(p);
@@ -389,6 +455,7 @@ fn loaders() -> Vec<(Loader, Vec<u8>, bool)> {
         (("h.png", height), encoded(F::Png, grey16.clone()), false),
         (("a.jpg", image), encoded(F::Jpeg, rgb.clone()), false),
         (("a.tga", image), encoded(F::Tga, rgb.clone()), false),
+        (("a.webp", image), encoded(F::WebP, rgb.clone()), false),
         (("a.tiff", image), encoded(F::Tiff, rgb.clone()), false),
         (("h.tiff", height), encoded(F::Tiff, grey16), false),
         (("h.exr", height), encoded(F::OpenExr, grey_f), false),
@@ -469,6 +536,15 @@ fn the_seed_files_load() {
     let glb = dir.join("q.glb");
     std::fs::write(&glb, quad_glb()).unwrap();
     assert_eq!(gltf_file::load_gltf(&glb).unwrap().mesh.triangle_count(), 2);
+    let meshopt = dir.join("meshopt.glb");
+    std::fs::write(&meshopt, meshopt_glb()).unwrap();
+    assert_eq!(
+        gltf_file::load_gltf(&meshopt)
+            .unwrap()
+            .mesh
+            .triangle_count(),
+        relief_core::Mesh::grid(8, 8, 1.0).triangle_count()
+    );
     let draco = dir.join("draco.glb");
     std::fs::write(&draco, draco_glb()).unwrap();
     assert_eq!(
