@@ -2,7 +2,8 @@
 //! the CPU reference tracer that `relief bench` and the tests compare the GPU against. GPU frame
 //! times are measured by `relief bench`, not here.
 //!
-//! `cargo bench -p relief-core` (all), or `cargo bench -p relief-core -- trace` (one group).
+//! `cargo bench -p relief-core` (all), or `cargo bench -p relief-core -- trace` (one group:
+//! tangents, maps, mips, trace, decode).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use glam::{DMat4, DVec2, DVec3};
@@ -121,5 +122,57 @@ fn reference(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, tangents, maps, mips, reference);
+/// Decoding a 1024² texture set from PNG files (what `--material DIR` spends most of its load
+/// on): each map alone, and the three together as `Material::from_files` decodes them (one map
+/// per core).
+fn decode(c: &mut Criterion) {
+    let mut g = c.benchmark_group("decode");
+    g.sample_size(10).measurement_time(Duration::from_secs(4));
+    let dir = std::env::temp_dir().join(format!("relief-bench-decode-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bricks = Material::bricks(1024);
+    let albedo = dir.join("b_albedo.png");
+    bricks.albedo.save(&albedo).unwrap();
+    let normal = dir.join("b_normal.png");
+    image::RgbaImage::from_raw(
+        1024,
+        1024,
+        bricks.normal.encode_rgba8(relief_core::NormalY::Up),
+    )
+    .unwrap()
+    .save(&normal)
+    .unwrap();
+    let height = dir.join("b_height.png");
+    let h16: Vec<u16> = (bricks.height.data.iter())
+        .map(|h| (h.clamp(0.0, 1.0) * 65535.0).round() as u16)
+        .collect();
+    image::ImageBuffer::<image::Luma<u16>, _>::from_raw(1024, 1024, h16)
+        .unwrap()
+        .save(&height)
+        .unwrap();
+    g.throughput(Throughput::Elements(1024 * 1024));
+    g.bench_function("png-albedo-rgba8-1024", |b| {
+        b.iter(|| relief_core::image_io::load_image(black_box(&albedo)).unwrap())
+    });
+    g.bench_function("png-normal-rgba8-1024", |b| {
+        b.iter(|| relief_core::image_io::load_image(black_box(&normal)).unwrap())
+    });
+    g.bench_function("png-height-gray16-1024", |b| {
+        b.iter(|| relief_core::HeightMap::load(black_box(&height), false).unwrap())
+    });
+    g.throughput(Throughput::Elements(3 * 1024 * 1024));
+    g.bench_function("material-from-files-1024", |b| {
+        let files = relief_core::material::MaterialFiles {
+            albedo: Some(&albedo),
+            normal: Some(&normal),
+            height: Some(&height),
+            ..Default::default()
+        };
+        b.iter(|| Material::from_files(black_box(&files), 0.05).unwrap())
+    });
+    g.finish();
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+criterion_group!(benches, tangents, maps, mips, reference, decode);
 criterion_main!(benches);
