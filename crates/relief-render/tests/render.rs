@@ -40,6 +40,29 @@ fn flat_normal_map_renders_like_flat() {
 }
 
 #[test]
+fn shadings_that_do_not_read_the_height_map_draw_the_same_without_it() {
+    // What `relief render` relies on to upload one height texel for `flat` and `normal`
+    // (Shading::reads_height_map): the bricks with their heights and with a one-texel
+    // stand-in draw the same picture there, and a parallax technique tells them apart.
+    let mut s = TestScene::new(Mesh::torus(1.0, 0.4, 48, 24), Material::bricks(256));
+    s.camera = Camera::new(Vec3::new(0.5, 1.6, 3.0), Vec3::ZERO, 45.0);
+    let heights = s.material.height.clone();
+    for technique in [Technique::Flat, Technique::Normal, Technique::Pom] {
+        s.shading.technique = technique;
+        s.material.height = heights.clone();
+        let full = s.render();
+        s.material.height = HeightMap::constant(1, 1, heights.data[0]);
+        let one = s.render();
+        let (max, _) = full.diff(&one);
+        assert_eq!(
+            max == 0,
+            !s.shading.reads_height_map(),
+            "{technique:?}: the pictures differ by {max}"
+        );
+    }
+}
+
+#[test]
 fn an_8bit_normal_map_renders_as_its_float_copy_does() {
     // The bricks' normals stored as 8-bit unorms (as from an 8-bit file) light the torus as the
     // half floats do, within the 8-bit rounding of the directions (under a step on average),

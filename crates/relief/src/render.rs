@@ -207,7 +207,25 @@ pub fn run(a: &RenderArgs) -> Result<()> {
             GpuMaterial::deferred(&gpu, m)
         }
     };
-    let material = load(&cpu.material)?;
+    // Neither the height map where no technique drawn reads it (`flat`, `normal`): one texel
+    // goes up in its place, the map itself kept for what follows on the CPU.
+    let reads_heights = techniques.iter().any(|&technique| {
+        relief_render::Shading {
+            technique,
+            ..cpu.shading
+        }
+        .reads_height_map()
+    });
+    let kept_heights = (!reads_heights).then(|| {
+        let first = cpu.material.height.data.first().copied().unwrap_or(1.0);
+        let one = relief_core::HeightMap::constant(1, 1, first);
+        std::mem::replace(&mut cpu.material.height, one)
+    });
+    let material = load(&cpu.material);
+    if let Some(h) = kept_heights {
+        cpu.material.height = h;
+    }
+    let material = material?;
     let environment = match &cpu.environment {
         Some(env) => {
             let e = relief_render::GpuEnvironment::new(&gpu, env)?;
@@ -236,10 +254,13 @@ pub fn run(a: &RenderArgs) -> Result<()> {
                 material.cpu_chains.join(", ")
             )
         };
-        let fields = material.exact_fields().map_or(
+        let mut fields = material.exact_fields().map_or(
             "exact fields not built (no technique drawn reads them)".to_string(),
             |f| format!("exact fields built in {:.1} ms on the CPU", f.ms),
         );
+        if !reads_heights {
+            fields.push_str(", height map not uploaded (no technique drawn reads it)");
+        }
         let mib = |b: u64| b as f64 / (1024.0 * 1024.0);
         let mut split: Vec<String> = (material.textures.split().iter())
             .map(|(name, format, bytes)| format!("{name} {format:?} {:.1}", mib(*bytes)))

@@ -1013,3 +1013,42 @@ fn exact_stays_exact_under_any_tiling() {
     let (p99, max) = (number_after(&stderr, "p99"), number_after(&stderr, "max"));
     assert!(p99 <= 0.5 && max <= 0.5, "{stderr}");
 }
+
+#[test]
+fn the_height_map_goes_up_only_where_a_technique_drawn_reads_it() {
+    // -v's texture split: `normal` uploads no heights (one texel stands in), `pom` does, and
+    // `--compare normal,pom` does for both.
+    let dir = Dir::new("heights-upload");
+    let run = |more: &[&str]| {
+        let args = [
+            &[
+                "render",
+                "--builtin",
+                "bricks:128",
+                "--size",
+                "48x32",
+                "-v",
+                "-o",
+                "h.png",
+            ][..],
+            more,
+        ]
+        .concat();
+        let o = relief(&dir.0, &args);
+        assert!(o.status.success(), "{}", error_line(&o));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let normal = run(&["--technique", "normal"]);
+    assert!(normal.contains("height map not uploaded"), "{normal}");
+    assert!(!normal.contains("heights R16Float"), "{normal}");
+    for more in [
+        &["--technique", "pom"][..],
+        &["--compare", "normal,pom"][..],
+    ] {
+        let log = run(more);
+        assert!(
+            log.contains("heights R16Float") && !log.contains("not uploaded"),
+            "{more:?}: {log}"
+        );
+    }
+}
