@@ -145,9 +145,13 @@ pub fn run(a: &RenderArgs) -> Result<()> {
     } else {
         a.compare.clone()
     };
+    // (Not for a mesh without texture coordinates, drawn in its factors: a height map would
+    // not help it.)
+    let has_uvs = cpu.mesh.uvs.iter().any(|uv| *uv != glam::Vec2::ZERO);
     if let Some(note) = techniques
         .iter()
         .find_map(|&t| args::no_relief_note(&cpu.material, t))
+        .filter(|_| has_uvs || cpu.shading.mapping != relief_render::Mapping::Uv)
     {
         eprintln!("note: {note}");
     }
