@@ -413,6 +413,8 @@ impl Material {
         let h = HeightMap::load(path, invert)?;
         if self.normal.texels.iter().all(|n| *n == Vec3::Z) {
             self.normal = h.normals_at(height_scale, Border::Wrap);
+            // Derived in floats: no 8-bit file's values to keep.
+            self.sources.normal_8bit = false;
         }
         self.height = h;
         self.sources.height = Some(path.to_owned());

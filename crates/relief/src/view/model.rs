@@ -238,6 +238,7 @@ impl Model {
                 .material
                 .height
                 .normals_at(scale, relief_core::Border::Wrap);
+            self.material.sources.normal_8bit = false;
             self.normals_scale = Some(scale);
             self.material_dirty = true;
         }
