@@ -724,16 +724,30 @@ impl GpuMaterial {
         Self::load(gpu, material, false)
     }
 
-    fn load(gpu: &Gpu, material: &Material, fields: bool) -> Result<GpuMaterial> {
+    /// As [`GpuMaterial::new`] or [`GpuMaterial::deferred`] (`fields`), but with a one-texel
+    /// height texture in place of the map when `height_map` is false: for callers that draw
+    /// only shadings that do not sample it ([`crate::Shading::reads_height_map`]); the exact
+    /// fields are still built from the whole map. 2 bytes a texel with mips saved (43 MiB at
+    /// 4096²).
+    pub fn with_uploads(
+        gpu: &Gpu,
+        material: &Material,
+        fields: bool,
+        height_map: bool,
+    ) -> Result<GpuMaterial> {
         material.validate()?;
         gpu.guarded(&format!("uploading material {}", material.name), || {
-            gpu.catch_out_of_memory(|| Self::build(gpu, material, fields))
+            gpu.catch_out_of_memory(|| Self::build(gpu, material, fields, height_map))
                 .map_err(|detail| RenderError::OutOfMemory {
                     what: format!("material {}", material.name),
                     mib: material_bytes(material) as f64 / (1024.0 * 1024.0),
                     detail,
                 })?
         })
+    }
+
+    fn load(gpu: &Gpu, material: &Material, fields: bool) -> Result<GpuMaterial> {
+        Self::with_uploads(gpu, material, fields, true)
     }
 
     /// The exact fields, if built.
@@ -770,7 +784,12 @@ impl GpuMaterial {
         self.textures.bytes() + texture_bytes(fields)
     }
 
-    fn build(gpu: &Gpu, material: &Material, build_fields: bool) -> Result<GpuMaterial> {
+    fn build(
+        gpu: &Gpu,
+        material: &Material,
+        build_fields: bool,
+        height_map: bool,
+    ) -> Result<GpuMaterial> {
         let (aw, ah) = material.albedo.dimensions();
         let (nw, nh) = (material.normal.width, material.normal.height);
         let (hw, hh) = (material.height.width, material.height.height);
@@ -932,7 +951,14 @@ impl GpuMaterial {
         let roughness = one_channel("roughness map", &material.roughness)?;
         let metallic = one_channel("metallic map", &material.metallic)?;
         let gpu_chain = on_gpu("height map", F::R16Float);
-        let height = upload_linear(gpu, "relief height map", &material.height, gpu_chain);
+        let stand_in;
+        let heights = if height_map {
+            &material.height
+        } else {
+            stand_in = relief_core::HeightMap::constant(1, 1, material.height.data[0]);
+            &stand_in
+        };
+        let height = upload_linear(gpu, "relief height map", heights, gpu_chain);
         let ((sw, sh), _) = relief_core::field::atlas_layout(hw, hh);
         check_size(
             gpu,

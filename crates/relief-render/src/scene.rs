@@ -547,17 +547,24 @@ impl Shading {
             || (t.uses_height() && (self.shadows == Shadows::Exact || self.ao_radius > 0.0))
     }
 
-    /// Whether drawing with this shading reads a material's height map at all: a parallax
-    /// technique, or a debug view of the relief (its heights, its trace, its level). `flat`
-    /// and `normal` with a view of the frame or the colour do not, so a caller may upload a
-    /// one-texel height map for them (relief render does: 43 MiB less at 4096²).
+    /// Whether drawing with this shading samples a material's height map texture: a marching
+    /// technique, soft self-shadows, or a debug view of the relief (its heights, its trace,
+    /// its level). `flat` and `normal` do not, nor `exact` without soft shadows (it traces the
+    /// exact fields, built from the map on the CPU), so a caller may upload a one-texel height
+    /// map for them ([`crate::GpuMaterial::with_uploads`]; relief render does: 43 MiB less at
+    /// 4096²).
     pub fn reads_height_map(&self) -> bool {
         use DebugView as D;
-        self.technique.uses_height()
-            || !matches!(
-                self.debug,
-                D::None | D::Normals | D::Tangents | D::Bitangents | D::Uv
-            )
+        let relief_view = !matches!(
+            self.debug,
+            D::None | D::Normals | D::Tangents | D::Bitangents | D::Uv
+        );
+        relief_view
+            || match self.technique {
+                Technique::Flat | Technique::Normal => false,
+                Technique::Exact => self.shadows == Shadows::Soft,
+                _ => true,
+            }
     }
 }
 

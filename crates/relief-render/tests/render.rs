@@ -41,23 +41,31 @@ fn flat_normal_map_renders_like_flat() {
 
 #[test]
 fn shadings_that_do_not_read_the_height_map_draw_the_same_without_it() {
-    // What `relief render` relies on to upload one height texel for `flat` and `normal`
-    // (Shading::reads_height_map): the bricks with their heights and with a one-texel
-    // stand-in draw the same picture there, and a parallax technique tells them apart.
+    // What `relief render` relies on to upload one height texel for `flat`, `normal` and
+    // `exact` without soft shadows (Shading::reads_height_map; the exact fields are still
+    // built from the map): the bricks with their height texture and with a one-texel stand-in
+    // draw the same picture there, and a shading that samples it tells them apart.
     let mut s = TestScene::new(Mesh::torus(1.0, 0.4, 48, 24), Material::bricks(256));
     s.camera = Camera::new(Vec3::new(0.5, 1.6, 3.0), Vec3::ZERO, 45.0);
-    let heights = s.material.height.clone();
-    for technique in [Technique::Flat, Technique::Normal, Technique::Pom] {
+    for (technique, shadows) in [
+        (Technique::Flat, Shadows::Off),
+        (Technique::Normal, Shadows::Off),
+        (Technique::Exact, Shadows::Off),
+        (Technique::Exact, Shadows::Exact),
+        (Technique::Exact, Shadows::Soft),
+        (Technique::Pom, Shadows::Off),
+    ] {
         s.shading.technique = technique;
-        s.material.height = heights.clone();
+        s.shading.shadows = shadows;
+        s.height_map = true;
         let full = s.render();
-        s.material.height = HeightMap::constant(1, 1, heights.data[0]);
+        s.height_map = false;
         let one = s.render();
         let (max, _) = full.diff(&one);
         assert_eq!(
             max == 0,
             !s.shading.reads_height_map(),
-            "{technique:?}: the pictures differ by {max}"
+            "{technique:?} with {shadows:?} shadows: the pictures differ by {max}"
         );
     }
 }

@@ -204,15 +204,8 @@ pub fn run(a: &RenderArgs) -> Result<()> {
         }
         .reads_exact_fields()
     });
-    let load = |m: &relief_core::Material| {
-        if reads_fields {
-            GpuMaterial::new(&gpu, m)
-        } else {
-            GpuMaterial::deferred(&gpu, m)
-        }
-    };
-    // Neither the height map where no technique drawn reads it (`flat`, `normal`): one texel
-    // goes up in its place, the map itself kept for what follows on the CPU.
+    // Nor the height map's texture where no technique drawn samples it (`flat`, `normal`,
+    // `exact` without soft shadows): one texel goes up in its place.
     let reads_heights = techniques.iter().any(|&technique| {
         relief_render::Shading {
             technique,
@@ -220,16 +213,9 @@ pub fn run(a: &RenderArgs) -> Result<()> {
         }
         .reads_height_map()
     });
-    let kept_heights = (!reads_heights).then(|| {
-        let first = cpu.material.height.data.first().copied().unwrap_or(1.0);
-        let one = relief_core::HeightMap::constant(1, 1, first);
-        std::mem::replace(&mut cpu.material.height, one)
-    });
-    let material = load(&cpu.material);
-    if let Some(h) = kept_heights {
-        cpu.material.height = h;
-    }
-    let material = material?;
+    let load =
+        |m: &relief_core::Material| GpuMaterial::with_uploads(&gpu, m, reads_fields, reads_heights);
+    let material = load(&cpu.material)?;
     let environment = match &cpu.environment {
         Some(env) => {
             let e = relief_render::GpuEnvironment::new(&gpu, env)?;

@@ -38,6 +38,8 @@ pub struct TestScene {
     pub main_casts_shadow: bool,
     /// Load the materials with GpuMaterial::deferred (the exact fields built when drawn).
     pub deferred: bool,
+    /// Upload the height map's texture (false: a one-texel stand-in, GpuMaterial::with_uploads).
+    pub height_map: bool,
 }
 
 impl TestScene {
@@ -64,6 +66,7 @@ impl TestScene {
             extra: Vec::new(),
             main_casts_shadow: false,
             deferred: false,
+            height_map: true,
         }
     }
 
@@ -77,11 +80,7 @@ impl TestScene {
     }
 
     fn load(&self, gpu: &Gpu, m: &Material) -> GpuMaterial {
-        if self.deferred {
-            GpuMaterial::deferred(gpu, m).unwrap()
-        } else {
-            GpuMaterial::new(gpu, m).unwrap()
-        }
+        GpuMaterial::with_uploads(gpu, m, !self.deferred, self.height_map).unwrap()
     }
 
     /// Uploads the scene's objects and hands the assembled [`Scene`] to `f`.

@@ -1016,7 +1016,8 @@ fn exact_stays_exact_under_any_tiling() {
 
 #[test]
 fn the_height_map_goes_up_only_where_a_technique_drawn_reads_it() {
-    // -v's texture split: `normal` uploads no heights (one texel stands in), `pom` does, and
+    // -v's texture split: `normal` and `exact` with exact shadows upload no height texture
+    // (one texel stands in; exact's fields come from the map), `pom` and soft shadows do, and
     // `--compare normal,pom` does for both.
     let dir = Dir::new("heights-upload");
     let run = |more: &[&str]| {
@@ -1038,11 +1039,17 @@ fn the_height_map_goes_up_only_where_a_technique_drawn_reads_it() {
         assert!(o.status.success(), "{}", error_line(&o));
         String::from_utf8_lossy(&o.stderr).into_owned()
     };
-    let normal = run(&["--technique", "normal"]);
-    assert!(normal.contains("height map not uploaded"), "{normal}");
-    assert!(!normal.contains("heights R16Float"), "{normal}");
+    for more in [
+        &["--technique", "normal"][..],
+        &["--technique", "exact", "--shadows", "exact"][..],
+    ] {
+        let log = run(more);
+        assert!(log.contains("height map not uploaded"), "{more:?}: {log}");
+        assert!(!log.contains("heights R16Float"), "{more:?}: {log}");
+    }
     for more in [
         &["--technique", "pom"][..],
+        &["--technique", "exact", "--shadows", "soft"][..],
         &["--compare", "normal,pom"][..],
     ] {
         let log = run(more);
