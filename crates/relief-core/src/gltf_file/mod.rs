@@ -803,6 +803,28 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
         Ok(mesh)
     };
     let mesh = merge(&|_| true)?;
+    if load.materials {
+        // Every image the materials will read, together against the budget from their
+        // headers: each fits alone (Images::load checks), but fifty 4096² maps would not.
+        let mut read = Vec::new();
+        for &(m, untextured) in &order {
+            if let Some(mat) = m
+                .and_then(|i| doc.materials().nth(i))
+                .filter(|_| !untextured)
+            {
+                for tex in material_textures(&mat) {
+                    if let Some(image) = images.of(path, &tex)? {
+                        if !read.iter().any(|(i, _, _)| *i == image.index()) {
+                            if let Some((w, h)) = images.dimensions(path, &image) {
+                                read.push((image.index(), w, h));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        check_images_budget(path, &read)?;
+    }
     let mut groups = Vec::new();
     for &(m, untextured) in &order {
         let group_mesh = merge(&|x| x == (m, untextured))?;
@@ -1055,6 +1077,42 @@ impl Images<'_> {
         Ok((own != u32::MAX as usize).then(|| tex.source()))
     }
 
+    /// The size `image` says it has, from its header alone (None where it cannot be read: the
+    /// load that follows names the fault).
+    fn dimensions(&self, path: &Path, image: &gltf::Image) -> Option<(u32, u32)> {
+        let bytes = match image.source() {
+            gltf::image::Source::View { view, .. } => {
+                let b = &self.buffers.get(view.buffer().index())?.0;
+                b.get(view.offset()..view.offset() + view.length())?
+                    .to_vec()
+            }
+            gltf::image::Source::Uri { uri, .. } if uri.starts_with("data:") => {
+                gltf::buffer::Data::from_source_and_blob(
+                    gltf::buffer::Source::Uri(uri),
+                    Some(self.base),
+                    &mut None,
+                )
+                .ok()?
+                .0
+            }
+            gltf::image::Source::Uri { uri, .. } => {
+                check_uri(path, self.base, "image", uri).ok()?;
+                let file = self.base.join(checks::percent_decode(uri));
+                return image::ImageReader::open(file)
+                    .ok()?
+                    .with_guessed_format()
+                    .ok()?
+                    .into_dimensions()
+                    .ok();
+            }
+        };
+        image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .ok()?
+            .into_dimensions()
+            .ok()
+    }
+
     /// The bytes of a WebP `image` (its URI's, data or file, or its buffer view's), or None
     /// for an image of another type.
     fn webp_bytes(&self, path: &Path, image: &gltf::Image, what: &str) -> Result<Option<Vec<u8>>> {
@@ -1138,6 +1196,55 @@ impl Images<'_> {
         )?;
         to_dynamic(path, &what, &data)
     }
+}
+
+/// Bytes a glTF's decoded texel takes once its material is built (a normal map's three f32,
+/// an albedo's four bytes, a one-channel map's f32, with room for the mips the renderer's
+/// upload makes): what [`check_images_budget`] counts for every image the materials read.
+const MATERIAL_BYTES_PER_TEXEL: u64 = 16;
+
+/// Refuses the materials' images (`(index, width, height)`, each once) where, decoded and
+/// kept together, they would exceed the memory budget (`--max-memory`), naming the largest.
+fn check_images_budget(path: &Path, images: &[(usize, u32, u32)]) -> Result<()> {
+    let need = images.iter().fold(0u64, |sum, &(_, w, h)| {
+        sum.saturating_add((w as u64 * h as u64).saturating_mul(MATERIAL_BYTES_PER_TEXEL))
+    });
+    let budget = crate::image_io::memory_budget();
+    if images.len() > 1 && need > budget {
+        let mut largest: Vec<&(usize, u32, u32)> = images.iter().collect();
+        largest.sort_by_key(|&&(_, w, h)| std::cmp::Reverse(w as u64 * h as u64));
+        let named: Vec<String> = (largest.iter().take(4))
+            .map(|(i, w, h)| format!("image {i} ({w}×{h})"))
+            .collect();
+        return Err(bad(
+            path,
+            format!(
+                "its materials read {} images that would take {:.1} GiB together ({}{}), over \
+                 the memory budget of {:.1} GiB (--max-memory)",
+                images.len(),
+                need as f64 / (1u64 << 30) as f64,
+                named.join(", "),
+                if images.len() > 4 { ", ..." } else { "" },
+                budget as f64 / (1u64 << 30) as f64
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The textures `mat` reads.
+fn material_textures<'a>(mat: &gltf::Material<'a>) -> Vec<gltf::Texture<'a>> {
+    let pbr = mat.pbr_metallic_roughness();
+    [
+        mat.normal_texture().map(|t| t.texture()),
+        mat.occlusion_texture().map(|t| t.texture()),
+        mat.emissive_texture().map(|t| t.texture()),
+        pbr.base_color_texture().map(|t| t.texture()),
+        pbr.metallic_roughness_texture().map(|t| t.texture()),
+    ]
+    .into_iter()
+    .flatten()
+    .collect()
 }
 
 /// Whether a material reads any texture.

@@ -1360,3 +1360,20 @@ fn gpu_instancing_copies_the_mesh_under_each_instances_transform() {
     );
     assert_eq!(super::instancing::copies_bytes(u64::MAX, 2), u64::MAX);
 }
+
+#[test]
+fn the_materials_images_are_counted_together_against_the_budget() {
+    // Each read alone might fit; a hundred 65535² maps together fit no budget, and the error
+    // names the largest. One image is left to its own check.
+    let many: Vec<(usize, u32, u32)> = (0..100).map(|i| (i, 65535, 65535 - i as u32)).collect();
+    let e = super::check_images_budget(Path::new("many.gltf"), &many)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("many.gltf") && e.contains("100 images") && e.contains("image 0 (65535×65535)"),
+        "{e}"
+    );
+    assert!(e.contains("--max-memory"), "{e}");
+    assert!(super::check_images_budget(Path::new("one.gltf"), &many[..1]).is_ok());
+    assert!(super::check_images_budget(Path::new("few.gltf"), &[(0, 64, 64), (1, 64, 64)]).is_ok());
+}
