@@ -27,7 +27,6 @@ pub(super) fn transforms(
         return Ok(None);
     };
     let what = |reason: String| bad(path, format!("node {} ({EXT}): {reason}", node.index()));
-    let get = |b: gltf::Buffer| buffers.get(b.index()).map(|d| &d.0[..]);
     let accessor = |name: &str| -> Result<Option<gltf::Accessor>> {
         match attributes.get(name) {
             None => Ok(None),
@@ -38,44 +37,27 @@ pub(super) fn transforms(
                 .ok_or_else(|| what(format!("{name} names accessor {i}, which does not exist"))),
         }
     };
-    let unreadable = |name: &str| what(format!("its {name} accessor does not read"));
+    let translation = read::<3>(path, node, "TRANSLATION", accessor("TRANSLATION")?, buffers)?;
+    let rotation = read::<4>(path, node, "ROTATION", accessor("ROTATION")?, buffers)?;
+    let scale = read::<3>(path, node, "SCALE", accessor("SCALE")?, buffers)?;
+    let lengths = [
+        ("TRANSLATION", translation.as_ref().map(Vec::len)),
+        ("ROTATION", rotation.as_ref().map(Vec::len)),
+        ("SCALE", scale.as_ref().map(Vec::len)),
+    ];
     let mut count = None;
-    let mut same = |n: usize, name: &str| match count {
-        Some(c) if c != n => Err(what(format!(
-            "{name} has {n} instances where another has {c}"
-        ))),
-        _ => {
-            count = Some(n);
-            Ok(())
+    for (name, n) in lengths {
+        match (count, n) {
+            (Some((c, first)), Some(n)) if c != n => {
+                return Err(what(format!(
+                    "{name} has {n} instances where {first} has {c}"
+                )))
+            }
+            (None, Some(n)) => count = Some((n, name)),
+            _ => {}
         }
-    };
-    let translation = match accessor("TRANSLATION")? {
-        Some(a) => {
-            super::checks::check_accessor_bounds(path, "instance TRANSLATION", &a)?;
-            let v = attrs::floats::<3, _>(&a, get).ok_or_else(|| unreadable("TRANSLATION"))?;
-            same(v.len(), "TRANSLATION")?;
-            Some(v)
-        }
-        None => None,
-    };
-    let rotation = match accessor("ROTATION")? {
-        Some(a) => {
-            super::checks::check_accessor_bounds(path, "instance ROTATION", &a)?;
-            let v = attrs::floats::<4, _>(&a, get).ok_or_else(|| unreadable("ROTATION"))?;
-            same(v.len(), "ROTATION")?;
-            Some(v)
-        }
-        None => None,
-    };
-    let scale = match accessor("SCALE")? {
-        Some(a) => {
-            super::checks::check_accessor_bounds(path, "instance SCALE", &a)?;
-            let v = attrs::floats::<3, _>(&a, get).ok_or_else(|| unreadable("SCALE"))?;
-            same(v.len(), "SCALE")?;
-            Some(v)
-        }
-        None => None,
-    };
+    }
+    let count = count.map(|(n, _)| n);
     let n = count.unwrap_or(0);
     Ok(Some(
         (0..n)
@@ -133,4 +115,34 @@ pub(super) fn check_budget(
 /// vertex with its tangent frame, colours and second UV set).
 pub(super) fn copies_bytes(vertices: u64, instances: usize) -> u64 {
     vertices.saturating_mul(instances as u64).saturating_mul(80)
+}
+
+/// One instance attribute of `node` (`name`, its accessor `a`) as `N` floats an instance, its
+/// bounds checked first; None where the attribute is absent.
+fn read<const N: usize>(
+    path: &Path,
+    node: &gltf::Node,
+    name: &str,
+    a: Option<gltf::Accessor>,
+    buffers: &[gltf::buffer::Data],
+) -> Result<Option<Vec<[f32; N]>>>
+where
+    [f32; N]: gltf::accessor::Item,
+    [i8; N]: gltf::accessor::Item,
+    [u8; N]: gltf::accessor::Item,
+    [i16; N]: gltf::accessor::Item,
+    [u16; N]: gltf::accessor::Item,
+{
+    let Some(a) = a else { return Ok(None) };
+    super::checks::check_accessor_bounds(path, &format!("instance {name}"), &a)?;
+    let get = |b: gltf::Buffer| buffers.get(b.index()).map(|d| &d.0[..]);
+    attrs::floats::<N, _>(&a, get).map(Some).ok_or_else(|| {
+        bad(
+            path,
+            format!(
+                "node {} ({EXT}): its {name} accessor does not read",
+                node.index()
+            ),
+        )
+    })
 }
