@@ -55,44 +55,44 @@ fn fs_mean(v: VsOut) -> @location(0) vec4<f32> {
     return acc / n;
 }
 
-@fragment
-fn fs_normal(v: VsOut) -> @location(0) vec4<f32> {
+// The next level's normal at fragment `v`: the mean of dir · length over its footprint, as
+// (unit direction, length). `encoded`: the map stores directions as dir · ½ + ½ (8-bit), read
+// and written so.
+fn normal_mean(v: VsOut, encoded: bool) -> vec4<f32> {
     let f = footprint(vec2<u32>(v.pos.xy), size.out_size);
     var acc = vec3<f32>(0.0);
     var n = 0.0;
     for (var y = f[0].y; y <= f[1].y; y++) {
         for (var x = f[0].x; x <= f[1].x; x++) {
             let t = textureLoad(src, vec2<u32>(x, y), 0);
-            acc += t.xyz * t.w;
+            var d = t.xyz;
+            if encoded {
+                d = d * 2.0 - 1.0;
+                d = d / max(length(d), 1e-8);
+            }
+            acc += d * t.w;
             n += 1.0;
         }
     }
     let mean = acc / n;
     let len = length(mean);
-    if len < 1e-8 {
-        return vec4<f32>(0.0, 0.0, 1.0, 0.0);
+    var dir = vec3<f32>(0.0, 0.0, 1.0);
+    if len >= 1e-8 {
+        dir = mean / len;
     }
-    return vec4<f32>(mean / len, min(len, 1.0));
+    if encoded {
+        dir = dir * 0.5 + 0.5;
+    }
+    return vec4<f32>(dir, select(0.0, min(len, 1.0), len >= 1e-8));
 }
 
-// fs_normal for an 8-bit unorm normal map: xyz = dir · ½ + ½ read and written.
+@fragment
+fn fs_normal(v: VsOut) -> @location(0) vec4<f32> {
+    return normal_mean(v, false);
+}
+
+// fs_normal for an 8-bit unorm normal map.
 @fragment
 fn fs_normal8(v: VsOut) -> @location(0) vec4<f32> {
-    let f = footprint(vec2<u32>(v.pos.xy), size.out_size);
-    var acc = vec3<f32>(0.0);
-    var n = 0.0;
-    for (var y = f[0].y; y <= f[1].y; y++) {
-        for (var x = f[0].x; x <= f[1].x; x++) {
-            let t = textureLoad(src, vec2<u32>(x, y), 0);
-            let d = t.xyz * 2.0 - 1.0;
-            acc += d / max(length(d), 1e-8) * t.w;
-            n += 1.0;
-        }
-    }
-    let mean = acc / n;
-    let len = length(mean);
-    if len < 1e-8 {
-        return vec4<f32>(0.5, 0.5, 1.0, 0.0);
-    }
-    return vec4<f32>(mean / len * 0.5 + 0.5, min(len, 1.0));
+    return normal_mean(v, true);
 }
