@@ -499,7 +499,7 @@ fn upload_linear(
 ) -> wgpu::Texture {
     let (w, h) = (map.width, map.height);
     if gpu_chain {
-        let bytes = f16_bytes(map.data.iter().copied());
+        let bytes = f16_texels(&map.data);
         upload(
             gpu,
             label,
@@ -567,6 +567,45 @@ fn check_size(gpu: &Gpu, what: &str, w: u32, h: u32) -> Result<()> {
 
 pub(crate) fn f16_bytes(v: impl Iterator<Item = f32>) -> Vec<u8> {
     v.flat_map(|c| f32_to_f16(c).to_le_bytes()).collect()
+}
+
+/// `items` encoded `B` bytes each by `encode` into one buffer, split over the cores: a 4096²
+/// map's texels are 16 M conversions, and the iterator chains above took a tenth of a 4096²
+/// set's load on lavapipe's machine (one core, and a reallocation per growth).
+fn encode_par<T: Sync, const B: usize>(
+    items: &[T],
+    encode: impl Fn(&T) -> [u8; B] + Sync,
+) -> Vec<u8> {
+    let mut out = vec![0u8; items.len() * B];
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let per = items.len().div_ceil(threads).max(1 << 14);
+    std::thread::scope(|scope| {
+        for (dst, src) in out.chunks_mut(per * B).zip(items.chunks(per)) {
+            let encode = &encode;
+            scope.spawn(move || {
+                for (d, item) in dst.chunks_exact_mut(B).zip(src) {
+                    d.copy_from_slice(&encode(item));
+                }
+            });
+        }
+    });
+    out
+}
+
+/// A one-channel map's texels as R16Float.
+fn f16_texels(data: &[f32]) -> Vec<u8> {
+    encode_par(data, |&c| f32_to_f16(c).to_le_bytes())
+}
+
+/// Normals (unit, length 1) as Rgba16Float.
+fn f16_normals(texels: &[glam::Vec3]) -> Vec<u8> {
+    encode_par(texels, |n| {
+        let [a, b] = f32_to_f16(n.x).to_le_bytes();
+        let [c, d] = f32_to_f16(n.y).to_le_bytes();
+        let [e, f] = f32_to_f16(n.z).to_le_bytes();
+        let [g, h] = f32_to_f16(1.0).to_le_bytes();
+        [a, b, c, d, e, f, g, h]
+    })
 }
 
 /// Creates a texture with `mip_count` levels and uploads the first `levels.len()` of them
@@ -825,7 +864,7 @@ impl GpuMaterial {
                     gpu,
                     what,
                     F::Rgba8UnormSrgb,
-                    &[(img.as_raw().clone(), w, h)],
+                    &[(img.as_raw().as_slice(), w, h)],
                     levels(w, h),
                 )
             } else {
@@ -874,9 +913,9 @@ impl GpuMaterial {
             native.push(format!("normal map {}", t.codec));
             upload_blocks(gpu, "relief normal map", t)
         } else if normal_unorm8 && on_gpu("normal map", F::Rgba8Unorm) {
-            let bytes: Vec<u8> = (material.normal.texels.iter())
-                .flat_map(|n| [unorm(n.x), unorm(n.y), unorm(n.z), 255])
-                .collect();
+            let bytes = encode_par(&material.normal.texels, |n| {
+                [unorm(n.x), unorm(n.y), unorm(n.z), 255]
+            });
             upload(
                 gpu,
                 "relief normal map",
@@ -901,13 +940,7 @@ impl GpuMaterial {
                 .collect();
             upload(gpu, "relief normal map", F::Rgba8Unorm, &chain, 1)
         } else if on_gpu("normal map", NORMAL_FORMAT) {
-            let bytes = f16_bytes(
-                material
-                    .normal
-                    .texels
-                    .iter()
-                    .flat_map(|n| [n.x, n.y, n.z, 1.0]),
-            );
+            let bytes = f16_normals(&material.normal.texels);
             upload(
                 gpu,
                 "relief normal map",
