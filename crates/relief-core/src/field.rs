@@ -22,7 +22,7 @@
 //! Field 0's atlas lies at the origin, the coarser fields' side by side below it.
 
 use crate::mip::{
-    downsample, exact_pyramid, exact_pyramid_atlas_origin, exact_pyramid_atlas_size,
+    downsample, exact_pyramid_atlas_origin, exact_pyramid_atlas_size, exact_pyramid_coarse,
     exact_pyramid_position, exact_pyramid_size, level_count,
 };
 use crate::HeightMap;
@@ -155,10 +155,39 @@ pub fn field_atlas(fields: &[HeightMap]) -> FieldAtlas {
     let ((width, height), places) = atlas_layout(base.width, base.height);
     let mut texels = vec![[0u16; 4]; width as usize * height as usize];
     for (field, place) in fields.iter().zip(&places) {
-        let (levels, pw, ph) = exact_pyramid(&field.data, field.width, field.height);
+        let (fw, fh) = (field.width, field.height);
+        let (coarse, pw, ph) = exact_pyramid_coarse(&field.data, fw, fh);
         debug_assert_eq!((pw, ph), place.padded);
-        for (k, level) in levels.iter().enumerate() {
-            let k = k as u32;
+        // Level 0, each cell's corners, straight from the heights into the atlas (held as
+        // [f32; 4] cells it took 16 bytes a texel more, 268 MB at 4096²), a band of atlas rows
+        // per core; the padding stays zero.
+        let (ox, oy) = place.origin;
+        let rows = ph.div_ceil(2) as usize;
+        let width = width as usize;
+        let band = &mut texels[oy as usize * width..(oy as usize + rows) * width];
+        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let per = rows.div_ceil(threads).max(1);
+        std::thread::scope(|scope| {
+            for (b, out) in band.chunks_mut(per * width).enumerate() {
+                let data = &field.data;
+                scope.spawn(move || {
+                    for (j, row) in out.chunks_mut(width).enumerate() {
+                        let r = (b * per + j) as u32;
+                        // Atlas row r holds map rows 2r and 2r + 1 (exact_pyramid_position).
+                        for y in [2 * r, 2 * r + 1].into_iter().filter(|&y| y < fh) {
+                            for x in 0..fw {
+                                let (sx, _) = exact_pyramid_position(x, y);
+                                row[(ox + sx) as usize] =
+                                    crate::mip::exact_cell(data, fw, fh, x, y).map(unorm16);
+                            }
+                        }
+                    }
+                });
+            }
+        });
+        let width = width as u32;
+        for (k, level) in coarse.iter().enumerate() {
+            let k = k as u32 + 1;
             let lw = (pw >> k).max(1);
             let (ox, oy) = exact_pyramid_atlas_origin(pw, ph, k);
             // Encoded on every core (most of the atlas's time after the pyramids), then placed.

@@ -235,6 +235,29 @@ pub fn exact_pyramid_atlas_origin(pw: u32, ph: u32, k: u32) -> (u32, u32) {
 /// (a GPU mip chain's size) and still covers the whole map; entries wholly past the map's edge
 /// are zero and never read. Returns `(levels, padded width, padded height)`.
 pub fn exact_pyramid(data: &[f32], w: u32, h: u32) -> (Vec<Vec<[f32; 4]>>, u32, u32) {
+    let (coarse, pw, ph) = exact_pyramid_coarse(data, w, h);
+    let mut base = vec![[0.0f32; 4]; (pw * ph) as usize];
+    for y in 0..h {
+        for x in 0..w {
+            base[(y * pw + x) as usize] = exact_cell(data, w, h, x, y);
+        }
+    }
+    let mut levels = vec![base];
+    levels.extend(coarse);
+    (levels, pw, ph)
+}
+
+/// Level 0 entry `(x, y)` of [`exact_pyramid`]: the four corner heights of bilinear cell
+/// `(x, y)`, wrapping.
+pub fn exact_cell(data: &[f32], w: u32, h: u32, x: u32, y: u32) -> [f32; 4] {
+    let at = |x: u32, y: u32| data[((y % h) * w + x % w) as usize];
+    [at(x, y), at(x + 1, y), at(x, y + 1), at(x + 1, y + 1)]
+}
+
+/// [`exact_pyramid`]'s levels 1 and up, without level 0 (16 bytes a cell, 268 MB at 4096²),
+/// whose entries [`exact_cell`] gives from the heights: what the atlas encodes
+/// ([`crate::field::field_atlas`]). Returns `(levels 1.., padded width, padded height)`.
+pub fn exact_pyramid_coarse(data: &[f32], w: u32, h: u32) -> (Vec<Vec<[f32; 4]>>, u32, u32) {
     let (pw, ph, level_count) = exact_pyramid_size(w, h);
     // The heights with the first column and row repeated after the last (the wrap), so that
     // the texels of any entry, edges included, are plain indices.
@@ -244,35 +267,15 @@ pub fn exact_pyramid(data: &[f32], w: u32, h: u32) -> (Vec<Vec<[f32; 4]>>, u32, 
         .collect();
     let at = |x: u32, y: u32| grid[y as usize * gw + x as usize];
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let mut base = vec![[0.0f32; 4]; (pw * ph) as usize];
-    let rows_per = (h as usize).div_ceil(threads).max(1);
-    std::thread::scope(|scope| {
-        for (band, out) in base[..(h * pw) as usize]
-            .chunks_mut(rows_per * pw as usize)
-            .enumerate()
-        {
-            let at = &at;
-            scope.spawn(move || {
-                for (j, row) in out.chunks_mut(pw as usize).enumerate() {
-                    let y = (band * rows_per + j) as u32;
-                    for (x, c) in row[..w as usize].iter_mut().enumerate() {
-                        let x = x as u32;
-                        *c = [at(x, y), at(x + 1, y), at(x, y + 1), at(x + 1, y + 1)];
-                    }
-                }
-            });
-        }
-    });
     // Per entry of the level below, for the next: the field's mean gradient over it (its mean
     // slope: an area-weighted mean of its children's, exact for the bilinear field) and the
     // max and min over its texels (its children's, shared edges included).
     let mut gradients: Vec<(f32, f32)> = Vec::new();
     let mut extremes: Vec<(f32, f32)> = Vec::new();
-    let mut levels = vec![base];
+    let mut levels: Vec<Vec<[f32; 4]>> = Vec::new();
     let (mut lw, mut lh) = (pw, ph);
     for k in 1..level_count {
         let (nw, nh) = ((lw / 2).max(1), (lh / 2).max(1));
-        let prev = levels.last().unwrap();
         let (span, child_span) = (1u32 << k, 1u32 << (k - 1));
         // An entry's size on the map (clipped at the map's edge), in texels.
         let extent =
@@ -304,7 +307,12 @@ pub fn exact_pyramid(data: &[f32], w: u32, h: u32) -> (Vec<Vec<[f32; 4]>>, u32, 
                     let ((sx, sy), (mx, mn)) = if k == 1 {
                         // A level-0 cell: its bilinear patch's mean gradient is the mean of
                         // its opposite edges' differences.
-                        let c = prev[ci];
+                        let c = [
+                            at(cx, cy),
+                            at(cx + 1, cy),
+                            at(cx, cy + 1),
+                            at(cx + 1, cy + 1),
+                        ];
                         let g = (
                             (c[1] - c[0] + c[3] - c[2]) / 2.0,
                             (c[2] - c[0] + c[3] - c[1]) / 2.0,
