@@ -337,3 +337,64 @@ fn a_materials_wrap_repeats_clamps_or_mirrors_its_maps_outside_the_unit_square()
         "clamp: {a} {b} {c} {d} (end {end})"
     );
 }
+
+#[test]
+fn triplanar_parallax_on_a_sphere_covers_it_without_holes() {
+    // On a sphere every blend of planes occurs (poles, equator, the diagonals where three
+    // planes meet): each traced technique covers the pixels normal mapping does, with finite
+    // values and no black holes (a NaN frame or a plane traced out of its tile would leave
+    // some), and draws a picture of its own.
+    use relief_render::Shadows;
+    let mut s = TestScene::new(Mesh::sphere(48, 24), Material::bricks(128));
+    s.size = (W, H);
+    s.camera = Camera::new(Vec3::new(1.2, 1.4, 2.2), Vec3::ZERO, 45.0);
+    s.shading.shadows = Shadows::Off;
+    s.shading.ambient = Vec3::splat(0.2);
+    s.clear = [0.0, 0.0, 0.0, 0.0];
+    // A repeat as wide as the sphere: its bricks a few pixels each, so that the marching
+    // techniques' offsets span texels of the level they sample (under one they fade out).
+    s.shading.mapping = relief_render::Mapping::Triplanar {
+        scale: 3.0,
+        sharpness: 4.0,
+    };
+    s.shading.technique = Technique::Normal;
+    let normal = draw(&s);
+    let covered: Vec<usize> = (0..(W * H) as usize)
+        .filter(|&i| normal[4 * i + 3] > 0.99)
+        .collect();
+    assert!(
+        covered.len() > 400,
+        "the sphere covers {} pixels",
+        covered.len()
+    );
+    for technique in [
+        Technique::Steep,
+        Technique::Pom,
+        Technique::Relief,
+        Technique::Exact,
+    ] {
+        s.shading.technique = technique;
+        let img = draw(&s);
+        let holes = covered
+            .iter()
+            .filter(|&&i| {
+                let p = &img[4 * i..4 * i + 4];
+                !p.iter().all(|c| c.is_finite()) || p[3] < 0.99 || p[0] + p[1] + p[2] < 1e-3
+            })
+            .count();
+        assert_eq!(
+            holes,
+            0,
+            "{technique:?}: {holes} of {} pixels",
+            covered.len()
+        );
+        let moved = covered
+            .iter()
+            .filter(|&&i| (img[4 * i] - normal[4 * i]).abs() > 0.02)
+            .count();
+        assert!(
+            moved > covered.len() / 10,
+            "{technique:?}: only {moved} pixels changed"
+        );
+    }
+}
