@@ -10,12 +10,23 @@ use crate::error::Result;
 use std::path::Path;
 
 const EXT: &str = "EXT_meshopt_compression";
+/// The extension's ratified name (the same fields; its version-1 vertex streams, which
+/// meshopt-rs does not decode, are refused as streams that do not decode).
+const KHR: &str = "KHR_meshopt_compression";
+
+/// The extension's object on `value`'s owner, under either name.
+fn ext_of<'a>(
+    get: impl Fn(&str) -> Option<&'a gltf::json::Value>,
+) -> Option<(&'static str, &'a gltf::json::Value)> {
+    get(EXT)
+        .map(|v| (EXT, v))
+        .or_else(|| get(KHR).map(|v| (KHR, v)))
+}
 
 /// Whether `buffer` is a fallback buffer: it has no data of its own, only decoded views.
 pub(super) fn is_fallback(buffer: &gltf::Buffer) -> bool {
-    buffer
-        .extension_value(EXT)
-        .and_then(|e| e.get("fallback"))
+    ext_of(|name| buffer.extension_value(name))
+        .and_then(|(_, e)| e.get("fallback"))
         .and_then(|f| f.as_bool())
         .unwrap_or(false)
 }
@@ -28,13 +39,13 @@ pub(super) fn decode_views(
     buffers: &mut [gltf::buffer::Data],
 ) -> Result<()> {
     for view in doc.views() {
-        let Some(ext) = view.extension_value(EXT) else {
+        let Some((name, ext)) = ext_of(|n| view.extension_value(n)) else {
             continue;
         };
         let what = |reason: String| {
             bad(
                 path,
-                format!("buffer view {} ({EXT}): {reason}", view.index()),
+                format!("buffer view {} ({name}): {reason}", view.index()),
             )
         };
         let int = |key: &str, default: Option<u64>| {

@@ -1005,6 +1005,7 @@ const GEOMETRY_EXTENSIONS: &[&str] = &[
     "KHR_draco_mesh_compression",
     "KHR_mesh_quantization",
     "EXT_meshopt_compression",
+    "KHR_meshopt_compression",
     "EXT_texture_webp",
 ];
 
@@ -1015,6 +1016,7 @@ pub const SUPPORTED_EXTENSIONS: &[&str] = &[
     "KHR_draco_mesh_compression",
     "KHR_mesh_quantization",
     "EXT_meshopt_compression",
+    "KHR_meshopt_compression",
     "EXT_texture_webp",
     "KHR_texture_transform",
     "KHR_materials_emissive_strength",

@@ -1134,6 +1134,11 @@ fn meshopt_compressed_views_decode_to_the_quad_that_was_encoded() {
     for n in &s.mesh.normals {
         assert!((*n - want).length() < 0.02, "{n} vs {want}");
     }
+    // The ratified name, KHR_meshopt_compression, reads the same.
+    let khr = meshopt_quad(|_| {}).replace("EXT_meshopt_compression", "KHR_meshopt_compression");
+    let k = load_gltf(&write("meshopt-khr.gltf", &khr)).unwrap();
+    assert!(k.warnings.is_empty(), "{:?}", k.warnings);
+    assert_eq!(k.mesh.positions, s.mesh.positions);
     // A damaged stream is an error naming the file, the view and the extension.
     for cut in [1usize, 9, 30] {
         let e = load_gltf(&write(
