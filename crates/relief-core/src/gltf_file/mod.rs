@@ -673,14 +673,27 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                 ));
             }
             // Quantized normals and tangents (bytes, shorts) renormalised: their components
-            // are rounded apart, and MikkTSpace's frame wants unit vectors.
-            let unit = |v: Vec3| v.try_normalize().unwrap_or(v);
+            // are rounded apart, and MikkTSpace's frame wants unit vectors. Floats are kept
+            // as the file has them (what its baker saw).
+            let integer = |s: Semantic| {
+                prim.get(&s)
+                    .is_some_and(|a| a.data_type() != gltf::accessor::DataType::F32)
+            };
+            let (int_normals, int_tangents) =
+                (integer(Semantic::Normals), integer(Semantic::Tangents));
+            let unit = |v: Vec3, int: bool| {
+                if int {
+                    v.try_normalize().unwrap_or(v)
+                } else {
+                    v
+                }
+            };
             let normals = attrs::read::<3, _>(&prim, draco, &Semantic::Normals, get);
             let mut part = match normals {
                 Some(normals) => {
                     let normals: Vec<Vec3> = normals
                         .into_iter()
-                        .map(|n| unit(Vec3::from_array(n)))
+                        .map(|n| unit(Vec3::from_array(n), int_normals))
                         .collect();
                     if normals.len() != n {
                         return Err(bad(
@@ -695,7 +708,9 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
                     let mut tangents: Option<Vec<Vec4>> =
                         attrs::read::<4, _>(&prim, draco, &Semantic::Tangents, get).map(|t| {
                             t.into_iter()
-                                .map(|[x, y, z, w]| unit(Vec3::new(x, y, z)).extend(w))
+                                .map(|[x, y, z, w]| {
+                                    unit(Vec3::new(x, y, z), int_tangents).extend(w)
+                                })
                                 .collect()
                         });
                     if tangents.is_some() && !primary.keeps_tangents() {
