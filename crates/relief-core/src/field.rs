@@ -230,7 +230,7 @@ fn encode_level(level: &[[f32; 4]], k: u32) -> Vec<[u16; 4]> {
     out
 }
 
-/// A coarse entry `[c, sx, sy, thick]` ([`exact_pyramid`]) of an entry `span` texels wide as
+/// A coarse entry `[c, sx, sy, thick]` ([`crate::mip::exact_pyramid`]) of an entry `span` texels wide as
 /// the atlas stores it. The slopes are 16-bit fixed point in units of [`slope_unit`]`(span)`
 /// (the mean gradient over an entry is at most 1 / span, heights being in `[0, 1]`, so every
 /// level keeps the same relative precision); the lower plane's value at the corner is lowered
