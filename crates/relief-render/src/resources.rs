@@ -752,7 +752,7 @@ impl GpuMaterial {
     /// memory on the way is reported as an error naming the material and its size, rather than
     /// wgpu's default of a panic.
     pub fn new(gpu: &Gpu, material: &Material) -> Result<GpuMaterial> {
-        Self::load(gpu, material, true)
+        Self::with_uploads(gpu, material, true, true)
     }
 
     /// As [`GpuMaterial::new`], but the exact fields (18 bytes per height texel, and most of
@@ -760,7 +760,7 @@ impl GpuMaterial {
     /// them before such a draw ([`GpuMaterial::ensure_exact_fields`]). For callers that may
     /// never draw `exact`, exact shadows or height-field occlusion (`--technique normal`).
     pub fn deferred(gpu: &Gpu, material: &Material) -> Result<GpuMaterial> {
-        Self::load(gpu, material, false)
+        Self::with_uploads(gpu, material, false, true)
     }
 
     /// As [`GpuMaterial::new`] or [`GpuMaterial::deferred`] (`fields`), but with a one-texel
@@ -783,10 +783,6 @@ impl GpuMaterial {
                     detail,
                 })?
         })
-    }
-
-    fn load(gpu: &Gpu, material: &Material, fields: bool) -> Result<GpuMaterial> {
-        Self::with_uploads(gpu, material, fields, true)
     }
 
     /// The exact fields, if built.

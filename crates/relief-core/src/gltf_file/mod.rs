@@ -379,12 +379,10 @@ fn load_checked(path: &Path, load: GltfLoad) -> Result<GltfScene> {
     let mut json = doc.into_json();
     let (kept, dropped): (Vec<String>, Vec<String>) = std::mem::take(&mut json.extensions_required)
         .into_iter()
-        .partition(|e| SUPPORTED_EXTENSIONS.contains(&e.as_str()));
-    // The geometry extensions are relief's (attrs.rs, meshopt.rs), not the gltf crate's,
-    // which would refuse them as required.
+        .partition(|e| supports_extension(e));
     json.extensions_required = kept
         .into_iter()
-        .filter(|e| !GEOMETRY_EXTENSIONS.contains(&e.as_str()))
+        .filter(|e| CRATE_EXTENSIONS.contains(&e.as_str()))
         .collect();
     let warnings: Vec<String> = dropped
         .iter()
@@ -1016,8 +1014,19 @@ fn resource_error(e: &gltf::Error) -> String {
     }
 }
 
-/// The extensions of [`SUPPORTED_EXTENSIONS`] that relief reads itself, below the `gltf` crate.
-const GEOMETRY_EXTENSIONS: &[&str] = &[
+/// The extensions the `gltf` crate reads for relief: a file may require these, and the crate
+/// sees them required.
+const CRATE_EXTENSIONS: &[&str] = &[
+    "KHR_texture_transform",
+    "KHR_materials_emissive_strength",
+    "KHR_materials_unlit",
+    "KHR_lights_punctual",
+];
+
+/// The extensions relief reads itself, below the `gltf` crate (attrs.rs, meshopt.rs,
+/// instancing.rs, images.rs): a file may require these too, but the crate, which would refuse
+/// them, does not see them required.
+const OWN_EXTENSIONS: &[&str] = &[
     "EXT_mesh_gpu_instancing",
     "KHR_draco_mesh_compression",
     "KHR_mesh_quantization",
@@ -1026,20 +1035,11 @@ const GEOMETRY_EXTENSIONS: &[&str] = &[
     "EXT_texture_webp",
 ];
 
-/// The glTF extensions relief implements: a file may require these (others it requires are
-/// left out, with a warning).
-pub const SUPPORTED_EXTENSIONS: &[&str] = &[
-    "EXT_mesh_gpu_instancing",
-    "KHR_draco_mesh_compression",
-    "KHR_mesh_quantization",
-    "EXT_meshopt_compression",
-    "KHR_meshopt_compression",
-    "EXT_texture_webp",
-    "KHR_texture_transform",
-    "KHR_materials_emissive_strength",
-    "KHR_materials_unlit",
-    "KHR_lights_punctual",
-];
+/// Whether relief implements glTF extension `name` (a file that requires any other is drawn
+/// without it, with a warning).
+pub fn supports_extension(name: &str) -> bool {
+    CRATE_EXTENSIONS.contains(&name) || OWN_EXTENSIONS.contains(&name)
+}
 
 /// A primitive's vertex order as a triangle list: strips and fans unrolled as glTF 2.0 §3.7.2.1
 /// defines them (strip triangle `i` is `v[i], v[i + 1 + i % 2], v[i + 2 - i % 2]`, which keeps

@@ -400,49 +400,66 @@ fn camera_picks_a_files_camera_by_index_or_name() {
     must_fail(&dir, &["render", "--camera", "0"], &["--camera", "glTF"]);
 }
 
+/// The built-in quad's corners and normal as OBJ lines.
+const QUAD_OBJ_VERTICES: &str = "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nvn 0 1 0\n";
+
+/// The built-in quad as an OBJ without texture coordinates, `bare.obj` in `dir`.
+fn write_bare_quad_obj(dir: &Dir) {
+    std::fs::write(
+        dir.path("bare.obj"),
+        format!("{QUAD_OBJ_VERTICES}f 1//1 4//1 3//1\nf 1//1 3//1 2//1\n"),
+    )
+    .unwrap();
+}
+
+/// `mesh` under normal mapping, seen and lit from above, 64×48 (with `more` options): the
+/// picture and -v's log.
+fn render_from_above(dir: &Dir, mesh: &str, more: &[&str]) -> (image::RgbImage, String) {
+    let out = format!("{mesh}.png");
+    let args = [
+        "render",
+        "--mesh",
+        mesh,
+        "--technique",
+        "normal",
+        "--eye",
+        "0,2.5,1",
+        "--target",
+        "0,0,0",
+        "--light",
+        "0.5,2,0.8@4",
+        "--size",
+        "64x48",
+        "-v",
+        "-o",
+        &out,
+    ];
+    let o = relief(&dir.0, &[&args[..], more].concat());
+    assert!(o.status.success(), "{mesh}: {}", error_line(&o));
+    (
+        image::open(dir.path(&out)).unwrap().to_rgb8(),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
 #[test]
 fn an_obj_without_uvs_is_mapped_triplanar_like_the_same_obj_with_them() {
     // The built-in quad as an OBJ with its UVs and without: projected from above at 2 units a
     // repeat, the bricks land where the UVs put them.
     let dir = Dir::new("triplanar");
-    let v = "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nvn 0 1 0\n";
     std::fs::write(
         dir.path("uv.obj"),
-        format!("{v}vt 0 1\nvt 1 1\nvt 1 0\nvt 0 0\nf 1/1/1 4/4/1 3/3/1\nf 1/1/1 3/3/1 2/2/1\n"),
+        format!(
+            "{QUAD_OBJ_VERTICES}vt 0 1\nvt 1 1\nvt 1 0\nvt 0 0\nf 1/1/1 4/4/1 3/3/1\nf 1/1/1 3/3/1 2/2/1\n"
+        ),
     )
     .unwrap();
-    std::fs::write(
-        dir.path("bare.obj"),
-        format!("{v}f 1//1 4//1 3//1\nf 1//1 3//1 2//1\n"),
-    )
-    .unwrap();
+    write_bare_quad_obj(&dir);
     let render = |mesh: &str, more: &[&str]| {
-        let out = format!("{mesh}.png");
-        let args = [
-            "render",
-            "--mesh",
+        render_from_above(
+            &dir,
             mesh,
-            "--builtin",
-            "bricks:256",
-            "--technique",
-            "normal",
-            "--eye",
-            "0,2.5,1",
-            "--target",
-            "0,0,0",
-            "--light",
-            "0.5,2,0.8@4",
-            "--size",
-            "64x48",
-            "-v",
-            "-o",
-            &out,
-        ];
-        let o = relief(&dir.0, &[&args[..], more].concat());
-        assert!(o.status.success(), "{mesh}: {}", error_line(&o));
-        (
-            image::open(dir.path(&out)).unwrap().to_rgb8(),
-            String::from_utf8_lossy(&o.stderr).into_owned(),
+            &[&["--builtin", "bricks:256"][..], more].concat(),
         )
     };
     let (uv, _) = render("uv.obj", &[]);
@@ -477,47 +494,14 @@ fn a_gltf_without_uvs_or_materials_gets_relief_material_mapped_triplanar() {
     // TriangleWithoutIndices, SimpleSparseAccessor): relief's material, the bricks, projected
     // as on an OBJ without `vt` (not read at one texture coordinate), and -v says so.
     let dir = Dir::new("gltf-triplanar");
-    let v = "v -1 0 -1\nv 1 0 -1\nv 1 0 1\nv -1 0 1\nvn 0 1 0\n";
-    std::fs::write(
-        dir.path("bare.obj"),
-        format!("{v}f 1//1 4//1 3//1\nf 1//1 3//1 2//1\n"),
-    )
-    .unwrap();
+    write_bare_quad_obj(&dir);
     let mut quad = relief_core::Mesh::quad();
     relief_core::tangent::generate(&mut quad, relief_core::TangentMethod::MikkTSpace);
     let text = mesh_gltf(&quad, false, None, false);
     let bare = text.replacen(r#", "TEXCOORD_0": 2"#, "", 1);
     assert!(bare != text, "the edit did not apply");
     std::fs::write(dir.path("bare.gltf"), bare).unwrap();
-    let render = |mesh: &str| {
-        let out = format!("{mesh}.png");
-        let args = [
-            "render",
-            "--mesh",
-            mesh,
-            "--technique",
-            "normal",
-            "--eye",
-            "0,2.5,1",
-            "--target",
-            "0,0,0",
-            "--light",
-            "0.5,2,0.8@4",
-            "--mapping-scale",
-            "2",
-            "--size",
-            "64x48",
-            "-v",
-            "-o",
-            &out,
-        ];
-        let o = relief(&dir.0, &args);
-        assert!(o.status.success(), "{mesh}: {}", error_line(&o));
-        (
-            image::open(dir.path(&out)).unwrap().to_rgb8(),
-            String::from_utf8_lossy(&o.stderr).into_owned(),
-        )
-    };
+    let render = |mesh: &str| render_from_above(&dir, mesh, &["--mapping-scale", "2"]);
     let (obj, _) = render("bare.obj");
     let (gltf, log) = render("bare.gltf");
     assert!(log.contains("mapping: triplanar"), "{log}");
