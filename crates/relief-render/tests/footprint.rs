@@ -145,3 +145,97 @@ fn deferred_fields_are_built_only_when_a_technique_reads_them() {
         "the deferred fields draw another picture"
     );
 }
+
+/// How much larger the depth's jump between neighbouring pixels is where the footprint crosses
+/// an integer level than beside it: the mean |Δdepth| over horizontal and vertical pixel pairs
+/// whose levels floor differently, over the mean for the pairs within a quarter level of that
+/// integer that do not cross it. About 1 where the trace is continuous across levels; a step
+/// (two fields' hits meeting at the boundary) adds the fields' difference to every crossing pair.
+fn step_ratio(depth: &[Option<f64>], lods: &[Option<f32>], width: usize) -> (f64, usize) {
+    let (mut across, mut n_across, mut beside, mut n_beside) = (0.0, 0usize, 0.0, 0usize);
+    for i in 0..depth.len() {
+        for j in [i + 1, i + width] {
+            if j >= depth.len() || (j == i + 1 && j % width == 0) {
+                continue;
+            }
+            let (Some(a), Some(b), Some(la), Some(lb)) = (depth[i], depth[j], lods[i], lods[j])
+            else {
+                continue;
+            };
+            if la < 0.0 || lb < 0.0 {
+                continue;
+            }
+            let jump = (a - b).abs();
+            if la.floor() != lb.floor() {
+                across += jump;
+                n_across += 1;
+            } else {
+                let near = la.round();
+                if near >= 1.0 && (la - near).abs() < 0.25 && (lb - near).abs() < 0.25 {
+                    beside += jump;
+                    n_beside += 1;
+                }
+            }
+        }
+    }
+    (
+        (across / n_across.max(1) as f64) / (beside / n_beside.max(1) as f64).max(1e-12),
+        n_across,
+    )
+}
+
+#[test]
+fn a_ramp_of_footprints_has_no_step_in_depth() {
+    // A grazing view of a noise map: the footprint's level rises smoothly from the near edge
+    // to the far one, crossing several integers. Where it crosses one, `exact`'s depth (what
+    // the `depth` view shows) jumps between neighbouring pixels no more than it does beside
+    // the crossing: the blend leaves no seam. The control: the CPU reference traced with each
+    // pixel's level floored (no blend) shows the step the metric is there to catch.
+    let g = gpu();
+    let m = procedural::material_from_height("noise", procedural::noise(512), SCALE);
+    let size = 192u32;
+    let mut s = scene(&m, 75.0, 0.0);
+    s.size = (size, size);
+    let (hits, rays, lods) = s.draw(g, |scene| {
+        (
+            render_hits(g, scene, size, size).unwrap(),
+            relief_render::accuracy::shader_rays(g, scene, (size, size)).unwrap(),
+            relief_render::accuracy::render_levels(g, scene, (size, size)).unwrap(),
+        )
+    });
+    let fields = field::exact_fields(&m.height);
+    let floored: Vec<Option<f32>> = lods
+        .iter()
+        .map(|l| l.map(|l| if l > 0.0 { l.floor() } else { l }))
+        .collect();
+    let depths = |hits: &[Option<relief_core::trace::Hit>]| -> Vec<Option<f64>> {
+        hits.iter().map(|h| h.map(|h| h.depth)).collect()
+    };
+    let stepped = depths(&relief_core::trace::rays_reference_lod(
+        &fields, &rays, &floored,
+    ));
+    let blended = depths(&relief_core::trace::rays_reference_lod(
+        &fields, &rays, &lods,
+    ));
+    let gpu_depth: Vec<Option<f64>> = hits.pixels.iter().map(|p| p.map(|p| p[2] as f64)).collect();
+    let w = size as usize;
+    let (gpu_ratio, crossings) = step_ratio(&gpu_depth, &lods, w);
+    let (blended_ratio, _) = step_ratio(&blended, &lods, w);
+    let (stepped_ratio, _) = step_ratio(&stepped, &lods, w);
+    let top = lods.iter().flatten().fold(0.0f32, |a, &b| a.max(b));
+    eprintln!(
+        "crossings {crossings}, top level {top}: gpu {gpu_ratio:.3}, reference {blended_ratio:.3}, unblended {stepped_ratio:.3}"
+    );
+    assert!(
+        crossings > 300 && top >= 3.0,
+        "{crossings} crossings up to level {top}"
+    );
+    assert!(
+        stepped_ratio > 1.5,
+        "the control shows no step: {stepped_ratio}"
+    );
+    assert!(
+        gpu_ratio < 1.2 && blended_ratio < 1.2,
+        "a step where the level changes: {gpu_ratio} (the reference's {blended_ratio}, unblended {stepped_ratio})"
+    );
+}
