@@ -149,63 +149,113 @@ pub struct FieldAtlas {
     pub places: Vec<FieldPlace>,
 }
 
-/// Builds the atlas of `fields` ([`exact_fields`]).
+/// Builds the atlas of `fields` ([`exact_fields`]) in memory, from [`field_atlas_parts`].
 pub fn field_atlas(fields: &[HeightMap]) -> FieldAtlas {
     let base = &fields[0];
-    let ((width, height), places) = atlas_layout(base.width, base.height);
+    let ((width, height), _) = atlas_layout(base.width, base.height);
     let mut texels = vec![[0u16; 4]; width as usize * height as usize];
-    for (field, place) in fields.iter().zip(&places) {
-        let (fw, fh) = (field.width, field.height);
-        let (coarse, pw, ph) = exact_pyramid_coarse(&field.data, fw, fh);
-        debug_assert_eq!((pw, ph), place.padded);
-        // Level 0, each cell's corners, straight from the heights into the atlas (held as
-        // [f32; 4] cells it took 16 bytes a texel more, 268 MB at 4096²), a band of atlas rows
-        // per core; the padding stays zero.
-        let (ox, oy) = place.origin;
-        let rows = ph.div_ceil(2) as usize;
-        let width = width as usize;
-        let band = &mut texels[oy as usize * width..(oy as usize + rows) * width];
-        let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-        let per = rows.div_ceil(threads).max(1);
-        std::thread::scope(|scope| {
-            for (b, out) in band.chunks_mut(per * width).enumerate() {
-                let data = &field.data;
-                scope.spawn(move || {
-                    for (j, row) in out.chunks_mut(width).enumerate() {
-                        let r = (b * per + j) as u32;
-                        // Atlas row r holds map rows 2r and 2r + 1 (exact_pyramid_position).
-                        for y in [2 * r, 2 * r + 1].into_iter().filter(|&y| y < fh) {
-                            for x in 0..fw {
-                                let (sx, _) = exact_pyramid_position(x, y);
-                                row[(ox + sx) as usize] =
-                                    crate::mip::exact_cell(data, fw, fh, x, y).map(unorm16);
-                            }
-                        }
-                    }
-                });
-            }
-        });
-        let width = width as u32;
-        for (k, level) in coarse.iter().enumerate() {
-            let k = k as u32 + 1;
-            let lw = (pw >> k).max(1);
-            let (ox, oy) = exact_pyramid_atlas_origin(pw, ph, k);
-            // Encoded on every core (most of the atlas's time after the pyramids), then placed.
-            let encoded = encode_level(level, k);
-            for (i, entry) in encoded.into_iter().enumerate() {
-                let (x, y) = (i as u32 % lw, i as u32 / lw);
-                let (sx, sy) = exact_pyramid_position(x, y);
-                let (ax, ay) = (place.origin.0 + ox + sx, place.origin.1 + oy + sy);
-                texels[ay as usize * width as usize + ax as usize] = entry;
-            }
+    let places = field_atlas_parts(fields, |part| {
+        let w = part.width as usize;
+        for (r, row) in part.texels.chunks(w).enumerate() {
+            let at = (part.origin.1 as usize + r) * width as usize + part.origin.0 as usize;
+            texels[at..at + w].copy_from_slice(row);
         }
-    }
+    });
     FieldAtlas {
         width,
         height,
         texels,
         places,
     }
+}
+
+/// A rectangle of the atlas ([`field_atlas_parts`]): its corner, and its texels row by row,
+/// `width` of them a row.
+pub struct AtlasPart<'a> {
+    /// The corner in the atlas.
+    pub origin: (u32, u32),
+    /// Texels a row.
+    pub width: u32,
+    /// The texels, row by row.
+    pub texels: &'a [[u16; 4]],
+}
+
+/// Atlas rows a band of a field's level 0 ([`field_atlas_parts`]) holds.
+const BAND_ROWS: usize = 256;
+
+/// Every field's pyramid as rectangles of the atlas ([`atlas_layout`]), handed to `put` one at
+/// a time and dropped after: each level 0 in bands of rows, each coarser level whole. A caller
+/// that uploads each part holds no atlas of its own (at 4096² it was 288 MiB on top of the
+/// texture, the load's peak). The parts do not overlap; texels outside them are zero (the
+/// padding). Returns each field's place.
+pub fn field_atlas_parts(
+    fields: &[HeightMap],
+    mut put: impl FnMut(AtlasPart<'_>),
+) -> Vec<FieldPlace> {
+    let base = &fields[0];
+    let (_, places) = atlas_layout(base.width, base.height);
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    for (field, place) in fields.iter().zip(&places) {
+        let (fw, fh) = (field.width, field.height);
+        let (coarse, pw, ph) = exact_pyramid_coarse(&field.data, fw, fh);
+        debug_assert_eq!((pw, ph), place.padded);
+        // Level 0, each cell's corners, straight from the heights (held as [f32; 4] cells it
+        // took 16 bytes a texel more, 268 MB at 4096²), a share of each band's rows per core;
+        // the padding stays zero.
+        let (ox, oy) = place.origin;
+        let rows = ph.div_ceil(2) as usize;
+        let width = 2 * pw as usize;
+        let mut band = vec![[0u16; 4]; BAND_ROWS.min(rows) * width];
+        for r0 in (0..rows).step_by(BAND_ROWS) {
+            let n = BAND_ROWS.min(rows - r0);
+            let out = &mut band[..n * width];
+            out.fill([0; 4]);
+            let per = n.div_ceil(threads).max(1);
+            std::thread::scope(|scope| {
+                for (b, out) in out.chunks_mut(per * width).enumerate() {
+                    let data = &field.data;
+                    scope.spawn(move || {
+                        for (j, row) in out.chunks_mut(width).enumerate() {
+                            let r = (r0 + b * per + j) as u32;
+                            // Atlas row r holds map rows 2r and 2r + 1 (exact_pyramid_position).
+                            for y in [2 * r, 2 * r + 1].into_iter().filter(|&y| y < fh) {
+                                for x in 0..fw {
+                                    let (sx, _) = exact_pyramid_position(x, y);
+                                    row[sx as usize] =
+                                        crate::mip::exact_cell(data, fw, fh, x, y).map(unorm16);
+                                }
+                            }
+                        }
+                    });
+                }
+            });
+            put(AtlasPart {
+                origin: (ox, oy + r0 as u32),
+                width: width as u32,
+                texels: out,
+            });
+        }
+        for (k, level) in coarse.iter().enumerate() {
+            let k = k as u32 + 1;
+            let (lw, lh) = ((pw >> k).max(1), (ph >> k).max(1));
+            let (lx, ly) = exact_pyramid_atlas_origin(pw, ph, k);
+            // Encoded on every core (most of the atlas's time after the pyramids), then placed.
+            let encoded = encode_level(level, k);
+            let part_width = 2 * lw;
+            let mut part = vec![[0u16; 4]; (part_width * lh.div_ceil(2)) as usize];
+            for (i, entry) in encoded.into_iter().enumerate() {
+                let (x, y) = (i as u32 % lw, i as u32 / lw);
+                let (sx, sy) = exact_pyramid_position(x, y);
+                part[(sy * part_width + sx) as usize] = entry;
+            }
+            put(AtlasPart {
+                origin: (ox + lx, oy + ly),
+                width: part_width,
+                texels: &part,
+            });
+        }
+    }
+    places
 }
 
 /// Level `k`'s entries as the atlas stores them (level 0's corners as unorm16, a coarser

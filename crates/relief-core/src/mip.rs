@@ -259,13 +259,8 @@ pub fn exact_cell(data: &[f32], w: u32, h: u32, x: u32, y: u32) -> [f32; 4] {
 /// ([`crate::field::field_atlas`]). Returns `(levels 1.., padded width, padded height)`.
 pub fn exact_pyramid_coarse(data: &[f32], w: u32, h: u32) -> (Vec<Vec<[f32; 4]>>, u32, u32) {
     let (pw, ph, level_count) = exact_pyramid_size(w, h);
-    // The heights with the first column and row repeated after the last (the wrap), so that
-    // the texels of any entry, edges included, are plain indices.
-    let gw = w as usize + 1;
-    let grid: Vec<f32> = (0..=h)
-        .flat_map(|y| (0..=w).map(move |x| data[((y % h) * w + x % w) as usize]))
-        .collect();
-    let at = |x: u32, y: u32| grid[y as usize * gw + x as usize];
+    // A texel, wrapping: an entry's texels run to its far edge, one past the map's last.
+    let at = |x: u32, y: u32| data[((y % h) * w + x % w) as usize];
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     // Per entry of the level below, for the next: the field's mean gradient over it (its mean
     // slope: an area-weighted mean of its children's, exact for the bilinear field) and the
@@ -286,7 +281,7 @@ pub fn exact_pyramid_coarse(data: &[f32], w: u32, h: u32) -> (Vec<Vec<[f32; 4]>>
         // The entries on the map, each with its tilted plane's slope: the mean gradient, as
         // the shader will see it (f32), and none along an axis on which the entry is longer
         // than the map (it spans several tiles there).
-        let mut entries: Vec<(usize, (f64, f64))> = Vec::new();
+        let mut entries: Vec<(u32, [f32; 2])> = Vec::new();
         for y in 0..nh {
             for x in 0..nw {
                 if x * span >= w || y * span >= h {
@@ -333,21 +328,24 @@ pub fn exact_pyramid_coarse(data: &[f32], w: u32, h: u32) -> (Vec<Vec<[f32; 4]>>
                 }
                 let g = (gx / area, gy / area);
                 next_gradients[i] = (g.0 as f32, g.1 as f32);
-                let slope =
-                    |s: f64, spans_tiles: bool| if spans_tiles { 0.0 } else { s as f32 as f64 };
-                entries.push((i, (slope(g.0, span > w), slope(g.1, span > h))));
+                let slope = |s: f64, spans_tiles: bool| if spans_tiles { 0.0 } else { s as f32 };
+                entries.push((i as u32, [slope(g.0, span > w), slope(g.1, span > h)]));
             }
         }
         // The tilted plane's residual range over an entry's texel rows r0..r1 (corners
         // included: the bound must hold up to its edges).
-        let range = |i: usize, (sx, sy): (f64, f64), r0: u32, r1: u32| {
-            let (x0, y0) = ((i as u32 % nw) * span, (i as u32 / nw) * span);
+        let range = |i: u32, [sx, sy]: [f32; 2], r0: u32, r1: u32| {
+            let (sx, sy) = (sx as f64, sy as f64);
+            let (x0, y0) = ((i % nw) * span, (i / nw) * span);
             let x1 = (x0 + span).min(w);
             let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
             for v in (y0 + r0)..=(y0 + r1) {
-                let row = &grid[v as usize * gw + x0 as usize..=v as usize * gw + x1 as usize];
+                // Columns x0..=x1 of the row; x1 = w is column 0 again (the wrap).
+                let start = (v % h) as usize * w as usize;
+                let row = &data[start + x0 as usize..=start + x1.min(w - 1) as usize];
+                let wrapped = (x1 == w).then(|| data[start]);
                 let base = -sy * (v - y0) as f64;
-                for (u, &hv) in row.iter().enumerate() {
+                for (u, &hv) in row.iter().chain(wrapped.iter()).enumerate() {
                     let d = hv as f64 - sx * u as f64 + base;
                     lo = if d < lo { d } else { lo };
                     hi = if d > hi { d } else { hi };
@@ -355,28 +353,61 @@ pub fn exact_pyramid_coarse(data: &[f32], w: u32, h: u32) -> (Vec<Vec<[f32; 4]>>
             }
             (lo, hi)
         };
-        let rows = |i: usize| extent(i as u32 % nw, i as u32 / nw, span).1;
-        // One read of every texel per level, split over the cores: by entries, or, on the top
-        // levels' few large entries, by bands of each entry's rows.
-        let mut ranges = vec![(f64::INFINITY, f64::NEG_INFINITY); entries.len()];
+        let rows = |i: u32| extent(i % nw, i / nw, span).1;
+        // The entry's bound from its plane's residual range (lo, hi) over its texels.
+        let finish = |i: u32, [sx, sy]: [f32; 2], (lo, hi): (f64, f64)| -> [f32; 4] {
+            let (sx, sy) = (sx as f64, sy as f64);
+            let (ex, ey) = extent(i % nw, i / nw, span);
+            // Of the tilted plane and the flat one (the plain maximum), the one whose upper
+            // bound is lower on average over the entry: it lets more rays by.
+            let (mx, mn) = next_extremes[i as usize];
+            let tilted_mean = hi + (sx * ex as f64 + sy * ey as f64) / 2.0;
+            let (c, sx, sy, top) = if tilted_mean < mx as f64 {
+                (lo, sx, sy, hi)
+            } else {
+                (mn as f64, 0.0, 0.0, mx as f64)
+            };
+            if c == top {
+                // Exactly a plane: kept exact (no rounding margin), as a flat terrace is.
+                [c as f32, sx as f32, sy as f32, 0.0]
+            } else {
+                // Conservative rounding: the lower plane down, the upper one up.
+                let mut cf = c as f32;
+                if cf as f64 > c {
+                    cf = cf.next_down();
+                }
+                let mut thick = (top - cf as f64) as f32;
+                if (cf as f64 + thick as f64) < top {
+                    thick = thick.next_up();
+                }
+                [cf, sx as f32, sy as f32, thick]
+            }
+        };
+        // One read of every texel per level, split over the cores: by runs of entries (each
+        // core writing its own run of the level), or, on the top levels' few large entries, by
+        // bands of each entry's rows.
+        let mut next = vec![[0.0f32; 4]; count];
         if entries.len() >= threads * 4 {
-            let per = entries.len().div_ceil(threads);
+            let per = count.div_ceil(threads);
             std::thread::scope(|scope| {
-                for (out, es) in ranges.chunks_mut(per).zip(entries.chunks(per)) {
-                    let range = &range;
-                    let rows = &rows;
+                for (j, out) in next.chunks_mut(per).enumerate() {
+                    let first = (j * per) as u32;
+                    let lo = entries.partition_point(|e| e.0 < first);
+                    let hi = entries.partition_point(|e| (e.0 as usize) < j * per + out.len());
+                    let es = &entries[lo..hi];
+                    let (range, rows, finish) = (&range, &rows, &finish);
                     scope.spawn(move || {
-                        for (o, &(i, s)) in out.iter_mut().zip(es) {
-                            *o = range(i, s, 0, rows(i));
+                        for &(i, s) in es {
+                            out[(i - first) as usize] = finish(i, s, range(i, s, 0, rows(i)));
                         }
                     });
                 }
             });
         } else {
-            for (o, &(i, s)) in ranges.iter_mut().zip(&entries) {
+            for &(i, s) in &entries {
                 let n = rows(i) + 1;
                 let band = n.div_ceil(threads as u32);
-                *o = std::thread::scope(|scope| {
+                let r = std::thread::scope(|scope| {
                     let parts: Vec<_> = (0..n)
                         .step_by(band as usize)
                         .map(|r0| {
@@ -391,35 +422,8 @@ pub fn exact_pyramid_coarse(data: &[f32], w: u32, h: u32) -> (Vec<Vec<[f32; 4]>>
                             (a.0.min(b.0), a.1.max(b.1))
                         })
                 });
+                next[i as usize] = finish(i, s, r);
             }
-        }
-        let mut next = vec![[0.0f32; 4]; count];
-        for (&(i, (sx, sy)), &(lo, hi)) in entries.iter().zip(&ranges) {
-            let (ex, ey) = extent(i as u32 % nw, i as u32 / nw, span);
-            // Of the tilted plane and the flat one (the plain maximum), the one whose upper
-            // bound is lower on average over the entry: it lets more rays by.
-            let (mx, mn) = next_extremes[i];
-            let tilted_mean = hi + (sx * ex as f64 + sy * ey as f64) / 2.0;
-            let (c, sx, sy, top) = if tilted_mean < mx as f64 {
-                (lo, sx, sy, hi)
-            } else {
-                (mn as f64, 0.0, 0.0, mx as f64)
-            };
-            next[i] = if c == top {
-                // Exactly a plane: kept exact (no rounding margin), as a flat terrace is.
-                [c as f32, sx as f32, sy as f32, 0.0]
-            } else {
-                // Conservative rounding: the lower plane down, the upper one up.
-                let mut cf = c as f32;
-                if cf as f64 > c {
-                    cf = cf.next_down();
-                }
-                let mut thick = (top - cf as f64) as f32;
-                if (cf as f64 + thick as f64) < top {
-                    thick = thick.next_up();
-                }
-                [cf, sx as f32, sy as f32, thick]
-            };
         }
         levels.push(next);
         (gradients, extremes) = (next_gradients, next_extremes);

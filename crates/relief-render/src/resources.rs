@@ -640,42 +640,42 @@ fn upload<B: AsRef<[u8]>>(
         view_formats: &[],
     });
     let bpp = format.block_copy_size(None).unwrap_or(4);
+    let mut pending = 0;
     for (level, (data, lw, lh)) in levels.iter().enumerate() {
-        gpu.queue.write_texture(
-            wgpu::TexelCopyTextureInfo {
-                texture: &texture,
-                mip_level: level as u32,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            data.as_ref(),
-            wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(lw * bpp),
-                rows_per_image: Some(*lh),
-            },
-            wgpu::Extent3d {
-                width: *lw,
-                height: *lh,
-                depth_or_array_layers: 1,
-            },
+        debug_assert_eq!(
+            data.as_ref().len(),
+            (lw * lh * bpp) as usize,
+            "{label} level {level}"
         );
+        let rows = Rows {
+            mip_level: level as u32,
+            origin: (0, 0),
+            width: *lw,
+            bytes_per_row: lw * bpp,
+        };
+        write_rows(
+            &gpu.device,
+            &gpu.queue,
+            &texture,
+            &rows,
+            data.as_ref(),
+            &mut pending,
+        );
+    }
+    if pending > 8 << 20 {
+        flush(&gpu.device, &gpu.queue, &mut pending);
     }
     texture
 }
 
-/// Uploads the exact tracer's atlas of every field's pyramid
-/// ([`relief_core::field::field_atlas`]) as one RGBA16Uint texture, a band of rows at a time.
-fn upload_atlas(
-    device: &wgpu::Device,
-    queue: &wgpu::Queue,
-    atlas: &relief_core::field::FieldAtlas,
-) -> wgpu::Texture {
-    let texture = device.create_texture(&wgpu::TextureDescriptor {
+/// An empty atlas texture of `size` for the exact tracer's fields
+/// ([`relief_core::field::atlas_layout`]).
+fn atlas_texture(device: &wgpu::Device, (width, height): (u32, u32)) -> wgpu::Texture {
+    device.create_texture(&wgpu::TextureDescriptor {
         label: Some("relief exact fields"),
         size: wgpu::Extent3d {
-            width: atlas.width,
-            height: atlas.height,
+            width,
+            height,
             depth_or_array_layers: 1,
         },
         mip_level_count: 1,
@@ -686,35 +686,116 @@ fn upload_atlas(
             | wgpu::TextureUsages::COPY_DST
             | wgpu::TextureUsages::COPY_SRC,
         view_formats: &[],
-    });
-    // Rows per write: about 4 MiB.
-    let chunk = ((1 << 19) / atlas.width).max(1);
-    for r0 in (0..atlas.height).step_by(chunk as usize) {
-        let rows = chunk.min(atlas.height - r0);
-        let (a, b) = (
-            (r0 * atlas.width) as usize,
-            ((r0 + rows) * atlas.width) as usize,
-        );
+    })
+}
+
+/// Where [`write_rows`] writes: a mip level, the corner, the width in texels and the bytes a
+/// row of the data holds.
+struct Rows {
+    mip_level: u32,
+    origin: (u32, u32),
+    width: u32,
+    bytes_per_row: u32,
+}
+
+/// The most bytes one `write_texture` call of [`write_rows`] stages.
+const WRITE_BAND: usize = 16 << 20;
+
+/// Writes `data` (whole rows of `at.bytes_per_row`) into `texture` at `at`, in bands of about
+/// [`WRITE_BAND`] bytes, and whenever 64 MiB are pending flushes the queue and waits
+/// ([`flush`]): wgpu holds each write's staging copy until a submit completes, so written in
+/// one go and flushed once a 4096² map took twice its size while loading (the exact fields'
+/// atlas, 288 MiB, was the load's peak).
+fn write_rows(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+    at: &Rows,
+    data: &[u8],
+    pending: &mut usize,
+) {
+    let row = at.bytes_per_row as usize;
+    let band = (WRITE_BAND / row.max(1)).max(1);
+    for (i, chunk) in data.chunks(band * row).enumerate() {
+        let rows = (chunk.len() / row) as u32;
+        if rows == 0 {
+            continue;
+        }
         queue.write_texture(
             wgpu::TexelCopyTextureInfo {
-                texture: &texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d { x: 0, y: r0, z: 0 },
+                texture,
+                mip_level: at.mip_level,
+                origin: wgpu::Origin3d {
+                    x: at.origin.0,
+                    y: at.origin.1 + (i * band) as u32,
+                    z: 0,
+                },
                 aspect: wgpu::TextureAspect::All,
             },
-            bytemuck::cast_slice(&atlas.texels[a..b]),
+            chunk,
             wgpu::TexelCopyBufferLayout {
                 offset: 0,
-                bytes_per_row: Some(atlas.width * 8),
+                bytes_per_row: Some(at.bytes_per_row),
                 rows_per_image: Some(rows),
             },
             wgpu::Extent3d {
-                width: atlas.width,
+                width: at.width,
                 height: rows,
                 depth_or_array_layers: 1,
             },
         );
+        *pending += chunk.len();
+        if *pending >= 64 << 20 {
+            flush(device, queue, pending);
+        }
     }
+}
+
+/// Submits the queue's pending writes and waits for them, freeing their staging copies.
+fn flush(device: &wgpu::Device, queue: &wgpu::Queue, pending: &mut usize) {
+    queue.submit([]);
+    let _ = device.poll(wgpu::PollType::wait_indefinitely());
+    *pending = 0;
+}
+
+/// Writes one rectangle of the atlas ([`relief_core::field::AtlasPart`]) into `texture`
+/// ([`write_rows`]).
+fn write_atlas_part(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    texture: &wgpu::Texture,
+    part: &relief_core::field::AtlasPart<'_>,
+    pending: &mut usize,
+) {
+    let at = Rows {
+        mip_level: 0,
+        origin: part.origin,
+        width: part.width,
+        bytes_per_row: part.width * 8,
+    };
+    write_rows(
+        device,
+        queue,
+        texture,
+        &at,
+        bytemuck::cast_slice(part.texels),
+        pending,
+    );
+}
+
+/// Uploads an atlas held in memory ([`relief_core::field::FieldAtlas`]).
+fn upload_atlas(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    atlas: &relief_core::field::FieldAtlas,
+) -> wgpu::Texture {
+    let texture = atlas_texture(device, (atlas.width, atlas.height));
+    let part = relief_core::field::AtlasPart {
+        origin: (0, 0),
+        width: atlas.width,
+        texels: &atlas.texels,
+    };
+    write_atlas_part(device, queue, &texture, &part, &mut 0);
     texture
 }
 
@@ -736,8 +817,14 @@ pub struct ExactFields {
 impl ExactFields {
     fn build(device: &wgpu::Device, queue: &wgpu::Queue, height: &relief_core::HeightMap) -> Self {
         let start = std::time::Instant::now();
-        let atlas = relief_core::field::field_atlas(&relief_core::field::exact_fields(height));
-        let texture = upload_atlas(device, queue, &atlas);
+        // Each part of the atlas goes up as it is built: the CPU never holds the whole.
+        let fields = relief_core::field::exact_fields(height);
+        let (size, _) = relief_core::field::atlas_layout(height.width, height.height);
+        let texture = atlas_texture(device, size);
+        let mut pending = 0;
+        relief_core::field::field_atlas_parts(&fields, |part| {
+            write_atlas_part(device, queue, &texture, &part, &mut pending)
+        });
         let view = texture.create_view(&wgpu::TextureViewDescriptor::default());
         ExactFields {
             texture,
@@ -833,6 +920,30 @@ impl GpuMaterial {
         check_size(gpu, &material.describe("albedo"), aw, ah)?;
         check_size(gpu, &material.describe("height map"), hw, hh)?;
         check_size(gpu, &material.describe("normal map"), nw, nh)?;
+
+        let ((sw, sh), _) = relief_core::field::atlas_layout(hw, hh);
+        check_size(
+            gpu,
+            &format!("{}'s exact fields", material.describe("height map")),
+            sw,
+            sh,
+        )?;
+        // The exact tracer's fields and their pyramids (relief_core::field), built on the CPU:
+        // each coarse entry's bound is a plane fitted over all of its texels, which is no 2×2
+        // mip filter. Built before the other maps go up, so that its passing buffers are not
+        // held beside those textures too (on a software adapter the device's memory is the
+        // process's: at 4096² this lowered the load's peak by about 0.2 GB).
+        let fields = std::sync::OnceLock::new();
+        let mut pending_heights = None;
+        if build_fields {
+            let _ = fields.set(ExactFields::build(
+                &gpu.device,
+                &gpu.queue,
+                &material.height,
+            ));
+        } else {
+            pending_heights = Some(material.height.clone());
+        }
 
         // Level 0 of every map is uploaded and its mip chain drawn on the GPU (mips.wgsl), with
         // the filter each kind of data needs; where the adapter cannot render a format (GL
@@ -988,27 +1099,6 @@ impl GpuMaterial {
             &stand_in
         };
         let height = upload_linear(gpu, "relief height map", heights, gpu_chain);
-        let ((sw, sh), _) = relief_core::field::atlas_layout(hw, hh);
-        check_size(
-            gpu,
-            &format!("{}'s exact fields", material.describe("height map")),
-            sw,
-            sh,
-        )?;
-        // The exact tracer's fields and their pyramids (relief_core::field), built on the CPU:
-        // each coarse entry's bound is a plane fitted over all of its texels, which is no 2×2
-        // mip filter.
-        let fields = std::sync::OnceLock::new();
-        let mut pending_heights = None;
-        if build_fields {
-            let _ = fields.set(ExactFields::build(
-                &gpu.device,
-                &gpu.queue,
-                &material.height,
-            ));
-        } else {
-            pending_heights = Some(material.height.clone());
-        }
         let placeholder = upload_atlas(
             &gpu.device,
             &gpu.queue,
