@@ -158,8 +158,11 @@ impl Gpu {
         // RGBA32F (`accuracy::render_floats`; wgpu's GL backend on llvmpipe reports no
         // rendering into it, and gets a clear error instead of a validation panic).
         // BC formats where the adapter has them: KTX2 / DDS maps are then uploaded as they are.
+        // 16-bit unorm formats where the adapter has them: one-channel maps (heights) are then
+        // stored at a 16-bit file's precision (resources::linear_format).
         let wanted = wgpu::Features::TIMESTAMP_QUERY
             | wgpu::Features::TEXTURE_COMPRESSION_BC
+            | wgpu::Features::TEXTURE_FORMAT_16BIT_NORM
             | wgpu::Features::TEXTURE_ADAPTER_SPECIFIC_FORMAT_FEATURES;
         let required_features = adapter.features() & wanted;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {

@@ -488,9 +488,25 @@ pub fn material_bytes(material: &Material) -> u64 {
         + one_channel
 }
 
-/// A one-channel linear map (heights, ambient occlusion) as R16Float: level 0 alone, its chain
-/// to be drawn on the GPU (`gpu_chain`), or the CPU reference's mean chain where the adapter
-/// cannot render the format.
+/// The format of a one-channel linear map (heights, ambient occlusion, roughness, metalness):
+/// R16Unorm where the device has 16-bit unorm formats, which holds a 16-bit file's values
+/// exactly (and an 8-bit one's: `k / 255 = 257 k / 65535`), every step 2^-16 apart; else
+/// R16Float, whose steps near 1 are 2^-11 (32 of a 16-bit file's values to each).
+pub fn linear_format(gpu: &Gpu) -> wgpu::TextureFormat {
+    if gpu
+        .device
+        .features()
+        .contains(wgpu::Features::TEXTURE_FORMAT_16BIT_NORM)
+    {
+        wgpu::TextureFormat::R16Unorm
+    } else {
+        wgpu::TextureFormat::R16Float
+    }
+}
+
+/// A one-channel linear map in [`linear_format`]: level 0 alone, its chain to be drawn on the
+/// GPU (`gpu_chain`), or the CPU reference's mean chain where the adapter cannot render the
+/// format.
 fn upload_linear(
     gpu: &Gpu,
     label: &str,
@@ -498,21 +514,25 @@ fn upload_linear(
     gpu_chain: bool,
 ) -> wgpu::Texture {
     let (w, h) = (map.width, map.height);
+    let format = linear_format(gpu);
+    let encode = |data: &[f32]| -> Vec<u8> {
+        if format == wgpu::TextureFormat::R16Unorm {
+            encode_par(data, |&c| {
+                ((c.clamp(0.0, 1.0) * 65535.0).round() as u16).to_le_bytes()
+            })
+        } else {
+            f16_texels(data)
+        }
+    };
     if gpu_chain {
-        let bytes = f16_texels(&map.data);
-        upload(
-            gpu,
-            label,
-            wgpu::TextureFormat::R16Float,
-            &[(bytes, w, h)],
-            mip::level_count(w, h),
-        )
+        let bytes = encode(&map.data);
+        upload(gpu, label, format, &[(bytes, w, h)], mip::level_count(w, h))
     } else {
         let chain: Vec<_> = mip::height_chain(&map.data, w, h)
             .into_iter()
-            .map(|(d, w, h)| (f16_bytes(d.into_iter()), w, h))
+            .map(|(d, w, h)| (encode(&d), w, h))
             .collect();
-        upload(gpu, label, wgpu::TextureFormat::R16Float, &chain, 1)
+        upload(gpu, label, format, &chain, 1)
     }
 }
 
@@ -1079,18 +1099,18 @@ impl GpuMaterial {
             occ.width,
             occ.height,
         )?;
-        let gpu_chain = on_gpu("ambient occlusion map", F::R16Float);
+        let gpu_chain = on_gpu("ambient occlusion map", linear_format(gpu));
         let occlusion = upload_linear(gpu, "relief ambient occlusion map", occ, gpu_chain);
         // GGX's roughness and metalness maps alike (mean mips), or one white texel each.
         let mut one_channel = |what: &'static str, map: &Option<relief_core::HeightMap>| {
             let m = map.as_ref().unwrap_or(&white);
             check_size(gpu, &material.describe(what), m.width, m.height)?;
-            let gpu_chain = on_gpu(what, F::R16Float);
+            let gpu_chain = on_gpu(what, linear_format(gpu));
             Ok::<_, RenderError>(upload_linear(gpu, what, m, gpu_chain))
         };
         let roughness = one_channel("roughness map", &material.roughness)?;
         let metallic = one_channel("metallic map", &material.metallic)?;
-        let gpu_chain = on_gpu("height map", F::R16Float);
+        let gpu_chain = on_gpu("height map", linear_format(gpu));
         let stand_in;
         let heights = if height_map {
             &material.height

@@ -41,6 +41,59 @@ fn random_material(w: u32, h: u32) -> Material {
     m
 }
 
+/// A one-channel map's texel as stored ([`relief_render::resources::linear_format`]).
+fn linear_value(format: wgpu::TextureFormat, b: [u8; 2]) -> f32 {
+    let k = u16::from_le_bytes(b);
+    match format {
+        wgpu::TextureFormat::R16Unorm => k as f32 / 65535.0,
+        wgpu::TextureFormat::R16Float => f16_to_f32(k),
+        other => panic!("a one-channel map in {other:?}"),
+    }
+}
+
+#[test]
+fn a_16bit_height_map_is_stored_at_its_precision() {
+    // Heights one 16-bit step apart near the top, where half floats have one step for every
+    // 32 of them (2^-11): level 0 holds each exactly, on every backend that has 16-bit unorm
+    // formats (lavapipe's Vulkan and llvmpipe's OpenGL both do).
+    let mut m = Material::constant([0, 0, 0, 255], Vec3::Z);
+    m.height = HeightMap::new(64, 4, |x, y| (65535 - 64 * y - x) as f32 / 65535.0);
+    let gl = relief_render::Gpu::new(relief_render::Backend::Gl).unwrap_or_else(|e| {
+        panic!("this test needs an OpenGL adapter (Mesa's llvmpipe through EGL; ./test installs it): {e}")
+    });
+    for g in [gpu(), &gl] {
+        assert_eq!(
+            relief_render::resources::linear_format(g),
+            wgpu::TextureFormat::R16Unorm,
+            "{:?}",
+            g.backend()
+        );
+        let gm = GpuMaterial::new(g, &m).unwrap();
+        let got = read_texture_level(g, &gm.textures.height, 0).unwrap();
+        let got: Vec<u16> = got
+            .chunks_exact(2)
+            .map(|b| u16::from_le_bytes([b[0], b[1]]))
+            .collect();
+        let want: Vec<u16> = m
+            .height
+            .data
+            .iter()
+            .map(|h| (h * 65535.0).round() as u16)
+            .collect();
+        assert!(got == want, "{:?}: the heights changed", g.backend());
+        // As half floats they would not have survived: 64 distinct values become 3.
+        let mut halves: Vec<u16> = m
+            .height
+            .data
+            .iter()
+            .map(|&h| relief_render::half::f32_to_f16(h))
+            .collect();
+        halves.sort();
+        halves.dedup();
+        assert!(halves.len() < 16, "{} distinct half floats", halves.len());
+    }
+}
+
 #[test]
 fn gpu_mips_match_the_cpu_reference() {
     let (w, h) = (37, 23);
@@ -96,11 +149,11 @@ fn gpu_mips_match_the_cpu_reference() {
             );
         }
     }
-    // Heights (half floats).
+    // Heights (16-bit unorm where the device has it, else half floats).
     for (level, (want, _, _)) in mip::height_chain(&m.height.data, w, h).iter().enumerate() {
         let got = read_texture_level(g, &gm.textures.height, level as u32).unwrap();
         for (i, b) in got.chunks_exact(2).enumerate() {
-            let x = f16_to_f32(u16::from_le_bytes([b[0], b[1]]));
+            let x = linear_value(gm.textures.height.format(), [b[0], b[1]]);
             assert!(
                 (x - want[i]).abs() < 1e-3,
                 "height level {level} texel {i}: {x} vs {}",

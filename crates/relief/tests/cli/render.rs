@@ -55,7 +55,7 @@ fn verbose_render_says_where_mip_chains_and_the_pyramid_were_built() {
         for (what, format) in [
             ("albedo", wgpu::TextureFormat::Rgba8UnormSrgb),
             ("normal map", relief_render::resources::NORMAL_FORMAT),
-            ("height map", wgpu::TextureFormat::R16Float),
+            ("height map", relief_render::resources::linear_format(&gpu)),
         ] {
             assert_eq!(
                 on_cpu.contains(what),
@@ -1045,7 +1045,7 @@ fn the_height_map_goes_up_only_where_a_technique_drawn_reads_it() {
     ] {
         let log = run(more);
         assert!(log.contains("height map not uploaded"), "{more:?}: {log}");
-        assert!(!log.contains("heights R16Float"), "{more:?}: {log}");
+        assert!(!log.contains("heights R16"), "{more:?}: {log}");
     }
     for more in [
         &["--technique", "pom"][..],
@@ -1054,7 +1054,7 @@ fn the_height_map_goes_up_only_where_a_technique_drawn_reads_it() {
     ] {
         let log = run(more);
         assert!(
-            log.contains("heights R16Float") && !log.contains("not uploaded"),
+            log.contains("heights R16") && !log.contains("not uploaded"),
             "{more:?}: {log}"
         );
     }
