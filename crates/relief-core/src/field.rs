@@ -45,7 +45,45 @@ pub fn decode_unorm16(k: u16) -> f32 {
 }
 
 fn unorm16(h: f32) -> u16 {
-    (h.clamp(0.0, 1.0) * 65535.0).round() as u16
+    // round() half away from zero, without the libm call it is on x86-64's baseline (a tenth
+    // of the atlas's build): x − trunc(x) is exact below 2^16.
+    let x = h.clamp(0.0, 1.0) * 65535.0;
+    let t = x as u32;
+    (t + (x - t as f32 >= 0.5) as u32) as u16
+}
+
+/// `x.round()` (half away from zero) for |x| < 2^52, NaN as 0 (which `round` keeps as NaN and
+/// every caller's cast turns into 0), without a libm call: `x - trunc(x)` is exact there.
+fn round64(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    let d = x - t;
+    if d >= 0.5 {
+        t + 1.0
+    } else if d <= -0.5 {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
+/// `x.floor()` for |x| < 2^52 (see [`round64`]).
+fn floor64(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t > x {
+        t - 1.0
+    } else {
+        t
+    }
+}
+
+/// `x.ceil()` for |x| < 2^52 (see [`round64`]).
+fn ceil64(x: f64) -> f64 {
+    let t = x as i64 as f64;
+    if t < x {
+        t + 1.0
+    } else {
+        t
+    }
 }
 
 /// The map as `exact` traces it at level 0: every height [`quantize`]d.
@@ -197,14 +235,17 @@ pub fn field_atlas_parts(
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     for (field, place) in fields.iter().zip(&places) {
         let (fw, fh) = (field.width, field.height);
-        let (coarse, pw, ph) = exact_pyramid_coarse(&field.data, fw, fh);
-        debug_assert_eq!((pw, ph), place.padded);
+        let (pw, ph) = place.padded;
         // Level 0, each cell's corners, straight from the heights (held as [f32; 4] cells it
         // took 16 bytes a texel more, 268 MB at 4096²), a share of each band's rows per core;
-        // the padding stays zero.
+        // the padding stays zero. Before the coarse levels, so that its buffers are gone when
+        // theirs are made.
         let (ox, oy) = place.origin;
         let rows = ph.div_ceil(2) as usize;
         let width = 2 * pw as usize;
+        // The heights as stored, converted once rather than four times (once per cell corner).
+        let k = encode_par(&field.data, |&h| unorm16(h));
+        let (fwu, fhu) = (fw as usize, fh as usize);
         let mut band = vec![[0u16; 4]; BAND_ROWS.min(rows) * width];
         for r0 in (0..rows).step_by(BAND_ROWS) {
             let n = BAND_ROWS.min(rows - r0);
@@ -213,16 +254,18 @@ pub fn field_atlas_parts(
             let per = n.div_ceil(threads).max(1);
             std::thread::scope(|scope| {
                 for (b, out) in out.chunks_mut(per * width).enumerate() {
-                    let data = &field.data;
+                    let data = &k;
                     scope.spawn(move || {
                         for (j, row) in out.chunks_mut(width).enumerate() {
-                            let r = (r0 + b * per + j) as u32;
-                            // Atlas row r holds map rows 2r and 2r + 1 (exact_pyramid_position).
-                            for y in [2 * r, 2 * r + 1].into_iter().filter(|&y| y < fh) {
-                                for x in 0..fw {
-                                    let (sx, _) = exact_pyramid_position(x, y);
-                                    row[sx as usize] =
-                                        crate::mip::exact_cell(data, fw, fh, x, y).map(unorm16);
+                            let r = r0 + b * per + j;
+                            // Atlas row r holds map rows 2r and 2r + 1 (exact_pyramid_position),
+                            // each cell the corners of crate::mip::exact_cell, wrapping.
+                            for y in [2 * r, 2 * r + 1].into_iter().filter(|&y| y < fhu) {
+                                let a = &data[y * fwu..][..fwu];
+                                let c = &data[(y + 1) % fhu * fwu..][..fwu];
+                                for x in 0..fwu {
+                                    let x1 = if x + 1 == fwu { 0 } else { x + 1 };
+                                    row[2 * x + (y & 1)] = [a[x], a[x1], c[x], c[x1]];
                                 }
                             }
                         }
@@ -235,6 +278,9 @@ pub fn field_atlas_parts(
                 texels: out,
             });
         }
+        drop((k, band));
+        let (coarse, cw, ch) = exact_pyramid_coarse(&field.data, fw, fh);
+        debug_assert_eq!((cw, ch), place.padded);
         for (k, level) in coarse.iter().enumerate() {
             let k = k as u32 + 1;
             let (lw, lh) = ((pw >> k).max(1), (ph >> k).max(1));
@@ -256,6 +302,24 @@ pub fn field_atlas_parts(
         }
     }
     places
+}
+
+/// `f` of every value, split over the cores.
+fn encode_par<T: Sync, U: Send + Copy + Default>(v: &[T], f: impl Fn(&T) -> U + Sync) -> Vec<U> {
+    let mut out = vec![U::default(); v.len()];
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let per = v.len().div_ceil(threads).max(4096);
+    std::thread::scope(|scope| {
+        for (dst, src) in out.chunks_mut(per).zip(v.chunks(per)) {
+            let f = &f;
+            scope.spawn(move || {
+                for (d, x) in dst.iter_mut().zip(src) {
+                    *d = f(x);
+                }
+            });
+        }
+    });
+    out
 }
 
 /// Level `k`'s entries as the atlas stores them (level 0's corners as unorm16, a coarser
@@ -292,7 +356,9 @@ fn encode_level(level: &[[f32; 4]], k: u32) -> Vec<[u16; 4]> {
 /// The shader tells them apart by the slopes.
 pub fn encode_bound([c, sx, sy, thick]: [f32; 4], span: u32) -> [u16; 4] {
     let unit = slope_unit(span) as f64;
-    let fixed = |s: f32| (s as f64 / unit).round().clamp(-32767.0, 32767.0) as i16;
+    // Divisions by the units are multiplications by their inverses, exact for powers of two.
+    let per_unit = 1.0 / unit;
+    let fixed = |s: f32| round64(s as f64 * per_unit).clamp(-32767.0, 32767.0) as i16;
     let (qx, qy) = (fixed(sx), fixed(sy));
     let (dx, dy) = (qx as f64 * unit - sx as f64, qy as f64 * unit - sy as f64);
     let s = span as f64;
@@ -300,7 +366,8 @@ pub fn encode_bound([c, sx, sy, thick]: [f32; 4], span: u32) -> [u16; 4] {
     let lo = c - (dx.max(0.0) + dy.max(0.0)) * s;
     let hi = top + ((-dx).max(0.0) + (-dy).max(0.0)) * s;
     let plane = PLANE_UNIT as f64;
-    let (lo_q, hi_q) = ((lo / plane).floor(), (hi / plane).ceil());
+    let per_plane = 1.0 / plane;
+    let (lo_q, hi_q) = (floor64(lo * per_plane), ceil64(hi * per_plane));
     if qx == 0 && qy == 0 {
         return [down(lo), 0, 0, up(hi)];
     }
@@ -329,7 +396,8 @@ pub const PLANE_UNIT: f32 = 1.0 / 8192.0;
 /// The step of a bound's slopes for an entry `span` texels wide: 2^-15 / span (a power of two,
 /// so that the shader's decoding, a multiply, is exact).
 pub fn slope_unit(span: u32) -> f32 {
-    (2.0f32).powi(-15) / span as f32
+    // 2^-15 / span, exact for the power-of-two spans, without powi's call.
+    1.0 / (32768.0 * span as f32)
 }
 
 /// An entry's slope as the shader decodes it.
@@ -346,21 +414,58 @@ pub fn decode_plane(raw: u16) -> f32 {
 /// and the bounds built from them are exact steps up to f32 rounding).
 fn down(x: f64) -> u16 {
     let v = x.clamp(0.0, 1.0) * 65535.0;
-    let r = v.round();
-    (if (v - r).abs() < 1e-2 { r } else { v.floor() }) as u16
+    let r = round64(v);
+    (if (v - r).abs() < 1e-2 { r } else { floor64(v) }) as u16
 }
 
 /// `x` as unorm16 rounded up (see [`down`]).
 fn up(x: f64) -> u16 {
     let v = x.clamp(0.0, 1.0) * 65535.0;
-    let r = v.round();
-    (if (v - r).abs() < 1e-2 { r } else { v.ceil() }) as u16
+    let r = round64(v);
+    (if (v - r).abs() < 1e-2 { r } else { ceil64(v) }) as u16
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::height::Border;
+
+    #[test]
+    fn the_rounding_helpers_are_the_std_ones() {
+        // round64 / floor64 / ceil64 and unorm16 replace libm calls: the same answers on
+        // halves, integers, negatives and values a hair off each, and NaN as the casts take it.
+        let mut xs = vec![
+            0.0,
+            -0.0,
+            0.5,
+            -0.5,
+            1.5,
+            -1.5,
+            2.5,
+            65534.5,
+            1e15 + 0.5,
+            -7.0,
+        ];
+        for i in 0..20_000 {
+            let x = (i as f64 - 10_000.0) * 0.0625;
+            xs.extend([x, x.next_up(), x.next_down()]);
+        }
+        for &x in &xs {
+            assert_eq!(round64(x), x.round(), "round {x}");
+            assert_eq!(floor64(x), x.floor(), "floor {x}");
+            assert_eq!(ceil64(x), x.ceil(), "ceil {x}");
+        }
+        assert_eq!(round64(f64::NAN) as i16, f64::NAN.round() as i16);
+        for i in 0..=200_000u32 {
+            let h = i as f32 / 200_000.0;
+            for h in [h, h.next_up(), h.next_down()] {
+                let want = (h.clamp(0.0, 1.0) * 65535.0).round() as u16;
+                assert_eq!(unorm16(h), want, "{h}");
+            }
+        }
+        assert_eq!(unorm16(-1.0), 0);
+        assert_eq!(unorm16(2.0), 65535);
+    }
 
     fn noise(w: u32, h: u32, seed: u32) -> HeightMap {
         let mut s = seed;

@@ -278,60 +278,87 @@ pub fn exact_pyramid_coarse(data: &[f32], w: u32, h: u32) -> (Vec<Vec<[f32; 4]>>
         let count = (nw * nh) as usize;
         let mut next_gradients = vec![(0.0f32, 0.0f32); count];
         let mut next_extremes = vec![(f32::NEG_INFINITY, f32::INFINITY); count];
-        // The entries on the map, each with its tilted plane's slope: the mean gradient, as
-        // the shader will see it (f32), and none along an axis on which the entry is longer
-        // than the map (it spans several tiles there).
-        let mut entries: Vec<(u32, [f32; 2])> = Vec::new();
-        for y in 0..nh {
-            for x in 0..nw {
-                if x * span >= w || y * span >= h {
+        // Entry (x, y)'s mean gradient and extremes, from its children, and its tilted plane's
+        // slope: the mean gradient, as the shader will see it (f32), and none along an axis on
+        // which the entry is longer than the map (it spans several tiles there).
+        let (prev_gradients, prev_extremes) = (&gradients, &extremes);
+        let entry = |x: u32, y: u32| -> ((f32, f32), (f32, f32), [f32; 2]) {
+            let (mut gx, mut gy, mut area) = (0.0f64, 0.0f64, 0.0f64);
+            let mut ext = (f32::NEG_INFINITY, f32::INFINITY);
+            let mut seen = [usize::MAX; 4];
+            for (j, (dx, dy)) in [(0, 0), (1, 0), (0, 1), (1, 1)].into_iter().enumerate() {
+                // Clamped to the level below as a GPU mip footprint is; a 1-wide axis repeats
+                // its child, counted once.
+                let (cx, cy) = ((2 * x + dx).min(lw - 1), (2 * y + dy).min(lh - 1));
+                let ci = (cy * lw + cx) as usize;
+                if cx * child_span >= w || cy * child_span >= h || seen.contains(&ci) {
                     continue;
                 }
-                let i = (y * nw + x) as usize;
-                let (mut gx, mut gy, mut area) = (0.0f64, 0.0f64, 0.0f64);
-                let mut seen = [usize::MAX; 4];
-                for (j, (dx, dy)) in [(0, 0), (1, 0), (0, 1), (1, 1)].into_iter().enumerate() {
-                    // Clamped to the level below as a GPU mip footprint is; a 1-wide axis
-                    // repeats its child, counted once.
-                    let (cx, cy) = ((2 * x + dx).min(lw - 1), (2 * y + dy).min(lh - 1));
-                    let ci = (cy * lw + cx) as usize;
-                    if cx * child_span >= w || cy * child_span >= h || seen.contains(&ci) {
-                        continue;
-                    }
-                    seen[j] = ci;
-                    let ((sx, sy), (mx, mn)) = if k == 1 {
-                        // A level-0 cell: its bilinear patch's mean gradient is the mean of
-                        // its opposite edges' differences.
-                        let c = [
-                            at(cx, cy),
-                            at(cx + 1, cy),
-                            at(cx, cy + 1),
-                            at(cx + 1, cy + 1),
-                        ];
-                        let g = (
-                            (c[1] - c[0] + c[3] - c[2]) / 2.0,
-                            (c[2] - c[0] + c[3] - c[1]) / 2.0,
-                        );
-                        let e = (
-                            c.iter().cloned().fold(f32::MIN, f32::max),
-                            c.iter().cloned().fold(f32::MAX, f32::min),
-                        );
-                        (g, e)
-                    } else {
-                        (gradients[ci], extremes[ci])
-                    };
-                    let (ex, ey) = extent(cx, cy, child_span);
-                    let a = (ex * ey) as f64;
-                    (gx, gy, area) = (gx + a * sx as f64, gy + a * sy as f64, area + a);
-                    let e = &mut next_extremes[i];
-                    *e = (e.0.max(mx), e.1.min(mn));
-                }
-                let g = (gx / area, gy / area);
-                next_gradients[i] = (g.0 as f32, g.1 as f32);
-                let slope = |s: f64, spans_tiles: bool| if spans_tiles { 0.0 } else { s as f32 };
-                entries.push((i as u32, [slope(g.0, span > w), slope(g.1, span > h)]));
+                seen[j] = ci;
+                let ((sx, sy), (mx, mn)) = if k == 1 {
+                    // A level-0 cell: its bilinear patch's mean gradient is the mean of its
+                    // opposite edges' differences.
+                    let c = [
+                        at(cx, cy),
+                        at(cx + 1, cy),
+                        at(cx, cy + 1),
+                        at(cx + 1, cy + 1),
+                    ];
+                    let g = (
+                        (c[1] - c[0] + c[3] - c[2]) / 2.0,
+                        (c[2] - c[0] + c[3] - c[1]) / 2.0,
+                    );
+                    let e = (
+                        c.iter().cloned().fold(f32::MIN, f32::max),
+                        c.iter().cloned().fold(f32::MAX, f32::min),
+                    );
+                    (g, e)
+                } else {
+                    (prev_gradients[ci], prev_extremes[ci])
+                };
+                let (ex, ey) = extent(cx, cy, child_span);
+                let a = (ex * ey) as f64;
+                (gx, gy, area) = (gx + a * sx as f64, gy + a * sy as f64, area + a);
+                ext = (ext.0.max(mx), ext.1.min(mn));
             }
-        }
+            let g = (gx / area, gy / area);
+            let slope = |s: f64, spans_tiles: bool| if spans_tiles { 0.0 } else { s as f32 };
+            (
+                (g.0 as f32, g.1 as f32),
+                ext,
+                [slope(g.0, span > w), slope(g.1, span > h)],
+            )
+        };
+        // The entries on the map with their slopes, in order: rows split over the cores.
+        let row_runs = (nh as usize).div_ceil(threads).max(1);
+        let width = nw as usize;
+        let entries: Vec<(u32, [f32; 2])> = std::thread::scope(|scope| {
+            let runs: Vec<_> = next_gradients
+                .chunks_mut(row_runs * width)
+                .zip(next_extremes.chunks_mut(row_runs * width))
+                .enumerate()
+                .map(|(r, (grads, exts))| {
+                    let entry = &entry;
+                    scope.spawn(move || {
+                        let mut out = Vec::new();
+                        for (j, (g, e)) in grads.iter_mut().zip(exts.iter_mut()).enumerate() {
+                            let i = r * row_runs * width + j;
+                            let (x, y) = ((i % width) as u32, (i / width) as u32);
+                            if x * span >= w || y * span >= h {
+                                continue;
+                            }
+                            let (grad, ext, slope) = entry(x, y);
+                            (*g, *e) = (grad, ext);
+                            out.push((i as u32, slope));
+                        }
+                        out
+                    })
+                })
+                .collect();
+            runs.into_iter()
+                .flat_map(|r| r.join().expect("a pyramid row run panicked"))
+                .collect()
+        });
         // The tilted plane's residual range over an entry's texel rows r0..r1 (corners
         // included: the bound must hold up to its edges).
         let range = |i: u32, [sx, sy]: [f32; 2], r0: u32, r1: u32| {
@@ -343,10 +370,16 @@ pub fn exact_pyramid_coarse(data: &[f32], w: u32, h: u32) -> (Vec<Vec<[f32; 4]>>
                 // Columns x0..=x1 of the row; x1 = w is column 0 again (the wrap).
                 let start = (v % h) as usize * w as usize;
                 let row = &data[start + x0 as usize..=start + x1.min(w - 1) as usize];
-                let wrapped = (x1 == w).then(|| data[start]);
                 let base = -sy * (v - y0) as f64;
-                for (u, &hv) in row.iter().chain(wrapped.iter()).enumerate() {
+                // (The wrapped column apart, so that this loop is a plain one the compiler
+                // vectorises.)
+                for (u, &hv) in row.iter().enumerate() {
                     let d = hv as f64 - sx * u as f64 + base;
+                    lo = if d < lo { d } else { lo };
+                    hi = if d > hi { d } else { hi };
+                }
+                if x1 == w {
+                    let d = data[start] as f64 - sx * row.len() as f64 + base;
                     lo = if d < lo { d } else { lo };
                     hi = if d > hi { d } else { hi };
                 }

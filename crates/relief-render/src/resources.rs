@@ -525,8 +525,7 @@ fn upload_linear(
         }
     };
     if gpu_chain {
-        let bytes = encode(&map.data);
-        upload(gpu, label, format, &[(bytes, w, h)], mip::level_count(w, h))
+        upload_encoded(gpu, label, format, &map.data, (w, h), encode)
     } else {
         let chain: Vec<_> = mip::height_chain(&map.data, w, h)
             .into_iter()
@@ -638,27 +637,7 @@ fn upload<B: AsRef<[u8]>>(
     mip_count: u32,
 ) -> wgpu::Texture {
     let (w, h) = (levels[0].1, levels[0].2);
-    let texture = gpu.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some(label),
-        size: wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: mip_count.max(levels.len() as u32),
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING
-            | wgpu::TextureUsages::COPY_DST
-            | wgpu::TextureUsages::COPY_SRC
-            | if gpu.renders_into(format) && mip_count > levels.len() as u32 {
-                wgpu::TextureUsages::RENDER_ATTACHMENT
-            } else {
-                wgpu::TextureUsages::empty()
-            },
-        view_formats: &[],
-    });
+    let texture = map_texture(gpu, label, format, (w, h), mip_count, levels.len() as u32);
     let bpp = format.block_copy_size(None).unwrap_or(4);
     let mut pending = 0;
     for (level, (data, lw, lh)) in levels.iter().enumerate() {
@@ -682,6 +661,79 @@ fn upload<B: AsRef<[u8]>>(
             &mut pending,
         );
     }
+    if pending > 8 << 20 {
+        flush(&gpu.device, &gpu.queue, &mut pending);
+    }
+    texture
+}
+
+/// A map's texture: `mip_count` levels of which the first `given` are uploaded, the rest drawn
+/// on the GPU (it is then a render target).
+fn map_texture(
+    gpu: &Gpu,
+    label: &str,
+    format: wgpu::TextureFormat,
+    (w, h): (u32, u32),
+    mip_count: u32,
+    given: u32,
+) -> wgpu::Texture {
+    gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: mip_count.max(given),
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_DST
+            | wgpu::TextureUsages::COPY_SRC
+            | if gpu.renders_into(format) && mip_count > given {
+                wgpu::TextureUsages::RENDER_ATTACHMENT
+            } else {
+                wgpu::TextureUsages::empty()
+            },
+        view_formats: &[],
+    })
+}
+
+/// As [`upload`] for level 0 alone, its chain drawn on the GPU, encoded from `texels` (`w` a
+/// row) a band of rows at a time, each written as it is encoded: no encoding of the whole map
+/// is held (a 4096² normal map's half floats are 128 MiB).
+fn upload_encoded<T: Sync>(
+    gpu: &Gpu,
+    label: &str,
+    format: wgpu::TextureFormat,
+    texels: &[T],
+    (w, h): (u32, u32),
+    encode: impl Fn(&[T]) -> Vec<u8>,
+) -> wgpu::Texture {
+    let texture = map_texture(gpu, label, format, (w, h), mip::level_count(w, h), 1);
+    let bpp = format.block_copy_size(None).unwrap_or(4);
+    let band_rows = (WRITE_BAND / (w * bpp) as usize).max(1);
+    let mut pending = 0;
+    for (i, band) in texels.chunks(band_rows * w as usize).enumerate() {
+        let rows = Rows {
+            mip_level: 0,
+            origin: (0, (i * band_rows) as u32),
+            width: w,
+            bytes_per_row: w * bpp,
+        };
+        let bytes = encode(band);
+        debug_assert_eq!(bytes.len(), band.len() * bpp as usize, "{label}");
+        write_rows(
+            &gpu.device,
+            &gpu.queue,
+            &texture,
+            &rows,
+            &bytes,
+            &mut pending,
+        );
+    }
+    debug_assert_eq!(texels.len(), (w * h) as usize);
     if pending > 8 << 20 {
         flush(&gpu.device, &gpu.queue, &mut pending);
     }
@@ -1040,15 +1092,13 @@ impl GpuMaterial {
             native.push(format!("normal map {}", t.codec));
             upload_blocks(gpu, "relief normal map", t)
         } else if normal_unorm8 && on_gpu("normal map", F::Rgba8Unorm) {
-            let bytes = encode_par(&material.normal.texels, |n| {
-                [unorm(n.x), unorm(n.y), unorm(n.z), 255]
-            });
-            upload(
+            upload_encoded(
                 gpu,
                 "relief normal map",
                 F::Rgba8Unorm,
-                &[(bytes, nw, nh)],
-                levels(nw, nh),
+                &material.normal.texels,
+                (nw, nh),
+                |band| encode_par(band, |n| [unorm(n.x), unorm(n.y), unorm(n.z), 255]),
             )
         } else if normal_unorm8 {
             let chain: Vec<_> = mip::normal_chain(&material.normal.texels, nw, nh)
@@ -1067,13 +1117,13 @@ impl GpuMaterial {
                 .collect();
             upload(gpu, "relief normal map", F::Rgba8Unorm, &chain, 1)
         } else if on_gpu("normal map", NORMAL_FORMAT) {
-            let bytes = f16_normals(&material.normal.texels);
-            upload(
+            upload_encoded(
                 gpu,
                 "relief normal map",
                 NORMAL_FORMAT,
-                &[(bytes, nw, nh)],
-                levels(nw, nh),
+                &material.normal.texels,
+                (nw, nh),
+                f16_normals,
             )
         } else {
             let chain: Vec<_> = mip::normal_chain(&material.normal.texels, nw, nh)

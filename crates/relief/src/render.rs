@@ -296,6 +296,11 @@ pub fn run(a: &RenderArgs) -> Result<()> {
             );
         }
     }
+    // The albedo's and normals' texels are on the GPU now and nothing below reads them: the
+    // CPU's copies go (on a software adapter the textures are this process's memory too; a
+    // 4096² set's two are 268 MB). The heights stay: --debug error traces them.
+    cpu.material.albedo = relief_core::image::RgbaImage::new(0, 0);
+    cpu.material.normal.texels = Vec::new();
     let mut target = if exr {
         Offscreen::linear(&gpu, a.size.0, a.size.1, a.msaa)?
     } else {
