@@ -59,6 +59,7 @@ pub mod label;
 pub mod maptools;
 pub mod material;
 pub mod mesh;
+pub mod mikktspace;
 pub mod mip;
 pub mod normal_map;
 pub mod obj;

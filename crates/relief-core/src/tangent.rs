@@ -8,9 +8,10 @@
 //!   "Computing Tangent Space Basis Vectors for an Arbitrary Mesh", 2001), accumulated per vertex,
 //!   Gram-Schmidt orthogonalised against `N`, handedness from the sign of the UV area.
 //! * [`TangentMethod::MikkTSpace`]: Mikkelsen's algorithm (M. Mikkelsen, "Simulation of Wrinkled
-//!   Surfaces Revisited", 2008) via `bevy_mikktspace`, a port of the reference implementation
-//!   that Blender, xNormal, Substance and glTF 2.0 use, whose tangents are stored bit for bit as
-//!   it gives them (vertices split where its corners disagree). The default.
+//!   Surfaces Revisited", 2008), the one Blender, xNormal, Substance and glTF 2.0 use: our own
+//!   implementation ([`crate::mikktspace`]), on every core, whose every corner has the bits
+//!   `bevy_mikktspace` (a port of the reference C code) gives it; they are stored as they are
+//!   (vertices split where corners disagree). The default.
 //!
 //! **UV origin.** MikkTSpace, like Blender, works with OpenGL UVs (`v` up). Our UVs have a top-left
 //! origin (see the crate docs), so every method here works with `v_gl = 1 - v`. Feeding top-left
@@ -190,50 +191,21 @@ fn uv_gradient(mesh: &mut Mesh) {
     mesh.tangents = Some(tangents);
 }
 
-struct MikkMesh<'a> {
-    mesh: &'a Mesh,
-    flip_v: bool,
-    corners: Vec<Option<[f32; 4]>>,
-}
-
-impl bevy_mikktspace::Geometry for MikkMesh<'_> {
-    fn num_faces(&self) -> usize {
-        self.mesh.triangle_count()
-    }
-    fn num_vertices_of_face(&self, _face: usize) -> usize {
-        3
-    }
-    fn position(&self, face: usize, vert: usize) -> [f32; 3] {
-        self.mesh.positions[self.mesh.indices[face * 3 + vert] as usize].to_array()
-    }
-    fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
-        self.mesh.normals[self.mesh.indices[face * 3 + vert] as usize].to_array()
-    }
-    fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
-        let uv = self.mesh.uvs[self.mesh.indices[face * 3 + vert] as usize];
-        if self.flip_v {
-            gl_uv(uv).to_array()
-        } else {
-            uv.to_array()
-        }
-    }
-    fn set_tangent(&mut self, ts: Option<bevy_mikktspace::TangentSpace>, face: usize, vert: usize) {
-        self.corners[face * 3 + vert] = ts.map(|t| t.tangent_encoded());
-    }
-}
-
 /// MikkTSpace. `flip_v = false` feeds the top-left UVs raw; only the test that demonstrates the
 /// resulting handedness flip uses it.
 fn mikktspace(mesh: &mut Mesh, flip_v: bool) {
     let corners = {
-        let mut g = MikkMesh {
-            mesh,
-            flip_v,
-            corners: vec![None; mesh.indices.len()],
-        };
-        // The error type is uninhabited: generation cannot fail.
-        let _ = bevy_mikktspace::generate_tangents(&mut g);
-        g.corners
+        let positions: Vec<[f32; 3]> = mesh.positions.iter().map(|p| p.to_array()).collect();
+        let normals: Vec<[f32; 3]> = mesh.normals.iter().map(|n| n.to_array()).collect();
+        let uvs: Vec<[f32; 2]> = (mesh.uvs.iter())
+            .map(|&uv| if flip_v { gl_uv(uv) } else { uv }.to_array())
+            .collect();
+        crate::mikktspace::generate(&crate::mikktspace::Corners {
+            indices: &mesh.indices,
+            positions: &positions,
+            normals: &normals,
+            uvs: &uvs,
+        })
     };
     // MikkTSpace answers per face corner, and its answer is used as it is, bit for bit (what
     // bakers match); only a corner it reports as degenerate (or a non-finite answer, from a NaN
@@ -273,6 +245,44 @@ fn mikktspace(mesh: &mut Mesh, flip_v: bool) {
 mod tests {
     use super::*;
     use proptest::prelude::*;
+
+    /// The mesh as bevy_mikktspace reads it: the reference our MikkTSpace matches.
+    struct MikkMesh<'a> {
+        mesh: &'a Mesh,
+        flip_v: bool,
+        corners: Vec<Option<[f32; 4]>>,
+    }
+
+    impl bevy_mikktspace::Geometry for MikkMesh<'_> {
+        fn num_faces(&self) -> usize {
+            self.mesh.triangle_count()
+        }
+        fn num_vertices_of_face(&self, _face: usize) -> usize {
+            3
+        }
+        fn position(&self, face: usize, vert: usize) -> [f32; 3] {
+            self.mesh.positions[self.mesh.indices[face * 3 + vert] as usize].to_array()
+        }
+        fn normal(&self, face: usize, vert: usize) -> [f32; 3] {
+            self.mesh.normals[self.mesh.indices[face * 3 + vert] as usize].to_array()
+        }
+        fn tex_coord(&self, face: usize, vert: usize) -> [f32; 2] {
+            let uv = self.mesh.uvs[self.mesh.indices[face * 3 + vert] as usize];
+            if self.flip_v {
+                gl_uv(uv).to_array()
+            } else {
+                uv.to_array()
+            }
+        }
+        fn set_tangent(
+            &mut self,
+            ts: Option<bevy_mikktspace::TangentSpace>,
+            face: usize,
+            vert: usize,
+        ) {
+            self.corners[face * 3 + vert] = ts.map(|t| t.tangent_encoded());
+        }
+    }
 
     fn with(mut m: Mesh, method: TangentMethod) -> Mesh {
         generate(&mut m, method);
