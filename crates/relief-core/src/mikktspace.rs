@@ -89,22 +89,26 @@ pub struct Corners<'a> {
     /// Per triangle, its three vertex indices.
     pub indices: &'a [u32],
     /// Per vertex.
-    pub positions: &'a [[f32; 3]],
+    pub positions: &'a [glam::Vec3],
     /// Per vertex (unit).
-    pub normals: &'a [[f32; 3]],
+    pub normals: &'a [glam::Vec3],
     /// Per vertex, `v` up (OpenGL's, Blender's).
-    pub uvs: &'a [[f32; 2]],
+    pub uvs: &'a [glam::Vec2],
+    /// Read each UV as `(u, 1 - v)` (relief's top-left UVs as MikkTSpace's `v` up), so that
+    /// no flipped copy of a large mesh is made.
+    pub flip_v: bool,
 }
 
 impl Corners<'_> {
     fn position(&self, corner: usize) -> [f32; 3] {
-        self.positions[self.indices[corner] as usize]
+        self.positions[self.indices[corner] as usize].to_array()
     }
     fn normal(&self, corner: usize) -> [f32; 3] {
-        self.normals[self.indices[corner] as usize]
+        self.normals[self.indices[corner] as usize].to_array()
     }
     fn uv(&self, corner: usize) -> [f32; 2] {
-        self.uvs[self.indices[corner] as usize]
+        let uv = self.uvs[self.indices[corner] as usize];
+        [uv.x, if self.flip_v { 1.0 - uv.y } else { uv.y }]
     }
 }
 
@@ -908,6 +912,7 @@ mod tests {
         positions: Vec<[f32; 3]>,
         normals: Vec<[f32; 3]>,
         uvs: Vec<[f32; 2]>,
+        glam: std::cell::OnceCell<(Vec<glam::Vec3>, Vec<glam::Vec3>, Vec<glam::Vec2>)>,
     }
 
     impl Owned {
@@ -917,14 +922,26 @@ mod tests {
                 positions: m.positions.iter().map(|p| p.to_array()).collect(),
                 normals: m.normals.iter().map(|p| p.to_array()).collect(),
                 uvs: m.uvs.iter().map(|p| p.to_array()).collect(),
+                glam: Default::default(),
             }
         }
         fn corners(&self) -> Corners<'_> {
+            let (p, n, uv) = self.glam.get_or_init(|| {
+                (
+                    self.positions
+                        .iter()
+                        .map(|&p| glam::Vec3::from(p))
+                        .collect(),
+                    self.normals.iter().map(|&p| glam::Vec3::from(p)).collect(),
+                    self.uvs.iter().map(|&p| glam::Vec2::from(p)).collect(),
+                )
+            });
             Corners {
                 indices: &self.indices,
-                positions: &self.positions,
-                normals: &self.normals,
-                uvs: &self.uvs,
+                positions: p,
+                normals: n,
+                uvs: uv,
+                flip_v: false,
             }
         }
     }
@@ -972,6 +989,7 @@ mod tests {
                     positions: Vec::new(),
                     normals: Vec::new(),
                     uvs: Vec::new(),
+                    glam: Default::default(),
                 },
             ),
             (
@@ -981,6 +999,7 @@ mod tests {
                     positions: vec![[0.0; 3], [1.0, 0.0, 0.0]],
                     normals: vec![[0.0, 0.0, 1.0]; 2],
                     uvs: vec![[0.0; 2], [1.0, 0.0]],
+                    glam: Default::default(),
                 },
             ),
         ];
@@ -1051,6 +1070,7 @@ mod tests {
             positions: Vec::new(),
             normals: Vec::new(),
             uvs: Vec::new(),
+            glam: Default::default(),
         };
         for _ in 0..verts {
             let p = [lcg(s), lcg(s), 0.2 * lcg(s)];

@@ -194,19 +194,14 @@ fn uv_gradient(mesh: &mut Mesh) {
 /// MikkTSpace. `flip_v = false` feeds the top-left UVs raw; only the test that demonstrates the
 /// resulting handedness flip uses it.
 fn mikktspace(mesh: &mut Mesh, flip_v: bool) {
-    let corners = {
-        let positions: Vec<[f32; 3]> = mesh.positions.iter().map(|p| p.to_array()).collect();
-        let normals: Vec<[f32; 3]> = mesh.normals.iter().map(|n| n.to_array()).collect();
-        let uvs: Vec<[f32; 2]> = (mesh.uvs.iter())
-            .map(|&uv| if flip_v { gl_uv(uv) } else { uv }.to_array())
-            .collect();
-        crate::mikktspace::generate(&crate::mikktspace::Corners {
-            indices: &mesh.indices,
-            positions: &positions,
-            normals: &normals,
-            uvs: &uvs,
-        })
-    };
+    // (`flip_v` reads each UV as `gl_uv` gives it.)
+    let corners = crate::mikktspace::generate(&crate::mikktspace::Corners {
+        indices: &mesh.indices,
+        positions: &mesh.positions,
+        normals: &mesh.normals,
+        uvs: &mesh.uvs,
+        flip_v,
+    });
     // MikkTSpace answers per face corner, and its answer is used as it is, bit for bit (what
     // bakers match); only a corner it reports as degenerate (or a non-finite answer, from a NaN
     // input) gets a fallback perpendicular to the normal. Corners sharing an index usually agree
