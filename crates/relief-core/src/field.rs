@@ -232,7 +232,7 @@ pub fn field_atlas_parts(
 ) -> Vec<FieldPlace> {
     let base = &fields[0];
     let (_, places) = atlas_layout(base.width, base.height);
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = crate::par::threads();
     for (field, place) in fields.iter().zip(&places) {
         let (fw, fh) = (field.width, field.height);
         let (pw, ph) = place.padded;
@@ -244,7 +244,7 @@ pub fn field_atlas_parts(
         let rows = ph.div_ceil(2) as usize;
         let width = 2 * pw as usize;
         // The heights as stored, converted once rather than four times (once per cell corner).
-        let k = encode_par(&field.data, |&h| unorm16(h));
+        let k = crate::par::map(&field.data, |&h| unorm16(h));
         let (fwu, fhu) = (fw as usize, fh as usize);
         let mut band = vec![[0u16; 4]; BAND_ROWS.min(rows) * width];
         for r0 in (0..rows).step_by(BAND_ROWS) {
@@ -304,44 +304,16 @@ pub fn field_atlas_parts(
     places
 }
 
-/// `f` of every value, split over the cores.
-fn encode_par<T: Sync, U: Send + Copy + Default>(v: &[T], f: impl Fn(&T) -> U + Sync) -> Vec<U> {
-    let mut out = vec![U::default(); v.len()];
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let per = v.len().div_ceil(threads).max(4096);
-    std::thread::scope(|scope| {
-        for (dst, src) in out.chunks_mut(per).zip(v.chunks(per)) {
-            let f = &f;
-            scope.spawn(move || {
-                for (d, x) in dst.iter_mut().zip(src) {
-                    *d = f(x);
-                }
-            });
-        }
-    });
-    out
-}
-
 /// Level `k`'s entries as the atlas stores them (level 0's corners as unorm16, a coarser
 /// level's bounds by [`encode_bound`]), split over the cores.
 fn encode_level(level: &[[f32; 4]], k: u32) -> Vec<[u16; 4]> {
-    let mut out = vec![[0u16; 4]; level.len()];
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let per = level.len().div_ceil(threads).max(4096);
-    std::thread::scope(|scope| {
-        for (dst, src) in out.chunks_mut(per).zip(level.chunks(per)) {
-            scope.spawn(move || {
-                for (d, e) in dst.iter_mut().zip(src) {
-                    *d = if k == 0 {
-                        e.map(unorm16)
-                    } else {
-                        encode_bound(*e, 1 << k)
-                    };
-                }
-            });
+    crate::par::map(level, |e| {
+        if k == 0 {
+            e.map(unorm16)
+        } else {
+            encode_bound(*e, 1 << k)
         }
-    });
-    out
+    })
 }
 
 /// A coarse entry `[c, sx, sy, thick]` ([`crate::mip::exact_pyramid`]) of an entry `span` texels wide as

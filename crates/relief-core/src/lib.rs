@@ -63,6 +63,7 @@ pub mod mikktspace;
 pub mod mip;
 pub mod normal_map;
 pub mod obj;
+mod par;
 pub mod procedural;
 pub mod tangent;
 pub mod texfile;

@@ -148,7 +148,6 @@ pub fn generate(mesh: &Corners) -> Vec<Tangent> {
         faces < 1 << 30,
         "{faces} triangles: more than MikkTSpace's corner ids hold"
     );
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     // Degenerate triangles (two corners at one position) apart, each list in face order.
     let degenerate_face = |f: usize| {
         let p = [0, 1, 2].map(|k| mesh.position(3 * f + k));
@@ -161,7 +160,7 @@ pub fn generate(mesh: &Corners) -> Vec<Tangent> {
         Some(&f) => vec![first_order(mesh, f); good.len()],
         None => Vec::new(),
     };
-    par_fill(&good, &mut tris, threads, |&f| first_order(mesh, f));
+    crate::par::fill(&good, &mut tris, |&f| first_order(mesh, f));
     // Every corner, good triangles first, as the reference welds them: its own corner id
     // (`face << 2 | k`) or its representative's.
     let order: Vec<usize> = good.iter().chain(&degenerate).copied().collect();
@@ -179,7 +178,7 @@ pub fn generate(mesh: &Corners) -> Vec<Tangent> {
     // Each group's frame (per corner of its triangles), on every core: groups share nothing.
     let results: Vec<Vec<(usize, [f32; 4])>> = {
         let (tris, reps, pool) = (&tris, &reps, &faces_pool);
-        par_chunks(&groups, threads, |chunk| {
+        crate::par::runs(&groups, |chunk| {
             let mut out = Vec::new();
             let mut scratch = Scratch::default();
             for (g, group) in chunk {
@@ -310,7 +309,7 @@ fn weld(mesh: &Corners, reps: &mut [usize]) {
         }
         rest = tail;
     }
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = crate::par::threads();
     let ids: &[usize] = reps;
     let merged: Vec<Vec<(u32, usize)>> = if reps.len() < 8192 || threads < 2 {
         let mut out = Vec::new();
@@ -817,56 +816,6 @@ fn evaluate(
         s = s.add(t.scale(angle));
     }
     s.normalized_or_zero()
-}
-
-/// `out[i] = f(items[i])` for every item, split over `threads` cores.
-fn par_fill<T: Sync, U: Send>(
-    items: &[T],
-    out: &mut [U],
-    threads: usize,
-    f: impl Fn(&T) -> U + Sync,
-) {
-    let per = items.len().div_ceil(threads.max(1)).max(4096);
-    if items.len() <= per {
-        for (x, o) in items.iter().zip(out) {
-            *o = f(x);
-        }
-        return;
-    }
-    std::thread::scope(|scope| {
-        for (src, dst) in items.chunks(per).zip(out.chunks_mut(per)) {
-            let f = &f;
-            scope.spawn(move || {
-                for (x, o) in src.iter().zip(dst) {
-                    *o = f(x);
-                }
-            });
-        }
-    });
-}
-
-/// `f` of each of `threads` runs of `items`, in order.
-fn par_chunks<T: Sync, U: Send>(
-    items: &[T],
-    threads: usize,
-    f: impl Fn(&[T]) -> U + Sync,
-) -> Vec<U> {
-    if items.len() < 4096 || threads < 2 {
-        return vec![f(items)];
-    }
-    let per = items.len().div_ceil(threads);
-    std::thread::scope(|scope| {
-        let runs: Vec<_> = items
-            .chunks(per)
-            .map(|c| {
-                let f = &f;
-                scope.spawn(move || f(c))
-            })
-            .collect();
-        runs.into_iter()
-            .map(|r| r.join().expect("a MikkTSpace worker panicked"))
-            .collect()
-    })
 }
 
 #[cfg(test)]
