@@ -17,9 +17,11 @@
 //!   depth-first walk.
 //!
 //! Everything else (the tangent sums, in ascending triangle order, with the angle in f64 as
-//! the reference takes it) is a plain function of the sets involved. The test
-//! `our_mikktspace_is_bevy_mikktspace_bit_for_bit` compares every corner's bits with
-//! `bevy_mikktspace` on meshes with seams, mirrors, degenerate and UV-less faces.
+//! the reference takes it) is a plain function of the sets involved. The tests
+//! `our_mikktspace_is_bevy_mikktspace_bit_for_bit` and
+//! `random_soups_match_bevy_mikktspace_bit_for_bit` compare every corner's bits with
+//! `bevy_mikktspace` on meshes with seams, mirrors, degenerate and UV-less faces, and on
+//! 20 000 random triangle soups.
 
 /// A vector of three f32, with the reference's operation order (dot products left to right,
 /// normalisation as a multiply by the reciprocal length).
@@ -64,12 +66,7 @@ impl V3 {
     /// Unit length, or left as it is where every component is zero or subnormal.
     fn normalized_or_zero(self) -> V3 {
         if not_zero(self.x) || not_zero(self.y) || not_zero(self.z) {
-            let r = 1.0 / self.length();
-            V3 {
-                x: self.x * r,
-                y: self.y * r,
-                z: self.z * r,
-            }
+            self.scale(1.0 / self.length())
         } else {
             self
         }
@@ -235,8 +232,8 @@ fn first_order(mesh: &Corners, f: usize) -> Tri {
     };
     if not_zero(area) {
         let sign = if tri.preserving { 1.0 } else { -1.0 };
-        tri.s = scale_each(s.normalized_or_zero(), sign);
-        tri.t = scale_each(t.normalized_or_zero(), sign);
+        tri.s = s.normalized_or_zero().scale(sign);
+        tri.t = t.normalized_or_zero().scale(sign);
         tri.s_mag = s.length() / area;
         tri.t_mag = t.length() / area;
         if not_zero(tri.s_mag) && not_zero(tri.t_mag) {
@@ -244,15 +241,6 @@ fn first_order(mesh: &Corners, f: usize) -> Tri {
         }
     }
     tri
-}
-
-/// `v` times `k`, each component as `component * k` (the reference's `Vec3 * f32`).
-fn scale_each(v: V3, k: f32) -> V3 {
-    V3 {
-        x: v.x * k,
-        y: v.y * k,
-        z: v.z * k,
-    }
 }
 
 /// The reference's welding: corners with equal position, normal and UV (f32 `==`: NaN never
