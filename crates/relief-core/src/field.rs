@@ -304,16 +304,11 @@ pub fn field_atlas_parts(
     places
 }
 
-/// Level `k`'s entries as the atlas stores them (level 0's corners as unorm16, a coarser
-/// level's bounds by [`encode_bound`]), split over the cores.
+/// Coarse level `k`'s bounds as the atlas stores them ([`encode_bound`]), split over the
+/// cores. (Level 0's corners go straight from the heights: [`field_atlas_parts`].)
 fn encode_level(level: &[[f32; 4]], k: u32) -> Vec<[u16; 4]> {
-    crate::par::map(level, |e| {
-        if k == 0 {
-            e.map(unorm16)
-        } else {
-            encode_bound(*e, 1 << k)
-        }
-    })
+    debug_assert!(k > 0);
+    crate::par::map(level, |e| encode_bound(*e, 1 << k))
 }
 
 /// A coarse entry `[c, sx, sy, thick]` ([`crate::mip::exact_pyramid`]) of an entry `span` texels wide as
